@@ -1,0 +1,1 @@
+"""Offline analysis: metrics, figures and reports from Logs and bags; never imports nodes."""

@@ -1,0 +1,83 @@
+"""Pure metrics of a run: arrays in, numbers out.
+
+Errors are against the desired trajectories (issue 2): e_p = r_p - r_pd [m],
+e_f = f_n - f_nd [N]. Windows are closed intervals of time [s].
+"""
+
+from __future__ import annotations
+
+from typing import Mapping
+
+import numpy as np
+
+__all__ = ['rms', 'peak', 'window', 'high_frequency_rms', 'chattering_ratio', 'run_metrics',
+           'ESTIMATES', 'FULL_WINDOW', 'FINAL_WINDOW', 'TRANSIENT_WINDOW']
+
+ESTIMATES = ('theta_hat', 'beta_hat1', 'beta_hat2', 'beta_hat3', 'mu_hat', 'vartheta_hat1',
+             'vartheta_hat2', 'vartheta_hat3')
+FULL_WINDOW = (0.0, 10.0)
+FINAL_WINDOW = (8.0, 10.0)
+TRANSIENT_WINDOW = (0.0, 1.0)
+
+
+def rms(x: np.ndarray) -> float:
+    """Root mean square; NaN for an empty array."""
+    x = np.asarray(x, dtype=float)
+    return float(np.sqrt(np.mean(x * x))) if x.size else float('nan')
+
+
+def peak(x: np.ndarray) -> float:
+    """max |x|; NaN for an empty array."""
+    x = np.asarray(x, dtype=float)
+    return float(np.max(np.abs(x))) if x.size else float('nan')
+
+
+def window(t: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """Boolean mask of lo <= t <= hi (with a tolerance of 1e-9 s for sampled times)."""
+    t = np.asarray(t, dtype=float)
+    return (t >= lo - 1e-9) & (t <= hi + 1e-9)
+
+
+def high_frequency_rms(x: np.ndarray, sample_period: float, cutoff_hz: float) -> float:
+    """RMS of the part of x above ``cutoff_hz``: FFT, zero the bins below, inverse FFT."""
+    x = np.asarray(x, dtype=float)
+    spectrum = np.fft.rfft(x)
+    freqs = np.fft.rfftfreq(x.size, d=sample_period)
+    spectrum[freqs < cutoff_hz] = 0.0
+    return rms(np.fft.irfft(spectrum, n=x.size))
+
+
+def chattering_ratio(x: np.ndarray, sample_period: float, cutoff_hz: float = 50.0) -> float:
+    """RMS of x above ``cutoff_hz`` divided by its peak |x| (issue 2: below 0.02 means no
+    chattering)."""
+    p = peak(x)
+    return high_frequency_rms(x, sample_period, cutoff_hz) / p if p > 0 else 0.0
+
+
+def run_metrics(log: Mapping[str, np.ndarray], sample_period: float | None = None) -> dict:
+    """The metrics of one run from its columns (t, e_p, e_f, f_n, u_r1, u_r2, estimates).
+
+    Returns a flat dict of floats: ``rms_e_p_0_10``, ``max_e_p_8_10``, ..., ``max_f_n``
+    (the contact margin: negative means contact was kept), ``max_u_r1``, ``chatter_u_r1``,
+    ``final_<estimate>``.
+    """
+    t = np.asarray(log['t'], dtype=float)
+    if sample_period is None:
+        sample_period = float(np.median(np.diff(t)))
+    out: dict[str, float] = {}
+    for name, (lo, hi) in (('0_10', FULL_WINDOW), ('8_10', FINAL_WINDOW),
+                           ('0_1', TRANSIENT_WINDOW)):
+        w = window(t, lo, hi)
+        for err in ('e_p', 'e_f'):
+            x = np.asarray(log[err], dtype=float)[w]
+            out[f'rms_{err}_{name}'] = rms(x)
+            out[f'max_{err}_{name}'] = peak(x)
+    out['max_f_n'] = float(np.max(log['f_n']))
+    out['contact_kept'] = float(np.all(np.asarray(log['f_n']) < 0.0))
+    for u in ('u_r1', 'u_r2'):
+        x = np.asarray(log[u], dtype=float)
+        out[f'max_{u}'] = peak(x)
+        out[f'chatter_{u}'] = chattering_ratio(x, sample_period)
+    for est in ESTIMATES:
+        out[f'final_{est}'] = float(np.asarray(log[est])[-1])
+    return out

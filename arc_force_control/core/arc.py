@@ -1,0 +1,401 @@
+"""The ARC motion and force tracking law, Eqs. (15)-(61), with DRC and AC as configurations.
+
+One sample of the law, :meth:`ArcLaw.step`, is a pure function of the law's state and the
+measurements (t, q, qd, f_n): it returns the joint torque, the next state and diagnostics, and
+never changes its arguments, so a rejected sample leaves the state as it was.
+
+Symbols (Section III): e_f = f_n - f_nr, I_f = int e_f, xi_f = e_f + D_1 I_f (16),
+epsilon = df_nr/dt - D_1 e_f (18), u_f = u_fa + u_fs (20)-(21) the force control function for
+rdot_f; e_p = r_p - r_pr, z_p the compensator state (29), u_p = dr_pr/dt - y_p (34);
+u_1d = [u_f, u_p], z_2 = rdot - u_1d; u_r = u_ra + u_rs (44) the task-space input;
+tau = J^T u_r the joint torque. theta = K_f = 1/K_e, beta the robot parameters, mu the surface
+friction, vartheta = K_e beta (43).
+
+Modes (Section IV):
+* ``arc``: the full law, discontinuous projection for beta, mu, vartheta and the continuous
+  projection (61) for theta.
+* ``drc``: the same law with every estimate frozen at its initial value (P_theta = 0).
+* ``ac``: u_fs = u_rs = 0, no projection and no modification (P_theta = -Gamma_theta tau_f).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from math import sqrt, tanh
+from typing import NamedTuple, Sequence
+
+import numpy as np
+from scipy.linalg import solve_continuous_lyapunov
+
+from .params import ControllerConfig, GeometryConfig
+from .projection import clip, clip_vector, continuous_projection, outer_bounds
+from .surface import SurfaceAngle, normal_force, task_map
+from .task_space import f_mu, task_model, y_beta, y_mu, y_vartheta
+from .trajectories import FilteredTrajectory, desired_force, desired_motion
+
+__all__ = ['ArcState', 'ArcDiagnostics', 'ArcLaw', 'ArcController', 'lyapunov_p', 'TANH_GAIN']
+
+#: The factor of the smooth approximation of [14]: u_fs = -h_f tanh(0.2785 h_f xi_f / eps_f).
+TANH_GAIN = 0.2785
+
+
+class ArcState(NamedTuple):
+    """Everything the law carries from one sample to the next.
+
+    Attributes
+    ----------
+    force_filter, motion_filter : FilteredTrajectory
+        f_nr [N] and r_pr [m], started by Eq. (57).
+    I_f : float [N s]
+        Integral of the force error, Eq. (15).
+    z_p : float [m s]
+        State of the motion compensator, Eq. (29).
+    theta_hat : float [m/N]
+    beta_hat : (3,) [kg m^2]
+    mu_hat : float
+    vartheta_hat : (3,) [N/m kg m^2]
+    t : float [s]
+        Time of the last sample the law computed.
+    """
+
+    force_filter: FilteredTrajectory
+    motion_filter: FilteredTrajectory
+    I_f: float
+    z_p: float
+    theta_hat: float
+    beta_hat: tuple
+    mu_hat: float
+    vartheta_hat: tuple
+    t: float
+
+
+class ArcDiagnostics(NamedTuple):
+    """Internals of one sample (SI units), for logs, topics and tests."""
+
+    t: float
+    r_f: float
+    r_p: float
+    rdot_f: float
+    rdot_p: float
+    f_n: float
+    r_pd: float
+    r_pr: float
+    f_nd: float
+    f_nr: float
+    e_p: float
+    e_f: float
+    xi_f: float
+    epsilon: float
+    I_f: float
+    z_p: float
+    u_f: float
+    u_fs: float
+    u_p: float
+    z2_f: float
+    z2_p: float
+    Y1: float
+    Y2: float
+    P_theta: float
+    h_f: float
+    h_z: float
+    u_rs1: float
+    u_rs2: float
+    u_r1: float
+    u_r2: float
+    tau1: float
+    tau2: float
+    theta_hat: float
+    beta_hat1: float
+    beta_hat2: float
+    beta_hat3: float
+    mu_hat: float
+    vartheta_hat1: float
+    vartheta_hat2: float
+    vartheta_hat3: float
+    V: float
+
+
+def lyapunov_p(config: ControllerConfig) -> np.ndarray:
+    """P_xi_p solving A_xi_p^T P + P A_xi_p = -Q_xi_p, Eqs. (32)-(33), (2, 2)."""
+    a = np.array([[config.a_p, config.b_p], [-config.c_p, -config.d_p]])
+    q = config.q_xi_p * np.eye(2)
+    # scipy solves A X + X A^H = Q; with A := A_xi_p^T this is (33).
+    return solve_continuous_lyapunov(a.T, -q)
+
+
+@dataclass(frozen=True)
+class ArcLaw:
+    """The law of Section III for the Section IV SCARA on the rotating surface.
+
+    Parameters
+    ----------
+    geometry : GeometryConfig
+        Known kinematics and surface rotation phi(t).
+    config : ControllerConfig
+        Gains, bounds, rates, initial estimates and the mode.
+    """
+
+    geometry: GeometryConfig
+    config: ControllerConfig
+
+    def __post_init__(self) -> None:
+        c = self.config
+        p = lyapunov_p(c)
+        object.__setattr__(self, '_p', (float(p[1, 0]), float(p[1, 1])))
+        object.__setattr__(self, '_p_full', p)
+        object.__setattr__(self, '_theta_bounds', outer_bounds(c.theta_n, c.w_theta,
+                                                               c.eps_theta))
+        object.__setattr__(self, '_theta_tilde_max', c.theta_tilde_max)
+        object.__setattr__(self, '_fd', desired_force(c))
+        object.__setattr__(self, '_rd', desired_motion(c))
+
+    # ------------------------------------------------------------------ initialization
+    def initial_state(self, t: float, q: Sequence[float], qd: Sequence[float],
+                      f_n: float) -> ArcState:
+        """State at the first sample, Lemma 4: V(t) = 0 with I_f = 0, z_p = 0 and (57).
+
+        f_nr(t) = f_n(t), df_nr/dt(t) = theta_hat^-1 rdot_f(t);
+        r_pr(t) = r_p(t), dr_pr/dt(t) = rdot_p(t).
+        """
+        c = self.config
+        return self.restart(ArcState(None, None, 0.0, 0.0, c.theta_hat0, tuple(c.beta_hat0),
+                                     c.mu_hat0, tuple(c.vartheta_hat0), t), t, q, qd, f_n)
+
+    def restart(self, state: ArcState, t: float, q: Sequence[float], qd: Sequence[float],
+                f_n: float) -> ArcState:
+        """Re-initialize filters and integrators by (57) at time t, keeping the estimates.
+
+        Used at start-up and whenever the tracking error jumps (Section 3.1): the trajectory
+        initialization removes the transient that stale filter and integrator state would cause.
+        """
+        c = self.config
+        task = task_map(t, q, qd, self.geometry)
+        force = FilteredTrajectory.start(self._fd, c.filter_omega, t, f_n,
+                                         task.rdot[0] / state.theta_hat)
+        motion = FilteredTrajectory.start(self._rd, c.filter_omega, t, task.r[1], task.rdot[1])
+        return state._replace(force_filter=force, motion_filter=motion, I_f=0.0, z_p=0.0, t=t)
+
+    # ------------------------------------------------------------------ one sample
+    def step(self, state: ArcState, t: float, q: Sequence[float], qd: Sequence[float],
+             f_n: float) -> tuple[tuple[float, float], ArcState, ArcDiagnostics]:
+        """Compute the joint torque for the sample at time t and advance the law's state.
+
+        Parameters
+        ----------
+        state : ArcState
+        t : float [s]
+        q, qd : (2,) [rad, rad/s]
+            Measured joint positions and velocities.
+        f_n : float [N]
+            Measured normal contact force (negative while pushing).
+
+        Returns
+        -------
+        tau : (2,) [N m]
+            Joint torque tau = J^T u_r to hold over the sample.
+        state : ArcState
+            The state for the next sample (I_f, z_p and estimates advanced by forward Euler).
+        diagnostics : ArcDiagnostics
+        """
+        c = self.config
+        mode = c.mode
+        robust = mode != 'ac'
+        adapt = mode != 'drc'
+        dt = c.sample_period
+        task = task_map(t, q, qd, self.geometry)
+        model = task_model(task, q, qd)
+        rdot_f, rdot_p = task.rdot
+        r_p = task.r[1]
+        f_nr, f_nr_d, f_nr_dd = state.force_filter.evaluate(t)
+        r_pr, r_pr_d, r_pr_dd = state.motion_filter.evaluate(t)
+        theta = state.theta_hat
+
+        # --- force ARC Lyapunov function, Section 3.3
+        # (15) e_f = f_n - f_nr, dI_f/dt = e_f
+        e_f = f_n - f_nr
+        # (16) xi_f = e_f + D_1 I_f
+        xi_f = e_f + c.d1 * state.I_f
+        # (18) epsilon = df_nr/dt - D_1 e_f
+        eps = f_nr_d - c.d1 * e_f
+        # (25) tau_f = w_f Y_theta xi_f, Y_theta = epsilon (Section IV)
+        tau_f = c.w_f * eps * xi_f
+        # (58), (61): P_theta, the theta_hat law in use
+        if not adapt:
+            p_theta = 0.0
+        elif robust:
+            p_theta = c.gamma_theta * continuous_projection(theta, -tau_f, c.theta_n,
+                                                            c.w_theta, c.eps_theta)
+        else:
+            p_theta = -c.gamma_theta * tau_f
+        # (21) u_fa = theta_hat epsilon - D_2 xi_f
+        u_fa = theta * eps - c.d2 * xi_f
+        if robust:
+            # (56) h_f = theta_tilde_max sqrt(eps^2 + eps0^2) + delta_e  (DESIGN.md 3b)
+            root = sqrt(eps * eps + c.h_f_eps0 * c.h_f_eps0)
+            h_f = self._theta_tilde_max * root + c.delta_e
+            dh_f = self._theta_tilde_max * eps / root
+            # u_fs = -h_f tanh(0.2785 h_f xi_f / eps_f)  (Section IV, [14])
+            a = TANH_GAIN * h_f * xi_f / c.eps_f
+            th = tanh(a)
+            sech2 = 1.0 - th * th
+            u_fs = -h_f * th
+            du_deps = theta - dh_f * (th + a * sech2)
+            du_dxi = -c.d2 - TANH_GAIN * h_f * h_f / c.eps_f * sech2
+        else:
+            h_f = u_fs = 0.0
+            du_deps = theta
+            du_dxi = -c.d2
+        # (20) u_f = u_fa + u_fs
+        u_f = u_fa + u_fs
+        du_dtheta = eps
+        # (40) Y_1 = du_f/deps (f_nr'' + D_1 f_nr') - du_f/dxi eps + du_f/dtheta P_theta
+        #      Y_2 = -du_f/deps D_1 + du_f/dxi
+        y1 = du_deps * (f_nr_dd + c.d1 * f_nr_d) - du_dxi * eps + du_dtheta * p_theta
+        y2 = -du_deps * c.d1 + du_dxi
+
+        # --- motion ARC Lyapunov function, Section 3.4
+        e_p = r_p - r_pr
+        # (29) dz_p/dt = A_p z_p + B_p e_p, y_p = C_p z_p + D_p e_p
+        z_p_dot = c.a_p * state.z_p + c.b_p * e_p
+        y_p = c.c_p * state.z_p + c.d_p * e_p
+        # (34) u_p = dr_pr/dt - y_p, and its derivative from the measurements
+        u_p = r_pr_d - y_p
+        u_p_dot = r_pr_dd - (c.c_p * z_p_dot + c.d_p * (rdot_p - r_pr_d))
+
+        # --- backstepping, Section 3.5
+        u_1d = (u_f, u_p)
+        z2 = (rdot_f - u_f, rdot_p - u_p)
+        # (42) z_v = [Y_1, du_p/dt]
+        z_v = (y1, u_p_dot)
+        yb = y_beta(model, z_v, u_1d)
+        ym = y_mu(f_n, rdot_p)
+        fm = f_mu(f_n)
+        yv = y_vartheta(model, y2, rdot_f)
+        b, v, mu = state.beta_hat, state.vartheta_hat, state.mu_hat
+        # (44) u_r^l = [w_f xi_f, B_xi_p^T P_xi_p x_xi_p]
+        ul = (c.w_f * xi_f, self._p[0] * state.z_p + self._p[1] * e_p)
+        # (44) u_ra = Y_beta beta_hat + f_mu + Y_mu mu_hat + Y_vartheta vartheta_hat
+        #             - u_r^l - K_z z_2
+        u_ra = [yb[i][0] * b[0] + yb[i][1] * b[1] + yb[i][2] * b[2] + fm[i] + ym[i] * mu
+                + yv[i][0] * v[0] + yv[i][1] * v[1] + yv[i][2] * v[2] - ul[i] - c.k_z[i] * z2[i]
+                for i in (0, 1)]
+        if robust:
+            h_z = self._h_z(model, yb, ym, yv, y2)
+            u_rs = self._u_rs(z2, h_z)
+        else:
+            h_z = 0.0
+            u_rs = (0.0, 0.0)
+        u_r = (u_ra[0] + u_rs[0], u_ra[1] + u_rs[1])
+        # tau = J^T u_r
+        (j11, j12), (j21, j22) = task.J
+        tau = (j11 * u_r[0] + j21 * u_r[1], j12 * u_r[0] + j22 * u_r[1])
+
+        # V of (38) with the estimates in place of the unknown K_f and beta
+        m_r = model.M_r(b)
+        x_xi = (state.z_p, e_p)
+        pf = self._p_full
+        v_p = 0.5 * (pf[0, 0] * x_xi[0] ** 2 + 2 * pf[0, 1] * x_xi[0] * x_xi[1]
+                     + pf[1, 1] * x_xi[1] ** 2)
+        lyap = (0.5 * c.w_f * theta * xi_f * xi_f + float(v_p)
+                + 0.5 * (z2[0] * (m_r[0][0] * z2[0] + m_r[0][1] * z2[1])
+                         + z2[1] * (m_r[1][0] * z2[0] + m_r[1][1] * z2[1])))
+
+        # --- adaptation (58), (61), forward Euler over the sample
+        if adapt:
+            theta_n = theta + dt * p_theta
+            beta_n = tuple(b[k] - dt * c.gamma_beta[k] * (yb[0][k] * z2[0] + yb[1][k] * z2[1])
+                           for k in range(3))
+            mu_n = mu - dt * c.gamma_mu * (ym[0] * z2[0] + ym[1] * z2[1])
+            vart_n = tuple(v[k] - dt * c.gamma_vartheta[k] * (yv[0][k] * z2[0]
+                                                               + yv[1][k] * z2[1])
+                           for k in range(3))
+            if robust:
+                # Discontinuous projection after the step; theta is kept in Omega'' of (62-i),
+                # which the continuous-time law guarantees and the Euler step could overshoot.
+                theta_n = clip(theta_n, *self._theta_bounds)
+                beta_n = clip_vector(beta_n, c.beta_min, c.beta_max)
+                mu_n = clip(mu_n, c.mu_min, c.mu_max)
+                vart_n = clip_vector(vart_n, c.vartheta_min, c.vartheta_max)
+        else:
+            theta_n, beta_n, mu_n, vart_n = theta, b, mu, v
+        new_state = ArcState(state.force_filter, state.motion_filter,
+                             state.I_f + dt * e_f, state.z_p + dt * z_p_dot,
+                             theta_n, beta_n, mu_n, vart_n, t)
+        r_pd = self._rd.evaluate(t)[0]
+        f_nd = self._fd.evaluate(t)[0]
+        diag = ArcDiagnostics(
+            t, task.r[0], r_p, rdot_f, rdot_p, f_n, r_pd, r_pr, f_nd, f_nr, e_p, e_f, xi_f, eps,
+            state.I_f, state.z_p, u_f, u_fs, u_p, z2[0], z2[1], y1, y2, p_theta, h_f, h_z,
+            u_rs[0], u_rs[1], u_r[0], u_r[1], tau[0], tau[1], theta, b[0], b[1], b[2], mu,
+            v[0], v[1], v[2], lyap)
+        return tau, new_state, diag
+
+    # ------------------------------------------------------------------ robust term
+    def _h_z(self, model, yb, ym, yv, y2) -> float:
+        """Bounding function h_z of (55), componentwise from the parameter ranges.
+
+        h_z >= ||Y_beta beta~ + Y_mu mu~ + Y_vartheta vartheta~ + Delta~_2|| with
+        Delta~_2 = -M_r [Y_2, 0]^T Delta_1 + Delta_2 (46), |Delta_1| <= K_e,max delta_e and
+        |Delta_2| <= the assumed disturbance bound.
+        """
+        c = self.config
+        db = [hi - lo for lo, hi in zip(c.beta_min, c.beta_max)]
+        dv = [hi - lo for lo, hi in zip(c.vartheta_min, c.vartheta_max)]
+        dmu = c.mu_max - c.mu_min
+        delta1 = c.delta_e / c.theta_min
+        total = 0.0
+        for i in (0, 1):
+            m_col = sum(bmax * abs(m[i][0]) for bmax, m in zip(c.beta_max, model.M_r_basis))
+            h = (abs(yb[i][0]) * db[0] + abs(yb[i][1]) * db[1] + abs(yb[i][2]) * db[2]
+                 + abs(ym[i]) * dmu
+                 + abs(yv[i][0]) * dv[0] + abs(yv[i][1]) * dv[1] + abs(yv[i][2]) * dv[2]
+                 + m_col * abs(y2) * delta1 + c.disturbance_bound)
+            total += h * h
+        return sqrt(total)
+
+    def _u_rs(self, z2: tuple, h_z: float) -> tuple[float, float]:
+        """u_rs, method 2 of [12] (DESIGN.md 3.8): -K_rs z_2 inside the boundary layer
+        ||z_2|| <= phi_z / (h_z + 1), plus -h_z (1 - delta_b / ||z_2||) z_2 / ||z_2|| outside.
+        """
+        c = self.config
+        k = c.k_rs
+        u = (-k[0] * z2[0], -k[1] * z2[1])
+        norm = sqrt(z2[0] * z2[0] + z2[1] * z2[1])
+        delta_b = c.phi_z / (h_z + 1.0)
+        if norm > delta_b:
+            g = h_z * (1.0 - delta_b / norm) / norm
+            u = (u[0] - g * z2[0], u[1] - g * z2[1])
+        return u
+
+
+class ArcController:
+    """Stateful wrapper of :class:`ArcLaw` around the sensor interface of the robot.
+
+    Takes what a robot's sensors give: joint positions and velocities, and the base-frame
+    force the end effector exerts on the surface. Initializes itself by (57) at the first
+    sample. The ROS controller node and the offline simulation both drive this class.
+    """
+
+    def __init__(self, geometry: GeometryConfig, config: ControllerConfig) -> None:
+        self.law = ArcLaw(geometry, config)
+        self.state: ArcState | None = None
+
+    @property
+    def config(self) -> ControllerConfig:
+        """The law's configuration."""
+        return self.law.config
+
+    def normal_force(self, t: float, force_xy: Sequence[float]) -> float:
+        """f_n from the measured base-frame force: its component on the outer normal n(phi(t))."""
+        return normal_force(force_xy, SurfaceAngle.at(t, self.law.geometry).phi)
+
+    def step(self, t: float, q: Sequence[float], qd: Sequence[float],
+             force_xy: Sequence[float]) -> tuple[tuple[float, float], ArcDiagnostics]:
+        """Joint torque [N m] for the sample at t; the state advances only if the law succeeds."""
+        f_n = self.normal_force(t, force_xy)
+        state = self.state
+        if state is None:
+            state = self.law.initial_state(t, q, qd, f_n)
+        tau, new_state, diag = self.law.step(state, t, q, qd, f_n)
+        self.state = new_state
+        return tau, diag

@@ -1,0 +1,426 @@
+"""Configuration as data: frozen dataclasses, one per section, with one schema.
+
+Every field carries a :class:`Spec` in its metadata (description, unit, allowed range, array
+length, choices). The same schema validates values loaded from YAML, will drive the ROS
+parameter descriptors of the nodes, and documents the files in ``config/``.
+
+Sections
+--------
+GeometryConfig
+    Known geometry shared by the controller and the plant: link lengths, surface axis, and the
+    surface rotation phi(t) of Eq. (68). Loaded from the ``/**`` section of ``robot.yaml``.
+PlantConfig
+    The true plant of Section IV (robot parameters, stiffness, friction, surface motion,
+    disturbance) and the integration settings. Node ``scara_sim``.
+ControllerConfig
+    Every gain, bound, rate and initial estimate of the ARC law of Section III, with Section IV's
+    values as defaults. Node ``arc_controller``.
+
+The YAML files use the ROS 2 parameter file format::
+
+    /**:                     # applies to every node
+      ros__parameters: {...}
+    arc_controller:          # applies to the node named arc_controller
+      ros__parameters: {...}
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterable, Mapping
+
+import yaml
+
+__all__ = [
+    'ConfigError', 'Spec', 'GeometryConfig', 'PlantConfig', 'ControllerConfig',
+    'MODES', 'CONTROLLER_NODE', 'SIM_NODE', 'config_dir', 'read_params_files',
+    'load_controller_config', 'load_plant_config', 'specs', 'to_params',
+]
+
+CONTROLLER_NODE = 'arc_controller'
+SIM_NODE = 'scara_sim'
+MODES = ('arc', 'drc', 'ac')
+
+
+class ConfigError(ValueError):
+    """A configuration value is missing, malformed, out of range or inconsistent."""
+
+
+@dataclass(frozen=True)
+class Spec:
+    """Schema of one parameter.
+
+    Attributes
+    ----------
+    description : str
+        What the parameter is, with the paper's symbol and equation where it has one.
+    unit : str
+        SI unit, empty when dimensionless.
+    lo, hi : float or None
+        Allowed closed range of every element; ``lo_open`` / ``hi_open`` make it open.
+    length : int or None
+        For arrays, the required number of elements.
+    choices : tuple of str or None
+        For strings, the allowed values.
+    """
+
+    description: str
+    unit: str = ''
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False
+    hi_open: bool = False
+    length: int | None = None
+    choices: tuple[str, ...] | None = None
+
+    def range_text(self) -> str:
+        """Human-readable allowed range, e.g. ``(0, inf)``."""
+        if self.choices is not None:
+            return 'one of ' + ', '.join(repr(c) for c in self.choices)
+        lo = '-inf' if self.lo is None else repr(self.lo)
+        hi = 'inf' if self.hi is None else repr(self.hi)
+        left = '(' if (self.lo is None or self.lo_open) else '['
+        right = ')' if (self.hi is None or self.hi_open) else ']'
+        return f'{left}{lo}, {hi}{right}'
+
+
+def _p(default: Any, description: str, unit: str = '', *, lo: float | None = None,
+       hi: float | None = None, lo_open: bool = False, hi_open: bool = False,
+       length: int | None = None, choices: tuple[str, ...] | None = None) -> Any:
+    spec = Spec(description, unit, lo, hi, lo_open, hi_open, length, choices)
+    return field(default=default, metadata={'spec': spec})
+
+
+def _positive(default: Any, description: str, unit: str = '', **kw: Any) -> Any:
+    return _p(default, description, unit, lo=0.0, lo_open=True, **kw)
+
+
+def specs(cls: type) -> dict[str, Spec]:
+    """Return the schema of a config dataclass: field name -> :class:`Spec`."""
+    return {f.name: f.metadata['spec'] for f in dataclasses.fields(cls)}
+
+
+def _coerce(section: str, name: str, spec: Spec, default: Any, value: Any) -> Any:
+    """Convert a YAML / ROS value to the field's type, or raise ConfigError with the reason."""
+    where = f'{section}.{name}'
+    if isinstance(default, str):
+        if not isinstance(value, str):
+            raise ConfigError(f'{where} = {value!r}: must be a string')
+        if spec.choices is not None and value not in spec.choices:
+            raise ConfigError(f'{where} = {value!r}: must be {spec.range_text()}')
+        return value
+    if isinstance(default, tuple):
+        if isinstance(value, (str, bytes)) or not isinstance(value, Iterable):
+            raise ConfigError(f'{where} = {value!r}: must be an array of {spec.length} numbers')
+        items = list(value)
+        if spec.length is not None and len(items) != spec.length:
+            raise ConfigError(
+                f'{where} = {items!r}: must have {spec.length} elements, not {len(items)}')
+        return tuple(_number(where + f'[{i}]', spec, v) for i, v in enumerate(items))
+    return _number(where, spec, value)
+
+
+def _number(where: str, spec: Spec, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(f'{where} = {value!r}: must be a number')
+    x = float(value)
+    if not math.isfinite(x):
+        raise ConfigError(f'{where} = {value!r}: must be finite')
+    if spec.lo is not None and (x < spec.lo or (spec.lo_open and x == spec.lo)):
+        raise ConfigError(f'{where} = {value!r}: out of range {spec.range_text()}')
+    if spec.hi is not None and (x > spec.hi or (spec.hi_open and x == spec.hi)):
+        raise ConfigError(f'{where} = {value!r}: out of range {spec.range_text()}')
+    return x
+
+
+class _Section:
+    """Mixin: construction from a parameter mapping, validation, and export."""
+
+    SECTION = ''
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):  # type: ignore[arg-type]
+            value = _coerce(self.SECTION, f.name, f.metadata['spec'], f.default,
+                            getattr(self, f.name))
+            object.__setattr__(self, f.name, value)
+        self._check()
+
+    def _check(self) -> None:
+        """Cross-field checks; overridden by sections that have them."""
+
+    def _require(self, ok: bool, message: str) -> None:
+        if not ok:
+            raise ConfigError(f'{self.SECTION}: {message}')
+
+    @classmethod
+    def from_params(cls, params: Mapping[str, Any], *, ignore: Iterable[str] = ()):
+        """Build from a flat mapping; a key that is not a field (nor in ``ignore``) is an error."""
+        names = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+        unknown = sorted(set(params) - names - set(ignore))
+        if unknown:
+            raise ConfigError(f'{cls.SECTION}: unknown parameter(s) {", ".join(unknown)}')
+        return cls(**{k: v for k, v in params.items() if k in names})
+
+    def replace(self, **changes: Any):
+        """Return a validated copy with ``changes`` applied; raises ConfigError, self unchanged."""
+        return dataclasses.replace(self, **changes)  # type: ignore[type-var]
+
+
+@dataclass(frozen=True)
+class GeometryConfig(_Section):
+    """Known geometry: SCARA links, surface rotation axis, and phi(t) of Eq. (68).
+
+    phi(t) = phi_mean - phi_amplitude cos(phi_rate t)  (Section IV: 3 pi/8, pi/8, pi/2).
+    """
+
+    SECTION = 'geometry'
+    l1: float = _positive(0.36, 'length of link 1, l1 (Section IV)', 'm')
+    l2: float = _positive(0.24, 'length of link 2, l2 (Section IV)', 'm')
+    d: float = _p(0.35, 'x of the surface rotation axis (Z-axis of Fig. 1) in the base frame',
+                  'm', lo=-2.0, hi=2.0)
+    phi_mean: float = _p(3 * math.pi / 8, 'mean surface angle of Eq. (68)', 'rad',
+                         lo=-math.pi, hi=math.pi)
+    phi_amplitude: float = _p(math.pi / 8, 'amplitude of the surface angle of Eq. (68)', 'rad',
+                              lo=0.0, hi=math.pi)
+    phi_rate: float = _p(math.pi / 2, 'angular frequency of the surface angle of Eq. (68)',
+                         'rad/s', lo=0.0, hi=100.0)
+
+
+@dataclass(frozen=True)
+class PlantConfig(_Section):
+    """The true SCARA-plus-surface plant of Section IV and its integration."""
+
+    SECTION = 'plant'
+    scenario: str = _p('s1', 'name of the scenario these values describe')
+    beta: tuple = _p((5.1023, 0.7502, 1.03685),
+                     'true robot parameters beta = [p1, p2, p3] (10 kg payload)', 'kg m^2',
+                     lo=0.0, lo_open=True, length=3)
+    k_e: float = _positive(4000.0, 'true surface stiffness K_e of Eq. (3)', 'N/m')
+    mu: float = _p(0.3, 'true surface friction coefficient mu of Eq. (70)', lo=0.0, hi=2.0)
+    phi_e_amplitude: float = _p(0.0025, 'amplitude of the surface rest position Phi_e(t)', 'm',
+                                lo=0.0, hi=0.1)
+    w_e: float = _p(0.0, 'angular frequency w_e of Phi_e(t) = a cos(w_e t) (S1: 0, S2: 6 pi)',
+                    'rad/s', lo=0.0, hi=1000.0)
+    disturbance_amplitude: float = _p(
+        0.0, 'amplitude of the task-space disturbance (-1)^round(t) [a, a] in Eq. (4)', 'N',
+        lo=0.0, hi=1000.0)
+    initial_r_p: float = _p(0.0, 'initial position along the surface r_p(0)', 'm',
+                            lo=-0.5, hi=0.5)
+    initial_f_n: float = _p(-5.0, 'initial (preload) normal force f_n(0), negative = pushing',
+                            'N', lo=-1000.0, hi=0.0, hi_open=True)
+    sample_period: float = _p(0.002, 'control sample period; torque held over it', 's',
+                              lo=1e-5, hi=0.1)
+    plant_step: float = _p(0.002, 'RK4 step of the plant integration (divides sample_period)',
+                           's', lo=1e-6, hi=0.1)
+
+    def _check(self) -> None:
+        n = self.sample_period / self.plant_step
+        self._require(abs(n - round(n)) < 1e-9 * max(1.0, n),
+                      f'sample_period = {self.sample_period!r} must be an integer multiple of '
+                      f'plant_step = {self.plant_step!r}')
+
+    @property
+    def substeps(self) -> int:
+        """Plant steps per control sample."""
+        return int(round(self.sample_period / self.plant_step))
+
+
+@dataclass(frozen=True)
+class ControllerConfig(_Section):
+    """Gains, bounds, rates and initial estimates of the ARC law (Sections III and IV)."""
+
+    SECTION = 'controller'
+    mode: str = _p('arc', 'control law: arc (adaptive robust), drc (estimates frozen), '
+                   'ac (adaptive, no robust terms, no projection)', choices=MODES)
+    sample_period: float = _p(0.002, 'sample period Delta T of the law', 's', lo=1e-5, hi=0.1)
+    # Desired trajectories (Section IV) and their filters.
+    r_pd_amplitude: float = _p(0.14, 'r_pd(t) = a (1 - cos(2 pi f t)): amplitude a', 'm',
+                               lo=0.0, hi=1.0)
+    r_pd_frequency: float = _p(1.0, 'r_pd(t) frequency f', 'Hz', lo=0.0, hi=20.0)
+    f_nd_offset: float = _p(-40.0, 'f_nd(t) = f0 + a cos(2 pi f t): offset f0', 'N',
+                            lo=-1000.0, hi=0.0, hi_open=True)
+    f_nd_amplitude: float = _p(20.0, 'f_nd(t) amplitude a', 'N', lo=0.0, hi=1000.0)
+    f_nd_frequency: float = _p(1.0, 'f_nd(t) frequency f', 'Hz', lo=0.0, hi=20.0)
+    filter_omega: float = _positive(10.0, 'corner frequency of the critically damped filters '
+                                    'creating r_pr and f_nr', 'rad/s')
+    # Force loop, Eqs. (15)-(22).
+    d1: float = _positive(10.0, 'integral weight D_1 in xi_f = e_f + D_1 I_f (16)', '1/s')
+    d2: float = _positive(0.01, 'force feedback gain D_2 of u_fa (21)', 'm/(N s)')
+    w_f: float = _positive(0.5, 'weight w_f of V_f (19)')
+    eps_f: float = _positive(16.7, 'force robust term accuracy epsilon_f (22)', 'N/s')
+    h_f_eps0: float = _positive(1.0, 'eps0 in h_f = theta_tilde_max sqrt(eps^2 + eps0^2) + '
+                                'delta_e (56)', 'N/s')
+    delta_e: float = _p(0.05, 'bound delta_e >= |dPhi_e/dt| (9)', 'm/s', lo=0.0)
+    # Motion loop, Eqs. (28)-(36).
+    a_p: float = _p(0.0, 'compensator A_p (29)', '1/s', lo=-1e4, hi=1e4)
+    b_p: float = _p(1.0, 'compensator B_p (29)', '', lo=-1e4, hi=1e4)
+    c_p: float = _p(100.0, 'compensator C_p (29)', '1/s^2', lo=-1e6, hi=1e6)
+    d_p: float = _p(20.0, 'compensator D_p (29)', '1/s', lo=-1e6, hi=1e6)
+    q_xi_p: float = _positive(5000.0, 'Q_xi_p = q I of the Lyapunov equation (33)')
+    # Backstepping, Eqs. (44)-(45) and Remark 2.
+    k_z: tuple = _positive((200.0, 400.0), 'K_z = diag(k_z) of (44)', 'N s/m', length=2)
+    k_rs: tuple = _p((600.0, 600.0), 'K_rs = diag(k_rs) of u_rs inside its boundary layer',
+                     'N s/m', lo=0.0, length=2)
+    phi_z: float = _positive(1500.0, 'phi_z: boundary layer thickness is phi_z / (h_z + 1)')
+    disturbance_bound: float = _p(45.0, 'assumed bound of the disturbance |f~| in h_z (55)',
+                                  'N', lo=0.0)
+    # Adaptation rates (58), (61).
+    gamma_theta: float = _p(1e-5, 'adaptation rate Gamma_theta = sigma_theta of (61)',
+                            lo=0.0)
+    gamma_beta: tuple = _p((4.0, 0.2, 0.2), 'Gamma_beta = diag(gamma_beta) of (58)',
+                           lo=0.0, length=3)
+    gamma_mu: float = _p(0.8, 'adaptation rate Gamma_mu of (58)', lo=0.0)
+    gamma_vartheta: tuple = _p((2e7, 2e6, 2e6), 'Gamma_vartheta = diag(gamma_vartheta) (58)',
+                               lo=0.0, length=3)
+    # Parameter sets Omega (Section IV) and the continuous projection (60).
+    theta_min: float = _positive(0.0002, 'lower bound of theta = K_f = 1/K_e', 'm/N')
+    theta_max: float = _positive(0.004, 'upper bound of theta = K_f', 'm/N')
+    theta_n: float = _positive(0.0021, 'centre theta_n of the continuous projection (60)', 'm/N')
+    w_theta: float = _positive(1 / 0.0019, 'weight W_theta of the continuous projection (60)',
+                               'N/m')
+    eps_theta: float = _positive(0.05, "epsilon_theta' of the continuous projection (60)")
+    beta_min: tuple = _positive((1.0, 0.05, 0.05), 'lower bounds of beta', 'kg m^2', length=3)
+    beta_max: tuple = _positive((6.0, 0.8, 1.2), 'upper bounds of beta', 'kg m^2', length=3)
+    mu_min: float = _p(0.0, 'lower bound of mu', lo=0.0)
+    mu_max: float = _p(0.4, 'upper bound of mu', lo=0.0)
+    vartheta_min: tuple = _positive((250.0, 12.5, 12.5), 'lower bounds of vartheta = K_e beta',
+                                    length=3)
+    vartheta_max: tuple = _positive((30000.0, 4000.0, 6000.0),
+                                    'upper bounds of vartheta = K_e beta', length=3)
+    # Initial estimates (Section IV).
+    theta_hat0: float = _positive(1 / 500.0, 'initial estimate of K_f (1 / k_e_hat(0) = 1/500)',
+                                  'm/N')
+    beta_hat0: tuple = _positive((1.8, 0.1, 0.1), 'initial estimate of beta', 'kg m^2',
+                                 length=3)
+    mu_hat0: float = _p(0.0, 'initial estimate of mu', lo=0.0)
+    vartheta_hat0: tuple = _positive((900.0, 50.0, 50.0), 'initial estimate of vartheta',
+                                     length=3)
+
+    def _check(self) -> None:
+        r = self._require
+        r(self.theta_min < self.theta_max,
+          f'theta_min = {self.theta_min!r} must be < theta_max = {self.theta_max!r}')
+        r(self.mu_min < self.mu_max,
+          f'mu_min = {self.mu_min!r} must be < mu_max = {self.mu_max!r}')
+        for name in ('beta', 'vartheta'):
+            lo, hi = getattr(self, name + '_min'), getattr(self, name + '_max')
+            for i, (a, b) in enumerate(zip(lo, hi)):
+                r(a < b, f'{name}_min[{i}] = {a!r} must be < {name}_max[{i}] = {b!r}')
+        # Omega_theta must lie inside Omega_theta' = {|W (theta - theta_n)| <= 1} (Remark 3).
+        for bound in (self.theta_min, self.theta_max):
+            r(self.w_theta * abs(bound - self.theta_n) <= 1.0 + 1e-9,
+              f'[theta_min, theta_max] = [{self.theta_min!r}, {self.theta_max!r}] must lie in '
+              f"Omega_theta' = theta_n +- 1/w_theta = {self.theta_n!r} +- "
+              f'{1.0 / self.w_theta!r}')
+        r(self.theta_n - (1 + self.eps_theta) / self.w_theta > 0.0,
+          "Omega_theta'' must contain only positive compliances: theta_n - (1 + eps_theta) / "
+          f'w_theta = {self.theta_n - (1 + self.eps_theta) / self.w_theta!r} <= 0')
+        # Initial estimates inside their sets (61): theta_hat(0) in Omega_theta.
+        r(self.theta_min <= self.theta_hat0 <= self.theta_max,
+          f'theta_hat0 = {self.theta_hat0!r} must lie in [theta_min, theta_max] = '
+          f'[{self.theta_min!r}, {self.theta_max!r}]')
+        r(self.mu_min <= self.mu_hat0 <= self.mu_max,
+          f'mu_hat0 = {self.mu_hat0!r} must lie in [mu_min, mu_max] = '
+          f'[{self.mu_min!r}, {self.mu_max!r}]')
+        for name in ('beta', 'vartheta'):
+            lo, hi = getattr(self, name + '_min'), getattr(self, name + '_max')
+            for i, x in enumerate(getattr(self, name + '_hat0')):
+                r(lo[i] <= x <= hi[i], f'{name}_hat0[{i}] = {x!r} must lie in '
+                  f'[{name}_min[{i}], {name}_max[{i}]] = [{lo[i]!r}, {hi[i]!r}]')
+        # The compensator (29) must make A_xi_p of (32) Hurwitz for (33) to have a solution.
+        tr = self.a_p - self.d_p
+        det = -self.a_p * self.d_p + self.b_p * self.c_p
+        r(tr < 0.0 and det > 0.0,
+          f'A_xi_p = [[a_p, b_p], [-c_p, -d_p]] must be Hurwitz (trace {tr!r} < 0, '
+          f'det {det!r} > 0)')
+
+    @property
+    def theta_tilde_max(self) -> float:
+        """Largest |theta_hat - theta| for theta_hat in Omega_theta'' (62-i), theta in Omega_theta."""
+        outer = (1.0 + self.eps_theta) / self.w_theta
+        return max(self.theta_n + outer - self.theta_min, self.theta_max - (self.theta_n - outer))
+
+
+def config_dir() -> Path:
+    """Folder of the package's YAML files: the source tree's, else the installed share/."""
+    here = Path(__file__).resolve().parents[2] / 'config'
+    if (here / 'controller.yaml').is_file():
+        return here
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        return Path(get_package_share_directory('arc_force_control')) / 'config'
+    except Exception:  # noqa: BLE001 - ament index absent or package not indexed
+        import sys
+        return Path(sys.prefix) / 'share' / 'arc_force_control' / 'config'
+
+
+def read_params_files(paths: Iterable[str | Path], node_name: str) -> dict[str, Any]:
+    """Merge the ``ros__parameters`` that apply to ``node_name`` from ROS parameter files.
+
+    Sections apply in file order; within a file ``/**`` first, then the node's own section
+    (``node_name`` or ``/node_name``), so later and more specific values win, as in ROS.
+    """
+    merged: dict[str, Any] = {}
+    for path in paths:
+        path = Path(path)
+        try:
+            doc = yaml.safe_load(path.read_text())
+        except (OSError, yaml.YAMLError) as exc:
+            raise ConfigError(f'{path}: cannot read parameter file: {exc}') from exc
+        if not isinstance(doc, dict):
+            raise ConfigError(f'{path}: a parameter file must map node names to sections')
+        for key in ('/**', node_name, '/' + node_name):
+            section = doc.get(key)
+            if section is None:
+                continue
+            params = section.get('ros__parameters') if isinstance(section, dict) else None
+            if not isinstance(params, dict):
+                raise ConfigError(f'{path}: section {key!r} has no ros__parameters mapping')
+            merged.update(params)
+    return merged
+
+
+def _default_files(*names: str) -> list[Path]:
+    return [config_dir() / n for n in names]
+
+
+def load_plant_config(scenario: str | None = None, files: Iterable[str | Path] | None = None,
+                      overrides: Mapping[str, Any] | None = None
+                      ) -> tuple[GeometryConfig, PlantConfig]:
+    """Load the geometry and the plant from robot.yaml, sim.yaml and scenarios/<scenario>.yaml."""
+    paths = list(files) if files is not None else _default_files('robot.yaml', 'sim.yaml')
+    if scenario is not None:
+        path = config_dir() / 'scenarios' / f'{scenario}.yaml'
+        if not path.is_file():
+            known = sorted(p.stem for p in (config_dir() / 'scenarios').glob('*.yaml'))
+            raise ConfigError(f'scenario {scenario!r}: no {path}; known: {", ".join(known)}')
+        paths.append(path)
+    params = read_params_files(paths, SIM_NODE)
+    params.update(overrides or {})
+    geo_names = set(specs(GeometryConfig))
+    geometry = GeometryConfig.from_params({k: v for k, v in params.items() if k in geo_names})
+    plant = PlantConfig.from_params({k: v for k, v in params.items() if k not in geo_names})
+    return geometry, plant
+
+
+def load_controller_config(files: Iterable[str | Path] | None = None,
+                           overrides: Mapping[str, Any] | None = None
+                           ) -> tuple[GeometryConfig, ControllerConfig]:
+    """Load the geometry and the controller from robot.yaml and controller.yaml."""
+    paths = list(files) if files is not None else _default_files('robot.yaml', 'controller.yaml')
+    params = read_params_files(paths, CONTROLLER_NODE)
+    params.update(overrides or {})
+    geo_names = set(specs(GeometryConfig))
+    geometry = GeometryConfig.from_params({k: v for k, v in params.items() if k in geo_names})
+    controller = ControllerConfig.from_params(
+        {k: v for k, v in params.items() if k not in geo_names})
+    return geometry, controller
+
+
+def to_params(config: Any) -> dict[str, Any]:
+    """Flatten a config to ``name -> value`` with lists for arrays (YAML / ROS friendly)."""
+    return {k: list(v) if isinstance(v, tuple) else v
+            for k, v in dataclasses.asdict(config).items()}

@@ -1,0 +1,53 @@
+# The ARC motion and force controller (node arc_controller), Section IV's values.
+# Symbols are the paper's; equation numbers in arc_force_control/core/params.py.
+arc_controller:
+  ros__parameters:
+    mode: arc                 # arc | drc | ac
+    sample_period: 0.002      # [s] Delta T
+    # desired trajectories r_pd = 0.14 (1 - cos 2 pi t), f_nd = -40 + 20 cos 2 pi t
+    r_pd_amplitude: 0.14
+    r_pd_frequency: 1.0
+    f_nd_offset: -40.0
+    f_nd_amplitude: 20.0
+    f_nd_frequency: 1.0
+    filter_omega: 10.0        # [rad/s] critically damped filters for r_pr, f_nr
+    # force loop
+    d1: 10.0
+    d2: 0.01
+    w_f: 0.5
+    eps_f: 16.7
+    h_f_eps0: 1.0
+    delta_e: 0.05
+    # motion compensator: integrator
+    a_p: 0.0
+    b_p: 1.0
+    c_p: 100.0
+    d_p: 20.0
+    q_xi_p: 5000.0
+    # backstepping and robust term
+    k_z: [200.0, 400.0]
+    k_rs: [600.0, 600.0]
+    phi_z: 1500.0
+    disturbance_bound: 45.0
+    # adaptation rates
+    gamma_theta: 1.0e-5
+    gamma_beta: [4.0, 0.2, 0.2]
+    gamma_mu: 0.8
+    gamma_vartheta: [2.0e+7, 2.0e+6, 2.0e+6]
+    # parameter sets and projection
+    theta_min: 0.0002
+    theta_max: 0.004
+    theta_n: 0.0021
+    w_theta: 526.3157894736842   # 1 / 0.0019
+    eps_theta: 0.05
+    beta_min: [1.0, 0.05, 0.05]
+    beta_max: [6.0, 0.8, 1.2]
+    mu_min: 0.0
+    mu_max: 0.4
+    vartheta_min: [250.0, 12.5, 12.5]
+    vartheta_max: [30000.0, 4000.0, 6000.0]
+    # initial estimates
+    theta_hat0: 0.002         # 1 / k_e_hat(0) = 1 / 500
+    beta_hat0: [1.8, 0.1, 0.1]
+    mu_hat0: 0.0
+    vartheta_hat0: [900.0, 50.0, 50.0]

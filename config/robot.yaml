@@ -1,0 +1,10 @@
+# Known geometry shared by every node: the SCARA links and the rotating surface of Eq. (68).
+# phi(t) = phi_mean - phi_amplitude * cos(phi_rate * t)
+/**:
+  ros__parameters:
+    l1: 0.36              # [m] link 1
+    l2: 0.24              # [m] link 2
+    d: 0.35               # [m] x of the surface rotation axis in the base frame
+    phi_mean: 1.1780972450961724       # [rad] 3 pi / 8
+    phi_amplitude: 0.39269908169872414 # [rad] pi / 8
+    phi_rate: 1.5707963267948966       # [rad/s] pi / 2

@@ -1,0 +1,15 @@
+# The true SCARA-plus-surface plant of Section IV (node scara_sim). Scenario files in
+# scenarios/ override the values that differ between S1 and S2.
+scara_sim:
+  ros__parameters:
+    scenario: s1
+    beta: [5.1023, 0.7502, 1.03685]   # [kg m^2] true p1, p2, p3 (10 kg payload)
+    k_e: 4000.0               # [N/m] surface stiffness
+    mu: 0.3                   # surface friction coefficient, Eq. (70)
+    phi_e_amplitude: 0.0025   # [m] Phi_e(t) = a cos(w_e t)
+    w_e: 0.0                  # [rad/s]
+    disturbance_amplitude: 0.0  # [N] f~ = (-1)^round(t) [a, a] in Eq. (4)
+    initial_r_p: 0.0          # [m]
+    initial_f_n: -5.0         # [N] preload, negative = pushing on the surface
+    sample_period: 0.002      # [s] torque held over each sample
+    plant_step: 0.002         # [s] RK4 step (convergence study in README)
