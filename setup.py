@@ -39,7 +39,6 @@ setup(
     maintainer_email='dev@arc-force-control.invalid',
     description='ARC motion and force tracking control on compliant surfaces (Yao & Tomizuka).',
     license='Apache-2.0',
-    tests_require=['pytest'],
     entry_points={
         'console_scripts': [
             'arc-force-control = arc_force_control.cli:main',

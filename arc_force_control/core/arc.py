@@ -148,6 +148,12 @@ class ArcLaw:
         object.__setattr__(self, '_theta_tilde_max', c.theta_tilde_max)
         object.__setattr__(self, '_fd', desired_force(c))
         object.__setattr__(self, '_rd', desired_motion(c))
+        # Constants of h_z (55): parameter ranges and the bound of Delta_1 = -K_e dPhi_e/dt.
+        ranges = (tuple(hi - lo for lo, hi in zip(c.beta_min, c.beta_max)),
+                  c.mu_max - c.mu_min,
+                  tuple(hi - lo for lo, hi in zip(c.vartheta_min, c.vartheta_max)),
+                  c.delta_e / c.theta_min)
+        object.__setattr__(self, '_ranges', ranges)
 
     # ------------------------------------------------------------------ initialization
     def initial_state(self, t: float, q: Sequence[float], qd: Sequence[float],
@@ -339,16 +345,17 @@ class ArcLaw:
         |Delta_2| <= the assumed disturbance bound.
         """
         c = self.config
-        db = [hi - lo for lo, hi in zip(c.beta_min, c.beta_max)]
-        dv = [hi - lo for lo, hi in zip(c.vartheta_min, c.vartheta_max)]
-        dmu = c.mu_max - c.mu_min
-        delta1 = c.delta_e / c.theta_min
+        db, dmu, dv, delta1 = self._ranges
+        bmax = c.beta_max
+        mb = model.M_r_basis
         total = 0.0
         for i in (0, 1):
-            m_col = sum(bmax * abs(m[i][0]) for bmax, m in zip(c.beta_max, model.M_r_basis))
-            h = (abs(yb[i][0]) * db[0] + abs(yb[i][1]) * db[1] + abs(yb[i][2]) * db[2]
+            m_col = bmax[0] * abs(mb[0][i][0]) + bmax[1] * abs(mb[1][i][0]) \
+                + bmax[2] * abs(mb[2][i][0])
+            ybi, yvi = yb[i], yv[i]
+            h = (abs(ybi[0]) * db[0] + abs(ybi[1]) * db[1] + abs(ybi[2]) * db[2]
                  + abs(ym[i]) * dmu
-                 + abs(yv[i][0]) * dv[0] + abs(yv[i][1]) * dv[1] + abs(yv[i][2]) * dv[2]
+                 + abs(yvi[0]) * dv[0] + abs(yvi[1]) * dv[1] + abs(yvi[2]) * dv[2]
                  + m_col * abs(y2) * delta1 + c.disturbance_bound)
             total += h * h
         return sqrt(total)

@@ -1,7 +1,9 @@
 """The SCARA-plus-surface plant of Section IV: ``derivatives(t, x, u)`` and ``output(t, x)``.
 
 State x = (q1, q2, qd1, qd2) [rad, rad/s]. Input u = (tau1, tau2, f1, f2): the joint torque
-[N m] and the task-space disturbance f~ [N] of Eq. (4), both held over a control sample.
+[N m] and the task-space disturbance f~ [N] of Eq. (4), both held over a control sample. An
+optional fifth element of u freezes sign(rdot_p) of the friction term, which :meth:`Plant.advance`
+uses to integrate each side of a friction switch with a smooth right-hand side.
 Joint dynamics, with F_r = L_r f_n the interaction force of Eqs. (3), (5), (70)::
 
     M(q) qdd + C(q, qd) qd + J^T (F_r + f~) = tau
@@ -13,12 +15,13 @@ on t through phi(t)). The contact is unilateral; friction uses the true sign().
 from __future__ import annotations
 
 from dataclasses import dataclass
-from math import floor
+from math import cos, floor
 from typing import NamedTuple, Sequence
 
+from .integrators import locate_switch, rk4_step
 from .params import GeometryConfig, PlantConfig
 from .scara import coriolis_matrix, forward_kinematics, inverse_kinematics, mass_matrix
-from .surface import (SurfaceAngle, contact_force, interaction_force, rest_position,
+from .surface import (SurfaceAngle, contact_force, interaction_force, rest_position, sign,
                       task_map, task_to_base)
 
 __all__ = ['Plant', 'PlantOutput']
@@ -84,12 +87,14 @@ class Plant:
                     u: Sequence[float]) -> tuple[float, float, float, float]:
         """dx/dt at time t under the held input u = (tau1, tau2, f1, f2)."""
         c = self.config
-        q, qd = (x[0], x[1]), (x[2], x[3])
+        q, qd = x[:2], x[2:]
         task = task_map(t, q, qd, self.geometry, full=False)
-        phi_e, _ = rest_position(t, c.phi_e_amplitude, c.w_e)
+        phi_e = c.phi_e_amplitude * cos(c.w_e * t)
         f_n = contact_force(task.r[0], phi_e, c.k_e)
-        f_r = interaction_force(f_n, task.rdot[1], c.mu)
-        fx, fy = f_r[0] + u[2], f_r[1] + u[3]
+        s_p = u[4] if len(u) > 4 else sign(task.rdot[1])
+        # F_r + f~ with F_r = [f_n, mu sign(f_n) sign(rdot_p) f_n] (70)
+        fx = f_n + u[2]
+        fy = c.mu * sign(f_n) * s_p * f_n + u[3]
         (j11, j12), (j21, j22) = task.J
         # M qdd = tau - C qd - J^T (F_r + f~)
         (m11, m12), (m21, m22) = mass_matrix(q, c.beta)
@@ -98,6 +103,48 @@ class Plant:
         b2 = u[1] - c21 * qd[0] - c22 * qd[1] - (j12 * fx + j22 * fy)
         det = m11 * m22 - m12 * m21
         return (qd[0], qd[1], (m22 * b1 - m12 * b2) / det, (m11 * b2 - m21 * b1) / det)
+
+    def sliding_velocity(self, t: float, x: Sequence[float]) -> float:
+        """rdot_p [m/s], whose sign switches the friction force (the switching function)."""
+        return task_map(t, x[:2], x[2:], self.geometry, full=False).rdot[1]
+
+    def advance(self, t: float, x: Sequence[float], u: Sequence[float], h: float,
+                steps: int) -> tuple:
+        """Integrate ``steps`` RK4 steps of size h with u held, splitting at friction switches.
+
+        Each step is integrated with sign(rdot_p) frozen at its value at the step's start; if
+        rdot_p changes sign within the step, the switching instant is located
+        (:func:`~arc_force_control.core.integrators.locate_switch`) and the rest of the step
+        is integrated with the new sign. From rest (rdot_p = 0) or when the new sign does not
+        hold (sticking) the step keeps the true sign() at every stage. This keeps RK4's order
+        (see the convergence study in the README).
+        """
+        f = self.derivatives
+        g = self.sliding_velocity
+        x = tuple(x)
+        g0 = g(t, x)
+        u = tuple(u[:4])
+        for i in range(steps):
+            t0 = t + i * h
+            s0 = sign(g0)
+            if s0 == 0.0:
+                x = rk4_step(f, t0, x, u, h)
+                g0 = g(t0 + h, x)
+                continue
+            x1 = rk4_step(f, t0, x, u + (s0,), h)
+            g1 = g(t0 + h, x1)
+            if sign(g1) != -s0:
+                x, g0 = x1, g1
+                continue
+            s, xs = locate_switch(f, g, t0, x, u + (s0,), h, g0, g1)
+            rest = h - s
+            x2 = rk4_step(f, t0 + s, xs, u + (-s0,), rest) if rest > 0.0 else xs
+            g2 = g(t0 + h, x2)
+            if sign(g2) == s0:  # the new sign does not hold: sticking; use the true sign()
+                x2 = rk4_step(f, t0 + s, xs, u, rest)
+                g2 = g(t0 + h, x2)
+            x, g0 = x2, g2
+        return x
 
     def output(self, t: float, x: Sequence[float]) -> PlantOutput:
         """Sensor readings at time t: joint state and the contact force on the surface."""

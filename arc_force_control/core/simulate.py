@@ -14,7 +14,6 @@ from typing import Iterable
 import numpy as np
 
 from .arc import ArcController, ArcDiagnostics
-from .integrators import integrate_held
 from .params import ControllerConfig, GeometryConfig, PlantConfig
 from .plant import Plant
 
@@ -95,7 +94,6 @@ def simulate(geometry: GeometryConfig, plant_config: PlantConfig,
     controller = ArcController(geometry, controller_config)
     h, sub = plant_config.plant_step, plant_config.substeps
     x = plant.initial_state()
-    f = plant.derivatives
     plant_rows, diag_rows = [], []
     for k in range(n + 1):
         t = k * T
@@ -106,7 +104,7 @@ def simulate(geometry: GeometryConfig, plant_config: PlantConfig,
         diag_rows.append(diag)
         if k < n:
             d = plant.disturbance(t + 0.5 * T)
-            x = integrate_held(f, t, x, (tau[0], tau[1], d[0], d[1]), h, sub)
+            x = plant.advance(t, x, (tau[0], tau[1], d[0], d[1]), h, sub)
     meta = {'scenario': plant_config.scenario, 'controller': controller_config.mode,
             'duration': duration, 'plant_step': h}
     return Log.from_rows(plant_rows, diag_rows, meta)

@@ -21,7 +21,6 @@ from math import cos, sin
 from typing import NamedTuple, Sequence
 
 from .params import GeometryConfig
-from .scara import forward_kinematics, jacobian, jacobian_dot
 
 __all__ = ['SurfaceAngle', 'TaskState', 'task_map', 'rest_position', 'contact_force',
            'interaction_force', 'sign', 'task_to_base', 'normal_force']
@@ -79,13 +78,21 @@ def task_map(t: float, q: Sequence[float], qd: Sequence[float], geometry: Geomet
     """Task coordinates (69) and every derivative the task-space model (4) needs.
 
     With ``full=False`` only r, rdot, J, h_t are computed (Jdot, hdot_t are None): what the
-    plant needs, at a third less cost.
+    plant needs, at a third less cost. The SCARA kinematics of :mod:`scara` are inlined here
+    so that FK, J_x and dJ_x/dt share their sines (this runs several times per sample).
     """
-    ang = SurfaceAngle.at(t, geometry)
+    w_phi, a_phi = geometry.phi_rate, geometry.phi_amplitude
+    cw, sw = cos(w_phi * t), sin(w_phi * t)
+    ang = SurfaceAngle(geometry.phi_mean - a_phi * cw, a_phi * w_phi * sw,
+                       a_phi * w_phi * w_phi * cw)
     s, c = sin(ang.phi), cos(ang.phi)
-    fx, fy = forward_kinematics(q, geometry.l1, geometry.l2)
-    px, py = fx - geometry.d, fy
-    (a11, a12), (a21, a22) = jacobian(q, geometry.l1, geometry.l2)
+    l1, l2 = geometry.l1, geometry.l2
+    q12 = q[0] + q[1]
+    s1, c1, s12, c12 = sin(q[0]), cos(q[0]), sin(q12), cos(q12)
+    # forward_kinematics and jacobian of scara.py
+    px, py = l1 * c1 + l2 * c12 - geometry.d, l1 * s1 + l2 * s12
+    a12, a22 = -l2 * s12, l2 * c12
+    a11, a21 = -l1 * s1 + a12, l1 * c1 + a22
     vx, vy = a11 * qd[0] + a12 * qd[1], a21 * qd[0] + a22 * qd[1]
     # r = R p;  dR/dphi = Rp = [[-c, -s], [-s, c]];  d2R/dphi2 = -R.
     r = (-s * px + c * py, c * px + s * py)
@@ -96,7 +103,10 @@ def task_map(t: float, q: Sequence[float], qd: Sequence[float], geometry: Geomet
     J = ((-s * a11 + c * a21, -s * a12 + c * a22), (c * a11 + s * a21, c * a12 + s * a22))
     if not full:
         return TaskState(r, rdot, J, None, h_t, None, ang)
-    (b11, b12), (b21, b22) = jacobian_dot(q, qd, geometry.l1, geometry.l2)
+    # jacobian_dot of scara.py: dJ_x/dt = [[-vy, -l2 c12 w12], [vx, -l2 s12 w12]] columns
+    w12 = qd[0] + qd[1]
+    b12, b22 = -l2 * c12 * w12, -l2 * s12 * w12
+    b11, b21 = -l1 * c1 * qd[0] + b12, -l1 * s1 * qd[0] + b22
     # Jdot = phi_dot Rp J_x + R Jdot_x
     Jdot = ((w * (-c * a11 - s * a21) - s * b11 + c * b21,
              w * (-c * a12 - s * a22) - s * b12 + c * b22),

@@ -1,0 +1,215 @@
+"""``arc-force-control``: the package's command line.
+
+Subcommands
+-----------
+simulate
+    One offline closed-loop run (no ROS): prints its metrics, optionally writes a CSV trace.
+study
+    The six offline runs of Section IV (S1, S2 x ARC, DRC, AC): the metrics tables and each of
+    the paper's claims, confirmed or not, as markdown.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+from typing import Any, Sequence
+
+import yaml
+
+from .core.params import (ConfigError, ControllerConfig, GeometryConfig, MODES, PlantConfig,
+                          config_dir, load_controller_config, load_plant_config, specs)
+
+SCENARIOS = ('s1', 's2')
+
+
+def _parse_set(items: Sequence[str]) -> dict[str, Any]:
+    """``NAME=VALUE`` pairs, VALUE parsed as YAML (numbers, lists, strings)."""
+    out = {}
+    for item in items:
+        name, sep, value = item.partition('=')
+        if not sep or not name:
+            raise ConfigError(f'--set {item!r}: expected NAME=VALUE')
+        out[name.strip()] = yaml.safe_load(value)
+    return out
+
+
+def _split_overrides(values: dict[str, Any]) -> tuple[dict, dict]:
+    """Route ``--set`` values to the controller and/or the plant (geometry goes to both)."""
+    ctrl_names = set(specs(ControllerConfig)) | set(specs(GeometryConfig))
+    plant_names = set(specs(PlantConfig)) | set(specs(GeometryConfig))
+    unknown = sorted(set(values) - ctrl_names - plant_names)
+    if unknown:
+        raise ConfigError(f'--set: unknown parameter(s) {", ".join(unknown)}')
+    return ({k: v for k, v in values.items() if k in ctrl_names},
+            {k: v for k, v in values.items() if k in plant_names})
+
+
+def load_run(scenario: str, controller: str, params_files: Sequence[str] = (),
+             overrides: dict[str, Any] | None = None):
+    """Geometry, plant and controller configs of one run from the package YAML files.
+
+    ``params_files`` are read after the package's own files (later values win), as with
+    ``--ros-args --params-file``; ``overrides`` come last.
+    """
+    ctrl_over, plant_over = _split_overrides(dict(overrides or {}))
+    ctrl_over.setdefault('mode', controller)
+    base = config_dir()
+    plant_files = [base / 'robot.yaml', base / 'sim.yaml',
+                   base / 'scenarios' / f'{scenario}.yaml', *params_files]
+    geometry, plant = load_plant_config(None, plant_files, plant_over)
+    ctrl_files = [base / 'robot.yaml', base / 'controller.yaml', *params_files]
+    geometry_c, ctrl = load_controller_config(ctrl_files, ctrl_over)
+    if geometry_c != geometry:
+        raise ConfigError('the controller and the plant were given different geometry')
+    return geometry, plant, ctrl
+
+
+def _summary(metrics: dict, scenario: str, mode: str, wall: float, samples: int) -> str:
+    m = metrics
+    lines = [
+        f'{scenario.upper()} {mode.upper()}: {samples} samples in {wall:.2f} s wall',
+        f'  e_p = r_p - r_pd   RMS 0-10 s {m["rms_e_p_0_10"] * 1e3:8.3f} mm   max '
+        f'{m["max_e_p_0_10"] * 1e3:8.3f} mm   RMS 8-10 s {m["rms_e_p_8_10"] * 1e3:8.3f} mm'
+        f'   max {m["max_e_p_8_10"] * 1e3:8.3f} mm',
+        f'  e_f = f_n - f_nd   RMS 0-10 s {m["rms_e_f_0_10"]:8.3f} N    max '
+        f'{m["max_e_f_0_10"]:8.3f} N    RMS 8-10 s {m["rms_e_f_8_10"]:8.3f} N '
+        f'   max {m["max_e_f_8_10"]:8.3f} N',
+        f'  contact            max f_n {m["max_f_n"]:.3f} N '
+        f'({"kept" if m["contact_kept"] else "LOST"})',
+        f'  input u_r          max |u_r1| {m["max_u_r1"]:.1f} N, max |u_r2| '
+        f'{m["max_u_r2"]:.1f} N; RMS above 50 Hz / peak {m["chatter_u_r1"]:.2%}, '
+        f'{m["chatter_u_r2"]:.2%}',
+        '  final estimates    theta {:.4g} m/N, mu {:.4g}, beta [{:.4g}, {:.4g}, {:.4g}], '
+        'vartheta [{:.4g}, {:.4g}, {:.4g}]'.format(
+            m['final_theta_hat'], m['final_mu_hat'], m['final_beta_hat1'],
+            m['final_beta_hat2'], m['final_beta_hat3'], m['final_vartheta_hat1'],
+            m['final_vartheta_hat2'], m['final_vartheta_hat3']),
+    ]
+    return '\n'.join(lines)
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    from .analysis.metrics import run_metrics
+    from .core.simulate import simulate
+    overrides = _parse_set(args.set)
+    if args.plant_step is not None:
+        overrides['plant_step'] = args.plant_step
+    geometry, plant, ctrl = load_run(args.scenario, args.controller, args.params_file,
+                                     overrides)
+    t0 = time.perf_counter()
+    log = simulate(geometry, plant, ctrl, args.duration)
+    wall = time.perf_counter() - t0
+    print(_summary(run_metrics(log.columns), args.scenario, args.controller, wall, len(log)))
+    if args.trace:
+        Path(args.trace).parent.mkdir(parents=True, exist_ok=True)
+        log.to_csv(args.trace)
+        print(f'  trace              {args.trace} ({len(log)} rows)')
+    return 0
+
+
+def run_study(duration: float, overrides: dict | None = None, progress=None):
+    """The six offline runs: ({(scenario, mode): metrics}, truth, bounds, logs)."""
+    from .analysis.claims import estimate_bounds, true_estimates
+    from .analysis.metrics import run_metrics
+    from .core.simulate import simulate
+    results, logs = {}, {}
+    truth = bounds = None
+    for scenario in SCENARIOS:
+        for mode in MODES:
+            geometry, plant, ctrl = load_run(scenario, mode, (), overrides)
+            log = simulate(geometry, plant, ctrl, duration)
+            logs[scenario, mode] = log
+            results[scenario, mode] = run_metrics(log.columns)
+            truth = true_estimates(plant.beta, plant.k_e, plant.mu)
+            bounds = estimate_bounds(ctrl)
+            if progress:
+                progress(f'{scenario.upper()} {mode.upper()} done')
+    return results, truth, bounds, logs
+
+
+def study_markdown(results, truth, bounds, duration: float) -> tuple[str, bool]:
+    """The study's markdown (tables and claims) and whether every claim was confirmed."""
+    from .analysis.claims import check_claims
+    from .analysis.report import claims_list, errors_table, estimates_table
+    claims = check_claims(results, truth, bounds)
+    text = '\n\n'.join([
+        f'Errors and inputs ({duration:g} s runs; e_p = r_p - r_pd, e_f = f_n - f_nd):',
+        errors_table(results),
+        'Final estimates (theta = 1/k_e; vartheta = k_e beta):',
+        estimates_table(results, truth),
+        'Claims of Section IV:',
+        claims_list(claims),
+    ])
+    return text, all(c.confirmed for c in claims)
+
+
+def cmd_study(args: argparse.Namespace) -> int:
+    t0 = time.perf_counter()
+    results, truth, bounds, _ = run_study(
+        args.duration, _parse_set(args.set),
+        progress=lambda s: print(f'[{time.perf_counter() - t0:5.1f} s] {s}', file=sys.stderr))
+    text, ok = study_markdown(results, truth, bounds, args.duration)
+    print(text)
+    if args.out:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.out).write_text(text + '\n')
+        print(f'\nwritten to {args.out}', file=sys.stderr)
+    return 0 if (ok or not args.check) else 1
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog='arc-force-control',
+        description='Adaptive robust motion and force control (Yao & Tomizuka) on a SCARA '
+                    'pressing on a rotating compliant surface.')
+    sub = ap.add_subparsers(dest='command', required=True, metavar='COMMAND')
+
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument('--duration', type=float, default=10.0, metavar='S',
+                        help='simulated time in seconds (default 10)')
+    common.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
+                        help='override a parameter of config/*.yaml, e.g. --set k_z=[300,400] '
+                             '(repeatable)')
+
+    s = sub.add_parser('simulate', parents=[common],
+                       help='one offline closed-loop run (no ROS), metrics printed',
+                       description='Run the plant and the sampled law offline and print the '
+                                   'metrics of the run.')
+    s.add_argument('--scenario', choices=SCENARIOS, default='s1',
+                   help='s1: parametric uncertainty only; s2: moving surface and 30 N '
+                        'disturbances (default s1)')
+    s.add_argument('--controller', choices=MODES, default='arc',
+                   help='control law (default arc)')
+    s.add_argument('--trace', metavar='FILE.csv', help='write one CSV row per 2 ms sample')
+    s.add_argument('--params-file', action='append', default=[], metavar='FILE.yaml',
+                   help='extra ROS parameter file read after the package\'s (repeatable)')
+    s.add_argument('--plant-step', type=float, metavar='S',
+                   help='RK4 step of the plant in seconds (default from sim.yaml)')
+    s.set_defaults(func=cmd_simulate)
+
+    st = sub.add_parser('study', parents=[common],
+                        help='the six offline runs of Section IV: tables and claims',
+                        description='Run S1 and S2 with ARC, DRC and AC offline and print the '
+                                    'metrics tables and each claim of the paper as markdown.')
+    st.add_argument('--out', metavar='FILE.md', help='also write the markdown to FILE.md')
+    st.add_argument('--check', action='store_true',
+                    help='exit with status 1 when a claim is not confirmed')
+    st.set_defaults(func=cmd_study)
+    return ap
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``arc-force-control`` console script."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except ConfigError as exc:
+        print(f'arc-force-control: configuration error: {exc}', file=sys.stderr)
+        return 2
+
+
+if __name__ == '__main__':
+    sys.exit(main())
