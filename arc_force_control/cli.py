@@ -1,4 +1,5 @@
-"""``arc-force-control``: the package's command line.
+"""
+``arc-force-control``: the package's command line.
 
 Subcommands
 -----------
@@ -7,20 +8,21 @@ simulate
 study
     The six offline runs of Section IV (S1, S2 x ARC, DRC, AC): the metrics tables and each of
     the paper's claims, confirmed or not, as markdown.
+
 """
 
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 import sys
 import time
-from pathlib import Path
 from typing import Any, Sequence
 
 import yaml
 
-from .core.params import (ConfigError, ControllerConfig, GeometryConfig, MODES, PlantConfig,
-                          config_dir, load_controller_config, load_plant_config, specs)
+from .core.params import (config_dir, ConfigError, ControllerConfig, GeometryConfig,
+                          load_controller_config, load_plant_config, MODES, PlantConfig, specs)
 
 SCENARIOS = ('s1', 's2')
 
@@ -49,7 +51,8 @@ def _split_overrides(values: dict[str, Any]) -> tuple[dict, dict]:
 
 def load_run(scenario: str, controller: str, params_files: Sequence[str] = (),
              overrides: dict[str, Any] | None = None):
-    """Geometry, plant and controller configs of one run from the package YAML files.
+    """
+    Geometry, plant and controller configs of one run from the package YAML files.
 
     ``params_files`` are read after the package's own files (later values win), as with
     ``--ros-args --params-file``; ``overrides`` come last.
@@ -111,7 +114,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def run_study(duration: float, overrides: dict | None = None, progress=None):
-    """The six offline runs: ({(scenario, mode): metrics}, truth, bounds, logs)."""
+    """Run the six offline runs: ({(scenario, mode): metrics}, truth, bounds, logs)."""
     from .analysis.claims import estimate_bounds, true_estimates
     from .analysis.metrics import run_metrics
     from .core.simulate import simulate
@@ -131,7 +134,7 @@ def run_study(duration: float, overrides: dict | None = None, progress=None):
 
 
 def study_markdown(results, truth, bounds, duration: float) -> tuple[str, bool]:
-    """The study's markdown (tables and claims) and whether every claim was confirmed."""
+    """Return the study's markdown (tables, claims) and whether every claim was confirmed."""
     from .analysis.claims import check_claims
     from .analysis.report import claims_list, errors_table, estimates_table
     claims = check_claims(results, truth, bounds)
@@ -185,7 +188,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help='control law (default arc)')
     s.add_argument('--trace', metavar='FILE.csv', help='write one CSV row per 2 ms sample')
     s.add_argument('--params-file', action='append', default=[], metavar='FILE.yaml',
-                   help='extra ROS parameter file read after the package\'s (repeatable)')
+                   help="extra ROS parameter file read after the package's (repeatable)")
     s.add_argument('--plant-step', type=float, metavar='S',
                    help='RK4 step of the plant in seconds (default from sim.yaml)')
     s.set_defaults(func=cmd_simulate)

@@ -1,4 +1,5 @@
-"""Plant-step convergence study: which RK4 step gives the run metrics to 3 significant digits.
+"""
+Plant-step convergence study: which RK4 step gives the run metrics to 3 significant digits.
 
 For each candidate plant step h, all six runs (S1, S2 x ARC, DRC, AC) are simulated with h and
 with h / 4; a metric "agrees" when both round to the same 3 significant digits (or differ by
@@ -23,7 +24,7 @@ TABLE = ('rms_e_p_0_10', 'max_e_p_0_10', 'rms_e_f_0_10', 'max_e_f_0_10', 'rms_e_
 
 
 def same_3_digits(a: float, b: float) -> bool:
-    """True when a and b differ by at most half a unit in their third significant digit."""
+    """Tell whether a and b differ by at most half a unit in their third significant digit."""
     scale = max(abs(a), abs(b))
     if scale == 0.0:
         return True
@@ -32,6 +33,7 @@ def same_3_digits(a: float, b: float) -> bool:
 
 
 def metrics(scenario: str, mode: str, step: float, duration: float) -> dict:
+    """Run one simulation and return its metrics."""
     geometry, plant = load_plant_config(scenario, overrides={'plant_step': step})
     _, controller = load_controller_config(overrides={'mode': mode})
     return run_metrics(simulate(geometry, plant, controller, duration).columns)

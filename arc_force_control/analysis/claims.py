@@ -1,4 +1,5 @@
-"""The paper's Section IV claims, checked against the metrics of the six runs.
+"""
+The paper's Section IV claims, checked against the metrics of the six runs.
 
 Each claim is a pure function of ``results[(scenario, controller)] -> run_metrics(...)`` and
 returns a :class:`Claim` with the numbers it was decided on, so the report says why.
@@ -28,7 +29,7 @@ class Claim:
 
 
 def true_estimates(beta, k_e: float, mu: float) -> dict[str, float]:
-    """True values of what the law estimates: theta = 1/K_e, beta, mu, vartheta = K_e beta."""
+    """Return the true values of the estimates: theta = 1/K_e, beta, mu, vartheta = K_e beta."""
     out = {'theta_hat': 1.0 / k_e, 'mu_hat': mu}
     for i, b in enumerate(beta, start=1):
         out[f'beta_hat{i}'] = b
@@ -37,7 +38,7 @@ def true_estimates(beta, k_e: float, mu: float) -> dict[str, float]:
 
 
 def estimate_bounds(config) -> dict[str, tuple[float, float]]:
-    """The sets Omega of Section IV from a ControllerConfig: estimate name -> (min, max)."""
+    """Return the sets Omega of Section IV from a ControllerConfig: estimate name -> (min, max)."""
     out = {'theta_hat': (config.theta_min, config.theta_max),
            'mu_hat': (config.mu_min, config.mu_max)}
     for i in range(3):
@@ -53,7 +54,8 @@ def _fmt_mm(x: float) -> str:
 def check_claims(results: Mapping[tuple[str, str], Mapping[str, float]],
                  truth: Mapping[str, float], bounds: Mapping[str, tuple[float, float]]
                  ) -> list[Claim]:
-    """Decide each claim of Section IV from the run metrics.
+    """
+    Decide each claim of Section IV from the run metrics.
 
     Parameters
     ----------
@@ -64,6 +66,7 @@ def check_claims(results: Mapping[tuple[str, str], Mapping[str, float]],
         From :func:`true_estimates`.
     bounds : {estimate name: (min, max)}
         The parameter sets Omega of Section IV; an estimate outside is one no true value has.
+
     """
     r = results
     claims = []
@@ -83,10 +86,10 @@ def check_claims(results: Mapping[tuple[str, str], Mapping[str, float]],
     d = r['s1', 'drc']
     rp, rf = d['rms_e_p_8_10'] / a['rms_e_p_8_10'], d['rms_e_f_8_10'] / a['rms_e_f_8_10']
     add('s1', f'ARC ends more accurate than DRC: DRC final RMS errors >= {RATIO_DRC_ARC:g} x '
-        'ARC\'s, in motion and force.', rp >= RATIO_DRC_ARC and rf >= RATIO_DRC_ARC,
+        "ARC's, in motion and force.", rp >= RATIO_DRC_ARC and rf >= RATIO_DRC_ARC,
         f'DRC/ARC = {rp:.3g} (e_p), {rf:.3g} (e_f)')
     c = r['s1', 'ac']
-    add('s1', 'AC ends more accurate than DRC (final RMS e_p and e_f below DRC\'s).',
+    add('s1', "AC ends more accurate than DRC (final RMS e_p and e_f below DRC's).",
         c['rms_e_p_8_10'] < d['rms_e_p_8_10'] and c['rms_e_f_8_10'] < d['rms_e_f_8_10'],
         f'AC {_fmt_mm(c["rms_e_p_8_10"])}, {c["rms_e_f_8_10"]:.3g} N; DRC '
         f'{_fmt_mm(d["rms_e_p_8_10"])}, {d["rms_e_f_8_10"]:.3g} N')
@@ -124,7 +127,7 @@ def check_claims(results: Mapping[tuple[str, str], Mapping[str, float]],
     rel = {n: abs(ac[f'final_{n}'] - t) / abs(t) for n, t in truth.items()}
     rel_arc = {n: abs(arc[f'final_{n}'] - t) / abs(t) for n, t in truth.items()}
     detail = ', '.join(f'{n} {rel[n]:.0%} (ARC {rel_arc[n]:.0%})' for n in truth)
-    add('s2', 'AC\'s estimates go wrong: at least one ends outside the physically possible '
+    add('s2', "AC's estimates go wrong: at least one ends outside the physically possible "
         'set Omega of Section IV.', bool(wrong),
         ('; '.join(wrong) or 'none outside Omega') + f'. Final relative errors: {detail}')
     peaks1 = {m: r['s2', m]['max_u_r1'] for m in MODES}

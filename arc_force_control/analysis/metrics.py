@@ -1,4 +1,5 @@
-"""Pure metrics of a run: arrays in, numbers out.
+"""
+Pure metrics of a run: arrays in, numbers out.
 
 Errors are against the desired trajectories (issue 2): e_p = r_p - r_pd [m],
 e_f = f_n - f_nd [N]. Windows are closed intervals of time [s].
@@ -27,7 +28,7 @@ def rms(x: np.ndarray) -> float:
 
 
 def peak(x: np.ndarray) -> float:
-    """max |x|; NaN for an empty array."""
+    """Return max |x|; NaN for an empty array."""
     x = np.asarray(x, dtype=float)
     return float(np.max(np.abs(x))) if x.size else float('nan')
 
@@ -39,8 +40,15 @@ def window(t: np.ndarray, lo: float, hi: float) -> np.ndarray:
 
 
 def high_frequency_rms(x: np.ndarray, sample_period: float, cutoff_hz: float) -> float:
-    """RMS of the part of x above ``cutoff_hz``: FFT, zero the bins below, inverse FFT."""
+    """
+    RMS of the part of x above ``cutoff_hz``: FFT, zero the bins below, inverse FFT.
+
+    The line through the first and last samples is removed first, so that the periodic
+    extension the FFT assumes has no jump (which would add spurious high-frequency power).
+    """
     x = np.asarray(x, dtype=float)
+    if x.size > 1:
+        x = x - np.linspace(x[0], x[-1], x.size)
     spectrum = np.fft.rfft(x)
     freqs = np.fft.rfftfreq(x.size, d=sample_period)
     spectrum[freqs < cutoff_hz] = 0.0
@@ -48,14 +56,18 @@ def high_frequency_rms(x: np.ndarray, sample_period: float, cutoff_hz: float) ->
 
 
 def chattering_ratio(x: np.ndarray, sample_period: float, cutoff_hz: float = 50.0) -> float:
-    """RMS of x above ``cutoff_hz`` divided by its peak |x| (issue 2: below 0.02 means no
-    chattering)."""
+    """
+    RMS of x above ``cutoff_hz`` divided by its peak |x|.
+
+    Issue 2 reads a ratio below 0.02 as no chattering.
+    """
     p = peak(x)
     return high_frequency_rms(x, sample_period, cutoff_hz) / p if p > 0 else 0.0
 
 
 def run_metrics(log: Mapping[str, np.ndarray], sample_period: float | None = None) -> dict:
-    """The metrics of one run from its columns (t, e_p, e_f, f_n, u_r1, u_r2, estimates).
+    """
+    Compute the metrics of one run from its columns (t, e_p, e_f, f_n, u_r1, u_r2, estimates).
 
     Returns a flat dict of floats: ``rms_e_p_0_10``, ``max_e_p_8_10``, ..., ``max_f_n``
     (the contact margin: negative means contact was kept), ``max_u_r1``, ``chatter_u_r1``,

@@ -38,7 +38,7 @@ def errors_table(results: Mapping[tuple[str, str], Mapping[str, float]]) -> str:
 
 def estimates_table(results: Mapping[tuple[str, str], Mapping[str, float]],
                     truth: Mapping[str, float]) -> str:
-    """Final estimates of each run against the true values."""
+    """Tabulate the final estimates of each run against the true values."""
     names = ('theta_hat', 'mu_hat', 'beta_hat1', 'beta_hat2', 'beta_hat3', 'vartheta_hat1',
              'vartheta_hat2', 'vartheta_hat3')
     labels = ('theta [mm/N]', 'mu', 'beta1', 'beta2', 'beta3', 'vartheta1', 'vartheta2',

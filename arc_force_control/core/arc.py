@@ -1,4 +1,5 @@
-"""The ARC motion and force tracking law, Eqs. (15)-(61), with DRC and AC as configurations.
+"""
+The ARC motion and force tracking law, Eqs. (15)-(61), with DRC and AC as configurations.
 
 One sample of the law, :meth:`ArcLaw.step`, is a pure function of the law's state and the
 measurements (t, q, qd, f_n): it returns the joint torque, the next state and diagnostics, and
@@ -29,18 +30,20 @@ from scipy.linalg import solve_continuous_lyapunov
 
 from .params import ControllerConfig, GeometryConfig
 from .projection import clip, clip_vector, continuous_projection, outer_bounds
-from .surface import SurfaceAngle, normal_force, task_map
+from .surface import normal_force, SurfaceAngle, task_map
 from .task_space import f_mu, task_model, y_beta, y_mu, y_vartheta
-from .trajectories import FilteredTrajectory, desired_force, desired_motion
+from .trajectories import desired_force, desired_motion, FilteredTrajectory
 
-__all__ = ['ArcState', 'ArcDiagnostics', 'ArcLaw', 'ArcController', 'lyapunov_p', 'TANH_GAIN']
+__all__ = ['ArcState', 'ArcDiagnostics', 'ArcLaw', 'ForceControl', 'ArcController',
+           'lyapunov_p', 'TANH_GAIN']
 
 #: The factor of the smooth approximation of [14]: u_fs = -h_f tanh(0.2785 h_f xi_f / eps_f).
 TANH_GAIN = 0.2785
 
 
 class ArcState(NamedTuple):
-    """Everything the law carries from one sample to the next.
+    """
+    Everything the law carries from one sample to the next.
 
     Attributes
     ----------
@@ -56,6 +59,7 @@ class ArcState(NamedTuple):
     vartheta_hat : (3,) [N/m kg m^2]
     t : float [s]
         Time of the last sample the law computed.
+
     """
 
     force_filter: FilteredTrajectory
@@ -115,6 +119,21 @@ class ArcDiagnostics(NamedTuple):
     V: float
 
 
+class ForceControl(NamedTuple):
+    """
+    The force control function u_f of (20) and what (40) needs of it.
+
+    u_f [m/s], its robust part u_fs [m/s], h_f of (56) [m/s], du_f/depsilon [m/N] and
+    du_f/dxi_f [m/(N s)].
+    """
+
+    u_f: float
+    u_fs: float
+    h_f: float
+    du_deps: float
+    du_dxi: float
+
+
 def lyapunov_p(config: ControllerConfig) -> np.ndarray:
     """P_xi_p solving A_xi_p^T P + P A_xi_p = -Q_xi_p, Eqs. (32)-(33), (2, 2)."""
     a = np.array([[config.a_p, config.b_p], [-config.c_p, -config.d_p]])
@@ -125,7 +144,8 @@ def lyapunov_p(config: ControllerConfig) -> np.ndarray:
 
 @dataclass(frozen=True)
 class ArcLaw:
-    """The law of Section III for the Section IV SCARA on the rotating surface.
+    """
+    The law of Section III for the Section IV SCARA on the rotating surface.
 
     Parameters
     ----------
@@ -133,6 +153,7 @@ class ArcLaw:
         Known kinematics and surface rotation phi(t).
     config : ControllerConfig
         Gains, bounds, rates, initial estimates and the mode.
+
     """
 
     geometry: GeometryConfig
@@ -158,7 +179,8 @@ class ArcLaw:
     # ------------------------------------------------------------------ initialization
     def initial_state(self, t: float, q: Sequence[float], qd: Sequence[float],
                       f_n: float) -> ArcState:
-        """State at the first sample, Lemma 4: V(t) = 0 with I_f = 0, z_p = 0 and (57).
+        """
+        State at the first sample, Lemma 4: V(t) = 0 with I_f = 0, z_p = 0 and (57).
 
         f_nr(t) = f_n(t), df_nr/dt(t) = theta_hat^-1 rdot_f(t);
         r_pr(t) = r_p(t), dr_pr/dt(t) = rdot_p(t).
@@ -169,7 +191,8 @@ class ArcLaw:
 
     def restart(self, state: ArcState, t: float, q: Sequence[float], qd: Sequence[float],
                 f_n: float) -> ArcState:
-        """Re-initialize filters and integrators by (57) at time t, keeping the estimates.
+        """
+        Re-initialize filters and integrators by (57) at time t, keeping the estimates.
 
         Used at start-up and whenever the tracking error jumps (Section 3.1): the trajectory
         initialization removes the transient that stale filter and integrator state would cause.
@@ -184,12 +207,15 @@ class ArcLaw:
     # ------------------------------------------------------------------ one sample
     def step(self, state: ArcState, t: float, q: Sequence[float], qd: Sequence[float],
              f_n: float) -> tuple[tuple[float, float], ArcState, ArcDiagnostics]:
-        """Compute the joint torque for the sample at time t and advance the law's state.
+        """
+        Compute the joint torque for the sample at time t and advance the law's state.
 
         Parameters
         ----------
         state : ArcState
+            The law's state after the previous sample (or from :meth:`initial_state`).
         t : float [s]
+            Time of the sample.
         q, qd : (2,) [rad, rad/s]
             Measured joint positions and velocities.
         f_n : float [N]
@@ -202,6 +228,7 @@ class ArcLaw:
         state : ArcState
             The state for the next sample (I_f, z_p and estimates advanced by forward Euler).
         diagnostics : ArcDiagnostics
+
         """
         c = self.config
         mode = c.mode
@@ -233,26 +260,8 @@ class ArcLaw:
                                                             c.w_theta, c.eps_theta)
         else:
             p_theta = -c.gamma_theta * tau_f
-        # (21) u_fa = theta_hat epsilon - D_2 xi_f
-        u_fa = theta * eps - c.d2 * xi_f
-        if robust:
-            # (56) h_f = theta_tilde_max sqrt(eps^2 + eps0^2) + delta_e  (DESIGN.md 3b)
-            root = sqrt(eps * eps + c.h_f_eps0 * c.h_f_eps0)
-            h_f = self._theta_tilde_max * root + c.delta_e
-            dh_f = self._theta_tilde_max * eps / root
-            # u_fs = -h_f tanh(0.2785 h_f xi_f / eps_f)  (Section IV, [14])
-            a = TANH_GAIN * h_f * xi_f / c.eps_f
-            th = tanh(a)
-            sech2 = 1.0 - th * th
-            u_fs = -h_f * th
-            du_deps = theta - dh_f * (th + a * sech2)
-            du_dxi = -c.d2 - TANH_GAIN * h_f * h_f / c.eps_f * sech2
-        else:
-            h_f = u_fs = 0.0
-            du_deps = theta
-            du_dxi = -c.d2
-        # (20) u_f = u_fa + u_fs
-        u_f = u_fa + u_fs
+        # (20)-(21) u_f = u_fa + u_fs, u_fa = theta_hat epsilon - D_2 xi_f, u_fs per (56)
+        u_f, u_fs, h_f, du_deps, du_dxi = self.force_control(eps, xi_f, theta)
         du_dtheta = eps
         # (40) Y_1 = du_f/deps (f_nr'' + D_1 f_nr') - du_f/dxi eps + du_f/dtheta P_theta
         #      Y_2 = -du_f/deps D_1 + du_f/dxi
@@ -312,9 +321,9 @@ class ArcLaw:
             beta_n = tuple(b[k] - dt * c.gamma_beta[k] * (yb[0][k] * z2[0] + yb[1][k] * z2[1])
                            for k in range(3))
             mu_n = mu - dt * c.gamma_mu * (ym[0] * z2[0] + ym[1] * z2[1])
-            vart_n = tuple(v[k] - dt * c.gamma_vartheta[k] * (yv[0][k] * z2[0]
-                                                               + yv[1][k] * z2[1])
-                           for k in range(3))
+            vart_n = tuple(
+                v[k] - dt * c.gamma_vartheta[k] * (yv[0][k] * z2[0] + yv[1][k] * z2[1])
+                for k in range(3))
             if robust:
                 # Discontinuous projection after the step; theta is kept in Omega'' of (62-i),
                 # which the continuous-time law guarantees and the Euler step could overshoot.
@@ -336,9 +345,33 @@ class ArcLaw:
             v[0], v[1], v[2], lyap)
         return tau, new_state, diag
 
+    # ------------------------------------------------------------------ force control function
+    def force_control(self, eps: float, xi_f: float, theta: float) -> ForceControl:
+        """
+        u_f of Eqs. (20)-(21) with u_fs of Section IV, and its partial derivatives.
+
+        u_fa = theta_hat epsilon - D_2 xi_f; u_fs = -h_f tanh(0.2785 h_f xi_f / eps_f) with
+        h_f = theta_tilde_max sqrt(epsilon^2 + eps0^2) + delta_e satisfying (56); AC has
+        u_fs = 0. The partials are those (40) needs (du_f/dtheta_hat = epsilon, du_f/dt = 0).
+        """
+        c = self.config
+        u_fa = theta * eps - c.d2 * xi_f
+        if c.mode == 'ac':
+            return ForceControl(u_fa, 0.0, 0.0, theta, -c.d2)
+        root = sqrt(eps * eps + c.h_f_eps0 * c.h_f_eps0)
+        h_f = self._theta_tilde_max * root + c.delta_e
+        dh_f = self._theta_tilde_max * eps / root
+        a = TANH_GAIN * h_f * xi_f / c.eps_f
+        th = tanh(a)
+        sech2 = 1.0 - th * th
+        u_fs = -h_f * th
+        return ForceControl(u_fa + u_fs, u_fs, h_f, theta - dh_f * (th + a * sech2),
+                            -c.d2 - TANH_GAIN * h_f * h_f / c.eps_f * sech2)
+
     # ------------------------------------------------------------------ robust term
     def _h_z(self, model, yb, ym, yv, y2) -> float:
-        """Bounding function h_z of (55), componentwise from the parameter ranges.
+        """
+        Bounding function h_z of (55), componentwise from the parameter ranges.
 
         h_z >= ||Y_beta beta~ + Y_mu mu~ + Y_vartheta vartheta~ + Delta~_2|| with
         Delta~_2 = -M_r [Y_2, 0]^T Delta_1 + Delta_2 (46), |Delta_1| <= K_e,max delta_e and
@@ -361,8 +394,11 @@ class ArcLaw:
         return sqrt(total)
 
     def _u_rs(self, z2: tuple, h_z: float) -> tuple[float, float]:
-        """u_rs, method 2 of [12] (DESIGN.md 3.8): -K_rs z_2 inside the boundary layer
-        ||z_2|| <= phi_z / (h_z + 1), plus -h_z (1 - delta_b / ||z_2||) z_2 / ||z_2|| outside.
+        """
+        Robust term u_rs, method 2 of [12] (DESIGN.md 3.8).
+
+        -K_rs z_2 inside the boundary layer ||z_2|| <= delta_b = phi_z / (h_z + 1), plus
+        -h_z (1 - delta_b / ||z_2||) z_2 / ||z_2|| outside it (continuous at the layer).
         """
         c = self.config
         k = c.k_rs
@@ -376,7 +412,8 @@ class ArcLaw:
 
 
 class ArcController:
-    """Stateful wrapper of :class:`ArcLaw` around the sensor interface of the robot.
+    """
+    Stateful wrapper of :class:`ArcLaw` around the sensor interface of the robot.
 
     Takes what a robot's sensors give: joint positions and velocities, and the base-frame
     force the end effector exerts on the surface. Initializes itself by (57) at the first
@@ -389,7 +426,7 @@ class ArcController:
 
     @property
     def config(self) -> ControllerConfig:
-        """The law's configuration."""
+        """Return the law's configuration."""
         return self.law.config
 
     def normal_force(self, t: float, force_xy: Sequence[float]) -> float:

@@ -1,4 +1,5 @@
-"""Fixed-step RK4 with the input held over the step, and location of switching events.
+"""
+Fixed-step RK4 with the input held over the step, and location of switching events.
 
 A right-hand side with a discontinuity (Coulomb friction switching with sign(rdot_p)) ruins
 RK4's order when a step straddles the switch: the error becomes O(h) there. For such a
@@ -30,7 +31,7 @@ def rk4_step(f: Derivatives, t: float, x: Sequence[float], u: Sequence[float],
 
 def integrate_held(f: Derivatives, t: float, x: Sequence[float], u: Sequence[float],
                    h: float, steps: int) -> tuple:
-    """``steps`` RK4 steps of size h from (t, x), u held (a zero-order-hold sample)."""
+    """Take ``steps`` RK4 steps of size h from (t, x), u held (a zero-order-hold sample)."""
     x = tuple(x)
     for i in range(steps):
         x = rk4_step(f, t + i * h, x, u, h)
@@ -40,7 +41,8 @@ def integrate_held(f: Derivatives, t: float, x: Sequence[float], u: Sequence[flo
 def locate_switch(f: Derivatives, g: Callable[[float, Sequence[float]], float], t: float,
                   x: Sequence[float], u: Sequence[float], h: float, g0: float, g1: float,
                   tol: float = 1e-12, max_iter: int = 60) -> tuple[float, tuple]:
-    """Find s in (0, h) where g(t + s, x(t + s)) = 0 along RK4 sub-steps from (t, x).
+    """
+    Find s in (0, h) where g(t + s, x(t + s)) = 0 along RK4 sub-steps from (t, x).
 
     ``g0`` and ``g1`` are g at the start and at the end of the full step (opposite signs).
     Uses the Illinois variant of false position, stopping when the bracket is shorter than

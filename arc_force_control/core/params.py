@@ -1,4 +1,5 @@
-"""Configuration as data: frozen dataclasses, one per section, with one schema.
+"""
+Configuration as data: frozen dataclasses, one per section, with one schema.
 
 Every field carries a :class:`Spec` in its metadata (description, unit, allowed range, array
 length, choices). The same schema validates values loaded from YAML, will drive the ROS
@@ -22,13 +23,14 @@ The YAML files use the ROS 2 parameter file format::
       ros__parameters: {...}
     arc_controller:          # applies to the node named arc_controller
       ros__parameters: {...}
+
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass, field
+import math
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
@@ -51,7 +53,8 @@ class ConfigError(ValueError):
 
 @dataclass(frozen=True)
 class Spec:
-    """Schema of one parameter.
+    """
+    Schema of one parameter.
 
     Attributes
     ----------
@@ -65,6 +68,7 @@ class Spec:
         For arrays, the required number of elements.
     choices : tuple of str or None
         For strings, the allowed values.
+
     """
 
     description: str
@@ -171,7 +175,8 @@ class _Section:
 
 @dataclass(frozen=True)
 class GeometryConfig(_Section):
-    """Known geometry: SCARA links, surface rotation axis, and phi(t) of Eq. (68).
+    """
+    Known geometry: SCARA links, surface rotation axis, and phi(t) of Eq. (68).
 
     phi(t) = phi_mean - phi_amplitude cos(phi_rate t)  (Section IV: 3 pi/8, pi/8, pi/2).
     """
@@ -339,7 +344,7 @@ class ControllerConfig(_Section):
 
     @property
     def theta_tilde_max(self) -> float:
-        """Largest |theta_hat - theta| for theta_hat in Omega_theta'' (62-i), theta in Omega_theta."""
+        """Largest |theta_hat - theta|, theta_hat in Omega_theta'' (62-i), theta in Omega_theta."""
         outer = (1.0 + self.eps_theta) / self.w_theta
         return max(self.theta_n + outer - self.theta_min, self.theta_max - (self.theta_n - outer))
 
@@ -358,7 +363,8 @@ def config_dir() -> Path:
 
 
 def read_params_files(paths: Iterable[str | Path], node_name: str) -> dict[str, Any]:
-    """Merge the ``ros__parameters`` that apply to ``node_name`` from ROS parameter files.
+    """
+    Merge the ``ros__parameters`` that apply to ``node_name`` from ROS parameter files.
 
     Sections apply in file order; within a file ``/**`` first, then the node's own section
     (``node_name`` or ``/node_name``), so later and more specific values win, as in ROS.

@@ -1,9 +1,11 @@
-"""The SCARA-plus-surface plant of Section IV: ``derivatives(t, x, u)`` and ``output(t, x)``.
+"""
+The SCARA-plus-surface plant of Section IV: ``derivatives(t, x, u)`` and ``output(t, x)``.
 
 State x = (q1, q2, qd1, qd2) [rad, rad/s]. Input u = (tau1, tau2, f1, f2): the joint torque
 [N m] and the task-space disturbance f~ [N] of Eq. (4), both held over a control sample. An
-optional fifth element of u freezes sign(rdot_p) of the friction term, which :meth:`Plant.advance`
-uses to integrate each side of a friction switch with a smooth right-hand side.
+optional fifth element of u freezes sign(rdot_p) of the friction term, which
+:meth:`Plant.advance` uses to integrate each side of a friction switch with a smooth
+right-hand side.
 Joint dynamics, with F_r = L_r f_n the interaction force of Eqs. (3), (5), (70)::
 
     M(q) qdd + C(q, qd) qd + J^T (F_r + f~) = tau
@@ -21,14 +23,15 @@ from typing import NamedTuple, Sequence
 from .integrators import locate_switch, rk4_step
 from .params import GeometryConfig, PlantConfig
 from .scara import coriolis_matrix, forward_kinematics, inverse_kinematics, mass_matrix
-from .surface import (SurfaceAngle, contact_force, interaction_force, rest_position, sign,
+from .surface import (contact_force, interaction_force, rest_position, sign, SurfaceAngle,
                       task_map, task_to_base)
 
 __all__ = ['Plant', 'PlantOutput']
 
 
 class PlantOutput(NamedTuple):
-    """What the plant's sensors report at one instant.
+    """
+    What the plant's sensors report at one instant.
 
     Attributes
     ----------
@@ -42,6 +45,7 @@ class PlantOutput(NamedTuple):
         True task coordinates (69).
     phi_e : float [m]
         True surface rest position Phi_e(t).
+
     """
 
     q: tuple
@@ -62,7 +66,8 @@ class Plant:
     config: PlantConfig
 
     def disturbance(self, t: float) -> tuple[float, float]:
-        """f~(t) = (-1)^round(t) [a, a] [N] (Section IV, S2); round half up at t = k + 0.5.
+        """
+        f~(t) = (-1)^round(t) [a, a] [N] (Section IV, S2); round half up at t = k + 0.5.
 
         The simulator samples it at the middle of each control sample and holds it, like the
         torque: the switching instants k + 0.5 s fall on sample boundaries.
@@ -110,7 +115,8 @@ class Plant:
 
     def advance(self, t: float, x: Sequence[float], u: Sequence[float], h: float,
                 steps: int) -> tuple:
-        """Integrate ``steps`` RK4 steps of size h with u held, splitting at friction switches.
+        """
+        Integrate ``steps`` RK4 steps of size h with u held, splitting at friction switches.
 
         Each step is integrated with sign(rdot_p) frozen at its value at the step's start; if
         rdot_p changes sign within the step, the switching instant is located

@@ -1,4 +1,5 @@
-"""Projections of the adaptation laws: Remark 3, Eqs. (59)-(62).
+"""
+Projections of the adaptation laws: Remark 3, Eqs. (59)-(62).
 
 * Discontinuous projection [27] for beta, mu and vartheta: the estimate is kept in
   [min, max] by clipping after each (forward Euler) adaptation step, which is the sampled form
@@ -22,7 +23,7 @@ __all__ = ['clip', 'clip_vector', 'continuous_projection', 'outer_bounds']
 
 
 def clip(x: float, lo: float, hi: float) -> float:
-    """x clipped to [lo, hi]."""
+    """Return x clipped to [lo, hi]."""
     return lo if x < lo else (hi if x > hi else x)
 
 
@@ -45,6 +46,6 @@ def continuous_projection(theta_hat: float, y: float, theta_n: float, w: float,
 
 
 def outer_bounds(theta_n: float, w: float, eps: float) -> tuple[float, float]:
-    """The interval Omega'' = theta_n +- (1 + eps) / w of (62-i)."""
+    """Return the interval Omega'' = theta_n +- (1 + eps) / w of (62-i)."""
     half = (1.0 + eps) / w
     return theta_n - half, theta_n + half

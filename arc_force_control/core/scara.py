@@ -1,4 +1,5 @@
-"""Horizontal two-link direct-drive SCARA: kinematics, dynamics and regressor.
+"""
+Horizontal two-link direct-drive SCARA: kinematics, dynamics and regressor.
 
 Model (Section IV, dynamics of [12]); no gravity, beta = [p1, p2, p3]::
 
@@ -86,12 +87,14 @@ def regressor(q: Sequence[float], qd: Sequence[float], v: Sequence[float],
 
 
 def inverse_kinematics(x: float, y: float, l1: float, l2: float) -> Vec:
-    """Joint angles reaching (x, y) [m] on the elbow branch q2 > 0.
+    """
+    Joint angles reaching (x, y) [m] on the elbow branch q2 > 0.
 
     Raises
     ------
     ValueError
         If (x, y) is outside the annulus |l1 - l2| <= r <= l1 + l2.
+
     """
     from math import acos, atan2, hypot
     r2 = x * x + y * y

@@ -1,4 +1,5 @@
-"""Offline closed loop of Section IV: the plant, the sampled law, and a log of arrays.
+"""
+Offline closed loop of Section IV: the plant, the sampled law, and a log of arrays.
 
 ``simulate`` is the oracle the ROS runs are compared against: at each sample t_k = k T the
 plant's sensors are read, the law computes the torque, and the plant is integrated over
@@ -33,7 +34,8 @@ TRACE_COLUMNS = (
 
 @dataclass
 class Log:
-    """A run as columns of equal length (SI units), one row per control sample.
+    """
+    A run as columns of equal length (SI units), one row per control sample.
 
     ``log['e_p']`` etc. give arrays; ``meta`` holds the scenario, mode and configs.
     """
@@ -71,7 +73,8 @@ class Log:
 
 def simulate(geometry: GeometryConfig, plant_config: PlantConfig,
              controller_config: ControllerConfig, duration: float = 10.0) -> Log:
-    """Run the closed loop for ``duration`` seconds; samples at t_k = k T, k = 0..N.
+    """
+    Run the closed loop for ``duration`` seconds; samples at t_k = k T, k = 0..N.
 
     Parameters
     ----------
@@ -79,11 +82,13 @@ def simulate(geometry: GeometryConfig, plant_config: PlantConfig,
         From :func:`arc_force_control.core.params.load_plant_config` and
         :func:`~arc_force_control.core.params.load_controller_config`.
     duration : float [s]
+        Simulated time.
 
     Returns
     -------
     Log
         N + 1 rows; the torque computed at the last sample is logged but not applied.
+
     """
     T = controller_config.sample_period
     if abs(T - plant_config.sample_period) > 1e-12:

@@ -1,4 +1,5 @@
-"""The rotating compliant surface of Section IV and its task space, Eqs. (3), (5), (68)-(70).
+"""
+The rotating compliant surface of Section IV and its task space, Eqs. (3), (5), (68)-(70).
 
 The undeformed surface S rotates about the Z-axis at (d, 0) of the base frame (Eq. 68)::
 
@@ -27,7 +28,7 @@ __all__ = ['SurfaceAngle', 'TaskState', 'task_map', 'rest_position', 'contact_fo
 
 
 def sign(x: float) -> float:
-    """sign(x) in {-1, 0, 1}, as in Eq. (70)."""
+    """Return -1, 0 or 1 as x is negative, zero or positive (the sign of Eq. 70)."""
     return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
 
 
@@ -47,7 +48,8 @@ class SurfaceAngle(NamedTuple):
 
 
 class TaskState(NamedTuple):
-    """Task-space kinematics at (t, q, qd), Eq. (69).
+    """
+    Task-space kinematics at (t, q, qd), Eq. (69).
 
     Attributes
     ----------
@@ -62,6 +64,7 @@ class TaskState(NamedTuple):
     hdot_t : (2,) [m/s^2]
         dh_t/dt along the motion.
     phi : SurfaceAngle
+
     """
 
     r: tuple
@@ -75,7 +78,8 @@ class TaskState(NamedTuple):
 
 def task_map(t: float, q: Sequence[float], qd: Sequence[float], geometry: GeometryConfig,
              full: bool = True) -> TaskState:
-    """Task coordinates (69) and every derivative the task-space model (4) needs.
+    """
+    Task coordinates (69) and every derivative the task-space model (4) needs.
 
     With ``full=False`` only r, rdot, J, h_t are computed (Jdot, hdot_t are None): what the
     plant needs, at a third less cost. The SCARA kinematics of :mod:`scara` are inlined here
@@ -124,7 +128,7 @@ def rest_position(t: float, amplitude: float, w_e: float) -> tuple[float, float]
 
 
 def contact_force(r_f: float, phi_e: float, k_e: float) -> float:
-    """Normal force of Eq. (3), unilateral: k_e (r_f - Phi_e) while negative, else 0 [N]."""
+    """Return the unilateral normal force of Eq. (3): k_e (r_f - Phi_e) if negative, else 0."""
     f = k_e * (r_f - phi_e)
     return f if f < 0.0 else 0.0
 
@@ -135,11 +139,11 @@ def interaction_force(f_n: float, rdot_p: float, mu: float) -> tuple[float, floa
 
 
 def task_to_base(f_task: Sequence[float], phi: float) -> tuple[float, float]:
-    """A task-space force [f_f, f_p] in the base frame: R(phi) f (R is its own inverse)."""
+    """Map a task-space force [f_f, f_p] to the base frame: R(phi) f (R is its own inverse)."""
     s, c = sin(phi), cos(phi)
     return (-s * f_task[0] + c * f_task[1], c * f_task[0] + s * f_task[1])
 
 
 def normal_force(force_xy: Sequence[float], phi: float) -> float:
-    """f_n: the component of a base-frame force on the surface's outer normal n(phi) [N]."""
+    """Return f_n, the component of a base-frame force on the outer normal n(phi) [N]."""
     return -sin(phi) * force_xy[0] + cos(phi) * force_xy[1]

@@ -1,4 +1,5 @@
-"""Task-space robot model of Eq. (4) and its regressors, Eqs. (6), (7), (43).
+"""
+Task-space robot model of Eq. (4) and its regressors, Eqs. (6), (7), (43).
 
 With r = r(q, t), rdot = J qd + h_t (h_t = dr/dt at fixed q), the joint dynamics
 M_q qdd + C_q qd + J^T (F_r + f~) = J^T u_r become Eq. (4) (no gravity, G = 0)::
@@ -18,7 +19,7 @@ from __future__ import annotations
 from typing import NamedTuple, Sequence
 
 from .scara import coriolis_basis, mass_basis
-from .surface import TaskState, sign
+from .surface import sign, TaskState
 
 __all__ = ['TaskModel', 'task_model', 'y_beta', 'f_mu', 'y_mu', 'y_vartheta', 'mat_vec',
            'mat_mul', 'combine']
@@ -60,7 +61,8 @@ def combine(basis: Sequence[tuple], weights: Sequence[float]) -> tuple:
 
 
 class TaskModel(NamedTuple):
-    """The beta-basis of the task-space model at one state.
+    """
+    The beta-basis of the task-space model at one state.
 
     Attributes
     ----------
@@ -68,6 +70,7 @@ class TaskModel(NamedTuple):
     Jinv : 2x2 [rad/m]
     M_r_basis, C_r_basis : three 2x2 each
         M_r^(i) [kg], C_r^(i) [kg/s] for i = 1..3.
+
     """
 
     task: TaskState
@@ -91,12 +94,14 @@ class TaskModel(NamedTuple):
 
 
 def task_model(task: TaskState, q: Sequence[float], qd: Sequence[float]) -> TaskModel:
-    """Task-space images of the joint basis matrices at (q, qd) with kinematics ``task``.
+    """
+    Task-space images of the joint basis matrices at (q, qd) with kinematics ``task``.
 
     Raises
     ------
     ZeroDivisionError
         At a kinematic singularity (det J = 0).
+
     """
     (j11, j12), (j21, j22) = task.J
     det = j11 * j22 - j12 * j21
@@ -114,7 +119,8 @@ def task_model(task: TaskState, q: Sequence[float], qd: Sequence[float]) -> Task
 
 
 def y_beta(model: TaskModel, z_v: Sequence[float], u_1d: Sequence[float]) -> tuple:
-    """Y_beta (2, 3) of Eq. (7): Y_beta beta = M_r (z_v - dh_t/dt) + C_r (u_1d - h_t).
+    """
+    Y_beta (2, 3) of Eq. (7): Y_beta beta = M_r (z_v - dh_t/dt) + C_r (u_1d - h_t).
 
     This is M_r z_v + C_r u_1d + D_t, linear in beta (f_beta = 0: no gravity).
     """
@@ -139,7 +145,8 @@ def y_mu(f_n: float, rdot_p: float) -> tuple:
 
 
 def y_vartheta(model: TaskModel, y2: float, rdot_f: float) -> tuple:
-    """Y_vartheta (2, 3) of Eq. (43) with Y_3 = 0 and vartheta = K_e beta.
+    """
+    Y_vartheta (2, 3) of Eq. (43) with Y_3 = 0 and vartheta = K_e beta.
 
     M_r [Y_2 K_e rdot_f, 0]^T = sum_i (K_e beta_i) Y_2 rdot_f M_r^(i)[:, 0].
     """

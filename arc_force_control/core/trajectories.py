@@ -1,4 +1,5 @@
-"""Desired trajectories and the filtered desired trajectories with initialization (57).
+"""
+Desired trajectories and the filtered desired trajectories with initialization (57).
 
 Section IV: r_pd(t) = 0.14 (1 - cos 2 pi t), f_nd(t) = -40 + 20 cos 2 pi t. Each filtered
 trajectory x_r (r_pr, f_nr) comes from a critically damped second-order system of corner

@@ -1,0 +1,39 @@
+"""Shared fixtures: the package configs and seeded random states of the Section IV robot."""
+
+from pathlib import Path
+
+from arc_force_control.core.params import (ControllerConfig, GeometryConfig,
+                                           load_controller_config, load_plant_config)
+import numpy as np
+import pytest
+
+DATA = Path(__file__).parent / 'data'
+
+
+@pytest.fixture
+def geometry() -> GeometryConfig:
+    return GeometryConfig()
+
+
+@pytest.fixture
+def controller_config() -> ControllerConfig:
+    return load_controller_config()[1]
+
+
+@pytest.fixture
+def plant_s1():
+    return load_plant_config('s1')
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(20261214)
+
+
+def random_states(rng: np.random.Generator, n: int = 50):
+    """(t, q, qd) away from singularities (elbow q2 in [0.4, 2.7] rad)."""
+    for _ in range(n):
+        t = rng.uniform(0.0, 10.0)
+        q = np.array([rng.uniform(-1.5, 1.5), rng.uniform(0.4, 2.7)])
+        qd = rng.uniform(-2.0, 2.0, size=2)
+        yield t, q, qd

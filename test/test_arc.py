@@ -1,0 +1,141 @@
+"""The ARC law: partials of u_f (40), the decomposition (39), (33), Lemma 4, modes, purity."""
+
+from arc_force_control.core.arc import ArcController, ArcLaw, lyapunov_p
+from arc_force_control.core.plant import Plant
+import numpy as np
+import pytest
+
+
+@pytest.fixture(params=['arc', 'ac'])
+def law(request, geometry, controller_config):
+    return ArcLaw(geometry, controller_config.replace(mode=request.param))
+
+
+def test_force_control_partials_against_finite_differences(law, rng):
+    h = 1e-6
+    for _ in range(200):
+        eps, xi, theta = rng.normal(scale=30.0), rng.normal(scale=20.0), rng.uniform(2e-4, 4e-3)
+        fc = law.force_control(eps, xi, theta)
+        d_eps = (law.force_control(eps + h, xi, theta).u_f
+                 - law.force_control(eps - h, xi, theta).u_f) / (2 * h)
+        d_xi = (law.force_control(eps, xi + h, theta).u_f
+                - law.force_control(eps, xi - h, theta).u_f) / (2 * h)
+        d_theta = (law.force_control(eps, xi, theta + 1e-9).u_f
+                   - law.force_control(eps, xi, theta - 1e-9).u_f) / 2e-9
+        assert fc.du_deps == pytest.approx(d_eps, rel=1e-6, abs=1e-9)
+        assert fc.du_dxi == pytest.approx(d_xi, rel=1e-6, abs=1e-9)
+        assert eps == pytest.approx(d_theta, rel=1e-6, abs=1e-9)
+
+
+def test_u_fs_satisfies_the_conditions_of_22(geometry, controller_config, rng):
+    """i: xi_f u_fs <= 0; ii: xi_f (Y_theta theta~ + Delta~_1) + xi_f u_fs <= eps_f."""
+    law = ArcLaw(geometry, controller_config)
+    c = controller_config
+    for _ in range(2000):
+        eps, xi = rng.normal(scale=50.0), rng.normal(scale=50.0)
+        theta_hat = rng.uniform(*law._theta_bounds)
+        theta = rng.uniform(c.theta_min, c.theta_max)
+        d1 = rng.uniform(-c.delta_e, c.delta_e)  # Delta~_1 = -dPhi_e/dt with K_e constant
+        fc = law.force_control(eps, xi, theta_hat)
+        assert xi * fc.u_fs <= 0.0
+        assert xi * (eps * (theta_hat - theta) + d1) + xi * fc.u_fs <= c.eps_f + 1e-9
+
+
+def test_decomposition_39_along_a_smooth_trajectory(law):
+    """
+    du_f/dt = Y1 + Y2 df_n/dt + du_f/dtheta (dtheta_hat/dt - P_theta), for any P_theta.
+
+    Smooth signals with dI_f/dt = e_f exactly: f_n = -30 + 5 sin 3t, f_nr = -25 + 4 cos 2t,
+    so I_f = int (f_n - f_nr) = -5 t - (5/3) cos 3t - 2 sin 2t.
+    """
+    c = law.config
+
+    def signals(t):
+        f_n, f_n_dot = -30 + 5 * np.sin(3 * t), 15 * np.cos(3 * t)
+        f_nr, f_nr_d, f_nr_dd = -25 + 4 * np.cos(2 * t), -8 * np.sin(2 * t), -16 * np.cos(2 * t)
+        i_f = -5 * t - 5 / 3 * np.cos(3 * t) - 2 * np.sin(2 * t)
+        theta, theta_dot = 2e-3 + 1e-4 * np.sin(5 * t), 5e-4 * np.cos(5 * t)
+        e_f = f_n - f_nr
+        return f_n_dot, f_nr_d, f_nr_dd, f_nr_d - c.d1 * e_f, e_f + c.d1 * i_f, theta, theta_dot
+
+    def u_f(t):
+        _, _, _, eps, xi, theta, _ = signals(t)
+        return law.force_control(eps, xi, theta).u_f
+
+    h = 1e-6
+    for t in np.linspace(0.1, 2.0, 20):
+        f_n_dot, f_nr_d, f_nr_dd, eps, xi, theta, theta_dot = signals(t)
+        fc = law.force_control(eps, xi, theta)
+        for p_theta in (0.0, 1e-4, -3e-3):
+            # (40)
+            y1 = fc.du_deps * (f_nr_dd + c.d1 * f_nr_d) - fc.du_dxi * eps + eps * p_theta
+            y2 = -fc.du_deps * c.d1 + fc.du_dxi
+            expected = y1 + y2 * f_n_dot + eps * (theta_dot - p_theta)
+            du_fd = (u_f(t + h) - u_f(t - h)) / (2 * h)
+            assert du_fd == pytest.approx(expected, rel=1e-6, abs=1e-8)
+
+
+def test_lyapunov_solution_of_33(controller_config):
+    p = lyapunov_p(controller_config)
+    a = np.array([[0.0, 1.0], [-100.0, -20.0]])
+    np.testing.assert_allclose(a.T @ p + p @ a, -5000.0 * np.eye(2), atol=1e-9)
+    assert np.allclose(p, p.T)
+    assert np.all(np.linalg.eigvalsh(p) > 0)
+
+
+def _first_sample(geometry, plant_config, config):
+    plant = Plant(geometry, plant_config)
+    y = plant.output(0.0, plant.initial_state())
+    ctl = ArcController(geometry, config)
+    return ctl, y
+
+
+def test_lemma_4_initialization_gives_v0_zero(geometry, plant_s1, controller_config):
+    for mode in ('arc', 'drc', 'ac'):
+        ctl, y = _first_sample(geometry, plant_s1[1], controller_config.replace(mode=mode))
+        _, diag = ctl.step(0.0, y.q, y.qd, y.force_xy)
+        assert diag.f_nr == pytest.approx(y.f_n, abs=1e-12)
+        assert diag.r_pr == pytest.approx(y.r[1], abs=1e-15)
+        assert abs(diag.e_f) < 1e-12 and abs(diag.xi_f) < 1e-12 and diag.z_p == 0.0
+        assert abs(diag.z2_f) < 1e-12 and abs(diag.z2_p) < 1e-12
+        assert abs(diag.V) < 1e-20
+        assert abs(diag.u_fs) < 1e-12
+
+
+def test_step_is_pure_and_deterministic(geometry, plant_s1, controller_config):
+    ctl, y = _first_sample(geometry, plant_s1[1], controller_config)
+    state = ctl.law.initial_state(0.0, y.q, y.qd, y.f_n)
+    before = repr(state)
+    out1 = ctl.law.step(state, 0.0, y.q, y.qd, y.f_n + 1.0)
+    out2 = ctl.law.step(state, 0.0, y.q, y.qd, y.f_n + 1.0)
+    assert repr(state) == before
+    assert out1 == out2
+
+
+def test_modes(geometry, plant_s1, controller_config):
+    from arc_force_control.core.simulate import simulate
+    g, p = geometry, plant_s1[1]
+    drc = simulate(g, p, controller_config.replace(mode='drc'), 0.5)
+    for name, value in (('theta_hat', 0.002), ('mu_hat', 0.0), ('beta_hat1', 1.8),
+                        ('vartheta_hat1', 900.0)):
+        assert np.all(drc[name] == value), name
+    ac = simulate(g, p, controller_config.replace(mode='ac'), 0.5)
+    assert np.all(ac['u_fs'] == 0) and np.all(ac['u_rs1'] == 0) and np.all(ac['u_rs2'] == 0)
+    assert np.ptp(ac['beta_hat1']) > 0
+    arc = simulate(g, p, controller_config, 0.5)
+    assert np.any(arc['u_fs'] != 0) and np.any(arc['u_rs1'] != 0)
+
+
+def test_u_rs_is_continuous_at_the_boundary_layer_and_opposes_z2(
+        geometry, controller_config, rng):
+    law = ArcLaw(geometry, controller_config)
+    h_z = 50.0
+    delta_b = controller_config.phi_z / (h_z + 1.0)
+    for _ in range(200):
+        d = rng.normal(size=2)
+        d /= np.linalg.norm(d)
+        inside = np.asarray(law._u_rs(tuple(d * delta_b * (1 - 1e-12)), h_z))
+        outside = np.asarray(law._u_rs(tuple(d * delta_b * (1 + 1e-12)), h_z))
+        np.testing.assert_allclose(inside, outside, rtol=1e-9)
+        z = rng.normal(scale=delta_b, size=2) * 3
+        assert z @ np.asarray(law._u_rs(tuple(z), h_z)) <= 0.0

@@ -1,0 +1,72 @@
+"""Three rooms: the core and the analysis never import ROS; a real ament_python package."""
+
+import ast
+import configparser
+from pathlib import Path
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+
+ROOT = Path(__file__).resolve().parents[1]
+PKG = ROOT / 'arc_force_control'
+ROS_MODULES = ('rclpy', 'std_msgs', 'sensor_msgs', 'geometry_msgs', 'rosgraph_msgs',
+               'builtin_interfaces', 'rcl_interfaces', 'arc_force_control.ros')
+
+
+def imported_modules(path: Path):
+    tree = ast.parse(path.read_text(), str(path))
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            yield from (a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:  # relative: resolve against the package path
+                parts = path.relative_to(ROOT).with_suffix('').parts[:-node.level]
+                yield '.'.join(parts + ((node.module,) if node.module else ()))
+            else:
+                yield node.module
+
+
+def test_core_and_analysis_never_import_ros():
+    offenders = []
+    for room in ('core', 'analysis'):
+        for path in (PKG / room).rglob('*.py'):
+            for mod in imported_modules(path):
+                if any(mod == r or mod.startswith(r + '.') for r in ROS_MODULES):
+                    offenders.append(f'{path.relative_to(ROOT)} imports {mod}')
+    assert not offenders, offenders
+
+
+def test_the_walk_catches_a_ros_import(tmp_path):
+    bad = PKG / 'core' / '_probe_for_test.py'
+    try:
+        bad.write_text('from rclpy.node import Node\n')
+        found = list(imported_modules(bad))
+    finally:
+        bad.unlink()
+    assert 'rclpy.node' in found
+
+
+def test_importing_the_core_loads_no_ros_module():
+    code = ('import sys, arc_force_control.core.simulate, arc_force_control.cli, '
+            'arc_force_control.analysis.claims, arc_force_control.analysis.report; '
+            'bad = [m for m in sys.modules if m.split(".")[0] in '
+            '("rclpy", "std_msgs", "sensor_msgs", "geometry_msgs")]; print(bad); '
+            'sys.exit(1 if bad else 0)')
+    p = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True)
+    assert p.returncode == 0, p.stdout + p.stderr
+
+
+def test_ament_python_layout():
+    assert (ROOT / 'resource' / 'arc_force_control').is_file()
+    cfg = configparser.ConfigParser()
+    cfg.read(ROOT / 'setup.cfg')
+    assert cfg['develop']['script_dir'] == '$base/lib/arc_force_control'
+    assert cfg['install']['install_scripts'] == '$base/lib/arc_force_control'
+    pkg = ET.parse(ROOT / 'package.xml').getroot()
+    assert pkg.get('format') == '3' and pkg.findtext('name') == 'arc_force_control'
+    assert pkg.find('export/build_type').text == 'ament_python'
+    deps = {e.text for e in pkg.findall('exec_depend')}
+    assert {'rclpy', 'std_msgs', 'sensor_msgs', 'geometry_msgs', 'rosgraph_msgs',
+            'python3-numpy', 'python3-scipy', 'python3-yaml'} <= deps
+    tests = {e.text for e in pkg.findall('test_depend')}
+    assert {'ament_flake8', 'ament_pep257', 'python3-pytest'} <= tests

@@ -1,0 +1,69 @@
+"""The closed loop against the paper's claims (issue 2 acceptance), 10 s runs offline."""
+
+from arc_force_control.analysis.claims import check_claims
+from arc_force_control.cli import load_run, run_study
+from arc_force_control.core.simulate import TRACE_COLUMNS
+import numpy as np
+import pytest
+
+
+@pytest.fixture(scope='module')
+def study():
+    return run_study(10.0)
+
+
+def test_every_claim_of_section_iv_is_confirmed(study):
+    results, truth, bounds, _ = study
+    claims = check_claims(results, truth, bounds)
+    assert len(claims) == 14
+    failed = [f'{c.scenario}: {c.text} ({c.evidence})' for c in claims if not c.confirmed]
+    assert not failed, '\n'.join(failed)
+
+
+def test_issue_2_acceptance_numbers(study):
+    r = study[0]
+    for key, m in r.items():
+        assert m['max_f_n'] < 0, key
+        assert m['chatter_u_r1'] < 0.02 and m['chatter_u_r2'] < 0.02, key
+    arc, drc, ac = r['s1', 'arc'], r['s1', 'drc'], r['s1', 'ac']
+    assert arc['rms_e_p_8_10'] <= 1e-3 and arc['rms_e_f_8_10'] <= 1.0
+    assert drc['rms_e_p_8_10'] >= 3 * arc['rms_e_p_8_10']
+    assert drc['rms_e_f_8_10'] >= 3 * arc['rms_e_f_8_10']
+    for err in ('e_p', 'e_f'):
+        assert ac[f'rms_{err}_8_10'] < drc[f'rms_{err}_8_10']
+        assert r['s2', 'arc'][f'rms_{err}_8_10'] < min(r['s2', 'drc'][f'rms_{err}_8_10'],
+                                                       r['s2', 'ac'][f'rms_{err}_8_10'])
+
+
+def test_arc_estimates_stay_in_their_projection_sets(study):
+    _, _, bounds, logs = study
+    from arc_force_control.core.projection import outer_bounds
+    c = load_run('s1', 'arc')[2]
+    for scenario in ('s1', 's2'):
+        log = logs[scenario, 'arc']
+        lo, hi = outer_bounds(c.theta_n, c.w_theta, c.eps_theta)
+        assert np.all((log['theta_hat'] >= lo) & (log['theta_hat'] <= hi))
+        for name, (lo, hi) in bounds.items():
+            if name != 'theta_hat':
+                assert np.all((log[name] >= lo) & (log[name] <= hi)), name
+
+
+def test_arc_v_stays_small_without_uncertain_nonlinearities(study):
+    """
+    Theorem 1: V stays bounded and settles below its early peak (S1).
+
+    V(t) <= eps / lambda_V (1 - exp(-lambda_V t)) (63); the log's V uses the estimates in place
+    of the unknown K_f and beta, so we check boundedness and decay, not the constant.
+    """
+    log = study[3]['s1', 'arc']
+    v = log['V']
+    assert np.all(np.isfinite(v)) and v[0] < 1e-20
+    early = v[log['t'] <= 1.0].max()
+    assert v[log['t'] >= 8.0].max() < early
+
+
+def test_trace_has_every_required_column(study):
+    log = study[3]['s2', 'ac']
+    assert len(log) == 5001
+    for name in TRACE_COLUMNS:
+        assert np.all(np.isfinite(log[name])), name

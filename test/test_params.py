@@ -1,0 +1,106 @@
+"""Configuration: YAML, defaults and schema agree; every rejection names field, value, reason."""
+
+import dataclasses
+
+from arc_force_control.core.params import (config_dir, ConfigError, CONTROLLER_NODE,
+                                           ControllerConfig, GeometryConfig,
+                                           load_controller_config, load_plant_config,
+                                           PlantConfig, read_params_files, SIM_NODE, specs,
+                                           to_params)
+import pytest
+import yaml
+
+
+def test_yaml_files_hold_every_field_and_equal_the_paper_defaults():
+    base = config_dir()
+    ctrl = read_params_files([base / 'controller.yaml'], CONTROLLER_NODE)
+    sim = read_params_files([base / 'sim.yaml'], SIM_NODE)
+    geo = read_params_files([base / 'robot.yaml'], 'any_node')
+    for cls, params in ((ControllerConfig, ctrl), (PlantConfig, sim), (GeometryConfig, geo)):
+        assert set(params) == set(specs(cls)), cls.__name__
+        loaded = cls.from_params(params)
+        assert loaded == cls(), f'{cls.__name__}: YAML differs from the documented defaults'
+
+
+def test_scenarios():
+    _, s1 = load_plant_config('s1')
+    _, s2 = load_plant_config('s2')
+    assert (s1.scenario, s1.w_e, s1.disturbance_amplitude) == ('s1', 0.0, 0.0)
+    assert s2.scenario == 's2' and s2.w_e == pytest.approx(6 * 3.141592653589793)
+    assert s2.disturbance_amplitude == 30.0
+    with pytest.raises(ConfigError, match="scenario 's9'.*known: s1, s2"):
+        load_plant_config('s9')
+
+
+def test_every_spec_has_a_description_and_a_valid_default():
+    for cls in (ControllerConfig, PlantConfig, GeometryConfig):
+        for name, spec in specs(cls).items():
+            assert spec.description, name
+        cls()  # defaults validate
+
+
+@pytest.mark.parametrize('changes, message', [
+    ({'theta_min': 0.005}, 'theta_min = 0.005 must be < theta_max = 0.004'),
+    ({'k_z': (200.0, 0.0)}, r'controller.k_z\[1\] = 0.0: out of range \(0.0, inf\)'),
+    ({'k_z': (1.0, 2.0, 3.0)}, 'controller.k_z = .*must have 2 elements, not 3'),
+    ({'d1': -1.0}, r'controller.d1 = -1.0: out of range \(0.0, inf\)'),
+    ({'mode': 'pid'}, "controller.mode = 'pid': must be one of 'arc', 'drc', 'ac'"),
+    ({'gamma_mu': float('nan')}, 'controller.gamma_mu = nan: must be finite'),
+    ({'eps_f': 'big'}, "controller.eps_f = 'big': must be a number"),
+    ({'eps_f': True}, 'controller.eps_f = True: must be a number'),
+    ({'theta_hat0': 0.01}, r'theta_hat0 = 0.01 must lie in \[theta_min, theta_max\]'),
+    ({'beta_hat0': (7.0, 0.1, 0.1)}, r'beta_hat0\[0\] = 7.0 must lie in'),
+    ({'w_theta': 1000.0}, "must lie in Omega_theta'"),
+    ({'w_theta': 100.0}, "Omega_theta'' must contain only positive compliances"),
+    ({'c_p': -5.0}, 'must be Hurwitz'),
+    ({'beta_min': (1.0, 0.9, 0.05)}, r'beta_min\[1\] = 0.9 must be < beta_max\[1\] = 0.8'),
+])
+def test_controller_rejections_name_field_value_and_reason(changes, message):
+    base = ControllerConfig()
+    with pytest.raises(ConfigError, match=message):
+        base.replace(**changes)
+    assert base == ControllerConfig()  # unchanged
+
+
+def test_plant_rejections():
+    with pytest.raises(ConfigError, match='must be an integer multiple of plant_step'):
+        PlantConfig(plant_step=0.0007)
+    with pytest.raises(ConfigError, match=r'plant.initial_f_n = 1.0: out of range'):
+        PlantConfig(initial_f_n=1.0)
+    with pytest.raises(ConfigError, match=r'plant.beta = .*must have 3 elements'):
+        PlantConfig(beta=(1.0, 2.0))
+
+
+def test_unknown_parameter_and_malformed_files(tmp_path):
+    with pytest.raises(ConfigError, match='unknown parameter.*kz'):
+        ControllerConfig.from_params({'kz': 1.0})
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('arc_controller:\n  ros__parameters: [1, 2]\n')
+    with pytest.raises(ConfigError, match='has no ros__parameters mapping'):
+        read_params_files([bad], CONTROLLER_NODE)
+    broken = tmp_path / 'broken.yaml'
+    broken.write_text('arc_controller: {ros__parameters: {k_z: [1, 2}\n')
+    with pytest.raises(ConfigError, match='cannot read parameter file'):
+        read_params_files([broken], CONTROLLER_NODE)
+    with pytest.raises(ConfigError, match='cannot read parameter file'):
+        read_params_files([tmp_path / 'missing.yaml'], CONTROLLER_NODE)
+
+
+def test_ros_file_precedence_wildcard_then_node_then_later_files(tmp_path):
+    a = tmp_path / 'a.yaml'
+    a.write_text(yaml.safe_dump({'/arc_controller': {'ros__parameters': {'d1': 5.0}},
+                                 '/**': {'ros__parameters': {'d1': 1.0, 'd2': 0.5}}}))
+    b = tmp_path / 'b.yaml'
+    b.write_text(yaml.safe_dump({'arc_controller': {'ros__parameters': {'d2': 0.02}},
+                                 'other_node': {'ros__parameters': {'d2': 9.0}}}))
+    assert read_params_files([a, b], CONTROLLER_NODE) == {'d1': 5.0, 'd2': 0.02}
+
+
+def test_load_with_overrides_and_round_trip():
+    geometry, ctrl = load_controller_config(overrides={'mode': 'ac', 'k_z': [1.0, 2.0]})
+    assert ctrl.mode == 'ac' and ctrl.k_z == (1.0, 2.0)
+    assert geometry == GeometryConfig()
+    params = to_params(ctrl)
+    assert params['k_z'] == [1.0, 2.0]
+    assert ControllerConfig.from_params(params) == ctrl
+    assert all(f.name in params for f in dataclasses.fields(ControllerConfig))
