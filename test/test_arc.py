@@ -67,9 +67,7 @@ def test_decomposition_39_along_a_smooth_trajectory(law):
         f_n_dot, f_nr_d, f_nr_dd, eps, xi, theta, theta_dot = signals(t)
         fc = law.force_control(eps, xi, theta)
         for p_theta in (0.0, 1e-4, -3e-3):
-            # (40)
-            y1 = fc.du_deps * (f_nr_dd + c.d1 * f_nr_d) - fc.du_dxi * eps + eps * p_theta
-            y2 = -fc.du_deps * c.d1 + fc.du_dxi
+            y1, y2 = law.y1_y2(fc.du_deps, fc.du_dxi, eps, f_nr_d, f_nr_dd, p_theta)
             expected = y1 + y2 * f_n_dot + eps * (theta_dot - p_theta)
             du_fd = (u_f(t + h) - u_f(t - h)) / (2 * h)
             assert du_fd == pytest.approx(expected, rel=1e-6, abs=1e-8)

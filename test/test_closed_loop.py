@@ -67,3 +67,21 @@ def test_trace_has_every_required_column(study):
     assert len(log) == 5001
     for name in TRACE_COLUMNS:
         assert np.all(np.isfinite(log[name])), name
+
+
+@pytest.mark.parametrize('scenario', ['s1'])
+def test_exact_estimates_track_the_filtered_trajectories(scenario):
+    """Theorem 1 with theta~ = beta~ = mu~ = vartheta~ = 0 and no uncertain nonlinearity.
+
+    Then dV/dt <= -lambda_V V and V(0) = 0, so V = 0: the robot follows r_pr and f_nr exactly,
+    up to the 2 ms sampling. The frozen law (DRC) with the true values must track them far
+    better than any run with wrong estimates, which checks every model term of (44) at once.
+    """
+    from arc_force_control.core.simulate import simulate
+    geometry, plant, ctrl = load_run(scenario, 'drc')
+    k_e = plant.k_e
+    exact = ctrl.replace(theta_hat0=1 / k_e, beta_hat0=plant.beta, mu_hat0=plant.mu,
+                         vartheta_hat0=tuple(k_e * b for b in plant.beta))
+    log = simulate(geometry, plant, exact, 3.0)
+    assert np.max(np.abs(log['e_p_r'])) < 2e-4       # m, against r_pr (ARC: 4 mm)
+    assert np.max(np.abs(log['e_f_r'])) < 0.05       # N, against f_nr (peak 15 N error at 0)

@@ -262,11 +262,7 @@ class ArcLaw:
             p_theta = -c.gamma_theta * tau_f
         # (20)-(21) u_f = u_fa + u_fs, u_fa = theta_hat epsilon - D_2 xi_f, u_fs per (56)
         u_f, u_fs, h_f, du_deps, du_dxi = self.force_control(eps, xi_f, theta)
-        du_dtheta = eps
-        # (40) Y_1 = du_f/deps (f_nr'' + D_1 f_nr') - du_f/dxi eps + du_f/dtheta P_theta
-        #      Y_2 = -du_f/deps D_1 + du_f/dxi
-        y1 = du_deps * (f_nr_dd + c.d1 * f_nr_d) - du_dxi * eps + du_dtheta * p_theta
-        y2 = -du_deps * c.d1 + du_dxi
+        y1, y2 = self.y1_y2(du_deps, du_dxi, eps, f_nr_d, f_nr_dd, p_theta)
 
         # --- motion ARC Lyapunov function, Section 3.4
         e_p = r_p - r_pr
@@ -367,6 +363,20 @@ class ArcLaw:
         u_fs = -h_f * th
         return ForceControl(u_fa + u_fs, u_fs, h_f, theta - dh_f * (th + a * sech2),
                             -c.d2 - TANH_GAIN * h_f * h_f / c.eps_f * sech2)
+
+    def y1_y2(self, du_deps: float, du_dxi: float, eps: float, f_nr_d: float, f_nr_dd: float,
+              p_theta: float) -> tuple[float, float]:
+        """
+        Return Y_1 and Y_2 of Eq. (40), the calculable parts of du_f/dt in (39).
+
+        du_f/dt = Y_1 + Y_2 df_n/dt + du_f/dtheta_hat (dtheta_hat/dt - P_theta), with
+        du_f/dtheta_hat = epsilon and du_f/dt = 0 (h_f has no explicit time dependence).
+        """
+        # (40) Y_1 = du_f/deps (f_nr'' + D_1 f_nr') - du_f/dxi eps + du_f/dtheta P_theta
+        #      Y_2 = -du_f/deps D_1 + du_f/dxi
+        d1 = self.config.d1
+        return (du_deps * (f_nr_dd + d1 * f_nr_d) - du_dxi * eps + eps * p_theta,
+                -du_deps * d1 + du_dxi)
 
     # ------------------------------------------------------------------ robust term
     def _h_z(self, model, yb, ym, yv, y2) -> float:
