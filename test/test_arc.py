@@ -1,5 +1,6 @@
 """The ARC law: partials of u_f (40), the decomposition (39), (33), Lemma 4, modes, purity."""
 
+from arc_force_control.core import scara
 from arc_force_control.core.arc import ArcController, ArcLaw, lyapunov_p
 from arc_force_control.core.plant import Plant
 import numpy as np
@@ -137,3 +138,68 @@ def test_u_rs_is_continuous_at_the_boundary_layer_and_opposes_z2(
         np.testing.assert_allclose(inside, outside, rtol=1e-9)
         z = rng.normal(scale=delta_b, size=2) * 3
         assert z @ np.asarray(law._u_rs(tuple(z), h_z)) <= 0.0
+
+
+def test_lyapunov_derivative_identity_53_with_exact_estimates(geometry, plant_s1, rng):
+    """
+    With exact estimates and no uncertain nonlinearity, Eq. (53) holds with equality.
+
+    dV/dt = -w_f D_2 xi_f^2 + w_f xi_f u_fs - 1/2 x^T Q x - z_2^T K_z z_2 + z_2^T u_rs,
+    every other term cancelling. dV/dt is taken by finite differences along the true plant
+    dynamics under the law's torque, at random states in contact: this checks every term of
+    the law (44), u_r^l included, against the model it compensates.
+    """
+    from arc_force_control.core.params import load_controller_config
+    from arc_force_control.core.surface import SurfaceAngle, task_to_base
+    from arc_force_control.core.trajectories import FilteredTrajectory
+    plant_cfg = plant_s1[1]
+    k_e, beta = plant_cfg.k_e, plant_cfg.beta
+    cfg = load_controller_config()[1].replace(
+        mode='drc', theta_hat0=1 / k_e, beta_hat0=beta, mu_hat0=plant_cfg.mu,
+        vartheta_hat0=tuple(k_e * b for b in beta))
+    law = ArcLaw(geometry, cfg)
+    plant = Plant(geometry, plant_cfg)
+    q_xi = cfg.q_xi_p
+    checked = 0
+    for _ in range(60):
+        t = rng.uniform(0.5, 3.0)
+        phi = SurfaceAngle.at(t, geometry).phi
+        r = (0.0025 + rng.uniform(-0.01, -0.002), rng.uniform(-0.05, 0.25))
+        x_b, y_b = task_to_base(r, phi)
+        q = scara.inverse_kinematics(x_b + geometry.d, y_b, geometry.l1, geometry.l2)
+        qd = tuple(rng.normal(scale=0.3, size=2))
+        x = (*q, *qd)
+        state0 = law.initial_state(t - rng.uniform(0.0, 0.3), q, qd, -20.0)
+        state0 = state0._replace(
+            I_f=rng.normal(scale=0.2), z_p=rng.normal(scale=1e-4),
+            force_filter=FilteredTrajectory.start(state0.force_filter.desired, 10.0, state0.t,
+                                                  rng.uniform(-40, -10), rng.normal(scale=50)),
+            motion_filter=FilteredTrajectory.start(state0.motion_filter.desired, 10.0,
+                                                   state0.t, rng.normal(scale=0.05),
+                                                   rng.normal(scale=0.1)))
+
+        def v_at(s, xs, i_f, z_p):
+            ys = plant.output(s, xs)
+            st = state0._replace(I_f=i_f, z_p=z_p)
+            return law.step(st, s, xs[:2], xs[2:], ys.f_n)
+
+        y = plant.output(t, x)
+        if y.f_n >= -1.0:
+            continue
+        tau, _, d = v_at(t, x, state0.I_f, state0.z_p)
+        x_dot = plant.derivatives(t, x, (*tau, 0.0, 0.0))
+        z_p_dot = cfg.a_p * d.z_p + cfg.b_p * d.e_p
+        h = 1e-7
+        v = [v_at(t + s * h, tuple(a + s * h * b for a, b in zip(x, x_dot)),
+                  state0.I_f + s * h * d.e_f, state0.z_p + s * h * z_p_dot)[2].V
+             for s in (-1, 1)]
+        v_dot = (v[1] - v[0]) / (2 * h)
+        z2 = np.array([d.z2_f, d.z2_p])
+        x_xi = np.array([d.z_p, d.e_p])
+        expected = (-cfg.w_f * cfg.d2 * d.xi_f ** 2 + cfg.w_f * d.xi_f * d.u_fs
+                    - 0.5 * q_xi * x_xi @ x_xi - z2 @ (np.asarray(cfg.k_z) * z2)
+                    + z2 @ np.array([d.u_rs1, d.u_rs2]))
+        scale = abs(expected) + cfg.w_f * cfg.d2 * d.xi_f ** 2 + 1e-6
+        assert v_dot == pytest.approx(expected, rel=1e-4, abs=1e-4 * scale)
+        checked += 1
+    assert checked >= 40

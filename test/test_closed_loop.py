@@ -71,7 +71,8 @@ def test_trace_has_every_required_column(study):
 
 @pytest.mark.parametrize('scenario', ['s1'])
 def test_exact_estimates_track_the_filtered_trajectories(scenario):
-    """Theorem 1 with theta~ = beta~ = mu~ = vartheta~ = 0 and no uncertain nonlinearity.
+    """
+    Theorem 1 with theta~ = beta~ = mu~ = vartheta~ = 0 and no uncertain nonlinearity.
 
     Then dV/dt <= -lambda_V V and V(0) = 0, so V = 0: the robot follows r_pr and f_nr exactly,
     up to the 2 ms sampling. The frozen law (DRC) with the true values must track them far
