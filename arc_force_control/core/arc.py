@@ -163,7 +163,7 @@ class ArcLaw:
         c = self.config
         p = lyapunov_p(c)
         object.__setattr__(self, '_p', (float(p[1, 0]), float(p[1, 1])))
-        object.__setattr__(self, '_p_full', p)
+        object.__setattr__(self, '_p_full', (float(p[0, 0]), float(p[0, 1]), float(p[1, 1])))
         object.__setattr__(self, '_theta_bounds', outer_bounds(c.theta_n, c.w_theta,
                                                                c.eps_theta))
         object.__setattr__(self, '_theta_tilde_max', c.theta_tilde_max)
@@ -230,6 +230,9 @@ class ArcLaw:
         diagnostics : ArcDiagnostics
 
         """
+        # Plain floats: numpy scalars would make every operation below several times slower.
+        t, f_n = float(t), float(f_n)
+        q, qd = (float(q[0]), float(q[1])), (float(qd[0]), float(qd[1]))
         c = self.config
         mode = c.mode
         robust = mode != 'ac'
@@ -239,8 +242,8 @@ class ArcLaw:
         model = task_model(task, q, qd)
         rdot_f, rdot_p = task.rdot
         r_p = task.r[1]
-        f_nr, f_nr_d, f_nr_dd = state.force_filter.evaluate(t)
-        r_pr, r_pr_d, r_pr_dd = state.motion_filter.evaluate(t)
+        f_nr, f_nr_d, f_nr_dd, f_nd = state.force_filter.evaluate_with_desired(t)
+        r_pr, r_pr_d, r_pr_dd, r_pd = state.motion_filter.evaluate_with_desired(t)
         theta = state.theta_hat
 
         # --- force ARC Lyapunov function, Section 3.3
@@ -304,10 +307,9 @@ class ArcLaw:
         # V of (38) with the estimates in place of the unknown K_f and beta
         m_r = model.M_r(b)
         x_xi = (state.z_p, e_p)
-        pf = self._p_full
-        v_p = 0.5 * (pf[0, 0] * x_xi[0] ** 2 + 2 * pf[0, 1] * x_xi[0] * x_xi[1]
-                     + pf[1, 1] * x_xi[1] ** 2)
-        lyap = (0.5 * c.w_f * theta * xi_f * xi_f + float(v_p)
+        p11, p12, p22 = self._p_full
+        v_p = 0.5 * (p11 * x_xi[0] ** 2 + 2.0 * p12 * x_xi[0] * x_xi[1] + p22 * x_xi[1] ** 2)
+        lyap = (0.5 * c.w_f * theta * xi_f * xi_f + v_p
                 + 0.5 * (z2[0] * (m_r[0][0] * z2[0] + m_r[0][1] * z2[1])
                          + z2[1] * (m_r[1][0] * z2[0] + m_r[1][1] * z2[1])))
 
@@ -332,8 +334,6 @@ class ArcLaw:
         new_state = ArcState(state.force_filter, state.motion_filter,
                              state.I_f + dt * e_f, state.z_p + dt * z_p_dot,
                              theta_n, beta_n, mu_n, vart_n, t)
-        r_pd = self._rd.evaluate(t)[0]
-        f_nd = self._fd.evaluate(t)[0]
         diag = ArcDiagnostics(
             t, task.r[0], r_p, rdot_f, rdot_p, f_n, r_pd, r_pr, f_nd, f_nr, e_p, e_f, xi_f, eps,
             state.I_f, state.z_p, u_f, u_fs, u_p, z2[0], z2[1], y1, y2, p_theta, h_f, h_z,

@@ -21,12 +21,12 @@ def rk4_step(f: Derivatives, t: float, x: Sequence[float], u: Sequence[float],
     """One classical Runge-Kutta step of size h from (t, x) with u held constant."""
     k1 = f(t, x, u)
     h2 = 0.5 * h
-    k2 = f(t + h2, tuple(a + h2 * b for a, b in zip(x, k1)), u)
-    k3 = f(t + h2, tuple(a + h2 * b for a, b in zip(x, k2)), u)
-    k4 = f(t + h, tuple(a + h * b for a, b in zip(x, k3)), u)
+    k2 = f(t + h2, [a + h2 * b for a, b in zip(x, k1)], u)
+    k3 = f(t + h2, [a + h2 * b for a, b in zip(x, k2)], u)
+    k4 = f(t + h, [a + h * b for a, b in zip(x, k3)], u)
     h6 = h / 6.0
-    return tuple(a + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
-                 for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4))
+    return tuple([a + h6 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
+                  for a, b1, b2, b3, b4 in zip(x, k1, k2, k3, k4)])
 
 
 def integrate_held(f: Derivatives, t: float, x: Sequence[float], u: Sequence[float],

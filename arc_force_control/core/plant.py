@@ -114,7 +114,7 @@ class Plant:
         return task_map(t, x[:2], x[2:], self.geometry, full=False).rdot[1]
 
     def advance(self, t: float, x: Sequence[float], u: Sequence[float], h: float,
-                steps: int) -> tuple:
+                steps: int, rdot_p: float | None = None) -> tuple:
         """
         Integrate ``steps`` RK4 steps of size h with u held, splitting at friction switches.
 
@@ -123,12 +123,13 @@ class Plant:
         (:func:`~arc_force_control.core.integrators.locate_switch`) and the rest of the step
         is integrated with the new sign. From rest (rdot_p = 0) or when the new sign does not
         hold (sticking) the step keeps the true sign() at every stage. This keeps RK4's order
-        (see the convergence study in the README).
+        (see the convergence study in the README). ``rdot_p`` is the switching function at
+        (t, x) when the caller already has it (:meth:`output` computes it).
         """
         f = self.derivatives
         g = self.sliding_velocity
         x = tuple(x)
-        g0 = g(t, x)
+        g0 = g(t, x) if rdot_p is None else rdot_p
         u = tuple(u[:4])
         for i in range(steps):
             t0 = t + i * h

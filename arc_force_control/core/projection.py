@@ -29,7 +29,8 @@ def clip(x: float, lo: float, hi: float) -> float:
 
 def clip_vector(x: Sequence[float], lo: Sequence[float], hi: Sequence[float]) -> tuple:
     """Componentwise :func:`clip`."""
-    return tuple(clip(a, b, c) for a, b, c in zip(x, lo, hi))
+    return tuple([lo_i if a < lo_i else (hi_i if a > hi_i else a)
+                  for a, lo_i, hi_i in zip(x, lo, hi)])
 
 
 def continuous_projection(theta_hat: float, y: float, theta_n: float, w: float,

@@ -57,7 +57,11 @@ def mass_basis(q: Sequence[float]) -> tuple[Mat, Mat, Mat]:
 
 
 def coriolis_basis(q: Sequence[float], qd: Sequence[float]) -> tuple[Mat, Mat, Mat]:
-    """C^(i), i = 1..3, with C(q, qd) = sum_i beta_i C^(i); only p3 contributes."""
+    """
+    C^(i), i = 1..3, with C(q, qd) = sum_i beta_i C^(i); only p3 contributes.
+
+    :func:`arc_force_control.core.task_space.task_model` relies on C^(1) = C^(2) = 0.
+    """
     s2 = sin(q[1])
     zero = ((0.0, 0.0), (0.0, 0.0))
     return (zero, zero, ((-s2 * qd[1], -s2 * (qd[0] + qd[1])), (s2 * qd[0], 0.0)))

@@ -109,7 +109,7 @@ def simulate(geometry: GeometryConfig, plant_config: PlantConfig,
         diag_rows.append(diag)
         if k < n:
             d = plant.disturbance(t + 0.5 * T)
-            x = plant.advance(t, x, (tau[0], tau[1], d[0], d[1]), h, sub)
+            x = plant.advance(t, x, (tau[0], tau[1], d[0], d[1]), h, sub, y.rdot[1])
     meta = {'scenario': plant_config.scenario, 'controller': controller_config.mode,
             'duration': duration, 'plant_step': h}
     return Log.from_rows(plant_rows, diag_rows, meta)

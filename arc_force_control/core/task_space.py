@@ -106,16 +106,19 @@ def task_model(task: TaskState, q: Sequence[float], qd: Sequence[float]) -> Task
     (j11, j12), (j21, j22) = task.J
     det = j11 * j22 - j12 * j21
     jinv = ((j22 / det, -j12 / det), (-j21 / det, j11 / det))
-    k = mat_mul(jinv, task.Jdot)  # J^-1 Jdot
-    m_joint = mass_basis(q)
-    c_joint = coriolis_basis(q, qd)
-    m_r = tuple(_congruence(jinv, m) for m in m_joint)
-    c_r = []
-    for m, c in zip(m_joint, c_joint):
-        mk = mat_mul(m, k)
-        c_r.append(_congruence(jinv, ((c[0][0] - mk[0][0], c[0][1] - mk[0][1]),
-                                      (c[1][0] - mk[1][0], c[1][1] - mk[1][1]))))
+    # C_r^(i) = J^-T (C^(i) - M^(i) J^-1 Jdot) J^-1 = J^-T C^(i) J^-1 - M_r^(i) Jdot J^-1;
+    # C^(1) = C^(2) = 0 for this robot (coriolis_basis), so only C^(3) needs a congruence.
+    ell = mat_mul(task.Jdot, jinv)
+    m_r = tuple(_congruence(jinv, m) for m in mass_basis(q))
+    c3 = _congruence(jinv, coriolis_basis(q, qd)[2])
+    c_r = [_neg(mat_mul(m_r[0], ell)), _neg(mat_mul(m_r[1], ell))]
+    (a11, a12), (a21, a22) = mat_mul(m_r[2], ell)
+    c_r.append(((c3[0][0] - a11, c3[0][1] - a12), (c3[1][0] - a21, c3[1][1] - a22)))
     return TaskModel(task, jinv, m_r, tuple(c_r))
+
+
+def _neg(a: tuple) -> tuple:
+    return ((-a[0][0], -a[0][1]), (-a[1][0], -a[1][1]))
 
 
 def y_beta(model: TaskModel, z_v: Sequence[float], u_1d: Sequence[float]) -> tuple:

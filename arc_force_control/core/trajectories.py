@@ -67,6 +67,10 @@ class FilteredTrajectory(NamedTuple):
 
     def evaluate(self, t: float) -> tuple[float, float, float]:
         """x_r, dx_r/dt, d2x_r/dt2 at time t >= t0."""
+        return self.evaluate_with_desired(t)[:3]
+
+    def evaluate_with_desired(self, t: float) -> tuple[float, float, float, float]:
+        """x_r, dx_r/dt, d2x_r/dt2 and x_d at time t >= t0."""
         w = self.omega
         tau = t - self.t0
         e = exp(-w * tau)
@@ -75,4 +79,4 @@ class FilteredTrajectory(NamedTuple):
         d1 = (self.delta_dot0 - w * b * tau) * e
         d2 = (-w * (b + self.delta_dot0) + w * w * b * tau) * e
         x, xd, xdd = self.desired.evaluate(t)
-        return (x + d0, xd + d1, xdd + d2)
+        return (x + d0, xd + d1, xdd + d2, x)
