@@ -151,11 +151,16 @@ def study_markdown(results, truth, bounds, duration: float) -> tuple[str, bool]:
 
 def cmd_study(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
-    results, truth, bounds, _ = run_study(
+    results, truth, bounds, logs = run_study(
         args.duration, _parse_set(args.set),
         progress=lambda s: print(f'[{time.perf_counter() - t0:5.1f} s] {s}', file=sys.stderr))
     text, ok = study_markdown(results, truth, bounds, args.duration)
     print(text)
+    if args.figures:
+        from .analysis.plots import write_study_figures
+        paths = write_study_figures({k: v.columns for k, v in logs.items()}, truth,
+                                    args.figures)
+        print(f'\n{len(paths)} figures written to {args.figures}', file=sys.stderr)
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         Path(args.out).write_text(text + '\n')
@@ -198,6 +203,8 @@ def build_parser() -> argparse.ArgumentParser:
                         description='Run S1 and S2 with ARC, DRC and AC offline and print the '
                                     'metrics tables and each claim of the paper as markdown.')
     st.add_argument('--out', metavar='FILE.md', help='also write the markdown to FILE.md')
+    st.add_argument('--figures', metavar='DIR',
+                    help='write the paper-like figures (PNG) into DIR')
     st.add_argument('--check', action='store_true',
                     help='exit with status 1 when a claim is not confirmed')
     st.set_defaults(func=cmd_study)

@@ -1,5 +1,11 @@
-"""Shared fixtures: the package configs and seeded random states of the Section IV robot."""
+"""
+Shared fixtures: the package configs and seeded random states of the Section IV robot.
 
+Every ROS process a test starts inherits this environment: DDS discovery stays on this
+machine and the domain id is private to the test run (DESIGN.md section 6).
+"""
+
+import os
 from pathlib import Path
 
 from arc_force_control.core.params import (ControllerConfig, GeometryConfig,
@@ -8,6 +14,17 @@ import numpy as np
 import pytest
 
 DATA = Path(__file__).parent / 'data'
+
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+os.environ['ROS_DOMAIN_ID'] = os.environ.get('ARC_TEST_ROS_DOMAIN_ID',
+                                             str(1 + os.getpid() % 100))
+
+
+@pytest.fixture(scope='session')
+def study():
+    """Run the six 10 s offline runs of Section IV once: (results, truth, bounds, logs)."""
+    from arc_force_control.cli import run_study
+    return run_study(10.0)
 
 
 @pytest.fixture

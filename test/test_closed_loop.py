@@ -1,15 +1,10 @@
 """The closed loop against the paper's claims (issue 2 acceptance), 10 s runs offline."""
 
 from arc_force_control.analysis.claims import check_claims
-from arc_force_control.cli import load_run, run_study
+from arc_force_control.cli import load_run
 from arc_force_control.core.simulate import TRACE_COLUMNS
 import numpy as np
 import pytest
-
-
-@pytest.fixture(scope='module')
-def study():
-    return run_study(10.0)
 
 
 def test_every_claim_of_section_iv_is_confirmed(study):

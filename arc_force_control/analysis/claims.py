@@ -118,18 +118,22 @@ def check_claims(results: Mapping[tuple[str, str], Mapping[str, float]],
                 ', '.join(f'{m.upper()} {v * scale:.3g} {unit}' for m, v in vals.items()))
     ac = r['s2', 'ac']
     arc = r['s2', 'arc']
+    # "Unbearably wrong": an estimate that leaves Omega takes a value no true parameter has
+    # (a negative compliance or friction coefficient, say). ARC's projection keeps it inside.
     wrong = []
     for name, true in truth.items():
         lo, hi = bounds[name]
-        v = ac[f'final_{name}']
-        if not lo <= v <= hi:
-            wrong.append(f'{name} = {v:.3g} (true {true:.3g}, outside [{lo:.3g}, {hi:.3g}])')
+        vmin, vmax = ac[f'min_{name}'], ac[f'max_{name}']
+        if vmin < lo or vmax > hi:
+            wrong.append(f'{name} in [{vmin:.3g}, {vmax:.3g}] (true {true:.3g}, Omega '
+                         f'[{lo:.3g}, {hi:.3g}])')
     rel = {n: abs(ac[f'final_{n}'] - t) / abs(t) for n, t in truth.items()}
     rel_arc = {n: abs(arc[f'final_{n}'] - t) / abs(t) for n, t in truth.items()}
     detail = ', '.join(f'{n} {rel[n]:.0%} (ARC {rel_arc[n]:.0%})' for n in truth)
-    add('s2', "AC's estimates go wrong: at least one ends outside the physically possible "
-        'set Omega of Section IV.', bool(wrong),
-        ('; '.join(wrong) or 'none outside Omega') + f'. Final relative errors: {detail}')
+    add('s2', "AC's estimates go wrong: they leave the set Omega of possible true values "
+        "during the run (ARC's are projected into it).", bool(wrong),
+        ('AC: ' + '; '.join(wrong) if wrong else 'none left Omega')
+        + f'. Final relative errors AC (ARC): {detail}')
     peaks1 = {m: r['s2', m]['max_u_r1'] for m in MODES}
     add('s2', 'AC needs the largest control effort (peak |u_r| of each component).',
         all(r['s2', 'ac'][f'max_{u}'] > max(r['s2', m][f'max_{u}'] for m in ('arc', 'drc'))

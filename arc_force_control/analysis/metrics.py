@@ -71,7 +71,7 @@ def run_metrics(log: Mapping[str, np.ndarray], sample_period: float | None = Non
 
     Returns a flat dict of floats: ``rms_e_p_0_10``, ``max_e_p_8_10``, ..., ``max_f_n``
     (the contact margin: negative means contact was kept), ``max_u_r1``, ``chatter_u_r1``,
-    ``final_<estimate>``.
+    ``final_<estimate>``, ``min_<estimate>``, ``max_<estimate>``.
     """
     t = np.asarray(log['t'], dtype=float)
     if sample_period is None:
@@ -91,5 +91,8 @@ def run_metrics(log: Mapping[str, np.ndarray], sample_period: float | None = Non
         out[f'max_{u}'] = peak(x)
         out[f'chatter_{u}'] = chattering_ratio(x, sample_period)
     for est in ESTIMATES:
-        out[f'final_{est}'] = float(np.asarray(log[est])[-1])
+        x = np.asarray(log[est], dtype=float)
+        out[f'final_{est}'] = float(x[-1])
+        out[f'min_{est}'] = float(np.min(x))
+        out[f'max_{est}'] = float(np.max(x))
     return out
