@@ -72,14 +72,16 @@ def load_run(scenario: str, controller: str, params_files: Sequence[str] = (),
 
 def _summary(metrics: dict, scenario: str, mode: str, wall: float, samples: int) -> str:
     m = metrics
+    full = f'0-{m["t_end"]:g} s'
+    end = f'{m["final_from"]:g}-{m["t_end"]:g} s'
     lines = [
         f'{scenario.upper()} {mode.upper()}: {samples} samples in {wall:.2f} s wall',
-        f'  e_p = r_p - r_pd   RMS 0-10 s {m["rms_e_p_0_10"] * 1e3:8.3f} mm   max '
-        f'{m["max_e_p_0_10"] * 1e3:8.3f} mm   RMS 8-10 s {m["rms_e_p_8_10"] * 1e3:8.3f} mm'
-        f'   max {m["max_e_p_8_10"] * 1e3:8.3f} mm',
-        f'  e_f = f_n - f_nd   RMS 0-10 s {m["rms_e_f_0_10"]:8.3f} N    max '
-        f'{m["max_e_f_0_10"]:8.3f} N    RMS 8-10 s {m["rms_e_f_8_10"]:8.3f} N '
-        f'   max {m["max_e_f_8_10"]:8.3f} N',
+        f'  e_p = r_p - r_pd   RMS {full:>8} {m["rms_e_p_all"] * 1e3:8.3f} mm   max '
+        f'{m["max_e_p_all"] * 1e3:8.3f} mm   RMS {end:>8} {m["rms_e_p_final"] * 1e3:8.3f} mm'
+        f'   max {m["max_e_p_final"] * 1e3:8.3f} mm',
+        f'  e_f = f_n - f_nd   RMS {full:>8} {m["rms_e_f_all"]:8.3f} N    max '
+        f'{m["max_e_f_all"]:8.3f} N    RMS {end:>8} {m["rms_e_f_final"]:8.3f} N '
+        f'   max {m["max_e_f_final"]:8.3f} N',
         f'  contact            max f_n {m["max_f_n"]:.3f} N '
         f'({"kept" if m["contact_kept"] else "LOST"})',
         f'  input u_r          max |u_r1| {m["max_u_r1"]:.1f} N, max |u_r2| '

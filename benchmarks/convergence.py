@@ -17,8 +17,8 @@ from arc_force_control.analysis.metrics import run_metrics
 from arc_force_control.core.params import load_controller_config, load_plant_config
 from arc_force_control.core.simulate import simulate
 
-TABLE = ('rms_e_p_0_10', 'max_e_p_0_10', 'rms_e_f_0_10', 'max_e_f_0_10', 'rms_e_p_8_10',
-         'max_e_p_8_10', 'rms_e_f_8_10', 'max_e_f_8_10', 'max_u_r1', 'max_u_r2',
+TABLE = ('rms_e_p_all', 'max_e_p_all', 'rms_e_f_all', 'max_e_f_all', 'rms_e_p_final',
+         'max_e_p_final', 'rms_e_f_final', 'max_e_f_final', 'max_u_r1', 'max_u_r2',
          'final_theta_hat', 'final_beta_hat1', 'final_beta_hat2', 'final_beta_hat3',
          'final_mu_hat', 'final_vartheta_hat1', 'final_vartheta_hat2', 'final_vartheta_hat3')
 

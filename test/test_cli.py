@@ -18,7 +18,7 @@ def test_simulate_writes_the_trace(tmp_path):
     p = run('simulate', '--scenario', 's2', '--controller', 'drc', '--duration', '1',
             '--trace', str(trace))
     assert p.returncode == 0, p.stderr
-    assert 'S2 DRC: 501 samples' in p.stdout and 'RMS 8-10 s' in p.stdout
+    assert 'S2 DRC: 501 samples' in p.stdout and 'RMS    0-1 s' in p.stdout
     with open(trace) as f:
         rows = list(csv.reader(f))
     assert ','.join(rows[0]).startswith(REQUIRED)

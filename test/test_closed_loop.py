@@ -21,13 +21,13 @@ def test_issue_2_acceptance_numbers(study):
         assert m['max_f_n'] < 0, key
         assert m['chatter_u_r1'] < 0.02 and m['chatter_u_r2'] < 0.02, key
     arc, drc, ac = r['s1', 'arc'], r['s1', 'drc'], r['s1', 'ac']
-    assert arc['rms_e_p_8_10'] <= 1e-3 and arc['rms_e_f_8_10'] <= 1.0
-    assert drc['rms_e_p_8_10'] >= 3 * arc['rms_e_p_8_10']
-    assert drc['rms_e_f_8_10'] >= 3 * arc['rms_e_f_8_10']
+    assert arc['rms_e_p_final'] <= 1e-3 and arc['rms_e_f_final'] <= 1.0
+    assert drc['rms_e_p_final'] >= 3 * arc['rms_e_p_final']
+    assert drc['rms_e_f_final'] >= 3 * arc['rms_e_f_final']
     for err in ('e_p', 'e_f'):
-        assert ac[f'rms_{err}_8_10'] < drc[f'rms_{err}_8_10']
-        assert r['s2', 'arc'][f'rms_{err}_8_10'] < min(r['s2', 'drc'][f'rms_{err}_8_10'],
-                                                       r['s2', 'ac'][f'rms_{err}_8_10'])
+        assert ac[f'rms_{err}_final'] < drc[f'rms_{err}_final']
+        key = f'rms_{err}_final'
+        assert r['s2', 'arc'][key] < min(r['s2', 'drc'][key], r['s2', 'ac'][key])
 
 
 def test_arc_estimates_stay_in_their_projection_sets(study):

@@ -43,9 +43,9 @@ def test_run_metrics_on_a_built_log():
                  'vartheta_hat1', 'vartheta_hat2', 'vartheta_hat3'):
         log[name] = np.linspace(0, 1, t.size)
     m = run_metrics(log)
-    assert m['rms_e_p_8_10'] == pytest.approx(0.001)
-    assert m['max_e_p_0_10'] == pytest.approx(0.01)
-    assert m['rms_e_f_0_10'] == pytest.approx(2.0)
+    assert m['rms_e_p_final'] == pytest.approx(0.001)
+    assert m['max_e_p_all'] == pytest.approx(0.01)
+    assert m['rms_e_f_all'] == pytest.approx(2.0)
     assert m['max_u_r2'] == 50 and m['max_f_n'] == -20 and m['contact_kept'] == 1.0
     assert m['final_mu_hat'] == 1.0
     assert m['chatter_u_r1'] < 1e-3

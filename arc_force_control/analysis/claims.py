@@ -80,25 +80,27 @@ def check_claims(results: Mapping[tuple[str, str], Mapping[str, float]],
         all(v < 0 for v in margins.values()),
         ', '.join(f'{m.upper()} max f_n = {v:.3g} N' for m, v in margins.items()))
     a = r['s1', 'arc']
-    add('s1', 'ARC tracks accurately: final RMS e_p <= 1 mm and RMS e_f <= 1 N (8-10 s).',
-        a['rms_e_p_8_10'] <= 1e-3 and a['rms_e_f_8_10'] <= 1.0,
-        f'ARC RMS e_p = {_fmt_mm(a["rms_e_p_8_10"])}, RMS e_f = {a["rms_e_f_8_10"]:.3g} N')
+    add('s1', 'ARC tracks accurately: final RMS e_p <= 1 mm and RMS e_f <= 1 N '
+        f'({a["final_from"]:g}-{a["t_end"]:g} s).',
+        a['rms_e_p_final'] <= 1e-3 and a['rms_e_f_final'] <= 1.0,
+        f'ARC RMS e_p = {_fmt_mm(a["rms_e_p_final"])}, RMS e_f = {a["rms_e_f_final"]:.3g} N')
     d = r['s1', 'drc']
-    rp, rf = d['rms_e_p_8_10'] / a['rms_e_p_8_10'], d['rms_e_f_8_10'] / a['rms_e_f_8_10']
+    rp, rf = d['rms_e_p_final'] / a['rms_e_p_final'], d['rms_e_f_final'] / a['rms_e_f_final']
     add('s1', f'ARC ends more accurate than DRC: DRC final RMS errors >= {RATIO_DRC_ARC:g} x '
         "ARC's, in motion and force.", rp >= RATIO_DRC_ARC and rf >= RATIO_DRC_ARC,
         f'DRC/ARC = {rp:.3g} (e_p), {rf:.3g} (e_f)')
     c = r['s1', 'ac']
     add('s1', "AC ends more accurate than DRC (final RMS e_p and e_f below DRC's).",
-        c['rms_e_p_8_10'] < d['rms_e_p_8_10'] and c['rms_e_f_8_10'] < d['rms_e_f_8_10'],
-        f'AC {_fmt_mm(c["rms_e_p_8_10"])}, {c["rms_e_f_8_10"]:.3g} N; DRC '
-        f'{_fmt_mm(d["rms_e_p_8_10"])}, {d["rms_e_f_8_10"]:.3g} N')
+        c['rms_e_p_final'] < d['rms_e_p_final'] and c['rms_e_f_final'] < d['rms_e_f_final'],
+        f'AC {_fmt_mm(c["rms_e_p_final"])}, {c["rms_e_f_final"]:.3g} N; DRC '
+        f'{_fmt_mm(d["rms_e_p_final"])}, {d["rms_e_f_final"]:.3g} N')
     # The first-second peak of e_f is the initial error (-5 N preload against f_nd(0) = -20 N),
     # the same for every law: compare to within 1e-9 N.
     add('s1', 'ARC has the better transient than AC: first-second peak errors no worse.',
-        a['max_e_p_0_1'] <= c['max_e_p_0_1'] and a['max_e_f_0_1'] <= c['max_e_f_0_1'] + 1e-9,
-        f'peak e_p ARC {_fmt_mm(a["max_e_p_0_1"])} vs AC {_fmt_mm(c["max_e_p_0_1"])}; '
-        f'peak e_f ARC {a["max_e_f_0_1"]:.3g} N vs AC {c["max_e_f_0_1"]:.3g} N')
+        a['max_e_p_first'] <= c['max_e_p_first']
+        and a['max_e_f_first'] <= c['max_e_f_first'] + 1e-9,
+        f'peak e_p ARC {_fmt_mm(a["max_e_p_first"])} vs AC {_fmt_mm(c["max_e_p_first"])}; '
+        f'peak e_f ARC {a["max_e_f_first"]:.3g} N vs AC {c["max_e_f_first"]:.3g} N')
     worst = max(r['s1', m][f'chatter_{u}'] for m in MODES for u in ('u_r1', 'u_r2'))
     add('s1', f'No chattering: RMS of u_r above 50 Hz < {CHATTER_LIMIT:.0%} of its peak.',
         worst < CHATTER_LIMIT, f'worst ratio {worst:.2%}')
@@ -109,7 +111,9 @@ def check_claims(results: Mapping[tuple[str, str], Mapping[str, float]],
         all(v < 0 for v in margins.values()),
         ', '.join(f'{m.upper()} max f_n = {v:.3g} N' for m, v in margins.items()))
     for err, unit in (('e_p', 'mm'), ('e_f', 'N')):
-        for win, label in (('0_10', '0-10 s'), ('8_10', '8-10 s')):
+        m0 = r['s2', 'arc']
+        for win, label in (('all', f'0-{m0["t_end"]:g} s'),
+                           ('final', f'{m0["final_from"]:g}-{m0["t_end"]:g} s')):
             key = f'rms_{err}_{win}'
             vals = {m: r['s2', m][key] for m in MODES}
             scale = 1e3 if unit == 'mm' else 1.0

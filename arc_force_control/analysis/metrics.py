@@ -2,7 +2,8 @@
 Pure metrics of a run: arrays in, numbers out.
 
 Errors are against the desired trajectories (issue 2): e_p = r_p - r_pd [m],
-e_f = f_n - f_nd [N]. Windows are closed intervals of time [s].
+e_f = f_n - f_nd [N]. Windows are closed intervals of time [s]: ``all`` the whole run,
+``final`` its last FINAL_SPAN seconds (8-10 s of a 10 s run), ``first`` its first second.
 """
 
 from __future__ import annotations
@@ -12,13 +13,11 @@ from typing import Mapping
 import numpy as np
 
 __all__ = ['rms', 'peak', 'window', 'high_frequency_rms', 'chattering_ratio', 'run_metrics',
-           'ESTIMATES', 'FULL_WINDOW', 'FINAL_WINDOW', 'TRANSIENT_WINDOW']
+           'ESTIMATES', 'FINAL_SPAN', 'windows']
 
+FINAL_SPAN = 2.0
 ESTIMATES = ('theta_hat', 'beta_hat1', 'beta_hat2', 'beta_hat3', 'mu_hat', 'vartheta_hat1',
              'vartheta_hat2', 'vartheta_hat3')
-FULL_WINDOW = (0.0, 10.0)
-FINAL_WINDOW = (8.0, 10.0)
-TRANSIENT_WINDOW = (0.0, 1.0)
 
 
 def rms(x: np.ndarray) -> float:
@@ -65,20 +64,27 @@ def chattering_ratio(x: np.ndarray, sample_period: float, cutoff_hz: float = 50.
     return high_frequency_rms(x, sample_period, cutoff_hz) / p if p > 0 else 0.0
 
 
+def windows(t_end: float) -> dict[str, tuple[float, float]]:
+    """Return the metric windows of a run ending at ``t_end`` [s], by name."""
+    return {'all': (0.0, t_end), 'final': (max(0.0, t_end - FINAL_SPAN), t_end),
+            'first': (0.0, min(1.0, t_end))}
+
+
 def run_metrics(log: Mapping[str, np.ndarray], sample_period: float | None = None) -> dict:
     """
     Compute the metrics of one run from its columns (t, e_p, e_f, f_n, u_r1, u_r2, estimates).
 
-    Returns a flat dict of floats: ``rms_e_p_0_10``, ``max_e_p_8_10``, ..., ``max_f_n``
+    Returns a flat dict of floats: ``rms_e_p_all``, ``max_e_p_final``, ``rms_e_f_first``, ...,
+    ``t_end`` and ``final_from`` (the windows), ``max_f_n``
     (the contact margin: negative means contact was kept), ``max_u_r1``, ``chatter_u_r1``,
     ``final_<estimate>``, ``min_<estimate>``, ``max_<estimate>``.
     """
     t = np.asarray(log['t'], dtype=float)
     if sample_period is None:
         sample_period = float(np.median(np.diff(t)))
-    out: dict[str, float] = {}
-    for name, (lo, hi) in (('0_10', FULL_WINDOW), ('8_10', FINAL_WINDOW),
-                           ('0_1', TRANSIENT_WINDOW)):
+    wins = windows(float(t[-1]))
+    out: dict[str, float] = {'t_end': wins['all'][1], 'final_from': wins['final'][0]}
+    for name, (lo, hi) in wins.items():
         w = window(t, lo, hi)
         for err in ('e_p', 'e_f'):
             x = np.asarray(log[err], dtype=float)[w]

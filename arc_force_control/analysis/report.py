@@ -16,18 +16,20 @@ def _runs(results: Mapping) -> list:
 
 
 def errors_table(results: Mapping[tuple[str, str], Mapping[str, float]]) -> str:
-    """RMS and max of e_p [mm] and e_f [N] over 0-10 s and 8-10 s, max |u_r| [N], contact."""
-    head = ('| run | RMS e_p 0-10 | max e_p 0-10 | RMS e_p 8-10 | max e_p 8-10 | RMS e_f 0-10 '
-            '| max e_f 0-10 | RMS e_f 8-10 | max e_f 8-10 | max abs u_r1 | max abs u_r2 '
-            '| max f_n | chatter u_r1, u_r2 |\n'
-            '|---|' + '---:|' * 12)
+    """RMS and max of e_p [mm] and e_f [N] over the whole run and its end, max |u_r| [N]."""
+    first = results[_runs(results)[0]]
+    full = f'0-{first["t_end"]:g}'
+    end = f'{first["final_from"]:g}-{first["t_end"]:g}'
+    cols = [f'{k} {e} {w}' for e in ('e_p', 'e_f') for w in (full, end) for k in ('RMS', 'max')]
+    head = ('| run | ' + ' | '.join(cols) + ' | max abs u_r1 | max abs u_r2 | max f_n '
+            '| chatter u_r1, u_r2 |\n|---|' + '---:|' * 12)
     unit = ('| | mm | mm | mm | mm | N | N | N | N | N | N | N | RMS>50 Hz / peak |')
     rows = [head, unit]
     for key in _runs(results):
         m = results[key]
         cells = [f'{key[0].upper()} {key[1].upper()}']
         for err, scale in (('e_p', 1e3), ('e_f', 1.0)):
-            for win in ('0_10', '8_10'):
+            for win in ('all', 'final'):
                 cells += [f'{m[f"rms_{err}_{win}"] * scale:.3g}',
                           f'{m[f"max_{err}_{win}"] * scale:.3g}']
         cells += [f'{m["max_u_r1"]:.4g}', f'{m["max_u_r2"]:.4g}', f'{m["max_f_n"]:.3g}',
