@@ -14,7 +14,8 @@ import math
 import time
 
 from arc_force_control.analysis.metrics import run_metrics
-from arc_force_control.core.params import load_controller_config, load_plant_config
+from arc_force_control.core.params import (ConfigError, load_controller_config,
+                                           load_plant_config)
 from arc_force_control.core.simulate import simulate
 
 TABLE = ('rms_e_p_all', 'max_e_p_all', 'rms_e_f_all', 'max_e_f_all', 'rms_e_p_final',
@@ -65,4 +66,7 @@ def main() -> None:
 
 
 if __name__ == '__main__':
-    main()
+    try:
+        main()
+    except ConfigError as exc:
+        raise SystemExit(f'convergence.py: {exc}')
