@@ -16,9 +16,9 @@ import numpy as np
 
 from .arc import ArcController, ArcDiagnostics
 from .params import ControllerConfig, GeometryConfig, PlantConfig
-from .plant import Plant
+from .plant import Plant, PlantOutput
 
-__all__ = ['Log', 'simulate', 'TRACE_COLUMNS', 'PLANT_COLUMNS']
+__all__ = ['Log', 'Simulator', 'simulate', 'TRACE_COLUMNS', 'PLANT_COLUMNS']
 
 #: Columns from the plant side of each sample.
 PLANT_COLUMNS = ('t', 'q1', 'q2', 'qd1', 'qd2', 'fx', 'fy', 'in_contact', 'phi_e')
@@ -71,6 +71,54 @@ class Log:
         return cls(cols, meta)
 
 
+class Simulator:
+    """
+    The plant as a sampled system: read its sensors at t_k, then hold a torque over a sample.
+
+    The offline :func:`simulate` and the ROS simulated-robot node are both clocks around this
+    class, so a ROS run and an offline run integrate the plant by the same code.
+    """
+
+    def __init__(self, geometry: GeometryConfig, plant_config: PlantConfig) -> None:
+        self.plant = Plant(geometry, plant_config)
+        self.config = plant_config
+        self.k = 0
+        self.x = self.plant.initial_state()
+        self._output: PlantOutput | None = None
+
+    @property
+    def t(self) -> float:
+        """Time of the current sample t_k = k T [s]."""
+        return self.k * self.config.sample_period
+
+    @property
+    def stamp_ns(self) -> int:
+        """Time of the current sample in integer nanoseconds (exact: k T with T in ns)."""
+        return self.k * int(round(self.config.sample_period * 1e9))
+
+    def output(self) -> PlantOutput:
+        """Read the sensors at the current sample (cached until the next advance)."""
+        if self._output is None:
+            self._output = self.plant.output(self.t, self.x)
+        return self._output
+
+    def advance(self, tau: tuple[float, float]) -> None:
+        """Hold the joint torque ``tau`` [N m] (and the disturbance) over one sample."""
+        c = self.config
+        t, y = self.t, self.output()
+        d = self.plant.disturbance(t + 0.5 * c.sample_period)
+        self.x = self.plant.advance(t, self.x, (tau[0], tau[1], d[0], d[1]), c.plant_step,
+                                    c.substeps, y.rdot[1])
+        self.k += 1
+        self._output = None
+
+    def row(self) -> tuple:
+        """Return the current sample as PLANT_COLUMNS."""
+        y, x = self.output(), self.x
+        return (self.t, x[0], x[1], x[2], x[3], y.force_xy[0], y.force_xy[1],
+                float(y.in_contact), y.phi_e)
+
+
 def simulate(geometry: GeometryConfig, plant_config: PlantConfig,
              controller_config: ControllerConfig, duration: float = 10.0) -> Log:
     """
@@ -95,21 +143,16 @@ def simulate(geometry: GeometryConfig, plant_config: PlantConfig,
         raise ValueError(f'controller sample_period {T!r} != plant sample_period '
                          f'{plant_config.sample_period!r}')
     n = int(round(duration / T))
-    plant = Plant(geometry, plant_config)
+    sim = Simulator(geometry, plant_config)
     controller = ArcController(geometry, controller_config)
-    h, sub = plant_config.plant_step, plant_config.substeps
-    x = plant.initial_state()
     plant_rows, diag_rows = [], []
     for k in range(n + 1):
-        t = k * T
-        y = plant.output(t, x)
-        tau, diag = controller.step(t, y.q, y.qd, y.force_xy)
-        plant_rows.append((t, x[0], x[1], x[2], x[3], y.force_xy[0], y.force_xy[1],
-                           float(y.in_contact), y.phi_e))
+        y = sim.output()
+        tau, diag = controller.step(sim.t, y.q, y.qd, y.force_xy)
+        plant_rows.append(sim.row())
         diag_rows.append(diag)
         if k < n:
-            d = plant.disturbance(t + 0.5 * T)
-            x = plant.advance(t, x, (tau[0], tau[1], d[0], d[1]), h, sub, y.rdot[1])
+            sim.advance(tau)
     meta = {'scenario': plant_config.scenario, 'controller': controller_config.mode,
-            'duration': duration, 'plant_step': h}
+            'duration': duration, 'plant_step': plant_config.plant_step}
     return Log.from_rows(plant_rows, diag_rows, meta)
