@@ -51,3 +51,6 @@ arc_controller:
     beta_hat0: [1.8, 0.1, 0.1]
     mu_hat0: 0.0
     vartheta_hat0: [900.0, 50.0, 50.0]
+    # ROS side
+    joints: [joint1, joint2]  # effort command order; JointState.name decides the input order
+    timing: lock_step         # lock_step | realtime (500 Hz timer on the latest inputs)

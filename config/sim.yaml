@@ -13,3 +13,10 @@ scara_sim:
     initial_f_n: -5.0         # [N] preload, negative = pushing on the surface
     sample_period: 0.002      # [s] torque held over each sample
     plant_step: 0.002         # [s] RK4 step (convergence study in README)
+    # ROS side
+    joints: [joint1, joint2]
+    frame_id: base_link       # frame of /ft_sensor/wrench (the robot base)
+    timing: lock_step         # lock_step | realtime
+    duration: 10.0            # [s] the node exits at the end of the run
+    reply_timeout: 2.0        # [s] lock-step: longest wait for a command
+    start_timeout: 30.0       # [s] lock-step: longest wait for the first reply

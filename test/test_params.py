@@ -3,23 +3,39 @@
 import dataclasses
 
 from arc_force_control.core.params import (config_dir, ConfigError, CONTROLLER_NODE,
-                                           ControllerConfig, GeometryConfig,
-                                           load_controller_config, load_plant_config,
-                                           PlantConfig, read_params_files, SIM_NODE, specs,
-                                           to_params)
+                                           ControllerConfig, ControllerNodeConfig,
+                                           GeometryConfig, load_controller_config,
+                                           load_node_config, load_plant_config, NODE_SECTIONS,
+                                           PlantConfig, read_params_files, SIM_NODE,
+                                           SimNodeConfig, specs, to_params)
 import pytest
 import yaml
 
 
 def test_yaml_files_hold_every_field_and_equal_the_paper_defaults():
     base = config_dir()
-    ctrl = read_params_files([base / 'controller.yaml'], CONTROLLER_NODE)
-    sim = read_params_files([base / 'sim.yaml'], SIM_NODE)
     geo = read_params_files([base / 'robot.yaml'], 'any_node')
-    for cls, params in ((ControllerConfig, ctrl), (PlantConfig, sim), (GeometryConfig, geo)):
-        assert set(params) == set(specs(cls)), cls.__name__
-        loaded = cls.from_params(params)
-        assert loaded == cls(), f'{cls.__name__}: YAML differs from the documented defaults'
+    assert set(geo) == set(specs(GeometryConfig))
+    for node, name in ((CONTROLLER_NODE, 'controller.yaml'), (SIM_NODE, 'sim.yaml')):
+        params = read_params_files([base / name], node)
+        sections = NODE_SECTIONS[node][1:]
+        assert set(params) == set().union(*(specs(c) for c in sections)), name
+        for cls in sections:
+            loaded = cls.from_params({k: v for k, v in params.items() if k in specs(cls)})
+            assert loaded == cls(), f'{cls.__name__}: YAML differs from the documented defaults'
+    loaded = load_node_config(CONTROLLER_NODE, [base / 'robot.yaml', base / 'controller.yaml'])
+    assert [type(c) for c in loaded] == list(NODE_SECTIONS[CONTROLLER_NODE])
+
+
+def test_node_sections_validate_strings_and_bools():
+    with pytest.raises(ConfigError, match="controller_node.timing = 'fast': must be one of"):
+        ControllerNodeConfig(timing='fast')
+    with pytest.raises(ConfigError, match='must be distinct non-empty strings'):
+        ControllerNodeConfig(joints=('a', 'a'))
+    with pytest.raises(ConfigError, match='must have 2 elements'):
+        SimNodeConfig(joints=('a',))
+    with pytest.raises(ConfigError, match='unknown parameter.*bogus'):
+        load_node_config(SIM_NODE, [config_dir() / 'sim.yaml'], {'bogus': 1})
 
 
 def test_scenarios():

@@ -38,7 +38,8 @@ import yaml
 
 __all__ = [
     'ConfigError', 'Spec', 'GeometryConfig', 'PlantConfig', 'ControllerConfig',
-    'MODES', 'CONTROLLER_NODE', 'SIM_NODE', 'config_dir', 'read_params_files',
+    'ControllerNodeConfig', 'SimNodeConfig', 'TIMINGS', 'MODES', 'CONTROLLER_NODE', 'SIM_NODE',
+    'config_dir', 'read_params_files', 'load_node_config', 'NODE_SECTIONS',
     'load_controller_config', 'load_plant_config', 'specs', 'to_params',
 ]
 
@@ -110,6 +111,10 @@ def specs(cls: type) -> dict[str, Spec]:
 def _coerce(section: str, name: str, spec: Spec, default: Any, value: Any) -> Any:
     """Convert a YAML / ROS value to the field's type, or raise ConfigError with the reason."""
     where = f'{section}.{name}'
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise ConfigError(f'{where} = {value!r}: must be true or false')
+        return value
     if isinstance(default, str):
         if not isinstance(value, str):
             raise ConfigError(f'{where} = {value!r}: must be a string')
@@ -123,6 +128,10 @@ def _coerce(section: str, name: str, spec: Spec, default: Any, value: Any) -> An
         if spec.length is not None and len(items) != spec.length:
             raise ConfigError(
                 f'{where} = {items!r}: must have {spec.length} elements, not {len(items)}')
+        if default and isinstance(default[0], str):
+            if not all(isinstance(v, str) and v for v in items) or len(set(items)) != len(items):
+                raise ConfigError(f'{where} = {items!r}: must be distinct non-empty strings')
+            return tuple(items)
         return tuple(_number(where + f'[{i}]', spec, v) for i, v in enumerate(items))
     return _number(where, spec, value)
 
@@ -349,6 +358,39 @@ class ControllerConfig(_Section):
         return max(self.theta_n + outer - self.theta_min, self.theta_max - (self.theta_n - outer))
 
 
+TIMINGS = ('lock_step', 'realtime')
+
+
+@dataclass(frozen=True)
+class ControllerNodeConfig(_Section):
+    """ROS side of the controller node ``arc_controller`` (DESIGN.md section 4)."""
+
+    SECTION = 'controller_node'
+    joints: tuple = _p(('joint1', 'joint2'), 'joint names; the effort command is in this order',
+                       length=2)
+    timing: str = _p('lock_step', 'lock_step: compute when a joint state and a wrench with '
+                     'the same stamp arrive; realtime: a timer at sample_period on the latest '
+                     'inputs', choices=TIMINGS)
+
+
+@dataclass(frozen=True)
+class SimNodeConfig(_Section):
+    """ROS side of the simulated robot ``scara_sim``."""
+
+    SECTION = 'sim_node'
+    joints: tuple = _p(('joint1', 'joint2'), 'joint names published in /joint_states',
+                       length=2)
+    frame_id: str = _p('base_link', 'frame of the wrench: the robot base frame')
+    timing: str = _p('lock_step', "lock_step: wait for the controller's reply to each sample; "
+                     'realtime: advance with the wall clock', choices=TIMINGS)
+    duration: float = _p(10.0, 'simulated time of the run; the node exits at its end', 's',
+                         lo=0.0, hi=1e6)
+    reply_timeout: float = _positive(2.0, 'lock-step: longest wait for a command before the '
+                                     'run ends with an error', 's')
+    start_timeout: float = _positive(30.0, 'lock-step: longest wait for the controller to '
+                                     'answer the first sample', 's')
+
+
 def config_dir() -> Path:
     """Folder of the package's YAML files: the source tree's, else the installed share/."""
     here = Path(__file__).resolve().parents[2] / 'config'
@@ -408,7 +450,8 @@ def load_plant_config(scenario: str | None = None, files: Iterable[str | Path] |
     params.update(overrides or {})
     geo_names = set(specs(GeometryConfig))
     geometry = GeometryConfig.from_params({k: v for k, v in params.items() if k in geo_names})
-    plant = PlantConfig.from_params({k: v for k, v in params.items() if k not in geo_names})
+    plant = PlantConfig.from_params({k: v for k, v in params.items() if k not in geo_names},
+                                    ignore=specs(SimNodeConfig))
     return geometry, plant
 
 
@@ -422,8 +465,35 @@ def load_controller_config(files: Iterable[str | Path] | None = None,
     geo_names = set(specs(GeometryConfig))
     geometry = GeometryConfig.from_params({k: v for k, v in params.items() if k in geo_names})
     controller = ControllerConfig.from_params(
-        {k: v for k, v in params.items() if k not in geo_names})
+        {k: v for k, v in params.items() if k not in geo_names},
+        ignore=specs(ControllerNodeConfig))
     return geometry, controller
+
+
+#: The config sections of each node, in the order their parameters are declared.
+NODE_SECTIONS = {
+    CONTROLLER_NODE: (GeometryConfig, ControllerConfig, ControllerNodeConfig),
+    SIM_NODE: (GeometryConfig, PlantConfig, SimNodeConfig),
+}
+
+
+def load_node_config(node_name: str, files: Iterable[str | Path],
+                     overrides: Mapping[str, Any] | None = None) -> tuple:
+    """
+    Load every config section of a node from ROS parameter files.
+
+    Returns one instance per class of ``NODE_SECTIONS[node_name]``; a key that belongs to none
+    of them is an error.
+    """
+    params = read_params_files(files, node_name)
+    params.update(overrides or {})
+    sections = NODE_SECTIONS[node_name]
+    known = set().union(*(specs(cls) for cls in sections))
+    unknown = sorted(set(params) - known)
+    if unknown:
+        raise ConfigError(f'{node_name}: unknown parameter(s) {", ".join(unknown)}')
+    return tuple(cls.from_params({k: v for k, v in params.items() if k in specs(cls)})
+                 for cls in sections)
 
 
 def to_params(config: Any) -> dict[str, Any]:
