@@ -43,6 +43,8 @@ setup(
     entry_points={
         'console_scripts': [
             'arc-force-control = arc_force_control.cli:main',
+            'controller_node = arc_force_control.ros.controller_node:main',
+            'sim_node = arc_force_control.ros.sim_node:main',
         ],
     },
 )

@@ -5,6 +5,8 @@ Subcommands
 -----------
 simulate
     One offline closed-loop run (no ROS): prints its metrics, optionally writes a CSV trace.
+run
+    The same run through the ROS nodes, as two processes (lock-step or real time).
 study
     The six offline runs of Section IV (S1, S2 x ARC, DRC, AC): the metrics tables and each of
     the paper's claims, confirmed or not, as markdown.
@@ -115,6 +117,25 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_run(args: argparse.Namespace) -> int:
+    from .analysis.metrics import run_metrics
+    from .ros.bringup import run, RunFailed, RunSpec
+    ctrl_over, sim_over = _split_overrides(_parse_set(args.set))
+    spec = RunSpec(args.scenario, args.controller, args.duration, args.realtime,
+                   args.params_file, ctrl_over, sim_over, log_dir=args.log_dir)
+    t0 = time.perf_counter()
+    try:
+        result = run(spec, progress=lambda s: print(f'[{time.perf_counter() - t0:5.1f} s] {s}',
+                                                     file=sys.stderr))
+    except RunFailed as exc:
+        print(f'arc-force-control run: {exc}', file=sys.stderr)
+        return 1
+    label = 'realtime' if args.realtime else 'lock-step'
+    print(_summary(run_metrics(result.columns), args.scenario, f'{args.controller} ({label}, '
+                   'ROS)', result.wall, result.samples))
+    return 0
+
+
 def run_study(duration: float, overrides: dict | None = None, progress=None):
     """Run the six offline runs: ({(scenario, mode): metrics}, truth, bounds, logs)."""
     from .analysis.claims import estimate_bounds, true_estimates
@@ -199,6 +220,22 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument('--plant-step', type=float, metavar='S',
                    help='RK4 step of the plant in seconds (default from sim.yaml)')
     s.set_defaults(func=cmd_simulate)
+
+    r = sub.add_parser('run', parents=[common],
+                       help='run sim_node and controller_node as ROS processes, metrics printed',
+                       description='Start the simulated robot and the controller as two ROS 2 '
+                                   'processes on loopback-only DDS (a private ROS_DOMAIN_ID '
+                                   'unless one is set), wait for the run to end and print its '
+                                   'metrics.')
+    r.add_argument('--scenario', choices=SCENARIOS, default='s1')
+    r.add_argument('--controller', choices=MODES, default='arc')
+    r.add_argument('--realtime', action='store_true',
+                   help='advance with the wall clock (controller on a 500 Hz timer) instead '
+                        'of lock-step')
+    r.add_argument('--params-file', action='append', default=[], metavar='FILE.yaml',
+                   help='extra ROS parameter file for both nodes (repeatable)')
+    r.add_argument('--log-dir', metavar='DIR', help='keep the nodes\' output in DIR')
+    r.set_defaults(func=cmd_run)
 
     st = sub.add_parser('study', parents=[common],
                         help='the six offline runs of Section IV: tables and claims',

@@ -203,3 +203,28 @@ def test_lyapunov_derivative_identity_53_with_exact_estimates(geometry, plant_s1
         assert v_dot == pytest.approx(expected, rel=1e-4, abs=1e-4 * scale)
         checked += 1
     assert checked >= 40
+
+
+def test_reconfigure_keeps_estimates_and_restarts_filters_on_trajectory_change(
+        geometry, plant_s1, controller_config):
+    from arc_force_control.core.simulate import Simulator
+    sim = Simulator(geometry, plant_s1[1])
+    ctl = ArcController(geometry, controller_config)
+    for _ in range(200):
+        y = sim.output()
+        tau, diag = ctl.step(sim.t, y.q, y.qd, y.force_xy)
+        sim.advance(tau)
+    before = ctl.state
+    ctl.reconfigure(controller_config.replace(mode='drc', k_z=(300.0, 500.0)))
+    y = sim.output()
+    _, diag = ctl.step(sim.t, y.q, y.qd, y.force_xy)
+    assert diag.theta_hat == before.theta_hat and ctl.state.theta_hat == before.theta_hat
+    assert ctl.state.force_filter is before.force_filter  # no restart for a gain change
+    ctl.reconfigure(ctl.config.replace(f_nd_offset=-30.0))
+    sim.advance((0.0, 0.0))
+    y = sim.output()
+    _, diag = ctl.step(sim.t, y.q, y.qd, y.force_xy)
+    assert diag.f_nr == pytest.approx(y.f_n, abs=1e-12) and diag.I_f == 0.0  # (57) again
+    assert ctl.state.force_filter.desired.offset == -30.0
+    with pytest.raises(ValueError, match='sample_period cannot change'):
+        ctl.reconfigure(ctl.config.replace(sample_period=0.001))

@@ -13,7 +13,7 @@ from typing import Mapping
 import numpy as np
 
 __all__ = ['rms', 'peak', 'window', 'high_frequency_rms', 'chattering_ratio', 'run_metrics',
-           'ESTIMATES', 'FINAL_SPAN', 'windows']
+           'ESTIMATES', 'FINAL_SPAN', 'windows', 'period_statistics']
 
 FINAL_SPAN = 2.0
 ESTIMATES = ('theta_hat', 'beta_hat1', 'beta_hat2', 'beta_hat3', 'mu_hat', 'vartheta_hat1',
@@ -102,3 +102,23 @@ def run_metrics(log: Mapping[str, np.ndarray], sample_period: float | None = Non
         out[f'min_{est}'] = float(np.min(x))
         out[f'max_{est}'] = float(np.max(x))
     return out
+
+
+def period_statistics(tick_ns, period_ns: int) -> dict:
+    """
+    Jitter of a periodic loop from the times of its ticks [ns].
+
+    Returns the count of periods, the median, 99th percentile and largest |period - T| [s],
+    and ``missed``: the sample slots in which the loop did not run, sum over periods of
+    max(0, round(period / T) - 1).
+    """
+    t = np.asarray(tick_ns, dtype=np.int64)
+    if t.size < 2:
+        return {'periods': 0, 'p50_error': float('nan'), 'p99_error': float('nan'),
+                'max_error': float('nan'), 'missed': 0}
+    d = np.diff(t).astype(float)
+    err = np.abs(d - period_ns) * 1e-9
+    missed = int(np.sum(np.maximum(0, np.rint(d / period_ns) - 1)))
+    return {'periods': int(d.size), 'p50_error': float(np.percentile(err, 50)),
+            'p99_error': float(np.percentile(err, 99)), 'max_error': float(err.max()),
+            'missed': missed}

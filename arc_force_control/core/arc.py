@@ -430,9 +430,31 @@ class ArcController:
     sample. The ROS controller node and the offline simulation both drive this class.
     """
 
+    #: Parameters whose change re-initializes the filtered trajectories by (57).
+    RESTART_FIELDS = ('r_pd_amplitude', 'r_pd_frequency', 'f_nd_offset', 'f_nd_amplitude',
+                      'f_nd_frequency', 'filter_omega')
+
     def __init__(self, geometry: GeometryConfig, config: ControllerConfig) -> None:
         self.law = ArcLaw(geometry, config)
         self.state: ArcState | None = None
+        self._restart = False
+
+    def reconfigure(self, config: ControllerConfig) -> None:
+        """
+        Use ``config`` from the next sample on, keeping the estimates and the law's state.
+
+        A change of the desired trajectories or of the filter corner re-initializes the
+        filtered trajectories, I_f and z_p by (57) at the next sample, which removes the jump
+        a new x_d would cause. A change of ``mode`` keeps the estimates: DRC freezes them where
+        they are, AC continues from them unprojected, ARC projects them back into their sets
+        at its next adaptation step.
+        """
+        old = self.law.config
+        if config.sample_period != old.sample_period:
+            raise ValueError('sample_period cannot change while the controller runs')
+        self.law = ArcLaw(self.law.geometry, config)
+        if any(getattr(old, f) != getattr(config, f) for f in self.RESTART_FIELDS):
+            self._restart = self.state is not None
 
     @property
     def config(self) -> ControllerConfig:
@@ -450,6 +472,9 @@ class ArcController:
         state = self.state
         if state is None:
             state = self.law.initial_state(t, q, qd, f_n)
+        elif self._restart:
+            state = self.law.restart(state, t, q, qd, f_n)
         tau, new_state, diag = self.law.step(state, t, q, qd, f_n)
         self.state = new_state
+        self._restart = False
         return tau, diag

@@ -18,7 +18,7 @@ from .arc import ArcController, ArcDiagnostics
 from .params import ControllerConfig, GeometryConfig, PlantConfig
 from .plant import Plant, PlantOutput
 
-__all__ = ['Log', 'Simulator', 'simulate', 'TRACE_COLUMNS', 'PLANT_COLUMNS']
+__all__ = ['Log', 'Simulator', 'simulate', 'log_columns', 'TRACE_COLUMNS', 'PLANT_COLUMNS']
 
 #: Columns from the plant side of each sample.
 PLANT_COLUMNS = ('t', 'q1', 'q2', 'qd1', 'qd2', 'fx', 'fy', 'in_contact', 'phi_e')
@@ -61,14 +61,26 @@ class Log:
         """Build from per-sample plant tuples (PLANT_COLUMNS) and law diagnostics."""
         cols = dict(zip(PLANT_COLUMNS, np.array(plant_rows, dtype=float).T))
         d = np.array(diag_rows, dtype=float).T
-        for name, values in zip(ArcDiagnostics._fields, d):
-            if name != 't':
-                cols[name] = values
-        cols['e_p'] = cols['r_p'] - cols['r_pd']  # acceptance error against the desired
-        cols['e_f'] = cols['f_n'] - cols['f_nd']
-        cols['e_p_r'] = cols['r_p'] - cols['r_pr']  # the law's own error against the filtered
-        cols['e_f_r'] = cols['f_n'] - cols['f_nr']
+        diag = {name: values for name, values in zip(ArcDiagnostics._fields, d) if name != 't'}
+        cols.update(log_columns(diag))
         return cls(cols, meta)
+
+
+def log_columns(diagnostics: dict) -> dict:
+    """
+    Log columns from the law's diagnostics columns (ArcDiagnostics fields, arrays).
+
+    The law's e_p, e_f are the paper's errors against the *filtered* trajectories
+    (e_p = r_p - r_pr, Section 3.1); a Log's ``e_p``, ``e_f`` are the acceptance errors
+    against the *desired* ones (e_p = r_p - r_pd, e_f = f_n - f_nd) and the law's own are
+    kept as ``e_p_r``, ``e_f_r``. Used for offline runs and for runs read back from ROS.
+    """
+    cols = {k: np.asarray(v, dtype=float) for k, v in diagnostics.items()}
+    cols['e_p_r'] = cols['r_p'] - cols['r_pr']
+    cols['e_f_r'] = cols['f_n'] - cols['f_nr']
+    cols['e_p'] = cols['r_p'] - cols['r_pd']
+    cols['e_f'] = cols['f_n'] - cols['f_nd']
+    return cols
 
 
 class Simulator:
@@ -88,8 +100,13 @@ class Simulator:
 
     @property
     def t(self) -> float:
-        """Time of the current sample t_k = k T [s]."""
-        return self.k * self.config.sample_period
+        """
+        Time of the current sample t_k = k T [s].
+
+        Computed from the integer stamp exactly as a ROS node reads it back from a message
+        (ns * 1e-9), so an offline run and a ROS run see the very same floats.
+        """
+        return self.stamp_ns * 1e-9
 
     @property
     def stamp_ns(self) -> int:
@@ -110,6 +127,14 @@ class Simulator:
         self.x = self.plant.advance(t, self.x, (tau[0], tau[1], d[0], d[1]), c.plant_step,
                                     c.substeps, y.rdot[1])
         self.k += 1
+        self._output = None
+
+    def reconfigure(self, plant_config: PlantConfig) -> None:
+        """Use new plant values from the next sample on (the state and time are kept)."""
+        if plant_config.sample_period != self.config.sample_period:
+            raise ValueError('sample_period cannot change during a run')
+        self.plant = Plant(self.plant.geometry, plant_config)
+        self.config = plant_config
         self._output = None
 
     def row(self) -> tuple:

@@ -1,0 +1,198 @@
+"""
+Start ``sim_node`` and ``controller_node`` as separate processes and watch the run.
+
+What ``arc-force-control run`` calls (there is no ``launch`` on PyPI). Both processes get the
+package's YAML files with ``--ros-args --params-file``, the run's choices in one more
+node-named file read last (a ``-p`` override is a ``/**`` value and would lose against a
+node-named section), and loopback-only DDS: ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and
+a private ``ROS_DOMAIN_ID`` unless one is set in the environment, so another tool can join.
+
+A monitor node in this process collects ``/arc_controller/internals``; the sim starts only
+once the monitor is matched to the controller, so no sample is missed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from typing import Callable, Sequence
+
+import yaml
+
+from ..core.params import CONTROLLER_NODE, config_dir, SIM_NODE
+from ..core.simulate import log_columns
+
+__all__ = ['RunSpec', 'RunResult', 'RunFailed', 'run', 'node_command']
+
+
+class RunFailed(RuntimeError):
+    """A node failed or the run could not complete; the text says which and why."""
+
+
+@dataclass
+class RunSpec:
+    """What to run: the scenario, the law, the timing, extra parameters."""
+
+    scenario: str = 's1'
+    controller: str = 'arc'
+    duration: float = 10.0
+    realtime: bool = False
+    params_files: Sequence[str] = ()
+    controller_params: dict = field(default_factory=dict)
+    sim_params: dict = field(default_factory=dict)
+    domain_id: int | None = None
+    log_dir: str | None = None
+
+
+@dataclass
+class RunResult:
+    """The collected internals as Log columns, and what the processes reported."""
+
+    columns: dict
+    samples: int
+    wall: float
+    sim_log: str
+    controller_log: str
+    env: dict
+
+
+def node_command(executable: str, files: Sequence[Path | str]) -> list[str]:
+    """Command line of a node module with its parameter files."""
+    cmd = [sys.executable, '-m', f'arc_force_control.ros.{executable}', '--ros-args']
+    for f in files:
+        cmd += ['--params-file', str(f)]
+    return cmd
+
+
+def _environment(spec: RunSpec) -> dict:
+    from .runtime import ros_environment
+    return ros_environment(domain_id=spec.domain_id)
+
+
+def run(spec: RunSpec, progress: Callable[[str], None] | None = None) -> RunResult:
+    """
+    Run the two nodes until the sim ends; raise RunFailed with a reason if anything fails.
+
+    Returns the controller's internals of every sample as Log columns.
+    """
+    env = _environment(spec)
+    os.environ.update({k: env[k] for k in ('ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_DOMAIN_ID')})
+    base = config_dir()
+    scenario_file = base / 'scenarios' / f'{spec.scenario}.yaml'
+    if not scenario_file.is_file():
+        raise RunFailed(f'unknown scenario {spec.scenario!r}: no {scenario_file}')
+    timing = 'realtime' if spec.realtime else 'lock_step'
+    log_dir = Path(spec.log_dir or tempfile.mkdtemp(prefix='arc_run_'))
+    log_dir.mkdir(parents=True, exist_ok=True)
+    overrides = log_dir / 'run_overrides.yaml'
+    overrides.write_text(yaml.safe_dump({
+        CONTROLLER_NODE: {'ros__parameters': {'mode': spec.controller, 'timing': timing,
+                                              'use_sim_time': not spec.realtime,
+                                              **spec.controller_params}},
+        SIM_NODE: {'ros__parameters': {'duration': float(spec.duration), 'timing': timing,
+                                       **spec.sim_params}},
+    }))
+    extra = [str(f) for f in spec.params_files]
+    ctrl_cmd = node_command('controller_node', [base / 'robot.yaml', base / 'controller.yaml',
+                                                *extra, overrides])
+    sim_cmd = node_command('sim_node', [base / 'robot.yaml', base / 'sim.yaml', scenario_file,
+                                        *extra, overrides])
+
+    import rclpy
+    from rclpy.node import Node
+    from sensor_msgs.msg import JointState
+
+    from .controller_node import QOS
+    from .conversions import internals_to_columns
+    from .runtime import make_executor
+
+    rclpy.init(args=[])
+    monitor = Node('arc_run_monitor')
+    received: list = []
+    # raw: keep the bytes as they came over DDS and decode after the run, so the monitor
+    # costs the lock-step loop as little as possible.
+    sub = monitor.create_subscription(JointState, '/arc_controller/internals',
+                                      received.append, QOS, raw=True)
+    executor = make_executor(monitor)
+    ctrl_log, sim_log = log_dir / 'controller.log', log_dir / 'sim.log'
+    procs: list[subprocess.Popen] = []
+    t0 = time.monotonic()
+    try:
+        ctrl = _start(ctrl_cmd, env, ctrl_log)
+        procs.append(ctrl)
+        deadline = time.monotonic() + 30.0
+        while sub.get_publisher_count() == 0:
+            if ctrl.poll() is not None:
+                raise RunFailed(f'controller_node exited with status {ctrl.returncode} before '
+                                f'the run: {_tail(ctrl_log)}')
+            if time.monotonic() > deadline:
+                raise RunFailed('controller_node did not come up within 30 s')
+            executor.spin_once(timeout_sec=0.05)
+        if progress:
+            progress(f'controller up (ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}); starting the sim')
+        sim = _start(sim_cmd, env, sim_log)
+        procs.append(sim)
+        n_expected = int(round(spec.duration / 0.002)) + 1
+        last_report = time.monotonic()
+        while sim.poll() is None:
+            if ctrl.poll() is not None:
+                raise RunFailed(f'controller_node died (status {ctrl.returncode}) during the '
+                                f'run: {_tail(ctrl_log)}')
+            executor.spin_once(timeout_sec=0.05)
+            if progress and time.monotonic() - last_report > 1.0:
+                last_report = time.monotonic()
+                progress(f'{len(received)} samples, t = {len(received) * 0.002:.2f} s')
+        if sim.returncode != 0:
+            raise RunFailed(f'sim_node failed (status {sim.returncode}): {_tail(sim_log)}')
+        drain = time.monotonic() + 2.0
+        while len(received) < n_expected and time.monotonic() < drain:
+            executor.spin_once(timeout_sec=0.05)
+        wall = time.monotonic() - t0
+    finally:
+        for p in procs:
+            _stop(p)
+        monitor.destroy_node()
+        rclpy.try_shutdown()
+    if ctrl.returncode not in (0, -signal.SIGINT):
+        raise RunFailed(f'controller_node ended with status {ctrl.returncode}: '
+                        f'{_tail(ctrl_log)}')
+    if not received:
+        raise RunFailed('no controller internals were received')
+    from rclpy.serialization import deserialize_message
+    cols = internals_to_columns([deserialize_message(b, JointState) for b in received])
+    if spec.realtime:  # the controller runs on until stopped: keep the run's own samples
+        keep = [i for i, t in enumerate(cols['t']) if t <= spec.duration + 1e-9]
+        cols = {k: [v[i] for i in keep] for k, v in cols.items()}
+    out = log_columns({k: v for k, v in cols.items()})
+    return RunResult(out, len(cols['t']), wall, sim_log.read_text(), ctrl_log.read_text(),
+                     env)
+
+
+def _start(cmd: list[str], env: dict, log: Path) -> subprocess.Popen:
+    f = open(log, 'w')
+    return subprocess.Popen(cmd, env=env, stdout=f, stderr=subprocess.STDOUT,
+                            stdin=subprocess.DEVNULL)
+
+
+def _stop(p: subprocess.Popen, timeout: float = 10.0) -> None:
+    if p.poll() is None:
+        p.send_signal(signal.SIGINT)
+        try:
+            p.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
+
+
+def _tail(path: Path, lines: int = 8) -> str:
+    try:
+        text = path.read_text().strip().splitlines()
+    except OSError:
+        return '(no output)'
+    return ' | '.join(text[-lines:]) or '(no output)'

@@ -1,0 +1,194 @@
+"""
+Message <-> numbers: every conversion between ROS messages and the core lives here.
+
+Inputs are validated at this edge: a message the law must not see raises
+:class:`InputError` (a ``ValueError``) whose text names the problem.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Iterable, Sequence
+
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import WrenchStamped
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+__all__ = ['InputError', 'stamp_to_ns', 'ns_to_stamp', 'joint_state_to_arrays',
+           'wrench_to_force_xy', 'make_joint_state', 'make_wrench', 'make_effort_command',
+           'effort_command_to_tau', 'make_clock', 'InternalsMessage', 'internals_to_columns',
+           'SampleMessages']
+
+
+class InputError(ValueError):
+    """A message that must not reach the law: its text says why."""
+
+
+def stamp_to_ns(stamp: Time) -> int:
+    """builtin_interfaces/Time -> integer nanoseconds."""
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def ns_to_stamp(ns: int) -> Time:
+    """Integer nanoseconds -> builtin_interfaces/Time."""
+    return Time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
+
+
+def _finite(values: Iterable[float], what: str) -> None:
+    for i, v in enumerate(values):
+        if not math.isfinite(v):
+            raise InputError(f'{what}[{i}] = {v!r} is not finite')
+
+
+def joint_state_to_arrays(msg: JointState, joints: Sequence[str]
+                          ) -> tuple[tuple[float, float], tuple[float, float]]:
+    """
+    Positions and velocities of ``joints`` from a JointState, in that order.
+
+    The order is taken from ``msg.name``, never assumed. Raises InputError for a missing or
+    unknown joint name, arrays whose lengths differ from ``name``, or a non-finite value.
+    """
+    names = list(msg.name)
+    n = len(names)
+    if len(msg.position) != n or len(msg.velocity) != n:
+        raise InputError(f'JointState arrays do not match its {n} names: position has '
+                         f'{len(msg.position)}, velocity {len(msg.velocity)}')
+    if len(set(names)) != n:
+        raise InputError(f'JointState names repeat: {names}')
+    extra = sorted(set(names) - set(joints))
+    if extra:
+        raise InputError(f'JointState has unknown joint(s) {extra}; expected {list(joints)}')
+    try:
+        idx = [names.index(j) for j in joints]
+    except ValueError:
+        missing = [j for j in joints if j not in names]
+        raise InputError(f'JointState lacks joint(s) {missing}') from None
+    q = (float(msg.position[idx[0]]), float(msg.position[idx[1]]))
+    qd = (float(msg.velocity[idx[0]]), float(msg.velocity[idx[1]]))
+    _finite(q, 'position')
+    _finite(qd, 'velocity')
+    return q, qd
+
+
+def wrench_to_force_xy(msg: WrenchStamped) -> tuple[float, float]:
+    """
+    Force (x, y) [N] the end effector exerts on the surface, base frame.
+
+    The SCARA is planar: the z force and the torques are not used. Raises InputError for a
+    non-finite force.
+    """
+    f = msg.wrench.force
+    force = (float(f.x), float(f.y))
+    _finite((f.x, f.y, f.z), 'wrench.force')
+    return force
+
+
+def make_joint_state(joints: Sequence[str], q: Sequence[float], qd: Sequence[float],
+                     effort: Sequence[float], stamp_ns: int) -> JointState:
+    """A JointState of the SCARA with one stamp."""
+    msg = JointState()
+    msg.header.stamp = ns_to_stamp(stamp_ns)
+    msg.name = list(joints)
+    msg.position = [float(v) for v in q]
+    msg.velocity = [float(v) for v in qd]
+    msg.effort = [float(v) for v in effort]
+    return msg
+
+
+def make_wrench(force_xy: Sequence[float], frame_id: str, stamp_ns: int) -> WrenchStamped:
+    """The contact force as a WrenchStamped in ``frame_id`` (planar: no z, no torque)."""
+    msg = WrenchStamped()
+    msg.header.stamp = ns_to_stamp(stamp_ns)
+    msg.header.frame_id = frame_id
+    msg.wrench.force.x = float(force_xy[0])
+    msg.wrench.force.y = float(force_xy[1])
+    return msg
+
+
+def make_effort_command(tau: Sequence[float]) -> Float64MultiArray:
+    """Joint torques [N m] as the ros2_control effort controller's command."""
+    msg = Float64MultiArray()
+    msg.data = [float(v) for v in tau]
+    return msg
+
+
+def effort_command_to_tau(msg: Float64MultiArray, n: int = 2) -> tuple[float, ...]:
+    """Joint torques from an effort command; InputError for a wrong length or non-finite."""
+    data = list(msg.data)
+    if len(data) != n:
+        raise InputError(f'effort command has {len(data)} values, expected {n}')
+    _finite(data, 'effort command')
+    return tuple(float(v) for v in data)
+
+
+def make_clock(stamp_ns: int) -> Clock:
+    """/clock message for simulated time."""
+    return Clock(clock=ns_to_stamp(stamp_ns))
+
+
+class SampleMessages:
+    """
+    The sim's three messages of a sample, allocated once and refilled (no per-sample
+    allocation on the lock-step critical path).
+    """
+
+    def __init__(self, joints: Sequence[str], frame_id: str) -> None:
+        self.joint_state = make_joint_state(joints, (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), 0)
+        self.wrench = make_wrench((0.0, 0.0), frame_id, 0)
+        self.clock = make_clock(0)
+
+    def fill(self, q: Sequence[float], qd: Sequence[float], effort: Sequence[float],
+             force_xy: Sequence[float], stamp_ns: int) -> None:
+        """Set every message to the sample's values and stamp."""
+        sec, nsec = int(stamp_ns // 1_000_000_000), int(stamp_ns % 1_000_000_000)
+        js = self.joint_state
+        js.header.stamp.sec, js.header.stamp.nanosec = sec, nsec
+        js.position = [float(q[0]), float(q[1])]
+        js.velocity = [float(qd[0]), float(qd[1])]
+        js.effort = [float(effort[0]), float(effort[1])]
+        w = self.wrench
+        w.header.stamp.sec, w.header.stamp.nanosec = sec, nsec
+        w.wrench.force.x, w.wrench.force.y = float(force_xy[0]), float(force_xy[1])
+        self.clock.clock.sec, self.clock.clock.nanosec = sec, nsec
+
+
+class InternalsMessage:
+    """
+    The law's internals as a self-describing message on ``/arc_controller/internals``.
+
+    A sensor_msgs/JointState whose ``name[i]`` is the name of an internal (the fields of
+    :class:`~arc_force_control.core.arc.ArcDiagnostics`: r_pr, f_nr, e_f, z2_f, theta_hat,
+    ...) and ``position[i]`` its value in SI units, stamped with the sample's time; velocity
+    and effort are empty. A standard type every ROS tool and bag reader decodes, with the
+    names carried in each message, so no reader needs this package's source.
+    """
+
+    def __init__(self, names: Sequence[str], frame_id: str = '') -> None:
+        self.names = list(names)
+        self.msg = JointState()
+        self.msg.name = self.names
+        self.msg.header.frame_id = frame_id
+
+    def fill(self, values: Sequence[float], stamp_ns: int) -> JointState:
+        """Set the values and stamp; returns the (reused) message."""
+        self.msg.header.stamp = ns_to_stamp(stamp_ns)
+        self.msg.position = [float(v) for v in values]
+        return self.msg
+
+
+def internals_to_columns(messages: Sequence[JointState]) -> dict[str, list[float]]:
+    """Columns {name: values} plus 't' [s] from a sequence of internals messages."""
+    if not messages:
+        return {}
+    names = list(messages[0].name)
+    cols: dict[str, list[float]] = {n: [] for n in names}
+    cols['t'] = []
+    for m in messages:
+        if list(m.name) != names:
+            raise InputError('internals messages changed their names mid-run')
+        cols['t'].append(stamp_to_ns(m.header.stamp) * 1e-9)
+        for n, v in zip(names, m.position):
+            cols[n].append(v)
+    return cols

@@ -1,0 +1,137 @@
+"""
+ROS parameters from the config schema: declaration, descriptors, validation of changes.
+
+Each field of a node's config sections (:data:`~arc_force_control.core.params.NODE_SECTIONS`)
+becomes a declared parameter whose descriptor carries the field's description, unit and
+range; ``--params-file`` and ``-p`` values arrive through the declaration. A change through
+the parameter services is validated by building the new dataclass: a value out of range or
+inconsistent with the others is refused with the dataclass's reason and nothing changes.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Callable, Iterable
+
+from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, ParameterType,
+                                SetParametersResult)
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from ..core.params import ConfigError, Spec, specs
+
+__all__ = ['ParameterBridge']
+
+
+def _ros_type(default) -> int:
+    if isinstance(default, bool):
+        return ParameterType.PARAMETER_BOOL
+    if isinstance(default, str):
+        return ParameterType.PARAMETER_STRING
+    if isinstance(default, tuple):
+        if default and isinstance(default[0], str):
+            return ParameterType.PARAMETER_STRING_ARRAY
+        return ParameterType.PARAMETER_DOUBLE_ARRAY
+    return ParameterType.PARAMETER_DOUBLE
+
+
+def _descriptor(name: str, spec: Spec, default, read_only: bool) -> ParameterDescriptor:
+    text = spec.description
+    if spec.unit:
+        text += f' [{spec.unit}]'
+    if spec.length is not None:
+        text += f'; {spec.length} elements'
+    if not isinstance(default, (str, bool)) and not (isinstance(default, tuple) and default
+                                                     and isinstance(default[0], str)):
+        text += f'; allowed {spec.range_text()}'
+    elif spec.choices:
+        text += f'; {spec.range_text()}'
+    if read_only:
+        text += '; read-only while the node runs'
+    d = ParameterDescriptor(name=name, type=_ros_type(default), description=text,
+                            read_only=read_only)
+    if (isinstance(default, float) and spec.lo is not None and spec.hi is not None
+            and math.isfinite(spec.lo) and math.isfinite(spec.hi)):
+        # ROS ranges are closed; open ends are enforced by the dataclass validation.
+        d.floating_point_range = [FloatingPointRange(from_value=float(spec.lo),
+                                                     to_value=float(spec.hi), step=0.0)]
+    if spec.choices:
+        d.additional_constraints = 'one of: ' + ', '.join(spec.choices)
+    return d
+
+
+def _from_ros(value, default):
+    if isinstance(default, tuple):
+        return tuple(value)
+    return value
+
+
+def _to_ros(value):
+    return list(value) if isinstance(value, tuple) else value
+
+
+class ParameterBridge:
+    """
+    Declares a node's config sections as parameters and keeps validated configs of them.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+    sections : sequence of config classes
+        E.g. (GeometryConfig, ControllerConfig, ControllerNodeConfig).
+    read_only : iterable of str
+        Parameters that cannot change while the node runs.
+    on_change : callable(dict of section class -> new config), optional
+        Called after a change has been accepted.
+
+    """
+
+    def __init__(self, node: Node, sections: Iterable[type], read_only: Iterable[str] = (),
+                 on_change: Callable[[dict], None] | None = None) -> None:
+        self.node = node
+        self.sections = tuple(sections)
+        self.read_only = set(read_only)
+        self.on_change = on_change
+        self.owner: dict[str, type] = {}
+        for cls in self.sections:
+            for name in specs(cls):
+                if name in self.owner:
+                    raise ValueError(f'parameter {name} is in two sections')
+                self.owner[name] = cls
+        self.configs: dict[type, object] = {}
+        for cls in self.sections:
+            values = {}
+            for f in dataclasses.fields(cls):
+                spec = f.metadata['spec']
+                desc = _descriptor(f.name, spec, f.default, f.name in self.read_only)
+                p = node.declare_parameter(f.name, _to_ros(f.default), desc)
+                values[f.name] = _from_ros(p.value, f.default)
+            try:
+                self.configs[cls] = cls(**values)
+            except ConfigError as exc:
+                raise ConfigError(f'{node.get_name()}: {exc}') from None
+        node.add_on_set_parameters_callback(self._on_set)
+
+    def get(self, cls: type):
+        """Return the current config of section ``cls``."""
+        return self.configs[cls]
+
+    def _on_set(self, params: list[Parameter]) -> SetParametersResult:
+        changes: dict[type, dict] = {}
+        for p in params:
+            cls = self.owner.get(p.name)
+            if cls is None:  # use_sim_time and other ROS parameters
+                continue
+            default = getattr(cls, p.name)
+            changes.setdefault(cls, {})[p.name] = _from_ros(p.value, default)
+        if not changes:
+            return SetParametersResult(successful=True)
+        try:
+            candidate = {cls: self.configs[cls].replace(**c) for cls, c in changes.items()}
+        except (ConfigError, TypeError) as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        self.configs.update(candidate)
+        if self.on_change is not None:
+            self.on_change(candidate)
+        return SetParametersResult(successful=True)

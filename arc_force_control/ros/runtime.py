@@ -1,0 +1,53 @@
+"""
+Process plumbing shared by the nodes: the executor, the spin loop, the DDS environment.
+
+Pitfalls of the Jazzy pip wheels (DESIGN.md section 6): ``spin()`` without a timeout can miss
+SIGINT/SIGTERM, so the loop is ``spin_once(timeout_sec=...)`` while ``rclpy.ok()``; after a
+signal ``rclpy.try_shutdown()`` is the safe call.
+"""
+
+from __future__ import annotations
+
+import os
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+__all__ = ['make_executor', 'spin', 'ros_environment']
+
+
+def make_executor(*nodes):
+    """Return the executor holding ``nodes``: EventsExecutor unless ARC_EXECUTOR=single."""
+    if os.environ.get('ARC_EXECUTOR', 'events') == 'single':
+        executor = SingleThreadedExecutor()
+    else:
+        from rclpy.experimental import EventsExecutor
+        executor = EventsExecutor()
+    for node in nodes:
+        executor.add_node(node)
+    return executor
+
+
+def spin(executor, timeout_sec: float = 0.1) -> None:
+    """Spin until the context shuts down (SIGINT, SIGTERM or rclpy.shutdown)."""
+    try:
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=timeout_sec)
+    except ExternalShutdownException:
+        pass
+
+
+def ros_environment(base: dict | None = None, domain_id: int | None = None) -> dict:
+    """
+    Return an environment whose ROS processes keep DDS on this machine.
+
+    ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST always; ROS_DOMAIN_ID from ``domain_id``, else the
+    one already set, else a private one derived from this process id.
+    """
+    env = dict(os.environ if base is None else base)
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    if domain_id is not None:
+        env['ROS_DOMAIN_ID'] = str(domain_id)
+    elif not env.get('ROS_DOMAIN_ID'):
+        env['ROS_DOMAIN_ID'] = str(1 + os.getpid() % 100)
+    return env

@@ -1,0 +1,219 @@
+"""
+The simulated robot ``scara_sim``: the SCARA-plus-surface plant as a ROS node.
+
+Publishes ``/clock`` (rosgraph_msgs/Clock, the simulated time), ``/joint_states`` and
+``/ft_sensor/wrench`` (the force the end effector exerts on the surface, base frame, in the
+``frame_id`` frame), all of one sample with one stamp; subscribes
+``/effort_controller/commands`` and holds the torque over the next sample. The node is a clock
+around :class:`~arc_force_control.core.simulate.Simulator`, the same code ``simulate()`` runs.
+
+Timing (parameter ``timing``):
+
+* ``lock_step`` (default): publish sample k, wait for the controller's command, integrate
+  [t_k, t_k + T], repeat; a command that does not come within ``reply_timeout`` ends the run
+  with an error (exit status 1). Deterministic and as fast as the two processes allow.
+* ``realtime``: the plant advances one sample per ``sample_period`` of wall time (steady
+  clock, absolute deadlines) with the latest command (the last one held if none came).
+
+The node exits when ``duration`` of simulated time has passed.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import rclpy
+from geometry_msgs.msg import WrenchStamped
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock as ClockMsg
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from . import conversions as cv
+from .parameters import ParameterBridge
+from .runtime import make_executor
+from ..core.params import GeometryConfig, NODE_SECTIONS, PlantConfig, SIM_NODE, SimNodeConfig
+from ..core.simulate import Simulator
+
+__all__ = ['SimNode', 'RunError', 'main']
+
+QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+READ_ONLY = ('l1', 'l2', 'd', 'phi_mean', 'phi_amplitude', 'phi_rate', 'scenario',
+             'sample_period', 'initial_r_p', 'initial_f_n', 'beta', 'joints', 'frame_id',
+             'timing')
+
+
+class RunError(RuntimeError):
+    """The run cannot go on: no controller, or a command that did not come in time."""
+
+
+class SimNode(Node):
+    """ROS clock around the plant; see the module docstring."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(SIM_NODE, **kwargs)
+        self.params = ParameterBridge(self, NODE_SECTIONS[SIM_NODE], READ_ONLY,
+                                      self._on_change)
+        self.node_config = self.params.get(SimNodeConfig)
+        self.sim = Simulator(self.params.get(GeometryConfig), self.params.get(PlantConfig))
+        self.pub_clock = self.create_publisher(ClockMsg, '/clock', QOS)
+        self.pub_js = self.create_publisher(JointState, '/joint_states', QOS)
+        self.pub_wrench = self.create_publisher(WrenchStamped, '/ft_sensor/wrench', QOS)
+        self.sub_cmd = self.create_subscription(Float64MultiArray,
+                                                '/effort_controller/commands',
+                                                self._on_command, QOS)
+        self.loop_start = time.monotonic()
+        self.wait_s = 0.0         # lock-step: time spent waiting for commands
+        self.messages = cv.SampleMessages(self.node_config.joints, self.node_config.frame_id)
+        self.tau = (0.0, 0.0)     # the torque held over the current sample
+        self.reply = None         # the command received for the current sample
+        self.bad_commands = 0
+        self.done = False
+        self.get_logger().info(
+            f'scenario {self.sim.config.scenario}, timing {self.node_config.timing}, '
+            f'duration {self.node_config.duration:g} s')
+
+    def _on_change(self, configs: dict) -> None:
+        if PlantConfig in configs:
+            self.sim.reconfigure(configs[PlantConfig])
+        if SimNodeConfig in configs:
+            self.node_config = configs[SimNodeConfig]
+
+    def _on_command(self, msg: Float64MultiArray) -> None:
+        try:
+            self.reply = cv.effort_command_to_tau(msg)
+        except cv.InputError as exc:
+            self.bad_commands += 1
+            self.get_logger().warning(f'command rejected: {exc}', throttle_duration_sec=1.0)
+
+    @property
+    def samples(self) -> int:
+        """Number of the last sample of the run."""
+        return int(round(self.node_config.duration / self.sim.config.sample_period))
+
+    def publish_sample(self) -> None:
+        """
+        Publish /joint_states, /ft_sensor/wrench and /clock of the current sample.
+
+        The controller's two inputs go first: it computes as soon as both are in, while the
+        clock message (which only moves ROS time forward) follows.
+        """
+        y = self.sim.output()
+        m = self.messages
+        m.fill(y.q, y.qd, self.tau, y.force_xy, self.sim.stamp_ns)
+        self.pub_wrench.publish(m.wrench)
+        self.pub_js.publish(m.joint_state)
+        self.pub_clock.publish(m.clock)
+
+    # ------------------------------------------------------------------ lock-step
+    def _controller_connected(self) -> bool:
+        return (self.pub_js.get_subscription_count() > 0
+                and self.pub_wrench.get_subscription_count() > 0
+                and self.sub_cmd.get_publisher_count() > 0)
+
+    def _wait_connected(self, executor) -> None:
+        timeout = self.node_config.start_timeout
+        deadline = time.monotonic() + timeout
+        while not self._controller_connected():
+            if not rclpy.ok():
+                raise ExternalShutdownException()
+            if time.monotonic() > deadline:
+                raise RunError(f'no controller on /joint_states, /ft_sensor/wrench and '
+                               f'/effort_controller/commands within {timeout:g} s '
+                               '(is arc_controller running with the same ROS_DOMAIN_ID?)')
+            executor.spin_once(timeout_sec=0.02)
+
+    def _wait_reply(self, executor, timeout: float, what: str) -> None:
+        start = time.perf_counter()
+        deadline = time.monotonic() + timeout
+        while self.reply is None:
+            if not rclpy.ok():
+                raise ExternalShutdownException()
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise RunError(what)
+            executor.spin_once(timeout_sec=min(left, 0.05))
+        self.wait_s += time.perf_counter() - start
+
+    def run_lock_step(self, executor) -> None:
+        """Run every sample in lock-step with the controller; raises RunError on a timeout."""
+        cfg = self.node_config
+        self._wait_connected(executor)
+        self.reply = None
+        self.loop_start = time.monotonic()
+        self.publish_sample()
+        self._wait_reply(executor, cfg.start_timeout,
+                         f'no command for the first sample within {cfg.start_timeout:g} s')
+        while self.sim.k < self.samples:
+            self.tau, self.reply = self.reply, None
+            self.sim.advance(self.tau)
+            self.publish_sample()
+            self._wait_reply(executor, cfg.reply_timeout,
+                             f'no command for sample {self.sim.k} (t = {self.sim.t:.3f} s) '
+                             f'within {cfg.reply_timeout:g} s: the controller stopped or '
+                             'fell behind')
+        self.done = True
+
+    # ------------------------------------------------------------------ real time
+    def run_realtime(self, executor) -> None:
+        """
+        Once the controller is connected, advance one sample per sample_period of wall time.
+
+        A deadline loop on the steady clock (absolute deadlines, no drift); between deadlines
+        the executor takes the commands, the latest of which is held over the next sample.
+        """
+        self._wait_connected(executor)
+        period = int(round(self.sim.config.sample_period * 1e9))
+        self.loop_start = time.monotonic()
+        self.publish_sample()
+        deadline = time.monotonic_ns() + period
+        while rclpy.ok() and self.sim.k < self.samples:
+            now = time.monotonic_ns()
+            if now < deadline:
+                executor.spin_once(timeout_sec=(deadline - now) * 1e-9)
+                continue
+            deadline += period
+            if self.reply is not None:
+                self.tau, self.reply = self.reply, None
+            self.sim.advance(self.tau)
+            self.publish_sample()
+        self.done = self.sim.k >= self.samples
+
+
+def main(args=None) -> int:
+    """Entry point of ``ros2 run arc_force_control sim_node``."""
+    rclpy.init(args=args)
+    node = None
+    rc = 0
+    try:
+        node = SimNode()
+        executor = make_executor(node)
+        if node.node_config.timing == 'lock_step':
+            node.run_lock_step(executor)
+        else:
+            node.run_realtime(executor)
+        if node.done:
+            node.get_logger().info(
+                f'run complete: {node.sim.k + 1} samples, t = {node.sim.t:.3f} s, '
+                f'{time.monotonic() - node.loop_start:.3f} s wall, of which '
+                f'{node.wait_s:.3f} s waiting for the controller')
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except RunError as exc:
+        print(f'sim_node: {exc}', file=sys.stderr)
+        rc = 1
+    except Exception as exc:  # noqa: BLE001 - configuration errors: a message, no trace
+        print(f'sim_node: {exc}', file=sys.stderr)
+        rc = 1
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return rc
+
+
+if __name__ == '__main__':
+    sys.exit(main())
