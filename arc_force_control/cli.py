@@ -125,8 +125,8 @@ def cmd_run(args: argparse.Namespace) -> int:
                    args.params_file, ctrl_over, sim_over, log_dir=args.log_dir)
     t0 = time.perf_counter()
     try:
-        result = run(spec, progress=lambda s: print(f'[{time.perf_counter() - t0:5.1f} s] {s}',
-                                                     file=sys.stderr))
+        result = run(spec, progress=lambda s: print(
+            f'[{time.perf_counter() - t0:5.1f} s] {s}', file=sys.stderr))
     except RunFailed as exc:
         print(f'arc-force-control run: {exc}', file=sys.stderr)
         return 1
@@ -234,7 +234,7 @@ def build_parser() -> argparse.ArgumentParser:
                         'of lock-step')
     r.add_argument('--params-file', action='append', default=[], metavar='FILE.yaml',
                    help='extra ROS parameter file for both nodes (repeatable)')
-    r.add_argument('--log-dir', metavar='DIR', help='keep the nodes\' output in DIR')
+    r.add_argument('--log-dir', metavar='DIR', help="keep the nodes' output in DIR")
     r.set_defaults(func=cmd_run)
 
     st = sub.add_parser('study', parents=[common],

@@ -25,7 +25,7 @@ from typing import Callable, Sequence
 
 import yaml
 
-from ..core.params import CONTROLLER_NODE, config_dir, SIM_NODE
+from ..core.params import config_dir, CONTROLLER_NODE, SIM_NODE
 from ..core.simulate import log_columns
 
 __all__ = ['RunSpec', 'RunResult', 'RunFailed', 'run', 'node_command']
@@ -169,7 +169,7 @@ def run(spec: RunSpec, progress: Callable[[str], None] | None = None) -> RunResu
     if spec.realtime:  # the controller runs on until stopped: keep the run's own samples
         keep = [i for i, t in enumerate(cols['t']) if t <= spec.duration + 1e-9]
         cols = {k: [v[i] for i in keep] for k, v in cols.items()}
-    out = log_columns({k: v for k, v in cols.items()})
+    out = log_columns(cols)
     return RunResult(out, len(cols['t']), wall, sim_log.read_text(), ctrl_log.read_text(),
                      env)
 

@@ -14,7 +14,7 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import WrenchStamped
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+from std_msgs.msg import Float64MultiArray
 
 __all__ = ['InputError', 'stamp_to_ns', 'ns_to_stamp', 'joint_state_to_arrays',
            'wrench_to_force_xy', 'make_joint_state', 'make_wrench', 'make_effort_command',
@@ -87,7 +87,7 @@ def wrench_to_force_xy(msg: WrenchStamped) -> tuple[float, float]:
 
 def make_joint_state(joints: Sequence[str], q: Sequence[float], qd: Sequence[float],
                      effort: Sequence[float], stamp_ns: int) -> JointState:
-    """A JointState of the SCARA with one stamp."""
+    """Build a JointState of the SCARA with one stamp."""
     msg = JointState()
     msg.header.stamp = ns_to_stamp(stamp_ns)
     msg.name = list(joints)
@@ -98,7 +98,7 @@ def make_joint_state(joints: Sequence[str], q: Sequence[float], qd: Sequence[flo
 
 
 def make_wrench(force_xy: Sequence[float], frame_id: str, stamp_ns: int) -> WrenchStamped:
-    """The contact force as a WrenchStamped in ``frame_id`` (planar: no z, no torque)."""
+    """Build the contact force as a WrenchStamped in ``frame_id`` (planar: no z, torque)."""
     msg = WrenchStamped()
     msg.header.stamp = ns_to_stamp(stamp_ns)
     msg.header.frame_id = frame_id
@@ -130,8 +130,9 @@ def make_clock(stamp_ns: int) -> Clock:
 
 class SampleMessages:
     """
-    The sim's three messages of a sample, allocated once and refilled (no per-sample
-    allocation on the lock-step critical path).
+    The sim's three messages of a sample, allocated once and refilled.
+
+    No per-sample allocation on the lock-step critical path.
     """
 
     def __init__(self, joints: Sequence[str], frame_id: str) -> None:

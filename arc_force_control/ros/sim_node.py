@@ -23,8 +23,8 @@ from __future__ import annotations
 import sys
 import time
 
-import rclpy
 from geometry_msgs.msg import WrenchStamped
+import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -91,7 +91,7 @@ class SimNode(Node):
 
     @property
     def samples(self) -> int:
-        """Number of the last sample of the run."""
+        """Return the number of the last sample of the run."""
         return int(round(self.node_config.duration / self.sim.config.sample_period))
 
     def publish_sample(self) -> None:

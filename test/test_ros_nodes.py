@@ -1,0 +1,223 @@
+"""
+The ROS nodes as separate processes exchanging real messages (loopback-only DDS, private id).
+
+conftest.py sets ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and a test-private ROS_DOMAIN_ID in
+this process's environment, which every node started here inherits.
+"""
+
+import os
+from pathlib import Path
+import signal
+import subprocess
+import time
+
+from arc_force_control.cli import load_run
+from arc_force_control.core.arc import ArcController, ArcDiagnostics
+from arc_force_control.core.params import config_dir
+from arc_force_control.core.simulate import simulate, Simulator
+from arc_force_control.ros.bringup import node_command, run, RunSpec
+import numpy as np
+import pytest
+import yaml
+
+CFG = config_dir()
+CONTROLLER_FILES = [CFG / 'robot.yaml', CFG / 'controller.yaml']
+SIM_FILES = [CFG / 'robot.yaml', CFG / 'sim.yaml', CFG / 'scenarios' / 's1.yaml']
+
+
+class NodeProcess:
+    """A node started as its own process, its output in a file."""
+
+    def __init__(self, executable, files, log: Path):
+        assert os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
+        self.log = log
+        self.proc = subprocess.Popen(node_command(executable, files), stdout=open(log, 'w'),
+                                     stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+
+    def output(self) -> str:
+        return self.log.read_text()
+
+    def wait_for(self, text: str, timeout: float = 20.0) -> None:
+        deadline = time.monotonic() + timeout
+        while text not in self.output():
+            assert self.proc.poll() is None, self.output()
+            assert time.monotonic() < deadline, f'{text!r} not seen:\n{self.output()}'
+            time.sleep(0.05)
+
+    def stop(self, sig=signal.SIGINT, timeout: float = 10.0) -> int:
+        if self.proc.poll() is None:
+            self.proc.send_signal(sig)
+        try:
+            return self.proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+            raise AssertionError(f'no exit {timeout} s after {sig!r}:\n{self.output()}')
+
+
+def _plain(value):
+    """Return a parameter value with arrays as lists, for comparisons."""
+    return value if isinstance(value, (str, bool, int, float)) else list(value)
+
+
+def node_file(tmp_path: Path, node: str, **params) -> Path:
+    path = tmp_path / f'{node}_test.yaml'
+    path.write_text(yaml.safe_dump({node: {'ros__parameters': params}}))
+    return path
+
+
+@pytest.fixture
+def controller(tmp_path):
+    node = NodeProcess('controller_node', CONTROLLER_FILES, tmp_path / 'controller.log')
+    node.wait_for('timing lock_step')
+    yield node
+    node.stop()
+
+
+@pytest.fixture
+def ros_node():
+    import rclpy
+    rclpy.init()
+    node = rclpy.create_node('arc_test_client')
+    yield node
+    node.destroy_node()
+    rclpy.try_shutdown()
+
+
+def test_lock_step_run_equals_offline_simulate(tmp_path):
+    """
+    Two processes, real messages: the internals of every sample equal offline simulate().
+
+    S2 has the moving surface and the disturbance switches; the run is the same to 1e-9
+    (in fact bit for bit: the same code on the same floats).
+    """
+    result = run(RunSpec('s2', 'arc', duration=2.0, log_dir=str(tmp_path)))
+    geometry, plant, ctrl = load_run('s2', 'arc')
+    offline = simulate(geometry, plant, ctrl, 2.0)
+    assert result.samples == len(offline) == 1001
+    np.testing.assert_allclose(result.columns['t'], offline['t'], rtol=0, atol=1e-12)
+    for name in ArcDiagnostics._fields[1:]:
+        diff = np.max(np.abs(np.asarray(result.columns[name]) - offline[name]))
+        assert diff <= 1e-9, (name, diff)
+    assert 'run complete: 1001 samples' in result.sim_log
+
+
+def test_joint_order_comes_from_joint_state_names(controller, ros_node):
+    """Reversed names and arrays must give the command of the correctly ordered sample."""
+    import rclpy
+    from arc_force_control.ros import conversions as cv
+    from arc_force_control.ros.controller_node import QOS
+    from geometry_msgs.msg import WrenchStamped
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+
+    geometry, plant, ctrl = load_run('s1', 'arc')
+    sim = Simulator(geometry, plant)
+    reference = ArcController(geometry, ctrl)
+    replies = []
+    pub_js = ros_node.create_publisher(JointState, '/joint_states', QOS)
+    pub_w = ros_node.create_publisher(WrenchStamped, '/ft_sensor/wrench', QOS)
+    ros_node.create_subscription(Float64MultiArray, '/effort_controller/commands',
+                                 lambda m: replies.append(tuple(m.data)), QOS)
+    deadline = time.monotonic() + 20
+    while pub_js.get_subscription_count() == 0 or pub_w.get_subscription_count() == 0:
+        assert time.monotonic() < deadline
+        rclpy.spin_once(ros_node, timeout_sec=0.05)
+    time.sleep(0.3)
+    for k, order in enumerate(((1, 0), (0, 1), (1, 0))):
+        y = sim.output()
+        names = [('joint1', 'joint2')[i] for i in order]
+        js = cv.make_joint_state(names, [y.q[i] for i in order], [y.qd[i] for i in order],
+                                 (0.0, 0.0), sim.stamp_ns)
+        pub_w.publish(cv.make_wrench(y.force_xy, 'base_link', sim.stamp_ns))
+        pub_js.publish(js)
+        while len(replies) <= k:
+            assert time.monotonic() < deadline, controller.output()
+            rclpy.spin_once(ros_node, timeout_sec=0.05)
+        expected, _ = reference.step(sim.t, y.q, y.qd, y.force_xy)
+        assert replies[k] == expected, (k, order)
+        sim.advance(expected)
+
+
+def test_parameters_through_the_parameter_services(controller, ros_node, tmp_path):
+    """List, get, describe, set and load from another process; rejections change nothing."""
+    import rclpy
+    from rclpy.parameter import Parameter, parameter_value_to_python
+    from rclpy.parameter_client import AsyncParameterClient
+
+    from arc_force_control.core.params import (ControllerConfig, ControllerNodeConfig,
+                                               GeometryConfig, specs)
+    client = AsyncParameterClient(ros_node, 'arc_controller')
+    assert client.wait_for_services(timeout_sec=20.0)
+
+    def call(future):
+        rclpy.spin_until_future_complete(ros_node, future, timeout_sec=10.0)
+        assert future.done()
+        return future.result()
+
+    def get(*names):
+        values = call(client.get_parameters(list(names))).values
+        return [_plain(parameter_value_to_python(v)) for v in values]
+
+    names = set(call(client.list_parameters()).result.names)
+    schema = set(specs(GeometryConfig)) | set(specs(ControllerConfig)) \
+        | set(specs(ControllerNodeConfig))
+    assert schema <= names and 'use_sim_time' in names
+    descs = {d.name: d for d in call(client.describe_parameters(
+        ['k_z', 'r_pd_amplitude', 'mode', 'l1'])).descriptors}
+    assert 'K_z = diag(k_z)' in descs['k_z'].description and descs['l1'].read_only
+    rng = descs['r_pd_amplitude'].floating_point_range[0]
+    assert (rng.from_value, rng.to_value) == (0.0, 1.0)
+    assert "one of 'arc', 'drc', 'ac'" in descs['mode'].description
+
+    ok = call(client.set_parameters([Parameter('k_z', value=[300.0, 500.0])])).results[0]
+    assert ok.successful, ok.reason
+    assert get('k_z') == [[300.0, 500.0]]
+    before = get('theta_min', 'k_z', 'd1', 'l1', 'mode')
+    for param, reason in (
+            (Parameter('theta_min', value=0.005), 'must be < theta_max'),
+            (Parameter('k_z', value=[1.0, 2.0, 3.0]), 'must have 2 elements'),
+            (Parameter('d1', value=-1.0), 'out of range'),
+            (Parameter('mode', value='pid'), "must be one of 'arc', 'drc', 'ac'"),
+            (Parameter('l1', value=0.5), 'read-only')):
+        res = call(client.set_parameters([param])).results[0]
+        assert not res.successful and reason in res.reason, (param.name, res.reason)
+    assert get('theta_min', 'k_z', 'd1', 'l1', 'mode') == before
+
+    f = tmp_path / 'wild.yaml'
+    f.write_text(yaml.safe_dump({'/**': {'ros__parameters': {'gamma_mu': 0.5}}}))
+    res = call(client.load_parameter_file(str(f), use_wildcard=True)).results
+    assert all(r.successful for r in res)
+    assert get('gamma_mu') == [0.5]
+    controller.wait_for('parameters changed')
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
+def test_nodes_shut_down_cleanly_on_signals(tmp_path, sig):
+    node = NodeProcess('controller_node', CONTROLLER_FILES, tmp_path / 'c.log')
+    node.wait_for('timing lock_step')
+    assert node.stop(sig) == 0
+    assert 'Traceback' not in node.output()
+    sim = NodeProcess('sim_node', SIM_FILES, tmp_path / 's.log')
+    sim.wait_for('timing lock_step')
+    assert sim.stop(sig) == 0
+    assert 'Traceback' not in sim.output()
+
+
+def test_sim_without_controller_ends_with_a_clear_error(tmp_path):
+    files = SIM_FILES + [node_file(tmp_path, 'scara_sim', start_timeout=1.0)]
+    sim = NodeProcess('sim_node', files, tmp_path / 's.log')
+    assert sim.proc.wait(timeout=30) == 1
+    assert 'no controller on /joint_states' in sim.output()
+
+
+def test_a_controller_that_dies_ends_the_lock_step_run_with_an_error(tmp_path):
+    ctl = NodeProcess('controller_node', CONTROLLER_FILES, tmp_path / 'c.log')
+    ctl.wait_for('timing lock_step')
+    files = SIM_FILES + [node_file(tmp_path, 'scara_sim', duration=600.0, reply_timeout=1.0)]
+    sim = NodeProcess('sim_node', files, tmp_path / 's.log')
+    sim.wait_for('timing lock_step')
+    time.sleep(1.5)
+    ctl.proc.kill()
+    assert sim.proc.wait(timeout=30) == 1
+    assert 'no command for sample' in sim.output() and 'within 1 s' in sim.output()
