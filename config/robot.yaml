@@ -1,6 +1,8 @@
-# Known geometry shared by every node: the SCARA links and the rotating surface of Eq. (68).
-# phi(t) = phi_mean - phi_amplitude * cos(phi_rate * t)
-/**:
+# Known geometry: the SCARA links and the rotating surface of Eq. (68),
+# phi(t) = phi_mean - phi_amplitude * cos(phi_rate * t).
+# The same values for both nodes (a test checks that they agree). Node-named sections rather
+# than /**: with a /** section first in the files, rcl lets node sections beat -p overrides.
+arc_controller:
   ros__parameters:
     l1: 0.36              # [m] link 1
     l2: 0.24              # [m] link 2
@@ -8,3 +10,11 @@
     phi_mean: 1.1780972450961724       # [rad] 3 pi / 8
     phi_amplitude: 0.39269908169872414 # [rad] pi / 8
     phi_rate: 1.5707963267948966       # [rad/s] pi / 2
+scara_sim:
+  ros__parameters:
+    l1: 0.36
+    l2: 0.24
+    d: 0.35
+    phi_mean: 1.1780972450961724
+    phi_amplitude: 0.39269908169872414
+    phi_rate: 1.5707963267948966

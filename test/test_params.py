@@ -14,8 +14,9 @@ import yaml
 
 def test_yaml_files_hold_every_field_and_equal_the_paper_defaults():
     base = config_dir()
-    geo = read_params_files([base / 'robot.yaml'], 'any_node')
-    assert set(geo) == set(specs(GeometryConfig))
+    geo = read_params_files([base / 'robot.yaml'], CONTROLLER_NODE)
+    assert set(geo) == set(specs(GeometryConfig)) and GeometryConfig(**geo) == GeometryConfig()
+    assert read_params_files([base / 'robot.yaml'], SIM_NODE) == geo
     for node, name in ((CONTROLLER_NODE, 'controller.yaml'), (SIM_NODE, 'sim.yaml')):
         params = read_params_files([base / name], node)
         sections = NODE_SECTIONS[node][1:]

@@ -28,11 +28,12 @@ SIM_FILES = [CFG / 'robot.yaml', CFG / 'sim.yaml', CFG / 'scenarios' / 's1.yaml'
 class NodeProcess:
     """A node started as its own process, its output in a file."""
 
-    def __init__(self, executable, files, log: Path):
+    def __init__(self, executable, files, log: Path, extra=()):
         assert os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
         self.log = log
-        self.proc = subprocess.Popen(node_command(executable, files), stdout=open(log, 'w'),
-                                     stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+        self.proc = subprocess.Popen(node_command(executable, files, extra),
+                                     stdout=open(log, 'w'), stderr=subprocess.STDOUT,
+                                     stdin=subprocess.DEVNULL)
 
     def output(self) -> str:
         return self.log.read_text()
@@ -221,3 +222,17 @@ def test_a_controller_that_dies_ends_the_lock_step_run_with_an_error(tmp_path):
     ctl.proc.kill()
     assert sim.proc.wait(timeout=30) == 1
     assert 'no command for sample' in sim.output() and 'within 1 s' in sim.output()
+
+
+def test_namespace_and_command_line_overrides(tmp_path):
+    """-r __ns moves both nodes' topics together; -p beats the parameter files."""
+    args = ['-r', '__ns:=/robot1']
+    ctl = NodeProcess('controller_node', CONTROLLER_FILES, tmp_path / 'c.log',
+                      args + ['-p', 'mode:=drc'])
+    ctl.wait_for('mode drc, timing lock_step')
+    sim = NodeProcess('sim_node', SIM_FILES, tmp_path / 's.log',
+                      args + ['-p', 'duration:=0.2'])
+    assert sim.proc.wait(timeout=60) == 0, sim.output()
+    assert 'run complete: 101 samples' in sim.output()
+    assert ctl.stop() == 0
+    assert '101 samples computed' in ctl.output()

@@ -62,12 +62,13 @@ class RunResult:
     env: dict
 
 
-def node_command(executable: str, files: Sequence[Path | str]) -> list[str]:
-    """Command line of a node module with its parameter files."""
+def node_command(executable: str, files: Sequence[Path | str],
+                 extra: Sequence[str] = ()) -> list[str]:
+    """Command line of a node module with its parameter files and more ROS arguments."""
     cmd = [sys.executable, '-m', f'arc_force_control.ros.{executable}', '--ros-args']
     for f in files:
         cmd += ['--params-file', str(f)]
-    return cmd
+    return cmd + list(extra)
 
 
 def _environment(spec: RunSpec) -> dict:

@@ -15,6 +15,9 @@ Timing (parameter ``timing``):
 * ``realtime``: a 500 Hz (``sample_period``) wall-clock timer runs the law on the latest
   inputs; the sample time advances by ``sample_period`` per tick from the first input's stamp.
 
+Topic names are relative, so ``--ros-args -r __ns:=/robot1`` moves them all under /robot1;
+in the root namespace they are the absolute names above.
+
 The node only converts messages, holds parameters and calls
 :class:`~arc_force_control.core.arc.ArcController`.
 """
@@ -62,12 +65,12 @@ class ControllerNode(Node):
         self.controller = ArcController(geometry, self.params.get(ControllerConfig))
         self.joints = self.node_config.joints
         self.period_ns = int(round(self.controller.config.sample_period * 1e9))
-        self.pub_cmd = self.create_publisher(Float64MultiArray, '/effort_controller/commands',
+        self.pub_cmd = self.create_publisher(Float64MultiArray, 'effort_controller/commands',
                                              QOS)
         self.pub_internals = self.create_publisher(JointState, '~/internals', QOS)
         self.internals = cv.InternalsMessage(INTERNAL_NAMES)
-        self.create_subscription(JointState, '/joint_states', self._on_joint_state, QOS)
-        self.create_subscription(WrenchStamped, '/ft_sensor/wrench', self._on_wrench, QOS)
+        self.create_subscription(JointState, 'joint_states', self._on_joint_state, QOS)
+        self.create_subscription(WrenchStamped, 'ft_sensor/wrench', self._on_wrench, QOS)
         self.joint_state = None   # (stamp_ns, q, qd)
         self.wrench = None        # (stamp_ns, force_xy)
         self.last_stamp = None

@@ -15,7 +15,8 @@ Timing (parameter ``timing``):
 * ``realtime``: the plant advances one sample per ``sample_period`` of wall time (steady
   clock, absolute deadlines) with the latest command (the last one held if none came).
 
-The node exits when ``duration`` of simulated time has passed.
+The node exits when ``duration`` of simulated time has passed. Topic names are relative
+(``__ns`` applies) except ``/clock``, which ROS time always reads from the root.
 """
 
 from __future__ import annotations
@@ -60,10 +61,10 @@ class SimNode(Node):
         self.node_config = self.params.get(SimNodeConfig)
         self.sim = Simulator(self.params.get(GeometryConfig), self.params.get(PlantConfig))
         self.pub_clock = self.create_publisher(ClockMsg, '/clock', QOS)
-        self.pub_js = self.create_publisher(JointState, '/joint_states', QOS)
-        self.pub_wrench = self.create_publisher(WrenchStamped, '/ft_sensor/wrench', QOS)
+        self.pub_js = self.create_publisher(JointState, 'joint_states', QOS)
+        self.pub_wrench = self.create_publisher(WrenchStamped, 'ft_sensor/wrench', QOS)
         self.sub_cmd = self.create_subscription(Float64MultiArray,
-                                                '/effort_controller/commands',
+                                                'effort_controller/commands',
                                                 self._on_command, QOS)
         self.loop_start = time.monotonic()
         self.wait_s = 0.0         # lock-step: time spent waiting for commands
