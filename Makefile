@@ -29,6 +29,7 @@ test: $(STAMP)  ## the test suite (what .ci/run calls)
 bench: $(STAMP)  ## performance figures and the plant-step convergence study
 	$(BIN)/python benchmarks/bench_core.py
 	$(BIN)/python benchmarks/convergence.py
+	$(BIN)/python benchmarks/bench_ros.py
 
 docs: $(STAMP)  ## regenerate docs/figures and the results block of README.md
 	$(BIN)/arc-force-control study --out docs/study.md --figures docs/figures

@@ -43,7 +43,7 @@ __all__ = ['SimNode', 'RunError', 'main']
 
 QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 READ_ONLY = ('l1', 'l2', 'd', 'phi_mean', 'phi_amplitude', 'phi_rate', 'scenario',
-             'sample_period', 'initial_r_p', 'initial_f_n', 'beta', 'joints', 'frame_id',
+             'sample_period', 'initial_r_p', 'initial_f_n', 'joints', 'frame_id',
              'timing')
 
 
