@@ -122,7 +122,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .ros.bringup import run, RunFailed, RunSpec
     ctrl_over, sim_over = _split_overrides(_parse_set(args.set))
     spec = RunSpec(args.scenario, args.controller, args.duration, args.realtime,
-                   args.params_file, ctrl_over, sim_over, log_dir=args.log_dir)
+                   args.params_file, ctrl_over, sim_over, log_dir=args.log_dir,
+                   record=args.record)
     t0 = time.perf_counter()
     try:
         result = run(spec, progress=lambda s: print(
@@ -133,7 +134,72 @@ def cmd_run(args: argparse.Namespace) -> int:
     label = 'realtime' if args.realtime else 'lock-step'
     print(_summary(run_metrics(result.columns), args.scenario, f'{args.controller} ({label}, '
                    'ROS)', result.wall, result.samples))
+    if args.record:
+        print(f'  recorded           {args.record}')
     return 0
+
+
+def cmd_analyze(args: argparse.Namespace) -> int:
+    from .analysis.bag import BagError
+    from .analysis.report import analyze_bags
+    try:
+        out = analyze_bags(args.bags, args.out, title='Analysis of ' + ', '.join(
+            Path(b).name for b in args.bags))
+    except BagError as exc:
+        print(f'arc-force-control analyze: {exc}', file=sys.stderr)
+        return 1
+    print(out['report'].split('## Interpretation choices')[0].rstrip())
+    print(f'\nwritten: {args.out}/metrics.json, {args.out}/report.md and '
+          f'{len(out["figures"])} figures', file=sys.stderr)
+    return 0
+
+
+def cmd_replay(args: argparse.Namespace) -> int:
+    from .ros.replay import replay
+    from .ros.runtime import ros_environment
+    import os
+    os.environ.update(ros_environment())
+    try:
+        n = replay(args.bag, args.rate, progress=lambda s: print(s, file=sys.stderr))
+    except (OSError, ValueError) as exc:
+        print(f'arc-force-control replay: {exc}', file=sys.stderr)
+        return 1
+    print(f'{n} messages published from {args.bag} (ROS_DOMAIN_ID='
+          f'{os.environ["ROS_DOMAIN_ID"]})')
+    return 0
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from .analysis.report import analyze_bags
+    from .ros.bringup import run, RunFailed, RunSpec
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    bags = []
+    runs = [(s, m) for s in SCENARIOS for m in MODES]
+    for i, (scenario, mode) in enumerate(runs, start=1):
+        bag = out / f'{scenario}_{mode}.mcap'
+        label = f'[{time.perf_counter() - t0:5.1f} s] run {i}/{len(runs)} {scenario.upper()} ' \
+            f'{mode.upper()}'
+        try:
+            result = run(RunSpec(scenario, mode, args.duration, record=str(bag),
+                                 log_dir=str(out / 'logs' / f'{scenario}_{mode}')),
+                         progress=lambda s, label=label: print(f'{label}: {s}',
+                                                               file=sys.stderr))
+        except RunFailed as exc:
+            print(f'arc-force-control reproduce: {scenario} {mode}: {exc}', file=sys.stderr)
+            return 1
+        print(f'{label}: done, {result.samples} samples in {result.wall:.1f} s -> {bag}',
+              file=sys.stderr)
+        bags.append(str(bag))
+    print(f'[{time.perf_counter() - t0:5.1f} s] analyzing the bags', file=sys.stderr)
+    report = analyze_bags(bags, out, title='Reproduction of Section IV through the ROS nodes')
+    n_ok = sum(c.confirmed for c in report['claims'])
+    print(report['report'].split('## Interpretation choices')[0].rstrip())
+    print(f'\n[{time.perf_counter() - t0:5.1f} s] {n_ok} of {len(report["claims"])} claims '
+          f'confirmed; {out}/report.md, metrics.json, {len(report["figures"])} figures, '
+          f'{len(bags)} bags', file=sys.stderr)
+    return 0 if n_ok == len(report['claims']) else 1
 
 
 def run_study(duration: float, overrides: dict | None = None, progress=None):
@@ -234,8 +300,39 @@ def build_parser() -> argparse.ArgumentParser:
                         'of lock-step')
     r.add_argument('--params-file', action='append', default=[], metavar='FILE.yaml',
                    help='extra ROS parameter file for both nodes (repeatable)')
+    r.add_argument('--record', metavar='FILE.mcap',
+                   help='record every topic of the run to an MCAP bag (rosbag2 conventions)')
     r.add_argument('--log-dir', metavar='DIR', help="keep the nodes' output in DIR")
     r.set_defaults(func=cmd_run)
+
+    a = sub.add_parser('analyze', help='metrics, a report and figures from recorded bags',
+                       description='Read MCAP bags (mcap reader, ROS 2 decoder), compute each '
+                                   "run's metrics and write metrics.json, report.md and "
+                                   'figures; with all six runs, the paper\'s claims too.')
+    a.add_argument('bags', nargs='+', metavar='BAG')
+    a.add_argument('--out', default='runs/analysis', metavar='DIR',
+                   help='output folder (default runs/analysis)')
+    a.set_defaults(func=cmd_analyze)
+
+    rp = sub.add_parser('replay', help='republish a bag on its topics with /clock',
+                        description='Republish a bag on its topics at its log times, like '
+                                    'ros2 bag play (loopback DDS, ROS_DOMAIN_ID from the '
+                                    'environment or a private one).')
+    rp.add_argument('bag', metavar='BAG')
+    rp.add_argument('--rate', type=float, default=1.0,
+                    help='time scale: 2 plays twice as fast, 0 as fast as possible')
+    rp.set_defaults(func=cmd_replay)
+
+    rr = sub.add_parser('reproduce', parents=[common],
+                        help='the main job: Section IV through the ROS nodes, recorded and '
+                             'analyzed',
+                        description='Run all six runs (ARC, DRC, AC x S1, S2) through '
+                                    'sim_node and controller_node in lock-step, record each '
+                                    'to DIR/<scenario>_<controller>.mcap, analyze the bags '
+                                    'and write report.md, metrics.json and the figures.')
+    rr.add_argument('--out', default='runs/reproduce', metavar='DIR',
+                    help='output folder (default runs/reproduce)')
+    rr.set_defaults(func=cmd_reproduce)
 
     st = sub.add_parser('study', parents=[common],
                         help='the six offline runs of Section IV: tables and claims',

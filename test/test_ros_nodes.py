@@ -107,7 +107,7 @@ def test_joint_order_comes_from_joint_state_names(controller, ros_node):
     """Reversed names and arrays must give the command of the correctly ordered sample."""
     import rclpy
     from arc_force_control.ros import conversions as cv
-    from arc_force_control.ros.controller_node import QOS
+    from arc_force_control.ros.runtime import QOS
     from geometry_msgs.msg import WrenchStamped
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray

@@ -6,7 +6,7 @@ from typing import Iterable, Mapping
 
 from .claims import Claim
 
-__all__ = ['errors_table', 'estimates_table', 'claims_list']
+__all__ = ['errors_table', 'estimates_table', 'claims_list', 'analyze_bags', 'INTERPRETATION']
 
 RUN_ORDER = [(s, m) for s in ('s1', 's2') for m in ('arc', 'drc', 'ac')]
 
@@ -63,3 +63,94 @@ def claims_list(claims: Iterable[Claim]) -> str:
         verdict = 'confirmed' if c.confirmed else 'NOT confirmed'
         lines.append(f'- {c.scenario.upper()}, **{verdict}**: {c.text} ({c.evidence})')
     return '\n'.join(lines)
+
+
+#: How the reproduction reads the paper where it leaves a choice (DESIGN.md section 3 and
+#: the README's "How we read the paper").
+INTERPRETATION = '''\
+- Filtered desired trajectories: a critically damped filter (10 rad/s) on the error
+  x_r - x_d, started by (57); r_pr = r_pd exactly since r_p(0) = r_pd(0).
+- h_f = theta_tilde_max sqrt(eps^2 + eps0^2) + delta_e (56), theta_tilde_max = 0.003895,
+  eps0 = 1 N/s, delta_e = 0.05 m/s; u_rs: -K_rs z2 in the boundary layer phi_z / (h_z + 1),
+  a continuous switching term outside; h_z from the parameter ranges and a 45 N disturbance.
+- DRC: the same law with every estimate frozen; AC: u_fs = u_rs = 0, no projection.
+- Discretization: the joint torque held over each 2 ms sample; I_f, z_p and the estimates
+  advance by forward Euler; the discontinuous projection clips after the step and theta_hat
+  is kept in Omega'' of (62-i).
+- Plant: RK4 at 2 ms with friction switches located inside steps (a convergence study shows
+  the metrics unchanged to 3 digits against 0.5 ms); the S2 disturbance held per sample.
+- e_p = r_p - r_pd and e_f = f_n - f_nd (against the desired trajectories); final window =
+  the last 2 s; chattering = RMS of u_r above 50 Hz over its peak, with the line through the
+  end points removed before the FFT.
+- "AC's estimates go wrong": an AC estimate leaves the set Omega of possible true values.'''
+
+
+def _truth_and_bounds(run_meta: dict):
+    """Truth and the sets Omega from a bag's recorded parameters."""
+    import json
+    from ..core.params import ControllerConfig, specs
+    from .claims import estimate_bounds, true_estimates
+    sim = {k.split('.', 1)[1]: json.loads(v) for k, v in run_meta.items()
+           if k.startswith('scara_sim.')}
+    ctrl = {k.split('.', 1)[1]: json.loads(v) for k, v in run_meta.items()
+            if k.startswith('arc_controller.')}
+    fields = specs(ControllerConfig)
+    config = ControllerConfig(**{k: tuple(v) if isinstance(v, list) else v
+                                 for k, v in ctrl.items() if k in fields})
+    return true_estimates(sim['beta'], sim['k_e'], sim['mu']), estimate_bounds(config)
+
+
+def analyze_bags(paths, out_dir, title: str = 'Runs') -> dict:
+    """
+    Read bags, compute each run's metrics, write metrics.json, a markdown report and figures.
+
+    Runs are keyed by the (scenario, controller) of their metadata. With all six runs of
+    Section IV the report also decides each claim. Returns {'results', 'claims', 'figures',
+    'report'} and writes ``out_dir/metrics.json``, ``out_dir/report.md`` and PNGs.
+    """
+    import json
+    from pathlib import Path
+    from .bag import read_bag, run_columns
+    from .claims import check_claims
+    from .metrics import run_metrics
+    from .plots import write_study_figures
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    results, runs, notes, per_bag = {}, {}, [], {}
+    truth = bounds = None
+    for path in paths:
+        bag = read_bag(path, topics=['/arc_controller/internals', '/joint_states'])
+        meta = bag.run
+        key = (meta.get('scenario', Path(path).stem), meta.get('controller', '?'))
+        cols = run_columns(bag)
+        m = run_metrics(cols)
+        results[key], runs[key] = m, cols
+        if truth is None and meta:
+            truth, bounds = _truth_and_bounds(meta)
+        per_bag[Path(path).name] = {'scenario': key[0], 'controller': key[1],
+                                    'truncated': bag.truncated,
+                                    'messages': {t: bag.count(t) for t in bag.messages},
+                                    **m}
+        if bag.truncated:
+            notes.append(f'- {Path(path).name} was cut short: read up to its last complete '
+                         f'chunk ({bag.count("/arc_controller/internals")} samples).')
+    (out / 'metrics.json').write_text(json.dumps(per_bag, indent=1, sort_keys=True))
+    parts = [f'# {title}', '', f'{len(per_bag)} bag(s): ' + ', '.join(sorted(per_bag)), '',
+             '## Errors and inputs', '', errors_table(results)]
+    if truth is not None:
+        parts += ['', '## Final estimates', '', estimates_table(results, truth)]
+    claims = []
+    if truth is not None and all((s, m) in results for s in ('s1', 's2')
+                                 for m in ('arc', 'drc', 'ac')):
+        claims = check_claims(results, truth, bounds)
+        n_ok = sum(c.confirmed for c in claims)
+        parts += ['', f'## The paper\'s claims: {n_ok} of {len(claims)} confirmed', '',
+                  claims_list(claims)]
+    parts += ['', '## Interpretation choices', '', INTERPRETATION]
+    if notes:
+        parts += ['', '## Notes', ''] + notes
+    figures = write_study_figures(runs, truth or {}, out)
+    parts += ['', '## Figures', ''] + [f'![{p.stem}]({p.name})' for p in figures]
+    report = '\n'.join(parts) + '\n'
+    (out / 'report.md').write_text(report)
+    return {'results': results, 'claims': claims, 'figures': figures, 'report': report}

@@ -115,6 +115,10 @@ def _coerce(section: str, name: str, spec: Spec, default: Any, value: Any) -> An
         if not isinstance(value, bool):
             raise ConfigError(f'{where} = {value!r}: must be true or false')
         return value
+    if isinstance(default, int) and not isinstance(default, bool):
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f'{where} = {value!r}: must be an integer')
+        return int(_number(where, spec, value))
     if isinstance(default, str):
         if not isinstance(value, str):
             raise ConfigError(f'{where} = {value!r}: must be a string')
@@ -389,6 +393,10 @@ class SimNodeConfig(_Section):
                                      'run ends with an error', 's')
     start_timeout: float = _positive(30.0, 'lock-step: longest wait for the controller to '
                                      'answer the first sample', 's')
+    min_subscribers: int = _p(1, 'subscribers /joint_states and /ft_sensor/wrench must have '
+                              'before the run starts (2 with a recorder)', lo=1, hi=100)
+    clock_subscribers: int = _p(0, 'subscribers /clock must have before the run starts',
+                                lo=0, hi=100)
 
 
 def config_dir() -> Path:

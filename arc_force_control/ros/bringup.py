@@ -48,6 +48,7 @@ class RunSpec:
     sim_params: dict = field(default_factory=dict)
     domain_id: int | None = None
     log_dir: str | None = None
+    record: str | None = None
 
 
 @dataclass
@@ -97,6 +98,8 @@ def run(spec: RunSpec, progress: Callable[[str], None] | None = None) -> RunResu
                                               'use_sim_time': not spec.realtime,
                                               **spec.controller_params}},
         SIM_NODE: {'ros__parameters': {'duration': float(spec.duration), 'timing': timing,
+                                       'min_subscribers': 2 if spec.record else 1,
+                                       'clock_subscribers': 1 if spec.record else 0,
                                        **spec.sim_params}},
     }))
     extra = [str(f) for f in spec.params_files]
@@ -109,17 +112,27 @@ def run(spec: RunSpec, progress: Callable[[str], None] | None = None) -> RunResu
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
 
-    from .controller_node import QOS
+    from .runtime import QOS
     from .conversions import internals_to_columns
+    from .recorder import METADATA_NAME
     from .runtime import make_executor
 
     rclpy.init(args=[])
     monitor = Node('arc_run_monitor')
     received: list = []
-    # raw: keep the bytes as they came over DDS and decode after the run, so the monitor
-    # costs the lock-step loop as little as possible.
-    sub = monitor.create_subscription(JointState, '/arc_controller/internals',
-                                      received.append, QOS, raw=True)
+    writer = recorder = None
+    if spec.record:
+        from .recorder import BagWriter, Recorder
+        Path(spec.record).parent.mkdir(parents=True, exist_ok=True)
+        writer = BagWriter(str(spec.record))
+        recorder = Recorder(monitor, writer, on_message=lambda topic, data, _: (
+            received.append(data) if topic == '/arc_controller/internals' else None))
+        sub = recorder.subscriptions['/arc_controller/internals']
+    else:
+        # raw: keep the bytes as they came over DDS and decode after the run, so the
+        # monitor costs the lock-step loop as little as possible.
+        sub = monitor.create_subscription(JointState, '/arc_controller/internals',
+                                          received.append, QOS, raw=True)
     executor = make_executor(monitor)
     ctrl_log, sim_log = log_dir / 'controller.log', log_dir / 'sim.log'
     procs: list[subprocess.Popen] = []
@@ -139,6 +152,12 @@ def run(spec: RunSpec, progress: Callable[[str], None] | None = None) -> RunResu
             progress(f'controller up (ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}); starting the sim')
         sim = _start(sim_cmd, env, sim_log)
         procs.append(sim)
+        if recorder is not None:
+            meta = {'scenario': spec.scenario, 'controller': spec.controller,
+                    'duration': repr(float(spec.duration)), 'timing': timing,
+                    'ros_domain_id': env['ROS_DOMAIN_ID']}
+            meta.update(recorder.record_parameters(executor, [CONTROLLER_NODE, SIM_NODE]))
+            writer.metadata(METADATA_NAME, meta)
         n_expected = int(round(spec.duration / 0.002)) + 1
         last_report = time.monotonic()
         while sim.poll() is None:
@@ -158,6 +177,8 @@ def run(spec: RunSpec, progress: Callable[[str], None] | None = None) -> RunResu
     finally:
         for p in procs:
             _stop(p)
+        if writer is not None:
+            writer.close()
         monitor.destroy_node()
         rclpy.try_shutdown()
     if ctrl.returncode not in (0, -signal.SIGINT):

@@ -31,21 +31,18 @@ from geometry_msgs.msg import WrenchStamped
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from . import conversions as cv
 from .parameters import ParameterBridge
-from .runtime import make_executor, spin
+from .runtime import make_executor, QOS, spin
 from ..core.arc import ArcController, ArcDiagnostics
 from ..core.params import (CONTROLLER_NODE, ControllerConfig, ControllerNodeConfig,
                            GeometryConfig, NODE_SECTIONS, specs)
 
 __all__ = ['ControllerNode', 'main', 'INTERNAL_NAMES', 'QOS']
 
-#: Reliable, keep-last (DESIGN.md section 4).
-QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 #: Names of the values on /arc_controller/internals (the stamp carries t).
 INTERNAL_NAMES = tuple(n for n in ArcDiagnostics._fields if n != 't')
 #: Parameters fixed while the node runs: the robot, the sample period and the wiring.

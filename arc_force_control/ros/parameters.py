@@ -27,6 +27,8 @@ __all__ = ['ParameterBridge']
 def _ros_type(default) -> int:
     if isinstance(default, bool):
         return ParameterType.PARAMETER_BOOL
+    if isinstance(default, int):
+        return ParameterType.PARAMETER_INTEGER
     if isinstance(default, str):
         return ParameterType.PARAMETER_STRING
     if isinstance(default, tuple):

@@ -12,8 +12,15 @@ import os
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-__all__ = ['make_executor', 'spin', 'ros_environment']
+__all__ = ['make_executor', 'spin', 'ros_environment', 'QOS']
+
+#: QoS of every topic of a run: reliable, keep-last (DESIGN.md section 4). The depth of 1000
+#: samples (2 s) lets a reader that falls behind for a while (a recorder writing a chunk)
+#: catch up without a loss: with reliable keep-last, a writer whose history is full drops
+#: its oldest sample even if a reader has not acknowledged it.
+QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 
 
 def make_executor(*nodes):

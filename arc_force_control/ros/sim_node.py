@@ -28,20 +28,18 @@ from geometry_msgs.msg import WrenchStamped
 import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from . import conversions as cv
 from .parameters import ParameterBridge
-from .runtime import make_executor
+from .runtime import make_executor, QOS
 from ..core.params import GeometryConfig, NODE_SECTIONS, PlantConfig, SIM_NODE, SimNodeConfig
 from ..core.simulate import Simulator
 
 __all__ = ['SimNode', 'RunError', 'main']
 
-QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 READ_ONLY = ('l1', 'l2', 'd', 'phi_mean', 'phi_amplitude', 'phi_rate', 'scenario',
              'sample_period', 'initial_r_p', 'initial_f_n', 'joints', 'frame_id',
              'timing')
@@ -111,8 +109,10 @@ class SimNode(Node):
 
     # ------------------------------------------------------------------ lock-step
     def _controller_connected(self) -> bool:
-        return (self.pub_js.get_subscription_count() > 0
-                and self.pub_wrench.get_subscription_count() > 0
+        n = self.node_config.min_subscribers
+        return (self.pub_js.get_subscription_count() >= n
+                and self.pub_wrench.get_subscription_count() >= n
+                and self.pub_clock.get_subscription_count() >= self.node_config.clock_subscribers
                 and self.sub_cmd.get_publisher_count() > 0)
 
     def _wait_connected(self, executor) -> None:

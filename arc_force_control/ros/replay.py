@@ -1,0 +1,91 @@
+"""
+Republish a bag on its topics, like ``ros2 bag play``: ``arc-force-control replay BAG``.
+
+Each channel gets a publisher of its schema's type with the reliability and durability of its
+``offered_qos_profiles``; messages go out as recorded (their CDR bytes, no re-serialization) at
+their log times scaled by ``rate``. A bag with a ``/clock`` channel replays it; one without
+gets ``/clock`` from the log times.
+"""
+
+from __future__ import annotations
+
+import importlib
+import time
+
+from mcap.reader import make_reader
+import yaml
+
+__all__ = ['replay']
+
+
+def _msg_class(type_name: str):
+    package, _, name = type_name.split('/')
+    return getattr(importlib.import_module(f'{package}.msg'), name)
+
+
+def _qos(metadata: dict):
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    qos = QoSProfile(depth=100)
+    try:
+        profiles = yaml.safe_load(metadata.get('offered_qos_profiles', '')) or []
+    except yaml.YAMLError:
+        profiles = []
+    if profiles:
+        p = profiles[0]
+        if p.get('reliability') == 'best_effort':
+            qos.reliability = ReliabilityPolicy.BEST_EFFORT
+        if p.get('durability') == 'transient_local':
+            qos.durability = DurabilityPolicy.TRANSIENT_LOCAL
+    return qos
+
+
+def replay(path: str, rate: float = 1.0, progress=None) -> int:
+    """
+    Publish every message of the bag at ``path``; returns the number published.
+
+    ``rate`` scales time: 2.0 plays twice as fast, 0 or inf as fast as possible.
+    """
+    import rclpy
+    from rosgraph_msgs.msg import Clock
+
+    from .conversions import make_clock
+    rclpy.init(args=[])
+    node = rclpy.create_node('arc_replay')
+    published = 0
+    try:
+        with open(path, 'rb') as f:
+            reader = make_reader(f)
+            summary = reader.get_summary()
+            if summary is None:
+                raise ValueError(f'{path}: no summary (a bag cut short); analyze reads it, '
+                                 'replay needs a complete bag')
+            pubs = {}
+            for cid, ch in summary.channels.items():
+                schema = summary.schemas[ch.schema_id]
+                pubs[cid] = node.create_publisher(_msg_class(schema.name), ch.topic,
+                                                  _qos(ch.metadata))
+            has_clock = any(ch.topic == '/clock' for ch in summary.channels.values())
+            clock_pub = None if has_clock else node.create_publisher(Clock, '/clock', 10)
+            time.sleep(0.5)  # let subscribers match before the first message
+            t0_wall, t0_log = time.monotonic(), None
+            for _, channel, message in reader.iter_messages(log_time_order=True):
+                if t0_log is None:
+                    t0_log = message.log_time
+                if rate and rate != float('inf'):
+                    due = t0_wall + (message.log_time - t0_log) * 1e-9 / rate
+                    delay = due - time.monotonic()
+                    if delay > 0:
+                        time.sleep(delay)
+                if clock_pub is not None:
+                    clock_pub.publish(make_clock(message.log_time))
+                pubs[channel.id].publish(bytes(message.data))
+                published += 1
+                if progress and published % 5000 == 0:
+                    t = (message.log_time - t0_log) * 1e-9
+                    progress(f'{published} messages, t = {t:.2f} s')
+                if not rclpy.ok():
+                    break
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return published
