@@ -308,7 +308,7 @@ def build_parser() -> argparse.ArgumentParser:
     a = sub.add_parser('analyze', help='metrics, a report and figures from recorded bags',
                        description='Read MCAP bags (mcap reader, ROS 2 decoder), compute each '
                                    "run's metrics and write metrics.json, report.md and "
-                                   'figures; with all six runs, the paper\'s claims too.')
+                                   "figures; with all six runs, the paper's claims too.")
     a.add_argument('bags', nargs='+', metavar='BAG')
     a.add_argument('--out', default='runs/analysis', metavar='DIR',
                    help='output folder (default runs/analysis)')

@@ -41,17 +41,20 @@ class Bag:
     error: str = ''
 
     def count(self, topic: str) -> int:
-        """Number of messages on ``topic``."""
+        """Return the number of messages on ``topic``."""
         return len(self.messages.get(topic, []))
 
     @property
     def run(self) -> dict:
-        """The run's metadata record (scenario, controller, parameters)."""
+        """Return the run's metadata record (scenario, controller, parameters)."""
         return self.metadata.get('arc_force_control', {})
 
 
-def _collect(bag: Bag, reader, topics=None) -> None:
-    for schema, channel, message, decoded in reader.iter_decoded_messages(topics=topics):
+def _collect(bag: Bag, reader, topics=None, in_file_order: bool = False) -> None:
+    # In file order for a truncated bag: log-time order buffers every message first, so the
+    # truncation error would come before any message does.
+    for schema, channel, message, decoded in reader.iter_decoded_messages(
+            topics=topics, log_time_order=not in_file_order):
         topic = channel.topic
         if topic not in bag.schemas:
             bag.schemas[topic] = (schema.name, schema.encoding, schema.data.decode())
@@ -90,7 +93,7 @@ def read_bag(path: str | Path, topics=None) -> Bag:
     with open(path, 'rb') as f:
         reader = NonSeekingReader(f, decoder_factories=[DecoderFactory()])
         try:
-            _collect(bag, reader, topics)
+            _collect(bag, reader, topics, in_file_order=True)
         except Exception as exc:  # noqa: BLE001 - any truncation error ends the readable part
             bag.error = f'{type(exc).__name__}: {exc}'
     with open(path, 'rb') as f:
@@ -130,6 +133,6 @@ def run_columns(bag: Bag) -> dict:
 
 
 def parameters(bag: Bag, node: str) -> dict:
-    """The recorded parameter values of ``node`` from the run metadata (JSON decoded)."""
+    """Return the recorded parameter values of ``node`` from the run metadata (JSON decoded)."""
     prefix = node + '.'
     return {k[len(prefix):]: json.loads(v) for k, v in bag.run.items() if k.startswith(prefix)}

@@ -67,7 +67,7 @@ def claims_list(claims: Iterable[Claim]) -> str:
 
 #: How the reproduction reads the paper where it leaves a choice (DESIGN.md section 3 and
 #: the README's "How we read the paper").
-INTERPRETATION = '''\
+INTERPRETATION = """\
 - Filtered desired trajectories: a critically damped filter (10 rad/s) on the error
   x_r - x_d, started by (57); r_pr = r_pd exactly since r_p(0) = r_pd(0).
 - h_f = theta_tilde_max sqrt(eps^2 + eps0^2) + delta_e (56), theta_tilde_max = 0.003895,
@@ -82,7 +82,7 @@ INTERPRETATION = '''\
 - e_p = r_p - r_pd and e_f = f_n - f_nd (against the desired trajectories); final window =
   the last 2 s; chattering = RMS of u_r above 50 Hz over its peak, with the line through the
   end points removed before the FFT.
-- "AC's estimates go wrong": an AC estimate leaves the set Omega of possible true values.'''
+- "AC's estimates go wrong": an AC estimate leaves the set Omega of possible true values."""
 
 
 def _truth_and_bounds(run_meta: dict):
@@ -144,7 +144,7 @@ def analyze_bags(paths, out_dir, title: str = 'Runs') -> dict:
                                  for m in ('arc', 'drc', 'ac')):
         claims = check_claims(results, truth, bounds)
         n_ok = sum(c.confirmed for c in claims)
-        parts += ['', f'## The paper\'s claims: {n_ok} of {len(claims)} confirmed', '',
+        parts += ['', f"## The paper's claims: {n_ok} of {len(claims)} confirmed", '',
                   claims_list(claims)]
     parts += ['', '## Interpretation choices', '', INTERPRETATION]
     if notes:

@@ -35,6 +35,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from . import conversions as cv
+from . import runtime
 from .parameters import ParameterBridge
 from .runtime import make_executor, QOS, spin
 from ..core.arc import ArcController, ArcDiagnostics
@@ -147,7 +148,7 @@ class ControllerNode(Node):
         """
         period = self.period_ns
         deadline = None
-        while rclpy.ok():
+        while runtime.running():
             if self.joint_state is None or self.wrench is None:
                 executor.spin_once(timeout_sec=0.01)
                 continue
@@ -185,7 +186,7 @@ class ControllerNode(Node):
 
 def main(args=None) -> int:
     """Entry point of ``ros2 run arc_force_control controller_node``."""
-    rclpy.init(args=args)
+    runtime.init(args)
     node = None
     try:
         node = ControllerNode()

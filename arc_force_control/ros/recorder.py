@@ -218,7 +218,7 @@ _TIME_LE, _TIME_BE = struct.Struct('<iI'), struct.Struct('>iI')
 
 def _stamp_reader(type_name: str):
     """
-    A function (data, cls) -> stamp ns, or None for a stampless type.
+    Return a function (data, cls) -> stamp ns, or None for a stampless type.
 
     Only the leading Time (int32 sec, uint32 nanosec) is read, at its fixed place after the
     encapsulation header whose second byte tells the byte order; the bytes written to the bag
@@ -244,7 +244,8 @@ def main(args=None) -> int:
     import rclpy
     from rclpy.executors import ExternalShutdownException
     from .runtime import make_executor
-    rclpy.init(args=args)
+    from . import runtime
+    runtime.init(args)
     node = rclpy.create_node('arc_recorder')
     writer = None
     try:
@@ -262,7 +263,7 @@ def main(args=None) -> int:
         executor = make_executor(node)
         described = False
         start = time.monotonic()
-        while rclpy.ok():
+        while runtime.running():
             executor.spin_once(timeout_sec=0.1)
             if not described and (writer.count > 0 or time.monotonic() - start > 5.0):
                 writer.metadata(METADATA_NAME,

@@ -9,12 +9,13 @@ signal ``rclpy.try_shutdown()`` is the safe call.
 from __future__ import annotations
 
 import os
+import signal
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-__all__ = ['make_executor', 'spin', 'ros_environment', 'QOS']
+__all__ = ['make_executor', 'spin', 'ros_environment', 'QOS', 'init', 'running']
 
 #: QoS of every topic of a run: reliable, keep-last (DESIGN.md section 4). The depth of 1000
 #: samples (2 s) lets a reader that falls behind for a while (a recorder writing a chunk)
@@ -35,10 +36,40 @@ def make_executor(*nodes):
     return executor
 
 
+_stop_requested = False
+
+
+def init(args=None) -> None:
+    """
+    rclpy.init, with SIGINT and SIGTERM turned into a stop request the loops check.
+
+    rclpy's own handlers re-raise KeyboardInterrupt wherever the main thread is, often inside
+    a callback, which the executor then reports as a fatal callback error. Here a signal only
+    sets a flag: the node finishes the callback it is in and leaves its loop at the next
+    check (at most one spin_once timeout later), then shuts down.
+    """
+    global _stop_requested
+    from rclpy.signals import SignalHandlerOptions
+    _stop_requested = False
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+
+    def request_stop(signum, frame):
+        global _stop_requested
+        _stop_requested = True
+
+    signal.signal(signal.SIGINT, request_stop)
+    signal.signal(signal.SIGTERM, request_stop)
+
+
+def running() -> bool:
+    """Whether the node should go on: no stop requested and the context alive."""
+    return not _stop_requested and rclpy.ok()
+
+
 def spin(executor, timeout_sec: float = 0.1) -> None:
-    """Spin until the context shuts down (SIGINT, SIGTERM or rclpy.shutdown)."""
+    """Spin until a stop request (SIGINT, SIGTERM) or the context shuts down."""
     try:
-        while rclpy.ok():
+        while running():
             executor.spin_once(timeout_sec=timeout_sec)
     except ExternalShutdownException:
         pass

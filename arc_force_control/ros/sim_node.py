@@ -33,6 +33,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from . import conversions as cv
+from . import runtime
 from .parameters import ParameterBridge
 from .runtime import make_executor, QOS
 from ..core.params import GeometryConfig, NODE_SECTIONS, PlantConfig, SIM_NODE, SimNodeConfig
@@ -119,7 +120,7 @@ class SimNode(Node):
         timeout = self.node_config.start_timeout
         deadline = time.monotonic() + timeout
         while not self._controller_connected():
-            if not rclpy.ok():
+            if not runtime.running():
                 raise ExternalShutdownException()
             if time.monotonic() > deadline:
                 raise RunError(f'no controller on /joint_states, /ft_sensor/wrench and '
@@ -131,7 +132,7 @@ class SimNode(Node):
         start = time.perf_counter()
         deadline = time.monotonic() + timeout
         while self.reply is None:
-            if not rclpy.ok():
+            if not runtime.running():
                 raise ExternalShutdownException()
             left = deadline - time.monotonic()
             if left <= 0:
@@ -171,7 +172,7 @@ class SimNode(Node):
         self.loop_start = time.monotonic()
         self.publish_sample()
         deadline = time.monotonic_ns() + period
-        while rclpy.ok() and self.sim.k < self.samples:
+        while runtime.running() and self.sim.k < self.samples:
             now = time.monotonic_ns()
             if now < deadline:
                 executor.spin_once(timeout_sec=(deadline - now) * 1e-9)
@@ -186,7 +187,7 @@ class SimNode(Node):
 
 def main(args=None) -> int:
     """Entry point of ``ros2 run arc_force_control sim_node``."""
-    rclpy.init(args=args)
+    runtime.init(args)
     node = None
     rc = 0
     try:

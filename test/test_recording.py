@@ -1,0 +1,161 @@
+"""MCAP recording: the round trip, independent readers, the rosbag2 conventions, crashes."""
+
+import json
+import re
+import signal
+import subprocess
+import time
+
+from arc_force_control.analysis.bag import read_bag, run_columns
+from arc_force_control.analysis.metrics import run_metrics
+from arc_force_control.cli import load_run
+from arc_force_control.core.simulate import simulate
+from arc_force_control.ros.bringup import node_command, run, RunSpec
+from arc_force_control.ros.recorder import RUN_TOPICS
+import numpy as np
+import pytest
+from test_ros_nodes import CONTROLLER_FILES, node_file, NodeProcess, SIM_FILES
+import yaml
+
+QOS_KEYS = {'history', 'depth', 'reliability', 'durability', 'deadline', 'lifespan',
+            'liveliness', 'liveliness_lease_duration', 'avoid_ros_namespace_conventions'}
+
+
+@pytest.fixture(scope='module')
+def recorded(tmp_path_factory):
+    """One recorded lock-step run of S2 ARC, 2 s: (bag path, RunResult)."""
+    out = tmp_path_factory.mktemp('rec')
+    bag = out / 's2_arc.mcap'
+    result = run(RunSpec('s2', 'arc', 2.0, record=str(bag), log_dir=str(out)))
+    return bag, result
+
+
+def test_round_trip_metrics_equal_the_offline_core(recorded):
+    bag_path, _ = recorded
+    bag = read_bag(bag_path)
+    assert not bag.truncated and bag.profile == 'ros2'
+    geometry, plant, ctrl = load_run('s2', 'arc')
+    offline = simulate(geometry, plant, ctrl, 2.0)
+    cols = run_columns(bag)
+    assert run_metrics(cols) == run_metrics(offline.columns)
+    for name in ('q1', 'qd2', 'tau1', 'theta_hat', 'e_f'):
+        np.testing.assert_array_equal(cols[name], offline[name])
+
+
+def test_every_topic_recorded_with_the_rosbag2_conventions(recorded):
+    from mcap.reader import make_reader
+    bag_path, _ = recorded
+    with open(bag_path, 'rb') as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        assert reader.get_header().profile == 'ros2'
+        topics = {ch.topic: ch for ch in summary.channels.values()}
+        for topic in ('/joint_states', '/ft_sensor/wrench', '/effort_controller/commands',
+                      '/clock', '/arc_controller/internals'):
+            ch = topics[topic]
+            schema = summary.schemas[ch.schema_id]
+            assert ch.message_encoding == 'cdr'
+            assert schema.encoding == 'ros2msg' and schema.name == RUN_TOPICS[topic]
+            assert summary.statistics.channel_message_counts[ch.id] == 1001, topic
+            profiles = yaml.safe_load(ch.metadata['offered_qos_profiles'])
+            assert profiles and set(profiles[0]) == QOS_KEYS
+            assert profiles[0]['reliability'] == 'reliable'
+            assert set(profiles[0]['deadline']) == {'sec', 'nsec'}
+        text = summary.schemas[topics['/ft_sensor/wrench'].schema_id].data.decode()
+        sep = '=' * 80
+        for dep in ('std_msgs/Header', 'builtin_interfaces/Time', 'geometry_msgs/Wrench',
+                    'geometry_msgs/Vector3'):
+            assert f'{sep}\nMSG: {dep}\n' in text, dep
+        assert all(ci.compression == 'zstd' for ci in summary.chunk_indexes)
+        # log_time is the sample's stamp: 0, 2 ms, 4 ms, ... on every topic
+        times = {}
+        for _, channel, message in reader.iter_messages():
+            times.setdefault(channel.topic, []).append(message.log_time)
+        for topic, t in times.items():
+            assert t == [2_000_000 * k for k in range(1001)], topic
+        meta = {m.name: m.metadata for m in reader.iter_metadata()}
+    run = meta['arc_force_control']
+    assert run['scenario'] == 's2' and run['controller'] == 'arc'
+    assert json.loads(run['arc_controller.k_z']) == [200.0, 400.0]
+    assert json.loads(run['scara_sim.w_e']) == pytest.approx(18.84955592153876)
+    assert json.loads(run['arc_controller.mode']) == 'arc'
+
+
+def test_the_bag_reads_with_rclpy_and_with_a_strict_cdr_reader(recorded):
+    """rclpy.serialization and rosbags (strict about trailing bytes) decode every message."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    from rclpy.serialization import deserialize_message
+    from rosbags.typesys import get_typestore, Stores
+    from sensor_msgs.msg import JointState
+    store = get_typestore(Stores.ROS2_JAZZY)
+    bag_path, _ = recorded
+    n = 0
+    with open(bag_path, 'rb') as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for schema, channel, message, decoded in reader.iter_decoded_messages():
+            strict = store.deserialize_cdr(message.data, schema.name)
+            if channel.topic in ('/joint_states', '/arc_controller/internals'):
+                msg = deserialize_message(message.data, JointState)
+                assert list(msg.position) == list(decoded.position) == list(strict.position)
+                assert list(msg.name) == list(decoded.name)
+                stamp = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+                assert stamp == message.log_time
+            n += 1
+    assert n == 5 * 1001
+
+
+def test_run_interrupted_by_sigint_leaves_a_finalized_bag(tmp_path):
+    bag = tmp_path / 'interrupted.mcap'
+    cmd = [*node_command('controller_node', [])[:1], '-m', 'arc_force_control.cli', 'run',
+           '--duration', '60', '--record', str(bag), '--log-dir', str(tmp_path)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    out = ''
+    while True:  # the run prints its progress once a second: wait for samples to flow
+        line = proc.stdout.readline()
+        out += line
+        m = re.search(r'\] (\d+) samples', line)
+        if m and int(m.group(1)) > 500:
+            break
+        assert line or proc.poll() is None, out
+    proc.send_signal(signal.SIGINT)
+    rest, _ = proc.communicate(timeout=30)
+    out += rest
+    b = read_bag(bag)
+    assert not b.truncated, out
+    n = b.count('/arc_controller/internals')
+    assert 100 < n < 30001
+    assert b.count('/joint_states') >= n - 1
+    assert b.run['scenario'] == 's1'
+    for log in ('sim.log', 'controller.log'):
+        text = (tmp_path / log).read_text()
+        assert 'Traceback' not in text and 'FATAL' not in text, text
+
+
+def test_recorder_killed_leaves_its_complete_chunks_readable(tmp_path):
+    ctl = NodeProcess('controller_node', CONTROLLER_FILES, tmp_path / 'c.log')
+    ctl.wait_for('timing lock_step')
+    bag = tmp_path / 'killed.mcap'
+    rec = subprocess.Popen(node_command('recorder_node', [], [
+        '-p', f'output:={bag}', '-p', 'chunk_size:=65536']),
+        stdout=open(tmp_path / 'r.log', 'w'), stderr=subprocess.STDOUT)
+    files = SIM_FILES + [node_file(tmp_path, 'scara_sim', duration=600.0, min_subscribers=2,
+                                   clock_subscribers=1)]
+    sim = NodeProcess('sim_node', files, tmp_path / 's.log')
+    try:
+        deadline = time.monotonic() + 60
+        while not bag.exists() or bag.stat().st_size < 400_000:
+            assert rec.poll() is None and time.monotonic() < deadline, \
+                (tmp_path / 'r.log').read_text()
+            time.sleep(0.1)
+        rec.kill()
+        rec.wait()
+    finally:
+        sim.stop()
+        ctl.stop()
+    b = read_bag(bag)
+    assert b.truncated
+    n = b.count('/arc_controller/internals')
+    assert n > 100
+    cols = run_columns(b)  # the readable part is a usable run
+    assert np.all(np.diff(cols['t']) > 0) and np.all(np.isfinite(cols['e_f']))
