@@ -60,6 +60,7 @@ def test_every_topic_recorded_with_the_rosbag2_conventions(recorded):
             profiles = yaml.safe_load(ch.metadata['offered_qos_profiles'])
             assert profiles and set(profiles[0]) == QOS_KEYS
             assert profiles[0]['reliability'] == 'reliable'
+            assert profiles[0]['durability'] == 'transient_local'
             assert set(profiles[0]['deadline']) == {'sec', 'nsec'}
         text = summary.schemas[topics['/ft_sensor/wrench'].schema_id].data.decode()
         sep = '=' * 80

@@ -26,7 +26,7 @@ from typing import Iterable
 
 from mcap.writer import CompressionType, Writer
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import QoSProfile
 from rclpy.serialization import deserialize_message
 import yaml
 
@@ -148,9 +148,12 @@ class Recorder:
         self.on_message = on_message
         self.last_stamp = 0
         self.subscriptions = {}
-        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        from .runtime import QOS, QOS_PUBLISHED
         for topic, type_name in self.topics.items():
             cls = _msg_class(type_name)
+            # transient-local where the run's nodes offer it (nothing lost to a late match);
+            # /parameter_events is rclpy's volatile default.
+            qos = QOS if topic == '/parameter_events' else QOS_PUBLISHED
             self.subscriptions[topic] = node.create_subscription(
                 cls, topic, self._callback(topic, type_name, cls), qos, raw=True)
 
