@@ -5,7 +5,7 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
-OUT    ?= runs/study
+OUT    ?= runs/reproduce
 
 # DDS stays on this machine (DESIGN.md section 6); the tests pick their own private domain id.
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
@@ -20,8 +20,8 @@ $(STAMP): setup.py setup.cfg package.xml
 
 install: $(STAMP)  ## create .venv and install the package with ROS wheels, plots and tests
 
-reproduce: $(STAMP)  ## the main job: the paper's Section IV study, tables, claims and figures
-	$(BIN)/arc-force-control study --out $(OUT)/report.md --figures $(OUT)
+reproduce: $(STAMP)  ## the main job: Section IV through the ROS nodes, recorded, analyzed
+	$(BIN)/arc-force-control reproduce --out $(OUT)
 
 test: $(STAMP)  ## the test suite (what .ci/run calls)
 	$(BIN)/python -m pytest
@@ -31,8 +31,10 @@ bench: $(STAMP)  ## performance figures and the plant-step convergence study
 	$(BIN)/python benchmarks/convergence.py
 	$(BIN)/python benchmarks/bench_ros.py
 
-docs: $(STAMP)  ## regenerate docs/figures and the results block of README.md
-	$(BIN)/arc-force-control study --out docs/study.md --figures docs/figures
+docs: $(STAMP)  ## regenerate docs/figures (from the ROS reproduction) and README's results
+	$(BIN)/arc-force-control reproduce --out runs/docs
+	cp runs/docs/*.png docs/figures/
+	$(BIN)/arc-force-control study --out docs/study.md
 	$(BIN)/python docs/update_readme.py
 
 clean:

@@ -136,6 +136,8 @@ def cmd_run(args: argparse.Namespace) -> int:
                    'ROS)', result.wall, result.samples))
     if args.record:
         print(f'  recorded           {args.record}')
+    if result.interrupted:
+        print(f'  interrupted after {result.samples} samples; the bag is complete up to there')
     return 0
 
 
@@ -160,7 +162,8 @@ def cmd_replay(args: argparse.Namespace) -> int:
     import os
     os.environ.update(ros_environment())
     try:
-        n = replay(args.bag, args.rate, progress=lambda s: print(s, file=sys.stderr))
+        n = replay(args.bag, args.rate, progress=lambda s: print(s, file=sys.stderr),
+                   wait_for_subscribers=args.wait_for_subscribers)
     except (OSError, ValueError) as exc:
         print(f'arc-force-control replay: {exc}', file=sys.stderr)
         return 1
@@ -321,6 +324,9 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument('bag', metavar='BAG')
     rp.add_argument('--rate', type=float, default=1.0,
                     help='time scale: 2 plays twice as fast, 0 as fast as possible')
+    rp.add_argument('--wait-for-subscribers', type=int, default=0, metavar='N',
+                    help='start once the topics have N matched subscribers in all (default 0: '
+                         'at once)')
     rp.set_defaults(func=cmd_replay)
 
     rr = sub.add_parser('reproduce', parents=[common],

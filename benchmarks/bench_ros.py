@@ -77,15 +77,20 @@ def main() -> None:
     print('  each loop: ' + ', '.join(f'{x:.2f}' for x in loops) + ' s')
     print(f'controller_node peak resident memory: {max(rss):.1f} MB   [target: <= 100 MB]')
 
-    monitored = []
-    for _ in range(args.repeat):
-        t0 = time.monotonic()
-        res = run(RunSpec('s1', 'arc', 10.0, log_dir=str(log_dir / 'run')))
-        m = re.search(r', ([\d.]+) s wall', res.sim_log)
-        monitored.append((float(m.group(1)), time.monotonic() - t0))
-    print(f'arc-force-control run (with its monitor subscribed to the internals): sim loop '
-          f'{min(x for x, _ in monitored):.2f} s best, end to end '
-          f'{min(y for _, y in monitored):.2f} s')
+    plain, recorded = [], []
+    for i in range(args.repeat):  # interleaved, so drifts of the VM's speed hit both alike
+        for record, out in ((None, plain), (str(log_dir / f'bench_{i}.mcap'), recorded)):
+            t0 = time.monotonic()
+            res = run(RunSpec('s1', 'arc', 10.0, log_dir=str(log_dir / 'run'), record=record))
+            m = re.search(r', ([\d.]+) s wall', res.sim_log)
+            out.append((float(m.group(1)), time.monotonic() - t0))
+    best_plain = min(x for x, _ in plain)
+    best_rec = min(x for x, _ in recorded)
+    print(f'arc-force-control run, S1 10 s: sim loop {best_plain:.2f} s best without recording '
+          f'(its monitor takes the internals), {best_rec:.2f} s recording every topic to MCAP: '
+          f'{100 * (best_rec / best_plain - 1):+.0f} %   [target: <= +15 %]')
+    print('  loops without / with recording: '
+          + ', '.join(f'{a:.2f}/{b:.2f}' for (a, _), (b, _) in zip(plain, recorded)) + ' s')
 
     res = run(RunSpec('s1', 'arc', args.realtime_duration, realtime=True,
                       log_dir=str(log_dir / 'rt')))

@@ -60,7 +60,7 @@ def test_every_topic_recorded_with_the_rosbag2_conventions(recorded):
             profiles = yaml.safe_load(ch.metadata['offered_qos_profiles'])
             assert profiles and set(profiles[0]) == QOS_KEYS
             assert profiles[0]['reliability'] == 'reliable'
-            assert profiles[0]['durability'] == 'transient_local'
+            assert profiles[0]['durability'] == 'volatile'
             assert set(profiles[0]['deadline']) == {'sec', 'nsec'}
         text = summary.schemas[topics['/ft_sensor/wrench'].schema_id].data.decode()
         sep = '=' * 80
@@ -160,3 +160,42 @@ def test_recorder_killed_leaves_its_complete_chunks_readable(tmp_path):
     assert n > 100
     cols = run_columns(b)  # the readable part is a usable run
     assert np.all(np.diff(cols['t']) > 0) and np.all(np.isfinite(cols['e_f']))
+
+
+def test_replay_republishes_the_bag_on_its_topics(recorded):
+    """arc-force-control replay: every joint state and /clock message, the recorded bytes."""
+    import sys
+
+    import rclpy
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rosgraph_msgs.msg import Clock
+    from sensor_msgs.msg import JointState
+    bag_path, _ = recorded
+    rclpy.init()
+    node = rclpy.create_node('arc_replay_check')
+    got = {'js': [], 'clock': []}
+    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    node.create_subscription(JointState, '/joint_states', got['js'].append, qos)
+    node.create_subscription(Clock, '/clock', got['clock'].append, qos)
+    try:
+        proc = subprocess.Popen([sys.executable, '-m', 'arc_force_control.cli', 'replay',
+                                 str(bag_path), '--rate', '4', '--wait-for-subscribers', '2'],
+                                stdout=subprocess.PIPE,
+                                stderr=subprocess.STDOUT, text=True)
+        deadline = time.monotonic() + 60
+        while proc.poll() is None and time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        end = time.monotonic() + 2
+        while time.monotonic() < end and len(got['js']) < 1001:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        out = proc.stdout.read()
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    assert proc.returncode == 0, out
+    assert '5005 messages published' in out
+    assert len(got['js']) == 1001 and len(got['clock']) == 1001
+    bag = read_bag(bag_path, topics=['/joint_states'])
+    first = bag.messages['/joint_states'][0][1]
+    assert list(got['js'][0].position) == list(first.position)
+    assert got['clock'][-1].clock.sec == 2

@@ -61,6 +61,7 @@ class RunResult:
     sim_log: str
     controller_log: str
     env: dict
+    interrupted: bool = False
 
 
 def node_command(executable: str, files: Sequence[Path | str],
@@ -138,11 +139,32 @@ def run(spec: RunSpec, progress: Callable[[str], None] | None = None) -> RunResu
     ctrl_log, sim_log = log_dir / 'controller.log', log_dir / 'sim.log'
     procs: list[subprocess.Popen] = []
     t0 = time.monotonic()
+    # SIGINT / SIGTERM end the run gracefully: stop the sim, take what is still on its way,
+    # then stop the controller and finish the bag.
+    interrupted = []
+    previous = {s: signal.signal(s, lambda signum, frame: interrupted.append(signum))
+                for s in (signal.SIGINT, signal.SIGTERM)}
+
+    def taken() -> int:
+        return len(received) + (writer.count if writer is not None else 0)
+
+    def drain(quiet: float = 0.3, longest: float = 3.0) -> None:
+        """Spin until nothing new has come for ``quiet`` seconds (at most ``longest``)."""
+        end = time.monotonic() + longest
+        last, seen = time.monotonic(), taken()
+        while time.monotonic() < end and time.monotonic() - last < quiet:
+            executor.spin_once(timeout_sec=0.02)
+            if taken() != seen:
+                last, seen = time.monotonic(), taken()
+
     try:
         ctrl = _start(ctrl_cmd, env, ctrl_log)
         procs.append(ctrl)
         deadline = time.monotonic() + 30.0
-        while sub.get_publisher_count() == 0:
+        watched = [sub] if recorder is None else [
+            recorder.subscriptions[t] for t in ('/arc_controller/internals',
+                                                '/effort_controller/commands')]
+        while any(s.get_publisher_count() == 0 for s in watched) and not interrupted:
             if ctrl.poll() is not None:
                 raise RunFailed(f'controller_node exited with status {ctrl.returncode} before '
                                 f'the run: {_tail(ctrl_log)}')
@@ -161,7 +183,7 @@ def run(spec: RunSpec, progress: Callable[[str], None] | None = None) -> RunResu
             writer.metadata(METADATA_NAME, meta)
         n_expected = int(round(spec.duration / 0.002)) + 1
         last_report = time.monotonic()
-        while sim.poll() is None:
+        while sim.poll() is None and not interrupted:
             if ctrl.poll() is not None:
                 raise RunFailed(f'controller_node died (status {ctrl.returncode}) during the '
                                 f'run: {_tail(ctrl_log)}')
@@ -169,17 +191,23 @@ def run(spec: RunSpec, progress: Callable[[str], None] | None = None) -> RunResu
             if progress and time.monotonic() - last_report > 1.0:
                 last_report = time.monotonic()
                 progress(f'{len(received)} samples, t = {len(received) * 0.002:.2f} s')
-        if sim.returncode != 0:
+        if interrupted:
+            _stop(sim)
+            drain()
+        elif sim.returncode != 0:
             raise RunFailed(f'sim_node failed (status {sim.returncode}): {_tail(sim_log)}')
-        drain = time.monotonic() + 2.0
-        while len(received) < n_expected and time.monotonic() < drain:
+        end = time.monotonic() + 2.0
+        while len(received) < n_expected and time.monotonic() < end and not interrupted:
             executor.spin_once(timeout_sec=0.05)
         wall = time.monotonic() - t0
     finally:
         for p in procs:
             _stop(p)
+            drain(longest=1.0)
         if writer is not None:
             writer.close()
+        for s, handler in previous.items():
+            signal.signal(s, handler)
         monitor.destroy_node()
         rclpy.try_shutdown()
     if ctrl.returncode not in (0, -signal.SIGINT):
@@ -194,7 +222,7 @@ def run(spec: RunSpec, progress: Callable[[str], None] | None = None) -> RunResu
         cols = {k: [v[i] for i in keep] for k, v in cols.items()}
     out = log_columns(cols)
     return RunResult(out, len(cols['t']), wall, sim_log.read_text(), ctrl_log.read_text(),
-                     env)
+                     env, bool(interrupted))
 
 
 def _start(cmd: list[str], env: dict, log: Path) -> subprocess.Popen:

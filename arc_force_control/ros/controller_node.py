@@ -37,7 +37,7 @@ from std_msgs.msg import Float64MultiArray
 from . import conversions as cv
 from . import runtime
 from .parameters import ParameterBridge
-from .runtime import make_executor, QOS, QOS_PUBLISHED, spin
+from .runtime import make_executor, QOS, spin
 from ..core.arc import ArcController, ArcDiagnostics
 from ..core.params import (CONTROLLER_NODE, ControllerConfig, ControllerNodeConfig,
                            GeometryConfig, NODE_SECTIONS, specs)
@@ -64,8 +64,8 @@ class ControllerNode(Node):
         self.joints = self.node_config.joints
         self.period_ns = int(round(self.controller.config.sample_period * 1e9))
         self.pub_cmd = self.create_publisher(Float64MultiArray, 'effort_controller/commands',
-                                             QOS_PUBLISHED)
-        self.pub_internals = self.create_publisher(JointState, '~/internals', QOS_PUBLISHED)
+                                             QOS)
+        self.pub_internals = self.create_publisher(JointState, '~/internals', QOS)
         self.internals = cv.InternalsMessage(INTERNAL_NAMES)
         self.create_subscription(JointState, 'joint_states', self._on_joint_state, QOS)
         self.create_subscription(WrenchStamped, 'ft_sensor/wrench', self._on_wrench, QOS)

@@ -7,7 +7,8 @@ Record a run to MCAP the way rosbag2 does, so ``ros2 bag info/play`` and Foxglov
 * each message's bytes as they came over DDS (``raw=True`` subscriptions: no re-serialization,
   none of the trailing garbage ``serialize_message`` leaves in these wheels);
 * log_time = the sample's stamp in ns (header stamp, Clock time, ParameterEvent stamp; the
-  stampless effort command gets the stamp of the latest joint state, the sample it answers);
+  stampless effort command gets the stamp of the internals the controller published in the
+  same step, paired in order: messages of two topics arrive in no fixed order);
 * zstd-compressed chunks, so a file cut short stays readable up to its last complete chunk;
 * a metadata record ``arc_force_control`` with the run's scenario, controller mode and every
   parameter value of the nodes (read through their parameter services).
@@ -18,6 +19,7 @@ Record a run to MCAP the way rosbag2 does, so ``ros2 bag info/play`` and Foxglov
 
 from __future__ import annotations
 
+from collections import deque
 import importlib
 import struct
 import sys
@@ -45,6 +47,8 @@ RUN_TOPICS = {
     '/parameter_events': 'rcl_interfaces/msg/ParameterEvent',
 }
 METADATA_NAME = 'arc_force_control'
+COMMANDS = '/effort_controller/commands'
+INTERNALS = '/arc_controller/internals'
 INFINITE_NS = 9223372036854775807
 
 
@@ -148,14 +152,15 @@ class Recorder:
         self.on_message = on_message
         self.last_stamp = 0
         self.subscriptions = {}
-        from .runtime import QOS, QOS_PUBLISHED
+        from .runtime import QOS
+        # The controller publishes one command and one internals message per step: the
+        # stampless command gets the stamp of the internals of its step, paired in order.
+        self._step_stamps: deque = deque()
+        self._commands: deque = deque()
         for topic, type_name in self.topics.items():
             cls = _msg_class(type_name)
-            # transient-local where the run's nodes offer it (nothing lost to a late match);
-            # /parameter_events is rclpy's volatile default.
-            qos = QOS if topic == '/parameter_events' else QOS_PUBLISHED
             self.subscriptions[topic] = node.create_subscription(
-                cls, topic, self._callback(topic, type_name, cls), qos, raw=True)
+                cls, topic, self._callback(topic, type_name, cls), QOS, raw=True)
 
     def matched(self, topics: Iterable[str]) -> bool:
         """Whether each of ``topics`` has a matched publisher."""
@@ -170,15 +175,29 @@ class Recorder:
                 infos = self.node.get_publishers_info_by_topic(topic)
                 cid = self.writer.add_channel(topic, type_name,
                                               qos_to_rosbag2(i.qos_profile for i in infos))
+            if topic == COMMANDS:
+                if self._step_stamps:
+                    self._emit(topic, cid, data, self._step_stamps.popleft())
+                else:
+                    self._commands.append((cid, data))
+                return
             stamp = stamp_of(data, cls)
             if stamp is None:
                 stamp = self.last_stamp
-            elif type_name == 'sensor_msgs/msg/JointState' and topic == '/joint_states':
-                self.last_stamp = stamp
-            self.writer.write(cid, stamp, data)
-            if self.on_message is not None:
-                self.on_message(topic, data, stamp)
+            self.last_stamp = stamp
+            self._emit(topic, cid, data, stamp)
+            if topic == INTERNALS and COMMANDS in self.topics:
+                if self._commands:
+                    c_cid, c_data = self._commands.popleft()
+                    self._emit(COMMANDS, c_cid, c_data, stamp)
+                else:
+                    self._step_stamps.append(stamp)
         return on_data
+
+    def _emit(self, topic: str, cid: int, data: bytes, stamp: int) -> None:
+        self.writer.write(cid, stamp, data)
+        if self.on_message is not None:
+            self.on_message(topic, data, stamp)
 
     def record_parameters(self, executor, node_names: Iterable[str],
                           timeout: float = 10.0) -> dict:

@@ -25,7 +25,7 @@ def _msg_class(type_name: str):
 
 def _qos(metadata: dict):
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-    qos = QoSProfile(depth=100)
+    qos = QoSProfile(depth=1000)
     try:
         profiles = yaml.safe_load(metadata.get('offered_qos_profiles', '')) or []
     except yaml.YAMLError:
@@ -39,11 +39,15 @@ def _qos(metadata: dict):
     return qos
 
 
-def replay(path: str, rate: float = 1.0, progress=None) -> int:
+def replay(path: str, rate: float = 1.0, progress=None, wait_for_subscribers: int = 0,
+           wait_timeout: float = 30.0) -> int:
     """
     Publish every message of the bag at ``path``; returns the number published.
 
-    ``rate`` scales time: 2.0 plays twice as fast, 0 or inf as fast as possible.
+    ``rate`` scales time: 2.0 plays twice as fast, 0 or inf as fast as possible. With
+    ``wait_for_subscribers`` = N, playing starts once the bag's publishers have N matched
+    subscriptions in all (counted by the publishers, so the first message reaches them), or
+    fails after ``wait_timeout`` seconds.
     """
     import rclpy
     from rosgraph_msgs.msg import Clock
@@ -66,7 +70,13 @@ def replay(path: str, rate: float = 1.0, progress=None) -> int:
                                                   _qos(ch.metadata))
             has_clock = any(ch.topic == '/clock' for ch in summary.channels.values())
             clock_pub = None if has_clock else node.create_publisher(Clock, '/clock', 10)
-            time.sleep(0.5)  # let subscribers match before the first message
+            deadline = time.monotonic() + wait_timeout
+            while sum(p.get_subscription_count() for p in pubs.values()) < wait_for_subscribers:
+                if time.monotonic() > deadline:
+                    raise ValueError(f'fewer than {wait_for_subscribers} subscriber(s) on the '
+                                     f'topics of {path} after {wait_timeout:g} s')
+                time.sleep(0.02)
+            time.sleep(0.5)  # let subscribers that are starting match before the first message
             t0_wall, t0_log = time.monotonic(), None
             for _, channel, message in reader.iter_messages(log_time_order=True):
                 if t0_log is None:

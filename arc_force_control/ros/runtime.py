@@ -13,21 +13,15 @@ import signal
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-__all__ = ['make_executor', 'spin', 'ros_environment', 'QOS', 'QOS_PUBLISHED', 'init',
-           'running']
+__all__ = ['make_executor', 'spin', 'ros_environment', 'QOS', 'init', 'running']
 
 #: QoS of every topic of a run: reliable, keep-last (DESIGN.md section 4). The depth of 1000
 #: samples (2 s) lets a reader that falls behind for a while (a recorder writing a chunk)
 #: catch up without a loss: with reliable keep-last, a writer whose history is full drops
 #: its oldest sample even if a reader has not acknowledged it.
 QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-#: What the run's publishers offer: QOS plus transient-local durability, so a reader that
-#: matches a moment late (a recorder whose match the writer has not seen yet) still receives
-#: the samples it missed from the writer's history. Volatile readers connect to it as usual.
-QOS_PUBLISHED = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE,
-                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def make_executor(*nodes):

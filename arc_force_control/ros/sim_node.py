@@ -35,7 +35,7 @@ from std_msgs.msg import Float64MultiArray
 from . import conversions as cv
 from . import runtime
 from .parameters import ParameterBridge
-from .runtime import make_executor, QOS, QOS_PUBLISHED
+from .runtime import make_executor, QOS
 from ..core.params import GeometryConfig, NODE_SECTIONS, PlantConfig, SIM_NODE, SimNodeConfig
 from ..core.simulate import Simulator
 
@@ -59,9 +59,9 @@ class SimNode(Node):
                                       self._on_change)
         self.node_config = self.params.get(SimNodeConfig)
         self.sim = Simulator(self.params.get(GeometryConfig), self.params.get(PlantConfig))
-        self.pub_clock = self.create_publisher(ClockMsg, '/clock', QOS_PUBLISHED)
-        self.pub_js = self.create_publisher(JointState, 'joint_states', QOS_PUBLISHED)
-        self.pub_wrench = self.create_publisher(WrenchStamped, 'ft_sensor/wrench', QOS_PUBLISHED)
+        self.pub_clock = self.create_publisher(ClockMsg, '/clock', QOS)
+        self.pub_js = self.create_publisher(JointState, 'joint_states', QOS)
+        self.pub_wrench = self.create_publisher(WrenchStamped, 'ft_sensor/wrench', QOS)
         self.sub_cmd = self.create_subscription(Float64MultiArray,
                                                 'effort_controller/commands',
                                                 self._on_command, QOS)
