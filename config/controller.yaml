@@ -54,3 +54,7 @@ arc_controller:
     # ROS side
     joints: [joint1, joint2]  # effort command order; JointState.name decides the input order
     timing: lock_step         # lock_step | realtime (500 Hz timer on the latest inputs)
+    # safety layer (issue 5)
+    torque_limits: [300.0, 100.0]  # [N m] beyond: saturated and counted (study peaks 182, 36)
+    input_timeout_samples: 5  # watchdog: samples without new inputs before the safe command
+    safe_command: zero        # zero | hold

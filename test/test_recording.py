@@ -73,7 +73,10 @@ def test_every_topic_recorded_with_the_rosbag2_conventions(recorded):
         for _, channel, message in reader.iter_messages():
             times.setdefault(channel.topic, []).append(message.log_time)
         for topic, t in times.items():
-            assert t == [2_000_000 * k for k in range(1001)], topic
+            if topic == '/arc_controller/status':  # on events and every 250 samples
+                assert t == sorted(t) and len(t) >= 4
+            else:
+                assert t == [2_000_000 * k for k in range(1001)], topic
         meta = {m.name: m.metadata for m in reader.iter_metadata()}
     run = meta['arc_force_control']
     assert run['scenario'] == 's2' and run['controller'] == 'arc'
@@ -103,7 +106,7 @@ def test_the_bag_reads_with_rclpy_and_with_a_strict_cdr_reader(recorded):
                 stamp = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
                 assert stamp == message.log_time
             n += 1
-    assert n == 5 * 1001
+    assert n >= 5 * 1001 + 4
 
 
 def test_run_interrupted_by_sigint_leaves_a_finalized_bag(tmp_path):
@@ -193,7 +196,10 @@ def test_replay_republishes_the_bag_on_its_topics(recorded):
         node.destroy_node()
         rclpy.try_shutdown()
     assert proc.returncode == 0, out
-    assert '5005 messages published' in out
+    from mcap.reader import make_reader
+    with open(bag_path, 'rb') as f:
+        total = make_reader(f).get_summary().statistics.message_count
+    assert f'{total} messages published' in out
     assert len(got['js']) == 1001 and len(got['clock']) == 1001
     bag = read_bag(bag_path, topics=['/joint_states'])
     first = bag.messages['/joint_states'][0][1]

@@ -22,6 +22,7 @@ Modes (Section IV):
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 from math import sqrt, tanh
 from typing import NamedTuple, Sequence
 
@@ -206,7 +207,8 @@ class ArcLaw:
 
     # ------------------------------------------------------------------ one sample
     def step(self, state: ArcState, t: float, q: Sequence[float], qd: Sequence[float],
-             f_n: float) -> tuple[tuple[float, float], ArcState, ArcDiagnostics]:
+             f_n: float, freeze: bool = False
+             ) -> tuple[tuple[float, float], ArcState, ArcDiagnostics]:
         """
         Compute the joint torque for the sample at time t and advance the law's state.
 
@@ -220,6 +222,9 @@ class ArcLaw:
             Measured joint positions and velocities.
         f_n : float [N]
             Measured normal contact force (negative while pushing).
+        freeze : bool
+            Keep every estimate as it is this sample (contact lost: the model (3) the
+            adaptation rests on does not hold).
 
         Returns
         -------
@@ -236,7 +241,7 @@ class ArcLaw:
         c = self.config
         mode = c.mode
         robust = mode != 'ac'
-        adapt = mode != 'drc'
+        adapt = mode != 'drc' and not freeze
         dt = c.sample_period
         task = task_map(t, q, qd, self.geometry)
         model = task_model(task, q, qd)
@@ -465,16 +470,28 @@ class ArcController:
         """f_n from the measured base-frame force: its component on the outer normal n(phi(t))."""
         return normal_force(force_xy, SurfaceAngle.at(t, self.law.geometry).phi)
 
+    def request_restart(self) -> None:
+        """Re-initialize by (57) at the next sample (after stale inputs or regained contact)."""
+        self._restart = self.state is not None
+
     def step(self, t: float, q: Sequence[float], qd: Sequence[float],
-             force_xy: Sequence[float]) -> tuple[tuple[float, float], ArcDiagnostics]:
-        """Joint torque [N m] for the sample at t; the state advances only if the law succeeds."""
+             force_xy: Sequence[float], freeze: bool = False
+             ) -> tuple[tuple[float, float], ArcDiagnostics]:
+        """
+        Joint torque [N m] for the sample at t.
+
+        The law's state advances only if the torque is finite; otherwise ValueError is raised
+        and the state is as before the call. ``freeze`` keeps the estimates this sample.
+        """
         f_n = self.normal_force(t, force_xy)
         state = self.state
         if state is None:
             state = self.law.initial_state(t, q, qd, f_n)
         elif self._restart:
             state = self.law.restart(state, t, q, qd, f_n)
-        tau, new_state, diag = self.law.step(state, t, q, qd, f_n)
+        tau, new_state, diag = self.law.step(state, t, q, qd, f_n, freeze)
+        if not (math.isfinite(tau[0]) and math.isfinite(tau[1])):
+            raise ValueError(f'the law gave a non-finite torque {tau} at t = {t!r}')
         self.state = new_state
         self._restart = False
         return tau, diag

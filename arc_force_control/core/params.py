@@ -375,6 +375,12 @@ class ControllerNodeConfig(_Section):
     timing: str = _p('lock_step', 'lock_step: compute when a joint state and a wrench with '
                      'the same stamp arrive; realtime: a timer at sample_period on the latest '
                      'inputs', choices=TIMINGS)
+    torque_limits: tuple = _positive((300.0, 100.0), 'largest |joint torque| sent; larger '
+                                     'commands are saturated and counted', 'N m', length=2)
+    input_timeout_samples: int = _p(5, 'watchdog: samples without a new joint state or wrench '
+                                    'after which the safe command is sent', lo=1, hi=10000)
+    safe_command: str = _p('zero', 'command while inputs are stale: zero torque, or hold the '
+                           'last command', choices=('zero', 'hold'))
 
 
 @dataclass(frozen=True)

@@ -27,6 +27,7 @@ from __future__ import annotations
 import sys
 import time
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 import rclpy
 from rclpy.executors import ExternalShutdownException
@@ -41,6 +42,7 @@ from .runtime import make_executor, QOS, spin
 from ..core.arc import ArcController, ArcDiagnostics
 from ..core.params import (CONTROLLER_NODE, ControllerConfig, ControllerNodeConfig,
                            GeometryConfig, NODE_SECTIONS, specs)
+from ..core.safety import SafetyLayer
 
 __all__ = ['ControllerNode', 'main', 'INTERNAL_NAMES', 'QOS']
 
@@ -78,6 +80,10 @@ class ControllerNode(Node):
         self.compute_s = 0.0
         self.tick_ns: list[int] = []
         self.stale = 0
+        nc = self.node_config
+        self.safety = SafetyLayer(nc.torque_limits, nc.input_timeout_samples, nc.safe_command)
+        self.pub_status = self.create_publisher(DiagnosticArray, '~/status', QOS)
+        self.used = (None, None)  # stamps of the joint state and wrench last computed on
         self.tick = 0
         self.t0_ns = None
         self.get_logger().info(
@@ -95,20 +101,30 @@ class ControllerNode(Node):
     def _on_joint_state(self, msg: JointState) -> None:
         try:
             q, qd = cv.joint_state_to_arrays(msg, self.joints)
+            stamp = self._check_stamp(msg, self.joint_state)
         except cv.InputError as exc:
             self._reject(f'/joint_states rejected: {exc}')
             return
-        self.joint_state = (cv.stamp_to_ns(msg.header.stamp), q, qd)
+        self.joint_state = (stamp, q, qd)
         self._lock_step()
 
     def _on_wrench(self, msg: WrenchStamped) -> None:
         try:
             force = cv.wrench_to_force_xy(msg)
+            stamp = self._check_stamp(msg, self.wrench)
         except cv.InputError as exc:
             self._reject(f'/ft_sensor/wrench rejected: {exc}')
             return
-        self.wrench = (cv.stamp_to_ns(msg.header.stamp), force)
+        self.wrench = (stamp, force)
         self._lock_step()
+
+    @staticmethod
+    def _check_stamp(msg, previous) -> int:
+        stamp = cv.stamp_to_ns(msg.header.stamp)
+        if previous is not None and stamp < previous[0]:
+            raise cv.InputError(f'stamp goes backwards: {stamp * 1e-9:.6f} s after '
+                                f'{previous[0] * 1e-9:.6f} s')
+        return stamp
 
     def _reject(self, text: str) -> None:
         self.rejected += 1
@@ -125,6 +141,11 @@ class ControllerNode(Node):
         if stamp == self.last_stamp:  # a retransmitted sample: answer it again
             self.pub_cmd.publish(self.last_cmd)
             return
+        if self.last_stamp is not None and \
+                stamp - self.last_stamp > self.safety.timeout_samples * self.period_ns:
+            # inputs were missing for longer than the watchdog allows: restart by (57)
+            self.controller.request_restart()
+            self._status(1, 'inputs resumed after a gap: the law restarts by (57)')
         self._compute(stamp, stamp)
 
     def _on_timer(self) -> None:
@@ -133,10 +154,29 @@ class ControllerNode(Node):
         self.tick_ns.append(time.monotonic_ns())
         if self.t0_ns is None:
             self.t0_ns = self.joint_state[0]
-        elif self.joint_state[0] == self.last_stamp:
+        stamps = (self.joint_state[0], self.wrench[0])
+        fresh = stamps[0] != self.used[0] and stamps[1] != self.used[1]
+        if not fresh:
             self.stale += 1  # no new sample since the last tick
-        self._compute(self.t0_ns + self.tick * self.period_ns, self.joint_state[0])
+        t_ns = self.t0_ns + self.tick * self.period_ns
         self.tick += 1
+        watch = self.safety.input_tick(fresh)
+        if watch in ('trip', 'stale'):
+            cmd = cv.make_effort_command(self.safety.safe())
+            self.pub_cmd.publish(cmd)
+            self.last_cmd = cmd
+            if watch == 'trip':
+                text = (f'watchdog: no new joint state and wrench for '
+                        f'{self.safety.timeout_samples} samples; sending the safe command '
+                        f'({self.safety.safe_command})')
+                self.get_logger().warning(text)
+                self._status(2, text)
+            return
+        if watch == 'recover':
+            self.controller.request_restart()
+            self.get_logger().info('watchdog: inputs are back; the law restarts by (57)')
+            self._status(0, 'inputs are back; the law restarted by (57)')
+        self._compute(t_ns, stamps[0])
 
     def run_realtime(self, executor) -> None:
         """
@@ -175,13 +215,53 @@ class ControllerNode(Node):
     def _compute(self, t_ns: int, stamp_ns: int) -> None:
         start = time.perf_counter()
         _, q, qd = self.joint_state
-        tau, diag = self.controller.step(t_ns * 1e-9, q, qd, self.wrench[1])
+        t = t_ns * 1e-9
+        force = self.wrench[1]
+        contact = self.safety.contact(self.controller.normal_force(t, force))
+        if contact == 'lost':
+            text = 'contact lost (f_n >= 0): adaptation frozen until contact returns'
+            self.get_logger().warning(text)
+            self._status(1, text)
+        elif contact == 'regained':
+            self.controller.request_restart()
+            self._status(0, 'contact regained: the law restarts by (57)')
+        self.used = (self.joint_state[0], self.wrench[0])
+        try:
+            tau, diag = self.controller.step(t, q, qd, force, freeze=not self.safety.in_contact)
+        except ValueError as exc:  # a non-finite torque: never sent
+            self.safety.counters.non_finite_outputs += 1
+            cmd = cv.make_effort_command(self.safety.safe())
+            self.pub_cmd.publish(cmd)
+            self.last_stamp, self.last_cmd = stamp_ns, cmd
+            self._status(2, f'{exc}; safe command sent')
+            return
+        tau, clipped = self.safety.saturate(tau)
         cmd = cv.make_effort_command(tau)
         self.pub_cmd.publish(cmd)
         self.pub_internals.publish(self.internals.fill(diag[1:], t_ns))
         self.last_stamp, self.last_cmd = stamp_ns, cmd
         self.samples += 1
+        if self.samples % 250 == 0 or (clipped and self.safety.counters.saturated == 1):
+            self._status(1 if clipped else 0, 'torque saturated' if clipped else 'running')
         self.compute_s += time.perf_counter() - start
+
+    def _status(self, level: int, message: str) -> None:
+        """Publish the safety state on ~/status (diagnostic_msgs/DiagnosticArray)."""
+        c = self.safety.counters
+        values = {'samples': self.samples, 'inputs_rejected': self.rejected,
+                  'saturated_samples': c.saturated, 'watchdog_trips': c.watchdog_trips,
+                  'stale_samples': c.stale_samples, 'contact_losses': c.contact_losses,
+                  'contact_lost_samples': c.contact_lost_samples,
+                  'non_finite_outputs': c.non_finite_outputs,
+                  'in_contact': self.safety.in_contact, 'watchdog_tripped': self.safety.tripped}
+        status = DiagnosticStatus(level=bytes([level]), name='arc_controller', message=message,
+                                  hardware_id='scara',
+                                  values=[KeyValue(key=k, value=str(v)) for k, v in
+                                          values.items()])
+        arr = DiagnosticArray(status=[status])
+        if self.joint_state is not None:
+            arr.header.stamp = cv.ns_to_stamp(self.joint_state[0])
+        self.pub_status.publish(arr)
 
 
 def main(args=None) -> int:
@@ -202,8 +282,12 @@ def main(args=None) -> int:
         return 1
     finally:
         if node is not None:
+            c = node.safety.counters
             print(f'[arc_controller] {node.samples} samples computed in '
-                  f'{node.compute_s:.3f} s, {node.rejected} inputs rejected', file=sys.stderr)
+                  f'{node.compute_s:.3f} s, {node.rejected} inputs rejected, '
+                  f'{c.saturated} saturated, {c.watchdog_trips} watchdog trips, '
+                  f'{c.contact_losses} contact losses, {c.non_finite_outputs} non-finite '
+                  'outputs', file=sys.stderr)
             if node.node_config.timing == 'realtime':
                 print(f'[arc_controller] {node.timing_report()}', file=sys.stderr)
             node.destroy_node()

@@ -45,6 +45,7 @@ RUN_TOPICS = {
     '/clock': 'rosgraph_msgs/msg/Clock',
     '/arc_controller/internals': 'sensor_msgs/msg/JointState',
     '/parameter_events': 'rcl_interfaces/msg/ParameterEvent',
+    '/arc_controller/status': 'diagnostic_msgs/msg/DiagnosticArray',
 }
 METADATA_NAME = 'arc_force_control'
 COMMANDS = '/effort_controller/commands'
@@ -234,6 +235,7 @@ class Recorder:
 #: Types whose first field is a builtin_interfaces/Time (directly, or as std_msgs/Header's
 #: first field): their stamp is the first 8 bytes after the 4-byte CDR encapsulation header.
 TIME_FIRST = frozenset({'sensor_msgs/msg/JointState', 'geometry_msgs/msg/WrenchStamped',
+                        'diagnostic_msgs/msg/DiagnosticArray',
                         'rosgraph_msgs/msg/Clock', 'rcl_interfaces/msg/ParameterEvent'})
 _TIME_LE, _TIME_BE = struct.Struct('<iI'), struct.Struct('>iI')
 
