@@ -297,3 +297,62 @@ def test_sim_killed_in_real_time_trips_the_watchdog(tmp_path):
     ctl.wait_for('watchdog: no new joint state and wrench', timeout=10)
     assert ctl.stop() == 0
     assert '1 watchdog trips' in ctl.output()
+
+
+def test_controller_death_in_a_recorded_lock_step_run(tmp_path):
+    """The run ends with a clear error naming the controller, and the bag is finalized."""
+    import subprocess
+    import sys
+
+    from arc_force_control.analysis.bag import read_bag
+    bag = tmp_path / 'died.mcap'
+    proc = subprocess.Popen([sys.executable, '-m', 'arc_force_control.cli', 'run', '--duration',
+                             '120', '--record', str(bag), '--log-dir', str(tmp_path)],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    out = ''
+    while True:
+        line = proc.stdout.readline()
+        out += line
+        m = re.search(r'\] (\d+) samples', line)
+        if m and int(m.group(1)) > 500:
+            break
+        assert line or proc.poll() is None, out
+    pids = subprocess.run(['pgrep', '-f', 'arc_force_control.ros.controller_node'],
+                          capture_output=True, text=True).stdout.split()
+    assert pids
+    for pid in pids:
+        subprocess.run(['kill', '-9', pid])
+    rest, _ = proc.communicate(timeout=60)
+    out += rest
+    assert proc.returncode == 1, out
+    assert 'controller_node died' in out or 'no command for sample' in out, out
+    b = read_bag(bag)
+    assert not b.truncated and b.count('/arc_controller/internals') > 500
+
+
+def test_contact_loss_is_detected_reported_and_recorded(tmp_path):
+    """
+    A rest position swinging 5 cm away: contact is lost and regained.
+
+    The status topic and the bag say so, adaptation is frozen meanwhile, and every command
+    stays within the limits.
+    """
+    from arc_force_control.analysis.bag import read_bag
+    from arc_force_control.ros.bringup import run, RunSpec
+    bag = tmp_path / 'contact.mcap'
+    result = run(RunSpec('s2', 'arc', 2.0, record=str(bag), log_dir=str(tmp_path),
+                         sim_params={'phi_e_amplitude': 0.05}))
+    cols = result.columns
+    lost = np.asarray(cols['f_n']) >= 0.0
+    assert lost.any() and not lost.all()
+    # adaptation frozen while contact is lost: the estimate does not move over those samples
+    theta = np.asarray(cols['theta_hat'])
+    frozen = [i for i in range(1, len(theta)) if lost[i - 1]]
+    assert frozen and all(theta[i] == theta[i - 1] for i in frozen)
+    b = read_bag(bag, topics=['/arc_controller/status', '/effort_controller/commands'])
+    messages = [m.status[0].message for _, m in b.messages['/arc_controller/status']]
+    assert any(s.startswith('contact lost') for s in messages), messages
+    assert any(s.startswith('contact regained') for s in messages), messages
+    for _, cmd in b.messages['/effort_controller/commands']:
+        assert all(abs(v) <= lim for v, lim in zip(cmd.data, LIMITS))
+    assert re.search(r'[1-9]\d* contact losses', result.controller_log)
