@@ -28,6 +28,17 @@ def study():
 
 
 @pytest.fixture
+def ros_node():
+    """Give the test an rclpy node in this process (init and shutdown around it)."""
+    import rclpy
+    rclpy.init()
+    node = rclpy.create_node('arc_test_client')
+    yield node
+    node.destroy_node()
+    rclpy.try_shutdown()
+
+
+@pytest.fixture
 def geometry() -> GeometryConfig:
     return GeometryConfig()
 

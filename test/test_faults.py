@@ -11,20 +11,10 @@ from arc_force_control.core.params import (ControllerConfig, ControllerNodeConfi
                                            GeometryConfig, specs)
 from arc_force_control.core.simulate import Simulator
 import numpy as np
-import pytest
-from test_ros_nodes import CONTROLLER_FILES, node_file, NodeProcess, SIM_FILES
+from test_ros_nodes import (CONTROLLER_FILES, node_file, NodeProcess, SIM_FILES,
+                            wait_for_samples)
 
 LIMITS = ControllerNodeConfig().torque_limits
-
-
-@pytest.fixture
-def ros_node():
-    import rclpy
-    rclpy.init()
-    node = rclpy.create_node('arc_fault_injector')
-    yield node
-    node.destroy_node()
-    rclpy.try_shutdown()
 
 
 def _connect(ros_node, *pubs, timeout=20.0):
@@ -309,17 +299,12 @@ def test_controller_death_in_a_recorded_lock_step_run(tmp_path):
     proc = subprocess.Popen([sys.executable, '-m', 'arc_force_control.cli', 'run', '--duration',
                              '120', '--record', str(bag), '--log-dir', str(tmp_path)],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    out = ''
-    while True:
-        line = proc.stdout.readline()
-        out += line
-        m = re.search(r'\] (\d+) samples', line)
-        if m and int(m.group(1)) > 500:
-            break
-        assert line or proc.poll() is None, out
-    pids = subprocess.run(['pgrep', '-f', 'arc_force_control.ros.controller_node'],
+    out = wait_for_samples(proc, 500)
+    # only the controller this run started: a child of the run process
+    pids = subprocess.run(['pgrep', '-P', str(proc.pid), '-f',
+                           'arc_force_control.ros.controller_node'],
                           capture_output=True, text=True).stdout.split()
-    assert pids
+    assert len(pids) == 1, pids
     for pid in pids:
         subprocess.run(['kill', '-9', pid])
     rest, _ = proc.communicate(timeout=60)

@@ -1,7 +1,6 @@
 """MCAP recording: the round trip, independent readers, the rosbag2 conventions, crashes."""
 
 import json
-import re
 import signal
 import subprocess
 import time
@@ -14,7 +13,8 @@ from arc_force_control.ros.bringup import node_command, run, RunSpec
 from arc_force_control.ros.recorder import RUN_TOPICS
 import numpy as np
 import pytest
-from test_ros_nodes import CONTROLLER_FILES, node_file, NodeProcess, SIM_FILES
+from test_ros_nodes import (CONTROLLER_FILES, node_file, NodeProcess, SIM_FILES,
+                            wait_for_samples)
 import yaml
 
 QOS_KEYS = {'history', 'depth', 'reliability', 'durability', 'deadline', 'lifespan',
@@ -114,14 +114,7 @@ def test_run_interrupted_by_sigint_leaves_a_finalized_bag(tmp_path):
     cmd = [*node_command('controller_node', [])[:1], '-m', 'arc_force_control.cli', 'run',
            '--duration', '60', '--record', str(bag), '--log-dir', str(tmp_path)]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    out = ''
-    while True:  # the run prints its progress once a second: wait for samples to flow
-        line = proc.stdout.readline()
-        out += line
-        m = re.search(r'\] (\d+) samples', line)
-        if m and int(m.group(1)) > 500:
-            break
-        assert line or proc.poll() is None, out
+    out = wait_for_samples(proc, 500)  # the run prints its progress once a second
     proc.send_signal(signal.SIGINT)
     rest, _ = proc.communicate(timeout=30)
     out += rest

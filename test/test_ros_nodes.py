@@ -56,6 +56,19 @@ class NodeProcess:
             raise AssertionError(f'no exit {timeout} s after {sig!r}:\n{self.output()}')
 
 
+def wait_for_samples(proc, n: int) -> str:
+    """Read an `arc-force-control run` process's progress until it passes ``n`` samples."""
+    import re
+    out = ''
+    while True:
+        line = proc.stdout.readline()
+        out += line
+        m = re.search(r'\] (\d+) samples', line)
+        if m and int(m.group(1)) > n:
+            return out
+        assert line or proc.poll() is None, out
+
+
 def _plain(value):
     """Return a parameter value with arrays as lists, for comparisons."""
     return value if isinstance(value, (str, bool, int, float)) else list(value)
@@ -73,16 +86,6 @@ def controller(tmp_path):
     node.wait_for('timing lock_step')
     yield node
     node.stop()
-
-
-@pytest.fixture
-def ros_node():
-    import rclpy
-    rclpy.init()
-    node = rclpy.create_node('arc_test_client')
-    yield node
-    node.destroy_node()
-    rclpy.try_shutdown()
 
 
 def test_lock_step_run_equals_offline_simulate(tmp_path):
