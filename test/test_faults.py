@@ -6,12 +6,11 @@ import signal
 import time
 
 from arc_force_control.cli import load_run
-from arc_force_control.core.arc import ArcController
 from arc_force_control.core.params import (ControllerConfig, ControllerNodeConfig,
                                            GeometryConfig, specs)
 from arc_force_control.core.simulate import Simulator
 import numpy as np
-from test_ros_nodes import (CONTROLLER_FILES, node_file, NodeProcess, SIM_FILES,
+from test_ros_nodes import (CONTROLLER_FILES, FakeSim, node_file, NodeProcess, SIM_FILES,
                             wait_for_samples)
 
 LIMITS = ControllerNodeConfig().torque_limits
@@ -33,25 +32,14 @@ def test_malformed_inputs_never_reach_the_law_or_the_robot(tmp_path, ros_node):
     Every command is finite, within the limits and equal to that of a law that saw only the
     valid samples (so a rejected sample changed no state); the node stays up and counts them.
     """
-    import rclpy
     from arc_force_control.ros import conversions as cv
-    from arc_force_control.ros.runtime import QOS
-    from geometry_msgs.msg import WrenchStamped
     from sensor_msgs.msg import JointState
-    from std_msgs.msg import Float64MultiArray
 
     ctl = NodeProcess('controller_node', CONTROLLER_FILES, tmp_path / 'c.log')
     ctl.wait_for('timing lock_step')
     rng = np.random.default_rng(5)
-    geometry, plant, ctrl = load_run('s1', 'arc')
-    sim = Simulator(geometry, plant)
-    reference = ArcController(geometry, ctrl)
-    replies = []
-    pub_js = ros_node.create_publisher(JointState, '/joint_states', QOS)
-    pub_w = ros_node.create_publisher(WrenchStamped, '/ft_sensor/wrench', QOS)
-    ros_node.create_subscription(Float64MultiArray, '/effort_controller/commands',
-                                 lambda m: replies.append(tuple(m.data)), QOS)
-    _connect(ros_node, pub_js, pub_w)
+    fake = FakeSim(ros_node)
+    sim, pub_js, pub_w = fake.sim, fake.pub_js, fake.pub_w
     joints = ['joint1', 'joint2']
     bad = {'nan': math.nan, 'inf': math.inf, '-inf': -math.inf}
     kinds = ['js_nan_position', 'js_inf_velocity', 'js_missing_name', 'js_unknown_name',
@@ -60,7 +48,6 @@ def test_malformed_inputs_never_reach_the_law_or_the_robot(tmp_path, ros_node):
     tried = dict.fromkeys(kinds, 0)
     stamp = sim.stamp_ns
     last_valid = None
-    deadline = time.monotonic() + 120
     k = 0
     while sum(tried.values()) < 1000:
         y = sim.output()
@@ -109,11 +96,8 @@ def test_malformed_inputs_never_reach_the_law_or_the_robot(tmp_path, ros_node):
                 pub_w.publish(w)
         pub_w.publish(cv.make_wrench(y.force_xy, 'base_link', stamp))
         pub_js.publish(cv.make_joint_state(joints, y.q, y.qd, (0.0, 0.0), stamp))
-        while len(replies) <= k:
-            assert time.monotonic() < deadline and ctl.proc.poll() is None, ctl.output()
-            rclpy.spin_once(ros_node, timeout_sec=0.05)
-        expected, _ = reference.step(sim.t, y.q, y.qd, y.force_xy)
-        got = replies[k]
+        got = fake.wait_reply(k, ctl)
+        expected = fake.expected()
         assert all(math.isfinite(v) for v in got)
         assert all(abs(v) <= lim for v, lim in zip(got, LIMITS))
         assert got == tuple(float(np.clip(e, -lim, lim)) for e, lim in zip(expected, LIMITS))

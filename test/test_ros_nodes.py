@@ -56,6 +56,52 @@ class NodeProcess:
             raise AssertionError(f'no exit {timeout} s after {sig!r}:\n{self.output()}')
 
 
+class FakeSim:
+    """
+    This test process as the sim of a lock-step controller, with the offline law beside it.
+
+    Publishes joint states and wrenches of a Simulator, collects the commands, and keeps an
+    ArcController that sees only what the test calls valid, for the expected commands.
+    """
+
+    def __init__(self, ros_node, scenario: str = 's1'):
+        import rclpy
+        from arc_force_control.ros.runtime import QOS
+        from geometry_msgs.msg import WrenchStamped
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import Float64MultiArray
+        self.node = ros_node
+        geometry, plant, ctrl = load_run(scenario, 'arc')
+        self.sim = Simulator(geometry, plant)
+        self.reference = ArcController(geometry, ctrl)
+        self.replies = []
+        self.pub_js = ros_node.create_publisher(JointState, '/joint_states', QOS)
+        self.pub_w = ros_node.create_publisher(WrenchStamped, '/ft_sensor/wrench', QOS)
+        ros_node.create_subscription(Float64MultiArray, '/effort_controller/commands',
+                                     lambda m: self.replies.append(tuple(m.data)), QOS)
+        deadline = time.monotonic() + 20
+        while self.pub_js.get_subscription_count() == 0 or \
+                self.pub_w.get_subscription_count() == 0:
+            assert time.monotonic() < deadline, 'the controller did not subscribe'
+            rclpy.spin_once(ros_node, timeout_sec=0.05)
+        time.sleep(0.3)
+
+    def wait_reply(self, k: int, controller, timeout: float = 60.0) -> tuple:
+        """Spin until the k-th command (0-based) has come; returns it."""
+        import rclpy
+        deadline = time.monotonic() + timeout
+        while len(self.replies) <= k:
+            assert time.monotonic() < deadline and controller.proc.poll() is None, \
+                controller.output()
+            rclpy.spin_once(self.node, timeout_sec=0.05)
+        return self.replies[k]
+
+    def expected(self) -> tuple:
+        """Step the offline law on the current sample; return its command."""
+        y = self.sim.output()
+        return self.reference.step(self.sim.t, y.q, y.qd, y.force_xy)[0]
+
+
 def wait_for_samples(proc, n: int) -> str:
     """Read an `arc-force-control run` process's progress until it passes ``n`` samples."""
     import re
@@ -108,38 +154,20 @@ def test_lock_step_run_equals_offline_simulate(tmp_path):
 
 def test_joint_order_comes_from_joint_state_names(controller, ros_node):
     """Reversed names and arrays must give the command of the correctly ordered sample."""
-    import rclpy
     from arc_force_control.ros import conversions as cv
-    from arc_force_control.ros.runtime import QOS
-    from geometry_msgs.msg import WrenchStamped
-    from sensor_msgs.msg import JointState
-    from std_msgs.msg import Float64MultiArray
 
-    geometry, plant, ctrl = load_run('s1', 'arc')
-    sim = Simulator(geometry, plant)
-    reference = ArcController(geometry, ctrl)
-    replies = []
-    pub_js = ros_node.create_publisher(JointState, '/joint_states', QOS)
-    pub_w = ros_node.create_publisher(WrenchStamped, '/ft_sensor/wrench', QOS)
-    ros_node.create_subscription(Float64MultiArray, '/effort_controller/commands',
-                                 lambda m: replies.append(tuple(m.data)), QOS)
-    deadline = time.monotonic() + 20
-    while pub_js.get_subscription_count() == 0 or pub_w.get_subscription_count() == 0:
-        assert time.monotonic() < deadline
-        rclpy.spin_once(ros_node, timeout_sec=0.05)
-    time.sleep(0.3)
+    fake = FakeSim(ros_node)
+    sim = fake.sim
     for k, order in enumerate(((1, 0), (0, 1), (1, 0))):
         y = sim.output()
         names = [('joint1', 'joint2')[i] for i in order]
         js = cv.make_joint_state(names, [y.q[i] for i in order], [y.qd[i] for i in order],
                                  (0.0, 0.0), sim.stamp_ns)
-        pub_w.publish(cv.make_wrench(y.force_xy, 'base_link', sim.stamp_ns))
-        pub_js.publish(js)
-        while len(replies) <= k:
-            assert time.monotonic() < deadline, controller.output()
-            rclpy.spin_once(ros_node, timeout_sec=0.05)
-        expected, _ = reference.step(sim.t, y.q, y.qd, y.force_xy)
-        assert replies[k] == expected, (k, order)
+        fake.pub_w.publish(cv.make_wrench(y.force_xy, 'base_link', sim.stamp_ns))
+        fake.pub_js.publish(js)
+        got = fake.wait_reply(k, controller)
+        expected = fake.expected()
+        assert got == expected, (k, order)
         sim.advance(expected)
 
 

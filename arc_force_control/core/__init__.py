@@ -1,5 +1,5 @@
 """
-Numerical core: numpy/scipy only, never rclpy or a message type.
+Numerical core: numpy/scipy only, never ROS (no client library, no message type).
 
 Small-matrix convention of the hot path: a 2-vector is a tuple ``(a, b)`` of floats and a
 2x2 matrix a tuple of row tuples ``((a, b), (c, d))``; ``numpy.asarray`` turns either into the
