@@ -10,8 +10,8 @@ from arc_force_control.core.params import (ControllerConfig, ControllerNodeConfi
                                            GeometryConfig, specs)
 from arc_force_control.core.simulate import Simulator
 import numpy as np
-from test_ros_nodes import (CONTROLLER_FILES, FakeSim, node_file, NodeProcess, SIM_FILES,
-                            wait_for_samples)
+from test_ros_nodes import (CONTROLLER_FILES, FakeSim, node_file, NodeProcess,
+                            parameter_client, SIM_FILES, wait_for_samples)
 
 LIMITS = ControllerNodeConfig().torque_limits
 
@@ -159,20 +159,11 @@ def _invalid_values(rng, n):
 
 
 def test_invalid_parameters_are_refused_and_change_nothing(tmp_path, ros_node):
-    import rclpy
     from rclpy.parameter import Parameter, parameter_value_to_python
-    from rclpy.parameter_client import AsyncParameterClient
     ctl = NodeProcess('controller_node', CONTROLLER_FILES, tmp_path / 'c.log')
     try:
         ctl.wait_for('timing lock_step')
-        client = AsyncParameterClient(ros_node, 'arc_controller')
-        assert client.wait_for_services(timeout_sec=20.0)
-
-        def call(future):
-            rclpy.spin_until_future_complete(ros_node, future, timeout_sec=10.0)
-            assert future.done()
-            return future.result()
-
+        client, call = parameter_client(ros_node)
         names = sorted(call(client.list_parameters()).result.names)
 
         def snapshot():

@@ -102,6 +102,20 @@ class FakeSim:
         return self.reference.step(self.sim.t, y.q, y.qd, y.force_xy)[0]
 
 
+def parameter_client(ros_node, node_name: str = 'arc_controller'):
+    """Return an AsyncParameterClient of ``node_name`` and a blocking ``call(future)``."""
+    import rclpy
+    from rclpy.parameter_client import AsyncParameterClient
+    client = AsyncParameterClient(ros_node, node_name)
+    assert client.wait_for_services(timeout_sec=20.0)
+
+    def call(future):
+        rclpy.spin_until_future_complete(ros_node, future, timeout_sec=10.0)
+        assert future.done()
+        return future.result()
+    return client, call
+
+
 def wait_for_samples(proc, n: int) -> str:
     """Read an `arc-force-control run` process's progress until it passes ``n`` samples."""
     import re
@@ -173,19 +187,11 @@ def test_joint_order_comes_from_joint_state_names(controller, ros_node):
 
 def test_parameters_through_the_parameter_services(controller, ros_node, tmp_path):
     """List, get, describe, set and load from another process; rejections change nothing."""
-    import rclpy
     from rclpy.parameter import Parameter, parameter_value_to_python
-    from rclpy.parameter_client import AsyncParameterClient
 
     from arc_force_control.core.params import (ControllerConfig, ControllerNodeConfig,
                                                GeometryConfig, specs)
-    client = AsyncParameterClient(ros_node, 'arc_controller')
-    assert client.wait_for_services(timeout_sec=20.0)
-
-    def call(future):
-        rclpy.spin_until_future_complete(ros_node, future, timeout_sec=10.0)
-        assert future.done()
-        return future.result()
+    client, call = parameter_client(ros_node)
 
     def get(*names):
         values = call(client.get_parameters(list(names))).values
