@@ -23,8 +23,9 @@ from typing import Any, Sequence
 
 import yaml
 
-from .core.params import (config_dir, ConfigError, ControllerConfig, GeometryConfig,
-                          load_controller_config, load_plant_config, MODES, PlantConfig, specs)
+from .core.params import (config_dir, ConfigError, CONTROLLER_NODE, ControllerConfig,
+                          GeometryConfig, load_controller_config, load_plant_config, MODES,
+                          PlantConfig, read_params_files, SafetyConfig, specs)
 
 SCENARIOS = ('s1', 's2')
 
@@ -40,15 +41,17 @@ def _parse_set(items: Sequence[str]) -> dict[str, Any]:
     return out
 
 
-def _split_overrides(values: dict[str, Any]) -> tuple[dict, dict]:
-    """Route ``--set`` values to the controller and/or the plant (geometry goes to both)."""
+def _split_overrides(values: dict[str, Any]) -> tuple[dict, dict, dict]:
+    """Route ``--set`` values to the controller, the plant and the safety layer."""
     ctrl_names = set(specs(ControllerConfig)) | set(specs(GeometryConfig))
     plant_names = set(specs(PlantConfig)) | set(specs(GeometryConfig))
-    unknown = sorted(set(values) - ctrl_names - plant_names)
+    safety_names = set(specs(SafetyConfig))
+    unknown = sorted(set(values) - ctrl_names - plant_names - safety_names)
     if unknown:
         raise ConfigError(f'--set: unknown parameter(s) {", ".join(unknown)}')
     return ({k: v for k, v in values.items() if k in ctrl_names},
-            {k: v for k, v in values.items() if k in plant_names})
+            {k: v for k, v in values.items() if k in plant_names},
+            {k: v for k, v in values.items() if k in safety_names})
 
 
 def load_run(scenario: str, controller: str, params_files: Sequence[str] = (),
@@ -57,9 +60,10 @@ def load_run(scenario: str, controller: str, params_files: Sequence[str] = (),
     Geometry, plant and controller configs of one run from the package YAML files.
 
     ``params_files`` are read after the package's own files (later values win), as with
-    ``--ros-args --params-file``; ``overrides`` come last.
+    ``--ros-args --params-file``; ``overrides`` come last (safety values among them are for
+    :func:`load_safety`).
     """
-    ctrl_over, plant_over = _split_overrides(dict(overrides or {}))
+    ctrl_over, plant_over, _ = _split_overrides(dict(overrides or {}))
     ctrl_over.setdefault('mode', controller)
     base = config_dir()
     plant_files = [base / 'robot.yaml', base / 'sim.yaml',
@@ -70,6 +74,16 @@ def load_run(scenario: str, controller: str, params_files: Sequence[str] = (),
     if geometry_c != geometry:
         raise ConfigError('the controller and the plant were given different geometry')
     return geometry, plant, ctrl
+
+
+def load_safety(params_files: Sequence[str] = (), overrides: dict[str, Any] | None = None
+                ) -> SafetyConfig:
+    """Load the safety layer's config: controller.yaml, ``params_files``, ``overrides``."""
+    params = read_params_files([config_dir() / 'controller.yaml', *params_files],
+                               CONTROLLER_NODE)
+    params.update(_split_overrides(dict(overrides or {}))[2])
+    names = specs(SafetyConfig)
+    return SafetyConfig.from_params({k: v for k, v in params.items() if k in names})
 
 
 def _summary(metrics: dict, scenario: str, mode: str, wall: float, samples: int) -> str:
@@ -106,8 +120,9 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         overrides['plant_step'] = args.plant_step
     geometry, plant, ctrl = load_run(args.scenario, args.controller, args.params_file,
                                      overrides)
+    safety = load_safety(args.params_file, overrides)
     t0 = time.perf_counter()
-    log = simulate(geometry, plant, ctrl, args.duration)
+    log = simulate(geometry, plant, ctrl, args.duration, safety)
     wall = time.perf_counter() - t0
     print(_summary(run_metrics(log.columns), args.scenario, args.controller, wall, len(log)))
     if args.trace:
@@ -120,9 +135,10 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 def cmd_run(args: argparse.Namespace) -> int:
     from .analysis.metrics import run_metrics
     from .ros.bringup import run, RunFailed, RunSpec
-    ctrl_over, sim_over = _split_overrides(_parse_set(args.set))
+    ctrl_over, sim_over, safety_over = _split_overrides(_parse_set(args.set))
     spec = RunSpec(args.scenario, args.controller, args.duration, args.realtime,
-                   args.params_file, ctrl_over, sim_over, log_dir=args.log_dir,
+                   args.params_file, {**ctrl_over, **safety_over}, sim_over,
+                   log_dir=args.log_dir,
                    record=args.record)
     t0 = time.perf_counter()
     try:
@@ -163,7 +179,7 @@ def cmd_replay(args: argparse.Namespace) -> int:
     os.environ.update(ros_environment())
     try:
         n = replay(args.bag, args.rate, progress=lambda s: print(s, file=sys.stderr),
-                   wait_for_subscribers=args.wait_for_subscribers)
+                   wait_for_subscribers=args.wait_for_subscribers, topics=args.topics)
     except (OSError, ValueError) as exc:
         print(f'arc-force-control replay: {exc}', file=sys.stderr)
         return 1
@@ -327,6 +343,10 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument('--wait-for-subscribers', type=int, default=0, metavar='N',
                     help='start once the topics have N matched subscribers in all (default 0: '
                          'at once)')
+    rp.add_argument('--topics', nargs='+', metavar='TOPIC',
+                    help='publish only these topics (default: every topic of the bag except '
+                         'the command topic /effort_controller/commands, which a live robot '
+                         'would act on; name it here to replay it)')
     rp.set_defaults(func=cmd_replay)
 
     rr = sub.add_parser('reproduce', parents=[common],

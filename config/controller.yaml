@@ -54,7 +54,25 @@ arc_controller:
     # ROS side
     joints: [joint1, joint2]  # effort command order; JointState.name decides the input order
     timing: lock_step         # lock_step | realtime (500 Hz timer on the latest inputs)
-    # safety layer (issue 5)
+    autostart: true           # configure + activate at start-up; false: lifecycle services
+    # safety layer (arc_force_control/core/safety.py); Section IV never reaches these
     torque_limits: [300.0, 100.0]  # [N m] beyond: saturated and counted (study peaks 182, 36)
+    torque_fault_factor: 3.0  # beyond 3 x the limit: a fault, the safe command instead
+    safe_command: zero        # zero | hold (shutdown and deactivation always send zero)
     input_timeout_samples: 5  # watchdog: samples without new inputs before the safe command
-    safe_command: zero        # zero | hold
+    joint_position_min: [-2.8, -2.8]   # [rad] workspace
+    joint_position_max: [2.8, 2.8]     # [rad]
+    singularity_margin: 0.05  # [rad] q2 this close to 0 or +-pi is refused
+    max_surface_distance: 0.2 # [m] largest |r_f| accepted
+    max_joint_velocity: [10.0, 10.0]        # [rad/s] (Section IV: 5.3)
+    max_joint_acceleration: [2000.0, 2000.0]  # [rad/s^2] velocity jumps (Section IV: 100)
+    max_force: 1000.0         # [N] (Section IV: 73)
+    max_force_rate: 1.0e+5    # [N/s] force jumps (Section IV: 2.1e4)
+    jump_tolerance_position: 0.01   # [rad] noise allowance of the jump bounds
+    jump_tolerance_velocity: 0.5    # [rad/s]
+    jump_tolerance_force: 10.0      # [N]
+    max_stamp_skew: 0.05      # [s] joint state and wrench used together must agree this well
+    max_stamp_lead: 1.0       # [s] further ahead of the last sample: needs the other topic too
+    contact_lost_force: 0.0   # [N] f_n >= this: no contact
+    contact_force: -0.5       # [N] f_n <= this: contact (the gap is the hysteresis)
+    contact_debounce_samples: 3   # samples that change the contact state

@@ -20,5 +20,7 @@ scara_sim:
     duration: 10.0            # [s] the node exits at the end of the run
     reply_timeout: 2.0        # [s] lock-step: longest wait for a command
     start_timeout: 30.0       # [s] lock-step: longest wait for the first reply
+    retransmit_after: 0.2     # [s] lock-step: publish the sample again if its reply is late
+    command_timeout: 0.05     # [s] real time: an older command is no longer applied
     min_subscribers: 1        # on /joint_states and /ft_sensor/wrench before starting
     clock_subscribers: 0      # on /clock before starting

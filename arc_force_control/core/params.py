@@ -38,7 +38,8 @@ import yaml
 
 __all__ = [
     'ConfigError', 'Spec', 'GeometryConfig', 'PlantConfig', 'ControllerConfig',
-    'ControllerNodeConfig', 'SimNodeConfig', 'TIMINGS', 'MODES', 'CONTROLLER_NODE', 'SIM_NODE',
+    'ControllerNodeConfig', 'SafetyConfig', 'SimNodeConfig', 'TIMINGS', 'SAFE_COMMANDS', 'MODES',
+    'CONTROLLER_NODE', 'SIM_NODE',
     'config_dir', 'read_params_files', 'load_node_config', 'NODE_SECTIONS',
     'load_controller_config', 'load_plant_config', 'specs', 'to_params',
 ]
@@ -367,7 +368,7 @@ TIMINGS = ('lock_step', 'realtime')
 
 @dataclass(frozen=True)
 class ControllerNodeConfig(_Section):
-    """ROS side of the controller node ``arc_controller`` (DESIGN.md section 4)."""
+    """ROS side of the controller node ``arc_controller``: wiring and timing."""
 
     SECTION = 'controller_node'
     joints: tuple = _p(('joint1', 'joint2'), 'joint names; the effort command is in this order',
@@ -375,12 +376,82 @@ class ControllerNodeConfig(_Section):
     timing: str = _p('lock_step', 'lock_step: compute when a joint state and a wrench with '
                      'the same stamp arrive; realtime: a timer at sample_period on the latest '
                      'inputs', choices=TIMINGS)
+    autostart: bool = _p(True, 'configure and activate the managed node at start-up (set '
+                         'false on a real arm and drive the lifecycle services instead)')
+
+
+SAFE_COMMANDS = ('zero', 'hold')
+
+
+@dataclass(frozen=True)
+class SafetyConfig(_Section):
+    """
+    The safety layer between the law and the robot (:mod:`arc_force_control.core.safety`).
+
+    Torque limits and faults, the watchdog, the plausibility guards on every measurement,
+    and the contact detection. The defaults leave Section IV untouched: its largest values
+    are |q_dot| 5.3 rad/s, |dq_dot/dt| 100 rad/s^2, |F| 73 N, |dF/dt| 2.1e4 N/s, q2 >= 0.14
+    rad, torques 182 / 36 N m.
+    """
+
+    SECTION = 'safety'
     torque_limits: tuple = _positive((300.0, 100.0), 'largest |joint torque| sent; larger '
                                      'commands are saturated and counted', 'N m', length=2)
-    input_timeout_samples: int = _p(5, 'watchdog: samples without a new joint state or wrench '
-                                    'after which the safe command is sent', lo=1, hi=10000)
-    safe_command: str = _p('zero', 'command while inputs are stale: zero torque, or hold the '
-                           'last command', choices=('zero', 'hold'))
+    torque_fault_factor: float = _p(3.0, 'a torque beyond this many times its limit is a '
+                                    'fault, treated like a non-finite one (safe command, '
+                                    'state not advanced)', lo=1.0, hi=1e6)
+    safe_command: str = _p('zero', 'command while inputs are stale or the output unusable: '
+                           'zero torque, or hold the last command sent (shutdown and '
+                           'deactivation always send zero)', choices=SAFE_COMMANDS)
+    input_timeout_samples: int = _p(5, 'watchdog: samples without a new joint state and '
+                                    'wrench after which the safe command is sent', lo=1,
+                                    hi=10000)
+    joint_position_min: tuple = _p((-2.8, -2.8), 'workspace: smallest joint positions',
+                                   'rad', lo=-10.0, hi=10.0, length=2)
+    joint_position_max: tuple = _p((2.8, 2.8), 'workspace: largest joint positions', 'rad',
+                                   lo=-10.0, hi=10.0, length=2)
+    singularity_margin: float = _p(0.05, 'elbow singularity: joint 2 positions within this '
+                                   'of 0 or +-pi are refused (det J = l1 l2 sin q2)', 'rad',
+                                   lo=0.0, hi=1.5)
+    max_surface_distance: float = _positive(0.2, 'largest |r_f| (distance of the tool from '
+                                            "the surface's axis line, Eq. 69) accepted", 'm')
+    max_joint_velocity: tuple = _positive((10.0, 10.0), 'largest |joint velocity| accepted',
+                                          'rad/s', length=2)
+    max_joint_acceleration: tuple = _positive(
+        (2000.0, 2000.0), 'largest joint acceleration between consecutive samples: a larger '
+        'velocity jump is refused', 'rad/s^2', length=2)
+    max_force: float = _positive(1000.0, 'largest |F| accepted (sensor range)', 'N')
+    max_force_rate: float = _positive(1e5, 'largest |dF/dt| between consecutive samples',
+                                      'N/s')
+    jump_tolerance_position: float = _p(0.01, 'allowance added to each position jump bound '
+                                        '(encoder noise)', 'rad', lo=0.0, hi=10.0)
+    jump_tolerance_velocity: float = _p(0.5, 'allowance added to each velocity jump bound',
+                                        'rad/s', lo=0.0, hi=1000.0)
+    jump_tolerance_force: float = _p(10.0, 'allowance added to the force jump bound (sensor '
+                                     'noise)', 'N', lo=0.0, hi=1e5)
+    max_stamp_skew: float = _positive(0.05, 'largest difference between the stamps of the '
+                                      'joint state and the wrench used together', 's')
+    max_stamp_lead: float = _positive(1.0, 'a stamp further than this ahead of the last '
+                                      'sample computed is refused unless the other input '
+                                      'topic has reached it too', 's')
+    contact_lost_force: float = _p(0.0, 'f_n at or above this means no contact (contact is '
+                                   'declared lost after contact_debounce_samples of them)',
+                                   'N', lo=-1000.0, hi=1000.0)
+    contact_force: float = _p(-0.5, 'f_n at or below this means contact (declared regained '
+                              'after contact_debounce_samples of them); below '
+                              'contact_lost_force, the gap is the hysteresis', 'N',
+                              lo=-1000.0, hi=1000.0)
+    contact_debounce_samples: int = _p(3, 'consecutive samples that change the contact state',
+                                       lo=1, hi=10000)
+
+    def _check(self) -> None:
+        r = self._require
+        for i, (lo, hi) in enumerate(zip(self.joint_position_min, self.joint_position_max)):
+            r(lo < hi, f'joint_position_min[{i}] = {lo!r} must be < joint_position_max[{i}] = '
+              f'{hi!r}')
+        r(self.contact_force < self.contact_lost_force,
+          f'contact_force = {self.contact_force!r} must be < contact_lost_force = '
+          f'{self.contact_lost_force!r} (the hysteresis)')
 
 
 @dataclass(frozen=True)
@@ -399,6 +470,10 @@ class SimNodeConfig(_Section):
                                      'run ends with an error', 's')
     start_timeout: float = _positive(30.0, 'lock-step: longest wait for the controller to '
                                      'answer the first sample', 's')
+    retransmit_after: float = _positive(0.2, 'lock-step: publish a sample again when its '
+                                        'reply has not come after this long', 's')
+    command_timeout: float = _positive(0.05, 'real time: a command older than this is no '
+                                       'longer applied (zero torque instead)', 's')
     min_subscribers: int = _p(1, 'subscribers /joint_states and /ft_sensor/wrench must have '
                               'before the run starts (2 with a recorder)', lo=1, hi=100)
     clock_subscribers: int = _p(0, 'subscribers /clock must have before the run starts',
@@ -480,13 +555,13 @@ def load_controller_config(files: Iterable[str | Path] | None = None,
     geometry = GeometryConfig.from_params({k: v for k, v in params.items() if k in geo_names})
     controller = ControllerConfig.from_params(
         {k: v for k, v in params.items() if k not in geo_names},
-        ignore=specs(ControllerNodeConfig))
+        ignore=(*specs(ControllerNodeConfig), *specs(SafetyConfig)))
     return geometry, controller
 
 
 #: The config sections of each node, in the order their parameters are declared.
 NODE_SECTIONS = {
-    CONTROLLER_NODE: (GeometryConfig, ControllerConfig, ControllerNodeConfig),
+    CONTROLLER_NODE: (GeometryConfig, ControllerConfig, ControllerNodeConfig, SafetyConfig),
     SIM_NODE: (GeometryConfig, PlantConfig, SimNodeConfig),
 }
 
