@@ -1,9 +1,37 @@
-"""The safety layer alone: saturation, the watchdog's states, contact loss; the law's guard."""
+"""
+The safety layer alone (no ROS): guards, saturation and faults, contact, windup, exceptions.
 
-from arc_force_control.core.arc import ArcController
-from arc_force_control.core.safety import SafetyLayer
+Each test drives the pure core: what the controller node and the offline simulate() both run.
+"""
+
+import math
+
+from arc_force_control.core.arc import ArcController, ArcLaw
+from arc_force_control.core.params import SafetyConfig
+from arc_force_control.core.projection import outer_bounds
+from arc_force_control.core.safety import (ContactMonitor, GuardedController, InputGuard,
+                                           Measurement, RejectedInput, SafetyCounters,
+                                           SafetyLayer)
 from arc_force_control.core.simulate import Simulator
+import numpy as np
 import pytest
+
+ESTIMATES = ('theta_hat', 'beta_hat', 'mu_hat', 'vartheta_hat')
+
+
+def _state_key(state):
+    """Everything the law carries, comparable with ==."""
+    return tuple(state)
+
+
+def _run(geometry, plant, ctl, n):
+    """Step a GuardedController ``ctl`` closed loop on a Simulator for n samples."""
+    sim = Simulator(geometry, plant)
+    for _ in range(n):
+        y = sim.output()
+        cmd = ctl.step(sim.t, y.q, y.qd, y.force_xy)
+        sim.advance(cmd.tau)
+    return sim
 
 
 def test_saturation_clips_each_joint_and_counts():
@@ -11,7 +39,20 @@ def test_saturation_clips_each_joint_and_counts():
     assert s.saturate((10.0, -20.0)) == ((10.0, -20.0), False)
     assert s.saturate((400.0, -150.0)) == ((300.0, -100.0), True)
     assert s.saturate((-301.0, 0.0)) == ((-300.0, 0.0), True)
-    assert s.counters.saturated == 2
+    assert s.counters.saturated == 2 and s.counters.output_faults == 0
+
+
+@pytest.mark.parametrize('bad', [(math.nan, 1.0), (1.0, math.inf), (-math.inf, 0.0),
+                                 (1000.0, 0.0), (0.0, -301.0)])
+def test_a_non_finite_or_absurd_torque_gives_the_safe_command(bad):
+    """NaN, inf and torques beyond 3 x the limit never pass, neither clipped nor as they are."""
+    s = SafetyLayer((300.0, 100.0), fault_factor=3.0)
+    assert s.fault(bad)
+    assert s.saturate(bad) == ((0.0, 0.0), True)
+    assert s.counters.output_faults == 1 and s.counters.saturated == 0
+    hold = SafetyLayer((300.0, 100.0), safe_command='hold')
+    hold.saturate((12.0, 3.0))
+    assert hold.saturate(bad) == ((12.0, 3.0), True)  # the last good command, never NaN
 
 
 def test_watchdog_trips_once_holds_the_safe_command_and_recovers():
@@ -23,20 +64,144 @@ def test_watchdog_trips_once_holds_the_safe_command_and_recovers():
     assert s.input_tick(True) == 'recover' and not s.tripped
     assert s.input_tick(True) == 'ok'
     assert s.counters.watchdog_trips == 1 and s.counters.stale_samples == 4
-    hold = SafetyLayer((300.0, 100.0), safe_command='hold')
-    hold.saturate((12.0, 3.0))
-    assert hold.safe() == (12.0, 3.0)
 
 
-def test_contact_loss_and_return():
-    s = SafetyLayer((300.0, 100.0))
-    assert [s.contact(f) for f in (-5.0, 0.0, 0.0, -1.0, -2.0)] == \
-        ['ok', 'lost', 'off', 'regained', 'ok']
-    assert s.counters.contact_losses == 1 and s.counters.contact_lost_samples == 2
+def test_contact_has_hysteresis_and_a_debounce():
+    c = ContactMonitor(SafetyConfig(contact_lost_force=0.0, contact_force=-0.5,
+                                    contact_debounce_samples=3), SafetyCounters())
+    # noise around zero: never three in a row at or above 0
+    noise = [0.1, -0.1, 0.2, 0.05, -0.02, 0.3, 0.1, -0.3]
+    assert [c.update(f) for f in noise] == [''] * len(noise) and c.in_contact
+    assert [c.update(f) for f in (0.1, 0.0, 0.2)] == ['', '', 'lost'] and not c.in_contact
+    # inside the hysteresis band (-0.5, 0): still lost
+    assert [c.update(f) for f in (-0.3, -0.4, -0.45, -0.2)] == [''] * 4 and not c.in_contact
+    assert [c.update(f) for f in (-0.6, -1.0, -2.0)] == ['', '', 'regained'] and c.in_contact
+    assert c.counters.contact_losses == 1 and c.counters.contact_lost_samples == 7
+    proposal = c.propose(1.0)
+    assert c.in_contact and c.run == 0 and proposal == (True, 1, '')  # propose changes nothing
 
 
-def test_frozen_adaptation_and_non_finite_output_leave_the_state(geometry, plant_s1,
-                                                                 controller_config):
+@pytest.mark.parametrize('q, qd, force, reason', [
+    ((0.1, 0.0), (0.0, 0.0), (0.0, -5.0), 'elbow singularity'),
+    ((0.1, -0.03), (0.0, 0.0), (0.0, -5.0), 'elbow singularity'),
+    ((3.0, 1.0), (0.0, 0.0), (0.0, -5.0), 'outside the workspace'),
+    ((0.1, 1.0), (0.0, 25.0), (0.0, -5.0), 'max_joint_velocity'),
+    ((0.1, 1.0), (0.0, 0.0), (2000.0, 0.0), 'max_force'),
+    ((math.nan, 1.0), (0.0, 0.0), (0.0, -5.0), 'not finite'),
+    ((0.1, 1.0), (0.0, math.inf), (0.0, -5.0), 'not finite'),
+    ((0.1, 1.0), (0.0, 0.0), (math.nan, -5.0), 'not finite'),
+])
+def test_the_guard_refuses_impossible_measurements(geometry, q, qd, force, reason):
+    guard = InputGuard(geometry, SafetyConfig())
+    with pytest.raises(RejectedInput, match=reason):
+        guard.check(Measurement(0.0, q, qd, force), None)
+
+
+def test_the_guard_refuses_jumps_the_dynamics_do_not_allow(geometry):
+    guard = InputGuard(geometry, SafetyConfig())
+    q0 = (-0.6873491930542706, 1.9584236108728583)
+    prev = Measurement(1.0, q0, (0.5, -0.5), (3.0, -4.0))
+    dt = 0.002
+    guard.check(Measurement(1.0 + dt, (q0[0] + 0.02, q0[1]), (0.5 + 3.0, -0.5), (10.0, -20.0)),
+                prev)  # within the bounds
+    for m, reason in (
+            (Measurement(1.0 + dt, (q0[0] + 0.1, q0[1]), (0.5, -0.5), (3.0, -4.0)), 'q1 jumped'),
+            (Measurement(1.0 + dt, q0, (0.5, 6.0), (3.0, -4.0)), 'qd2 jumped'),
+            (Measurement(1.0 + dt, q0, (0.5, -0.5), (3.0, -300.0)), 'F jumped'),
+            (Measurement(1.0, q0, (0.5, -0.5), (3.0, -4.0)), 'does not follow')):
+        with pytest.raises(RejectedInput, match=reason):
+            guard.check(m, prev)
+    # after a long gap the bounds grow with the time step
+    guard.check(Measurement(2.0, (q0[0] + 0.1, q0[1]), (0.5, 6.0), (3.0, -300.0)), prev)
+    far = Measurement(1.0 + dt, (0.0, 0.9), (0.0, 0.0), (0.0, 0.0))  # r_f = -0.075 m
+    InputGuard(geometry, SafetyConfig(max_surface_distance=0.08)).check(far, None)
+    with pytest.raises(RejectedInput, match='max_surface_distance'):
+        InputGuard(geometry, SafetyConfig(max_surface_distance=0.07)).check(far, None)
+
+
+def _guarded(geometry, plant_s1, controller_config, n=50, **safety):
+    ctl = GuardedController(geometry, controller_config, SafetyConfig(**safety))
+    sim = _run(geometry, plant_s1[1], ctl, n)
+    return ctl, sim
+
+
+def test_the_singular_sample_of_the_review_is_refused_and_changes_nothing(
+        geometry, plant_s1, controller_config):
+    """q2 = 0 used to give 1e34 N m torques (clipped and sent) and estimates at their bounds."""
+    ctl, sim = _guarded(geometry, plant_s1, controller_config)
+    reference = ArcController(geometry, controller_config)
+    ref_sim = _run(geometry, plant_s1[1], GuardedController(geometry, controller_config), 0)
+    for _ in range(50):  # the same 50 samples through the bare law
+        y = ref_sim.output()
+        tau, _ = reference.step(ref_sim.t, y.q, y.qd, y.force_xy)
+        ref_sim.advance(tau)
+    before, last = _state_key(ctl.controller.state), ctl.last
+    y = sim.output()
+    cmd = ctl.step(sim.t, (y.q[0], 0.0), y.qd, y.force_xy)
+    assert cmd.status == 'safe' and cmd.tau == (0.0, 0.0) and 'singularity' in cmd.reason
+    assert _state_key(ctl.controller.state) == before and ctl.last is last
+    assert ctl.counters.rejected_inputs == 1
+    cmd = ctl.step(sim.t, y.q, y.qd, y.force_xy)
+    expected, _ = reference.step(sim.t, y.q, y.qd, y.force_xy)
+    assert cmd.tau == expected
+
+
+@pytest.mark.parametrize('error', [ZeroDivisionError('float division by zero'),
+                                   OverflowError('(34, Numerical result out of range)'),
+                                   RuntimeError('anything else')])
+def test_any_exception_in_the_law_gives_the_safe_command_and_keeps_the_state(
+        geometry, plant_s1, controller_config, monkeypatch, error):
+    ctl, sim = _guarded(geometry, plant_s1, controller_config, safe_command='hold')
+    before = _state_key(ctl.controller.state)
+    held = ctl.layer.last_command
+    counts = dict(vars(ctl.counters))
+
+    def boom(*args, **kwargs):
+        raise error
+    monkeypatch.setattr(ArcLaw, 'step', boom)
+    y = sim.output()
+    cmd = ctl.step(sim.t, y.q, y.qd, y.force_xy)
+    assert cmd.status == 'safe' and cmd.tau == held and type(error).__name__ in cmd.reason
+    assert _state_key(ctl.controller.state) == before
+    assert ctl.counters.output_faults == counts['output_faults'] + 1
+    assert ctl.counters.samples == counts['samples']
+    assert ctl.counters.contact_lost_samples == counts['contact_lost_samples']
+
+
+def test_a_real_overflow_in_the_projection_is_caught(geometry, plant_s1, controller_config):
+    """An estimate blown up to 1e200 makes (60) raise OverflowError: the safe command."""
+    ctl, sim = _guarded(geometry, plant_s1, controller_config)
+    ctl.controller.state = ctl.controller.state._replace(theta_hat=1e200)
+    before = _state_key(ctl.controller.state)
+    y = sim.output()
+    cmd = ctl.step(sim.t, y.q, y.qd, y.force_xy)
+    assert cmd.status == 'safe' and 'OverflowError' in cmd.reason
+    assert _state_key(ctl.controller.state) == before
+
+
+@pytest.mark.parametrize('theta_hat', [0.0, -0.00024, 1e-30])
+def test_the_restart_57_divides_by_a_compliance_in_omega2(geometry, plant_s1, controller_config,
+                                                          theta_hat):
+    """The unprojected theta_hat of AC may be 0 or negative: (57) clips it to Omega''."""
+    ac = controller_config.replace(mode='ac')
+    ctl = ArcController(geometry, ac)
+    sim = Simulator(geometry, plant_s1[1])
+    for _ in range(20):
+        y = sim.output()
+        tau, _ = ctl.step(sim.t, y.q, y.qd, y.force_xy)
+        sim.advance(tau)
+    ctl.state = ctl.state._replace(theta_hat=theta_hat)
+    ctl.request_restart()
+    y = sim.output()
+    tau, diag = ctl.step(sim.t, y.q, y.qd, y.force_xy)
+    lo, _ = outer_bounds(ac.theta_n, ac.w_theta, ac.eps_theta)
+    _, f_nr_dot, _ = ctl.state.force_filter.evaluate(sim.t)
+    assert f_nr_dot == pytest.approx(diag.rdot_f / lo, rel=1e-12)
+    assert all(math.isfinite(v) for v in tau)
+    assert ctl.state.theta_hat == theta_hat  # the estimate itself is left to the law
+
+
+def test_freeze_holds_the_estimates_and_the_integrators(geometry, plant_s1, controller_config):
     sim = Simulator(geometry, plant_s1[1])
     ctl = ArcController(geometry, controller_config)
     for _ in range(50):
@@ -45,11 +210,71 @@ def test_frozen_adaptation_and_non_finite_output_leave_the_state(geometry, plant
         sim.advance(tau)
     before = ctl.state
     y = sim.output()
-    ctl.step(sim.t, y.q, y.qd, y.force_xy, freeze=True)
+    _, diag = ctl.step(sim.t, y.q, y.qd, y.force_xy, freeze=True)
     after = ctl.state
-    assert (after.theta_hat, after.beta_hat, after.mu_hat, after.vartheta_hat) == \
-        (before.theta_hat, before.beta_hat, before.mu_hat, before.vartheta_hat)
-    state = ctl.state
-    with pytest.raises(ValueError, match='non-finite torque'):
-        ctl.step(sim.t + 0.002, (float('nan'), y.q[1]), y.qd, y.force_xy)
-    assert ctl.state is state
+    assert diag.P_theta == 0.0
+    for name in ESTIMATES + ('I_f', 'z_p'):
+        assert getattr(after, name) == getattr(before, name), name
+    ctl.step(sim.t + 0.002, y.q, y.qd, y.force_xy)
+    assert ctl.state.I_f != after.I_f  # and not frozen otherwise
+
+
+def test_saturated_samples_freeze_adaptation_and_integrators(geometry, plant_s1,
+                                                             controller_config):
+    """Anti-windup: with limits that bind, a saturated sample moves no estimate."""
+    ctl = GuardedController(geometry, controller_config,
+                            SafetyConfig(torque_limits=(100.0, 12.0), torque_fault_factor=1e3))
+    sim = Simulator(geometry, plant_s1[1])
+    saturated = free = 0
+    for _ in range(1000):
+        before = ctl.controller.state
+        y = sim.output()
+        cmd = ctl.step(sim.t, y.q, y.qd, y.force_xy)
+        after = ctl.controller.state
+        if before is not None and cmd.status == 'saturated':
+            saturated += 1
+            assert cmd.frozen
+            assert all(abs(v) <= lim for v, lim in zip(cmd.tau, (100.0, 12.0)))
+            for name in ESTIMATES + ('I_f', 'z_p'):
+                assert getattr(after, name) == getattr(before, name), name
+        elif before is not None and cmd.status == 'ok' and cmd.contact:
+            free += after.I_f != before.I_f
+        sim.advance(cmd.tau)
+    assert saturated > 20 and free > 20, (saturated, free)
+    assert ctl.counters.saturated == saturated
+
+
+def test_contact_loss_freezes_and_regain_restarts(geometry, plant_s1, controller_config):
+    """A desired force f_nd = -8 + 15 cos(2 pi t) that crosses zero pulls the tool off."""
+    ctl = GuardedController(geometry, controller_config.replace(f_nd_offset=-8.0,
+                                                                f_nd_amplitude=15.0))
+    sim = Simulator(geometry, plant_s1[1])
+    events, frozen_ok = [], True
+    for _ in range(1500):
+        before = ctl.controller.state
+        y = sim.output()
+        cmd = ctl.step(sim.t, y.q, y.qd, y.force_xy)
+        if cmd.event:
+            events.append(cmd.event)
+        if before is not None and not cmd.contact and cmd.status != 'safe':
+            after = ctl.controller.state
+            frozen_ok &= all(getattr(after, n) == getattr(before, n)
+                             for n in ESTIMATES + ('I_f', 'z_p'))
+        sim.advance(cmd.tau)
+    assert 'contact lost' in events and 'contact regained' in events, events
+    assert frozen_ok and ctl.counters.contact_losses >= 1
+    assert ctl.counters.restarts >= 1
+
+
+def test_simulate_runs_the_same_safety_layer(geometry, plant_s1, controller_config):
+    from arc_force_control.core.simulate import simulate
+    safety = SafetyConfig(torque_limits=(40.0, 8.0), torque_fault_factor=1e3)
+    log = simulate(geometry, plant_s1[1], controller_config, 0.5, safety)
+    assert np.max(np.abs(log['cmd1'])) <= 40.0 and np.max(np.abs(log['cmd2'])) <= 8.0
+    sat = np.asarray(log['saturated']) == 1.0
+    assert sat.any() and log.meta['counters']['saturated'] == int(sat.sum())
+    theta = np.asarray(log['theta_hat'])
+    # the estimate logged at sample k is the one used there; a saturated sample k leaves
+    # sample k + 1 with the same estimate
+    idx = np.flatnonzero(sat[:-1])
+    assert np.all(theta[idx + 1] == theta[idx])

@@ -35,7 +35,7 @@ from .surface import normal_force, SurfaceAngle, task_map
 from .task_space import f_mu, task_model, y_beta, y_mu, y_vartheta
 from .trajectories import desired_force, desired_motion, FilteredTrajectory
 
-__all__ = ['ArcState', 'ArcDiagnostics', 'ArcLaw', 'ForceControl', 'ArcController',
+__all__ = ['ArcState', 'ArcDiagnostics', 'ArcLaw', 'ForceControl', 'ArcController', 'LawStep',
            'lyapunov_p', 'TANH_GAIN']
 
 #: The factor of the smooth approximation of [14]: u_fs = -h_f tanh(0.2785 h_f xi_f / eps_f).
@@ -200,8 +200,11 @@ class ArcLaw:
         """
         c = self.config
         task = task_map(t, q, qd, self.geometry)
-        force = FilteredTrajectory.start(self._fd, c.filter_omega, t, f_n,
-                                         task.rdot[0] / state.theta_hat)
+        # (57) df_nr/dt(t) = theta_hat^-1 rdot_f(t), with theta_hat taken in Omega'' of (62-i):
+        # AC's unprojected estimate may be zero or negative, and 1/theta_hat must stay a
+        # compliance the surface can have.
+        theta = clip(state.theta_hat, *self._theta_bounds)
+        force = FilteredTrajectory.start(self._fd, c.filter_omega, t, f_n, task.rdot[0] / theta)
         motion = FilteredTrajectory.start(self._rd, c.filter_omega, t, task.r[1], task.rdot[1])
         return state._replace(force_filter=force, motion_filter=motion, I_f=0.0, z_p=0.0, t=t)
 
@@ -223,8 +226,8 @@ class ArcLaw:
         f_n : float [N]
             Measured normal contact force (negative while pushing).
         freeze : bool
-            Keep every estimate as it is this sample (contact lost: the model (3) the
-            adaptation rests on does not hold).
+            Keep every estimate and the integrators I_f, z_p as they are this sample
+            (contact lost: the model (3) the adaptation rests on does not hold; P_theta = 0).
 
         Returns
         -------
@@ -336,8 +339,11 @@ class ArcLaw:
                 vart_n = clip_vector(vart_n, c.vartheta_min, c.vartheta_max)
         else:
             theta_n, beta_n, mu_n, vart_n = theta, b, mu, v
-        new_state = ArcState(state.force_filter, state.motion_filter,
-                             state.I_f + dt * e_f, state.z_p + dt * z_p_dot,
+        if freeze:
+            i_f, z_p = state.I_f, state.z_p
+        else:
+            i_f, z_p = state.I_f + dt * e_f, state.z_p + dt * z_p_dot
+        new_state = ArcState(state.force_filter, state.motion_filter, i_f, z_p,
                              theta_n, beta_n, mu_n, vart_n, t)
         diag = ArcDiagnostics(
             t, task.r[0], r_p, rdot_f, rdot_p, f_n, r_pd, r_pr, f_nd, f_nr, e_p, e_f, xi_f, eps,
@@ -345,6 +351,18 @@ class ArcLaw:
             u_rs[0], u_rs[1], u_r[0], u_r[1], tau[0], tau[1], theta, b[0], b[1], b[2], mu,
             v[0], v[1], v[2], lyap)
         return tau, new_state, diag
+
+    @staticmethod
+    def hold(start: ArcState, new: ArcState) -> ArcState:
+        """
+        Return ``new`` with the estimates and the integrators I_f, z_p of ``start``.
+
+        For a sample whose torque was saturated: the law's input was not applied, so neither
+        adaptation nor the integrators may act on its errors (anti-windup).
+        """
+        return new._replace(I_f=start.I_f, z_p=start.z_p, theta_hat=start.theta_hat,
+                            beta_hat=start.beta_hat, mu_hat=start.mu_hat,
+                            vartheta_hat=start.vartheta_hat)
 
     # ------------------------------------------------------------------ force control function
     def force_control(self, eps: float, xi_f: float, theta: float) -> ForceControl:
@@ -474,24 +492,59 @@ class ArcController:
         """Re-initialize by (57) at the next sample (after stale inputs or regained contact)."""
         self._restart = self.state is not None
 
+    def compute(self, t: float, q: Sequence[float], qd: Sequence[float],
+                force_xy: Sequence[float], freeze: bool = False, restart: bool = False
+                ) -> 'LawStep':
+        """
+        One sample of the law without changing this object: see :class:`LawStep`.
+
+        The law starts from its first state by (57) at the first sample, and restarts by (57)
+        (keeping the estimates) when ``restart`` is set or a restart was requested.
+        ``freeze`` holds the estimates and integrators this sample.
+        """
+        f_n = self.normal_force(t, force_xy)
+        start = self.state
+        restarted = start is None or restart or self._restart
+        if start is None:
+            start = self.law.initial_state(t, q, qd, f_n)
+        elif restarted:
+            start = self.law.restart(start, t, q, qd, f_n)
+        tau, state, diag = self.law.step(start, t, q, qd, f_n, freeze)
+        return LawStep(tau, start, state, diag, restarted)
+
+    def commit(self, state: ArcState) -> None:
+        """Make ``state`` (from :meth:`compute`) the law's state; a pending restart is done."""
+        self.state = state
+        self._restart = False
+
     def step(self, t: float, q: Sequence[float], qd: Sequence[float],
              force_xy: Sequence[float], freeze: bool = False
              ) -> tuple[tuple[float, float], ArcDiagnostics]:
         """
-        Joint torque [N m] for the sample at t.
+        Joint torque [N m] for the sample at t, advancing the law.
 
         The law's state advances only if the torque is finite; otherwise ValueError is raised
-        and the state is as before the call. ``freeze`` keeps the estimates this sample.
+        and the state is as before the call. ``freeze`` holds the estimates and integrators.
+        The safety layer (:class:`~arc_force_control.core.safety.GuardedController`) uses
+        :meth:`compute` and :meth:`commit` instead.
         """
-        f_n = self.normal_force(t, force_xy)
-        state = self.state
-        if state is None:
-            state = self.law.initial_state(t, q, qd, f_n)
-        elif self._restart:
-            state = self.law.restart(state, t, q, qd, f_n)
-        tau, new_state, diag = self.law.step(state, t, q, qd, f_n, freeze)
-        if not (math.isfinite(tau[0]) and math.isfinite(tau[1])):
-            raise ValueError(f'the law gave a non-finite torque {tau} at t = {t!r}')
-        self.state = new_state
-        self._restart = False
-        return tau, diag
+        step = self.compute(t, q, qd, force_xy, freeze)
+        if not (math.isfinite(step.tau[0]) and math.isfinite(step.tau[1])):
+            raise ValueError(f'the law gave a non-finite torque {step.tau} at t = {t!r}')
+        self.commit(step.state)
+        return step.tau, step.diag
+
+
+class LawStep(NamedTuple):
+    """
+    One computed sample of the law.
+
+    The torque [N m], the state it started from (after a (57) restart, if any), the state it
+    leads to, the internals, and whether it restarted.
+    """
+
+    tau: tuple
+    start: ArcState
+    state: ArcState
+    diag: ArcDiagnostics
+    restarted: bool

@@ -1,27 +1,58 @@
 """
-The safety layer between the law and the robot: torque limits, watchdog, contact loss.
+The safety layer between the law and the robot: guards, limits, watchdog, contact.
 
-Pure logic (no ROS) so it can be tested alone; the controller node feeds it and publishes
-what it decides.
+Pure logic (no ROS). :class:`GuardedController` is what both the controller node and the
+offline :func:`~arc_force_control.core.simulate.simulate` run, so a lock-step ROS run equals
+the offline one also when a limit binds, a sample is refused or contact is lost.
 
-* Torque limits: each joint's command is saturated to +-limit and the saturated samples are
-  counted.
-* Watchdog: when no new joint state or wrench has come for ``timeout_samples`` samples the
-  command becomes the safe command (zero torque, or the last command held) and the trip is
-  reported once; when fresh inputs return the law restarts by (57) from the measured state,
-  so no stale filter or integrator state makes a jump.
-* Contact loss (f_n >= 0): reported; the policy is to freeze adaptation while contact is lost
-  (the contact model (3) the estimates rest on does not hold then) and to restart by (57)
-  when contact returns. The law keeps running, which pushes the tool back to the surface.
+What each part does (parameters in :class:`~arc_force_control.core.params.SafetyConfig`):
+
+* :class:`InputGuard`, plausibility of each measurement from the robot and surface models:
+  finite values; joint positions inside the workspace and away from the elbow singularity
+  (det J = l1 l2 sin q2); |q_dot| and |F| within physical bounds; the tool within
+  ``max_surface_distance`` of the surface line (Eq. 69); jumps from the last accepted sample
+  no larger than the dynamics allow (velocity, acceleration and force-rate bounds times the
+  time step, plus a noise allowance). A refused sample advances no state at all.
+* :class:`SafetyLayer`, the command: each joint torque saturated to its limit; a non-finite
+  torque, or one beyond ``torque_fault_factor`` times its limit, is a fault and the safe
+  command goes out instead. The watchdog counts samples without new inputs.
+* :class:`ContactMonitor`, contact with hysteresis and debounce: contact is lost after
+  ``contact_debounce_samples`` samples with f_n >= ``contact_lost_force`` and regained after
+  as many with f_n <= ``contact_force``, so sensor noise near zero does not restart the law
+  every sample.
+* Windup: adaptation and the integrators I_f, z_p are frozen on every sample without contact
+  (the contact model (3) the estimates rest on does not hold) and on every saturated sample
+  (the torque the law asked for was not applied). The law restarts by (57) when contact
+  returns and after a gap in the inputs.
+* Any exception inside the law (ZeroDivisionError, OverflowError, ...) gives the safe command
+  and leaves the law's state as it was.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 import math
-from typing import Sequence
+from math import sin
+from typing import NamedTuple, Sequence
 
-__all__ = ['SafetyLayer', 'SafetyCounters', 'finite']
+from .arc import ArcController, ArcDiagnostics
+from .params import ControllerConfig, GeometryConfig, SafetyConfig
+from .surface import task_map
+
+__all__ = ['RejectedInput', 'InputGuard', 'SafetyLayer', 'SafetyCounters', 'ContactMonitor',
+           'GuardedController', 'Command', 'Measurement', 'finite', 'INTERNAL_NAMES',
+           'SAFETY_FIELDS', 'internals_values']
+
+#: What the safety layer adds to the law's internals: the command sent [N m], the debounced
+#: contact flag, whether the command was saturated and whether adaptation was frozen.
+SAFETY_FIELDS = ('cmd1', 'cmd2', 'contact', 'saturated', 'frozen')
+#: Every internal of a sample, in the order of :func:`internals_values` (t is the stamp).
+INTERNAL_NAMES = tuple(n for n in ArcDiagnostics._fields if n != 't') + SAFETY_FIELDS
+_NO_DIAG = (math.nan,) * (len(ArcDiagnostics._fields) - 1)
+
+
+class RejectedInput(ValueError):
+    """A measurement that must not reach the law; the text says why."""
 
 
 def finite(values: Sequence[float]) -> bool:
@@ -29,22 +60,155 @@ def finite(values: Sequence[float]) -> bool:
     return all(math.isfinite(v) for v in values)
 
 
+class Measurement(NamedTuple):
+    """One sample of the robot's sensors: time [s], q [rad], qd [rad/s], base-frame F [N]."""
+
+    t: float
+    q: tuple
+    qd: tuple
+    force_xy: tuple
+
+
 @dataclass
 class SafetyCounters:
     """What the safety layer has done so far in a run."""
 
+    samples: int = 0
+    rejected_inputs: int = 0
     saturated: int = 0
+    output_faults: int = 0
     watchdog_trips: int = 0
     stale_samples: int = 0
     contact_lost_samples: int = 0
     contact_losses: int = 0
-    non_finite_outputs: int = 0
+    restarts: int = 0
+
+
+class InputGuard:
+    """
+    Plausibility checks of measurements; each raises :class:`RejectedInput` with the reason.
+
+    Parameters
+    ----------
+    geometry : GeometryConfig
+    config : SafetyConfig
+
+    """
+
+    def __init__(self, geometry: GeometryConfig, config: SafetyConfig) -> None:
+        self.geometry = geometry
+        self.config = config
+        self._sin_margin = sin(config.singularity_margin)
+
+    def check_joints(self, q: Sequence[float], qd: Sequence[float]) -> None:
+        """Finite, inside the workspace, away from the elbow singularity, |qd| bounded."""
+        c = self.config
+        for i in (0, 1):
+            if not math.isfinite(q[i]):
+                raise RejectedInput(f'position[{i}] = {q[i]!r} is not finite')
+            if not math.isfinite(qd[i]):
+                raise RejectedInput(f'velocity[{i}] = {qd[i]!r} is not finite')
+            if not c.joint_position_min[i] <= q[i] <= c.joint_position_max[i]:
+                raise RejectedInput(
+                    f'q{i + 1} = {q[i]:.6g} rad is outside the workspace '
+                    f'[{c.joint_position_min[i]:g}, {c.joint_position_max[i]:g}]')
+            if abs(qd[i]) > c.max_joint_velocity[i]:
+                raise RejectedInput(f'|qd{i + 1}| = {abs(qd[i]):.6g} rad/s exceeds '
+                                    f'max_joint_velocity {c.max_joint_velocity[i]:g}')
+        # det J = l1 l2 sin q2: within the margin of 0 or +-pi the arm is singular.
+        if abs(sin(q[1])) < self._sin_margin:
+            raise RejectedInput(f'q2 = {q[1]:.6g} rad is within {c.singularity_margin:g} rad '
+                                'of the elbow singularity')
+
+    def check_force(self, force_xy: Sequence[float]) -> None:
+        """Finite and within the sensor's range."""
+        for i in (0, 1):
+            if not math.isfinite(force_xy[i]):
+                raise RejectedInput(f'force[{i}] = {force_xy[i]!r} is not finite')
+        norm = math.hypot(force_xy[0], force_xy[1])
+        if norm > self.config.max_force:
+            raise RejectedInput(f'|F| = {norm:.6g} N exceeds max_force '
+                                f'{self.config.max_force:g}')
+
+    def check(self, m: Measurement, previous: Measurement | None) -> None:
+        """Every check of one sample, the jumps from ``previous`` (the last accepted) too."""
+        self.check_joints(m.q, m.qd)
+        self.check_force(m.force_xy)
+        c = self.config
+        r_f = task_map(m.t, m.q, m.qd, self.geometry, full=False).r[0]
+        if abs(r_f) > c.max_surface_distance:
+            raise RejectedInput(f'|r_f| = {abs(r_f):.6g} m: the tool is farther than '
+                                f'max_surface_distance {c.max_surface_distance:g} m from the '
+                                'surface')
+        if previous is None:
+            return
+        dt = m.t - previous.t
+        if dt <= 0.0:
+            raise RejectedInput(f'time {m.t:.9f} s does not follow the last accepted sample '
+                                f'{previous.t:.9f} s')
+        for i in (0, 1):
+            dq = abs(m.q[i] - previous.q[i])
+            bound = c.max_joint_velocity[i] * dt + c.jump_tolerance_position
+            if dq > bound:
+                raise RejectedInput(f'q{i + 1} jumped {dq:.6g} rad in {dt:.6g} s (at most '
+                                    f'{bound:.6g})')
+            dv = abs(m.qd[i] - previous.qd[i])
+            bound = c.max_joint_acceleration[i] * dt + c.jump_tolerance_velocity
+            if dv > bound:
+                raise RejectedInput(f'qd{i + 1} jumped {dv:.6g} rad/s in {dt:.6g} s (at most '
+                                    f'{bound:.6g})')
+        df = math.hypot(m.force_xy[0] - previous.force_xy[0],
+                        m.force_xy[1] - previous.force_xy[1])
+        bound = c.max_force_rate * dt + c.jump_tolerance_force
+        if df > bound:
+            raise RejectedInput(f'F jumped {df:.6g} N in {dt:.6g} s (at most {bound:.6g})')
+
+
+class ContactMonitor:
+    """
+    Contact state with hysteresis in force and a debounce in samples.
+
+    Starts in contact (Section IV starts pressing). :meth:`propose` computes the state after
+    one more sample without changing anything; :meth:`accept` makes it current and counts.
+    """
+
+    def __init__(self, config: SafetyConfig, counters: SafetyCounters,
+                 in_contact: bool = True) -> None:
+        self.config = config
+        self.counters = counters
+        self.in_contact = in_contact
+        self.run = 0
+
+    def propose(self, f_n: float) -> tuple[bool, int, str]:
+        """Return (in_contact, run, event) after a sample of f_n [N]; event: lost, regained, ''."""
+        c = self.config
+        if self.in_contact:
+            run = self.run + 1 if f_n >= c.contact_lost_force else 0
+        else:
+            run = self.run + 1 if f_n <= c.contact_force else 0
+        if run >= c.contact_debounce_samples:
+            return (not self.in_contact, 0, 'lost' if self.in_contact else 'regained')
+        return (self.in_contact, run, '')
+
+    def accept(self, proposal: tuple[bool, int, str]) -> None:
+        """Make a proposal of :meth:`propose` the current state."""
+        self.in_contact, self.run, event = proposal
+        if event == 'lost':
+            self.counters.contact_losses += 1
+        if not self.in_contact:
+            self.counters.contact_lost_samples += 1
+
+    def update(self, f_n: float) -> str:
+        """Propose and accept in one call; returns the event."""
+        proposal = self.propose(f_n)
+        self.accept(proposal)
+        return proposal[2]
 
 
 @dataclass
 class SafetyLayer:
     """
-    Saturation, watchdog and contact-loss state of one controller.
+    Saturation, fault detection and watchdog of one controller.
 
     Parameters
     ----------
@@ -54,20 +218,47 @@ class SafetyLayer:
         Samples without a new input after which the watchdog trips.
     safe_command : str
         'zero' (zero torque) or 'hold' (the last command sent).
+    fault_factor : float
+        A torque beyond this many times its limit is a fault, like a non-finite one.
 
     """
 
     torque_limits: Sequence[float]
     timeout_samples: int = 5
     safe_command: str = 'zero'
+    fault_factor: float = 3.0
     counters: SafetyCounters = field(default_factory=SafetyCounters)
     tripped: bool = False
-    in_contact: bool = True
     last_command: tuple = (0.0, 0.0)
     _since_input: int = 0
 
+    @classmethod
+    def from_config(cls, config: SafetyConfig, counters: SafetyCounters | None = None
+                    ) -> 'SafetyLayer':
+        """Build from a :class:`SafetyConfig`."""
+        return cls(config.torque_limits, config.input_timeout_samples, config.safe_command,
+                   config.torque_fault_factor, counters or SafetyCounters())
+
+    def fault(self, tau: Sequence[float]) -> str:
+        """Return why ``tau`` must not be sent ('' if it may be, after saturation)."""
+        for i, (v, lim) in enumerate(zip(tau, self.torque_limits)):
+            if not math.isfinite(v):
+                return f'non-finite torque tau{i + 1} = {v!r}'
+            if abs(v) > self.fault_factor * lim:
+                return (f'torque tau{i + 1} = {v:.6g} N m is beyond {self.fault_factor:g} x '
+                        f'its limit {lim:g}')
+        return ''
+
     def saturate(self, tau: Sequence[float]) -> tuple[tuple[float, float], bool]:
-        """Clip each joint torque to its limit; returns (torque, whether any was clipped)."""
+        """
+        Clip each joint torque to its limit; returns (torque, whether any was clipped).
+
+        A fault (see :meth:`fault`) gives the safe command instead, counted as an output
+        fault, and is reported as clipped.
+        """
+        if self.fault(tau):
+            self.counters.output_faults += 1
+            return self.safe(), True
         out, clipped = [], False
         for v, lim in zip(tau, self.torque_limits):
             if v > lim:
@@ -109,16 +300,146 @@ class SafetyLayer:
             return 'stale'
         return 'ok'
 
-    def contact(self, f_n: float) -> str:
-        """Track contact from f_n [N]: 'ok', 'lost' (just lost), 'off', or 'regained'."""
-        now = f_n < 0.0
-        was = self.in_contact
-        self.in_contact = now
-        if not now:
-            self.counters.contact_lost_samples += 1
-        if was and not now:
-            self.counters.contact_losses += 1
-            return 'lost'
-        if not was and now:
-            return 'regained'
-        return 'ok' if now else 'off'
+
+class Command(NamedTuple):
+    """
+    What the safety layer decided for one sample.
+
+    Attributes
+    ----------
+    tau : (2,) [N m]
+        The joint torque to send.
+    status : str
+        'ok', 'saturated' (clipped to the limits) or 'safe' (the safe command: see reason).
+    reason : str
+        Why the safe command was sent; '' otherwise.
+    event : str
+        'contact lost', 'contact regained', 'restart after a gap' or ''.
+    diag : ArcDiagnostics or None
+        The law's internals (None when the law did not compute).
+    contact, frozen : bool
+        The debounced contact flag; whether adaptation and integrators were held.
+
+    """
+
+    tau: tuple
+    status: str
+    reason: str
+    event: str
+    diag: ArcDiagnostics | None
+    contact: bool
+    frozen: bool
+
+
+def internals_values(cmd: Command) -> tuple:
+    """Return the values of :data:`INTERNAL_NAMES` of a sample (NaN where the law did not run)."""
+    diag = _NO_DIAG if cmd.diag is None else cmd.diag[1:]
+    return diag + (cmd.tau[0], cmd.tau[1], float(cmd.contact),
+                   float(cmd.status == 'saturated'), float(cmd.frozen))
+
+
+class GuardedController:
+    """
+    The ARC law behind the safety layer: measurements in, the command to send out.
+
+    Parameters
+    ----------
+    geometry : GeometryConfig
+    config : ControllerConfig
+    safety : SafetyConfig
+
+    """
+
+    def __init__(self, geometry: GeometryConfig, config: ControllerConfig,
+                 safety: SafetyConfig | None = None) -> None:
+        safety = safety or SafetyConfig()
+        self.geometry = geometry
+        self.controller = ArcController(geometry, config)
+        self.counters = SafetyCounters()
+        self.configure_safety(safety)
+        self.last: Measurement | None = None
+
+    def configure_safety(self, safety: SafetyConfig) -> None:
+        """Use new safety parameters from the next sample on (counters and states kept)."""
+        old = getattr(self, 'layer', None)
+        self.safety = safety
+        self.guard = InputGuard(self.geometry, safety)
+        self.layer = SafetyLayer.from_config(safety, self.counters)
+        contact = getattr(self, 'contact', None)
+        self.contact = ContactMonitor(safety, self.counters,
+                                      True if contact is None else contact.in_contact)
+        if old is not None:
+            self.layer.tripped, self.layer.last_command = old.tripped, old.last_command
+            self.layer._since_input = old._since_input
+            self.contact.run = contact.run
+
+    def reconfigure(self, config: ControllerConfig) -> None:
+        """Use new law parameters from the next sample on (see ArcController.reconfigure)."""
+        self.controller.reconfigure(config)
+
+    @property
+    def config(self) -> ControllerConfig:
+        """Return the law's configuration."""
+        return self.controller.config
+
+    def request_restart(self) -> None:
+        """Re-initialize the law by (57) at the next sample."""
+        self.controller.request_restart()
+
+    def check(self, m: Measurement) -> None:
+        """Raise RejectedInput if ``m`` must not reach the law (no state changes)."""
+        self.guard.check(m, self.last)
+
+    def safe_command(self, reason: str) -> Command:
+        """Return the safe command, for a sample the law cannot compute (nothing advances)."""
+        return Command(self.layer.safe(), 'safe', reason, '', None, self.contact.in_contact,
+                       True)
+
+    def step(self, t: float, q: Sequence[float], qd: Sequence[float],
+             force_xy: Sequence[float]) -> Command:
+        """
+        Return the command for the sample at t [s] (q [rad], qd [rad/s], base-frame F [N]).
+
+        A refused measurement or a failing law gives the safe command with the reason and
+        changes no state; otherwise the law advances, with adaptation and integrators held
+        while contact is lost or the torque saturates.
+        """
+        m = Measurement(float(t), (float(q[0]), float(q[1])), (float(qd[0]), float(qd[1])),
+                        (float(force_xy[0]), float(force_xy[1])))
+        try:
+            self.guard.check(m, self.last)
+        except RejectedInput as exc:
+            self.counters.rejected_inputs += 1
+            return self.safe_command(f'input refused: {exc}')
+        ctl = self.controller
+        # inputs missing for longer than the watchdog allows: restart by (57)
+        gap = self.last is not None and m.t - self.last.t > \
+            (self.layer.timeout_samples + 0.5) * ctl.config.sample_period
+        try:
+            f_n = ctl.normal_force(m.t, m.force_xy)
+            contact = self.contact.propose(f_n)
+            freeze = not contact[0] or f_n >= self.safety.contact_lost_force
+            step = ctl.compute(m.t, m.q, m.qd, m.force_xy, freeze,
+                               restart=gap or contact[2] == 'regained')
+        except Exception as exc:  # noqa: BLE001 - any failure of the law: the safe command
+            self.counters.output_faults += 1
+            return self.safe_command(f'the law failed: {type(exc).__name__}: {exc}')
+        fault = self.layer.fault(step.tau)
+        if fault:
+            self.counters.output_faults += 1
+            return self.safe_command(fault)
+        tau, clipped = self.layer.saturate(step.tau)
+        state = step.state
+        if clipped and not freeze:
+            state = ctl.law.hold(step.start, state)
+        ctl.commit(state)
+        self.contact.accept(contact)
+        self.last = m
+        self.counters.samples += 1
+        event = f'contact {contact[2]}' if contact[2] else ''
+        if step.restarted and self.counters.samples > 1:
+            self.counters.restarts += 1
+            if gap:
+                event = event or 'restart after a gap'
+        return Command(tau, 'saturated' if clipped else 'ok', '', event, step.diag,
+                       contact[0], freeze or clipped)

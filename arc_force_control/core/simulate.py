@@ -2,8 +2,10 @@
 Offline closed loop of Section IV: the plant, the sampled law, and a log of arrays.
 
 ``simulate`` is the oracle the ROS runs are compared against: at each sample t_k = k T the
-plant's sensors are read, the law computes the torque, and the plant is integrated over
-[t_k, t_k + T] by RK4 with the torque and the disturbance held.
+plant's sensors are read, the law behind the safety layer (the same
+:class:`~arc_force_control.core.safety.GuardedController` the controller node runs) computes
+the command, and the plant is integrated over [t_k, t_k + T] by RK4 with the command and the
+disturbance held.
 """
 
 from __future__ import annotations
@@ -14,9 +16,9 @@ from typing import Iterable
 
 import numpy as np
 
-from .arc import ArcController, ArcDiagnostics
-from .params import ControllerConfig, GeometryConfig, PlantConfig
+from .params import ControllerConfig, GeometryConfig, PlantConfig, SafetyConfig
 from .plant import Plant, PlantOutput
+from .safety import GuardedController, INTERNAL_NAMES, internals_values
 
 __all__ = ['Log', 'Simulator', 'simulate', 'log_columns', 'TRACE_COLUMNS', 'PLANT_COLUMNS']
 
@@ -57,12 +59,11 @@ class Log:
                    fmt='%.10g')
 
     @classmethod
-    def from_rows(cls, plant_rows: list, diag_rows: list[ArcDiagnostics], meta: dict) -> 'Log':
-        """Build from per-sample plant tuples (PLANT_COLUMNS) and law diagnostics."""
+    def from_rows(cls, plant_rows: list, internal_rows: list, meta: dict) -> 'Log':
+        """Build from per-sample plant tuples (PLANT_COLUMNS) and internals (INTERNAL_NAMES)."""
         cols = dict(zip(PLANT_COLUMNS, np.array(plant_rows, dtype=float).T))
-        d = np.array(diag_rows, dtype=float).T
-        diag = {name: values for name, values in zip(ArcDiagnostics._fields, d) if name != 't'}
-        cols.update(log_columns(diag))
+        d = np.array(internal_rows, dtype=float).T
+        cols.update(log_columns(dict(zip(INTERNAL_NAMES, d))))
         return cls(cols, meta)
 
 
@@ -145,7 +146,8 @@ class Simulator:
 
 
 def simulate(geometry: GeometryConfig, plant_config: PlantConfig,
-             controller_config: ControllerConfig, duration: float = 10.0) -> Log:
+             controller_config: ControllerConfig, duration: float = 10.0,
+             safety: SafetyConfig | None = None) -> Log:
     """
     Run the closed loop for ``duration`` seconds; samples at t_k = k T, k = 0..N.
 
@@ -156,11 +158,14 @@ def simulate(geometry: GeometryConfig, plant_config: PlantConfig,
         :func:`~arc_force_control.core.params.load_controller_config`.
     duration : float [s]
         Simulated time.
+    safety : SafetyConfig, optional
+        The safety layer's limits and guards (default: the package defaults, which never
+        act in Section IV).
 
     Returns
     -------
     Log
-        N + 1 rows; the torque computed at the last sample is logged but not applied.
+        N + 1 rows; the command computed at the last sample is logged but not applied.
 
     """
     T = controller_config.sample_period
@@ -169,15 +174,16 @@ def simulate(geometry: GeometryConfig, plant_config: PlantConfig,
                          f'{plant_config.sample_period!r}')
     n = int(round(duration / T))
     sim = Simulator(geometry, plant_config)
-    controller = ArcController(geometry, controller_config)
-    plant_rows, diag_rows = [], []
+    controller = GuardedController(geometry, controller_config, safety)
+    plant_rows, internal_rows = [], []
     for k in range(n + 1):
         y = sim.output()
-        tau, diag = controller.step(sim.t, y.q, y.qd, y.force_xy)
+        cmd = controller.step(sim.t, y.q, y.qd, y.force_xy)
         plant_rows.append(sim.row())
-        diag_rows.append(diag)
+        internal_rows.append(internals_values(cmd))
         if k < n:
-            sim.advance(tau)
+            sim.advance(cmd.tau)
     meta = {'scenario': plant_config.scenario, 'controller': controller_config.mode,
-            'duration': duration, 'plant_step': plant_config.plant_step}
-    return Log.from_rows(plant_rows, diag_rows, meta)
+            'duration': duration, 'plant_step': plant_config.plant_step,
+            'counters': dict(vars(controller.counters))}
+    return Log.from_rows(plant_rows, internal_rows, meta)
