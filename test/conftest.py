@@ -20,6 +20,18 @@ os.environ['ROS_DOMAIN_ID'] = os.environ.get('ARC_TEST_ROS_DOMAIN_ID',
                                              str(1 + os.getpid() % 100))
 
 
+@pytest.fixture(autouse=True)
+def no_process_left_behind():
+    """Kill every node process a test started and did not stop (a failed test, say)."""
+    yield
+    from test_ros_nodes import NodeProcess
+    while NodeProcess.started:
+        proc = NodeProcess.started.pop()
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
 @pytest.fixture(scope='session')
 def study():
     """Run the six 10 s offline runs of Section IV once: (results, truth, bounds, logs)."""

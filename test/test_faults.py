@@ -6,37 +6,54 @@ import signal
 import time
 
 from arc_force_control.cli import load_run
-from arc_force_control.core.params import (ControllerConfig, ControllerNodeConfig,
-                                           GeometryConfig, specs)
+from arc_force_control.core.params import (ControllerConfig, GeometryConfig, SafetyConfig,
+                                           specs)
 from arc_force_control.core.simulate import Simulator
 import numpy as np
 from test_ros_nodes import (CONTROLLER_FILES, FakeSim, node_file, NodeProcess,
                             parameter_client, SIM_FILES, wait_for_samples)
 
-LIMITS = ControllerNodeConfig().torque_limits
+LIMITS = SafetyConfig().torque_limits
 
 
-def _connect(ros_node, *pubs, timeout=20.0):
+def _connect(ros_node, pubs=(), subs=(), timeout=20.0):
+    """Spin until every publisher has a subscriber and every subscription a publisher."""
     import rclpy
     deadline = time.monotonic() + timeout
-    while any(p.get_subscription_count() == 0 for p in pubs):
-        assert time.monotonic() < deadline, 'the controller did not subscribe'
+    while any(p.get_subscription_count() == 0 for p in pubs) or \
+            any(s.get_publisher_count() == 0 for s in subs):
+        assert time.monotonic() < deadline, 'the controller did not connect'
         rclpy.spin_once(ros_node, timeout_sec=0.05)
-    time.sleep(0.3)
+
+
+def _longest_zero_run(commands):
+    """(start, length) of the longest run of consecutive zero commands."""
+    best, start, run = (0, 0), 0, 0
+    for i, c in enumerate(commands):
+        if c == (0.0, 0.0):
+            start, run = (i, 1) if run == 0 else (start, run + 1)
+            best = max(best, (run, start))
+        else:
+            run = 0
+    return best[1], best[0]
 
 
 def test_malformed_inputs_never_reach_the_law_or_the_robot(tmp_path, ros_node):
     """
-    1000+ malformed messages between valid samples, from another process.
+    1000+ malformed or impossible messages between valid samples, from another process.
 
-    Every command is finite, within the limits and equal to that of a law that saw only the
-    valid samples (so a rejected sample changed no state); the node stays up and counts them.
+    Every command is finite, within the limits and equal to that of a guarded law that saw
+    only the valid samples (so a rejected message changed no state); a sample whose joint
+    state is impossible (q2 at the elbow singularity) is answered with the safe command; a
+    message stamped far in the future locks nothing out; the node stays up. The controller's
+    inputs keep only the newest message, so some malformed ones are overwritten before the
+    controller takes them: each is either rejected or never seen, never used.
     """
     from arc_force_control.ros import conversions as cv
     from sensor_msgs.msg import JointState
 
     ctl = NodeProcess('controller_node', CONTROLLER_FILES, tmp_path / 'c.log')
-    ctl.wait_for('timing lock_step')
+    ctl.wait_for('active')
     rng = np.random.default_rng(5)
     fake = FakeSim(ros_node)
     sim, pub_js, pub_w = fake.sim, fake.pub_js, fake.pub_w
@@ -44,16 +61,18 @@ def test_malformed_inputs_never_reach_the_law_or_the_robot(tmp_path, ros_node):
     bad = {'nan': math.nan, 'inf': math.inf, '-inf': -math.inf}
     kinds = ['js_nan_position', 'js_inf_velocity', 'js_missing_name', 'js_unknown_name',
              'js_repeated_name', 'js_short_position', 'js_long_velocity', 'wrench_nan',
-             'wrench_inf_z', 'js_backwards', 'wrench_backwards']
+             'wrench_inf_z', 'js_backwards', 'wrench_backwards', 'js_singular', 'js_too_fast',
+             'js_outside', 'wrench_too_large', 'js_future']
     tried = dict.fromkeys(kinds, 0)
-    stamp = sim.stamp_ns
     last_valid = None
-    k = 0
+    k = safe_replies = 0
     while sum(tried.values()) < 1000:
         y = sim.output()
         stamp = sim.stamp_ns
         for _ in range(rng.integers(3, 8)):  # malformed messages before the valid pair
             kind = kinds[rng.integers(len(kinds))]
+            if kind.endswith('backwards') and last_valid is None:
+                continue
             tried[kind] += 1
             q, qd = list(y.q), list(y.qd)
             names = list(joints)
@@ -73,34 +92,44 @@ def test_malformed_inputs_never_reach_the_law_or_the_robot(tmp_path, ros_node):
             elif kind == 'js_long_velocity':
                 qd = qd + [0.0]
             elif kind == 'js_backwards':
-                s = (last_valid or stamp) - 2_000_000 * int(rng.integers(1, 50))
+                s = last_valid - 2_000_000 * int(rng.integers(1, 50))
+            elif kind == 'js_singular':
+                q[1] = 0.0
+            elif kind == 'js_too_fast':
+                qd[rng.integers(2)] = 50.0
+            elif kind == 'js_outside':
+                q[0] = 4.0
+            elif kind == 'js_future':
+                s = stamp + 10**12  # 1000 s ahead
             if kind.startswith('js'):
                 msg = JointState()
-                msg.header.stamp = cv.ns_to_stamp(max(s, 0) if kind != 'js_backwards' else s)
+                msg.header.stamp = cv.ns_to_stamp(s)
                 msg.name, msg.position, msg.velocity = names, q, qd
-                if kind == 'js_backwards' and last_valid is None:
-                    tried[kind] -= 1
-                    continue
                 pub_js.publish(msg)
+                time.sleep(0.0005)  # let the controller take it (overwritten otherwise)
             else:
                 w = cv.make_wrench(y.force_xy, 'base_link', s)
                 if kind == 'wrench_nan':
                     w.wrench.force.x = bad['nan']
                 elif kind == 'wrench_inf_z':
                     w.wrench.force.z = bad['inf']
+                elif kind == 'wrench_too_large':
+                    w.wrench.force.y = -5000.0
                 else:
-                    if last_valid is None:
-                        tried[kind] -= 1
-                        continue
                     w.header.stamp = cv.ns_to_stamp(last_valid - 2_000_000)
                 pub_w.publish(w)
-        pub_w.publish(cv.make_wrench(y.force_xy, 'base_link', stamp))
-        pub_js.publish(cv.make_joint_state(joints, y.q, y.qd, (0.0, 0.0), stamp))
-        got = fake.wait_reply(k, ctl)
-        expected = fake.expected()
+                time.sleep(0.0005)
+        singular = rng.random() < 0.05  # now and then the sample itself is impossible
+        q = (y.q[0], 0.0) if singular else None
+        fake.publish(q=q)
+        got = fake.wait_reply(stamp, ctl)
+        expected = fake.reference.step(sim.t, q or y.q, y.qd, y.force_xy).tau
         assert all(math.isfinite(v) for v in got)
         assert all(abs(v) <= lim for v, lim in zip(got, LIMITS))
-        assert got == tuple(float(np.clip(e, -lim, lim)) for e, lim in zip(expected, LIMITS))
+        assert got == expected, k
+        if singular:
+            assert got == (0.0, 0.0)
+            safe_replies += 1
         last_valid = stamp
         sim.advance(got)
         k += 1
@@ -108,12 +137,14 @@ def test_malformed_inputs_never_reach_the_law_or_the_robot(tmp_path, ros_node):
     n_bad = sum(tried.values())
     assert ctl.stop() == 0
     m = re.search(r'(\d+) samples computed in .*?, (\d+) inputs rejected', ctl.output())
-    assert m and int(m.group(1)) == k and int(m.group(2)) == n_bad, ctl.output()
+    computed, rejected = int(m.group(1)), int(m.group(2))
+    assert computed == k - safe_replies, ctl.output()
+    assert safe_replies <= rejected <= n_bad + safe_replies, ctl.output()
     assert 'Traceback' not in ctl.output()
-    (tmp_path / 'figures.txt').write_text(f'tried {n_bad} malformed {tried}, rejected '
-                                          f'{m.group(2)}, efforts published {k}\n')
-    print(f'malformed messages: {n_bad} tried ({tried}), {m.group(2)} rejected, {k} '
-          'efforts published, all finite and within limits')
+    print(f'malformed messages: {n_bad} tried ({tried}); {rejected} rejected (the rest '
+          f'overwritten unread in the keep-last-1 inputs); {k} efforts published, all finite, '
+          f'within limits and equal to the guarded law; {safe_replies} impossible samples '
+          'answered with zero torque')
 
 
 def _invalid_values(rng, n):
@@ -202,48 +233,50 @@ def test_watchdog_trips_on_a_dead_sim_and_recovers(tmp_path, ros_node):
     from std_msgs.msg import Float64MultiArray
     files = CONTROLLER_FILES + [node_file(tmp_path, 'arc_controller', timing='realtime')]
     ctl = NodeProcess('controller_node', files, tmp_path / 'c.log')
-    ctl.wait_for('timing realtime')
+    ctl.wait_for('active')
     geometry, plant, _ = load_run('s1', 'arc')
     sim = Simulator(geometry, plant)
     commands, status = [], []
     pub_js = ros_node.create_publisher(JointState, '/joint_states', QOS)
     pub_w = ros_node.create_publisher(WrenchStamped, '/ft_sensor/wrench', QOS)
-    ros_node.create_subscription(Float64MultiArray, '/effort_controller/commands',
-                                 lambda m: commands.append((time.monotonic(), tuple(m.data))),
-                                 QOS)
-    ros_node.create_subscription(DiagnosticArray, '/arc_controller/status',
-                                 lambda m: status.append(m.status[0].message), QOS)
-    _connect(ros_node, pub_js, pub_w)
+    sub_cmd = ros_node.create_subscription(Float64MultiArray, '/effort_controller/commands',
+                                           lambda m: commands.append(tuple(m.data)), QOS)
+    sub_status = ros_node.create_subscription(
+        DiagnosticArray, '/arc_controller/status',
+        lambda m: status.append(m.status[0].message), QOS)
+    _connect(ros_node, (pub_js, pub_w), (sub_cmd, sub_status))
 
-    def feed(seconds):
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
+    def feed(samples):
+        """Play the real-time plant: publish, take the commands, apply the newest."""
+        for _ in range(samples):
             y = sim.output()
             pub_w.publish(cv.make_wrench(y.force_xy, 'base_link', sim.stamp_ns))
             pub_js.publish(cv.make_joint_state(['joint1', 'joint2'], y.q, y.qd, (0, 0),
                                                sim.stamp_ns))
-            sim.k += 1  # the robot at rest, time moving on
             rclpy.spin_once(ros_node, timeout_sec=0.002)
+            sim.advance(commands[-1] if commands else (0.0, 0.0))
 
-    def idle(seconds):
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
+    def spin_until(done, timeout=20.0):
+        deadline = time.monotonic() + timeout
+        while not done():
+            assert time.monotonic() < deadline, (status, ctl.output())
             rclpy.spin_once(ros_node, timeout_sec=0.01)
 
-    feed(0.5)
-    t_stop = time.monotonic()
-    idle(0.3)
-    t_back = time.monotonic()
-    feed(0.5)
-    idle(0.2)
+    feed(250)
+    spin_until(lambda: any(c != (0.0, 0.0) for c in commands))
+    spin_until(lambda: any(s.startswith('watchdog') for s in status))  # inputs stopped
+    n_paused = len(commands)  # the status may overtake a few commands sent before the trip
+    spin_until(lambda: len(commands) >= n_paused + 150)  # the safe command, each sample
+    feed(250)
+    spin_until(lambda: any('restarted by (57)' in s for s in status))
+    spin_until(lambda: any(c != (0.0, 0.0) for c in commands[n_paused + 150:]))
     assert ctl.stop() == 0
-    during = [c for t, c in commands if t_stop + 0.05 < t < t_back]
-    assert during and all(c == (0.0, 0.0) for c in during)
-    after = [c for t, c in commands if t > t_back + 0.05]
-    assert any(c != (0.0, 0.0) for c in after)
-    assert any(s.startswith('watchdog') for s in status), status
-    assert any('restarted by (57)' in s for s in status), status
-    # the pause trips it; this test's own Python feeding loop may stall past 10 ms too
+    start, length = _longest_zero_run(commands)
+    # commands come in order from one writer: nonzero torque, the pause's zero torque (at
+    # least the 100 ticks waited for above), then nonzero torque once the law restarted
+    assert length >= 100, (start, length)
+    assert any(c != (0.0, 0.0) for c in commands[:start])
+    assert any(c != (0.0, 0.0) for c in commands[start + length:])
     trips = int(re.search(r'(\d+) watchdog trips', ctl.output()).group(1))
     assert trips >= 1
 
@@ -256,12 +289,11 @@ def test_sim_killed_in_real_time_trips_the_watchdog(tmp_path):
                                        duration=60.0)]
     sim = NodeProcess('sim_node', sim_files, tmp_path / 's.log')
     sim.wait_for('controller connected: running', timeout=60)
-    time.sleep(1.0)
     sim.proc.send_signal(signal.SIGKILL)
     sim.proc.wait()
     ctl.wait_for('watchdog: no new joint state and wrench', timeout=10)
     assert ctl.stop() == 0
-    assert '1 watchdog trips' in ctl.output()
+    assert int(re.search(r'(\d+) watchdog trips', ctl.output()).group(1)) >= 1
 
 
 def test_controller_death_in_a_recorded_lock_step_run(tmp_path):
@@ -292,23 +324,25 @@ def test_controller_death_in_a_recorded_lock_step_run(tmp_path):
 
 def test_contact_loss_is_detected_reported_and_recorded(tmp_path):
     """
-    A rest position swinging 5 cm away: contact is lost and regained.
+    A desired force f_nd = -8 + 15 cos(2 pi t) crossing zero: contact is lost and regained.
 
-    The status topic and the bag say so, adaptation is frozen meanwhile, and every command
-    stays within the limits.
+    The status topic and the bag say so, adaptation and the integrators are frozen meanwhile,
+    and every command stays within the limits.
     """
     from arc_force_control.analysis.bag import read_bag
     from arc_force_control.ros.bringup import run, RunSpec
     bag = tmp_path / 'contact.mcap'
-    result = run(RunSpec('s2', 'arc', 2.0, record=str(bag), log_dir=str(tmp_path),
-                         sim_params={'phi_e_amplitude': 0.05}))
-    cols = result.columns
-    lost = np.asarray(cols['f_n']) >= 0.0
-    assert lost.any() and not lost.all()
-    # adaptation frozen while contact is lost: the estimate does not move over those samples
-    theta = np.asarray(cols['theta_hat'])
-    frozen = [i for i in range(1, len(theta)) if lost[i - 1]]
-    assert frozen and all(theta[i] == theta[i - 1] for i in frozen)
+    result = run(RunSpec('s1', 'arc', 2.0, record=str(bag), log_dir=str(tmp_path),
+                         controller_params={'f_nd_offset': -8.0, 'f_nd_amplitude': 15.0}))
+    cols = {k: np.asarray(v) for k, v in result.columns.items()}
+    off = cols['contact'] == 0.0
+    assert off.any() and not off.all()
+    assert np.all(cols['frozen'][off] == 1.0)
+    # frozen while contact is lost: nothing moves from one such sample to the next
+    idx = np.flatnonzero(off[:-1] & off[1:])
+    assert idx.size > 50
+    for name in ('theta_hat', 'mu_hat', 'beta_hat1', 'vartheta_hat1', 'I_f', 'z_p'):
+        assert np.all(cols[name][idx + 1] == cols[name][idx]), name
     b = read_bag(bag, topics=['/arc_controller/status', '/effort_controller/commands'])
     messages = [m.status[0].message for _, m in b.messages['/arc_controller/status']]
     assert any(s.startswith('contact lost') for s in messages), messages

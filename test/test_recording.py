@@ -56,7 +56,9 @@ def test_every_topic_recorded_with_the_rosbag2_conventions(recorded):
             schema = summary.schemas[ch.schema_id]
             assert ch.message_encoding == 'cdr'
             assert schema.encoding == 'ros2msg' and schema.name == RUN_TOPICS[topic]
-            assert summary.statistics.channel_message_counts[ch.id] == 1001, topic
+            # the controller's last command is the zero torque it sends on its way out
+            n = 1002 if topic == '/effort_controller/commands' else 1001
+            assert summary.statistics.channel_message_counts[ch.id] == n, topic
             profiles = yaml.safe_load(ch.metadata['offered_qos_profiles'])
             assert profiles and set(profiles[0]) == QOS_KEYS
             assert profiles[0]['reliability'] == 'reliable'
@@ -75,6 +77,8 @@ def test_every_topic_recorded_with_the_rosbag2_conventions(recorded):
         for topic, t in times.items():
             if topic == '/arc_controller/status':  # on events and every 250 samples
                 assert t == sorted(t) and len(t) >= 4
+            elif topic == '/effort_controller/commands':  # the exit's zero: the last stamp
+                assert t == [2_000_000 * k for k in range(1001)] + [2_000_000_000], topic
             else:
                 assert t == [2_000_000 * k for k in range(1001)], topic
         meta = {m.name: m.metadata for m in reader.iter_metadata()}
@@ -158,43 +162,71 @@ def test_recorder_killed_leaves_its_complete_chunks_readable(tmp_path):
     assert np.all(np.diff(cols['t']) > 0) and np.all(np.isfinite(cols['e_f']))
 
 
-def test_replay_republishes_the_bag_on_its_topics(recorded):
-    """arc-force-control replay: every joint state and /clock message, the recorded bytes."""
+ALL = ('/joint_states', '/clock', '/effort_controller/commands')
+
+
+def _replay(bag_path, *args, subscribe=ALL):
+    """Run `arc-force-control replay` while this process listens; (received, output, rc)."""
     import sys
 
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import JointState
-    bag_path, _ = recorded
+    from std_msgs.msg import Float64MultiArray
+    types = {'/joint_states': JointState, '/clock': Clock,
+             '/effort_controller/commands': Float64MultiArray}
     rclpy.init()
     node = rclpy.create_node('arc_replay_check')
-    got = {'js': [], 'clock': []}
+    got = {t: [] for t in subscribe}
     qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-    node.create_subscription(JointState, '/joint_states', got['js'].append, qos)
-    node.create_subscription(Clock, '/clock', got['clock'].append, qos)
+    for topic in subscribe:
+        node.create_subscription(types[topic], topic, got[topic].append, qos)
     try:
         proc = subprocess.Popen([sys.executable, '-m', 'arc_force_control.cli', 'replay',
-                                 str(bag_path), '--rate', '4', '--wait-for-subscribers', '2'],
-                                stdout=subprocess.PIPE,
+                                 str(bag_path), *args], stdout=subprocess.PIPE,
                                 stderr=subprocess.STDOUT, text=True)
         deadline = time.monotonic() + 60
         while proc.poll() is None and time.monotonic() < deadline:
             rclpy.spin_once(node, timeout_sec=0.05)
-        end = time.monotonic() + 2
-        while time.monotonic() < end and len(got['js']) < 1001:
+        end = time.monotonic() + 1
+        while time.monotonic() < end:
             rclpy.spin_once(node, timeout_sec=0.05)
         out = proc.stdout.read()
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
-    assert proc.returncode == 0, out
+    return got, out, proc.returncode
+
+
+def test_replay_republishes_the_bag_on_its_topics_but_not_the_commands(recorded):
+    """
+    arc-force-control replay: every joint state and /clock message, the recorded bytes.
+
+    The joint torques are left out unless named: on a live graph they would move a robot.
+    """
+    bag_path, _ = recorded
+    got, out, rc = _replay(bag_path, '--rate', '4', '--wait-for-subscribers', '2')
+    assert rc == 0, out
     from mcap.reader import make_reader
     with open(bag_path, 'rb') as f:
-        total = make_reader(f).get_summary().statistics.message_count
+        stats = make_reader(f).get_summary()
+    counts = {ch.topic: stats.statistics.channel_message_counts[cid]
+              for cid, ch in stats.channels.items()}
+    total = sum(counts.values()) - counts['/effort_controller/commands']
     assert f'{total} messages published' in out
-    assert len(got['js']) == 1001 and len(got['clock']) == 1001
+    assert len(got['/joint_states']) == 1001 and len(got['/clock']) == 1001
+    assert got['/effort_controller/commands'] == []
     bag = read_bag(bag_path, topics=['/joint_states'])
     first = bag.messages['/joint_states'][0][1]
-    assert list(got['js'][0].position) == list(first.position)
-    assert got['clock'][-1].clock.sec == 2
+    assert list(got['/joint_states'][0].position) == list(first.position)
+    assert got['/clock'][-1].clock.sec == 2
+    # asked for by name, only they are published
+    got, out, rc = _replay(bag_path, '--rate', '0', '--wait-for-subscribers', '1',
+                           '--topics', '/effort_controller/commands',
+                           subscribe=('/effort_controller/commands', '/joint_states'))
+    assert rc == 0, out
+    assert len(got['/effort_controller/commands']) == counts['/effort_controller/commands']
+    assert got['/joint_states'] == []
+    got, out, rc = _replay(bag_path, '--topics', '/nope', subscribe=())
+    assert rc == 1 and 'the bag has no topic(s) /nope' in out

@@ -12,7 +12,7 @@ import subprocess
 import time
 
 from arc_force_control.cli import load_run
-from arc_force_control.core.arc import ArcController, ArcDiagnostics
+from arc_force_control.core.arc import ArcDiagnostics
 from arc_force_control.core.params import config_dir
 from arc_force_control.core.simulate import simulate, Simulator
 from arc_force_control.ros.bringup import node_command, run, RunSpec
@@ -26,14 +26,18 @@ SIM_FILES = [CFG / 'robot.yaml', CFG / 'sim.yaml', CFG / 'scenarios' / 's1.yaml'
 
 
 class NodeProcess:
-    """A node started as its own process, its output in a file."""
+    """A node started as its own process, its output in a file; killed after its test."""
 
-    def __init__(self, executable, files, log: Path, extra=()):
+    #: Every process started, for the conftest fixture that kills what a test left behind.
+    started: list = []
+
+    def __init__(self, executable, files, log: Path, extra=(), command=None):
         assert os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] == 'LOCALHOST'
         self.log = log
-        self.proc = subprocess.Popen(node_command(executable, files, extra),
+        self.proc = subprocess.Popen(command or node_command(executable, files, extra),
                                      stdout=open(log, 'w'), stderr=subprocess.STDOUT,
                                      stdin=subprocess.DEVNULL)
+        NodeProcess.started.append(self.proc)
 
     def output(self) -> str:
         return self.log.read_text()
@@ -60,46 +64,71 @@ class FakeSim:
     """
     This test process as the sim of a lock-step controller, with the offline law beside it.
 
-    Publishes joint states and wrenches of a Simulator, collects the commands, and keeps an
-    ArcController that sees only what the test calls valid, for the expected commands.
+    Publishes joint states and wrenches of a Simulator, collects the commands by the sample
+    stamp they carry, and keeps a GuardedController that sees only what the test calls
+    valid, for the expected commands.
     """
 
-    def __init__(self, ros_node, scenario: str = 's1'):
+    def __init__(self, ros_node, scenario: str = 's1', controller_params=None):
         import rclpy
+        from arc_force_control.core.safety import GuardedController
+        from arc_force_control.ros import conversions as cv
         from arc_force_control.ros.runtime import QOS
         from geometry_msgs.msg import WrenchStamped
         from sensor_msgs.msg import JointState
         from std_msgs.msg import Float64MultiArray
         self.node = ros_node
-        geometry, plant, ctrl = load_run(scenario, 'arc')
+        geometry, plant, ctrl = load_run(scenario, 'arc', overrides=controller_params)
         self.sim = Simulator(geometry, plant)
-        self.reference = ArcController(geometry, ctrl)
-        self.replies = []
+        self.reference = GuardedController(geometry, ctrl)
+        self.replies = {}     # stamp -> command
+        self.commands = []    # every command, in order of arrival: (stamp, tau)
         self.pub_js = ros_node.create_publisher(JointState, '/joint_states', QOS)
         self.pub_w = ros_node.create_publisher(WrenchStamped, '/ft_sensor/wrench', QOS)
+
+        def on_command(m):
+            stamp, tau = cv.command_stamp(m), tuple(m.data)
+            self.commands.append((stamp, tau))
+            self.replies.setdefault(stamp, tau)
         ros_node.create_subscription(Float64MultiArray, '/effort_controller/commands',
-                                     lambda m: self.replies.append(tuple(m.data)), QOS)
+                                     on_command, QOS)
         deadline = time.monotonic() + 20
         while self.pub_js.get_subscription_count() == 0 or \
                 self.pub_w.get_subscription_count() == 0:
             assert time.monotonic() < deadline, 'the controller did not subscribe'
             rclpy.spin_once(ros_node, timeout_sec=0.05)
-        time.sleep(0.3)
 
-    def wait_reply(self, k: int, controller, timeout: float = 60.0) -> tuple:
-        """Spin until the k-th command (0-based) has come; returns it."""
+    def publish(self, q=None, stamp=None):
+        """Publish the current sample (wrench first), with another q or stamp if given."""
+        from arc_force_control.ros import conversions as cv
+        y = self.sim.output()
+        stamp = self.sim.stamp_ns if stamp is None else stamp
+        self.pub_w.publish(cv.make_wrench(y.force_xy, 'base_link', stamp))
+        self.pub_js.publish(cv.make_joint_state(['joint1', 'joint2'], y.q if q is None else q,
+                                                y.qd, (0.0, 0.0), stamp))
+
+    def wait_reply(self, stamp: int, controller, timeout: float = 60.0) -> tuple:
+        """Spin until the command answering ``stamp`` has come; returns it."""
         import rclpy
         deadline = time.monotonic() + timeout
-        while len(self.replies) <= k:
+        while stamp not in self.replies:
             assert time.monotonic() < deadline and controller.proc.poll() is None, \
                 controller.output()
             rclpy.spin_once(self.node, timeout_sec=0.05)
-        return self.replies[k]
+        return self.replies[stamp]
 
     def expected(self) -> tuple:
-        """Step the offline law on the current sample; return its command."""
+        """Step the offline guarded law on the current sample; return its command."""
         y = self.sim.output()
-        return self.reference.step(self.sim.t, y.q, y.qd, y.force_xy)[0]
+        return self.reference.step(self.sim.t, y.q, y.qd, y.force_xy).tau
+
+    def step(self, controller) -> tuple:
+        """One lock-step sample: publish, wait for the reply, check it, advance the plant."""
+        self.publish()
+        got = self.wait_reply(self.sim.stamp_ns, controller)
+        assert got == self.expected(), self.sim.k
+        self.sim.advance(got)
+        return got
 
 
 def parameter_client(ros_node, node_name: str = 'arc_controller'):
@@ -179,7 +208,7 @@ def test_joint_order_comes_from_joint_state_names(controller, ros_node):
                                  (0.0, 0.0), sim.stamp_ns)
         fake.pub_w.publish(cv.make_wrench(y.force_xy, 'base_link', sim.stamp_ns))
         fake.pub_js.publish(js)
-        got = fake.wait_reply(k, controller)
+        got = fake.wait_reply(sim.stamp_ns, controller)
         expected = fake.expected()
         assert got == expected, (k, order)
         sim.advance(expected)
@@ -190,7 +219,7 @@ def test_parameters_through_the_parameter_services(controller, ros_node, tmp_pat
     from rclpy.parameter import Parameter, parameter_value_to_python
 
     from arc_force_control.core.params import (ControllerConfig, ControllerNodeConfig,
-                                               GeometryConfig, specs)
+                                               GeometryConfig, SafetyConfig, specs)
     client, call = parameter_client(ros_node)
 
     def get(*names):
@@ -199,7 +228,7 @@ def test_parameters_through_the_parameter_services(controller, ros_node, tmp_pat
 
     names = set(call(client.list_parameters()).result.names)
     schema = set(specs(GeometryConfig)) | set(specs(ControllerConfig)) \
-        | set(specs(ControllerNodeConfig))
+        | set(specs(ControllerNodeConfig)) | set(specs(SafetyConfig))
     assert schema <= names and 'use_sim_time' in names
     descs = {d.name: d for d in call(client.describe_parameters(
         ['k_z', 'r_pd_amplitude', 'mode', 'l1'])).descriptors}

@@ -25,7 +25,8 @@ from typing import Callable, Sequence
 
 import yaml
 
-from ..core.params import config_dir, CONTROLLER_NODE, SIM_NODE
+from ..core.params import (config_dir, CONTROLLER_NODE, PlantConfig, read_params_files,
+                           SIM_NODE)
 from ..core.simulate import log_columns
 
 __all__ = ['RunSpec', 'RunResult', 'RunFailed', 'run', 'node_command']
@@ -107,8 +108,10 @@ def run(spec: RunSpec, progress: Callable[[str], None] | None = None) -> RunResu
     extra = [str(f) for f in spec.params_files]
     ctrl_cmd = node_command('controller_node', [base / 'robot.yaml', base / 'controller.yaml',
                                                 *extra, overrides])
-    sim_cmd = node_command('sim_node', [base / 'robot.yaml', base / 'sim.yaml', scenario_file,
-                                        *extra, overrides])
+    sim_files = [base / 'robot.yaml', base / 'sim.yaml', scenario_file, *extra, overrides]
+    sim_cmd = node_command('sim_node', sim_files)
+    period = float(read_params_files(sim_files, SIM_NODE).get(
+        'sample_period', PlantConfig().sample_period))
 
     import rclpy
     from rclpy.node import Node
@@ -181,7 +184,7 @@ def run(spec: RunSpec, progress: Callable[[str], None] | None = None) -> RunResu
                     'ros_domain_id': env['ROS_DOMAIN_ID']}
             meta.update(recorder.record_parameters(executor, [CONTROLLER_NODE, SIM_NODE]))
             writer.metadata(METADATA_NAME, meta)
-        n_expected = int(round(spec.duration / 0.002)) + 1
+        n_expected = int(round(spec.duration / period)) + 1
         last_report = time.monotonic()
         while sim.poll() is None and not interrupted:
             if ctrl.poll() is not None:
@@ -190,7 +193,7 @@ def run(spec: RunSpec, progress: Callable[[str], None] | None = None) -> RunResu
             executor.spin_once(timeout_sec=0.05)
             if progress and time.monotonic() - last_report > 1.0:
                 last_report = time.monotonic()
-                progress(f'{len(received)} samples, t = {len(received) * 0.002:.2f} s')
+                progress(f'{len(received)} samples, t = {len(received) * period:.2f} s')
         if interrupted:
             _stop(sim)
             drain()

@@ -1,25 +1,39 @@
 """
 The ARC controller node ``arc_controller``: joint states and wrench in, joint efforts out.
 
+A managed (lifecycle) node, like a ros2_control controller:
+
+* unconfigured: parameters declared and changeable, nothing subscribed or published;
+* configure: the parameters are validated into the law and its safety layer, topics created;
+* activate: inputs are taken and torque may be sent;
+* deactivate: the zero command is sent (and acknowledged) and inputs are ignored; the law's
+  state is kept and restarts by (57) at the first sample after the next activation;
+* cleanup / shutdown: topics destroyed (shutdown from active sends the zero command first).
+
+With ``autostart`` (the default, for ``ros2 run``) the node configures and activates itself.
+
 Subscribes ``/joint_states`` (sensor_msgs/JointState) and ``/ft_sensor/wrench``
-(geometry_msgs/WrenchStamped, the force on the surface in the base frame); publishes
-``/effort_controller/commands`` (std_msgs/Float64MultiArray, joint torques [N m] in the order
-of the ``joints`` parameter) and ``/arc_controller/internals`` (see
-:class:`~arc_force_control.ros.conversions.InternalsMessage`).
+(geometry_msgs/WrenchStamped, the force on the surface in the base frame), each keep-last 1 so
+only the newest sample is ever acted on; publishes ``/effort_controller/commands``
+(std_msgs/Float64MultiArray, joint torques [N m] in the order of the ``joints`` parameter,
+stamped in their layout with the sample they answer), ``/arc_controller/internals`` (see
+:class:`~arc_force_control.ros.conversions.InternalsMessage`) and ``/arc_controller/status``.
 
 Timing (parameter ``timing``):
 
 * ``lock_step``: the law computes once per sample, when it holds a joint state and a wrench
   with the same stamp, and uses that stamp as the sample's time. A sample it has already
-  answered (a retransmission) gets the same command again without stepping the law.
-* ``realtime``: a 500 Hz (``sample_period``) wall-clock timer runs the law on the latest
-  inputs; the sample time advances by ``sample_period`` per tick from the first input's stamp.
+  answered (a retransmission) gets the same command again without stepping the law; a sample
+  it refuses gets the safe command.
+* ``realtime``: a ``sample_period`` deadline loop runs the law on the latest inputs with a
+  watchdog on their arrival.
 
-Topic names are relative, so ``--ros-args -r __ns:=/robot1`` moves them all under /robot1;
-in the root namespace they are the absolute names above.
+Whatever ends the node (SIGINT, SIGTERM, an unhandled exception, a deactivation, a shutdown
+transition), the last command it sends is zero torque: a forward command controller holds the
+last command it got forever.
 
 The node only converts messages, holds parameters and calls
-:class:`~arc_force_control.core.arc.ArcController`.
+:class:`~arc_force_control.core.safety.GuardedController`.
 """
 
 from __future__ import annotations
@@ -30,122 +44,263 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 import rclpy
+from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
-from rclpy.node import Node
+from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from . import conversions as cv
 from . import runtime
 from .parameters import ParameterBridge
-from .runtime import make_executor, QOS, spin
-from ..core.arc import ArcController, ArcDiagnostics
-from ..core.params import (CONTROLLER_NODE, ControllerConfig, ControllerNodeConfig,
-                           GeometryConfig, NODE_SECTIONS, specs)
-from ..core.safety import SafetyLayer
+from .runtime import make_executor, QOS, QOS_LATEST, spin
+from ..core.params import (ConfigError, CONTROLLER_NODE, ControllerConfig,
+                           ControllerNodeConfig, GeometryConfig, NODE_SECTIONS, SafetyConfig,
+                           specs)
+from ..core.safety import Command, GuardedController, INTERNAL_NAMES, internals_values
 
-__all__ = ['ControllerNode', 'main', 'INTERNAL_NAMES', 'QOS']
+__all__ = ['ControllerNode', 'main', 'INTERNAL_NAMES']
 
-#: Names of the values on /arc_controller/internals (the stamp carries t).
-INTERNAL_NAMES = tuple(n for n in ArcDiagnostics._fields if n != 't')
 #: Parameters fixed while the node runs: the robot, the sample period and the wiring.
 READ_ONLY = (*specs(GeometryConfig), 'sample_period', *specs(ControllerNodeConfig),
              'theta_hat0', 'beta_hat0', 'mu_hat0', 'vartheta_hat0')
+#: Diagnostic levels.
+OK, WARN, ERROR = 0, 1, 2
+#: The other input topic of a sample.
+OTHER = {'/joint_states': '/ft_sensor/wrench', '/ft_sensor/wrench': '/joint_states'}
 
 
-class ControllerNode(Node):
-    """ROS wrapper of the ARC law; see the module docstring."""
+class ControllerNode(LifecycleNode):
+    """ROS wrapper of the guarded ARC law; see the module docstring."""
 
     def __init__(self, **kwargs) -> None:
         super().__init__(CONTROLLER_NODE, **kwargs)
         self.params = ParameterBridge(self, NODE_SECTIONS[CONTROLLER_NODE], READ_ONLY,
                                       self._on_change)
-        geometry = self.params.get(GeometryConfig)
         self.node_config = self.params.get(ControllerNodeConfig)
-        self.controller = ArcController(geometry, self.params.get(ControllerConfig))
         self.joints = self.node_config.joints
-        self.period_ns = int(round(self.controller.config.sample_period * 1e9))
-        self.pub_cmd = self.create_publisher(Float64MultiArray, 'effort_controller/commands',
-                                             QOS)
-        self.pub_internals = self.create_publisher(JointState, '~/internals', QOS)
-        self.internals = cv.InternalsMessage(INTERNAL_NAMES)
-        self.create_subscription(JointState, 'joint_states', self._on_joint_state, QOS)
-        self.create_subscription(WrenchStamped, 'ft_sensor/wrench', self._on_wrench, QOS)
-        self.joint_state = None   # (stamp_ns, q, qd)
-        self.wrench = None        # (stamp_ns, force_xy)
-        self.last_stamp = None
-        self.last_cmd = None
-        self.samples = 0
-        self.rejected = 0
+        self.guarded: GuardedController | None = None
+        self.active = False
+        self.pub_cmd = self.pub_internals = self.pub_status = None
+        self._subs = []
+        self.rejected = 0          # messages refused at the edge
         self.compute_s = 0.0
         self.tick_ns: list[int] = []
         self.stale = 0
-        nc = self.node_config
-        self.safety = SafetyLayer(nc.torque_limits, nc.input_timeout_samples, nc.safe_command)
-        self.pub_status = self.create_publisher(DiagnosticArray, '~/status', QOS)
-        self.used = (None, None)  # stamps of the joint state and wrench last computed on
+        self.last_stamp = None     # stamp of the last sample answered
+        self.last_cmd = None
+        self._reset_inputs()
+        self.get_logger().info(
+            f'mode {self.params.get(ControllerConfig).mode}, timing {self.node_config.timing}, '
+            f'joints {list(self.joints)}')
+
+    def _reset_inputs(self) -> None:
+        self.joint_state = None    # (stamp_ns, q, qd)
+        self.wrench = None         # (stamp_ns, force_xy)
+        self.refused = {}          # lock-step: topic -> (stamp, reason) last refused
+        self.seen = {}             # topic -> stamp of its last message, accepted or not
+        self.used = (None, None)   # stamps of the joint state and wrench last computed on
+        self.last_input_stamp = None  # the newest of those (inputs older than it are stale)
         self.tick = 0
         self.t0_ns = None
-        self.get_logger().info(
-            f'mode {self.controller.config.mode}, timing {self.node_config.timing}, joints '
-            f'{list(self.joints)}')
+
+    # ------------------------------------------------------------------ lifecycle
+    def on_configure(self, state) -> TransitionCallbackReturn:
+        """Validate the parameters into the law and its safety layer; create the topics."""
+        try:
+            self.guarded = GuardedController(self.params.get(GeometryConfig),
+                                             self.params.get(ControllerConfig),
+                                             self.params.get(SafetyConfig))
+        except (ConfigError, ValueError) as exc:
+            self.get_logger().error(f'configure failed: {exc}')
+            return TransitionCallbackReturn.FAILURE
+        self.period_ns = int(round(self.guarded.config.sample_period * 1e9))
+        self.pub_cmd = self.create_publisher(Float64MultiArray, 'effort_controller/commands',
+                                             QOS)
+        self.pub_internals = self.create_publisher(JointState, '~/internals', QOS)
+        self.pub_status = self.create_publisher(DiagnosticArray, '~/status', QOS)
+        self.internals = cv.InternalsMessage(INTERNAL_NAMES)
+        self._subs = [
+            self.create_subscription(JointState, 'joint_states', self._on_joint_state,
+                                     QOS_LATEST),
+            self.create_subscription(WrenchStamped, 'ft_sensor/wrench', self._on_wrench,
+                                     QOS_LATEST)]
+        self.get_logger().info('configured')
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_activate(self, state) -> TransitionCallbackReturn:
+        """Take inputs and send torque from now on (the law restarts by (57))."""
+        self._reset_inputs()
+        if self.guarded.controller.state is not None:
+            self.guarded.request_restart()
+            self.guarded.last = None
+        self.active = True
+        self.get_logger().info('active: sending torque')
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_deactivate(self, state) -> TransitionCallbackReturn:
+        """Send the zero command, then ignore inputs; the law's state is kept."""
+        self.go_safe('deactivated')
+        self.active = False
+        self.get_logger().info('inactive: zero torque sent, inputs ignored')
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_cleanup(self, state) -> TransitionCallbackReturn:
+        """Destroy the topics and the law."""
+        self._destroy_topics()
+        self.guarded = None
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state) -> TransitionCallbackReturn:
+        """From any state: zero torque if active, then destroy the topics."""
+        if self.active:
+            self.go_safe('shut down')
+            self.active = False
+        self._destroy_topics()
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_error(self, state) -> TransitionCallbackReturn:
+        """Send zero torque after a transition raised, and go back to unconfigured."""
+        self.go_safe('lifecycle error')
+        self.active = False
+        return TransitionCallbackReturn.SUCCESS
+
+    def _destroy_topics(self) -> None:
+        for sub in self._subs:
+            self.destroy_subscription(sub)
+        self._subs = []
+        for name in ('pub_cmd', 'pub_internals', 'pub_status'):
+            pub = getattr(self, name)
+            if pub is not None:
+                self.destroy_publisher(pub)
+                setattr(self, name, None)
+
+    def go_safe(self, why: str, timeout: float = 1.0) -> bool:
+        """
+        Send zero torque and wait until every subscriber has acknowledged it.
+
+        Called on deactivation, shutdown, SIGINT, SIGTERM and unhandled exceptions, so the
+        last command a forward command controller holds is zero. Returns whether every
+        matched subscriber acknowledged within ``timeout`` seconds.
+        """
+        if self.pub_cmd is None:
+            return True
+        cmd = cv.make_effort_command((0.0, 0.0), self.last_stamp)
+        try:
+            self.pub_cmd.publish(cmd)
+            self.last_cmd = cmd
+            acked = self.pub_cmd.wait_for_all_acked(Duration(seconds=timeout))
+        except Exception as exc:  # noqa: BLE001 - the context may be going away
+            print(f'[arc_controller] zero command on {why} failed: {exc}', file=sys.stderr)
+            return False
+        print(f'[arc_controller] {why}: zero torque sent'
+              f'{"" if acked else " (not acknowledged by every subscriber)"}', file=sys.stderr)
+        return acked
 
     # ------------------------------------------------------------------ parameters
     def _on_change(self, configs: dict) -> None:
+        if self.guarded is None:
+            return
         new = configs.get(ControllerConfig)
         if new is not None:
-            self.controller.reconfigure(new)
+            self.guarded.reconfigure(new)
             self.get_logger().info(f'parameters changed; mode {new.mode}')
+        safety = configs.get(SafetyConfig)
+        if safety is not None:
+            self.guarded.configure_safety(safety)
+            self.get_logger().info('safety parameters changed')
 
     # ------------------------------------------------------------------ inputs
     def _on_joint_state(self, msg: JointState) -> None:
+        if not self.active:
+            return
+        stamp = cv.stamp_to_ns(msg.header.stamp)
         try:
             q, qd = cv.joint_state_to_arrays(msg, self.joints)
-            stamp = self._check_stamp(msg, self.joint_state)
-        except cv.InputError as exc:
-            self._reject(f'/joint_states rejected: {exc}')
+            self.guarded.guard.check_joints(q, qd)
+            self._check_stamp('/joint_states', stamp)
+        except ValueError as exc:
+            self._reject('/joint_states', exc, stamp)
             return
         self.joint_state = (stamp, q, qd)
         self._lock_step()
 
     def _on_wrench(self, msg: WrenchStamped) -> None:
+        if not self.active:
+            return
+        stamp = cv.stamp_to_ns(msg.header.stamp)
         try:
             force = cv.wrench_to_force_xy(msg)
-            stamp = self._check_stamp(msg, self.wrench)
-        except cv.InputError as exc:
-            self._reject(f'/ft_sensor/wrench rejected: {exc}')
+            self.guarded.guard.check_force(force)
+            self._check_stamp('/ft_sensor/wrench', stamp)
+        except ValueError as exc:
+            self._reject('/ft_sensor/wrench', exc, stamp)
             return
         self.wrench = (stamp, force)
         self._lock_step()
 
-    @staticmethod
-    def _check_stamp(msg, previous) -> int:
-        stamp = cv.stamp_to_ns(msg.header.stamp)
-        if previous is not None and stamp < previous[0]:
-            raise cv.InputError(f'stamp goes backwards: {stamp * 1e-9:.6f} s after '
-                                f'{previous[0] * 1e-9:.6f} s')
-        return stamp
+    def _check_stamp(self, topic: str, stamp: int) -> None:
+        """
+        Refuse a message older than the last sample computed on, or far ahead of it.
 
-    def _reject(self, text: str) -> None:
+        Far ahead (``max_stamp_lead``) is accepted only once the other input topic has come
+        near that stamp too: a lone future-stamped message is refused and locks nothing
+        out, while a clock that jumps for both topics costs one sample.
+        """
+        self.seen[topic] = stamp
+        last = self.last_input_stamp
+        if last is None:
+            return
+        if stamp < last:
+            raise cv.InputError(f'stamp {stamp * 1e-9:.6f} s is older than the last sample '
+                                f'computed, {last * 1e-9:.6f} s')
+        safety = self.guarded.safety
+        if (stamp - last) * 1e-9 > safety.max_stamp_lead:
+            other = self.seen.get(OTHER[topic])
+            if other is None or abs(other - stamp) * 1e-9 > safety.max_stamp_skew:
+                raise cv.InputError(
+                    f'stamp {stamp * 1e-9:.6f} s is {(stamp - last) * 1e-9:.3f} s ahead of the '
+                    f'last sample computed and of {OTHER[topic]}')
+
+    def _reject(self, topic: str, exc: Exception, stamp: int) -> None:
         self.rejected += 1
-        self.get_logger().warning(text, throttle_duration_sec=1.0)
+        self.get_logger().warning(f'{topic} rejected: {exc}', throttle_duration_sec=1.0)
+        if self.node_config.timing == 'lock_step':
+            self.refused[topic] = (stamp, f'{topic} refused: {exc}')
+            self._answer_refused()
+
+    def _answer_refused(self) -> None:
+        """
+        Lock-step: answer a sample that cannot be computed with the safe command.
+
+        A sample is refused when one of its two messages was refused and the other came
+        valid with the same stamp: the plant then gets the safe command stamped with the
+        sample, so it does not wait for a reply that never comes. No state advances.
+        """
+        have = {'/joint_states': self.joint_state, '/ft_sensor/wrench': self.wrench}
+        for topic, (stamp, reason) in list(self.refused.items()):
+            if self.last_stamp is not None and stamp <= self.last_stamp:
+                del self.refused[topic]
+                continue
+            other = have[OTHER[topic]]
+            if other is not None and other[0] == stamp:
+                self.last_input_stamp = stamp
+                self._publish(stamp, stamp, self.guarded.safe_command(reason))
+                return
 
     # ------------------------------------------------------------------ the law
     def _lock_step(self) -> None:
-        if self.node_config.timing != 'lock_step' or self.joint_state is None \
-                or self.wrench is None:
+        if self.node_config.timing != 'lock_step':
+            return
+        if self.joint_state is None or self.wrench is None \
+                or self.joint_state[0] != self.wrench[0]:
+            if self.refused:
+                self._answer_refused()
             return
         stamp = self.joint_state[0]
-        if stamp != self.wrench[0]:
-            return
         if stamp == self.last_stamp:  # a retransmitted sample: answer it again
             self.pub_cmd.publish(self.last_cmd)
             return
-        if self.last_stamp is not None and \
-                stamp - self.last_stamp > self.safety.timeout_samples * self.period_ns:
-            # inputs were missing for longer than the watchdog allows: restart by (57)
-            self.controller.request_restart()
-            self._status(1, 'inputs resumed after a gap: the law restarts by (57)')
         self._compute(stamp, stamp)
 
     def _on_timer(self) -> None:
@@ -155,27 +310,27 @@ class ControllerNode(Node):
         if self.t0_ns is None:
             self.t0_ns = self.joint_state[0]
         stamps = (self.joint_state[0], self.wrench[0])
-        fresh = stamps[0] != self.used[0] and stamps[1] != self.used[1]
+        skew = abs(stamps[0] - stamps[1]) * 1e-9
+        fresh = stamps[0] != self.used[0] and stamps[1] != self.used[1] \
+            and skew <= self.guarded.safety.max_stamp_skew
         if not fresh:
             self.stale += 1  # no new sample since the last tick
         t_ns = self.t0_ns + self.tick * self.period_ns
         self.tick += 1
-        watch = self.safety.input_tick(fresh)
+        layer = self.guarded.layer
+        watch = layer.input_tick(fresh)
         if watch in ('trip', 'stale'):
-            cmd = cv.make_effort_command(self.safety.safe())
-            self.pub_cmd.publish(cmd)
-            self.last_cmd = cmd
+            self._publish(t_ns, t_ns, self.guarded.safe_command('watchdog'))
             if watch == 'trip':
-                text = (f'watchdog: no new joint state and wrench for '
-                        f'{self.safety.timeout_samples} samples; sending the safe command '
-                        f'({self.safety.safe_command})')
+                text = (f'watchdog: no new joint state and wrench for {layer.timeout_samples} '
+                        f'samples; sending the safe command ({layer.safe_command})')
                 self.get_logger().warning(text)
-                self._status(2, text)
+                self._status(ERROR, text)
             return
         if watch == 'recover':
-            self.controller.request_restart()
+            self.guarded.request_restart()
             self.get_logger().info('watchdog: inputs are back; the law restarts by (57)')
-            self._status(0, 'inputs are back; the law restarted by (57)')
+            self._status(OK, 'inputs are back; the law restarted by (57)')
         self._compute(t_ns, stamps[0])
 
     def run_realtime(self, executor) -> None:
@@ -186,12 +341,13 @@ class ControllerNode(Node):
         incoming messages (spin_once with the time left), the deadlines are absolute so the
         period does not drift, and a deadline missed altogether is skipped and counted.
         """
-        period = self.period_ns
         deadline = None
         while runtime.running():
-            if self.joint_state is None or self.wrench is None:
+            if not self.active or self.joint_state is None or self.wrench is None:
                 executor.spin_once(timeout_sec=0.01)
+                deadline = None
                 continue
+            period = self.period_ns
             now = time.monotonic_ns()
             if deadline is None:
                 deadline = now
@@ -215,84 +371,112 @@ class ControllerNode(Node):
     def _compute(self, t_ns: int, stamp_ns: int) -> None:
         start = time.perf_counter()
         _, q, qd = self.joint_state
-        t = t_ns * 1e-9
-        force = self.wrench[1]
-        contact = self.safety.contact(self.controller.normal_force(t, force))
-        if contact == 'lost':
-            text = 'contact lost (f_n >= 0): adaptation frozen until contact returns'
-            self.get_logger().warning(text)
-            self._status(1, text)
-        elif contact == 'regained':
-            self.controller.request_restart()
-            self._status(0, 'contact regained: the law restarts by (57)')
         self.used = (self.joint_state[0], self.wrench[0])
-        try:
-            tau, diag = self.controller.step(t, q, qd, force, freeze=not self.safety.in_contact)
-        except ValueError as exc:  # a non-finite torque: never sent
-            self.safety.counters.non_finite_outputs += 1
-            cmd = cv.make_effort_command(self.safety.safe())
-            self.pub_cmd.publish(cmd)
-            self.last_stamp, self.last_cmd = stamp_ns, cmd
-            self._status(2, f'{exc}; safe command sent')
-            return
-        tau, clipped = self.safety.saturate(tau)
-        cmd = cv.make_effort_command(tau)
-        self.pub_cmd.publish(cmd)
-        self.pub_internals.publish(self.internals.fill(diag[1:], t_ns))
-        self.last_stamp, self.last_cmd = stamp_ns, cmd
-        self.samples += 1
-        if self.samples % 250 == 0 or (clipped and self.safety.counters.saturated == 1):
-            self._status(1 if clipped else 0, 'torque saturated' if clipped else 'running')
+        self.last_input_stamp = max(self.used)
+        cmd = self.guarded.step(t_ns * 1e-9, q, qd, self.wrench[1])
+        self._publish(stamp_ns, t_ns, cmd)
         self.compute_s += time.perf_counter() - start
+
+    def _publish(self, stamp_ns: int, t_ns: int, cmd: Command) -> None:
+        """Send a sample's command (stamped), its internals, and what changed on the status."""
+        msg = cv.make_effort_command(cmd.tau, stamp_ns)
+        self.pub_cmd.publish(msg)
+        self.last_stamp, self.last_cmd = stamp_ns, msg
+        if cmd.diag is not None:
+            self.pub_internals.publish(self.internals.fill(internals_values(cmd), t_ns))
+        c = self.guarded.counters
+        if cmd.status == 'safe':
+            if cmd.reason != 'watchdog':
+                self.get_logger().warning(f'safe command sent: {cmd.reason}',
+                                          throttle_duration_sec=1.0)
+                self._status(ERROR, f'{cmd.reason}; safe command sent')
+        elif cmd.event.startswith('contact lost'):
+            text = 'contact lost (f_n >= contact_lost_force): adaptation frozen until it returns'
+            self.get_logger().warning(text)
+            self._status(WARN, text)
+        elif cmd.event.startswith('contact regained'):
+            self._status(OK, 'contact regained: the law restarts by (57)')
+        elif cmd.event:
+            self._status(WARN, f'{cmd.event}: the law restarts by (57)')
+        elif c.samples % 250 == 0 or (cmd.status == 'saturated' and c.saturated == 1):
+            saturated = cmd.status == 'saturated'
+            self._status(WARN if saturated else OK,
+                         'torque saturated' if saturated else 'running')
+
+    def counters(self) -> dict:
+        """Every counter of the node and its safety layer."""
+        c = self.guarded.counters if self.guarded is not None else None
+        values = {'samples': c.samples if c else 0,
+                  'inputs_rejected': self.rejected + (c.rejected_inputs if c else 0)}
+        if c is not None:
+            values.update({'saturated_samples': c.saturated, 'output_faults': c.output_faults,
+                           'watchdog_trips': c.watchdog_trips, 'stale_samples': c.stale_samples,
+                           'contact_losses': c.contact_losses,
+                           'contact_lost_samples': c.contact_lost_samples,
+                           'restarts': c.restarts,
+                           'in_contact': self.guarded.contact.in_contact,
+                           'watchdog_tripped': self.guarded.layer.tripped})
+        return values
 
     def _status(self, level: int, message: str) -> None:
         """Publish the safety state on ~/status (diagnostic_msgs/DiagnosticArray)."""
-        c = self.safety.counters
-        values = {'samples': self.samples, 'inputs_rejected': self.rejected,
-                  'saturated_samples': c.saturated, 'watchdog_trips': c.watchdog_trips,
-                  'stale_samples': c.stale_samples, 'contact_losses': c.contact_losses,
-                  'contact_lost_samples': c.contact_lost_samples,
-                  'non_finite_outputs': c.non_finite_outputs,
-                  'in_contact': self.safety.in_contact, 'watchdog_tripped': self.safety.tripped}
         status = DiagnosticStatus(level=bytes([level]), name='arc_controller', message=message,
                                   hardware_id='scara',
                                   values=[KeyValue(key=k, value=str(v)) for k, v in
-                                          values.items()])
+                                          self.counters().items()])
         arr = DiagnosticArray(status=[status])
-        if self.joint_state is not None:
-            arr.header.stamp = cv.ns_to_stamp(self.joint_state[0])
+        if self.last_stamp is not None:
+            arr.header.stamp = cv.ns_to_stamp(self.last_stamp)
         self.pub_status.publish(arr)
+
+    def summary(self) -> str:
+        """One line of counters for the end of the run."""
+        v = self.counters()
+        return (f'{v["samples"]} samples computed in {self.compute_s:.3f} s, '
+                f'{v["inputs_rejected"]} inputs rejected, {v.get("saturated_samples", 0)} '
+                f'saturated, {v.get("watchdog_trips", 0)} watchdog trips, '
+                f'{v.get("contact_losses", 0)} contact losses, {v.get("output_faults", 0)} '
+                'output faults')
+
+
+def _autostart(node: ControllerNode) -> None:
+    """Configure and activate, as a lifecycle manager would; a failure ends the node."""
+    from lifecycle_msgs.msg import State
+    node.trigger_configure()
+    if node._state_machine.current_state[0] != State.PRIMARY_STATE_INACTIVE:
+        raise ConfigError('configure failed (see the log above)')
+    node.trigger_activate()
 
 
 def main(args=None) -> int:
     """Entry point of ``ros2 run arc_force_control controller_node``."""
     runtime.init(args)
     node = None
+    rc = 0
     try:
         node = ControllerNode()
         executor = make_executor(node)
+        if node.node_config.autostart:
+            _autostart(node)
         if node.node_config.timing == 'realtime':
             node.run_realtime(executor)
         else:
             spin(executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except Exception as exc:  # noqa: BLE001 - report configuration errors without a trace
-        print(f'controller_node: {exc}', file=sys.stderr)
-        return 1
+    except Exception as exc:  # noqa: BLE001 - any failure: a message, zero torque, status 1
+        print(f'controller_node: {type(exc).__name__}: {exc}', file=sys.stderr)
+        rc = 1
     finally:
         if node is not None:
-            c = node.safety.counters
-            print(f'[arc_controller] {node.samples} samples computed in '
-                  f'{node.compute_s:.3f} s, {node.rejected} inputs rejected, '
-                  f'{c.saturated} saturated, {c.watchdog_trips} watchdog trips, '
-                  f'{c.contact_losses} contact losses, {c.non_finite_outputs} non-finite '
-                  'outputs', file=sys.stderr)
+            if node.active:
+                node.go_safe('exit')
+            print(f'[arc_controller] {node.summary()}', file=sys.stderr)
             if node.node_config.timing == 'realtime':
                 print(f'[arc_controller] {node.timing_report()}', file=sys.stderr)
             node.destroy_node()
         rclpy.try_shutdown()
-    return 0
+    return rc
 
 
 if __name__ == '__main__':

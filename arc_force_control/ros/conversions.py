@@ -3,26 +3,39 @@ Message <-> numbers: every conversion between ROS messages and the core lives he
 
 Inputs are validated at this edge: a message the law must not see raises
 :class:`InputError` (a ``ValueError``) whose text names the problem.
+
+Effort commands carry the stamp of the sample they answer in their layout: one dimension
+``MultiArrayDimension(label='stamp_ns=<integer ns>', size=2, stride=2)``. ros2_control's
+``forward_command_controller`` reads ``data`` only, so the stamp costs a consumer nothing,
+and it travels with the torques in one message (a stamped companion topic would need
+pairing of its own). The sim takes a lock-step command only as the reply to its sample, and
+the recorder logs each command at its own sample's time.
 """
 
 from __future__ import annotations
 
 import math
+import struct
 from typing import Iterable, Sequence
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import WrenchStamped
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+from ..core.safety import RejectedInput
 
 __all__ = ['InputError', 'stamp_to_ns', 'ns_to_stamp', 'joint_state_to_arrays',
            'wrench_to_force_xy', 'make_joint_state', 'make_wrench', 'make_effort_command',
-           'effort_command_to_tau', 'make_clock', 'InternalsMessage', 'internals_to_columns',
-           'SampleMessages']
+           'effort_command_to_tau', 'command_stamp', 'command_stamp_from_cdr', 'make_clock',
+           'InternalsMessage', 'internals_to_columns', 'SampleMessages', 'STAMP_LABEL']
+
+#: Prefix of the layout label that carries a command's sample stamp.
+STAMP_LABEL = 'stamp_ns='
 
 
-class InputError(ValueError):
+class InputError(RejectedInput):
     """A message that must not reach the law: its text says why."""
 
 
@@ -107,10 +120,20 @@ def make_wrench(force_xy: Sequence[float], frame_id: str, stamp_ns: int) -> Wren
     return msg
 
 
-def make_effort_command(tau: Sequence[float]) -> Float64MultiArray:
-    """Joint torques [N m] as the ros2_control effort controller's command."""
+def make_effort_command(tau: Sequence[float], stamp_ns: int | None = None
+                        ) -> Float64MultiArray:
+    """
+    Joint torques [N m] as the ros2_control effort controller's command.
+
+    With ``stamp_ns``, the stamp of the sample the command answers goes into the layout
+    (see the module docstring).
+    """
     msg = Float64MultiArray()
     msg.data = [float(v) for v in tau]
+    if stamp_ns is not None:
+        n = len(msg.data)
+        msg.layout.dim = [MultiArrayDimension(label=f'{STAMP_LABEL}{int(stamp_ns)}', size=n,
+                                              stride=n)]
     return msg
 
 
@@ -121,6 +144,40 @@ def effort_command_to_tau(msg: Float64MultiArray, n: int = 2) -> tuple[float, ..
         raise InputError(f'effort command has {len(data)} values, expected {n}')
     _finite(data, 'effort command')
     return tuple(float(v) for v in data)
+
+
+def _parse_stamp(label: str) -> int | None:
+    if not label.startswith(STAMP_LABEL):
+        return None
+    try:
+        return int(label[len(STAMP_LABEL):])
+    except ValueError:
+        return None
+
+
+def command_stamp(msg: Float64MultiArray) -> int | None:
+    """Return the sample stamp [ns] an effort command carries, or None if unstamped."""
+    dims = msg.layout.dim
+    return _parse_stamp(dims[0].label) if len(dims) else None
+
+
+def command_stamp_from_cdr(data: bytes) -> int | None:
+    """
+    :func:`command_stamp` read from a Float64MultiArray's CDR bytes, without decoding.
+
+    After the 4-byte encapsulation header: uint32 number of dimensions, then the first
+    dimension's label as uint32 length (with its NUL) and characters.
+    """
+    if len(data) < 12:
+        return None
+    fmt = '<I' if data[1] == 1 else '>I'
+    (dims,) = struct.unpack_from(fmt, data, 4)
+    if dims == 0:
+        return None
+    (length,) = struct.unpack_from(fmt, data, 8)
+    if length < 1 or 12 + length > len(data):
+        return None
+    return _parse_stamp(data[12:12 + length - 1].decode('ascii', 'replace'))
 
 
 def make_clock(stamp_ns: int) -> Clock:

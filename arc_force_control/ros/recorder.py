@@ -6,9 +6,11 @@ Record a run to MCAP the way rosbag2 does, so ``ros2 bag info/play`` and Foxglov
   publishers' QoS in rosbag2's YAML, every key);
 * each message's bytes as they came over DDS (``raw=True`` subscriptions: no re-serialization,
   none of the trailing garbage ``serialize_message`` leaves in these wheels);
-* log_time = the sample's stamp in ns (header stamp, Clock time, ParameterEvent stamp; the
-  stampless effort command gets the stamp of the internals the controller published in the
-  same step, paired in order: messages of two topics arrive in no fixed order);
+* log_time = the sample's stamp in ns (header stamp, Clock time, and for an effort command
+  the stamp of the sample it answers, carried in its layout: so also a retransmitted reply,
+  a watchdog's safe command or a fallback is logged at its own sample). A message without a
+  sample stamp gets the latest sample stamp seen: a command from a foreign publisher, and a
+  parameter event, whose stamp is its node's clock (wall time in a node without sim time);
 * zstd-compressed chunks, so a file cut short stays readable up to its last complete chunk;
 * a metadata record ``arc_force_control`` with the run's scenario, controller mode and every
   parameter value of the nodes (read through their parameter services).
@@ -19,7 +21,6 @@ Record a run to MCAP the way rosbag2 does, so ``ros2 bag info/play`` and Foxglov
 
 from __future__ import annotations
 
-from collections import deque
 import importlib
 import struct
 import sys
@@ -32,7 +33,7 @@ from rclpy.qos import QoSProfile
 from rclpy.serialization import deserialize_message
 import yaml
 
-from .conversions import stamp_to_ns
+from .conversions import command_stamp_from_cdr, stamp_to_ns
 from .schemas import message_definition
 
 __all__ = ['BagWriter', 'Recorder', 'RUN_TOPICS', 'qos_to_rosbag2', 'main', 'METADATA_NAME']
@@ -48,8 +49,6 @@ RUN_TOPICS = {
     '/arc_controller/status': 'diagnostic_msgs/msg/DiagnosticArray',
 }
 METADATA_NAME = 'arc_force_control'
-COMMANDS = '/effort_controller/commands'
-INTERNALS = '/arc_controller/internals'
 INFINITE_NS = 9223372036854775807
 
 
@@ -154,10 +153,6 @@ class Recorder:
         self.last_stamp = 0
         self.subscriptions = {}
         from .runtime import QOS
-        # The controller publishes one command and one internals message per step: the
-        # stampless command gets the stamp of the internals of its step, paired in order.
-        self._step_stamps: deque = deque()
-        self._commands: deque = deque()
         for topic, type_name in self.topics.items():
             cls = _msg_class(type_name)
             self.subscriptions[topic] = node.create_subscription(
@@ -176,23 +171,11 @@ class Recorder:
                 infos = self.node.get_publishers_info_by_topic(topic)
                 cid = self.writer.add_channel(topic, type_name,
                                               qos_to_rosbag2(i.qos_profile for i in infos))
-            if topic == COMMANDS:
-                if self._step_stamps:
-                    self._emit(topic, cid, data, self._step_stamps.popleft())
-                else:
-                    self._commands.append((cid, data))
-                return
             stamp = stamp_of(data, cls)
             if stamp is None:
                 stamp = self.last_stamp
-            self.last_stamp = stamp
+            self.last_stamp = max(self.last_stamp, stamp)
             self._emit(topic, cid, data, stamp)
-            if topic == INTERNALS and COMMANDS in self.topics:
-                if self._commands:
-                    c_cid, c_data = self._commands.popleft()
-                    self._emit(COMMANDS, c_cid, c_data, stamp)
-                else:
-                    self._step_stamps.append(stamp)
         return on_data
 
     def _emit(self, topic: str, cid: int, data: bytes, stamp: int) -> None:
@@ -236,7 +219,7 @@ class Recorder:
 #: first field): their stamp is the first 8 bytes after the 4-byte CDR encapsulation header.
 TIME_FIRST = frozenset({'sensor_msgs/msg/JointState', 'geometry_msgs/msg/WrenchStamped',
                         'diagnostic_msgs/msg/DiagnosticArray',
-                        'rosgraph_msgs/msg/Clock', 'rcl_interfaces/msg/ParameterEvent'})
+                        'rosgraph_msgs/msg/Clock'})
 _TIME_LE, _TIME_BE = struct.Struct('<iI'), struct.Struct('>iI')
 
 
@@ -249,7 +232,9 @@ def _stamp_reader(type_name: str):
     are the ones received. Any other type is decoded by rclpy.
     """
     if type_name == 'std_msgs/msg/Float64MultiArray':
-        return lambda data, cls: None
+        return lambda data, cls: command_stamp_from_cdr(data)
+    if type_name == 'rcl_interfaces/msg/ParameterEvent':
+        return lambda data, cls: None  # stamped by its node's clock, not the sample's
     if type_name in TIME_FIRST:
         def leading_time(data, cls):
             sec, nsec = (_TIME_LE if data[1] == 1 else _TIME_BE).unpack_from(data, 4)

@@ -5,6 +5,10 @@ Each channel gets a publisher of its schema's type with the reliability and dura
 ``offered_qos_profiles``; messages go out as recorded (their CDR bytes, no re-serialization) at
 their log times scaled by ``rate``. A bag with a ``/clock`` channel replays it; one without
 gets ``/clock`` from the log times.
+
+Command topics (:data:`COMMAND_TOPICS`, the joint efforts) are not republished unless named
+in ``topics``: replayed torques reaching a live robot's forward command controller would move
+it.
 """
 
 from __future__ import annotations
@@ -15,7 +19,10 @@ import time
 from mcap.reader import make_reader
 import yaml
 
-__all__ = ['replay']
+__all__ = ['replay', 'COMMAND_TOPICS']
+
+#: Topics that command a robot: left out of a replay unless asked for by name.
+COMMAND_TOPICS = ('/effort_controller/commands',)
 
 
 def _msg_class(type_name: str):
@@ -39,15 +46,33 @@ def _qos(metadata: dict):
     return qos
 
 
-def replay(path: str, rate: float = 1.0, progress=None, wait_for_subscribers: int = 0,
-           wait_timeout: float = 30.0) -> int:
+def select_topics(available, topics=None) -> list:
     """
-    Publish every message of the bag at ``path``; returns the number published.
+    Return the topics of a bag to republish.
 
-    ``rate`` scales time: 2.0 plays twice as fast, 0 or inf as fast as possible. With
-    ``wait_for_subscribers`` = N, playing starts once the bag's publishers have N matched
-    subscriptions in all (counted by the publishers, so the first message reaches them), or
-    fails after ``wait_timeout`` seconds.
+    ``topics`` None: every topic but :data:`COMMAND_TOPICS`; else exactly those named (a
+    name the bag does not have is an error).
+    """
+    available = list(available)
+    if topics is None:
+        return [t for t in available if t not in COMMAND_TOPICS]
+    missing = sorted(set(topics) - set(available))
+    if missing:
+        raise ValueError(f'the bag has no topic(s) {", ".join(missing)}; it has '
+                         f'{", ".join(sorted(available))}')
+    return [t for t in available if t in topics]
+
+
+def replay(path: str, rate: float = 1.0, progress=None, wait_for_subscribers: int = 0,
+           wait_timeout: float = 30.0, topics=None) -> int:
+    """
+    Publish the messages of the bag at ``path``; returns the number published.
+
+    ``rate`` scales time: 2.0 plays twice as fast, 0 or inf as fast as possible. ``topics``
+    selects what is published (see :func:`select_topics`: by default everything but the
+    command topics). With ``wait_for_subscribers`` = N, playing starts once the bag's
+    publishers have N matched subscriptions in all (counted by the publishers, so the first
+    message reaches them), or fails after ``wait_timeout`` seconds.
     """
     import rclpy
     from rosgraph_msgs.msg import Clock
@@ -63,12 +88,16 @@ def replay(path: str, rate: float = 1.0, progress=None, wait_for_subscribers: in
             if summary is None:
                 raise ValueError(f'{path}: no summary (a bag cut short); analyze reads it, '
                                  'replay needs a complete bag')
+            chosen = set(select_topics({ch.topic for ch in summary.channels.values()},
+                                       topics))
             pubs = {}
             for cid, ch in summary.channels.items():
+                if ch.topic not in chosen:
+                    continue
                 schema = summary.schemas[ch.schema_id]
                 pubs[cid] = node.create_publisher(_msg_class(schema.name), ch.topic,
                                                   _qos(ch.metadata))
-            has_clock = any(ch.topic == '/clock' for ch in summary.channels.values())
+            has_clock = '/clock' in chosen
             clock_pub = None if has_clock else node.create_publisher(Clock, '/clock', 10)
             deadline = time.monotonic() + wait_timeout
             while sum(p.get_subscription_count() for p in pubs.values()) < wait_for_subscribers:
@@ -78,7 +107,8 @@ def replay(path: str, rate: float = 1.0, progress=None, wait_for_subscribers: in
                 time.sleep(0.02)
             time.sleep(0.5)  # let subscribers that are starting match before the first message
             t0_wall, t0_log = time.monotonic(), None
-            for _, channel, message in reader.iter_messages(log_time_order=True):
+            for _, channel, message in reader.iter_messages(topics=sorted(chosen),
+                                                            log_time_order=True):
                 if t0_log is None:
                     t0_log = message.log_time
                 if rate and rate != float('inf'):

@@ -15,13 +15,26 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-__all__ = ['make_executor', 'spin', 'ros_environment', 'QOS', 'init', 'running']
+__all__ = ['make_executor', 'spin', 'ros_environment', 'QOS', 'QOS_LATEST', 'QOS_COMMANDS',
+           'init',
+           'running']
 
-#: QoS of every topic of a run: reliable, keep-last (DESIGN.md section 4). The depth of 1000
-#: samples (2 s) lets a reader that falls behind for a while (a recorder writing a chunk)
-#: catch up without a loss: with reliable keep-last, a writer whose history is full drops
-#: its oldest sample even if a reader has not acknowledged it.
+#: QoS of the publishers and the recorder: reliable, keep-last 1000 samples (2 s). A reader
+#: that falls behind for a while (a recorder writing a chunk) catches up without a loss: with
+#: reliable keep-last, a writer whose history is full drops its oldest sample even if a reader
+#: has not acknowledged it.
 QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+#: QoS of the control path's subscriptions (the controller's joint states and wrench, the
+#: sim's commands): reliable, keep-last 1. The law must act on the newest sample only: a
+#: backlog of stale measurements or torques is dropped, never worked through. One is enough:
+#: in lock-step one message per topic is outstanding at a time, and in real time only the
+#: newest matters.
+QOS_LATEST = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
+#: QoS of the sim's command subscription: keep-last 10. The sim never works through them
+#: (lock-step takes only the reply stamped with its sample, real time only the newest), but
+#: with a second publisher on the topic a depth of 1 could let its messages overwrite the
+#: reply before the sim takes it, and the run would stall.
+QOS_COMMANDS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
 
 def make_executor(*nodes):

@@ -10,10 +10,14 @@ around :class:`~arc_force_control.core.simulate.Simulator`, the same code ``simu
 Timing (parameter ``timing``):
 
 * ``lock_step`` (default): publish sample k, wait for the controller's command, integrate
-  [t_k, t_k + T], repeat; a command that does not come within ``reply_timeout`` ends the run
-  with an error (exit status 1). Deterministic and as fast as the two processes allow.
+  [t_k, t_k + T], repeat. A command counts as the reply only if its layout carries the stamp
+  of sample k (see :mod:`.conversions`): a retransmitted reply to an earlier sample, or an
+  unstamped command from a second publisher, is discarded with a counted warning, so neither
+  shifts the run by one sample. A reply that does not come within ``reply_timeout`` ends the
+  run with an error (exit status 1). Deterministic and as fast as the two processes allow.
 * ``realtime``: the plant advances one sample per ``sample_period`` of wall time (steady
-  clock, absolute deadlines) with the latest command (the last one held if none came).
+  clock, absolute deadlines) with the latest command; a command older than
+  ``command_timeout`` is no longer applied (zero torque instead), and the sim says so.
 
 The node exits when ``duration`` of simulated time has passed. Topic names are relative
 (``__ns`` applies) except ``/clock``, which ROS time always reads from the root.
@@ -35,7 +39,7 @@ from std_msgs.msg import Float64MultiArray
 from . import conversions as cv
 from . import runtime
 from .parameters import ParameterBridge
-from .runtime import make_executor, QOS
+from .runtime import make_executor, QOS, QOS_COMMANDS
 from ..core.params import GeometryConfig, NODE_SECTIONS, PlantConfig, SIM_NODE, SimNodeConfig
 from ..core.simulate import Simulator
 
@@ -64,13 +68,19 @@ class SimNode(Node):
         self.pub_wrench = self.create_publisher(WrenchStamped, 'ft_sensor/wrench', QOS)
         self.sub_cmd = self.create_subscription(Float64MultiArray,
                                                 'effort_controller/commands',
-                                                self._on_command, QOS)
+                                                self._on_command, QOS_COMMANDS)
         self.loop_start = time.monotonic()
         self.wait_s = 0.0         # lock-step: time spent waiting for commands
         self.messages = cv.SampleMessages(self.node_config.joints, self.node_config.frame_id)
         self.tau = (0.0, 0.0)     # the torque held over the current sample
         self.reply = None         # the command received for the current sample
+        self.reply_time = None    # realtime: when the latest command came (monotonic s)
         self.bad_commands = 0
+        self.mismatched = 0       # lock-step: commands that did not answer the current sample
+        self.retransmissions = 0  # lock-step: samples published again, their reply late
+        self._warn_after = 0.0
+        self.stale_samples = 0    # realtime: samples run with zero torque, the command too old
+        self._stale = False
         self.done = False
         self.get_logger().info(
             f'scenario {self.sim.config.scenario}, timing {self.node_config.timing}, '
@@ -84,10 +94,25 @@ class SimNode(Node):
 
     def _on_command(self, msg: Float64MultiArray) -> None:
         try:
-            self.reply = cv.effort_command_to_tau(msg)
+            tau = cv.effort_command_to_tau(msg)
         except cv.InputError as exc:
             self.bad_commands += 1
             self.get_logger().warning(f'command rejected: {exc}', throttle_duration_sec=1.0)
+            return
+        if self.node_config.timing == 'lock_step':
+            stamp = cv.command_stamp(msg)
+            if stamp != self.sim.stamp_ns:
+                self.mismatched += 1
+                now = time.monotonic()
+                if now >= self._warn_after:  # at most once a second, cheap otherwise
+                    self._warn_after = now + 1.0
+                    got = 'no stamp' if stamp is None else f'stamp {stamp * 1e-9:.6f} s'
+                    self.get_logger().warning(
+                        f'command discarded: {got}, not the reply to the sample of '
+                        f'{self.sim.t:.6f} s ({self.mismatched} so far)')
+                return
+        self.reply = tau
+        self.reply_time = time.monotonic()
 
     @property
     def samples(self) -> int:
@@ -130,15 +155,29 @@ class SimNode(Node):
         self.get_logger().info('controller connected: running')
 
     def _wait_reply(self, executor, timeout: float, what: str) -> None:
+        """
+        Spin until the reply to the current sample has come.
+
+        After ``retransmit_after`` without it the sample is published again (the controller
+        answers a sample it has seen with the same command): a reply lost among another
+        publisher's messages costs time, not the run.
+        """
         start = time.perf_counter()
-        deadline = time.monotonic() + timeout
+        now = time.monotonic()
+        deadline = now + timeout
+        every = self.node_config.retransmit_after
+        resend = now + every
         while self.reply is None:
             if not runtime.running():
                 raise ExternalShutdownException()
-            left = deadline - time.monotonic()
-            if left <= 0:
+            now = time.monotonic()
+            if now >= deadline:
                 raise RunError(what)
-            executor.spin_once(timeout_sec=min(left, 0.05))
+            if now >= resend:
+                self.retransmissions += 1
+                self.publish_sample()
+                resend = now + every
+            executor.spin_once(timeout_sec=min(deadline, resend) - now)
         self.wait_s += time.perf_counter() - start
 
     def run_lock_step(self, executor) -> None:
@@ -179,11 +218,28 @@ class SimNode(Node):
                 executor.spin_once(timeout_sec=(deadline - now) * 1e-9)
                 continue
             deadline += period
-            if self.reply is not None:
-                self.tau, self.reply = self.reply, None
+            self.tau = self._realtime_command()
             self.sim.advance(self.tau)
             self.publish_sample()
         self.done = self.sim.k >= self.samples
+
+    def _realtime_command(self) -> tuple:
+        """Return the latest command, or zero torque once older than ``command_timeout``."""
+        age = None if self.reply_time is None else time.monotonic() - self.reply_time
+        limit = self.node_config.command_timeout
+        if age is not None and age <= limit:
+            if self._stale:
+                self._stale = False
+                self.get_logger().info('commands are back')
+            return self.reply
+        if self.reply_time is not None:
+            self.stale_samples += 1
+            if not self._stale:
+                self._stale = True
+                self.get_logger().warning(
+                    f'the last command is {age:.3f} s old (command_timeout {limit:g} s): '
+                    'applying zero torque until a new one comes')
+        return (0.0, 0.0)
 
 
 def main(args=None) -> int:
@@ -202,7 +258,9 @@ def main(args=None) -> int:
             node.get_logger().info(
                 f'run complete: {node.sim.k + 1} samples, t = {node.sim.t:.3f} s, '
                 f'{time.monotonic() - node.loop_start:.3f} s wall, of which '
-                f'{node.wait_s:.3f} s waiting for the controller')
+                f'{node.wait_s:.3f} s waiting for the controller; {node.mismatched} commands '
+                f'discarded, {node.retransmissions} samples retransmitted, '
+                f'{node.stale_samples} samples with a stale command')
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RunError as exc:
