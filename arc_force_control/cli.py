@@ -213,12 +213,24 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         bags.append(str(bag))
     print(f'[{time.perf_counter() - t0:5.1f} s] analyzing the bags', file=sys.stderr)
     report = analyze_bags(bags, out, title='Reproduction of Section IV through the ROS nodes')
-    n_ok = sum(c.confirmed for c in report['claims'])
+    return _report_verdict(report, out, len(bags), t0)
+
+
+def _report_verdict(report: dict, out: Path, n_bags: int, t0: float) -> int:
+    """Print the report's summary; 0 only if every one of the expected claims is confirmed."""
+    from .analysis.claims import EXPECTED_CLAIMS
+    claims = report['claims']
+    n_ok = sum(c.confirmed for c in claims)
     print(report['report'].split('## Interpretation choices')[0].rstrip())
-    print(f'\n[{time.perf_counter() - t0:5.1f} s] {n_ok} of {len(report["claims"])} claims '
-          f'confirmed; {out}/report.md, metrics.json, {len(report["figures"])} figures, '
-          f'{len(bags)} bags', file=sys.stderr)
-    return 0 if n_ok == len(report['claims']) else 1
+    print(f'\n[{time.perf_counter() - t0:5.1f} s] {n_ok} of {len(claims)} claims confirmed; '
+          f'{out}/report.md, metrics.json, {len(report["figures"])} figures, {n_bags} bags',
+          file=sys.stderr)
+    if len(claims) != EXPECTED_CLAIMS:
+        print(f'arc-force-control reproduce: {len(claims)} claims decided, '
+              f'{EXPECTED_CLAIMS} expected (are the bags complete, with their parameters?)',
+              file=sys.stderr)
+        return 1
+    return 0 if n_ok == len(claims) else 1
 
 
 def run_study(duration: float, overrides: dict | None = None, progress=None):
@@ -233,9 +245,9 @@ def run_study(duration: float, overrides: dict | None = None, progress=None):
             geometry, plant, ctrl = load_run(scenario, mode, (), overrides)
             log = simulate(geometry, plant, ctrl, duration)
             logs[scenario, mode] = log
-            results[scenario, mode] = run_metrics(log.columns)
             truth = true_estimates(plant.beta, plant.k_e, plant.mu)
             bounds = estimate_bounds(ctrl)
+            results[scenario, mode] = run_metrics(log.columns, bounds=bounds)
             if progress:
                 progress(f'{scenario.upper()} {mode.upper()} done')
     return results, truth, bounds, logs
@@ -243,18 +255,49 @@ def run_study(duration: float, overrides: dict | None = None, progress=None):
 
 def study_markdown(results, truth, bounds, duration: float) -> tuple[str, bool]:
     """Return the study's markdown (tables, claims) and whether every claim was confirmed."""
-    from .analysis.claims import check_claims
-    from .analysis.report import claims_list, errors_table, estimates_table
+    from .analysis.claims import check_claims, EXPECTED_CLAIMS
+    from .analysis.report import BASIS_TEXT, claims_list, errors_table, estimates_table
     claims = check_claims(results, truth, bounds)
     text = '\n\n'.join([
         f'Errors and inputs ({duration:g} s runs; e_p = r_p - r_pd, e_f = f_n - f_nd):',
         errors_table(results),
         'Final estimates (theta = 1/k_e; vartheta = k_e beta):',
         estimates_table(results, truth),
-        'Claims of Section IV:',
+        "The paper's claims and this project's acceptance numbers:",
+        BASIS_TEXT,
         claims_list(claims),
+        readings(results),
     ])
-    return text, all(c.confirmed for c in claims)
+    return text, len(claims) == EXPECTED_CLAIMS and all(c.confirmed for c in claims)
+
+
+def readings(results) -> str:
+    """What the numbers say against the paper, in prose computed from the results."""
+    r = results
+    a1, d1, c1 = r['s1', 'arc'], r['s1', 'drc'], r['s1', 'ac']
+    a2, d2, c2 = r['s2', 'arc'], r['s2', 'drc'], r['s2', 'ac']
+    ratio = min(d1['rms_e_p_final'] / a1['rms_e_p_final'],
+                d1['rms_e_f_final'] / a1['rms_e_f_final'])
+    mm = 1e3
+    return '\n\n'.join([
+        f'Readings. In S1 ARC ends {ratio:.3g} times or more as accurate as DRC (final RMS '
+        f'e_p {a1["rms_e_p_final"] * mm:.3g} against {d1["rms_e_p_final"] * mm:.3g} mm) and '
+        f'better than AC ({c1["rms_e_p_final"] * mm:.3g} mm). The first-second peak force '
+        f'error is the initial one, {a1["max_e_f_first"]:.3g} N for every law; the transient '
+        f'differs after it: the integral of |e_f| over the first second is '
+        f'{a1["iae_e_f_first"]:.3g} N s for ARC against {c1["iae_e_f_first"]:.3g} for AC, the '
+        f'motion peak {a1["max_e_p_first"] * mm:.3g} against {c1["max_e_p_first"] * mm:.3g} '
+        'mm.',
+        f'In S2 AC tracks force worst ({c2["rms_e_f_all"]:.3g} N RMS against DRC\'s '
+        f'{d2["rms_e_f_all"]:.3g}) but not motion: its RMS e_p, '
+        f'{c2["rms_e_p_all"] * mm:.3g} mm, lies between ARC\'s {a2["rms_e_p_all"] * mm:.3g} '
+        f'and DRC\'s {d2["rms_e_p_all"] * mm:.3g}, where the paper calls AC\'s tracking the '
+        f'worst. AC\'s estimates spend {c2["excursion"] / max(c1["excursion"], 1e-300):.3g} '
+        'times as much excursion outside their sets in S2 as in S1.',
+        'The estimates do not converge to the true values, in ARC or AC: the trajectories '
+        'are not persistently exciting for all eight parameters; the paper only says "some '
+        'of the estimated parameters approach their true values".',
+    ])
 
 
 def cmd_study(args: argparse.Namespace) -> int:

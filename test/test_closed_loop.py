@@ -1,6 +1,6 @@
-"""The closed loop against the paper's claims (issue 2 acceptance), 10 s runs offline."""
+"""The closed loop against the paper's claims and the acceptance numbers, 10 s runs offline."""
 
-from arc_force_control.analysis.claims import check_claims
+from arc_force_control.analysis.claims import check_claims, EXPECTED_CLAIMS
 from arc_force_control.cli import load_run
 from arc_force_control.core.simulate import TRACE_COLUMNS
 import numpy as np
@@ -10,12 +10,12 @@ import pytest
 def test_every_claim_of_section_iv_is_confirmed(study):
     results, truth, bounds, _ = study
     claims = check_claims(results, truth, bounds)
-    assert len(claims) == 14
+    assert len(claims) == EXPECTED_CLAIMS
     failed = [f'{c.scenario}: {c.text} ({c.evidence})' for c in claims if not c.confirmed]
     assert not failed, '\n'.join(failed)
 
 
-def test_issue_2_acceptance_numbers(study):
+def test_acceptance_numbers(study):
     r = study[0]
     for key, m in r.items():
         assert m['max_f_n'] < 0, key

@@ -1,8 +1,14 @@
 """
-The paper's Section IV claims, checked against the metrics of the six runs.
+The paper's Section IV claims, and this project's acceptance numbers, checked on six runs.
 
 Each claim is a pure function of ``results[(scenario, controller)] -> run_metrics(...)`` and
-returns a :class:`Claim` with the numbers it was decided on, so the report says why.
+returns a :class:`Claim` with the numbers it was decided on, so the report says why. Each
+says what it rests on (:data:`BASES`):
+
+* ``paper``: a statement of Section IV, decided by a plain comparison between the laws;
+* ``paper, threshold ours``: a statement of Section IV that needs a number to be decided
+  (what "no chattering" or "unbearably wrong" means), the number being this project's;
+* ``project``: an acceptance number this project set for itself, not the paper's.
 """
 
 from __future__ import annotations
@@ -11,21 +17,29 @@ from dataclasses import dataclass
 from typing import Mapping
 
 __all__ = ['Claim', 'check_claims', 'true_estimates', 'estimate_bounds', 'CHATTER_LIMIT',
-           'RATIO_DRC_ARC']
+           'RATIO_DRC_ARC', 'EXCURSION_S2_OVER_S1', 'EXCURSION_ARC_OVER_AC', 'BASES',
+           'EXPECTED_CLAIMS']
 
-CHATTER_LIMIT = 0.02  # RMS above 50 Hz / peak
-RATIO_DRC_ARC = 3.0   # DRC's final RMS errors are at least this many times ARC's (S1)
+CHATTER_LIMIT = 0.02        # RMS above 50 Hz / peak: below it, no chattering
+RATIO_DRC_ARC = 3.0         # S1: DRC's final RMS errors at least this many times ARC's
+EXCURSION_S2_OVER_S1 = 3.0  # "unbearably wrong": AC's excursion in S2 at least this x S1's
+EXCURSION_ARC_OVER_AC = 0.1  # ... while ARC's in S2 stays below this x AC's
 MODES = ('arc', 'drc', 'ac')
+PAPER, PAPER_THRESHOLD, PROJECT = 'paper', 'paper, threshold ours', 'project'
+BASES = (PAPER, PAPER_THRESHOLD, PROJECT)
+#: How many claims check_claims decides: a report with fewer is incomplete.
+EXPECTED_CLAIMS = 16
 
 
 @dataclass(frozen=True)
 class Claim:
-    """One claim of the paper, its verdict and the evidence."""
+    """One claim, its verdict, the evidence, and what it rests on (one of BASES)."""
 
     scenario: str
     text: str
     confirmed: bool
     evidence: str
+    basis: str = PAPER
 
 
 def true_estimates(beta, k_e: float, mu: float) -> dict[str, float]:
@@ -55,13 +69,13 @@ def check_claims(results: Mapping[tuple[str, str], Mapping[str, float]],
                  truth: Mapping[str, float], bounds: Mapping[str, tuple[float, float]]
                  ) -> list[Claim]:
     """
-    Decide each claim of Section IV from the run metrics.
+    Decide each claim of Section IV, and the project's acceptance numbers, from run metrics.
 
     Parameters
     ----------
     results : {(scenario, controller): metrics}
         Metrics of :func:`~arc_force_control.analysis.metrics.run_metrics` for s1, s2 x
-        arc, drc, ac.
+        arc, drc, ac, computed with ``bounds`` (for the ``excursion`` metrics).
     truth : {estimate name: true value}
         From :func:`true_estimates`.
     bounds : {estimate name: (min, max)}
@@ -71,47 +85,51 @@ def check_claims(results: Mapping[tuple[str, str], Mapping[str, float]],
     r = results
     claims = []
 
-    def add(scenario: str, text: str, ok: bool, evidence: str) -> None:
-        claims.append(Claim(scenario, text, bool(ok), evidence))
+    def add(scenario: str, text: str, ok: bool, evidence: str, basis: str = PAPER) -> None:
+        claims.append(Claim(scenario, text, bool(ok), evidence, basis))
 
     # ---- S1: parametric uncertainties only
     margins = {m: r['s1', m]['max_f_n'] for m in MODES}
     add('s1', 'All three controllers keep contact (f_n < 0 throughout).',
         all(v < 0 for v in margins.values()),
         ', '.join(f'{m.upper()} max f_n = {v:.3g} N' for m, v in margins.items()))
-    a = r['s1', 'arc']
-    add('s1', 'ARC tracks accurately: final RMS e_p <= 1 mm and RMS e_f <= 1 N '
-        f'({a["final_from"]:g}-{a["t_end"]:g} s).',
+    a, d, c = r['s1', 'arc'], r['s1', 'drc'], r['s1', 'ac']
+    window = f'{a["final_from"]:g}-{a["t_end"]:g} s'
+    for mode, law in (('arc', a), ('ac', c)):
+        add('s1', f'{mode.upper()} ends more accurate than DRC: smaller final RMS e_p and e_f '
+            f'({window}).',
+            law['rms_e_p_final'] < d['rms_e_p_final']
+            and law['rms_e_f_final'] < d['rms_e_f_final'],
+            f'{mode.upper()} {_fmt_mm(law["rms_e_p_final"])}, {law["rms_e_f_final"]:.3g} N; '
+            f'DRC {_fmt_mm(d["rms_e_p_final"])}, {d["rms_e_f_final"]:.3g} N')
+    add('s1', f'ARC tracks accurately: final RMS e_p <= 1 mm and RMS e_f <= 1 N ({window}).',
         a['rms_e_p_final'] <= 1e-3 and a['rms_e_f_final'] <= 1.0,
-        f'ARC RMS e_p = {_fmt_mm(a["rms_e_p_final"])}, RMS e_f = {a["rms_e_f_final"]:.3g} N')
-    d = r['s1', 'drc']
+        f'ARC RMS e_p = {_fmt_mm(a["rms_e_p_final"])}, RMS e_f = {a["rms_e_f_final"]:.3g} N',
+        PROJECT)
     rp, rf = d['rms_e_p_final'] / a['rms_e_p_final'], d['rms_e_f_final'] / a['rms_e_f_final']
-    add('s1', f'ARC ends more accurate than DRC: DRC final RMS errors >= {RATIO_DRC_ARC:g} x '
-        "ARC's, in motion and force.", rp >= RATIO_DRC_ARC and rf >= RATIO_DRC_ARC,
-        f'DRC/ARC = {rp:.3g} (e_p), {rf:.3g} (e_f)')
-    c = r['s1', 'ac']
-    add('s1', "AC ends more accurate than DRC (final RMS e_p and e_f below DRC's).",
-        c['rms_e_p_final'] < d['rms_e_p_final'] and c['rms_e_f_final'] < d['rms_e_f_final'],
-        f'AC {_fmt_mm(c["rms_e_p_final"])}, {c["rms_e_f_final"]:.3g} N; DRC '
-        f'{_fmt_mm(d["rms_e_p_final"])}, {d["rms_e_f_final"]:.3g} N')
+    add('s1', f'DRC\'s final RMS errors are at least {RATIO_DRC_ARC:g} x ARC\'s, in motion and '
+        'force.', rp >= RATIO_DRC_ARC and rf >= RATIO_DRC_ARC,
+        f'DRC/ARC = {rp:.3g} (e_p), {rf:.3g} (e_f)', PROJECT)
     # The first-second peak of e_f is the initial error (-5 N preload against f_nd(0) = -20 N),
-    # the same for every law: compare to within 1e-9 N.
-    add('s1', 'ARC has the better transient than AC: first-second peak errors no worse.',
-        a['max_e_p_first'] <= c['max_e_p_first']
-        and a['max_e_f_first'] <= c['max_e_f_first'] + 1e-9,
-        f'peak e_p ARC {_fmt_mm(a["max_e_p_first"])} vs AC {_fmt_mm(c["max_e_p_first"])}; '
-        f'peak e_f ARC {a["max_e_f_first"]:.3g} N vs AC {c["max_e_f_first"]:.3g} N')
+    # the same for every law; the integral of |e| over the first second tells them apart.
+    add('s1', 'ARC has the better transient than AC: smaller integral of |e_p| and of |e_f| '
+        'over the first second (the peak force error there is the initial one, the same for '
+        'all laws).',
+        a['iae_e_p_first'] < c['iae_e_p_first'] and a['iae_e_f_first'] < c['iae_e_f_first'],
+        f'IAE e_p ARC {a["iae_e_p_first"] * 1e3:.3g} vs AC {c["iae_e_p_first"] * 1e3:.3g} '
+        f'mm s; IAE e_f ARC {a["iae_e_f_first"]:.3g} vs AC {c["iae_e_f_first"]:.3g} N s '
+        f'(peak e_p ARC {_fmt_mm(a["max_e_p_first"])} vs AC {_fmt_mm(c["max_e_p_first"])})')
     worst = max(r['s1', m][f'chatter_{u}'] for m in MODES for u in ('u_r1', 'u_r2'))
-    add('s1', f'No chattering: RMS of u_r above 50 Hz < {CHATTER_LIMIT:.0%} of its peak.',
-        worst < CHATTER_LIMIT, f'worst ratio {worst:.2%}')
+    add('s1', f'No chattering: RMS of u_r above 50 Hz < {CHATTER_LIMIT:.0%} of its peak, every '
+        'law.', worst < CHATTER_LIMIT, f'worst ratio {worst:.2%}', PAPER_THRESHOLD)
 
     # ---- S2: time-varying Phi_e and large disturbances
     margins = {m: r['s2', m]['max_f_n'] for m in MODES}
     add('s2', 'All three controllers keep contact (f_n < 0 throughout).',
         all(v < 0 for v in margins.values()),
-        ', '.join(f'{m.upper()} max f_n = {v:.3g} N' for m, v in margins.items()))
+        ', '.join(f'{m.upper()} max f_n = {v:.3g} N' for m, v in margins.items()), PROJECT)
+    m0 = r['s2', 'arc']
     for err, unit in (('e_p', 'mm'), ('e_f', 'N')):
-        m0 = r['s2', 'arc']
         for win, label in (('all', f'0-{m0["t_end"]:g} s'),
                            ('final', f'{m0["final_from"]:g}-{m0["t_end"]:g} s')):
             key = f'rms_{err}_{win}'
@@ -120,24 +138,34 @@ def check_claims(results: Mapping[tuple[str, str], Mapping[str, float]],
             add('s2', f'ARC tracks best: smallest RMS {err} ({label}).',
                 vals['arc'] < min(vals['drc'], vals['ac']),
                 ', '.join(f'{m.upper()} {v * scale:.3g} {unit}' for m, v in vals.items()))
-    ac = r['s2', 'ac']
-    arc = r['s2', 'arc']
-    # "Unbearably wrong": an estimate that leaves Omega takes a value no true parameter has
-    # (a negative compliance or friction coefficient, say). ARC's projection keeps it inside.
-    wrong = []
-    for name, true in truth.items():
-        lo, hi = bounds[name]
-        vmin, vmax = ac[f'min_{name}'], ac[f'max_{name}']
-        if vmin < lo or vmax > hi:
-            wrong.append(f'{name} in [{vmin:.3g}, {vmax:.3g}] (true {true:.3g}, Omega '
-                         f'[{lo:.3g}, {hi:.3g}])')
-    rel = {n: abs(ac[f'final_{n}'] - t) / abs(t) for n, t in truth.items()}
-    rel_arc = {n: abs(arc[f'final_{n}'] - t) / abs(t) for n, t in truth.items()}
-    detail = ', '.join(f'{n} {rel[n]:.0%} (ARC {rel_arc[n]:.0%})' for n in truth)
-    add('s2', "AC's estimates go wrong: they leave the set Omega of possible true values "
-        "during the run (ARC's are projected into it).", bool(wrong),
-        ('AC: ' + '; '.join(wrong) if wrong else 'none left Omega')
-        + f'. Final relative errors AC (ARC): {detail}')
+    f_all = {m: r['s2', m]['rms_e_f_all'] for m in MODES}
+    p_all = {m: r['s2', m]['rms_e_p_all'] for m in MODES}
+    add('s2', f'AC has the worst force tracking: largest RMS e_f (0-{m0["t_end"]:g} s).',
+        f_all['ac'] > max(f_all['arc'], f_all['drc']),
+        ', '.join(f'{m.upper()} {v:.3g} N' for m, v in f_all.items())
+        + '; in motion (RMS e_p) ' + ', '.join(f'{m.upper()} {v * 1e3:.3g} mm'
+                                              for m, v in p_all.items()))
+    # "Unbearably wrong due to the disturbances": AC's estimates wander outside the sets Omega
+    # of possible true values far more in S2 than without the disturbances (S1), where they
+    # leave them a little too, while ARC's projection keeps its own (theta in Omega'').
+    ex = {k: r[k].get('excursion') for k in (('s1', 'ac'), ('s2', 'ac'), ('s2', 'arc'))}
+    if None in ex.values():
+        add('s2', "AC's estimates go wrong.", False, 'no excursion metrics (no sets Omega)',
+            PAPER_THRESHOLD)
+    else:
+        ac2, ac1, arc2 = ex['s2', 'ac'], ex['s1', 'ac'], ex['s2', 'arc']
+        ac = r['s2', 'ac']
+        worst_est = sorted(truth, key=lambda n: -ac.get(f'excursion_{n}', 0.0))[:2]
+        detail = '; '.join(
+            f'{n} in [{ac[f"min_{n}"]:.3g}, {ac[f"max_{n}"]:.3g}] (true {truth[n]:.3g}, Omega '
+            f'[{bounds[n][0]:.3g}, {bounds[n][1]:.3g}])' for n in worst_est)
+        add('s2', "AC's estimates go wrong due to the disturbances: their excursion outside the "
+            'sets Omega of possible true values (the integral over time of the distance '
+            f'outside, in widths of Omega) is at least {EXCURSION_S2_OVER_S1:g} x that of AC '
+            f'in S1, and ARC\'s stays below {EXCURSION_ARC_OVER_AC:g} x AC\'s.',
+            ac2 >= EXCURSION_S2_OVER_S1 * ac1 and arc2 <= EXCURSION_ARC_OVER_AC * ac2,
+            f'excursion AC S2 {ac2:.3g} s, AC S1 {ac1:.3g} s (x{ac2 / max(ac1, 1e-300):.3g}), '
+            f'ARC S2 {arc2:.3g} s; AC S2: {detail}', PAPER_THRESHOLD)
     peaks1 = {m: r['s2', m]['max_u_r1'] for m in MODES}
     add('s2', 'AC needs the largest control effort (peak |u_r| of each component).',
         all(r['s2', 'ac'][f'max_{u}'] > max(r['s2', m][f'max_{u}'] for m in ('arc', 'drc'))
@@ -146,5 +174,5 @@ def check_claims(results: Mapping[tuple[str, str], Mapping[str, float]],
                   for m in MODES))
     worst = max(r['s2', 'arc'][f'chatter_{u}'] for u in ('u_r1', 'u_r2'))
     add('s2', f'ARC does not chatter: RMS of u_r above 50 Hz < {CHATTER_LIMIT:.0%} of its peak.',
-        worst < CHATTER_LIMIT, f'worst ARC ratio {worst:.2%}')
+        worst < CHATTER_LIMIT, f'worst ARC ratio {worst:.2%}', PAPER_THRESHOLD)
     return claims

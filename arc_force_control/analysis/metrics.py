@@ -1,8 +1,7 @@
 """
 Pure metrics of a run: arrays in, numbers out.
 
-Errors are against the desired trajectories (issue 2): e_p = r_p - r_pd [m],
-e_f = f_n - f_nd [N]. Windows are closed intervals of time [s]: ``all`` the whole run,
+Errors are against the desired trajectories: e_p = r_p - r_pd [m], e_f = f_n - f_nd [N]. Windows are closed intervals of time [s]: ``all`` the whole run,
 ``final`` its last FINAL_SPAN seconds (8-10 s of a 10 s run), ``first`` its first second.
 """
 
@@ -12,8 +11,9 @@ from typing import Mapping
 
 import numpy as np
 
-__all__ = ['rms', 'peak', 'window', 'high_frequency_rms', 'chattering_ratio', 'run_metrics',
-           'ESTIMATES', 'FINAL_SPAN', 'windows', 'period_statistics']
+__all__ = ['rms', 'peak', 'iae', 'window', 'high_frequency_rms', 'chattering_ratio',
+           'excursion', 'run_metrics', 'ESTIMATES', 'FINAL_SPAN', 'windows',
+           'period_statistics']
 
 FINAL_SPAN = 2.0
 ESTIMATES = ('theta_hat', 'beta_hat1', 'beta_hat2', 'beta_hat3', 'mu_hat', 'vartheta_hat1',
@@ -30,6 +30,23 @@ def peak(x: np.ndarray) -> float:
     """Return max |x|; NaN for an empty array."""
     x = np.asarray(x, dtype=float)
     return float(np.max(np.abs(x))) if x.size else float('nan')
+
+
+def iae(t: np.ndarray, x: np.ndarray) -> float:
+    """Integral of |x| over t by the trapezoidal rule; 0 for fewer than two samples."""
+    t, x = np.asarray(t, dtype=float), np.abs(np.asarray(x, dtype=float))
+    return float(np.sum(0.5 * (x[1:] + x[:-1]) * np.diff(t))) if t.size > 1 else 0.0
+
+
+def excursion(t: np.ndarray, x: np.ndarray, lo: float, hi: float) -> float:
+    """
+    How far and how long x leaves [lo, hi]: integral of dist(x, [lo, hi]) / (hi - lo) dt [s].
+
+    0 while x stays inside; one second spent a whole width outside counts 1.
+    """
+    x = np.asarray(x, dtype=float)
+    d = (np.maximum(lo - x, 0.0) + np.maximum(x - hi, 0.0)) / (hi - lo)
+    return iae(t, d)
 
 
 def window(t: np.ndarray, lo: float, hi: float) -> np.ndarray:
@@ -58,7 +75,7 @@ def chattering_ratio(x: np.ndarray, sample_period: float, cutoff_hz: float = 50.
     """
     RMS of x above ``cutoff_hz`` divided by its peak |x|.
 
-    Issue 2 reads a ratio below 0.02 as no chattering.
+    The claims read a ratio below 0.02 as no chattering (a threshold of this project).
     """
     p = peak(x)
     return high_frequency_rms(x, sample_period, cutoff_hz) / p if p > 0 else 0.0
@@ -70,14 +87,17 @@ def windows(t_end: float) -> dict[str, tuple[float, float]]:
             'first': (0.0, min(1.0, t_end))}
 
 
-def run_metrics(log: Mapping[str, np.ndarray], sample_period: float | None = None) -> dict:
+def run_metrics(log: Mapping[str, np.ndarray], sample_period: float | None = None,
+                bounds: Mapping[str, tuple[float, float]] | None = None) -> dict:
     """
     Compute the metrics of one run from its columns (t, e_p, e_f, f_n, u_r1, u_r2, estimates).
 
-    Returns a flat dict of floats: ``rms_e_p_all``, ``max_e_p_final``, ``rms_e_f_first``, ...,
-    ``t_end`` and ``final_from`` (the windows), ``max_f_n``
-    (the contact margin: negative means contact was kept), ``max_u_r1``, ``chatter_u_r1``,
-    ``final_<estimate>``, ``min_<estimate>``, ``max_<estimate>``.
+    Returns a flat dict of floats: ``rms_e_p_all``, ``max_e_p_final``, ``rms_e_f_first``,
+    ``iae_e_f_first`` (integral of |e_f| over the window), ..., ``t_end`` and ``final_from``
+    (the windows), ``max_f_n`` (the contact margin: negative means contact was kept),
+    ``max_u_r1``, ``chatter_u_r1``, ``final_<estimate>``, ``min_<estimate>``,
+    ``max_<estimate>``; with ``bounds`` (the sets Omega, estimate -> (min, max)) also
+    ``excursion_<estimate>`` (see :func:`excursion`) and their sum ``excursion``.
     """
     t = np.asarray(log['t'], dtype=float)
     if sample_period is None:
@@ -90,6 +110,7 @@ def run_metrics(log: Mapping[str, np.ndarray], sample_period: float | None = Non
             x = np.asarray(log[err], dtype=float)[w]
             out[f'rms_{err}_{name}'] = rms(x)
             out[f'max_{err}_{name}'] = peak(x)
+            out[f'iae_{err}_{name}'] = iae(t[w], x)
     out['max_f_n'] = float(np.max(log['f_n']))
     out['contact_kept'] = float(np.all(np.asarray(log['f_n']) < 0.0))
     for u in ('u_r1', 'u_r2'):
@@ -101,6 +122,11 @@ def run_metrics(log: Mapping[str, np.ndarray], sample_period: float | None = Non
         out[f'final_{est}'] = float(x[-1])
         out[f'min_{est}'] = float(np.min(x))
         out[f'max_{est}'] = float(np.max(x))
+    if bounds is not None:
+        out['excursion'] = 0.0
+        for est in ESTIMATES:
+            out[f'excursion_{est}'] = excursion(t, log[est], *bounds[est])
+            out['excursion'] += out[f'excursion_{est}']
     return out
 
 

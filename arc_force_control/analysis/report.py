@@ -6,7 +6,8 @@ from typing import Iterable, Mapping
 
 from .claims import Claim
 
-__all__ = ['errors_table', 'estimates_table', 'claims_list', 'analyze_bags', 'INTERPRETATION']
+__all__ = ['errors_table', 'estimates_table', 'claims_list', 'analyze_bags', 'interpretation',
+           'configs_from_metadata']
 
 RUN_ORDER = [(s, m) for s in ('s1', 's2') for m in ('arc', 'drc', 'ac')]
 
@@ -57,47 +58,81 @@ def estimates_table(results: Mapping[tuple[str, str], Mapping[str, float]],
 
 
 def claims_list(claims: Iterable[Claim]) -> str:
-    """One line per claim: scenario, verdict, claim, evidence."""
+    """One line per claim: scenario, verdict, what it rests on, claim, evidence."""
     lines = []
     for c in claims:
         verdict = 'confirmed' if c.confirmed else 'NOT confirmed'
-        lines.append(f'- {c.scenario.upper()}, **{verdict}**: {c.text} ({c.evidence})')
+        lines.append(f'- {c.scenario.upper()}, **{verdict}** [{c.basis}]: {c.text} '
+                     f'({c.evidence})')
     return '\n'.join(lines)
 
 
-#: How the reproduction reads the paper where it leaves a choice (DESIGN.md section 3 and
-#: the README's "How we read the paper").
-INTERPRETATION = """\
-- Filtered desired trajectories: a critically damped filter (10 rad/s) on the error
-  x_r - x_d, started by (57); r_pr = r_pd exactly since r_p(0) = r_pd(0).
-- h_f = theta_tilde_max sqrt(eps^2 + eps0^2) + delta_e (56), theta_tilde_max = 0.003895,
-  eps0 = 1 N/s, delta_e = 0.05 m/s; u_rs: -K_rs z2 in the boundary layer phi_z / (h_z + 1),
-  a continuous switching term outside; h_z from the parameter ranges and a 45 N disturbance.
-- DRC: the same law with every estimate frozen; AC: u_fs = u_rs = 0, no projection.
-- Discretization: the joint torque held over each 2 ms sample; I_f, z_p and the estimates
-  advance by forward Euler; the discontinuous projection clips after the step and theta_hat
-  is kept in Omega'' of (62-i).
-- Plant: RK4 at 2 ms with friction switches located inside steps (a convergence study shows
-  the metrics unchanged to 3 digits against 0.5 ms); the S2 disturbance held per sample.
-- e_p = r_p - r_pd and e_f = f_n - f_nd (against the desired trajectories); final window =
-  the last 2 s; chattering = RMS of u_r above 50 Hz over its peak, with the line through the
-  end points removed before the FFT.
-- "AC's estimates go wrong": an AC estimate leaves the set Omega of possible true values."""
+BASIS_TEXT = """\
+[paper]: a statement of Section IV, decided by a plain comparison of the laws. [paper,
+threshold ours]: a statement of Section IV that needs a number to be decided; the number
+is this project's. [project]: an acceptance number of this project, not a claim of the
+paper."""
+
+
+def interpretation(ctrl, plant, final_span: float | None = None) -> str:
+    """
+    How these runs read the paper where it leaves a choice, with the runs' own numbers.
+
+    ``ctrl`` and ``plant`` are the ControllerConfig and PlantConfig the runs used (for bags,
+    from their recorded parameters: :func:`configs_from_metadata`).
+    """
+    from .metrics import FINAL_SPAN
+    c, p = ctrl, plant
+    span = FINAL_SPAN if final_span is None else final_span
+    ms = 1e3
+    z_arc = [kz + krs for kz, krs in zip(c.k_z, c.k_rs)]
+    return '\n'.join([
+        f'- Filtered desired trajectories: a critically damped filter ({c.filter_omega:g} '
+        'rad/s) on the error x_r - x_d, started by (57); r_pr = r_pd exactly when r_p(0) = '
+        'r_pd(0).',
+        f'- h_f = theta_tilde_max sqrt(eps^2 + eps0^2) + delta_e (56), theta_tilde_max = '
+        f'{c.theta_tilde_max:.4g} m/N, eps0 = {c.h_f_eps0:g} N/s, delta_e = {c.delta_e:g} m/s; '
+        f'u_rs: -K_rs z2 in the boundary layer phi_z / (h_z + 1) (phi_z = {c.phi_z:g}), a '
+        'continuous switching term outside; h_z from the parameter ranges and a '
+        f'{c.disturbance_bound:g} N disturbance bound.',
+        '- DRC: the same law with every estimate frozen; AC: u_fs = u_rs = 0, no projection.',
+        f'- Caveat on AC: u_rs = 0 also drops its -K_rs z2 part, so AC feeds z2 back with K_z '
+        f'= {list(c.k_z)} N s/m alone where ARC and DRC have K_z + K_rs = {z_arc} inside the '
+        "boundary layer: part of AC's larger errors comes from these lower gains, not only "
+        'from adapting without robust terms.',
+        f'- Discretization: the joint torque held over each {c.sample_period * ms:g} ms sample; '
+        'I_f, z_p and the estimates advance by forward Euler; the discontinuous projection '
+        "clips after the step and theta_hat is kept in Omega'' of (62-i).",
+        f'- Plant: RK4 at {p.plant_step * ms:g} ms with friction switches located inside '
+        f'steps; the disturbance ({p.disturbance_amplitude:g} N in {p.scenario.upper()}) held '
+        'per sample.',
+        f'- e_p = r_p - r_pd and e_f = f_n - f_nd (against the desired trajectories); final '
+        f'window = the last {span:g} s; chattering = RMS of u_r above 50 Hz over its peak, '
+        'with the line through the end points removed before the FFT.',
+        "- \"AC's estimates go wrong\": measured by their excursion outside the sets Omega "
+        '(integral over time of the distance outside, in widths of Omega), S2 against S1.',
+    ])
+
+
+def configs_from_metadata(run_meta: dict):
+    """The ControllerConfig and PlantConfig of a run from its bag's recorded parameters."""
+    import json
+    from ..core.params import ControllerConfig, PlantConfig, specs
+
+    def node(prefix, cls):
+        values = {k.split('.', 1)[1]: json.loads(v) for k, v in run_meta.items()
+                  if k.startswith(prefix + '.')}
+        fields = specs(cls)
+        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()
+                      if k in fields})
+    return node('arc_controller', ControllerConfig), node('scara_sim', PlantConfig)
 
 
 def _truth_and_bounds(run_meta: dict):
     """Truth and the sets Omega from a bag's recorded parameters."""
-    import json
-    from ..core.params import ControllerConfig, specs
     from .claims import estimate_bounds, true_estimates
-    sim = {k.split('.', 1)[1]: json.loads(v) for k, v in run_meta.items()
-           if k.startswith('scara_sim.')}
-    ctrl = {k.split('.', 1)[1]: json.loads(v) for k, v in run_meta.items()
-            if k.startswith('arc_controller.')}
-    fields = specs(ControllerConfig)
-    config = ControllerConfig(**{k: tuple(v) if isinstance(v, list) else v
-                                 for k, v in ctrl.items() if k in fields})
-    return true_estimates(sim['beta'], sim['k_e'], sim['mu']), estimate_bounds(config)
+    ctrl, plant = configs_from_metadata(run_meta)
+    return true_estimates(plant.beta, plant.k_e, plant.mu), estimate_bounds(ctrl)
 
 
 def analyze_bags(paths, out_dir, title: str = 'Runs') -> dict:
@@ -118,15 +153,17 @@ def analyze_bags(paths, out_dir, title: str = 'Runs') -> dict:
     out.mkdir(parents=True, exist_ok=True)
     results, runs, notes, per_bag = {}, {}, [], {}
     truth = bounds = None
+    configs = None
     for path in paths:
         bag = read_bag(path, topics=['/arc_controller/internals', '/joint_states'])
         meta = bag.run
         key = (meta.get('scenario', Path(path).stem), meta.get('controller', '?'))
         cols = run_columns(bag)
-        m = run_metrics(cols)
-        results[key], runs[key] = m, cols
         if truth is None and meta:
             truth, bounds = _truth_and_bounds(meta)
+            configs = configs_from_metadata(meta)
+        m = run_metrics(cols, bounds=bounds)
+        results[key], runs[key] = m, cols
         per_bag[Path(path).name] = {'scenario': key[0], 'controller': key[1],
                                     'truncated': bag.truncated,
                                     'messages': {t: bag.count(t) for t in bag.messages},
@@ -144,9 +181,13 @@ def analyze_bags(paths, out_dir, title: str = 'Runs') -> dict:
                                  for m in ('arc', 'drc', 'ac')):
         claims = check_claims(results, truth, bounds)
         n_ok = sum(c.confirmed for c in claims)
-        parts += ['', f"## The paper's claims: {n_ok} of {len(claims)} confirmed", '',
-                  claims_list(claims)]
-    parts += ['', '## Interpretation choices', '', INTERPRETATION]
+        parts += ['', f"## The paper's claims and the acceptance numbers: {n_ok} of "
+                  f'{len(claims)} confirmed', '', BASIS_TEXT, '', claims_list(claims)]
+    else:
+        notes.append('- Not the six runs of Section IV with their parameters recorded: no '
+                     'claims decided.')
+    if configs is not None:
+        parts += ['', '## Interpretation choices', '', interpretation(*configs)]
     if notes:
         parts += ['', '## Notes', ''] + notes
     figures = write_study_figures(runs, truth or {}, out)
