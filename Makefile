@@ -7,10 +7,10 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 OUT    ?= runs/reproduce
 
-# DDS stays on this machine (DESIGN.md section 6); the tests pick their own private domain id.
+# DDS stays on this machine (docs/design.md); the tests pick their own private domain id.
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 
-.PHONY: install reproduce test bench docs clean
+.PHONY: install reproduce test soak bench docs clean
 
 $(STAMP): setup.py setup.cfg package.xml
 	$(PYTHON) -m venv $(VENV)
@@ -25,6 +25,9 @@ reproduce: $(STAMP)  ## the main job: Section IV through the ROS nodes, recorded
 
 test: $(STAMP)  ## the test suite (what .ci/run calls)
 	$(BIN)/python -m pytest
+
+soak: $(STAMP)  ## the long runs: a 10-minute (simulated) lock-step soak through the nodes
+	$(BIN)/python -m pytest -m soak -s
 
 bench: $(STAMP)  ## performance figures and the plant-step convergence study
 	$(BIN)/python benchmarks/bench_core.py

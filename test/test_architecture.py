@@ -13,14 +13,15 @@ ROS_MODULES = ('rclpy', 'std_msgs', 'sensor_msgs', 'geometry_msgs', 'rosgraph_ms
                'builtin_interfaces', 'rcl_interfaces', 'arc_force_control.ros')
 
 
-def imported_modules(path: Path):
+def imported_modules(path: Path, root: Path = ROOT):
+    """Every module ``path`` imports, relative imports resolved against ``root``."""
     tree = ast.parse(path.read_text(), str(path))
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
             yield from (a.name for a in node.names)
         elif isinstance(node, ast.ImportFrom):
             if node.level:  # relative: resolve against the package path
-                parts = path.relative_to(ROOT).with_suffix('').parts[:-node.level]
+                parts = path.relative_to(root).with_suffix('').parts[:-node.level]
                 yield '.'.join(parts + ((node.module,) if node.module else ()))
             else:
                 yield node.module
@@ -37,13 +38,13 @@ def test_core_and_analysis_never_import_ros():
 
 
 def test_the_walk_catches_a_ros_import(tmp_path):
-    bad = PKG / 'core' / '_probe_for_test.py'
-    try:
-        bad.write_text('from rclpy.node import Node\n')
-        found = list(imported_modules(bad))
-    finally:
-        bad.unlink()
-    assert 'rclpy.node' in found
+    """A copy of the package layout in tmp_path, never the source tree itself."""
+    core = tmp_path / 'arc_force_control' / 'core'
+    core.mkdir(parents=True)
+    bad = core / 'probe.py'
+    bad.write_text('from rclpy.node import Node\nfrom ..ros import controller_node\n')
+    found = list(imported_modules(bad, tmp_path))
+    assert 'rclpy.node' in found and 'arc_force_control.ros' in found
 
 
 def test_importing_the_core_loads_no_ros_module():

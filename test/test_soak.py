@@ -6,6 +6,7 @@ import time
 from arc_force_control.core.params import ControllerConfig
 from arc_force_control.core.projection import outer_bounds
 import numpy as np
+import pytest
 from test_ros_nodes import CFG, CONTROLLER_FILES, node_file, NodeProcess
 
 DURATION = 600.0
@@ -18,6 +19,7 @@ def rss_mb(pid: int) -> float:
     return float('nan')
 
 
+@pytest.mark.soak
 def test_ten_minute_lock_step_soak(tmp_path):
     import rclpy
     from rclpy.serialization import deserialize_message
@@ -31,7 +33,7 @@ def test_ten_minute_lock_step_soak(tmp_path):
         bounds[f'beta_hat{i + 1}'] = (c.beta_min[i], c.beta_max[i])
         bounds[f'vartheta_hat{i + 1}'] = (c.vartheta_min[i], c.vartheta_max[i])
     ctl = NodeProcess('controller_node', CONTROLLER_FILES, tmp_path / 'c.log')
-    ctl.wait_for('timing lock_step')
+    ctl.wait_for('active')
     rclpy.init()
     node = rclpy.create_node('arc_soak_check')
     seen = {'n': 0, 'checked': 0, 'out': [], 'last_t': -1}

@@ -17,7 +17,8 @@ matplotlib.use('Agg')
 import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
 import numpy as np  # noqa: E402
 
-__all__ = ['STYLE', 'plot_errors', 'plot_inputs', 'plot_estimates', 'write_study_figures']
+__all__ = ['STYLE', 'errors_figure', 'inputs_figure', 'estimates_figure', 'plot_errors',
+           'plot_inputs', 'plot_estimates', 'save', 'write_study_figures']
 
 Run = Mapping[str, np.ndarray]
 
@@ -29,21 +30,18 @@ STYLE = {
 ORDER = ('drc', 'ac', 'arc')  # ARC drawn last, on top
 
 
-def _finish(fig, ax, path: Path, title: str) -> Path:
-    ax.set_title(title, fontsize=10)
-    ax.grid(True, color='0.85', linewidth=0.6)
-    ax.legend(loc='upper right', fontsize=8, ncol=3, framealpha=0.9)
-    fig.tight_layout()
+def save(fig, path: Path) -> Path:
+    """Write ``fig`` as a PNG at ``path`` and close it."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=150)
     plt.close(fig)
     return path
 
 
-def plot_errors(runs: Mapping[str, Run], column: str, scale: float, ylabel: str, title: str,
-                path: Path) -> Path:
+def errors_figure(runs: Mapping[str, Run], column: str, scale: float, ylabel: str,
+                  title: str):
     """
-    Plot one tracking error of each law over time.
+    One tracking error of each law over time, as a matplotlib Figure.
 
     Parameters
     ----------
@@ -55,8 +53,6 @@ def plot_errors(runs: Mapping[str, Run], column: str, scale: float, ylabel: str,
         Factor to the plotted unit (1e3 for mm).
     ylabel, title : str
         Axis label (with unit) and figure title.
-    path : Path
-        PNG to write.
 
     """
     fig, ax = plt.subplots(figsize=(7.0, 3.2))
@@ -67,10 +63,20 @@ def plot_errors(runs: Mapping[str, Run], column: str, scale: float, ylabel: str,
     ax.axhline(0.0, color='0.4', linewidth=0.6)
     ax.set_xlabel('time t [s]')
     ax.set_ylabel(ylabel)
-    return _finish(fig, ax, path, title)
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, color='0.85', linewidth=0.6)
+    ax.legend(loc='upper right', fontsize=8, ncol=3, framealpha=0.9)
+    fig.tight_layout()
+    return fig
 
 
-def plot_inputs(runs: Mapping[str, Run], title: str, path: Path) -> Path:
+def plot_errors(runs: Mapping[str, Run], column: str, scale: float, ylabel: str, title: str,
+                path: Path) -> Path:
+    """Write :func:`errors_figure` to ``path`` (PNG)."""
+    return save(errors_figure(runs, column, scale, ylabel, title), path)
+
+
+def inputs_figure(runs: Mapping[str, Run], title: str):
     """Plot the task-space inputs u_r1 (normal) and u_r2 (tangential) of each law [N]."""
     fig, axes = plt.subplots(2, 1, figsize=(7.0, 5.0), sharex=True)
     for ax, column, label in zip(axes, ('u_r1', 'u_r2'),
@@ -84,10 +90,12 @@ def plot_inputs(runs: Mapping[str, Run], title: str, path: Path) -> Path:
     axes[0].legend(loc='upper right', fontsize=8, ncol=3, framealpha=0.9)
     axes[0].set_title(title, fontsize=10)
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
-    return path
+    return fig
+
+
+def plot_inputs(runs: Mapping[str, Run], title: str, path: Path) -> Path:
+    """Write :func:`inputs_figure` to ``path`` (PNG)."""
+    return save(inputs_figure(runs, title), path)
 
 
 ESTIMATE_PANELS = (
@@ -102,8 +110,7 @@ ESTIMATE_PANELS = (
 )
 
 
-def plot_estimates(runs: Mapping[str, Run], truth: Mapping[str, float], title: str,
-                   path: Path) -> Path:
+def estimates_figure(runs: Mapping[str, Run], truth: Mapping[str, float], title: str):
     """Plot every parameter estimate of each law over time, the true value dashed in grey."""
     fig, axes = plt.subplots(4, 2, figsize=(8.0, 8.5), sharex=True)
     for ax, (name, scale, label) in zip(axes.flat, ESTIMATE_PANELS):
@@ -123,10 +130,13 @@ def plot_estimates(runs: Mapping[str, Run], truth: Mapping[str, float], title: s
                bbox_to_anchor=(0.5, 0.985))
     fig.suptitle(title, fontsize=10, y=0.998)
     fig.tight_layout(rect=(0, 0, 1, 0.965))
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
-    return path
+    return fig
+
+
+def plot_estimates(runs: Mapping[str, Run], truth: Mapping[str, float], title: str,
+                   path: Path) -> Path:
+    """Write :func:`estimates_figure` to ``path`` (PNG)."""
+    return save(estimates_figure(runs, truth, title), path)
 
 
 def write_study_figures(runs: Mapping[tuple[str, str], Run], truth: Mapping[str, float],
