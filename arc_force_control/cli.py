@@ -198,18 +198,18 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     runs = [(s, m) for s in SCENARIOS for m in MODES]
     for i, (scenario, mode) in enumerate(runs, start=1):
         bag = out / f'{scenario}_{mode}.mcap'
-        label = f'[{time.perf_counter() - t0:5.1f} s] run {i}/{len(runs)} {scenario.upper()} ' \
-            f'{mode.upper()}'
+        label = f'run {i}/{len(runs)} {scenario.upper()} {mode.upper()}'
         try:
             result = run(RunSpec(scenario, mode, args.duration, record=str(bag),
                                  log_dir=str(out / 'logs' / f'{scenario}_{mode}')),
-                         progress=lambda s, label=label: print(f'{label}: {s}',
-                                                               file=sys.stderr))
+                         progress=lambda s, label=label: print(
+                             f'[{time.perf_counter() - t0:5.1f} s] {label}: {s}',
+                             file=sys.stderr))
         except RunFailed as exc:
             print(f'arc-force-control reproduce: {scenario} {mode}: {exc}', file=sys.stderr)
             return 1
-        print(f'{label}: done, {result.samples} samples in {result.wall:.1f} s -> {bag}',
-              file=sys.stderr)
+        print(f'[{time.perf_counter() - t0:5.1f} s] {label}: done, {result.samples} samples in '
+              f'{result.wall:.1f} s -> {bag}', file=sys.stderr)
         bags.append(str(bag))
     print(f'[{time.perf_counter() - t0:5.1f} s] analyzing the bags', file=sys.stderr)
     report = analyze_bags(bags, out, title='Reproduction of Section IV through the ROS nodes')
@@ -272,7 +272,7 @@ def study_markdown(results, truth, bounds, duration: float) -> tuple[str, bool]:
 
 
 def readings(results) -> str:
-    """What the numbers say against the paper, in prose computed from the results."""
+    """Say what the numbers say against the paper, in prose computed from the results."""
     r = results
     a1, d1, c1 = r['s1', 'arc'], r['s1', 'drc'], r['s1', 'ac']
     a2, d2, c2 = r['s2', 'arc'], r['s2', 'drc'], r['s2', 'ac']

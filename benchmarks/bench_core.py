@@ -1,7 +1,7 @@
 """
 Benchmark the numerical core: one sample of the ARC law, and the 10 s S1 run offline.
 
-Prints figures; asserts nothing (targets of issue 2: law step median <= 50 us, 10 s S1 run
+Prints figures; asserts nothing (targets: law step median <= 50 us, 10 s S1 run
 <= 0.5 s wall). Usage: python benchmarks/bench_core.py [--repeat N]
 """
 

@@ -1,7 +1,7 @@
 """
 Benchmark the ROS nodes: lock-step speed, real-time period error, controller memory.
 
-Prints figures; asserts nothing. Targets of issue 3: lock-step S1 10 s in <= 3.3 s wall (3x
+Prints figures; asserts nothing. Targets: lock-step S1 10 s in <= 3.3 s wall (3x
 real time), real-time 60 s with p99 |period - T| <= 0.5 ms (every missed sample counted),
 controller node resident memory <= 100 MB.
 

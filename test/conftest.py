@@ -2,7 +2,7 @@
 Shared fixtures: the package configs and seeded random states of the Section IV robot.
 
 Every ROS process a test starts inherits this environment: DDS discovery stays on this
-machine and the domain id is private to the test run (DESIGN.md section 6).
+machine and the domain id is private to the test run.
 """
 
 import os

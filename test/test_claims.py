@@ -80,5 +80,7 @@ def test_a_report_short_of_claims_fails_the_reproduction(study, tmp_path):
 def test_the_interpretation_comes_from_the_run_parameters(change, text):
     _, plant, ctrl = load_run('s2', 'arc')
     assert text in interpretation(ctrl.replace(**change), plant)
-    assert '30 N in S2' in interpretation(ctrl, plant)
+    assert '(S2 30 N)' in interpretation(ctrl, plant)
+    _, plant1, _ = load_run('s1', 'arc')
+    assert '(S1 0 N, S2 30 N)' in interpretation(ctrl, {'s1': plant1, 's2': plant})
     assert '4 ms sample' in interpretation(ctrl.replace(sample_period=0.004), plant)

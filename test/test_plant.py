@@ -7,7 +7,7 @@ from arc_force_control.core.surface import task_map
 import numpy as np
 import pytest
 
-Q0 = (-0.6873491930542706, 1.9584236108728583)  # DESIGN.md 3b
+Q0 = (-0.6873491930542706, 1.9584236108728583)  # docs/design.md, section 1
 
 
 def test_initial_state_matches_design(geometry, plant_s1):

@@ -73,5 +73,5 @@ def test_clip():
 def test_outer_bounds_and_theta_tilde_max(controller_config):
     lo, hi = outer_bounds(THETA_N, W, EPS)
     assert np.isclose(lo, 0.0021 - 1.05 * 0.0019) and np.isclose(hi, 0.0021 + 1.05 * 0.0019)
-    # DESIGN.md 3b: 0.003895 = largest |theta_hat - theta| over Omega'' x Omega_theta
+    # docs/design.md, section 3: 0.003895 = largest |theta_hat - theta| over Omega'' x Omega_theta
     assert np.isclose(controller_config.theta_tilde_max, 0.003895)

@@ -14,3 +14,49 @@ def test_readme_results_are_current(study):
     expected, ok = study_markdown(results, truth, bounds, 10.0)
     assert ok
     assert block == expected.strip(), 'README.md is stale: run `make docs`'
+
+
+def _outside_generated(text: str) -> str:
+    head, rest = text.split('<!-- study:begin -->', 1)
+    return head + rest.split('<!-- study:end -->', 1)[1]
+
+
+def test_every_figure_the_readme_shows_is_generated_by_make_docs():
+    """Each image outside the generated block is one write_study_figures writes to docs/."""
+    import re
+    from arc_force_control.analysis.plots import write_study_figures  # noqa: F401
+    from test_plots import NAMES
+    text = _outside_generated((ROOT / 'README.md').read_text())
+    images = re.findall(r'!\[[^\]]*\]\(([^)]+)\)', text)
+    assert images
+    for image in images:
+        path = ROOT / image
+        assert path.parent == ROOT / 'docs' / 'figures' and path.name in NAMES, image
+        assert path.is_file(), image
+    makefile = (ROOT / 'Makefile').read_text()
+    assert 'cp runs/docs/*.png docs/figures/' in makefile
+
+
+def test_the_section_iv_maxima_the_readme_quotes_are_the_study_s(study):
+    """The faults section quotes Section IV's largest values: they must be the study's."""
+    import re
+    import numpy as np
+    logs = study[3]
+    T = 0.002
+    qd = max(np.abs(np.c_[log['qd1'], log['qd2']]).max() for log in logs.values())
+    acc = max((np.abs(np.diff(np.c_[log['qd1'], log['qd2']], axis=0)) / T).max()
+              for log in logs.values())
+    force = max(np.hypot(log['fx'], log['fy']).max() for log in logs.values())
+    rate = max((np.hypot(np.diff(log['fx']), np.diff(log['fy'])) / T).max()
+               for log in logs.values())
+    q2 = min(log['q2'].min() for log in logs.values())
+    tau = [max(np.abs(log[f'tau{i}']).max() for log in logs.values()) for i in (1, 2)]
+    text = _outside_generated((ROOT / 'README.md').read_text())
+    m = re.search(r'its largest values: \|q_dot\| ([\d.]+) rad/s,\s+\|dq_dot/dt\| ([\d.]+) '
+                  r'rad/s\^2, \|F\| ([\d.]+) N, \|dF/dt\| ([\d.e]+) N/s, q2 >= ([\d.]+) rad, '
+                  r'torques ([\d.]+) / ([\d.]+) N m', text)
+    assert m, 'the faults section no longer quotes the Section IV maxima'
+    quoted = [float(g) for g in m.groups()]
+    actual = [qd, acc, force, rate, q2, *tau]
+    for q, a in zip(quoted, actual):
+        assert abs(q - a) <= 0.05 * abs(a) + 1e-9, (quoted, actual)

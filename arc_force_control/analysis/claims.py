@@ -107,7 +107,7 @@ def check_claims(results: Mapping[tuple[str, str], Mapping[str, float]],
         f'ARC RMS e_p = {_fmt_mm(a["rms_e_p_final"])}, RMS e_f = {a["rms_e_f_final"]:.3g} N',
         PROJECT)
     rp, rf = d['rms_e_p_final'] / a['rms_e_p_final'], d['rms_e_f_final'] / a['rms_e_f_final']
-    add('s1', f'DRC\'s final RMS errors are at least {RATIO_DRC_ARC:g} x ARC\'s, in motion and '
+    add('s1', f"DRC's final RMS errors are at least {RATIO_DRC_ARC:g} x ARC's, in motion and "
         'force.', rp >= RATIO_DRC_ARC and rf >= RATIO_DRC_ARC,
         f'DRC/ARC = {rp:.3g} (e_p), {rf:.3g} (e_f)', PROJECT)
     # The first-second peak of e_f is the initial error (-5 N preload against f_nd(0) = -20 N),
@@ -143,8 +143,8 @@ def check_claims(results: Mapping[tuple[str, str], Mapping[str, float]],
     add('s2', f'AC has the worst force tracking: largest RMS e_f (0-{m0["t_end"]:g} s).',
         f_all['ac'] > max(f_all['arc'], f_all['drc']),
         ', '.join(f'{m.upper()} {v:.3g} N' for m, v in f_all.items())
-        + '; in motion (RMS e_p) ' + ', '.join(f'{m.upper()} {v * 1e3:.3g} mm'
-                                              for m, v in p_all.items()))
+        + '; in motion (RMS e_p) '
+        + ', '.join(f'{m.upper()} {v * 1e3:.3g} mm' for m, v in p_all.items()))
     # "Unbearably wrong due to the disturbances": AC's estimates wander outside the sets Omega
     # of possible true values far more in S2 than without the disturbances (S1), where they
     # leave them a little too, while ARC's projection keeps its own (theta in Omega'').
@@ -162,7 +162,7 @@ def check_claims(results: Mapping[tuple[str, str], Mapping[str, float]],
         add('s2', "AC's estimates go wrong due to the disturbances: their excursion outside the "
             'sets Omega of possible true values (the integral over time of the distance '
             f'outside, in widths of Omega) is at least {EXCURSION_S2_OVER_S1:g} x that of AC '
-            f'in S1, and ARC\'s stays below {EXCURSION_ARC_OVER_AC:g} x AC\'s.',
+            f"in S1, and ARC's stays below {EXCURSION_ARC_OVER_AC:g} x AC's.",
             ac2 >= EXCURSION_S2_OVER_S1 * ac1 and arc2 <= EXCURSION_ARC_OVER_AC * ac2,
             f'excursion AC S2 {ac2:.3g} s, AC S1 {ac1:.3g} s (x{ac2 / max(ac1, 1e-300):.3g}), '
             f'ARC S2 {arc2:.3g} s; AC S2: {detail}', PAPER_THRESHOLD)

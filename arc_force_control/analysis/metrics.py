@@ -1,8 +1,9 @@
 """
 Pure metrics of a run: arrays in, numbers out.
 
-Errors are against the desired trajectories: e_p = r_p - r_pd [m], e_f = f_n - f_nd [N]. Windows are closed intervals of time [s]: ``all`` the whole run,
-``final`` its last FINAL_SPAN seconds (8-10 s of a 10 s run), ``first`` its first second.
+Errors are against the desired trajectories: e_p = r_p - r_pd [m], e_f = f_n - f_nd [N].
+Windows are closed intervals of time [s]: ``all`` the whole run, ``final`` its last
+FINAL_SPAN seconds (8-10 s of a 10 s run), ``first`` its first second.
 """
 
 from __future__ import annotations

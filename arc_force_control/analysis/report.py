@@ -74,15 +74,20 @@ is this project's. [project]: an acceptance number of this project, not a claim 
 paper."""
 
 
-def interpretation(ctrl, plant, final_span: float | None = None) -> str:
+def interpretation(ctrl, plants, final_span: float | None = None) -> str:
     """
-    How these runs read the paper where it leaves a choice, with the runs' own numbers.
+    Say how these runs read the paper where it leaves a choice, with the runs' own numbers.
 
-    ``ctrl`` and ``plant`` are the ControllerConfig and PlantConfig the runs used (for bags,
-    from their recorded parameters: :func:`configs_from_metadata`).
+    ``ctrl`` is the ControllerConfig the runs used, ``plants`` their PlantConfig or a
+    mapping scenario -> PlantConfig (for bags, from their recorded parameters:
+    :func:`configs_from_metadata`).
     """
     from .metrics import FINAL_SPAN
-    c, p = ctrl, plant
+    if not isinstance(plants, dict):
+        plants = {plants.scenario: plants}
+    c, p = ctrl, next(iter(plants.values()))
+    disturbances = ', '.join(f'{name.upper()} {pl.disturbance_amplitude:g} N'
+                             for name, pl in sorted(plants.items()))
     span = FINAL_SPAN if final_span is None else final_span
     ms = 1e3
     z_arc = [kz + krs for kz, krs in zip(c.k_z, c.k_rs)]
@@ -104,8 +109,7 @@ def interpretation(ctrl, plant, final_span: float | None = None) -> str:
         'I_f, z_p and the estimates advance by forward Euler; the discontinuous projection '
         "clips after the step and theta_hat is kept in Omega'' of (62-i).",
         f'- Plant: RK4 at {p.plant_step * ms:g} ms with friction switches located inside '
-        f'steps; the disturbance ({p.disturbance_amplitude:g} N in {p.scenario.upper()}) held '
-        'per sample.',
+        f'steps; the disturbance (-1)^round(t) [a, a] ({disturbances}) held per sample.',
         f'- e_p = r_p - r_pd and e_f = f_n - f_nd (against the desired trajectories); final '
         f'window = the last {span:g} s; chattering = RMS of u_r above 50 Hz over its peak, '
         'with the line through the end points removed before the FFT.',
@@ -115,7 +119,7 @@ def interpretation(ctrl, plant, final_span: float | None = None) -> str:
 
 
 def configs_from_metadata(run_meta: dict):
-    """The ControllerConfig and PlantConfig of a run from its bag's recorded parameters."""
+    """Return the ControllerConfig and PlantConfig of a run from its bag's parameters."""
     import json
     from ..core.params import ControllerConfig, PlantConfig, specs
 
@@ -153,15 +157,18 @@ def analyze_bags(paths, out_dir, title: str = 'Runs') -> dict:
     out.mkdir(parents=True, exist_ok=True)
     results, runs, notes, per_bag = {}, {}, [], {}
     truth = bounds = None
-    configs = None
+    configs, plants = None, {}
     for path in paths:
         bag = read_bag(path, topics=['/arc_controller/internals', '/joint_states'])
         meta = bag.run
         key = (meta.get('scenario', Path(path).stem), meta.get('controller', '?'))
         cols = run_columns(bag)
-        if truth is None and meta:
-            truth, bounds = _truth_and_bounds(meta)
-            configs = configs_from_metadata(meta)
+        if meta:
+            ctrl, plant = configs_from_metadata(meta)
+            plants[plant.scenario] = plant
+            if truth is None:
+                truth, bounds = _truth_and_bounds(meta)
+                configs = ctrl
         m = run_metrics(cols, bounds=bounds)
         results[key], runs[key] = m, cols
         per_bag[Path(path).name] = {'scenario': key[0], 'controller': key[1],
@@ -187,7 +194,7 @@ def analyze_bags(paths, out_dir, title: str = 'Runs') -> dict:
         notes.append('- Not the six runs of Section IV with their parameters recorded: no '
                      'claims decided.')
     if configs is not None:
-        parts += ['', '## Interpretation choices', '', interpretation(*configs)]
+        parts += ['', '## Interpretation choices', '', interpretation(configs, plants)]
     if notes:
         parts += ['', '## Notes', ''] + notes
     figures = write_study_figures(runs, truth or {}, out)

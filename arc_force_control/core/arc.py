@@ -428,7 +428,7 @@ class ArcLaw:
 
     def _u_rs(self, z2: tuple, h_z: float) -> tuple[float, float]:
         """
-        Robust term u_rs, method 2 of [12] (DESIGN.md 3.8).
+        Robust term u_rs, method 2 of the paper's [12] (docs/design.md, section 3).
 
         -K_rs z_2 inside the boundary layer ||z_2|| <= delta_b = phi_z / (h_z + 1), plus
         -h_z (1 - delta_b / ||z_2||) z_2 / ||z_2|| outside it (continuous at the layer).

@@ -390,7 +390,7 @@ class SafetyConfig(_Section):
 
     Torque limits and faults, the watchdog, the plausibility guards on every measurement,
     and the contact detection. The defaults leave Section IV untouched: its largest values
-    are |q_dot| 5.3 rad/s, |dq_dot/dt| 100 rad/s^2, |F| 73 N, |dF/dt| 2.1e4 N/s, q2 >= 0.14
+    are |q_dot| 5.3 rad/s, |dq_dot/dt| 100 rad/s^2, |F| 73 N, |dF/dt| 2.1e4 N/s, q2 >= 0.50
     rad, torques 182 / 36 N m.
     """
 

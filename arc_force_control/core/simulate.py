@@ -24,7 +24,7 @@ __all__ = ['Log', 'Simulator', 'simulate', 'log_columns', 'TRACE_COLUMNS', 'PLAN
 
 #: Columns from the plant side of each sample.
 PLANT_COLUMNS = ('t', 'q1', 'q2', 'qd1', 'qd2', 'fx', 'fy', 'in_contact', 'phi_e')
-#: The CSV trace's columns, in order: issue 2's required columns first.
+#: The CSV trace's columns, in order: the run's state and estimates, then the law's internals.
 TRACE_COLUMNS = (
     't', 'q1', 'q2', 'qd1', 'qd2', 'r_f', 'r_p', 'r_pd', 'r_pr', 'f_n', 'f_nd', 'f_nr',
     'u_r1', 'u_r2', 'tau1', 'tau2', 'theta_hat', 'mu_hat', 'beta_hat1', 'beta_hat2',

@@ -3,7 +3,7 @@ Desired trajectories and the filtered desired trajectories with initialization (
 
 Section IV: r_pd(t) = 0.14 (1 - cos 2 pi t), f_nd(t) = -40 + 20 cos 2 pi t. Each filtered
 trajectory x_r (r_pr, f_nr) comes from a critically damped second-order system of corner
-frequency omega acting on the error (DESIGN.md 3.1)::
+frequency omega acting on the error (docs/design.md, section 2)::
 
     x_r = x_d + delta,   delta'' + 2 omega delta' + omega^2 delta = 0
     delta(tau) = (delta_0 + (delta_0' + omega delta_0) tau) exp(-omega tau),  tau = t - t_0

@@ -1,7 +1,7 @@
 """
 Process plumbing shared by the nodes: the executor, the spin loop, the DDS environment.
 
-Pitfalls of the Jazzy pip wheels (DESIGN.md section 6): ``spin()`` without a timeout can miss
+Pitfalls of the Jazzy pip wheels (docs/design.md): ``spin()`` without a timeout can miss
 SIGINT/SIGTERM, so the loop is ``spin_once(timeout_sec=...)`` while ``rclpy.ok()``; after a
 signal ``rclpy.try_shutdown()`` is the safe call.
 """
