@@ -284,7 +284,6 @@ def test_a_controller_that_dies_ends_the_lock_step_run_with_an_error(tmp_path):
     files = SIM_FILES + [node_file(tmp_path, 'scara_sim', duration=600.0, reply_timeout=1.0)]
     sim = NodeProcess('sim_node', files, tmp_path / 's.log')
     sim.wait_for('controller connected: running', timeout=60)
-    time.sleep(0.5)
     ctl.proc.kill()
     assert sim.proc.wait(timeout=30) == 1
     assert 'no command for sample' in sim.output() and 'within 1 s' in sim.output()
