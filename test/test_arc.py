@@ -82,6 +82,23 @@ def test_lyapunov_solution_of_33(controller_config):
     assert np.all(np.linalg.eigvalsh(p) > 0)
 
 
+def test_lyapunov_solution_against_scipy_for_other_compensators(controller_config, rng):
+    """The direct 3 x 3 solve equals scipy's Bartels-Stewart for random Hurwitz A_xi_p."""
+    from scipy.linalg import solve_continuous_lyapunov
+    n = 0
+    while n < 20:
+        a_p, b_p = rng.uniform(-50, 5), rng.uniform(0.1, 10)
+        c_p, d_p, q = rng.uniform(-10, 500), rng.uniform(1, 80), rng.uniform(10, 1e4)
+        tr, det = a_p - d_p, -a_p * d_p + b_p * c_p
+        if not (tr < 0 and det > 0):
+            continue
+        config = controller_config.replace(a_p=a_p, b_p=b_p, c_p=c_p, d_p=d_p, q_xi_p=q)
+        a = np.array([[a_p, b_p], [-c_p, -d_p]])
+        expected = solve_continuous_lyapunov(a.T, -q * np.eye(2))
+        np.testing.assert_allclose(lyapunov_p(config), expected, rtol=1e-9, atol=1e-9)
+        n += 1
+
+
 def _first_sample(geometry, plant_config, config):
     plant = Plant(geometry, plant_config)
     y = plant.output(0.0, plant.initial_state())

@@ -27,7 +27,6 @@ from math import sqrt, tanh
 from typing import NamedTuple, Sequence
 
 import numpy as np
-from scipy.linalg import solve_continuous_lyapunov
 
 from .params import ControllerConfig, GeometryConfig
 from .projection import clip, clip_vector, continuous_projection, outer_bounds
@@ -136,11 +135,23 @@ class ForceControl(NamedTuple):
 
 
 def lyapunov_p(config: ControllerConfig) -> np.ndarray:
-    """P_xi_p solving A_xi_p^T P + P A_xi_p = -Q_xi_p, Eqs. (32)-(33), (2, 2)."""
-    a = np.array([[config.a_p, config.b_p], [-config.c_p, -config.d_p]])
-    q = config.q_xi_p * np.eye(2)
-    # scipy solves A X + X A^H = Q; with A := A_xi_p^T this is (33).
-    return solve_continuous_lyapunov(a.T, -q)
+    """
+    P_xi_p solving A_xi_p^T P + P A_xi_p = -Q_xi_p, Eqs. (32)-(33), (2, 2).
+
+    With A_xi_p = [[a, b], [c, d]] = [[A_p, B_p], [-C_p, -D_p]] (scalar compensator) and
+    Q_xi_p = q I, the symmetric P = [[p11, p12], [p12, p22]] solves three linear equations::
+
+        2 a p11 + 2 c p12             = -q      (entry 1, 1)
+        b p11 + (a + d) p12 + c p22   = 0       (entry 1, 2)
+                  2 b p12 + 2 d p22   = -q      (entry 2, 2)
+
+    solved directly (no scipy in the controller's process: it costs 25 MB there).
+    """
+    a, b, c, d = config.a_p, config.b_p, -config.c_p, -config.d_p
+    q = config.q_xi_p
+    m = np.array([[2.0 * a, 2.0 * c, 0.0], [b, a + d, c], [0.0, 2.0 * b, 2.0 * d]])
+    p11, p12, p22 = np.linalg.solve(m, [-q, 0.0, -q])
+    return np.array([[p11, p12], [p12, p22]])
 
 
 @dataclass(frozen=True)
