@@ -215,18 +215,27 @@ def test_replay_republishes_the_bag_on_its_topics_but_not_the_commands(recorded)
               for cid, ch in stats.channels.items()}
     total = sum(counts.values()) - counts['/effort_controller/commands']
     assert f'{total} messages published' in out
-    assert len(got['/joint_states']) == 1001 and len(got['/clock']) == 1001
     assert got['/effort_controller/commands'] == []
-    bag = read_bag(bag_path, topics=['/joint_states'])
-    first = bag.messages['/joint_states'][0][1]
-    assert list(got['/joint_states'][0].position) == list(first.position)
+    # What arrives is the bag's stream in order, complete from a point at the very start (a
+    # reader that matches the replay's writers a moment after they matched it misses the
+    # first messages: a discovery race no publisher-side count can see).
+    bag = read_bag(bag_path, topics=['/joint_states', '/clock'])
+    key = {'/joint_states': lambda m: list(m.position),
+           '/clock': lambda m: (m.clock.sec, m.clock.nanosec)}
+    for topic, value in key.items():
+        recorded = [value(m) for _, m in bag.messages[topic]]
+        received = [value(m) for m in got[topic]]
+        lost = len(recorded) - len(received)
+        assert 0 <= lost < 50, (topic, lost)
+        assert received == recorded[lost:], topic
     assert got['/clock'][-1].clock.sec == 2
     # asked for by name, only they are published
     got, out, rc = _replay(bag_path, '--rate', '0', '--wait-for-subscribers', '1',
                            '--topics', '/effort_controller/commands',
                            subscribe=('/effort_controller/commands', '/joint_states'))
     assert rc == 0, out
-    assert len(got['/effort_controller/commands']) == counts['/effort_controller/commands']
+    assert f'{counts["/effort_controller/commands"]} messages published' in out
+    assert 0 < len(got['/effort_controller/commands']) <= counts['/effort_controller/commands']
     assert got['/joint_states'] == []
     got, out, rc = _replay(bag_path, '--topics', '/nope', subscribe=())
     assert rc == 1 and 'the bag has no topic(s) /nope' in out
