@@ -239,3 +239,47 @@ def test_replay_republishes_the_bag_on_its_topics_but_not_the_commands(recorded)
     assert got['/joint_states'] == []
     got, out, rc = _replay(bag_path, '--topics', '/nope', subscribe=())
     assert rc == 1 and 'the bag has no topic(s) /nope' in out
+
+
+def test_the_fast_joint_state_decoder_agrees_with_mcap_ros2(tmp_path, rng=None):
+    """Odd name lengths, empty arrays, frame ids: the struct decoder reads what mcap_ros2 does."""
+    from arc_force_control.analysis.bag import decode_joint_state
+    from arc_force_control.ros.schemas import message_definition
+    from mcap_ros2.decoder import DecoderFactory
+    from mcap_ros2.writer import Writer
+    from mcap.reader import make_reader
+    gen = np.random.default_rng(7)
+    path = tmp_path / 'js.mcap'
+    messages = []
+    with open(path, 'wb') as f:
+        writer = Writer(f)
+        schema = writer.register_msgdef('sensor_msgs/msg/JointState',
+                                        message_definition('sensor_msgs/msg/JointState'))
+        for k in range(200):
+            n = int(gen.integers(0, 7))
+            names = ['j' * int(gen.integers(0, 9)) + str(i) for i in range(n)]
+            msg = {'header': {'stamp': {'sec': int(gen.integers(0, 2**31)),
+                                        'nanosec': int(gen.integers(0, 10**9))},
+                              'frame_id': 'f' * int(gen.integers(0, 6))},
+                   'name': names,
+                   'position': list(gen.normal(size=n)),
+                   'velocity': list(gen.normal(size=int(gen.integers(0, 3)) and n)),
+                   'effort': list(gen.normal(size=int(gen.integers(0, 4)) and n))}
+            writer.write_message('/js', schema, msg, log_time=k, publish_time=k)
+            messages.append(msg)
+        writer.finish()
+    with open(path, 'rb') as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        decoded = list(reader.iter_decoded_messages())
+    assert len(decoded) == 200
+    from arc_force_control.analysis.bag import JointStateDecoder
+    channel = JointStateDecoder()  # its name cache, fed names that change and repeat
+    for (_, _, message, slow), msg in zip(decoded + decoded, messages + messages):
+        fast = channel(message.data)
+        assert fast == decode_joint_state(message.data)
+        assert (fast.header.stamp.sec, fast.header.stamp.nanosec) == \
+            (slow.header.stamp.sec, slow.header.stamp.nanosec)
+        assert fast.header.frame_id == slow.header.frame_id == msg['header']['frame_id']
+        assert fast.name == list(slow.name) == msg['name']
+        for field in ('position', 'velocity', 'effort'):
+            assert list(getattr(fast, field)) == list(getattr(slow, field)) == msg[field]
