@@ -16,6 +16,7 @@ study
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 import sys
 import time
@@ -190,29 +191,28 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from .analysis.report import analyze_bags
-    from .ros.bringup import run, RunFailed, RunSpec
+    from .ros.bringup import run_many, RunFailed, RunSpec
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    bags = []
     runs = [(s, m) for s in SCENARIOS for m in MODES]
-    for i, (scenario, mode) in enumerate(runs, start=1):
-        bag = out / f'{scenario}_{mode}.mcap'
-        label = f'run {i}/{len(runs)} {scenario.upper()} {mode.upper()}'
-        try:
-            result = run(RunSpec(scenario, mode, args.duration, record=str(bag),
-                                 log_dir=str(out / 'logs' / f'{scenario}_{mode}')),
-                         progress=lambda s, label=label: print(
-                             f'[{time.perf_counter() - t0:5.1f} s] {label}: {s}',
-                             file=sys.stderr))
-        except RunFailed as exc:
-            print(f'arc-force-control reproduce: {scenario} {mode}: {exc}', file=sys.stderr)
-            return 1
-        print(f'[{time.perf_counter() - t0:5.1f} s] {label}: done, {result.samples} samples in '
-              f'{result.wall:.1f} s -> {bag}', file=sys.stderr)
-        bags.append(str(bag))
+    bags = [out / f'{scenario}_{mode}.mcap' for scenario, mode in runs]
+    specs = [RunSpec(scenario, mode, args.duration, record=str(bag),
+                     log_dir=str(out / 'logs' / f'{scenario}_{mode}'))
+             for (scenario, mode), bag in zip(runs, bags)]
+    # lock-step loops are latency-bound and discovery waits idle: one more run than cores
+    jobs = args.jobs or min(len(specs), (os.cpu_count() or 1) + 1)
+    print(f'[{time.perf_counter() - t0:5.1f} s] {len(specs)} runs, {jobs} at a time',
+          file=sys.stderr)
+    try:
+        run_many(specs, jobs, progress=lambda s: print(
+            f'[{time.perf_counter() - t0:5.1f} s] {s}', file=sys.stderr))
+    except RunFailed as exc:
+        print(f'arc-force-control reproduce: {exc}', file=sys.stderr)
+        return 1
     print(f'[{time.perf_counter() - t0:5.1f} s] analyzing the bags', file=sys.stderr)
-    report = analyze_bags(bags, out, title='Reproduction of Section IV through the ROS nodes')
+    report = analyze_bags([str(b) for b in bags], out,
+                          title='Reproduction of Section IV through the ROS nodes')
     return _report_verdict(report, out, len(bags), t0)
 
 
@@ -401,6 +401,9 @@ def build_parser() -> argparse.ArgumentParser:
                                     'and write report.md, metrics.json and the figures.')
     rr.add_argument('--out', default='runs/reproduce', metavar='DIR',
                     help='output folder (default runs/reproduce)')
+    rr.add_argument('--jobs', type=int, default=0, metavar='N',
+                    help='runs at a time, each on its own ROS_DOMAIN_ID (default: one more '
+                         'than the cores; 1: one after the other)')
     rr.set_defaults(func=cmd_reproduce)
 
     st = sub.add_parser('study', parents=[common],

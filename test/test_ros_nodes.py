@@ -301,3 +301,17 @@ def test_namespace_and_command_line_overrides(tmp_path):
     assert 'run complete: 101 samples' in sim.output()
     assert ctl.stop() == 0
     assert '101 samples computed' in ctl.output()
+
+
+def test_runs_side_by_side_equal_runs_one_after_the_other(tmp_path):
+    """run_many on separate domain ids, two at a time: every internal as in sequential runs."""
+    from arc_force_control.ros.bringup import run_many
+    specs = [RunSpec('s1', 'arc', 1.0, log_dir=str(tmp_path / 'a')),
+             RunSpec('s2', 'ac', 1.0, log_dir=str(tmp_path / 'b'))]
+    together = run_many(specs, jobs=2)
+    alone = run_many(specs, jobs=1)
+    for a, b in zip(together, alone):
+        assert a.samples == b.samples == 501
+        for name in ArcDiagnostics._fields[1:]:
+            np.testing.assert_array_equal(a.columns[name], b.columns[name], err_msg=name)
+    assert together[0].env['ROS_DOMAIN_ID'] != together[1].env['ROS_DOMAIN_ID']

@@ -13,6 +13,7 @@ once the monitor is matched to the controller, so no sample is missed.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 import os
 from pathlib import Path
@@ -29,7 +30,7 @@ from ..core.params import (config_dir, CONTROLLER_NODE, PlantConfig, read_params
                            SIM_NODE)
 from ..core.simulate import log_columns
 
-__all__ = ['RunSpec', 'RunResult', 'RunFailed', 'run', 'node_command']
+__all__ = ['RunSpec', 'RunResult', 'RunFailed', 'run', 'run_many', 'node_command']
 
 
 class RunFailed(RuntimeError):
@@ -98,7 +99,7 @@ def run(spec: RunSpec, progress: Callable[[str], None] | None = None) -> RunResu
     overrides = log_dir / 'run_overrides.yaml'
     overrides.write_text(yaml.safe_dump({
         CONTROLLER_NODE: {'ros__parameters': {'mode': spec.controller, 'timing': timing,
-                                              'use_sim_time': not spec.realtime,
+                                              'use_sim_time': False,
                                               **spec.controller_params}},
         SIM_NODE: {'ros__parameters': {'duration': float(spec.duration), 'timing': timing,
                                        'min_subscribers': 2 if spec.record else 1,
@@ -204,9 +205,10 @@ def run(spec: RunSpec, progress: Callable[[str], None] | None = None) -> RunResu
             executor.spin_once(timeout_sec=0.05)
         wall = time.monotonic() - t0
     finally:
-        for p in procs:
-            _stop(p)
-            drain(longest=1.0)
+        for p in procs:  # a node stopped here may still send (the controller's zero)
+            if p.poll() is None:
+                _stop(p)
+                drain(quiet=0.2, longest=1.0)
         if writer is not None:
             writer.close()
         for s, handler in previous.items():
@@ -226,6 +228,50 @@ def run(spec: RunSpec, progress: Callable[[str], None] | None = None) -> RunResu
     out = log_columns(cols)
     return RunResult(out, len(cols['t']), wall, sim_log.read_text(), ctrl_log.read_text(),
                      env, bool(interrupted))
+
+
+def _run_in_worker(spec: RunSpec) -> RunResult:
+    """Run one spec in a pool worker; progress lines go to stderr with the run's name."""
+    name = f'{spec.scenario.upper()} {spec.controller.upper()}'
+    t0 = time.monotonic()
+    return run(spec, progress=lambda s: print(f'  [{time.monotonic() - t0:5.1f} s] {name}: {s}',
+                                              file=sys.stderr, flush=True))
+
+
+def run_many(specs: Sequence[RunSpec], jobs: int = 1,
+             progress: Callable[[str], None] | None = None) -> list[RunResult]:
+    """
+    Run independent runs, ``jobs`` at a time, each on its own ROS_DOMAIN_ID.
+
+    With jobs > 1 every run goes to a worker process (rclpy has one context per process):
+    the lock-step loops are latency-bound, so on two cores two runs at once take little
+    longer than one, and their discovery waits overlap. A lock-step run is deterministic,
+    so its results are the same run alone or beside others (a test compares them).
+    Results come back in the order of ``specs``; the first failure raises RunFailed.
+    """
+    from .runtime import ros_environment
+    base = int(ros_environment()['ROS_DOMAIN_ID'])
+    specs = [s if s.domain_id is not None or jobs <= 1
+             else dataclasses.replace(s, domain_id=1 + (base + i) % 100)
+             for i, s in enumerate(specs)]
+    if jobs <= 1:
+        results = []
+        for spec in specs:
+            results.append(run(spec, progress=progress))
+        return results
+    import concurrent.futures
+    import multiprocessing
+    pool = concurrent.futures.ProcessPoolExecutor(
+        max_workers=jobs, mp_context=multiprocessing.get_context('spawn'))
+    with pool:
+        futures = [pool.submit(_run_in_worker, spec) for spec in specs]
+        results = []
+        for spec, future in zip(specs, futures):
+            results.append(future.result())
+            if progress:
+                progress(f'{spec.scenario.upper()} {spec.controller.upper()} done: '
+                         f'{results[-1].samples} samples in {results[-1].wall:.1f} s')
+    return results
 
 
 def _start(cmd: list[str], env: dict, log: Path) -> subprocess.Popen:
