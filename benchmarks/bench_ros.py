@@ -1,59 +1,106 @@
 """
-Benchmark the ROS nodes: lock-step speed, real-time period error, controller memory.
+Benchmark the ROS nodes against the floors of this machine, measured in the same run.
 
-Prints figures; asserts nothing. Targets: lock-step S1 10 s in <= 3.3 s wall (3x
-real time), real-time 60 s with p99 |period - T| <= 0.5 ms (every missed sample counted),
-controller node resident memory <= 100 MB.
+Prints figures; asserts nothing. This VM's speed drifts by up to 2x within minutes, so every
+figure is printed beside a floor measured right next to it, as a ratio, over repeats
+(min / median / max):
 
-    python benchmarks/bench_ros.py [--repeat N] [--realtime-duration S]
+* lock-step: the sim's loop over a 10 s run (S1 ARC, S1 DRC, S2 AC) through
+  ``arc-force-control run`` (its monitor takes the internals, the status is published),
+  against the bare transport floor (``transport_floor.py``: the same messages, no law, no
+  plant), alternating; target <= 1.3x; the per-sample time breakdown of both nodes;
+* recording: the same run with and without recording every topic to MCAP, as pairs;
+  target <= +10 %;
+* real time at 500 Hz: p99 of |period - T| (target <= 0.5 ms), missed samples (target <=
+  0.1 %), watchdog trips mid-run (target 0), beside a bare 500 Hz deadline loop's own p99
+  and misses;
+* controller_node peak resident memory (target <= 80 MB);
+* with ``--reproduce``: ``arc-force-control reproduce`` end to end (target <= 30 s).
+
+    python benchmarks/bench_ros.py [--repeat N] [--realtime-duration S] [--reproduce]
 """
 
 import argparse
 import os
 from pathlib import Path
 import re
-import signal
+import statistics
 import subprocess
+import sys
 import tempfile
 import time
 
-from arc_force_control.core.params import config_dir
-from arc_force_control.ros.bringup import node_command, run, RunSpec
+from arc_force_control.ros.bringup import run, RunSpec
 from arc_force_control.ros.runtime import ros_environment
 
-CFG = config_dir()
+HERE = Path(__file__).resolve().parent
+SAMPLES = 5001
+RUNS = (('s1', 'arc'), ('s1', 'drc'), ('s2', 'ac'))
 
 
-def peak_rss_mb(pid: int) -> float:
-    """Peak resident set size (VmHWM) of a live process [MB]."""
-    for line in Path(f'/proc/{pid}/status').read_text().splitlines():
-        if line.startswith('VmHWM:'):
-            return int(line.split()[1]) / 1024
-    return float('nan')
+def spread(values, unit='', scale=1.0, digits=3) -> str:
+    """Format min / median / max of values."""
+    v = [x * scale for x in values]
+    return (f'{min(v):.{digits}g} / {statistics.median(v):.{digits}g} / {max(v):.{digits}g}'
+            f'{unit}')
 
 
-def lock_step_pair(log_dir: Path, duration: float) -> tuple[float, float, float]:
-    """Both nodes alone (no other subscriber): (sim loop wall [s], end-to-end [s], RSS MB)."""
-    env = ros_environment()
-    override = log_dir / 'dur.yaml'
-    override.write_text(f'scara_sim:\n  ros__parameters:\n    duration: {duration}\n'
-                        'arc_controller:\n  ros__parameters:\n    use_sim_time: true\n')
-    t0 = time.monotonic()
-    ctl = subprocess.Popen(node_command('controller_node', [CFG / 'robot.yaml',
-                                                            CFG / 'controller.yaml', override]),
-                           env=env, stdout=open(log_dir / 'c.log', 'w'),
-                           stderr=subprocess.STDOUT)
-    sim = subprocess.run(node_command('sim_node', [CFG / 'robot.yaml', CFG / 'sim.yaml',
-                                                   CFG / 'scenarios' / 's1.yaml', override]),
-                         env=env, capture_output=True, text=True, timeout=120)
-    wall = time.monotonic() - t0
-    rss = peak_rss_mb(ctl.pid)
-    ctl.send_signal(signal.SIGINT)
-    ctl.wait(timeout=20)
-    m = re.search(r'run complete: (\d+) samples.*?, ([\d.]+) s wall', sim.stdout + sim.stderr)
-    if sim.returncode != 0 or not m:
-        raise RuntimeError(f'lock-step run failed: {sim.stdout}{sim.stderr}')
-    return float(m.group(2)), wall, rss
+def transport_floor(samples: int = SAMPLES) -> float:
+    """Time the bare lock-step pattern for ``samples`` samples [s]."""
+    env = dict(os.environ)
+    answer = subprocess.Popen([sys.executable, str(HERE / 'transport_floor.py'), 'answer'],
+                              env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        out = subprocess.run([sys.executable, str(HERE / 'transport_floor.py'), 'plant',
+                              str(samples)], env=env, capture_output=True, text=True,
+                             timeout=300).stdout
+    finally:
+        answer.terminate()
+        answer.wait(timeout=10)
+    return float(re.search(r'samples in ([\d.]+) s', out).group(1))
+
+
+def lock_step(scenario: str, mode: str, log_dir: Path, record: str | None = None) -> dict:
+    """One 10 s lock-step run through ``run``: loop time, breakdowns, memory."""
+    res = run(RunSpec(scenario, mode, 10.0, log_dir=str(log_dir), record=record))
+    loop = float(re.search(r', ([\d.]+) s wall', res.sim_log).group(1))
+    sim = re.search(r'time per sample: (.*?) per sample', res.sim_log)
+    ctl = re.search(r'time per sample: (.*?) per sample', res.controller_log)
+    mem = re.search(r'peak resident memory ([\d.]+) MB', res.controller_log)
+    return {'loop': loop, 'sim': sim.group(1) if sim else '?',
+            'controller': ctl.group(1) if ctl else '?',
+            'rss': float(mem.group(1)) if mem else float('nan')}
+
+
+def deadline_floor(seconds: float, period_ns: int = 2_000_000) -> dict:
+    """Measure a bare 500 Hz deadline loop (sleep to each deadline, nothing else)."""
+    from arc_force_control.ros.runtime import PeriodMeter
+    meter = PeriodMeter(period_ns)
+    n = int(seconds * 1e9 / period_ns)
+    deadline = time.monotonic_ns() + period_ns
+    for _ in range(n):
+        left = deadline - time.monotonic_ns()
+        if left > 0:
+            time.sleep(left * 1e-9)
+        meter.tick(time.monotonic_ns())
+        deadline += period_ns
+    return {'p99': meter.errors.percentile(99), 'max': meter.errors.max_ns * 1e-9,
+            'missed': meter.missed, 'periods': meter.errors.n}
+
+
+def realtime(seconds: float, log_dir: Path) -> dict:
+    """Run S1 ARC in real time: the sim's loop, the late replies, the watchdog."""
+    res = run(RunSpec('s1', 'arc', seconds, realtime=True, log_dir=str(log_dir)))
+    sim = re.search(r'real time: (\d+) periods, \|period - T\| median ([\d.]+) ms, p99 '
+                    r'([\d.]+) ms, max ([\d.]+) ms; (\d+) samples missed; (\d+) slots skipped; '
+                    r'(\d+) samples advanced without their own reply', res.sim_log)
+    ctl = re.search(r'(\d+) watchdog trips \((\d+) with the inputs back', res.controller_log)
+    gap = re.search(r'arrivals: .*? max ([\d.]+) ms', res.controller_log)
+    periods = int(sim.group(1))
+    return {'p99': float(sim.group(3)) * 1e-3, 'max': float(sim.group(4)) * 1e-3,
+            'missed': int(sim.group(5)), 'late': int(sim.group(7)), 'periods': periods,
+            'trips_mid_run': int(ctl.group(2)) if ctl else -1,
+            'max_gap': float(gap.group(1)) * 1e-3 if gap else float('nan')}
 
 
 def main() -> None:
@@ -61,42 +108,77 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     ap.add_argument('--repeat', type=int, default=3)
     ap.add_argument('--realtime-duration', type=float, default=60.0)
+    ap.add_argument('--reproduce', action='store_true',
+                    help='also time arc-force-control reproduce (about a minute)')
+    ap.add_argument('--skip', nargs='*', default=[],
+                    choices=['lockstep', 'recording', 'realtime'])
     args = ap.parse_args()
     os.environ.update(ros_environment())
     log_dir = Path(tempfile.mkdtemp(prefix='arc_bench_'))
+    print(f'{time.strftime("%Y-%m-%d %H:%M")}, {os.cpu_count()} cores, ROS_DOMAIN_ID '
+          f'{os.environ["ROS_DOMAIN_ID"]}; figures: min / median / max of {args.repeat}')
 
-    loops, walls, rss = [], [], []
-    for _ in range(args.repeat):
-        loop, wall, mem = lock_step_pair(log_dir, 10.0)
-        loops.append(loop)
-        walls.append(wall)
-        rss.append(mem)
-    print(f'lock-step S1 10 s, the two nodes alone: sim loop {min(loops):.2f} s best, '
-          f'{sorted(loops)[len(loops) // 2]:.2f} s median ({10.0 / min(loops):.1f}x real time); '
-          f'end to end with start-up {min(walls):.2f} s   [target: loop <= 3.3 s]')
-    print('  each loop: ' + ', '.join(f'{x:.2f}' for x in loops) + ' s')
-    print(f'controller_node peak resident memory: {max(rss):.1f} MB   [target: <= 100 MB]')
+    rss = []
+    if 'lockstep' not in args.skip:
+        floors, ratios, loops = [], {k: [] for k in RUNS}, {k: [] for k in RUNS}
+        breakdown = {}
+        for _ in range(args.repeat):
+            for key in RUNS:  # a floor right before each run: the ratio sees one speed
+                floor = transport_floor()
+                r = lock_step(*key, log_dir / 'ls')
+                floors.append(floor)
+                loops[key].append(r['loop'])
+                ratios[key].append(r['loop'] / floor)
+                rss.append(r['rss'])
+                breakdown[key] = (r['sim'], r['controller'])
+        print(f'\ntransport floor, {SAMPLES} samples: {spread(floors, " s")}')
+        for key in RUNS:
+            print(f'lock-step {key[0].upper()} {key[1].upper()} 10 s, sim loop: '
+                  f'{spread(loops[key], " s")}; ratio to its floor {spread(ratios[key], "x")}'
+                  '   [target: <= 1.3x]')
+        for key, (sim, ctl) in breakdown.items():
+            print(f'  per sample, last {key[0].upper()} {key[1].upper()} run: sim {sim}; '
+                  f'controller {ctl}')
 
-    plain, recorded = [], []
-    for i in range(args.repeat):  # interleaved, so drifts of the VM's speed hit both alike
-        for record, out in ((None, plain), (str(log_dir / f'bench_{i}.mcap'), recorded)):
-            t0 = time.monotonic()
-            res = run(RunSpec('s1', 'arc', 10.0, log_dir=str(log_dir / 'run'), record=record))
-            m = re.search(r', ([\d.]+) s wall', res.sim_log)
-            out.append((float(m.group(1)), time.monotonic() - t0))
-    best_plain = min(x for x, _ in plain)
-    best_rec = min(x for x, _ in recorded)
-    print(f'arc-force-control run, S1 10 s: sim loop {best_plain:.2f} s best without recording '
-          f'(its monitor takes the internals), {best_rec:.2f} s recording every topic to MCAP: '
-          f'{100 * (best_rec / best_plain - 1):+.0f} %   [target: <= +15 %]')
-    print('  loops without / with recording: '
-          + ', '.join(f'{a:.2f}/{b:.2f}' for (a, _), (b, _) in zip(plain, recorded)) + ' s')
+    if 'recording' not in args.skip:
+        overhead, pairs = [], []
+        for i in range(args.repeat):  # pairs: the machine's drift hits both alike
+            plain = lock_step('s1', 'arc', log_dir / 'rp')['loop']
+            recorded = lock_step('s1', 'arc', log_dir / 'rr',
+                                 record=str(log_dir / f'bench_{i}.mcap'))['loop']
+            overhead.append(recorded / plain - 1)
+            pairs.append(f'{plain:.2f}/{recorded:.2f}')
+        print(f'\nrecording every topic to MCAP, S1 ARC 10 s: overhead '
+              f'{spread(overhead, " %", 100)} (loops without/with: {", ".join(pairs)} s)'
+              '   [target: <= +10 %]')
 
-    res = run(RunSpec('s1', 'arc', args.realtime_duration, realtime=True,
-                      log_dir=str(log_dir / 'rt')))
-    timer = re.search(r'timer: .*', res.controller_log)
-    print(f'real time S1 {args.realtime_duration:g} s at 500 Hz: '
-          f'{timer.group(0) if timer else "no timer report"}   [target: p99 <= 0.5 ms]')
+    if 'realtime' not in args.skip:
+        print(f'\nreal time, S1 ARC {args.realtime_duration:g} s at 500 Hz, each beside a bare '
+              f'500 Hz deadline loop of {min(args.realtime_duration, 20.0):g} s:')
+        for _ in range(args.repeat):
+            bare = deadline_floor(min(args.realtime_duration, 20.0))
+            r = realtime(args.realtime_duration, log_dir / 'rt')
+            missed = r['missed'] + r['late']
+            print(f'  nodes: p99 |period - T| {r["p99"] * 1e3:.3f} ms (max {r["max"] * 1e3:.2f}),'
+                  f' missed {missed} of {r["periods"]} ({missed / r["periods"]:.2%}: '
+                  f'{r["missed"]} loop slots, {r["late"]} replies late), watchdog trips mid-run '
+                  f'{r["trips_mid_run"]}, largest gap between samples '
+                  f'{r["max_gap"] * 1e3:.1f} ms | bare loop: p99 {bare["p99"] * 1e3:.3f} ms '
+                  f'(max {bare["max"] * 1e3:.2f}), missed {bare["missed"]} of {bare["periods"]} '
+                  f'({bare["missed"] / bare["periods"]:.2%})')
+        print('  [targets: p99 <= 0.5 ms, missed <= 0.1 %, no watchdog trip mid-run]')
+
+    if rss:
+        print(f'\ncontroller_node peak resident memory: {spread(rss, " MB")}   '
+              '[target: <= 80 MB]')
+
+    if args.reproduce:
+        t0 = time.monotonic()
+        p = subprocess.run([sys.executable, '-m', 'arc_force_control.cli', 'reproduce',
+                            '--out', str(log_dir / 'reproduce')], capture_output=True,
+                           text=True)
+        print(f'\narc-force-control reproduce: {time.monotonic() - t0:.1f} s, exit status '
+              f'{p.returncode}   [target: <= 30 s]')
 
 
 if __name__ == '__main__':

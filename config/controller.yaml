@@ -55,6 +55,7 @@ arc_controller:
     joints: [joint1, joint2]  # effort command order; JointState.name decides the input order
     timing: lock_step         # lock_step | realtime (500 Hz timer on the latest inputs)
     autostart: true           # configure + activate at start-up; false: lifecycle services
+    realtime_priority: 50     # real time: SCHED_FIFO priority (0: ordinary scheduling)
     # safety layer (arc_force_control/core/safety.py); Section IV never reaches these
     torque_limits: [300.0, 100.0]  # [N m] beyond: saturated and counted (study peaks 182, 36)
     torque_fault_factor: 3.0  # beyond 3 x the limit: a fault, the safe command instead

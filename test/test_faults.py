@@ -281,14 +281,24 @@ def test_watchdog_trips_on_a_dead_sim_and_recovers(tmp_path, ros_node):
     assert trips >= 1
 
 
-def test_sim_killed_in_real_time_trips_the_watchdog(tmp_path):
+def test_sim_killed_in_real_time_trips_the_watchdog(tmp_path, ros_node):
+    """The plant dies mid-run: the controller's watchdog sends the safe command."""
+    import rclpy
+    from arc_force_control.ros.runtime import QOS
+    from std_msgs.msg import Float64MultiArray
     files = CONTROLLER_FILES + [node_file(tmp_path, 'arc_controller', timing='realtime')]
     ctl = NodeProcess('controller_node', files, tmp_path / 'c.log')
-    ctl.wait_for('timing realtime')
+    ctl.wait_for('active')
+    commands = []
+    ros_node.create_subscription(Float64MultiArray, '/effort_controller/commands',
+                                 commands.append, QOS)
     sim_files = SIM_FILES + [node_file(tmp_path, 'scara_sim', timing='realtime',
                                        duration=60.0)]
     sim = NodeProcess('sim_node', sim_files, tmp_path / 's.log')
-    sim.wait_for('controller connected: running', timeout=60)
+    deadline = time.monotonic() + 60
+    while len(commands) < 100:  # the loop is running: the controller answers samples
+        assert time.monotonic() < deadline and sim.proc.poll() is None, sim.output()
+        rclpy.spin_once(ros_node, timeout_sec=0.05)
     sim.proc.send_signal(signal.SIGKILL)
     sim.proc.wait()
     ctl.wait_for('watchdog: no new joint state and wrench', timeout=10)

@@ -378,6 +378,9 @@ class ControllerNodeConfig(_Section):
                      'inputs', choices=TIMINGS)
     autostart: bool = _p(True, 'configure and activate the managed node at start-up (set '
                          'false on a real arm and drive the lifecycle services instead)')
+    realtime_priority: int = _p(50, 'real time: SCHED_FIFO priority of the process (0: '
+                                'ordinary scheduling); refused without the right, with a '
+                                'warning', lo=0, hi=99)
 
 
 SAFE_COMMANDS = ('zero', 'hold')
@@ -464,6 +467,9 @@ class SimNodeConfig(_Section):
     frame_id: str = _p('base_link', 'frame of the wrench: the robot base frame')
     timing: str = _p('lock_step', "lock_step: wait for the controller's reply to each sample; "
                      'realtime: advance with the wall clock', choices=TIMINGS)
+    realtime_priority: int = _p(50, 'real time: SCHED_FIFO priority of the process (0: '
+                                'ordinary scheduling); refused without the right, with a '
+                                'warning', lo=0, hi=99)
     duration: float = _p(10.0, 'simulated time of the run; the node exits at its end', 's',
                          lo=0.0, hi=1e6)
     reply_timeout: float = _positive(2.0, 'lock-step: longest wait for a command before the '

@@ -37,7 +37,7 @@ from typing import NamedTuple, Sequence
 
 from .arc import ArcController, ArcDiagnostics
 from .params import ControllerConfig, GeometryConfig, SafetyConfig
-from .surface import task_map
+from .surface import normal_coordinate
 
 __all__ = ['RejectedInput', 'InputGuard', 'SafetyLayer', 'SafetyCounters', 'ContactMonitor',
            'GuardedController', 'Command', 'Measurement', 'finite', 'INTERNAL_NAMES',
@@ -130,12 +130,19 @@ class InputGuard:
             raise RejectedInput(f'|F| = {norm:.6g} N exceeds max_force '
                                 f'{self.config.max_force:g}')
 
-    def check(self, m: Measurement, previous: Measurement | None) -> None:
-        """Every check of one sample, the jumps from ``previous`` (the last accepted) too."""
-        self.check_joints(m.q, m.qd)
-        self.check_force(m.force_xy)
+    def check(self, m: Measurement, previous: Measurement | None,
+              contents_checked: bool = False) -> None:
+        """
+        Every check of one sample, the jumps from ``previous`` (the last accepted) too.
+
+        ``contents_checked``: :meth:`check_joints` and :meth:`check_force` already passed (the
+        node runs them on each message as it comes).
+        """
+        if not contents_checked:
+            self.check_joints(m.q, m.qd)
+            self.check_force(m.force_xy)
         c = self.config
-        r_f = task_map(m.t, m.q, m.qd, self.geometry, full=False).r[0]
+        r_f = normal_coordinate(m.t, m.q, self.geometry)
         if abs(r_f) > c.max_surface_distance:
             raise RejectedInput(f'|r_f| = {abs(r_f):.6g} m: the tool is farther than '
                                 f'max_surface_distance {c.max_surface_distance:g} m from the '
@@ -249,14 +256,15 @@ class SafetyLayer:
                         f'its limit {lim:g}')
         return ''
 
-    def saturate(self, tau: Sequence[float]) -> tuple[tuple[float, float], bool]:
+    def saturate(self, tau: Sequence[float], checked: bool = False
+                 ) -> tuple[tuple[float, float], bool]:
         """
         Clip each joint torque to its limit; returns (torque, whether any was clipped).
 
         A fault (see :meth:`fault`) gives the safe command instead, counted as an output
-        fault, and is reported as clipped.
+        fault, and is reported as clipped; ``checked``: the caller already ruled one out.
         """
-        if self.fault(tau):
+        if not checked and self.fault(tau):
             self.counters.output_faults += 1
             return self.safe(), True
         out, clipped = [], False
@@ -276,6 +284,19 @@ class SafetyLayer:
         if self.safe_command == 'hold':
             return self.last_command
         return (0.0, 0.0)
+
+    def expire(self) -> str:
+        """
+        Trip, or stay tripped: the inputs are older than the timeout (a watchdog on age).
+
+        Returns 'trip' the first time, 'stale' while it stays tripped; counts both.
+        """
+        self.counters.stale_samples += 1
+        if not self.tripped:
+            self.tripped = True
+            self.counters.watchdog_trips += 1
+            return 'trip'
+        return 'stale'
 
     def input_tick(self, fresh: bool) -> str:
         """
@@ -396,18 +417,19 @@ class GuardedController:
                        True)
 
     def step(self, t: float, q: Sequence[float], qd: Sequence[float],
-             force_xy: Sequence[float]) -> Command:
+             force_xy: Sequence[float], contents_checked: bool = False) -> Command:
         """
         Return the command for the sample at t [s] (q [rad], qd [rad/s], base-frame F [N]).
 
         A refused measurement or a failing law gives the safe command with the reason and
         changes no state; otherwise the law advances, with adaptation and integrators held
-        while contact is lost or the torque saturates.
+        while contact is lost or the torque saturates. ``contents_checked``: the caller ran
+        the guard's per-message checks already (see :meth:`InputGuard.check`).
         """
         m = Measurement(float(t), (float(q[0]), float(q[1])), (float(qd[0]), float(qd[1])),
                         (float(force_xy[0]), float(force_xy[1])))
         try:
-            self.guard.check(m, self.last)
+            self.guard.check(m, self.last, contents_checked)
         except RejectedInput as exc:
             self.counters.rejected_inputs += 1
             return self.safe_command(f'input refused: {exc}')
@@ -428,7 +450,7 @@ class GuardedController:
         if fault:
             self.counters.output_faults += 1
             return self.safe_command(fault)
-        tau, clipped = self.layer.saturate(step.tau)
+        tau, clipped = self.layer.saturate(step.tau, checked=True)
         state = step.state
         if clipped and not freeze:
             state = ctl.law.hold(step.start, state)

@@ -23,8 +23,8 @@ from typing import NamedTuple, Sequence
 
 from .params import GeometryConfig
 
-__all__ = ['SurfaceAngle', 'TaskState', 'task_map', 'rest_position', 'contact_force',
-           'interaction_force', 'sign', 'task_to_base', 'normal_force']
+__all__ = ['SurfaceAngle', 'TaskState', 'task_map', 'normal_coordinate', 'rest_position',
+           'contact_force', 'interaction_force', 'sign', 'task_to_base', 'normal_force']
 
 
 def sign(x: float) -> float:
@@ -120,6 +120,14 @@ def task_map(t: float, q: Sequence[float], qd: Sequence[float], geometry: Geomet
     hdot_t = (ang.phi_ddot * rp_p[0] - w * w * r[0] + w * (-c * vx - s * vy),
               ang.phi_ddot * rp_p[1] - w * w * r[1] + w * (-s * vx + c * vy))
     return TaskState(r, rdot, J, Jdot, h_t, hdot_t, ang)
+
+
+def normal_coordinate(t: float, q: Sequence[float], geometry: GeometryConfig) -> float:
+    """r_f of Eq. (69) alone: the distance of the tool from the surface line [m]."""
+    phi = geometry.phi_mean - geometry.phi_amplitude * cos(geometry.phi_rate * t)
+    px = geometry.l1 * cos(q[0]) + geometry.l2 * cos(q[0] + q[1]) - geometry.d
+    py = geometry.l1 * sin(q[0]) + geometry.l2 * sin(q[0] + q[1])
+    return -sin(phi) * px + cos(phi) * py
 
 
 def rest_position(t: float, amplitude: float, w_e: float) -> tuple[float, float]:

@@ -53,7 +53,7 @@ from std_msgs.msg import Float64MultiArray
 from . import conversions as cv
 from . import runtime
 from .parameters import ParameterBridge
-from .runtime import make_executor, QOS, QOS_LATEST, spin
+from .runtime import make_executor, peak_rss_mb, Phases, QOS, QOS_LATEST, spin
 from ..core.params import (ConfigError, CONTROLLER_NODE, ControllerConfig,
                            ControllerNodeConfig, GeometryConfig, NODE_SECTIONS, SafetyConfig,
                            specs)
@@ -85,10 +85,15 @@ class ControllerNode(LifecycleNode):
         self._subs = []
         self.rejected = 0          # messages refused at the edge
         self.compute_s = 0.0
-        self.tick_ns: list[int] = []
-        self.stale = 0
+        self.arrivals = None       # real time: PeriodMeter of the sample arrivals
+        self.collector = runtime.RealtimeGC()
+        self.last_arrival = None
+        self.stale_count = 0
+        self.unpaired = 0
+        self.recoveries = 0       # real time: watchdog trips the inputs came back from
         self.last_stamp = None     # stamp of the last sample answered
         self.last_cmd = None
+        self.phases = Phases()
         self._reset_inputs()
         self.get_logger().info(
             f'mode {self.params.get(ControllerConfig).mode}, timing {self.node_config.timing}, '
@@ -101,8 +106,7 @@ class ControllerNode(LifecycleNode):
         self.seen = {}             # topic -> stamp of its last message, accepted or not
         self.used = (None, None)   # stamps of the joint state and wrench last computed on
         self.last_input_stamp = None  # the newest of those (inputs older than it are stale)
-        self.tick = 0
-        self.t0_ns = None
+        self.last_arrival = None
 
     # ------------------------------------------------------------------ lifecycle
     def on_configure(self, state) -> TransitionCallbackReturn:
@@ -115,11 +119,13 @@ class ControllerNode(LifecycleNode):
             self.get_logger().error(f'configure failed: {exc}')
             return TransitionCallbackReturn.FAILURE
         self.period_ns = int(round(self.guarded.config.sample_period * 1e9))
+        self.arrivals = runtime.PeriodMeter(self.period_ns)
         self.pub_cmd = self.create_publisher(Float64MultiArray, 'effort_controller/commands',
                                              QOS)
         self.pub_internals = self.create_publisher(JointState, '~/internals', QOS)
         self.pub_status = self.create_publisher(DiagnosticArray, '~/status', QOS)
         self.internals = cv.InternalsMessage(INTERNAL_NAMES)
+        self.command = cv.EffortCommand()
         self._subs = [
             self.create_subscription(JointState, 'joint_states', self._on_joint_state,
                                      QOS_LATEST),
@@ -175,13 +181,14 @@ class ControllerNode(LifecycleNode):
                 self.destroy_publisher(pub)
                 setattr(self, name, None)
 
-    def go_safe(self, why: str, timeout: float = 1.0) -> bool:
+    def go_safe(self, why: str, timeout: float = 0.25) -> bool:
         """
         Send zero torque and wait until every subscriber has acknowledged it.
 
         Called on deactivation, shutdown, SIGINT, SIGTERM and unhandled exceptions, so the
         last command a forward command controller holds is zero. Returns whether every
-        matched subscriber acknowledged within ``timeout`` seconds.
+        matched subscriber acknowledged within ``timeout`` seconds (a live one on this
+        machine does within milliseconds; one whose process is gone never does).
         """
         if self.pub_cmd is None:
             return True
@@ -214,6 +221,7 @@ class ControllerNode(LifecycleNode):
     def _on_joint_state(self, msg: JointState) -> None:
         if not self.active:
             return
+        start = time.perf_counter()
         stamp = cv.stamp_to_ns(msg.header.stamp)
         try:
             q, qd = cv.joint_state_to_arrays(msg, self.joints)
@@ -223,11 +231,13 @@ class ControllerNode(LifecycleNode):
             self._reject('/joint_states', exc, stamp)
             return
         self.joint_state = (stamp, q, qd)
+        self.phases.add('receive', time.perf_counter() - start)
         self._lock_step()
 
     def _on_wrench(self, msg: WrenchStamped) -> None:
         if not self.active:
             return
+        start = time.perf_counter()
         stamp = cv.stamp_to_ns(msg.header.stamp)
         try:
             force = cv.wrench_to_force_xy(msg)
@@ -237,6 +247,7 @@ class ControllerNode(LifecycleNode):
             self._reject('/ft_sensor/wrench', exc, stamp)
             return
         self.wrench = (stamp, force)
+        self.phases.add('receive', time.perf_counter() - start)
         self._lock_step()
 
     def _check_stamp(self, topic: str, stamp: int) -> None:
@@ -290,96 +301,121 @@ class ControllerNode(LifecycleNode):
 
     # ------------------------------------------------------------------ the law
     def _lock_step(self) -> None:
+        """Compute when a new sample is complete (both modes: the plant is the clock)."""
+        js, w = self.joint_state, self.wrench
         if self.node_config.timing != 'lock_step':
+            if js is None or w is None or js[0] == self.used[0] or w[0] == self.used[1]:
+                return
+            if abs(js[0] - w[0]) * 1e-9 > self.guarded.safety.max_stamp_skew:
+                self.unpaired += 1  # the newer half waits for its partner
+                return
+            self._arrived()
+            self._compute(js[0], js[0])
+            self.collector.idle()
             return
-        if self.joint_state is None or self.wrench is None \
-                or self.joint_state[0] != self.wrench[0]:
+        if js is None or w is None or js[0] != w[0]:
             if self.refused:
                 self._answer_refused()
             return
-        stamp = self.joint_state[0]
+        stamp = js[0]
         if stamp == self.last_stamp:  # a retransmitted sample: answer it again
             self.pub_cmd.publish(self.last_cmd)
             return
         self._compute(stamp, stamp)
 
-    def _on_timer(self) -> None:
-        if self.joint_state is None or self.wrench is None:
-            return
-        self.tick_ns.append(time.monotonic_ns())
-        if self.t0_ns is None:
-            self.t0_ns = self.joint_state[0]
-        stamps = (self.joint_state[0], self.wrench[0])
-        skew = abs(stamps[0] - stamps[1]) * 1e-9
-        fresh = stamps[0] != self.used[0] and stamps[1] != self.used[1] \
-            and skew <= self.guarded.safety.max_stamp_skew
-        if not fresh:
-            self.stale += 1  # no new sample since the last tick
-        t_ns = self.t0_ns + self.tick * self.period_ns
-        self.tick += 1
-        layer = self.guarded.layer
-        watch = layer.input_tick(fresh)
-        if watch in ('trip', 'stale'):
-            self._publish(t_ns, t_ns, self.guarded.safe_command('watchdog'))
-            if watch == 'trip':
-                text = (f'watchdog: no new joint state and wrench for {layer.timeout_samples} '
-                        f'samples; sending the safe command ({layer.safe_command})')
-                self.get_logger().warning(text)
-                self._status(ERROR, text)
-            return
-        if watch == 'recover':
+    def _arrived(self) -> None:
+        """Real time: a new sample came; the watchdog recovers if it had tripped."""
+        now = time.monotonic_ns()
+        self.arrivals.tick(now)
+        self.last_arrival = now
+        if self.guarded.layer.input_tick(True) == 'recover':
+            self.recoveries += 1
             self.guarded.request_restart()
             self.get_logger().info('watchdog: inputs are back; the law restarts by (57)')
             self._status(OK, 'inputs are back; the law restarted by (57)')
-        self._compute(t_ns, stamps[0])
 
     def run_realtime(self, executor) -> None:
         """
-        Real-time mode: run the law every sample_period on the steady clock.
+        Real-time mode: compute on the arrival of each sample, with a watchdog on its age.
 
-        A deadline loop rather than an rclpy timer: between deadlines the executor handles
-        incoming messages (spin_once with the time left), the deadlines are absolute so the
-        period does not drift, and a deadline missed altogether is skipped and counted.
+        The plant (on a real arm, its driver) is the clock: the law runs as soon as a joint
+        state and a wrench of the same sample are in, as in lock-step. Between samples the
+        executor waits for messages until the watchdog's deadline, the last arrival plus
+        ``input_timeout_samples`` sample periods; past it the safe command goes out once per
+        period until a sample comes again.
         """
-        deadline = None
+        self.get_logger().info(runtime.set_realtime_priority(self.node_config.realtime_priority))
+        self.collector.start()
+        try:
+            self._realtime_loop(executor)
+        finally:
+            self.collector.stop()
+
+    def _realtime_loop(self, executor) -> None:
         while runtime.running():
-            if not self.active or self.joint_state is None or self.wrench is None:
+            if not self.active or self.last_arrival is None:
                 executor.spin_once(timeout_sec=0.01)
-                deadline = None
                 continue
-            period = self.period_ns
+            layer = self.guarded.layer
             now = time.monotonic_ns()
-            if deadline is None:
-                deadline = now
-            if now >= deadline:
-                self._on_timer()
-                deadline += period
-                while deadline <= time.monotonic_ns():
-                    deadline += period
-                    self.tick += 1  # a slot missed: the sample time keeps the wall clock
-            else:
-                executor.spin_once(timeout_sec=(deadline - now) * 1e-9)
+            limit = self.last_arrival + layer.timeout_samples * self.period_ns
+            if now < limit:
+                executor.spin_once(timeout_sec=(limit - now) * 1e-9)
+                continue
+            # late, perhaps only because this process was not scheduled: take what is
+            # waiting before calling the inputs stale
+            before = self.last_arrival
+            executor.spin_once(timeout_sec=0.0)
+            if self.last_arrival != before:
+                continue
+            self._watchdog_expired(now)
+            next_check = now + self.period_ns
+            while runtime.running() and self.last_arrival < now \
+                    and time.monotonic_ns() < next_check:
+                executor.spin_once(timeout_sec=max(0.0, (next_check - time.monotonic_ns())
+                                                   * 1e-9))
+
+    def _watchdog_expired(self, now: int) -> None:
+        """Send the safe command for one more period without inputs."""
+        layer = self.guarded.layer
+        watch = layer.expire()
+        self.stale_count += 1
+        stamp = (self.last_stamp or 0) + self.period_ns
+        self._publish(stamp, stamp, self.guarded.safe_command('watchdog'))
+        if watch == 'trip':
+            text = (f'watchdog: no new joint state and wrench for {layer.timeout_samples} '
+                    f'samples ({layer.timeout_samples * self.period_ns * 1e-6:g} ms); sending '
+                    f'the safe command ({layer.safe_command})')
+            self.get_logger().warning(text)
+            self._status(ERROR, text)
 
     def timing_report(self) -> str:
-        """Real-time mode: the timer's period error and the samples it missed."""
-        from ..analysis.metrics import period_statistics
-        s = period_statistics(self.tick_ns, self.period_ns)
-        return (f'timer: {s["periods"]} periods, |period - T| median {s["p50_error"] * 1e3:.3f}'
-                f' ms, p99 {s["p99_error"] * 1e3:.3f} ms, max {s["max_error"] * 1e3:.3f} ms; '
-                f'{s["missed"]} samples missed, {self.stale} ticks without a new input')
+        """Real-time mode: the period between sample arrivals and the watchdog's doing."""
+        c = self.guarded.counters if self.guarded is not None else None
+        arrivals = self.arrivals.report() if self.arrivals is not None else 'none'
+        return (f'arrivals: {arrivals}; {c.watchdog_trips if c else 0} watchdog trips '
+                f'({self.recoveries} with the inputs back after it, mid-run), '
+                f'{self.stale_count} safe commands for stale inputs, {self.unpaired} unpaired '
+                'inputs')
 
     def _compute(self, t_ns: int, stamp_ns: int) -> None:
-        start = time.perf_counter()
+        clock = time.perf_counter
+        start = clock()
+        self.phases.start()
         _, q, qd = self.joint_state
         self.used = (self.joint_state[0], self.wrench[0])
         self.last_input_stamp = max(self.used)
-        cmd = self.guarded.step(t_ns * 1e-9, q, qd, self.wrench[1])
+        cmd = self.guarded.step(t_ns * 1e-9, q, qd, self.wrench[1], contents_checked=True)
+        computed = clock()
         self._publish(stamp_ns, t_ns, cmd)
-        self.compute_s += time.perf_counter() - start
+        end = clock()
+        self.phases.add('compute', computed - start)
+        self.phases.add('publish', end - computed)
+        self.compute_s += end - start
 
     def _publish(self, stamp_ns: int, t_ns: int, cmd: Command) -> None:
         """Send a sample's command (stamped), its internals, and what changed on the status."""
-        msg = cv.make_effort_command(cmd.tau, stamp_ns)
+        msg = self.command.fill(cmd.tau, stamp_ns)
         self.pub_cmd.publish(msg)
         self.last_stamp, self.last_cmd = stamp_ns, msg
         if cmd.diag is not None:
@@ -472,6 +508,9 @@ def main(args=None) -> int:
             if node.active:
                 node.go_safe('exit')
             print(f'[arc_controller] {node.summary()}', file=sys.stderr)
+            print(f'[arc_controller] time per sample: '
+                  f'{node.phases.report(node.counters()["samples"])}; peak resident memory '
+                  f'{peak_rss_mb():.1f} MB', file=sys.stderr)
             if node.node_config.timing == 'realtime':
                 print(f'[arc_controller] {node.timing_report()}', file=sys.stderr)
             node.destroy_node()

@@ -29,7 +29,8 @@ from ..core.safety import RejectedInput
 __all__ = ['InputError', 'stamp_to_ns', 'ns_to_stamp', 'joint_state_to_arrays',
            'wrench_to_force_xy', 'make_joint_state', 'make_wrench', 'make_effort_command',
            'effort_command_to_tau', 'command_stamp', 'command_stamp_from_cdr', 'make_clock',
-           'InternalsMessage', 'internals_to_columns', 'SampleMessages', 'STAMP_LABEL']
+           'InternalsMessage', 'internals_to_columns', 'SampleMessages', 'EffortCommand',
+           'STAMP_LABEL']
 
 #: Prefix of the layout label that carries a command's sample stamp.
 STAMP_LABEL = 'stamp_ns='
@@ -63,7 +64,15 @@ def joint_state_to_arrays(msg: JointState, joints: Sequence[str]
     The order is taken from ``msg.name``, never assumed. Raises InputError for a missing or
     unknown joint name, arrays whose lengths differ from ``name``, or a non-finite value.
     """
-    names = list(msg.name)
+    names = msg.name
+    if len(names) == 2 and names[0] == joints[0] and names[1] == joints[1] \
+            and len(msg.position) == 2 and len(msg.velocity) == 2:  # the usual message
+        p, v = msg.position, msg.velocity
+        q, qd = (float(p[0]), float(p[1])), (float(v[0]), float(v[1]))
+        _finite(q, 'position')
+        _finite(qd, 'velocity')
+        return q, qd
+    names = list(names)
     n = len(names)
     if len(msg.position) != n or len(msg.velocity) != n:
         raise InputError(f'JointState arrays do not match its {n} names: position has '
@@ -183,6 +192,25 @@ def command_stamp_from_cdr(data: bytes) -> int | None:
 def make_clock(stamp_ns: int) -> Clock:
     """/clock message for simulated time."""
     return Clock(clock=ns_to_stamp(stamp_ns))
+
+
+class EffortCommand:
+    """
+    The controller's command message, allocated once and refilled each sample.
+
+    The same message :func:`make_effort_command` builds, without constructing a message and
+    its layout on the critical path.
+    """
+
+    def __init__(self, n: int = 2) -> None:
+        self.msg = make_effort_command((0.0,) * n, 0)
+        self._dim = self.msg.layout.dim[0]
+
+    def fill(self, tau: Sequence[float], stamp_ns: int | None) -> Float64MultiArray:
+        """Set the torques [N m] and the sample stamp; returns the (reused) message."""
+        self.msg.data = [float(tau[0]), float(tau[1])]
+        self._dim.label = '' if stamp_ns is None else f'{STAMP_LABEL}{int(stamp_ns)}'
+        return self.msg
 
 
 class SampleMessages:

@@ -10,13 +10,15 @@ from __future__ import annotations
 
 import os
 import signal
+import time
 
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 __all__ = ['make_executor', 'spin', 'ros_environment', 'QOS', 'QOS_LATEST', 'QOS_COMMANDS',
-           'init',
+           'Phases', 'peak_rss_mb', 'set_realtime_priority', 'wait_until', 'Histogram',
+           'PeriodMeter', 'RealtimeGC', 'init',
            'running']
 
 #: QoS of the publishers and the recorder: reliable, keep-last 1000 samples (2 s). A reader
@@ -102,3 +104,187 @@ def ros_environment(base: dict | None = None, domain_id: int | None = None) -> d
     elif not env.get('ROS_DOMAIN_ID'):
         env['ROS_DOMAIN_ID'] = str(1 + os.getpid() % 100)
     return env
+
+
+class Phases:
+    """
+    Wall time a node's loop spends in each phase, for the per-sample breakdown it prints.
+
+    ``start()`` marks the loop's beginning; ``add(name, seconds)`` accumulates; the phases
+    not timed make up ``other`` (spinning, waiting, the executor) in :meth:`report`.
+    """
+
+    def __init__(self) -> None:
+        self.total: dict[str, float] = {}
+        self.t0 = None
+
+    def start(self) -> None:
+        """Mark the loop's start at the first sample."""
+        if self.t0 is None:
+            self.t0 = time.perf_counter()
+
+    def add(self, name: str, seconds: float) -> None:
+        """Add ``seconds`` to phase ``name``."""
+        self.total[name] = self.total.get(name, 0.0) + seconds
+
+    def report(self, samples: int) -> str:
+        """Each phase's time per sample [us], and the rest as ``other``."""
+        if self.t0 is None or samples <= 0:
+            return 'no samples'
+        wall = time.perf_counter() - self.t0
+        parts = dict(self.total)
+        parts['other'] = wall - sum(self.total.values())
+        return ', '.join(f'{k} {v / samples * 1e6:.0f} us' for k, v in parts.items()) + \
+            f' per sample ({samples} samples, {wall:.3f} s)'
+
+
+def peak_rss_mb() -> float:
+    """Return this process's peak resident memory (VmHWM) [MB]; NaN without /proc."""
+    try:
+        with open('/proc/self/status') as f:
+            for line in f:
+                if line.startswith('VmHWM:'):
+                    return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return float('nan')
+
+
+def set_realtime_priority(priority: int) -> str:
+    """
+    Put this process in the SCHED_FIFO class at ``priority`` (1-99); 0 leaves it as it is.
+
+    What ros2_control's controller manager asks for: the loop then preempts ordinary work,
+    which cuts the scheduling jitter a real-time loop sees. Returns what happened, for the
+    log (a process without the right gets a warning text, not an error).
+    """
+    if priority <= 0:
+        return 'scheduling left as it is'
+    # Every thread: the middleware's receive threads, created before this call, deliver the
+    # messages the loop waits for; threads created later inherit the class.
+    try:
+        threads = [int(t) for t in os.listdir('/proc/self/task')]
+    except OSError:
+        threads = [0]
+    try:
+        for tid in threads:
+            os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
+    except (AttributeError, PermissionError, OSError) as exc:
+        return f'SCHED_FIFO {priority} refused ({exc}): ordinary scheduling'
+    return f'SCHED_FIFO priority {priority} for {len(threads)} threads'
+
+
+#: How long before a deadline a loop stops spinning and sleeps the rest [s]: the executor's
+#: timed wait overshoots more than a plain sleep does on this kind of machine.
+SPIN_MARGIN = 0.0003
+
+
+def wait_until(executor, deadline_ns: int) -> None:
+    """Handle messages until shortly before ``deadline_ns`` (monotonic), then sleep to it."""
+    while True:
+        left = (deadline_ns - time.monotonic_ns()) * 1e-9
+        if left <= SPIN_MARGIN:
+            break
+        executor.spin_once(timeout_sec=left - SPIN_MARGIN)
+    left = (deadline_ns - time.monotonic_ns()) * 1e-9
+    if left > 0:
+        time.sleep(left)
+
+
+class Histogram:
+    """
+    A distribution of durations in fixed memory: 10 us bins up to 100 ms, and the maximum.
+
+    For the statistics of loops that run for hours: percentiles exact to a bin.
+    """
+
+    BIN_NS = 10_000
+    BINS = 10_000
+
+    def __init__(self) -> None:
+        self.counts = [0] * (self.BINS + 1)
+        self.n = 0
+        self.max_ns = 0
+
+    def add(self, ns: int) -> None:
+        """Count one duration [ns]."""
+        self.counts[min(ns // self.BIN_NS, self.BINS)] += 1
+        self.n += 1
+        if ns > self.max_ns:
+            self.max_ns = ns
+
+    def percentile(self, q: float) -> float:
+        """Return the q-th quantile (q in 0-100) [s], at its bin's upper edge; NaN if empty."""
+        if self.n == 0:
+            return float('nan')
+        rank, seen = q / 100.0 * self.n, 0
+        for i, c in enumerate(self.counts):
+            seen += c
+            if seen >= rank and c:
+                return min((i + 1) * self.BIN_NS, self.max_ns) * 1e-9
+        return self.max_ns * 1e-9
+
+
+class PeriodMeter:
+    """|period - T| of a periodic loop and the slots it missed, in fixed memory."""
+
+    def __init__(self, period_ns: int) -> None:
+        self.period_ns = period_ns
+        self.errors = Histogram()
+        self.missed = 0
+        self.last = None
+
+    def tick(self, now_ns: int) -> None:
+        """Record that the loop ran at ``now_ns`` (monotonic)."""
+        if self.last is not None:
+            d = now_ns - self.last
+            self.errors.add(abs(d - self.period_ns))
+            self.missed += max(0, round(d / self.period_ns) - 1)
+        self.last = now_ns
+
+    def report(self) -> str:
+        """One line: periods, median / p99 / max |period - T| [ms], slots missed."""
+        e = self.errors
+        return (f'{e.n} periods, |period - T| median {e.percentile(50) * 1e3:.3f} ms, p99 '
+                f'{e.percentile(99) * 1e3:.3f} ms, max {e.max_ns * 1e-6:.3f} ms; {self.missed} '
+                'samples missed')
+
+
+class RealtimeGC:
+    """
+    The cyclic garbage collector kept out of a real-time loop's way.
+
+    Its automatic runs traverse young objects at arbitrary moments, taking up to 2.5 ms
+    here; during real time it is off (after freezing everything made at start-up) and the
+    young generation is collected every ``every`` samples, in the idle time after a sample's
+    work, where a pause costs no deadline. Older generations wait for the end of the run:
+    the loop makes few reference cycles (about 300 objects in 20 s here).
+    """
+
+    def __init__(self, every: int = 500) -> None:
+        self.every = every
+        self.count = 0
+        self.on = False
+
+    def start(self) -> None:
+        """Freeze what exists and turn the automatic collector off."""
+        import gc
+        gc.collect()
+        gc.freeze()
+        gc.disable()
+        self.on = True
+
+    def idle(self) -> None:
+        """Call after a sample's work: now and then collect the young generation."""
+        if self.on:
+            self.count += 1
+            if self.count % self.every == 0:
+                import gc
+                gc.collect(0)
+
+    def stop(self) -> None:
+        """Turn the automatic collector back on."""
+        if self.on:
+            import gc
+            gc.enable()
+            self.on = False

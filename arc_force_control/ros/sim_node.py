@@ -39,7 +39,7 @@ from std_msgs.msg import Float64MultiArray
 from . import conversions as cv
 from . import runtime
 from .parameters import ParameterBridge
-from .runtime import make_executor, QOS, QOS_COMMANDS
+from .runtime import make_executor, Phases, QOS, QOS_COMMANDS
 from ..core.params import GeometryConfig, NODE_SECTIONS, PlantConfig, SIM_NODE, SimNodeConfig
 from ..core.simulate import Simulator
 
@@ -47,7 +47,7 @@ __all__ = ['SimNode', 'RunError', 'main']
 
 READ_ONLY = ('l1', 'l2', 'd', 'phi_mean', 'phi_amplitude', 'phi_rate', 'scenario',
              'sample_period', 'initial_r_p', 'initial_f_n', 'joints', 'frame_id',
-             'timing')
+             'timing', 'realtime_priority')
 
 
 class RunError(RuntimeError):
@@ -79,6 +79,13 @@ class SimNode(Node):
         self.mismatched = 0       # lock-step: commands that did not answer the current sample
         self.retransmissions = 0  # lock-step: samples published again, their reply late
         self._warn_after = 0.0
+        self.phases = Phases()
+        self.reply_stamp = None   # the sample stamp the newest command carries
+        self.reply_ns = None      # when it came (monotonic ns)
+        self.meter = None         # real time: the loop's period statistics
+        self.overruns = 0         # real time: sample slots skipped, the loop a period late
+        self.late = 0             # real time: samples advanced without their own reply
+        self.latency = runtime.Histogram()  # real time: publish to reply
         self.stale_samples = 0    # realtime: samples run with zero torque, the command too old
         self._stale = False
         self.done = False
@@ -93,6 +100,11 @@ class SimNode(Node):
             self.node_config = configs[SimNodeConfig]
 
     def _on_command(self, msg: Float64MultiArray) -> None:
+        start = time.perf_counter()
+        self._take_command(msg)
+        self.phases.add('receive', time.perf_counter() - start)
+
+    def _take_command(self, msg: Float64MultiArray) -> None:
         try:
             tau = cv.effort_command_to_tau(msg)
         except cv.InputError as exc:
@@ -112,7 +124,9 @@ class SimNode(Node):
                         f'{self.sim.t:.6f} s ({self.mismatched} so far)')
                 return
         self.reply = tau
-        self.reply_time = time.monotonic()
+        self.reply_stamp = cv.command_stamp(msg)
+        self.reply_ns = time.monotonic_ns()
+        self.reply_time = self.reply_ns * 1e-9
 
     @property
     def samples(self) -> int:
@@ -189,10 +203,17 @@ class SimNode(Node):
         self.publish_sample()
         self._wait_reply(executor, cfg.start_timeout,
                          f'no command for the first sample within {cfg.start_timeout:g} s')
+        phases, clock = self.phases, time.perf_counter
+        phases.start()
         while self.sim.k < self.samples:
             self.tau, self.reply = self.reply, None
+            t0 = clock()
             self.sim.advance(self.tau)
+            self.sim.output()  # the sample's sensors (cached for publishing)
+            t1 = clock()
             self.publish_sample()
+            phases.add('integrate', t1 - t0)
+            phases.add('publish', clock() - t1)
             self._wait_reply(executor, cfg.reply_timeout,
                              f'no command for sample {self.sim.k} (t = {self.sim.t:.3f} s) '
                              f'within {cfg.reply_timeout:g} s: the controller stopped or '
@@ -204,23 +225,59 @@ class SimNode(Node):
         """
         Once the controller is connected, advance one sample per sample_period of wall time.
 
-        A deadline loop on the steady clock (absolute deadlines, no drift); between deadlines
-        the executor takes the commands, the latest of which is held over the next sample.
+        A deadline loop on the steady clock (absolute deadlines, no drift). Between deadlines
+        the executor takes the commands; as soon as the reply to the current sample is in,
+        the plant is integrated over the sample with it, so at the deadline only the next
+        sample's publishing is left. A reply still missing at the deadline: the newest
+        command is held (zero once older than ``command_timeout``) and the sample counts as
+        late. A deadline missed by more than a period is not caught up with a burst of
+        samples: the slots are skipped and counted.
         """
         self._wait_connected(executor)
+        self.get_logger().info(runtime.set_realtime_priority(self.node_config.realtime_priority))
         period = int(round(self.sim.config.sample_period * 1e9))
-        self.loop_start = time.monotonic()
-        self.publish_sample()
-        deadline = time.monotonic_ns() + period
-        while runtime.running() and self.sim.k < self.samples:
-            now = time.monotonic_ns()
-            if now < deadline:
-                executor.spin_once(timeout_sec=(deadline - now) * 1e-9)
-                continue
-            deadline += period
-            self.tau = self._realtime_command()
-            self.sim.advance(self.tau)
+        self.meter = runtime.PeriodMeter(period)
+        collector = runtime.RealtimeGC()
+        collector.start()
+        clock = time.monotonic_ns
+        try:
+            self.loop_start = time.monotonic()
             self.publish_sample()
+            published = clock()
+            self.meter.tick(published)
+            deadline = published + period
+            while runtime.running() and self.sim.k < self.samples:
+                advanced = False
+                while True:  # until the deadline; integrate once this sample's reply is in
+                    if not advanced and self.reply_stamp == self.sim.stamp_ns:
+                        self.latency.add(self.reply_ns - published)
+                        self.tau = self._realtime_command()
+                        self.sim.advance(self.tau)
+                        self.sim.output()  # the next sample's sensors, ready to publish
+                        advanced = True
+                        collector.idle()
+                    left = deadline - clock()
+                    if left <= 0:
+                        break
+                    if advanced:
+                        time.sleep(left * 1e-9)
+                        break
+                    executor.spin_once(timeout_sec=left * 1e-9)
+                if not advanced:  # the reply did not come in time
+                    self.late += 1
+                    self.tau = self._realtime_command()
+                    self.sim.advance(self.tau)
+                now = clock()
+                if now - deadline >= period:  # a whole period late: skip the slots, no burst
+                    skipped = (now - deadline) // period
+                    self.overruns += skipped
+                    deadline += skipped * period
+                self.publish_sample()
+                published = clock()
+                self.meter.tick(published)
+                deadline += period
+        finally:
+            collector.stop()
         self.done = self.sim.k >= self.samples
 
     def _realtime_command(self) -> tuple:
@@ -240,6 +297,15 @@ class SimNode(Node):
                     f'the last command is {age:.3f} s old (command_timeout {limit:g} s): '
                     'applying zero torque until a new one comes')
         return (0.0, 0.0)
+
+    def timing_report(self) -> str:
+        """Real time: the loop's period error, its skipped slots and the late replies."""
+        loop = self.meter.report() if self.meter is not None else 'not started'
+        lat = self.latency
+        return (f'real time: {loop}; {self.overruns} slots skipped; {self.late} samples '
+                f'advanced without their own reply; {self.stale_samples} with a stale '
+                f'command; reply latency median {lat.percentile(50) * 1e3:.3f} ms, p99 '
+                f'{lat.percentile(99) * 1e3:.3f} ms, max {lat.max_ns * 1e-6:.3f} ms')
 
 
 def main(args=None) -> int:
@@ -261,6 +327,10 @@ def main(args=None) -> int:
                 f'{node.wait_s:.3f} s waiting for the controller; {node.mismatched} commands '
                 f'discarded, {node.retransmissions} samples retransmitted, '
                 f'{node.stale_samples} samples with a stale command')
+            if node.node_config.timing == 'lock_step':
+                node.get_logger().info(f'time per sample: {node.phases.report(node.sim.k)}')
+            else:
+                node.get_logger().info(node.timing_report())
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RunError as exc:

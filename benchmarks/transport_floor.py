@@ -1,0 +1,107 @@
+"""
+The lock-step transport's own cost: the run's message pattern with no law and no plant.
+
+Two processes. ``plant`` publishes a JointState, a WrenchStamped and a Clock per sample (one
+stamp) and waits for a Float64MultiArray reply before the next sample; ``answer`` replies
+once it holds a joint state and a wrench of the same stamp. EventsExecutor driven by
+``spin_once``, reliable QoS: what the real nodes do, minus everything else.
+
+    python benchmarks/transport_floor.py plant SAMPLES   # prints 'floor: N samples in S s'
+    python benchmarks/transport_floor.py answer
+
+Run both with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and one private ROS_DOMAIN_ID;
+bench_ros.py starts them.
+"""
+
+import sys
+import time
+
+from geometry_msgs.msg import WrenchStamped
+import rclpy
+from rclpy.experimental import EventsExecutor
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+LATEST = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def plant(samples: int) -> None:
+    """Publish a sample, wait for its reply, repeat; print the loop's wall time."""
+    node = rclpy.create_node('floor_plant')
+    pub_js = node.create_publisher(JointState, 'joint_states', QOS)
+    pub_w = node.create_publisher(WrenchStamped, 'ft_sensor/wrench', QOS)
+    pub_c = node.create_publisher(Clock, '/clock', QOS)
+    got = []
+    sub = node.create_subscription(Float64MultiArray, 'effort_controller/commands',
+                                   lambda m: got.append(m), LATEST)
+    executor = EventsExecutor()
+    executor.add_node(node)
+    js, w, clock = JointState(), WrenchStamped(), Clock()
+    js.name = ['joint1', 'joint2']
+    while pub_js.get_subscription_count() == 0 or pub_w.get_subscription_count() == 0 \
+            or sub.get_publisher_count() == 0:
+        executor.spin_once(timeout_sec=0.02)
+    start, publish = time.perf_counter(), 0.0
+    for k in range(samples):
+        ns = k * 2_000_000
+        sec, nsec = ns // 1_000_000_000, ns % 1_000_000_000
+        js.header.stamp.sec = w.header.stamp.sec = clock.clock.sec = sec
+        js.header.stamp.nanosec = w.header.stamp.nanosec = clock.clock.nanosec = nsec
+        js.position = [0.1 * k, 1.0]
+        js.velocity = [0.0, 0.0]
+        js.effort = [0.0, 0.0]
+        w.wrench.force.x = float(k)
+        t0 = time.perf_counter()
+        pub_w.publish(w)
+        pub_js.publish(js)
+        pub_c.publish(clock)
+        publish += time.perf_counter() - t0
+        got.clear()
+        while not got:
+            executor.spin_once(timeout_sec=1.0)
+    wall = time.perf_counter() - start
+    print(f'floor: {samples} samples in {wall:.4f} s; publish {publish / samples * 1e6:.0f} us, '
+          f'other {(wall - publish) / samples * 1e6:.0f} us per sample', flush=True)
+
+
+def answer() -> None:
+    """Reply to each sample once both of its inputs are in, until killed."""
+    node = rclpy.create_node('floor_answer')
+    pub = node.create_publisher(Float64MultiArray, 'effort_controller/commands', QOS)
+    state = {'js': None, 'w': None}
+    reply = Float64MultiArray()
+
+    def on(key):
+        def callback(msg):
+            state[key] = (msg.header.stamp.sec, msg.header.stamp.nanosec)
+            if state['js'] == state['w']:
+                reply.data = [1.0, 2.0]
+                pub.publish(reply)
+        return callback
+    node.create_subscription(JointState, 'joint_states', on('js'), LATEST)
+    node.create_subscription(WrenchStamped, 'ft_sensor/wrench', on('w'), LATEST)
+    executor = EventsExecutor()
+    executor.add_node(node)
+    while rclpy.ok():
+        executor.spin_once(timeout_sec=0.1)
+
+
+def main() -> None:
+    """Run the role named on the command line."""
+    rclpy.init()
+    try:
+        if sys.argv[1] == 'plant':
+            plant(int(sys.argv[2]))
+        else:
+            answer()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()
