@@ -200,8 +200,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     specs = [RunSpec(scenario, mode, args.duration, record=str(bag),
                      log_dir=str(out / 'logs' / f'{scenario}_{mode}'))
              for (scenario, mode), bag in zip(runs, bags)]
-    # lock-step loops are latency-bound and discovery waits idle: one more run than cores
-    jobs = args.jobs or min(len(specs), (os.cpu_count() or 1) + 1)
+    # lock-step loops are latency-bound and discovery waits idle: two runs per core
+    jobs = args.jobs or min(len(specs), 2 * (os.cpu_count() or 1))
     print(f'[{time.perf_counter() - t0:5.1f} s] {len(specs)} runs, {jobs} at a time',
           file=sys.stderr)
     try:
@@ -402,8 +402,8 @@ def build_parser() -> argparse.ArgumentParser:
     rr.add_argument('--out', default='runs/reproduce', metavar='DIR',
                     help='output folder (default runs/reproduce)')
     rr.add_argument('--jobs', type=int, default=0, metavar='N',
-                    help='runs at a time, each on its own ROS_DOMAIN_ID (default: one more '
-                         'than the cores; 1: one after the other)')
+                    help='runs at a time, each on its own ROS_DOMAIN_ID (default: two per '
+                         'core; 1: one after the other)')
     rr.set_defaults(func=cmd_reproduce)
 
     st = sub.add_parser('study', parents=[common],

@@ -50,10 +50,12 @@ def plant(samples: int) -> None:
         sec, nsec = ns // 1_000_000_000, ns % 1_000_000_000
         js.header.stamp.sec = w.header.stamp.sec = clock.clock.sec = sec
         js.header.stamp.nanosec = w.header.stamp.nanosec = clock.clock.nanosec = nsec
-        js.position = [0.1 * k, 1.0]
+        # plausible values (Section IV's start, at rest, pressing 5 N), so the real
+        # controller can stand in for the answer and accept them
+        js.position = [-0.6873491930542706, 1.9584236108728583]
         js.velocity = [0.0, 0.0]
         js.effort = [0.0, 0.0]
-        w.wrench.force.x = float(k)
+        w.wrench.force.x, w.wrench.force.y = 1.9134171618254488, -4.619397662556434
         t0 = time.perf_counter()
         pub_w.publish(w)
         pub_js.publish(js)

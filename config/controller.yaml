@@ -60,7 +60,7 @@ arc_controller:
     torque_limits: [300.0, 100.0]  # [N m] beyond: saturated and counted (study peaks 182, 36)
     torque_fault_factor: 3.0  # beyond 3 x the limit: a fault, the safe command instead
     safe_command: zero        # zero | hold (shutdown and deactivation always send zero)
-    input_timeout_samples: 5  # watchdog: samples without new inputs before the safe command
+    input_timeout_samples: 25 # watchdog: 50 ms without new inputs, then the safe command
     joint_position_min: [-2.8, -2.8]   # [rad] workspace
     joint_position_max: [2.8, 2.8]     # [rad]
     singularity_margin: 0.05  # [rad] q2 this close to 0 or +-pi is refused

@@ -406,8 +406,10 @@ class SafetyConfig(_Section):
     safe_command: str = _p('zero', 'command while inputs are stale or the output unusable: '
                            'zero torque, or hold the last command sent (shutdown and '
                            'deactivation always send zero)', choices=SAFE_COMMANDS)
-    input_timeout_samples: int = _p(5, 'watchdog: samples without a new joint state and '
-                                    'wrench after which the safe command is sent', lo=1,
+    input_timeout_samples: int = _p(25, 'watchdog: samples without a new joint state and '
+                                    'wrench after which the safe command is sent (25 = 50 '
+                                    'ms: over twice the largest gap between samples of '
+                                    'healthy real-time runs on a 2-core VM, 13-21 ms)', lo=1,
                                     hi=10000)
     joint_position_min: tuple = _p((-2.8, -2.8), 'workspace: smallest joint positions',
                                    'rad', lo=-10.0, hi=10.0, length=2)
