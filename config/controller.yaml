@@ -55,6 +55,9 @@ arc_controller:
     joints: [joint1, joint2]  # effort command order; JointState.name decides the input order
     timing: lock_step         # lock_step | realtime (500 Hz timer on the latest inputs)
     autostart: true           # configure + activate at start-up; false: lifecycle services
+    input_qos: reliable       # reliable | best_effort (also matches sensor-data publishers)
+    pair_tolerance: 1.0e-4    # [s] a joint state and a wrench this close make one sample
+    hardware_id: scara        # of the /diagnostics status
     realtime_priority: 50     # real time: SCHED_FIFO priority (0: ordinary scheduling)
     # safety layer (arc_force_control/core/safety.py); Section IV never reaches these
     torque_limits: [300.0, 100.0]  # [N m] beyond: saturated and counted (study peaks 182, 36)
@@ -77,3 +80,28 @@ arc_controller:
     contact_lost_force: 0.0   # [N] f_n >= this: no contact
     contact_force: -0.5       # [N] f_n <= this: contact (the gap is the hysteresis)
     contact_debounce_samples: 3   # samples that change the contact state
+    wrong_sign_force: 2.0     # [N] a pull this strong ...
+    wrong_sign_samples: 50    # ... this long: the wrench's sign or frame is wrong, go safe
+    # force/torque sensor front end (arc_force_control/core/ft_sensor.py)
+    wrench_frame: base        # base | sensor (on link 2, force_torque_sensor_broadcaster)
+    wrench_frame_id: base_link  # a wrench in another frame is refused
+    sensor_angle: 0.0         # [rad] sensor x axis from link 2
+    wrench_sign: on_surface   # on_surface | on_sensor (the force on the sensor)
+    tare_samples: 100         # averaged by ~/tare into the bias
+    force_filter: 'off'       # off | first_order | second_order
+    force_filter_cutoff: 30.0 # [Hz]
+    # the task (arc_force_control/core/supervisor.py, references.py)
+    start_phase: contact      # contact (Section IV) | approach (start off the surface)
+    approach_speed: 0.02      # [m/s] at most; max_impact_force may lower it
+    approach_damping: [400.0, 400.0]  # [N s/m] task-space velocity loops
+    approach_stiffness: 1000.0  # [N/m] holds r_p (and r_f off the surface)
+    approach_contact_force: -1.0  # [N] first contact ...
+    approach_debounce_samples: 2  # ... for this many samples
+    max_impact_force: 10.0    # [N] first-contact peak on the stiffest allowed surface
+    retract_gap: 0.01         # [m]
+    retract_speed: 0.02       # [m/s]
+    task_duration: 0.0        # [s] in contact, then retract (0: only on ~/retract)
+    reference_force_step: 5.0     # [N] larger force reference changes are ramped ...
+    reference_force_rate: 40.0    # [N/s] ... at this peak rate
+    reference_motion_step: 0.005  # [m] larger motion reference changes are ramped ...
+    reference_motion_speed: 0.05  # [m/s] ... at this peak speed

@@ -11,6 +11,7 @@ scara_sim:
     disturbance_amplitude: 0.0  # [N] f~ = (-1)^round(t) [a, a] in Eq. (4)
     initial_r_p: 0.0          # [m]
     initial_f_n: -5.0         # [N] preload, negative = pushing on the surface
+    initial_gap: 0.0          # [m] > 0: start this far off the surface instead
     sample_period: 0.002      # [s] torque held over each sample
     plant_step: 0.002         # [s] RK4 step (convergence study in README)
     # ROS side
@@ -21,7 +22,15 @@ scara_sim:
     duration: 10.0            # [s] the node exits at the end of the run
     reply_timeout: 2.0        # [s] lock-step: longest wait for a command
     start_timeout: 30.0       # [s] lock-step: longest wait for the first reply
+    stamp_epoch: 0.0          # [s] added to every stamp (1.7e9: stamps like wall time)
     retransmit_after: 0.2     # [s] lock-step: publish the sample again if its reply is late
     command_timeout: 0.05     # [s] real time: an older command is no longer applied
     min_subscribers: 1        # on /joint_states and /ft_sensor/wrench before starting
     clock_subscribers: 0      # on /clock before starting
+    # the force sensor (defaults: the exact base-frame force on the surface)
+    sensor_frame: base        # base | sensor (on link 2, turned by sensor_angle)
+    sensor_angle: 0.0         # [rad]
+    sensor_sign: on_surface   # on_surface | on_sensor (force_torque_sensor_broadcaster's)
+    force_bias: [0.0, 0.0]    # [N] in the published frame
+    force_noise: 0.0          # [N] white noise, standard deviation per component
+    seed: 0                   # of the noise: a noisy run is reproducible

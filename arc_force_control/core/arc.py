@@ -190,33 +190,46 @@ class ArcLaw:
 
     # ------------------------------------------------------------------ initialization
     def initial_state(self, t: float, q: Sequence[float], qd: Sequence[float],
-                      f_n: float) -> ArcState:
+                      f_n: float, origin: float = 0.0) -> ArcState:
         """
         State at the first sample, Lemma 4: V(t) = 0 with I_f = 0, z_p = 0 and (57).
 
         f_nr(t) = f_n(t), df_nr/dt(t) = theta_hat^-1 rdot_f(t);
-        r_pr(t) = r_p(t), dr_pr/dt(t) = rdot_p(t).
+        r_pr(t) = r_p(t), dr_pr/dt(t) = rdot_p(t). The desired trajectories begin at
+        ``origin`` (the task's start: the first sample, or first contact after an approach).
         """
         c = self.config
         return self.restart(ArcState(None, None, 0.0, 0.0, c.theta_hat0, tuple(c.beta_hat0),
-                                     c.mu_hat0, tuple(c.vartheta_hat0), t), t, q, qd, f_n)
+                                     c.mu_hat0, tuple(c.vartheta_hat0), t), t, q, qd, f_n,
+                            self.desired(origin))
+
+    def desired(self, origin: float = 0.0) -> tuple:
+        """Return the configured desired trajectories (force, motion), begun at ``origin``."""
+        return (self._fd.shifted(origin), self._rd.shifted(origin))
 
     def restart(self, state: ArcState, t: float, q: Sequence[float], qd: Sequence[float],
-                f_n: float) -> ArcState:
+                f_n: float, desired: tuple | None = None) -> ArcState:
         """
         Re-initialize filters and integrators by (57) at time t, keeping the estimates.
 
         Used at start-up and whenever the tracking error jumps (Section 3.1): the trajectory
         initialization removes the transient that stale filter and integrator state would cause.
+        The desired trajectories are ``desired`` = (force, motion) if given, else those the
+        state follows (a reference from a topic survives a restart), else the configured ones.
         """
         c = self.config
+        if desired is None:
+            desired = ((state.force_filter.desired, state.motion_filter.desired)
+                       if state.force_filter is not None else (self._fd, self._rd))
         task = task_map(t, q, qd, self.geometry)
         # (57) df_nr/dt(t) = theta_hat^-1 rdot_f(t), with theta_hat taken in Omega'' of (62-i):
         # AC's unprojected estimate may be zero or negative, and 1/theta_hat must stay a
         # compliance the surface can have.
         theta = clip(state.theta_hat, *self._theta_bounds)
-        force = FilteredTrajectory.start(self._fd, c.filter_omega, t, f_n, task.rdot[0] / theta)
-        motion = FilteredTrajectory.start(self._rd, c.filter_omega, t, task.r[1], task.rdot[1])
+        force = FilteredTrajectory.start(desired[0], c.filter_omega, t, f_n,
+                                         task.rdot[0] / theta)
+        motion = FilteredTrajectory.start(desired[1], c.filter_omega, t, task.r[1],
+                                          task.rdot[1])
         return state._replace(force_filter=force, motion_filter=motion, I_f=0.0, z_p=0.0, t=t)
 
     # ------------------------------------------------------------------ one sample
@@ -472,6 +485,8 @@ class ArcController:
         self.law = ArcLaw(geometry, config)
         self.state: ArcState | None = None
         self._restart = False
+        self.origin = 0.0          # when the task began: the desired trajectories start there
+        self._desired = None       # desired trajectories (force, motion) for the next restart
 
     def reconfigure(self, config: ControllerConfig) -> None:
         """
@@ -489,6 +504,21 @@ class ArcController:
         self.law = ArcLaw(self.law.geometry, config)
         if any(getattr(old, f) != getattr(config, f) for f in self.RESTART_FIELDS):
             self._restart = self.state is not None
+            self._desired = self.law.desired(self.origin)
+
+    def set_desired(self, force=None, motion=None) -> None:
+        """
+        Follow new desired trajectories from the next sample on (a live reference).
+
+        The filtered trajectories restart there by (57)-style continuity: x_r and its rate
+        keep their values, so the change makes no jump; I_f and z_p restart too.
+        """
+        if self.state is None:
+            return
+        current = self._desired or (self.state.force_filter.desired,
+                                    self.state.motion_filter.desired)
+        self._desired = (force or current[0], motion or current[1])
+        self._restart = True
 
     @property
     def config(self) -> ControllerConfig:
@@ -517,9 +547,9 @@ class ArcController:
         start = self.state
         restarted = start is None or restart or self._restart
         if start is None:
-            start = self.law.initial_state(t, q, qd, f_n)
+            start = self.law.initial_state(t, q, qd, f_n, self.origin)
         elif restarted:
-            start = self.law.restart(start, t, q, qd, f_n)
+            start = self.law.restart(start, t, q, qd, f_n, self._desired)
         tau, state, diag = self.law.step(start, t, q, qd, f_n, freeze)
         return LawStep(tau, start, state, diag, restarted)
 
@@ -527,6 +557,7 @@ class ArcController:
         """Make ``state`` (from :meth:`compute`) the law's state; a pending restart is done."""
         self.state = state
         self._restart = False
+        self._desired = None
 
     def step(self, t: float, q: Sequence[float], qd: Sequence[float],
              force_xy: Sequence[float], freeze: bool = False

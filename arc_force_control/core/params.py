@@ -39,6 +39,8 @@ import yaml
 __all__ = [
     'ConfigError', 'Spec', 'GeometryConfig', 'PlantConfig', 'ControllerConfig',
     'ControllerNodeConfig', 'SafetyConfig', 'SimNodeConfig', 'TIMINGS', 'SAFE_COMMANDS', 'MODES',
+    'ForceSensorConfig', 'TaskConfig', 'SensorConfig', 'WRENCH_FRAMES', 'WRENCH_SIGNS',
+    'FORCE_FILTERS', 'START_PHASES',
     'CONTROLLER_NODE', 'SIM_NODE',
     'config_dir', 'read_params_files', 'load_node_config', 'NODE_SECTIONS',
     'load_controller_config', 'load_plant_config', 'specs', 'to_params',
@@ -230,6 +232,8 @@ class PlantConfig(_Section):
                             lo=-0.5, hi=0.5)
     initial_f_n: float = _p(-5.0, 'initial (preload) normal force f_n(0), negative = pushing',
                             'N', lo=-1000.0, hi=0.0, hi_open=True)
+    initial_gap: float = _p(0.0, 'start this far off the surface, not pressing (0: start '
+                            'with the preload initial_f_n)', 'm', lo=0.0, hi=0.2)
     sample_period: float = _p(0.002, 'control sample period; torque held over it', 's',
                               lo=1e-5, hi=0.1)
     plant_step: float = _p(0.002, 'RK4 step of the plant integration (divides sample_period)',
@@ -381,6 +385,14 @@ class ControllerNodeConfig(_Section):
     realtime_priority: int = _p(50, 'real time: SCHED_FIFO priority of the process (0: '
                                 'ordinary scheduling); refused without the right, with a '
                                 'warning', lo=0, hi=99)
+    input_qos: str = _p('reliable', 'reliability of the joint state and wrench subscriptions: '
+                        'reliable (matches reliable publishers only) or best_effort (matches '
+                        'both, e.g. a sensor-data publisher)', choices=('reliable',
+                                                                        'best_effort'))
+    pair_tolerance: float = _p(1e-4, 'a joint state and a wrench whose stamps differ by at '
+                               'most this make one sample (clocks a few microseconds apart)',
+                               's', lo=0.0, hi=0.1)
+    hardware_id: str = _p('scara', 'hardware_id of the /diagnostics status')
 
 
 SAFE_COMMANDS = ('zero', 'hold')
@@ -448,6 +460,13 @@ class SafetyConfig(_Section):
                               lo=-1000.0, hi=1000.0)
     contact_debounce_samples: int = _p(3, 'consecutive samples that change the contact state',
                                        lo=1, hi=10000)
+    wrong_sign_force: float = _positive(2.0, 'a measured f_n above this (a pull, which a '
+                                        'unilateral surface cannot exert) for '
+                                        'wrong_sign_samples in a row means the wrench has the '
+                                        'wrong sign or frame: the safe command until the node '
+                                        'is activated again', 'N')
+    wrong_sign_samples: int = _p(50, 'samples of wrong_sign_force that trip the sign check',
+                                 lo=1, hi=100000)
 
     def _check(self) -> None:
         r = self._require
@@ -478,6 +497,9 @@ class SimNodeConfig(_Section):
                                      'run ends with an error', 's')
     start_timeout: float = _positive(30.0, 'lock-step: longest wait for the controller to '
                                      'answer the first sample', 's')
+    stamp_epoch: float = _p(0.0, 'added to every stamp: 1.7e9 stamps like wall time, as a '
+                            "real driver's are (the controller's law counts from its first "
+                            'sample)', 's', lo=0.0, hi=4e9)
     retransmit_after: float = _positive(0.2, 'lock-step: publish a sample again when its '
                                         'reply has not come after this long', 's')
     command_timeout: float = _positive(0.05, 'real time: a command older than this is no '
@@ -486,6 +508,114 @@ class SimNodeConfig(_Section):
                               'before the run starts (2 with a recorder)', lo=1, hi=100)
     clock_subscribers: int = _p(0, 'subscribers /clock must have before the run starts',
                                 lo=0, hi=100)
+
+
+WRENCH_FRAMES = ('base', 'sensor')
+WRENCH_SIGNS = ('on_surface', 'on_sensor')
+FORCE_FILTERS = ('off', 'first_order', 'second_order')
+
+
+@dataclass(frozen=True)
+class ForceSensorConfig(_Section):
+    """
+    How the controller reads its force/torque sensor (:mod:`arc_force_control.core.ft_sensor`).
+
+    The wrench comes in the base frame (this package's sim) or in the sensor's own frame, as
+    ros2_control's force_torque_sensor_broadcaster publishes it. The sensor is fixed on link
+    2 (the last link of the planar arm), its axes turned by ``sensor_angle`` from the link's
+    (x along the link): its orientation in the base frame is q1 + q2 + sensor_angle. Its
+    offset along the link does not enter: forces map between frames by the rotation alone
+    (the offset would matter for the torque about z, which the law does not use).
+    """
+
+    SECTION = 'force_sensor'
+    wrench_frame: str = _p('base', 'frame of the measured wrench: base (the robot base) or '
+                           'sensor (the sensor on link 2)', choices=WRENCH_FRAMES)
+    wrench_frame_id: str = _p('base_link', 'the frame_id a wrench must carry; another is '
+                              'refused')
+    sensor_angle: float = _p(0.0, 'sensor frame: angle of its x axis from link 2', 'rad',
+                             lo=-math.pi, hi=math.pi)
+    wrench_sign: str = _p('on_surface', 'what the wrench is: on_surface (the force the tool '
+                          'exerts on the surface) or on_sensor (the force on the sensor, '
+                          "force_torque_sensor_broadcaster's convention: its negative)",
+                          choices=WRENCH_SIGNS)
+    tare_samples: int = _p(100, 'samples averaged by the tare service to zero the bias',
+                           lo=1, hi=100000)
+    force_filter: str = _p('off', 'low-pass on the measured force: off, first_order, or '
+                           'second_order (two first-order stages, critically damped)',
+                           choices=FORCE_FILTERS)
+    force_filter_cutoff: float = _positive(30.0, 'corner frequency of the force low-pass',
+                                           'Hz')
+
+
+START_PHASES = ('contact', 'approach')
+
+
+@dataclass(frozen=True)
+class TaskConfig(_Section):
+    """
+    The task around the law: approach, contact, retract, and references from topics.
+
+    See :mod:`arc_force_control.core.supervisor` and :mod:`arc_force_control.core.references`.
+    """
+
+    SECTION = 'task'
+    start_phase: str = _p('contact', 'contact: start pressing, the law at once (Section IV); '
+                          'approach: start off the surface, move to it first',
+                          choices=START_PHASES)
+    approach_speed: float = _positive(0.02, 'approach speed along the surface normal, at '
+                                      'most (see max_impact_force)', 'm/s')
+    approach_damping: tuple = _positive((400.0, 400.0), 'task-space damping of the approach '
+                                        'and retract velocity loops', 'N s/m', length=2)
+    approach_stiffness: float = _positive(1000.0, 'task-space stiffness holding r_p (and r_f '
+                                          'when holding off the surface)', 'N/m')
+    approach_contact_force: float = _p(-1.0, 'f_n at or below this is first contact during '
+                                       'the approach', 'N', lo=-100.0, hi=0.0, hi_open=True)
+    approach_debounce_samples: int = _p(2, 'samples of approach_contact_force that end the '
+                                        'approach', lo=1, hi=1000)
+    max_impact_force: float = _positive(10.0, 'the approach speed is limited so that the '
+                                        'first-contact peak force stays below this, for the '
+                                        'stiffest surface the law allows (1 / theta_min)',
+                                        'N')
+    retract_gap: float = _positive(0.01, 'distance from the surface to retract to and hold',
+                                   'm')
+    retract_speed: float = _positive(0.02, 'retract speed along the surface normal', 'm/s')
+    task_duration: float = _p(0.0, 'time in contact after which the tool retracts and holds '
+                              '(0: never on its own; the retract service always works)', 's',
+                              lo=0.0, hi=1e6)
+    reference_force_step: float = _p(5.0, 'a force reference change up to this goes straight '
+                                     'to the filter; larger ones are ramped', 'N', lo=0.0)
+    reference_force_rate: float = _positive(40.0, 'rate of a ramped force reference change',
+                                            'N/s')
+    reference_motion_step: float = _p(0.005, 'a motion reference change up to this goes '
+                                      'straight to the filter; larger ones are ramped', 'm',
+                                      lo=0.0)
+    reference_motion_speed: float = _positive(0.05, 'speed of a ramped motion reference '
+                                              'change', 'm/s')
+
+
+@dataclass(frozen=True)
+class SensorConfig(_Section):
+    """
+    What the sim's force sensor reports (:class:`~arc_force_control.core.ft_sensor.SensorModel`).
+
+    Defaults: the exact base-frame force on the surface of Section IV.
+    """
+
+    SECTION = 'sensor'
+    sensor_frame: str = _p('base', 'frame the wrench is published in: base or sensor (on '
+                           'link 2, turned by sensor_angle)', choices=WRENCH_FRAMES)
+    sensor_angle: float = _p(0.0, 'sensor frame: angle of its x axis from link 2', 'rad',
+                             lo=-math.pi, hi=math.pi)
+    sensor_sign: str = _p('on_surface', 'on_surface: the force the tool exerts on the '
+                          'surface; on_sensor: the force on the sensor (its negative)',
+                          choices=WRENCH_SIGNS)
+    force_bias: tuple = _p((0.0, 0.0), 'bias added to the force, in the published frame', 'N',
+                           lo=-1000.0, hi=1000.0, length=2)
+    force_noise: float = _p(0.0, 'standard deviation of white noise on each force component',
+                            'N', lo=0.0, hi=1000.0)
+    seed: int = _p(0, 'seed of the sensor noise: a noisy run is reproducible', lo=0,
+                   hi=2**31 - 1)
 
 
 def config_dir() -> Path:
@@ -548,7 +678,7 @@ def load_plant_config(scenario: str | None = None, files: Iterable[str | Path] |
     geo_names = set(specs(GeometryConfig))
     geometry = GeometryConfig.from_params({k: v for k, v in params.items() if k in geo_names})
     plant = PlantConfig.from_params({k: v for k, v in params.items() if k not in geo_names},
-                                    ignore=specs(SimNodeConfig))
+                                    ignore=(*specs(SimNodeConfig), *specs(SensorConfig)))
     return geometry, plant
 
 
@@ -563,14 +693,16 @@ def load_controller_config(files: Iterable[str | Path] | None = None,
     geometry = GeometryConfig.from_params({k: v for k, v in params.items() if k in geo_names})
     controller = ControllerConfig.from_params(
         {k: v for k, v in params.items() if k not in geo_names},
-        ignore=(*specs(ControllerNodeConfig), *specs(SafetyConfig)))
+        ignore=(*specs(ControllerNodeConfig), *specs(SafetyConfig), *specs(ForceSensorConfig),
+                *specs(TaskConfig)))
     return geometry, controller
 
 
 #: The config sections of each node, in the order their parameters are declared.
 NODE_SECTIONS = {
-    CONTROLLER_NODE: (GeometryConfig, ControllerConfig, ControllerNodeConfig, SafetyConfig),
-    SIM_NODE: (GeometryConfig, PlantConfig, SimNodeConfig),
+    CONTROLLER_NODE: (GeometryConfig, ControllerConfig, ControllerNodeConfig, SafetyConfig,
+                      ForceSensorConfig, TaskConfig),
+    SIM_NODE: (GeometryConfig, PlantConfig, SimNodeConfig, SensorConfig),
 }
 
 

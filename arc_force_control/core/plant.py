@@ -79,11 +79,16 @@ class Plant:
         return (sgn * a, sgn * a)
 
     def initial_state(self) -> tuple[float, float, float, float]:
-        """At rest with r_p(0) = initial_r_p and f_n(0) = initial_f_n (elbow q2 > 0)."""
+        """
+        Return the state at rest: r_p(0) = initial_r_p, f_n(0) = initial_f_n (q2 > 0).
+
+        With initial_gap > 0, that far off the surface along its normal instead (no contact).
+        """
         g, c = self.geometry, self.config
         phi0 = SurfaceAngle.at(0.0, g).phi
         phi_e0, _ = rest_position(0.0, c.phi_e_amplitude, c.w_e)
-        r = (phi_e0 + c.initial_f_n / c.k_e, c.initial_r_p)
+        depth = c.initial_gap if c.initial_gap > 0.0 else c.initial_f_n / c.k_e
+        r = (phi_e0 + depth, c.initial_r_p)
         x, y = task_to_base(r, phi0)
         q = inverse_kinematics(x + g.d, y, g.l1, g.l2)
         return (q[0], q[1], 0.0, 0.0)

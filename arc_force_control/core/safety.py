@@ -36,16 +36,22 @@ from math import sin
 from typing import NamedTuple, Sequence
 
 from .arc import ArcController, ArcDiagnostics
-from .params import ControllerConfig, GeometryConfig, SafetyConfig
+from .ft_sensor import ForceFrontEnd
+from .params import ControllerConfig, ForceSensorConfig, GeometryConfig, SafetyConfig, TaskConfig
+from .references import (check_force_target, check_motion_target, ReferenceRefused,
+                         setpoint_move)
+from .supervisor import PHASE_CODES, TaskSupervisor
 from .surface import normal_coordinate
 
 __all__ = ['RejectedInput', 'InputGuard', 'SafetyLayer', 'SafetyCounters', 'ContactMonitor',
            'GuardedController', 'Command', 'Measurement', 'finite', 'INTERNAL_NAMES',
-           'SAFETY_FIELDS', 'internals_values']
+           'SAFETY_FIELDS', 'internals_values', 'ReferenceRefused']
 
 #: What the safety layer adds to the law's internals: the command sent [N m], the debounced
-#: contact flag, whether the command was saturated and whether adaptation was frozen.
-SAFETY_FIELDS = ('cmd1', 'cmd2', 'contact', 'saturated', 'frozen')
+#: contact flag, whether the command was saturated, whether adaptation was frozen, the
+#: task's phase (:data:`~arc_force_control.core.supervisor.PHASE_CODES`), and the task time
+#: [s] (the law's time: from the task's start, whatever the stamps' epoch).
+SAFETY_FIELDS = ('cmd1', 'cmd2', 'contact', 'saturated', 'frozen', 'phase', 'task_time')
 #: Every internal of a sample, in the order of :func:`internals_values` (t is the stamp).
 INTERNAL_NAMES = tuple(n for n in ArcDiagnostics._fields if n != 't') + SAFETY_FIELDS
 _NO_DIAG = (math.nan,) * (len(ArcDiagnostics._fields) - 1)
@@ -350,13 +356,16 @@ class Command(NamedTuple):
     diag: ArcDiagnostics | None
     contact: bool
     frozen: bool
+    phase: str = 'contact'
+    t: float = math.nan
 
 
 def internals_values(cmd: Command) -> tuple:
     """Return the values of :data:`INTERNAL_NAMES` of a sample (NaN where the law did not run)."""
     diag = _NO_DIAG if cmd.diag is None else cmd.diag[1:]
     return diag + (cmd.tau[0], cmd.tau[1], float(cmd.contact),
-                   float(cmd.status == 'saturated'), float(cmd.frozen))
+                   float(cmd.status == 'saturated'), float(cmd.frozen), PHASE_CODES[cmd.phase],
+                   cmd.t)
 
 
 class GuardedController:
@@ -372,13 +381,48 @@ class GuardedController:
     """
 
     def __init__(self, geometry: GeometryConfig, config: ControllerConfig,
-                 safety: SafetyConfig | None = None) -> None:
+                 safety: SafetyConfig | None = None, sensor: ForceSensorConfig | None = None,
+                 task: TaskConfig | None = None) -> None:
         safety = safety or SafetyConfig()
         self.geometry = geometry
         self.controller = ArcController(geometry, config)
         self.counters = SafetyCounters()
         self.configure_safety(safety)
+        self.front = ForceFrontEnd(sensor or ForceSensorConfig(), config.sample_period)
+        self.supervisor = TaskSupervisor(geometry, task or TaskConfig(), config)
         self.last: Measurement | None = None
+        self.sign_fault = ''   # latched: the measured force pulls, the wrench is wrong
+        self._pull = 0
+        self._t = math.nan
+        self._pending = {}     # references waiting for the law to run
+
+    def set_reference(self, kind: str, target: float, t: float) -> str:
+        """
+        Take a new desired normal force f_nd [N] ('force') or r_pd [m] ('motion') at time t.
+
+        Raises ReferenceRefused (the last valid reference stays). Before the law runs (an
+        approach) the target waits for it. Returns what was done.
+        """
+        if kind == 'force':
+            check_force_target(target, self.controller.config)
+        else:
+            check_motion_target(target, t, self.geometry, self.safety)
+        ctl = self.controller
+        if ctl.state is None or self.supervisor.phase not in ('contact', 'lost'):
+            self._pending[kind] = target
+            return f'{kind} reference {target:g} kept until the law runs'
+        self._apply_reference(kind, target, t)
+        return f'{kind} reference {target:g} taken'
+
+    def _apply_reference(self, kind: str, target: float, t: float) -> None:
+        ctl = self.controller
+        desired = (ctl.state.force_filter if kind == 'force' else ctl.state.motion_filter).desired
+        move = setpoint_move(kind, desired.evaluate(t)[0], target, t, self.supervisor.task)
+        ctl.set_desired(**{kind: move})
+
+    def reset_faults(self) -> None:
+        """Clear the latched sign fault (on a new activation)."""
+        self.sign_fault, self._pull = '', 0
 
     def configure_safety(self, safety: SafetyConfig) -> None:
         """Use new safety parameters from the next sample on (counters and states kept)."""
@@ -397,6 +441,15 @@ class GuardedController:
     def reconfigure(self, config: ControllerConfig) -> None:
         """Use new law parameters from the next sample on (see ArcController.reconfigure)."""
         self.controller.reconfigure(config)
+        self.supervisor.reconfigure(self.supervisor.task, config)
+
+    def configure_task(self, task: TaskConfig | None = None,
+                       sensor: ForceSensorConfig | None = None) -> None:
+        """Use new task or sensor settings from the next sample on."""
+        if task is not None:
+            self.supervisor.reconfigure(task, self.controller.config)
+        if sensor is not None:
+            self.front.reconfigure(sensor)
 
     @property
     def config(self) -> ControllerConfig:
@@ -414,34 +467,65 @@ class GuardedController:
     def safe_command(self, reason: str) -> Command:
         """Return the safe command, for a sample the law cannot compute (nothing advances)."""
         return Command(self.layer.safe(), 'safe', reason, '', None, self.contact.in_contact,
-                       True)
+                       True, self.supervisor.phase, self._t)
 
     def step(self, t: float, q: Sequence[float], qd: Sequence[float],
-             force_xy: Sequence[float], contents_checked: bool = False) -> Command:
+             force: Sequence[float], contents_checked: bool = False) -> Command:
         """
-        Return the command for the sample at t [s] (q [rad], qd [rad/s], base-frame F [N]).
+        Return the command for the sample at task time t [s] (q [rad], qd [rad/s]).
 
-        A refused measurement or a failing law gives the safe command with the reason and
-        changes no state; otherwise the law advances, with adaptation and integrators held
+        ``force`` [N] is the wrench's force as measured (the front end turns it into the
+        base-frame force on the surface). A refused measurement or a failing law gives the
+        safe command with the reason and changes no state; otherwise the law (or the
+        supervisor's approach / retract loop) advances, with adaptation and integrators held
         while contact is lost or the torque saturates. ``contents_checked``: the caller ran
         the guard's per-message checks already (see :meth:`InputGuard.check`).
         """
         m = Measurement(float(t), (float(q[0]), float(q[1])), (float(qd[0]), float(qd[1])),
-                        (float(force_xy[0]), float(force_xy[1])))
+                        (float(force[0]), float(force[1])))
+        self._t = m.t
+        if self.sign_fault:
+            return self.safe_command(self.sign_fault)
         try:
             self.guard.check(m, self.last, contents_checked)
         except RejectedInput as exc:
             self.counters.rejected_inputs += 1
             return self.safe_command(f'input refused: {exc}')
-        ctl = self.controller
+        ctl, sup = self.controller, self.supervisor
+        try:
+            surface, front_state = self.front.filtered(self.front.surface_force(m.force_xy,
+                                                                                m.q))
+            f_n = ctl.normal_force(m.t, surface)
+        except Exception as exc:  # noqa: BLE001
+            self.counters.output_faults += 1
+            return self.safe_command(f'the force front end failed: {exc}')
+        # a unilateral surface cannot pull: a sustained pull is a wrong sign or frame
+        pull = self._pull + 1 if f_n > self.safety.wrong_sign_force else 0
+        self._pull = pull  # a property of the measurements: counted whatever the law does
+        if pull >= self.safety.wrong_sign_samples:
+            self.sign_fault = (
+                f'the measured normal force pulls (f_n > {self.safety.wrong_sign_force:g} N '
+                f'for {pull} samples), which the surface cannot do: the wrench has the wrong '
+                'sign or frame (check force_sensor.wrench_sign / wrench_frame); safe command '
+                'until the controller is activated again')
+            self.counters.output_faults += 1
+            return self.safe_command(self.sign_fault)
+        if sup.phase in ('approach', 'retract', 'hold'):
+            return self._supervised(m, f_n, front_state, pull)
+        if sup.retract_due(m.t):
+            sup.start_retract(m.t, m.q, m.qd)
+            return self._supervised(m, f_n, front_state, pull, event='retract')
+        if self._pending and ctl.state is not None:
+            for kind, target in self._pending.items():
+                self._apply_reference(kind, target, m.t)
+            self._pending = {}
         # inputs missing for longer than the watchdog allows: restart by (57)
         gap = self.last is not None and m.t - self.last.t > \
             (self.layer.timeout_samples + 0.5) * ctl.config.sample_period
         try:
-            f_n = ctl.normal_force(m.t, m.force_xy)
             contact = self.contact.propose(f_n)
             freeze = not contact[0] or f_n >= self.safety.contact_lost_force
-            step = ctl.compute(m.t, m.q, m.qd, m.force_xy, freeze,
+            step = ctl.compute(m.t, m.q, m.qd, surface, freeze,
                                restart=gap or contact[2] == 'regained')
         except Exception as exc:  # noqa: BLE001 - any failure of the law: the safe command
             self.counters.output_faults += 1
@@ -456,12 +540,73 @@ class GuardedController:
             state = ctl.law.hold(step.start, state)
         ctl.commit(state)
         self.contact.accept(contact)
-        self.last = m
-        self.counters.samples += 1
+        self._accept(m, front_state, pull)
+        if sup.contact_since is None:
+            sup.contact_since = m.t
+        sup.phase = 'contact' if contact[0] else 'lost'
         event = f'contact {contact[2]}' if contact[2] else ''
         if step.restarted and self.counters.samples > 1:
             self.counters.restarts += 1
             if gap:
                 event = event or 'restart after a gap'
         return Command(tau, 'saturated' if clipped else 'ok', '', event, step.diag,
-                       contact[0], freeze or clipped)
+                       contact[0], freeze or clipped, sup.phase, m.t)
+
+    def _accept(self, m: Measurement, front_state, pull: int) -> None:
+        self.front.commit(front_state)
+        if self.front.taring:
+            self.front.tare_sample(m.force_xy)
+        self._pull = pull
+        self.last = m
+        self.counters.samples += 1
+
+    def _supervised(self, m: Measurement, f_n: float, front_state, pull: int,
+                    event: str = '') -> Command:
+        """Run an approach, retract or hold sample: the supervisor's loop, no law."""
+        sup, ctl = self.supervisor, self.controller
+        if sup.phase == 'approach':
+            run, touched = sup.propose_contact(f_n)
+            if touched:  # first contact: the law starts here by (57), the task's time too
+                ctl.origin = m.t
+                sup.start_contact(m.t)
+                self.contact.in_contact, self.contact.run = True, 0
+                return self.step_law_after_contact(m, f_n, front_state, pull)
+        try:
+            tau, phase = sup.command(m.t, m.q, m.qd, f_n)
+        except Exception as exc:  # noqa: BLE001
+            self.counters.output_faults += 1
+            return self.safe_command(f'the {sup.phase} loop failed: {exc}')
+        fault = self.layer.fault(tau)
+        if fault:
+            self.counters.output_faults += 1
+            return self.safe_command(fault)
+        tau, clipped = self.layer.saturate(tau, checked=True)
+        if sup.phase == 'approach':
+            sup._run = run
+        if phase == 'hold' and sup.phase == 'retract':
+            event = 'holding off the surface'
+        sup.phase = phase
+        self._accept(m, front_state, pull)
+        return Command(tau, 'saturated' if clipped else 'ok', '', event, None,
+                       f_n < self.safety.contact_lost_force, True, sup.phase, m.t)
+
+    def step_law_after_contact(self, m: Measurement, f_n: float, front_state,
+                               pull: int) -> Command:
+        """Run the first law sample after an approach (its state starts by (57) here)."""
+        ctl = self.controller
+        surface = self.front.filtered(self.front.surface_force(m.force_xy, m.q))[0]
+        try:
+            step = ctl.compute(m.t, m.q, m.qd, surface, False,
+                               restart=ctl.state is not None)
+        except Exception as exc:  # noqa: BLE001
+            self.counters.output_faults += 1
+            return self.safe_command(f'the law failed: {type(exc).__name__}: {exc}')
+        fault = self.layer.fault(step.tau)
+        if fault:
+            self.counters.output_faults += 1
+            return self.safe_command(fault)
+        tau, clipped = self.layer.saturate(step.tau, checked=True)
+        ctl.commit(step.state if not clipped else ctl.law.hold(step.start, step.state))
+        self._accept(m, front_state, pull)
+        return Command(tau, 'saturated' if clipped else 'ok', '', 'contact made: the law '
+                       'starts by (57)', step.diag, True, clipped, 'contact', m.t)

@@ -16,14 +16,16 @@ from typing import Iterable
 
 import numpy as np
 
-from .params import ControllerConfig, GeometryConfig, PlantConfig, SafetyConfig
+from .ft_sensor import SensorModel
+from .params import (ControllerConfig, ForceSensorConfig, GeometryConfig, PlantConfig,
+                     SafetyConfig, SensorConfig, TaskConfig)
 from .plant import Plant, PlantOutput
 from .safety import GuardedController, INTERNAL_NAMES, internals_values
 
 __all__ = ['Log', 'Simulator', 'simulate', 'log_columns', 'TRACE_COLUMNS', 'PLANT_COLUMNS']
 
 #: Columns from the plant side of each sample.
-PLANT_COLUMNS = ('t', 'q1', 'q2', 'qd1', 'qd2', 'fx', 'fy', 'in_contact', 'phi_e')
+PLANT_COLUMNS = ('t', 'q1', 'q2', 'qd1', 'qd2', 'fx', 'fy', 'in_contact', 'phi_e', 'fmx', 'fmy')
 #: The CSV trace's columns, in order: the run's state and estimates, then the law's internals.
 TRACE_COLUMNS = (
     't', 'q1', 'q2', 'qd1', 'qd2', 'r_f', 'r_p', 'r_pd', 'r_pr', 'f_n', 'f_nd', 'f_nr',
@@ -92,12 +94,15 @@ class Simulator:
     class, so a ROS run and an offline run integrate the plant by the same code.
     """
 
-    def __init__(self, geometry: GeometryConfig, plant_config: PlantConfig) -> None:
+    def __init__(self, geometry: GeometryConfig, plant_config: PlantConfig,
+                 sensor_config: SensorConfig | None = None) -> None:
         self.plant = Plant(geometry, plant_config)
         self.config = plant_config
+        self.sensor = SensorModel(sensor_config or SensorConfig())
         self.k = 0
         self.x = self.plant.initial_state()
         self._output: PlantOutput | None = None
+        self._measured: tuple | None = None
 
     @property
     def t(self) -> float:
@@ -120,6 +125,13 @@ class Simulator:
             self._output = self.plant.output(self.t, self.x)
         return self._output
 
+    def measured_force(self) -> tuple[float, float]:
+        """Return the force sensor's reading of this sample (frame, sign, bias, noise) [N]."""
+        if self._measured is None:
+            y = self.output()
+            self._measured = self.sensor.measure(y.force_xy, y.q)
+        return self._measured
+
     def advance(self, tau: tuple[float, float]) -> None:
         """Hold the joint torque ``tau`` [N m] (and the disturbance) over one sample."""
         c = self.config
@@ -129,6 +141,7 @@ class Simulator:
                                     c.substeps, y.rdot[1])
         self.k += 1
         self._output = None
+        self._measured = None
 
     def reconfigure(self, plant_config: PlantConfig) -> None:
         """Use new plant values from the next sample on (the state and time are kept)."""
@@ -140,14 +153,16 @@ class Simulator:
 
     def row(self) -> tuple:
         """Return the current sample as PLANT_COLUMNS."""
-        y, x = self.output(), self.x
+        y, x, f = self.output(), self.x, self.measured_force()
         return (self.t, x[0], x[1], x[2], x[3], y.force_xy[0], y.force_xy[1],
-                float(y.in_contact), y.phi_e)
+                float(y.in_contact), y.phi_e, f[0], f[1])
 
 
 def simulate(geometry: GeometryConfig, plant_config: PlantConfig,
              controller_config: ControllerConfig, duration: float = 10.0,
-             safety: SafetyConfig | None = None) -> Log:
+             safety: SafetyConfig | None = None, sensor: SensorConfig | None = None,
+             force_sensor: ForceSensorConfig | None = None,
+             task: TaskConfig | None = None) -> Log:
     """
     Run the closed loop for ``duration`` seconds; samples at t_k = k T, k = 0..N.
 
@@ -158,9 +173,11 @@ def simulate(geometry: GeometryConfig, plant_config: PlantConfig,
         :func:`~arc_force_control.core.params.load_controller_config`.
     duration : float [s]
         Simulated time.
-    safety : SafetyConfig, optional
-        The safety layer's limits and guards (default: the package defaults, which never
-        act in Section IV).
+    safety, force_sensor, task : optional
+        The controller's safety layer, force sensor front end and task (default: the
+        package defaults, which leave Section IV as the paper has it).
+    sensor : SensorConfig, optional
+        What the plant's force sensor reports (default: the exact base-frame force).
 
     Returns
     -------
@@ -173,12 +190,12 @@ def simulate(geometry: GeometryConfig, plant_config: PlantConfig,
         raise ValueError(f'controller sample_period {T!r} != plant sample_period '
                          f'{plant_config.sample_period!r}')
     n = int(round(duration / T))
-    sim = Simulator(geometry, plant_config)
-    controller = GuardedController(geometry, controller_config, safety)
+    sim = Simulator(geometry, plant_config, sensor)
+    controller = GuardedController(geometry, controller_config, safety, force_sensor, task)
     plant_rows, internal_rows = [], []
     for k in range(n + 1):
         y = sim.output()
-        cmd = controller.step(sim.t, y.q, y.qd, y.force_xy)
+        cmd = controller.step(sim.t, y.q, y.qd, sim.measured_force())
         plant_rows.append(sim.row())
         internal_rows.append(internals_values(cmd))
         if k < n:

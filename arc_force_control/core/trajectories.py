@@ -19,22 +19,66 @@ from typing import NamedTuple
 
 from .params import ControllerConfig
 
-__all__ = ['CosineTrajectory', 'FilteredTrajectory', 'desired_motion', 'desired_force']
+__all__ = ['CosineTrajectory', 'SetpointMove', 'FilteredTrajectory', 'desired_motion',
+           'desired_force']
 
 
 class CosineTrajectory(NamedTuple):
-    """x_d(t) = offset + amplitude cos(omega t)."""
+    """x_d(t) = offset + amplitude cos(omega (t - origin)); origin: when the task began."""
 
     offset: float
     amplitude: float
     omega: float
+    origin: float = 0.0
 
     def evaluate(self, t: float) -> tuple[float, float, float]:
         """x_d, dx_d/dt, d2x_d/dt2 at time t [s]."""
         w = self.omega
-        c, s = cos(w * t), sin(w * t)
+        tau = t - self.origin
+        c, s = cos(w * tau), sin(w * tau)
         return (self.offset + self.amplitude * c, -self.amplitude * w * s,
                 -self.amplitude * w * w * c)
+
+    def shifted(self, origin: float) -> 'CosineTrajectory':
+        """Return the same trajectory, begun at ``origin``."""
+        return self._replace(origin=origin)
+
+
+class SetpointMove(NamedTuple):
+    """
+    A move from ``start`` to ``target`` over ``duration`` starting at t0, then held.
+
+    Minimum jerk: x = start + (target - start) (10 s^3 - 15 s^4 + 6 s^5), s = (t - t0) / T,
+    so velocity and acceleration are zero at both ends (the peak velocity is 15/8 of the
+    average). A duration of 0 is a step to the target.
+    """
+
+    start: float
+    target: float
+    t0: float
+    duration: float
+
+    def evaluate(self, t: float) -> tuple[float, float, float]:
+        """x_d, dx_d/dt, d2x_d/dt2 at time t [s]."""
+        T = self.duration
+        if T <= 0.0 or t >= self.t0 + T:
+            return (self.target, 0.0, 0.0)
+        s = max(0.0, (t - self.t0) / T)
+        d = self.target - self.start
+        return (self.start + d * s * s * s * (10.0 - 15.0 * s + 6.0 * s * s),
+                d / T * 30.0 * s * s * (1.0 - s) * (1.0 - s),
+                d / (T * T) * 60.0 * s * (1.0 - s) * (1.0 - 2.0 * s))
+
+    def shifted(self, origin: float) -> 'SetpointMove':
+        """Return this move unchanged: it is already placed in time."""
+        return self
+
+    @classmethod
+    def rate_limited(cls, start: float, target: float, t0: float, step: float,
+                     speed: float) -> 'SetpointMove':
+        """Step if |target - start| <= step, else a move whose peak speed is ``speed``."""
+        d = abs(target - start)
+        return cls(start, target, t0, 0.0 if d <= step else 15.0 / 8.0 * d / speed)
 
 
 def desired_motion(config: ControllerConfig) -> CosineTrajectory:

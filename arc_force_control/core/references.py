@@ -1,0 +1,63 @@
+"""
+References from outside: a new desired normal force or position along the surface.
+
+A new target is checked (:func:`check_force_target`, :func:`check_motion_target`); a refused
+one leaves the last valid reference in place. An accepted one becomes a
+:class:`~arc_force_control.core.trajectories.SetpointMove` from the current desired value to
+the target: a step if small (``reference_*_step``), else a minimum-jerk move whose peak rate
+is ``reference_force_rate`` / ``reference_motion_speed``. The law's filtered trajectory then
+restarts on it with x_r and its rate kept (:meth:`ArcController.set_desired`), so neither the
+filtered trajectory nor the torque jumps.
+"""
+
+from __future__ import annotations
+
+from math import sin
+
+from .params import ControllerConfig, GeometryConfig, SafetyConfig, TaskConfig
+from .scara import inverse_kinematics
+from .surface import SurfaceAngle, task_to_base
+from .trajectories import SetpointMove
+
+__all__ = ['ReferenceRefused', 'check_force_target', 'check_motion_target', 'setpoint_move']
+
+
+class ReferenceRefused(ValueError):
+    """A reference that would leave contact or the workspace; the text says why."""
+
+
+def check_force_target(f_nd: float, law: ControllerConfig) -> None:
+    """Check that a desired normal force pushes (f_nd < 0), within the law's range."""
+    if not f_nd < 0.0:
+        raise ReferenceRefused(f'f_nd = {f_nd:g} N would leave contact: a desired normal '
+                               'force must be negative (pushing)')
+    if f_nd < -1000.0:
+        raise ReferenceRefused(f'f_nd = {f_nd:g} N is beyond -1000 N')
+
+
+def check_motion_target(r_pd: float, t: float, geometry: GeometryConfig,
+                        safety: SafetyConfig) -> None:
+    """Check that a desired r_p is reachable on the surface, in the workspace, off q2 = 0."""
+    phi = SurfaceAngle.at(t, geometry).phi
+    x, y = task_to_base((0.0, r_pd), phi)
+    try:
+        q = inverse_kinematics(x + geometry.d, y, geometry.l1, geometry.l2)
+    except ValueError as exc:
+        raise ReferenceRefused(f'r_pd = {r_pd:g} m is out of reach on the surface: {exc}')
+    for i in (0, 1):
+        if not safety.joint_position_min[i] <= q[i] <= safety.joint_position_max[i]:
+            raise ReferenceRefused(f'r_pd = {r_pd:g} m needs q{i + 1} = {q[i]:.4g} rad, outside '
+                                   'the workspace')
+    if abs(sin(q[1])) < sin(safety.singularity_margin):
+        raise ReferenceRefused(f'r_pd = {r_pd:g} m needs q2 = {q[1]:.4g} rad, too close to the '
+                               'elbow singularity')
+
+
+def setpoint_move(kind: str, current: float, target: float, t: float,
+                  task: TaskConfig) -> SetpointMove:
+    """Return the move from the desired value to ``target`` ('force' [N], 'motion' [m])."""
+    if kind == 'force':
+        return SetpointMove.rate_limited(current, target, t, task.reference_force_step,
+                                         task.reference_force_rate)
+    return SetpointMove.rate_limited(current, target, t, task.reference_motion_step,
+                                     task.reference_motion_speed)
