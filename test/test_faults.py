@@ -242,7 +242,7 @@ def test_watchdog_trips_on_a_dead_sim_and_recovers(tmp_path, ros_node):
     sub_cmd = ros_node.create_subscription(Float64MultiArray, '/effort_controller/commands',
                                            lambda m: commands.append(tuple(m.data)), QOS)
     sub_status = ros_node.create_subscription(
-        DiagnosticArray, '/arc_controller/status',
+        DiagnosticArray, '/diagnostics',
         lambda m: status.append(m.status[0].message), QOS)
     _connect(ros_node, (pub_js, pub_w), (sub_cmd, sub_status))
 
@@ -353,8 +353,8 @@ def test_contact_loss_is_detected_reported_and_recorded(tmp_path):
     assert idx.size > 50
     for name in ('theta_hat', 'mu_hat', 'beta_hat1', 'vartheta_hat1', 'I_f', 'z_p'):
         assert np.all(cols[name][idx + 1] == cols[name][idx]), name
-    b = read_bag(bag, topics=['/arc_controller/status', '/effort_controller/commands'])
-    messages = [m.status[0].message for _, m in b.messages['/arc_controller/status']]
+    b = read_bag(bag, topics=['/diagnostics', '/effort_controller/commands'])
+    messages = [m.status[0].message for _, m in b.messages['/diagnostics']]
     assert any(s.startswith('contact lost') for s in messages), messages
     assert any(s.startswith('contact regained') for s in messages), messages
     for _, cmd in b.messages['/effort_controller/commands']:

@@ -75,7 +75,7 @@ def test_every_topic_recorded_with_the_rosbag2_conventions(recorded):
         for _, channel, message in reader.iter_messages():
             times.setdefault(channel.topic, []).append(message.log_time)
         for topic, t in times.items():
-            if topic == '/arc_controller/status':  # on events and every 250 samples
+            if topic == '/diagnostics':  # on events and every 250 samples
                 assert t == sorted(t) and len(t) >= 4
             elif topic == '/effort_controller/commands':  # the exit's zero: the last stamp
                 assert t == [2_000_000 * k for k in range(1001)] + [2_000_000_000], topic

@@ -217,7 +217,8 @@ def run_columns(bag: Bag) -> dict:
     t_ns = np.array([m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
                      for _, m in msgs], dtype=np.int64)
     cols = log_columns({n: data[:, i] for i, n in enumerate(names)})
-    cols['t'] = t_ns * 1e-9
+    # the law's own time (from the task's start) where the bag has it, else the stamps
+    cols['t'] = cols['task_time'] if 'task_time' in cols else t_ns * 1e-9
     js = {m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec: m
           for _, m in bag.messages.get('/joint_states', [])}
     if js and all(int(t) in js for t in t_ns):

@@ -30,7 +30,8 @@ from ..core.params import (config_dir, CONTROLLER_NODE, PlantConfig, read_params
                            SIM_NODE)
 from ..core.simulate import log_columns
 
-__all__ = ['RunSpec', 'RunResult', 'RunFailed', 'run', 'run_many', 'node_command']
+__all__ = ['RunSpec', 'RunResult', 'RunFailed', 'run', 'run_many', 'node_command',
+           'change_state']
 
 
 class RunFailed(RuntimeError):
@@ -99,7 +100,7 @@ def run(spec: RunSpec, progress: Callable[[str], None] | None = None) -> RunResu
     overrides = log_dir / 'run_overrides.yaml'
     overrides.write_text(yaml.safe_dump({
         CONTROLLER_NODE: {'ros__parameters': {'mode': spec.controller, 'timing': timing,
-                                              'use_sim_time': False,
+                                              'use_sim_time': False, 'autostart': False,
                                               **spec.controller_params}},
         SIM_NODE: {'ros__parameters': {'duration': float(spec.duration), 'timing': timing,
                                        'min_subscribers': 2 if spec.record else 1,
@@ -164,6 +165,12 @@ def run(spec: RunSpec, progress: Callable[[str], None] | None = None) -> RunResu
     try:
         ctrl = _start(ctrl_cmd, env, ctrl_log)
         procs.append(ctrl)
+        # a managed node: configure and activate it through its lifecycle services, as a
+        # lifecycle manager would on a real arm
+        for transition in ('configure', 'activate'):
+            change_state(monitor, executor, CONTROLLER_NODE, transition,
+                         alive=lambda: ctrl.poll() is None,
+                         why=lambda: _tail(ctrl_log))
         deadline = time.monotonic() + 30.0
         watched = [sub] if recorder is None else [
             recorder.subscriptions[t] for t in ('/arc_controller/internals',
@@ -222,6 +229,8 @@ def run(spec: RunSpec, progress: Callable[[str], None] | None = None) -> RunResu
         raise RunFailed('no controller internals were received')
     from rclpy.serialization import deserialize_message
     cols = internals_to_columns([deserialize_message(b, JointState) for b in received])
+    if 'task_time' in cols:  # the law's time, whatever the stamps' epoch
+        cols['t'] = cols['task_time']
     if spec.realtime:  # the controller runs on until stopped: keep the run's own samples
         keep = [i for i, t in enumerate(cols['t']) if t <= spec.duration + 1e-9]
         cols = {k: [v[i] for i in keep] for k, v in cols.items()}
@@ -272,6 +281,42 @@ def run_many(specs: Sequence[RunSpec], jobs: int = 1,
                 progress(f'{spec.scenario.upper()} {spec.controller.upper()} done: '
                          f'{results[-1].samples} samples in {results[-1].wall:.1f} s')
     return results
+
+
+def change_state(node, executor, target: str, transition: str, timeout: float = 30.0,
+                 alive=lambda: True, why=lambda: '') -> None:
+    """
+    Drive a managed node's transition through its ``change_state`` service.
+
+    Raises RunFailed if the service does not come, the node dies, or the transition fails.
+    """
+    from lifecycle_msgs.msg import Transition
+    from lifecycle_msgs.srv import ChangeState
+    client = node.create_client(ChangeState, f'/{target}/change_state')
+    try:
+        deadline = time.monotonic() + timeout
+        while not client.service_is_ready():
+            if not alive():
+                raise RunFailed(f'{target} exited before {transition}: {why()}')
+            if time.monotonic() > deadline:
+                raise RunFailed(f'{target}: no lifecycle service within {timeout:g} s')
+            executor.spin_once(timeout_sec=0.05)
+        request = ChangeState.Request()
+        request.transition.id = getattr(Transition, f'TRANSITION_{transition.upper()}')
+        future = client.call_async(request)
+        while not future.done():
+            if not alive():
+                raise RunFailed(f'{target} exited during {transition}: {why()}')
+            if time.monotonic() > deadline:
+                names = [n for n, _ in node.get_node_names_and_namespaces()]
+                raise RunFailed(f'{target}: {transition} did not answer within {timeout:g} s '
+                                f'({names.count(target)} node(s) named {target} on this '
+                                f'domain; nodes seen: {sorted(set(names))})')
+            executor.spin_once(timeout_sec=0.05)
+        if not future.result().success:
+            raise RunFailed(f'{target}: {transition} failed: {why()}')
+    finally:
+        node.destroy_client(client)
 
 
 def _start(cmd: list[str], env: dict, log: Path) -> subprocess.Popen:

@@ -17,7 +17,7 @@ Subscribes ``/joint_states`` (sensor_msgs/JointState) and ``/ft_sensor/wrench``
 only the newest sample is ever acted on; publishes ``/effort_controller/commands``
 (std_msgs/Float64MultiArray, joint torques [N m] in the order of the ``joints`` parameter,
 stamped in their layout with the sample they answer), ``/arc_controller/internals`` (see
-:class:`~arc_force_control.ros.conversions.InternalsMessage`) and ``/arc_controller/status``.
+:class:`~arc_force_control.ros.conversions.InternalsMessage`) and ``/diagnostics``.
 
 Timing (parameter ``timing``):
 
@@ -45,18 +45,21 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 import rclpy
 from rclpy.duration import Duration
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
 
 from . import conversions as cv
 from . import runtime
 from .parameters import ParameterBridge
-from .runtime import make_executor, peak_rss_mb, Phases, QOS, QOS_LATEST, spin
+from .references import ReferenceInput
+from .runtime import input_qos, make_executor, peak_rss_mb, Phases, QOS, spin
 from ..core.params import (ConfigError, CONTROLLER_NODE, ControllerConfig,
-                           ControllerNodeConfig, GeometryConfig, NODE_SECTIONS, SafetyConfig,
-                           specs)
+                           ControllerNodeConfig, ForceSensorConfig, GeometryConfig,
+                           NODE_SECTIONS, SafetyConfig, specs, TaskConfig)
 from ..core.safety import Command, GuardedController, INTERNAL_NAMES, internals_values
 
 __all__ = ['ControllerNode', 'main', 'INTERNAL_NAMES']
@@ -93,6 +96,7 @@ class ControllerNode(LifecycleNode):
         self.recoveries = 0       # real time: watchdog trips the inputs came back from
         self.last_stamp = None     # stamp of the last sample answered
         self.last_cmd = None
+        self._taring = False
         self.phases = Phases()
         self._reset_inputs()
         self.get_logger().info(
@@ -103,6 +107,7 @@ class ControllerNode(LifecycleNode):
         self.joint_state = None    # (stamp_ns, q, qd)
         self.wrench = None         # (stamp_ns, force_xy)
         self.refused = {}          # lock-step: topic -> (stamp, reason) last refused
+        self._unpaired_js = None
         self.seen = {}             # topic -> stamp of its last message, accepted or not
         self.used = (None, None)   # stamps of the joint state and wrench last computed on
         self.last_input_stamp = None  # the newest of those (inputs older than it are stale)
@@ -114,29 +119,45 @@ class ControllerNode(LifecycleNode):
         try:
             self.guarded = GuardedController(self.params.get(GeometryConfig),
                                              self.params.get(ControllerConfig),
-                                             self.params.get(SafetyConfig))
+                                             self.params.get(SafetyConfig),
+                                             self.params.get(ForceSensorConfig),
+                                             self.params.get(TaskConfig))
         except (ConfigError, ValueError) as exc:
             self.get_logger().error(f'configure failed: {exc}')
             return TransitionCallbackReturn.FAILURE
+        self.node_config = self.params.get(ControllerNodeConfig)
         self.period_ns = int(round(self.guarded.config.sample_period * 1e9))
         self.arrivals = runtime.PeriodMeter(self.period_ns)
+        self.origin_ns = None  # the stamp of task time 0: the first sample computed
+        self.references = ReferenceInput(self)
         self.pub_cmd = self.create_publisher(Float64MultiArray, 'effort_controller/commands',
                                              QOS)
         self.pub_internals = self.create_publisher(JointState, '~/internals', QOS)
-        self.pub_status = self.create_publisher(DiagnosticArray, '~/status', QOS)
+        self.pub_status = self.create_publisher(DiagnosticArray, '/diagnostics', QOS)
         self.internals = cv.InternalsMessage(INTERNAL_NAMES)
         self.command = cv.EffortCommand()
+        qos = input_qos(self.node_config.input_qos)
+        events = lambda topic: SubscriptionEventCallbacks(  # noqa: E731
+            incompatible_qos=lambda info: self.get_logger().warning(
+                f'{topic}: a publisher with an incompatible QoS cannot connect (its '
+                f'{info.last_policy_kind.name.lower()} policy); the subscription is '
+                f'{self.node_config.input_qos} (parameter input_qos)'))
         self._subs = [
-            self.create_subscription(JointState, 'joint_states', self._on_joint_state,
-                                     QOS_LATEST),
-            self.create_subscription(WrenchStamped, 'ft_sensor/wrench', self._on_wrench,
-                                     QOS_LATEST)]
+            self.create_subscription(JointState, 'joint_states', self._on_joint_state, qos,
+                                     event_callbacks=events('/joint_states')),
+            self.create_subscription(WrenchStamped, 'ft_sensor/wrench', self._on_wrench, qos,
+                                     event_callbacks=events('/ft_sensor/wrench')),
+            *self.references.subscriptions()]
+        self._task_services = [
+            self.create_service(Trigger, '~/tare', self._on_tare),
+            self.create_service(Trigger, '~/retract', self._on_retract)]
         self.get_logger().info('configured')
         return TransitionCallbackReturn.SUCCESS
 
     def on_activate(self, state) -> TransitionCallbackReturn:
         """Take inputs and send torque from now on (the law restarts by (57))."""
         self._reset_inputs()
+        self.guarded.reset_faults()
         if self.guarded.controller.state is not None:
             self.guarded.request_restart()
             self.guarded.last = None
@@ -171,10 +192,18 @@ class ControllerNode(LifecycleNode):
         self.active = False
         return TransitionCallbackReturn.SUCCESS
 
+    def destroy_node(self) -> None:
+        """Destroy the node and its lifecycle state machine (which else keeps it alive)."""
+        super().destroy_node()
+        self._state_machine.destroy_when_not_in_use()
+
     def _destroy_topics(self) -> None:
         for sub in self._subs:
             self.destroy_subscription(sub)
         self._subs = []
+        for srv in getattr(self, '_task_services', []):
+            self.destroy_service(srv)
+        self._task_services = []
         for name in ('pub_cmd', 'pub_internals', 'pub_status'):
             pub = getattr(self, name)
             if pub is not None:
@@ -216,6 +245,39 @@ class ControllerNode(LifecycleNode):
         if safety is not None:
             self.guarded.configure_safety(safety)
             self.get_logger().info('safety parameters changed')
+        if TaskConfig in configs or ForceSensorConfig in configs:
+            self.guarded.configure_task(configs.get(TaskConfig), configs.get(ForceSensorConfig))
+            self.get_logger().info('task or force sensor parameters changed')
+
+    # ------------------------------------------------------------------ services
+    def _on_tare(self, request, response):
+        """~/tare: average the next tare_samples wrenches into the sensor's bias."""
+        g = self.guarded
+        if g is None:
+            response.success, response.message = False, 'not configured'
+        elif self.active and g.supervisor.phase in ('contact', 'lost'):
+            response.success = False
+            response.message = ('refused: the law is active in contact, so the wrench carries '
+                                'the contact force; tare off the surface (inactive, or in '
+                                'the approach, retract or hold phase)')
+        else:
+            g.front.start_tare()
+            response.success = True
+            response.message = (f'averaging the next {g.front.config.tare_samples} wrenches '
+                                'into the bias (reported on /diagnostics)')
+        return response
+
+    def _on_retract(self, request, response):
+        """~/retract: leave the surface by retract_gap and hold there."""
+        g = self.guarded
+        if g is None or not self.active:
+            response.success, response.message = False, 'not active'
+        else:
+            g.supervisor.retract_requested = True
+            response.success = True
+            response.message = (f'retracting {g.supervisor.task.retract_gap:g} m from the '
+                                f'surface (phase {g.supervisor.phase})')
+        return response
 
     # ------------------------------------------------------------------ inputs
     def _on_joint_state(self, msg: JointState) -> None:
@@ -236,10 +298,18 @@ class ControllerNode(LifecycleNode):
 
     def _on_wrench(self, msg: WrenchStamped) -> None:
         if not self.active:
+            if self.guarded is not None and self.guarded.front.taring:
+                self._tare_inactive(msg)
             return
         start = time.perf_counter()
         stamp = cv.stamp_to_ns(msg.header.stamp)
         try:
+            expected = self.guarded.front.config.wrench_frame_id
+            if msg.header.frame_id != expected:
+                raise cv.InputError(
+                    f"frame_id '{msg.header.frame_id}' is not the configured '{expected}' "
+                    '(force_sensor.wrench_frame_id; the frame and sign are set by '
+                    'force_sensor.wrench_frame and wrench_sign)')
             force = cv.wrench_to_force_xy(msg)
             self.guarded.guard.check_force(force)
             self._check_stamp('/ft_sensor/wrench', stamp)
@@ -249,6 +319,19 @@ class ControllerNode(LifecycleNode):
         self.wrench = (stamp, force)
         self.phases.add('receive', time.perf_counter() - start)
         self._lock_step()
+
+    def _tare_inactive(self, msg: WrenchStamped) -> None:
+        """Inactive: a running tare still takes the wrenches (nothing else does)."""
+        front = self.guarded.front
+        try:
+            if msg.header.frame_id != front.config.wrench_frame_id:
+                return
+            force = cv.wrench_to_force_xy(msg)
+        except ValueError:
+            return
+        if front.tare_sample(force):
+            self.get_logger().info(f'tare done: bias ({front.bias[0]:.4g}, {front.bias[1]:.4g}) N')
+            self._status(OK, f'tare done: bias ({front.bias[0]:.4g}, {front.bias[1]:.4g}) N')
 
     def _check_stamp(self, topic: str, stamp: int) -> None:
         """
@@ -313,15 +396,29 @@ class ControllerNode(LifecycleNode):
             self._compute(js[0], js[0])
             self.collector.idle()
             return
-        if js is None or w is None or js[0] != w[0]:
+        tolerance = int(self.node_config.pair_tolerance * 1e9)
+        if js is None or w is None or abs(js[0] - w[0]) > tolerance:
+            if js is not None and w is not None and js[0] != self.last_stamp \
+                    and js[0] != self._unpaired_js:
+                self._note_unpaired(js[0], w[0])
             if self.refused:
                 self._answer_refused()
             return
-        stamp = js[0]
+        stamp = js[0]  # the sample is the joint state's stamp; its reply carries it
         if stamp == self.last_stamp:  # a retransmitted sample: answer it again
             self.pub_cmd.publish(self.last_cmd)
             return
         self._compute(stamp, stamp)
+
+    def _note_unpaired(self, js_stamp: int, w_stamp: int) -> None:
+        """Lock-step: a joint state and a wrench that do not pair within pair_tolerance."""
+        self._unpaired_js = js_stamp
+        self.unpaired += 1
+        if self.unpaired > 1:  # the first is the usual order of arrival: the other comes
+            self.get_logger().warning(
+                f'joint state {js_stamp * 1e-9:.6f} s and wrench {w_stamp * 1e-9:.6f} s do not '
+                f'pair within pair_tolerance {self.node_config.pair_tolerance:g} s '
+                f'({self.unpaired} so far): no sample computed', throttle_duration_sec=1.0)
 
     def _arrived(self) -> None:
         """Real time: a new sample came; the watchdog recovers if it had tripped."""
@@ -405,7 +502,11 @@ class ControllerNode(LifecycleNode):
         _, q, qd = self.joint_state
         self.used = (self.joint_state[0], self.wrench[0])
         self.last_input_stamp = max(self.used)
-        cmd = self.guarded.step(t_ns * 1e-9, q, qd, self.wrench[1], contents_checked=True)
+        if self.origin_ns is None:  # task time 0: stamps only order and pair samples
+            self.origin_ns = stamp_ns
+        t = (t_ns - self.origin_ns) * 1e-9
+        self.references.apply(t)
+        cmd = self.guarded.step(t, q, qd, self.wrench[1], contents_checked=True)
         computed = clock()
         self._publish(stamp_ns, t_ns, cmd)
         end = clock()
@@ -418,7 +519,7 @@ class ControllerNode(LifecycleNode):
         msg = self.command.fill(cmd.tau, stamp_ns)
         self.pub_cmd.publish(msg)
         self.last_stamp, self.last_cmd = stamp_ns, msg
-        if cmd.diag is not None:
+        if cmd.status != 'safe':
             self.pub_internals.publish(self.internals.fill(internals_values(cmd), t_ns))
         c = self.guarded.counters
         if cmd.status == 'safe':
@@ -432,12 +533,19 @@ class ControllerNode(LifecycleNode):
             self._status(WARN, text)
         elif cmd.event.startswith('contact regained'):
             self._status(OK, 'contact regained: the law restarts by (57)')
-        elif cmd.event:
+        elif cmd.event.startswith('restart'):
             self._status(WARN, f'{cmd.event}: the law restarts by (57)')
+        elif cmd.event:
+            self.get_logger().info(cmd.event)
+            self._status(OK, cmd.event)
         elif c.samples % 250 == 0 or (cmd.status == 'saturated' and c.saturated == 1):
             saturated = cmd.status == 'saturated'
-            self._status(WARN if saturated else OK,
-                         'torque saturated' if saturated else 'running')
+            self._status(WARN if saturated or cmd.phase == 'lost' else OK,
+                         'torque saturated' if saturated else f'running: {cmd.phase}')
+        front = self.guarded.front
+        if self._taring and not front.taring:
+            self._status(OK, f'tare done: bias ({front.bias[0]:.4g}, {front.bias[1]:.4g}) N')
+        self._taring = front.taring
 
     def counters(self) -> dict:
         """Every counter of the node and its safety layer."""
@@ -445,6 +553,10 @@ class ControllerNode(LifecycleNode):
         values = {'samples': c.samples if c else 0,
                   'inputs_rejected': self.rejected + (c.rejected_inputs if c else 0)}
         if c is not None:
+            g = self.guarded
+            values.update({'phase': g.supervisor.phase,
+                           'force_bias': f'{g.front.bias[0]:.4g} {g.front.bias[1]:.4g}',
+                           'sign_fault': bool(g.sign_fault), 'unpaired_inputs': self.unpaired})
             values.update({'saturated_samples': c.saturated, 'output_faults': c.output_faults,
                            'watchdog_trips': c.watchdog_trips, 'stale_samples': c.stale_samples,
                            'contact_losses': c.contact_losses,
@@ -455,9 +567,10 @@ class ControllerNode(LifecycleNode):
         return values
 
     def _status(self, level: int, message: str) -> None:
-        """Publish the safety state on ~/status (diagnostic_msgs/DiagnosticArray)."""
-        status = DiagnosticStatus(level=bytes([level]), name='arc_controller', message=message,
-                                  hardware_id='scara',
+        """Publish the state on /diagnostics (what diagnostic_aggregator reads)."""
+        status = DiagnosticStatus(level=bytes([level]), name=f'{self.get_name()}: control',
+                                  message=message,
+                                  hardware_id=self.node_config.hardware_id,
                                   values=[KeyValue(key=k, value=str(v)) for k, v in
                                           self.counters().items()])
         arr = DiagnosticArray(status=[status])

@@ -46,7 +46,7 @@ RUN_TOPICS = {
     '/clock': 'rosgraph_msgs/msg/Clock',
     '/arc_controller/internals': 'sensor_msgs/msg/JointState',
     '/parameter_events': 'rcl_interfaces/msg/ParameterEvent',
-    '/arc_controller/status': 'diagnostic_msgs/msg/DiagnosticArray',
+    '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
 }
 METADATA_NAME = 'arc_force_control'
 INFINITE_NS = 9223372036854775807

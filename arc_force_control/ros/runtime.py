@@ -17,7 +17,8 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 __all__ = ['make_executor', 'spin', 'ros_environment', 'QOS', 'QOS_LATEST', 'QOS_COMMANDS',
-           'Phases', 'peak_rss_mb', 'set_realtime_priority', 'wait_until', 'Histogram',
+           'input_qos', 'Phases', 'peak_rss_mb', 'set_realtime_priority', 'wait_until',
+           'Histogram',
            'PeriodMeter', 'RealtimeGC', 'init',
            'running']
 
@@ -37,6 +38,19 @@ QOS_LATEST = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 #: with a second publisher on the topic a depth of 1 could let its messages overwrite the
 #: reply before the sim takes it, and the run would stall.
 QOS_COMMANDS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def input_qos(reliability: str) -> QoSProfile:
+    """
+    Return the QoS of the controller's joint state and wrench subscriptions: keep-last 1.
+
+    ``reliable`` matches reliable publishers only; ``best_effort`` matches both kinds (a
+    driver publishing with the sensor-data profile), at the price of a lost sample now and
+    then (lock-step recovers: the plant retransmits a sample whose reply is late).
+    """
+    policy = ReliabilityPolicy.BEST_EFFORT if reliability == 'best_effort' else \
+        ReliabilityPolicy.RELIABLE
+    return QoSProfile(depth=1, reliability=policy)
 
 
 def make_executor(*nodes):

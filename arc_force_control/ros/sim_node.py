@@ -40,14 +40,15 @@ from . import conversions as cv
 from . import runtime
 from .parameters import ParameterBridge
 from .runtime import make_executor, Phases, QOS, QOS_COMMANDS
-from ..core.params import GeometryConfig, NODE_SECTIONS, PlantConfig, SIM_NODE, SimNodeConfig
+from ..core.params import (GeometryConfig, NODE_SECTIONS, PlantConfig, SensorConfig, SIM_NODE,
+                           SimNodeConfig)
 from ..core.simulate import Simulator
 
 __all__ = ['SimNode', 'RunError', 'main']
 
 READ_ONLY = ('l1', 'l2', 'd', 'phi_mean', 'phi_amplitude', 'phi_rate', 'scenario',
              'sample_period', 'initial_r_p', 'initial_f_n', 'joints', 'frame_id',
-             'timing', 'realtime_priority')
+             'timing', 'realtime_priority', 'seed', 'stamp_epoch')
 
 
 class RunError(RuntimeError):
@@ -62,7 +63,9 @@ class SimNode(Node):
         self.params = ParameterBridge(self, NODE_SECTIONS[SIM_NODE], READ_ONLY,
                                       self._on_change)
         self.node_config = self.params.get(SimNodeConfig)
-        self.sim = Simulator(self.params.get(GeometryConfig), self.params.get(PlantConfig))
+        self.epoch_ns = int(round(self.node_config.stamp_epoch * 1e9))
+        self.sim = Simulator(self.params.get(GeometryConfig), self.params.get(PlantConfig),
+                             self.params.get(SensorConfig))
         self.pub_clock = self.create_publisher(ClockMsg, '/clock', QOS)
         self.pub_js = self.create_publisher(JointState, 'joint_states', QOS)
         self.pub_wrench = self.create_publisher(WrenchStamped, 'ft_sensor/wrench', QOS)
@@ -113,7 +116,7 @@ class SimNode(Node):
             return
         if self.node_config.timing == 'lock_step':
             stamp = cv.command_stamp(msg)
-            if stamp != self.sim.stamp_ns:
+            if stamp != self.stamp_ns:
                 self.mismatched += 1
                 now = time.monotonic()
                 if now >= self._warn_after:  # at most once a second, cheap otherwise
@@ -129,6 +132,11 @@ class SimNode(Node):
         self.reply_time = self.reply_ns * 1e-9
 
     @property
+    def stamp_ns(self) -> int:
+        """Return the current sample's stamp [ns]: stamp_epoch plus the simulated time."""
+        return self.epoch_ns + self.sim.stamp_ns
+
+    @property
     def samples(self) -> int:
         """Return the number of the last sample of the run."""
         return int(round(self.node_config.duration / self.sim.config.sample_period))
@@ -142,7 +150,7 @@ class SimNode(Node):
         """
         y = self.sim.output()
         m = self.messages
-        m.fill(y.q, y.qd, self.tau, y.force_xy, self.sim.stamp_ns)
+        m.fill(y.q, y.qd, self.tau, self.sim.measured_force(), self.stamp_ns)
         self.pub_wrench.publish(m.wrench)
         self.pub_js.publish(m.joint_state)
         self.pub_clock.publish(m.clock)
@@ -249,7 +257,7 @@ class SimNode(Node):
             while runtime.running() and self.sim.k < self.samples:
                 advanced = False
                 while True:  # until the deadline; integrate once this sample's reply is in
-                    if not advanced and self.reply_stamp == self.sim.stamp_ns:
+                    if not advanced and self.reply_stamp == self.stamp_ns:
                         self.latency.add(self.reply_ns - published)
                         self.tau = self._realtime_command()
                         self.sim.advance(self.tau)
