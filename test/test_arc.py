@@ -222,8 +222,9 @@ def test_lyapunov_derivative_identity_53_with_exact_estimates(geometry, plant_s1
     assert checked >= 40
 
 
-def test_reconfigure_keeps_estimates_and_restarts_filters_on_trajectory_change(
+def test_reconfigure_keeps_estimates_and_retargets_filters_on_trajectory_change(
         geometry, plant_s1, controller_config):
+    import copy
     from arc_force_control.core.simulate import Simulator
     sim = Simulator(geometry, plant_s1[1])
     ctl = ArcController(geometry, controller_config)
@@ -237,11 +238,21 @@ def test_reconfigure_keeps_estimates_and_restarts_filters_on_trajectory_change(
     _, diag = ctl.step(sim.t, y.q, y.qd, y.force_xy)
     assert diag.theta_hat == before.theta_hat and ctl.state.theta_hat == before.theta_hat
     assert ctl.state.force_filter is before.force_filter  # no restart for a gain change
+    twin = copy.deepcopy(ctl)
     ctl.reconfigure(ctl.config.replace(f_nd_offset=-30.0))
     sim.advance((0.0, 0.0))
     y = sim.output()
     _, diag = ctl.step(sim.t, y.q, y.qd, y.force_xy)
-    assert diag.f_nr == pytest.approx(y.f_n, abs=1e-12) and diag.I_f == 0.0  # (57) again
+    _, same = twin.step(sim.t, y.q, y.qd, y.force_xy)
+    # a new desired force: the filter keeps f_nr and its rate, I_f is kept (no jump)
+    assert diag.f_nr == pytest.approx(same.f_nr, abs=1e-12)
+    assert diag.I_f == pytest.approx(same.I_f, abs=1e-12) and diag.I_f != 0.0
+    assert diag.f_nr != pytest.approx(y.f_n, abs=1e-3)
     assert ctl.state.force_filter.desired.offset == -30.0
+    ctl.reconfigure(ctl.config.replace(filter_omega=12.0))  # new filter dynamics: (57)
+    sim.advance((0.0, 0.0))
+    y = sim.output()
+    _, diag = ctl.step(sim.t, y.q, y.qd, y.force_xy)
+    assert diag.f_nr == pytest.approx(y.f_n, abs=1e-12) and diag.I_f == 0.0
     with pytest.raises(ValueError, match='sample_period cannot change'):
         ctl.reconfigure(ctl.config.replace(sample_period=0.001))

@@ -7,6 +7,7 @@ caught, approach and retract, live references.
 
 import time
 
+from arc_force_control.analysis.demos import run_with_twin
 from arc_force_control.cli import load_run
 from arc_force_control.core.ft_sensor import ForceFrontEnd, SensorModel
 from arc_force_control.core.params import (ForceSensorConfig, SafetyConfig, SensorConfig,
@@ -311,4 +312,98 @@ def test_live_references_are_bumpless_and_a_bad_one_is_refused(tmp_path, ros_nod
     tau = np.asarray(taus)
     steps = np.abs(np.diff(tau, axis=0))
     normal = steps[50:150].max(axis=0)
-    assert np.all(steps[148:160].max(axis=0) <= 2.0 * normal + 1e-9), (steps[148:160], normal)
+    # no jump: a step in tau would show whole in its second difference at the change; the
+    # move's fade of the old trajectory's rate only bends tau (a kink, not a step)
+    kinks = np.abs(np.diff(tau, n=2, axis=0))
+    assert np.all(kinks[146:160].max(axis=0) <= 2.0 * normal), (kinks[146:160], normal)
+    assert steps[160:300].max() > 1.5 * normal.max()  # the reference was taken: tau bends
+
+
+# ---------------------------------------------------------------- bumpless changes, offline
+def _twin(scenario, t_change, change, duration=None):
+    return run_with_twin(scenario, t_change, change, duration or t_change + 0.01)
+
+
+@pytest.mark.parametrize('t_change', [3.0, 3.25, 3.4])
+def test_a_live_reference_leaves_the_torque_at_its_sample_unchanged(t_change):
+    """
+    A reference beyond the step size, taken while the paper's references move, is bumpless.
+
+    The move starts from the replaced trajectory's value, rate and acceleration, and the
+    filters keep x_r, x_r' and the compensator state: the command at the change's sample is
+    the one without the change, to rounding. At t = 3 s r_pd'' is at its largest, at 3.25 s
+    r_pd' is.
+    """
+    def change(t, controller):
+        assert 'taken' in controller.set_reference('force', -30.0, t)
+        assert 'taken' in controller.set_reference('motion', 0.05, t)
+    without, with_, log = _twin('s1', t_change, change, t_change + 1.5)
+    assert with_.status == 'ok'
+    assert with_.tau == pytest.approx(without.tau, rel=1e-9, abs=1e-9)
+    assert log['f_nd'][-1] == -30.0  # taken: the move and the fade are over
+    assert np.all(np.asarray(log['in_contact']) == 1.0)
+
+
+def test_a_small_reference_step_jumps_the_filtered_acceleration_by_omega_squared():
+    """
+    Within reference_force_step, a change from rest is a step.
+
+    x_r and x_r' stay, f_nr'' jumps by omega^2 times the step (the bound the README
+    states), and nothing else jumps.
+    """
+    geometry, plant, ctrl = load_run('s1', 'arc')
+    seen = {}
+
+    def hook(t, controller):
+        law = controller.controller
+        if abs(t - 3.0) < 1e-9:
+            controller.set_reference('force', -40.0, t)  # from the cosine to rest
+        if abs(t - 4.0) < 1e-9:
+            seen['before'] = law.state.force_filter.evaluate(t)
+            assert 'taken' in controller.set_reference('force', -43.0, t)
+        if abs(t - 4.002) < 1e-9:
+            seen['after'] = law.state.force_filter.evaluate(4.0)
+            seen['desired'] = law.state.force_filter.desired
+    simulate(geometry, plant, ctrl, 4.01, before_sample=hook)
+    before, after = seen['before'], seen['after']
+    assert seen['desired'].duration == 0.0 and seen['desired'].fade == 0.0
+    assert before[0] == pytest.approx(-40.0, abs=1e-3) and abs(before[1]) < 1e-3
+    assert after[:2] == pytest.approx(before[:2], abs=1e-12)
+    assert after[2] - before[2] == pytest.approx(-3.0 * ctrl.filter_omega ** 2, rel=1e-9)
+
+
+def test_a_gain_change_moves_the_torque_by_exactly_the_gain_times_z2():
+    """
+    Doubling K_z and K_rs at run time changes u_r at that sample by -(dK_z + dK_rs) z_2 only.
+
+    So |d tau| = |J^T (dK_z + dK_rs) z_2| at the change, the bound the README states.
+    """
+    geometry, plant, ctrl = load_run('s2', 'arc')
+    stiffer = ctrl.replace(k_z=tuple(2 * v for v in ctrl.k_z),
+                           k_rs=tuple(2 * v for v in ctrl.k_rs))
+    without, with_, _ = _twin('s2', 5.0, lambda t, c: c.reconfigure(stiffer))
+    d, z2 = with_.diag, (without.diag.z2_f, without.diag.z2_p)
+    assert (d.z2_f, d.z2_p) == (without.diag.z2_f, without.diag.z2_p)
+    for i, (u_new, u_old) in enumerate(((d.u_r1, without.diag.u_r1),
+                                        (d.u_r2, without.diag.u_r2))):
+        dk = (stiffer.k_z[i] - ctrl.k_z[i]) + (stiffer.k_rs[i] - ctrl.k_rs[i])
+        assert u_new - u_old == pytest.approx(-dk * z2[i], rel=1e-9, abs=1e-12)
+    assert abs(z2[0]) + abs(z2[1]) > 0.0
+
+
+def test_a_reference_published_again_does_not_restart_its_move():
+    """A periodic publisher repeats its target: the move under way goes on unchanged."""
+    geometry, plant, ctrl = load_run('s1', 'arc')
+    said = {}
+
+    def hook(t, controller):
+        if abs(t - 3.0) < 1e-9:
+            said['first'] = controller.set_reference('force', -30.0, t)
+            said['move'] = controller.controller.pending_desired('force')
+        elif 3.0 < t < 3.3 and round(t / 0.002) % 50 == 0:  # 10 Hz, the same target
+            said['again'] = controller.set_reference('force', -30.0, t)
+            assert controller.controller.state.force_filter.desired == said['move']
+    log = simulate(geometry, plant, ctrl, 3.6, before_sample=hook)
+    assert said['first'] == 'force reference -30 taken'
+    assert said['again'] == 'force reference -30 already followed'
+    assert log['f_nd'][-1] == -30.0

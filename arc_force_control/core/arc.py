@@ -203,6 +203,25 @@ class ArcLaw:
                                      c.mu_hat0, tuple(c.vartheta_hat0), t), t, q, qd, f_n,
                             self.desired(origin))
 
+    def retarget(self, state: ArcState, t: float, force=None, motion=None) -> ArcState:
+        """
+        Follow new desired trajectories from time t, without a jump.
+
+        Each filtered trajectory restarts on its new desired one with x_r(t) and dx_r/dt(t)
+        kept (the filter's own values, not the measurements), and I_f, z_p are kept: e_f,
+        e_p, xi_f and the compensator state are the same just before and after, so the torque
+        does not jump. The filter then brings x_r to the new x_d, critically damped.
+        """
+        c = self.config
+        out = state
+        for name, desired in (('force_filter', force), ('motion_filter', motion)):
+            if desired is not None:
+                old = getattr(out, name)
+                x, xd, _ = old.evaluate(t)
+                out = out._replace(**{name: FilteredTrajectory.start(desired, c.filter_omega, t,
+                                                                     x, xd)})
+        return out
+
     def desired(self, origin: float = 0.0) -> tuple:
         """Return the configured desired trajectories (force, motion), begun at ``origin``."""
         return (self._fd.shifted(origin), self._rd.shifted(origin))
@@ -487,38 +506,49 @@ class ArcController:
         self._restart = False
         self.origin = 0.0          # when the task began: the desired trajectories start there
         self._desired = None       # desired trajectories (force, motion) for the next restart
+        self._retarget = None      # desired trajectories to follow from the next sample
 
     def reconfigure(self, config: ControllerConfig) -> None:
         """
         Use ``config`` from the next sample on, keeping the estimates and the law's state.
 
-        A change of the desired trajectories or of the filter corner re-initializes the
-        filtered trajectories, I_f and z_p by (57) at the next sample, which removes the jump
-        a new x_d would cause. A change of ``mode`` keeps the estimates: DRC freezes them where
-        they are, AC continues from them unprojected, ARC projects them back into their sets
+        A change of the desired trajectories retargets the filtered trajectories
+        (:meth:`set_desired`): no jump. A change of the filter corner re-initializes
+        them, I_f and z_p by (57) at the next sample. A change of ``mode`` keeps the
+        estimates: DRC freezes them where they are, AC continues from them unprojected, ARC
+        projects them back into their sets
         at its next adaptation step.
         """
         old = self.law.config
         if config.sample_period != old.sample_period:
             raise ValueError('sample_period cannot change while the controller runs')
         self.law = ArcLaw(self.law.geometry, config)
-        if any(getattr(old, f) != getattr(config, f) for f in self.RESTART_FIELDS):
-            self._restart = self.state is not None
+        if self.state is None:
+            return
+        if config.filter_omega != old.filter_omega:  # new filter dynamics: restart by (57)
+            self._restart = True
             self._desired = self.law.desired(self.origin)
+        elif any(getattr(old, f) != getattr(config, f) for f in self.RESTART_FIELDS):
+            force, motion = self.law.desired(self.origin)
+            self.set_desired(force, motion)
 
     def set_desired(self, force=None, motion=None) -> None:
         """
         Follow new desired trajectories from the next sample on (a live reference).
 
-        The filtered trajectories restart there by (57)-style continuity: x_r and its rate
-        keep their values, so the change makes no jump; I_f and z_p restart too.
+        The filtered trajectories take them with x_r and its rate kept, and I_f, z_p kept
+        (:meth:`ArcLaw.retarget`), so the change makes no jump.
         """
         if self.state is None:
             return
-        current = self._desired or (self.state.force_filter.desired,
-                                    self.state.motion_filter.desired)
-        self._desired = (force or current[0], motion or current[1])
-        self._restart = True
+        pending = self._retarget or (None, None)
+        self._retarget = (force or pending[0], motion or pending[1])
+
+    def pending_desired(self, kind: str):
+        """Return the desired trajectory ('force' or 'motion') set for the next sample, or None."""
+        if self._retarget is None:
+            return None
+        return self._retarget[0 if kind == 'force' else 1]
 
     @property
     def config(self) -> ControllerConfig:
@@ -550,6 +580,8 @@ class ArcController:
             start = self.law.initial_state(t, q, qd, f_n, self.origin)
         elif restarted:
             start = self.law.restart(start, t, q, qd, f_n, self._desired)
+        if self._retarget is not None and not (restarted and self._desired is not None):
+            start = self.law.retarget(start, t, *self._retarget)
         tau, state, diag = self.law.step(start, t, q, qd, f_n, freeze)
         return LawStep(tau, start, state, diag, restarted)
 
@@ -558,6 +590,7 @@ class ArcController:
         self.state = state
         self._restart = False
         self._desired = None
+        self._retarget = None
 
     def step(self, t: float, q: Sequence[float], qd: Sequence[float],
              force_xy: Sequence[float], freeze: bool = False

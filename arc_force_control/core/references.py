@@ -4,10 +4,11 @@ References from outside: a new desired normal force or position along the surfac
 A new target is checked (:func:`check_force_target`, :func:`check_motion_target`); a refused
 one leaves the last valid reference in place. An accepted one becomes a
 :class:`~arc_force_control.core.trajectories.SetpointMove` from the current desired value to
-the target: a step if small (``reference_*_step``), else a minimum-jerk move whose peak rate
-is ``reference_force_rate`` / ``reference_motion_speed``. The law's filtered trajectory then
-restarts on it with x_r and its rate kept (:meth:`ArcController.set_desired`), so neither the
-filtered trajectory nor the torque jumps.
+the target: a step if small (``reference_*_step``), else a minimum-jerk move whose peak rate is
+``reference_force_rate`` / ``reference_motion_speed``; a replaced trajectory that was moving
+hands on its rate and acceleration, which fade out (so x_d stays twice differentiable). The law's
+filtered trajectory then follows it with x_r, its rate and the compensator state kept
+(:meth:`ArcLaw.retarget`), so neither the filtered trajectory nor the torque jumps.
 """
 
 from __future__ import annotations
@@ -53,11 +54,18 @@ def check_motion_target(r_pd: float, t: float, geometry: GeometryConfig,
                                'elbow singularity')
 
 
-def setpoint_move(kind: str, current: float, target: float, t: float,
-                  task: TaskConfig) -> SetpointMove:
-    """Return the move from the desired value to ``target`` ('force' [N], 'motion' [m])."""
+def setpoint_move(kind: str, current: tuple[float, float, float], target: float, t: float,
+                  task: TaskConfig, law: ControllerConfig) -> SetpointMove:
+    """
+    Return the move to ``target`` ('force' [N], 'motion' [m]) from ``current``.
+
+    ``current`` is (x_d, x_d', x_d'') of the desired trajectory being replaced, at t. Its rate
+    and acceleration fade out over 5 / filter_omega, the time the filter's own transient
+    takes to fall to 4 %.
+    """
+    fade = 5.0 / law.filter_omega
     if kind == 'force':
         return SetpointMove.rate_limited(current, target, t, task.reference_force_step,
-                                         task.reference_force_rate)
+                                         task.reference_force_rate, fade)
     return SetpointMove.rate_limited(current, target, t, task.reference_motion_step,
-                                     task.reference_motion_speed)
+                                     task.reference_motion_speed, fade)

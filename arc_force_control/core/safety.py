@@ -42,6 +42,7 @@ from .references import (check_force_target, check_motion_target, ReferenceRefus
                          setpoint_move)
 from .supervisor import PHASE_CODES, TaskSupervisor
 from .surface import normal_coordinate
+from .trajectories import SetpointMove
 
 __all__ = ['RejectedInput', 'InputGuard', 'SafetyLayer', 'SafetyCounters', 'ContactMonitor',
            'GuardedController', 'Command', 'Measurement', 'finite', 'INTERNAL_NAMES',
@@ -411,14 +412,22 @@ class GuardedController:
         if ctl.state is None or self.supervisor.phase not in ('contact', 'lost'):
             self._pending[kind] = target
             return f'{kind} reference {target:g} kept until the law runs'
-        self._apply_reference(kind, target, t)
+        if not self._apply_reference(kind, target, t):
+            return f'{kind} reference {target:g} already followed'
         return f'{kind} reference {target:g} taken'
 
-    def _apply_reference(self, kind: str, target: float, t: float) -> None:
+    def _apply_reference(self, kind: str, target: float, t: float) -> bool:
+        """Start the move to ``target``; False if the reference already goes there."""
         ctl = self.controller
-        desired = (ctl.state.force_filter if kind == 'force' else ctl.state.motion_filter).desired
-        move = setpoint_move(kind, desired.evaluate(t)[0], target, t, self.supervisor.task)
+        pending = ctl.pending_desired(kind)
+        desired = pending or (ctl.state.force_filter if kind == 'force'
+                              else ctl.state.motion_filter).desired
+        if isinstance(desired, SetpointMove) and desired.target == target:
+            return False  # a reference published again (a latched or periodic publisher)
+        move = setpoint_move(kind, desired.evaluate(t), target, t, self.supervisor.task,
+                             ctl.config)
         ctl.set_desired(**{kind: move})
+        return True
 
     def reset_faults(self) -> None:
         """Clear the latched sign fault (on a new activation)."""

@@ -162,7 +162,7 @@ def simulate(geometry: GeometryConfig, plant_config: PlantConfig,
              controller_config: ControllerConfig, duration: float = 10.0,
              safety: SafetyConfig | None = None, sensor: SensorConfig | None = None,
              force_sensor: ForceSensorConfig | None = None,
-             task: TaskConfig | None = None) -> Log:
+             task: TaskConfig | None = None, before_sample=None) -> Log:
     """
     Run the closed loop for ``duration`` seconds; samples at t_k = k T, k = 0..N.
 
@@ -178,6 +178,9 @@ def simulate(geometry: GeometryConfig, plant_config: PlantConfig,
         package defaults, which leave Section IV as the paper has it).
     sensor : SensorConfig, optional
         What the plant's force sensor reports (default: the exact base-frame force).
+    before_sample : callable(t, controller), optional
+        Called before each sample with its time and the GuardedController: a change made
+        there (a reference, new gains) acts from that sample on, as one through ROS would.
 
     Returns
     -------
@@ -195,6 +198,8 @@ def simulate(geometry: GeometryConfig, plant_config: PlantConfig,
     plant_rows, internal_rows = [], []
     for k in range(n + 1):
         y = sim.output()
+        if before_sample is not None:
+            before_sample(sim.t, controller)
         cmd = controller.step(sim.t, y.q, y.qd, sim.measured_force())
         plant_rows.append(sim.row())
         internal_rows.append(internals_values(cmd))

@@ -48,18 +48,43 @@ class SetpointMove(NamedTuple):
     """
     A move from ``start`` to ``target`` over ``duration`` starting at t0, then held.
 
-    Minimum jerk: x = start + (target - start) (10 s^3 - 15 s^4 + 6 s^5), s = (t - t0) / T,
-    so velocity and acceleration are zero at both ends (the peak velocity is 15/8 of the
-    average). A duration of 0 is a step to the target.
+    Minimum jerk: start + (target - start) (10 s^3 - 15 s^4 + 6 s^5), s = (t - t0) / T, so
+    its rate and acceleration are zero at both ends (the peak rate is 15/8 of the average).
+    A duration of 0 is a step to the target.
+
+    The trajectory it replaces may have been moving at t0 with rate ``start_rate`` and
+    acceleration ``start_accel``. A fade term carries them on and brings them to zero over
+    ``fade`` seconds: the quintic b with b(0) = 0, b' (0) = start_rate, b''(0) = start_accel
+    and b = b' = b'' = 0 at t0 + fade. So the desired trajectory keeps its rate and
+    acceleration through the change, and the filtered x_r (x_r = x_d + delta passes x_d'' on)
+    does not jump in acceleration: the torque does not jump. The fade's excursion is at most
+    (16/81) |start_rate| fade + 0.01728 |start_accel| fade^2 (the two terms' peaks).
     """
 
     start: float
     target: float
     t0: float
     duration: float
+    start_rate: float = 0.0
+    start_accel: float = 0.0
+    fade: float = 0.0
 
     def evaluate(self, t: float) -> tuple[float, float, float]:
         """x_d, dx_d/dt, d2x_d/dt2 at time t [s]."""
+        x, xd, xdd = self._move(t)
+        tau = t - self.t0
+        Tb = self.fade
+        if 0.0 <= tau < Tb:
+            v0, a0 = self.start_rate, self.start_accel
+            c3 = -(12.0 * v0 + 3.0 * a0 * Tb) / (2.0 * Tb ** 2)
+            c4 = (16.0 * v0 + 3.0 * a0 * Tb) / (2.0 * Tb ** 3)
+            c5 = -(6.0 * v0 + a0 * Tb) / (2.0 * Tb ** 4)
+            x += tau * (v0 + tau * (0.5 * a0 + tau * (c3 + tau * (c4 + tau * c5))))
+            xd += v0 + tau * (a0 + tau * (3.0 * c3 + tau * (4.0 * c4 + tau * 5.0 * c5)))
+            xdd += a0 + tau * (6.0 * c3 + tau * (12.0 * c4 + tau * 20.0 * c5))
+        return (x, xd, xdd)
+
+    def _move(self, t: float) -> tuple[float, float, float]:
         T = self.duration
         if T <= 0.0 or t >= self.t0 + T:
             return (self.target, 0.0, 0.0)
@@ -74,11 +99,19 @@ class SetpointMove(NamedTuple):
         return self
 
     @classmethod
-    def rate_limited(cls, start: float, target: float, t0: float, step: float,
-                     speed: float) -> 'SetpointMove':
-        """Step if |target - start| <= step, else a move whose peak speed is ``speed``."""
+    def rate_limited(cls, current: tuple[float, float, float], target: float, t0: float,
+                     step: float, speed: float, fade: float) -> 'SetpointMove':
+        """
+        Leave ``current`` (x_d, x_d', x_d'' of the replaced trajectory at t0) for ``target``.
+
+        A step if |target - x_d| <= step, else a move whose peak rate is ``speed``; the
+        replaced trajectory's rate and acceleration fade out over ``fade`` seconds.
+        """
+        start, rate, accel = current
         d = abs(target - start)
-        return cls(start, target, t0, 0.0 if d <= step else 15.0 / 8.0 * d / speed)
+        moving = rate != 0.0 or accel != 0.0
+        return cls(start, target, t0, 0.0 if d <= step else 15.0 / 8.0 * d / speed,
+                   rate if moving else 0.0, accel if moving else 0.0, fade if moving else 0.0)
 
 
 def desired_motion(config: ControllerConfig) -> CosineTrajectory:
