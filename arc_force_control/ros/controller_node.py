@@ -22,11 +22,12 @@ stamped in their layout with the sample they answer), ``/arc_controller/internal
 Timing (parameter ``timing``):
 
 * ``lock_step``: the law computes once per sample, when it holds a joint state and a wrench
-  with the same stamp, and uses that stamp as the sample's time. A sample it has already
-  answered (a retransmission) gets the same command again without stepping the law; a sample
-  it refuses gets the safe command.
-* ``realtime``: a ``sample_period`` deadline loop runs the law on the latest inputs with a
-  watchdog on their arrival.
+  whose stamps are within ``pair_tolerance``, at the joint state's stamp. A sample it has
+  already answered (a retransmission) gets the same command again without stepping the law;
+  a sample it refuses gets the safe command.
+* ``realtime``: the same, on the arrival of each sample (the plant, or a real arm's driver,
+  is the clock), with a watchdog on the age of the newest sample: past
+  ``input_timeout_samples`` periods without one, the safe command each period.
 
 Whatever ends the node (SIGINT, SIGTERM, an unhandled exception, a deactivation, a shutdown
 transition), the last command it sends is zero torque: a forward command controller holds the
@@ -107,7 +108,8 @@ class ControllerNode(LifecycleNode):
         self.joint_state = None    # (stamp_ns, q, qd)
         self.wrench = None         # (stamp_ns, force_xy)
         self.refused = {}          # lock-step: topic -> (stamp, reason) last refused
-        self._unpaired_js = None
+        self._unpaired_js = None   # the last joint state counted as unpaired
+        self._waiting_js = None    # the last joint state that waited for its wrench
         self.seen = {}             # topic -> stamp of its last message, accepted or not
         self.used = (None, None)   # stamps of the joint state and wrench last computed on
         self.last_input_stamp = None  # the newest of those (inputs older than it are stale)
@@ -398,9 +400,8 @@ class ControllerNode(LifecycleNode):
             return
         tolerance = int(self.node_config.pair_tolerance * 1e9)
         if js is None or w is None or abs(js[0] - w[0]) > tolerance:
-            if js is not None and w is not None and js[0] != self.last_stamp \
-                    and js[0] != self._unpaired_js:
-                self._note_unpaired(js[0], w[0])
+            if js is not None and w is not None and js[0] != self.last_stamp:
+                self._note_waiting(js[0], w[0], tolerance)
             if self.refused:
                 self._answer_refused()
             return
@@ -410,15 +411,29 @@ class ControllerNode(LifecycleNode):
             return
         self._compute(stamp, stamp)
 
+    def _note_waiting(self, js_stamp: int, w_stamp: int, tolerance: int) -> None:
+        """
+        Lock-step: a joint state waits for its wrench; count it unpaired once it cannot pair.
+
+        Waiting is the normal order of arrival. A joint state goes unpaired when a newer one
+        replaces it before its wrench came, or when the wrench is already past it.
+        """
+        prev = self._waiting_js
+        if prev is not None and prev != js_stamp and prev != self.last_stamp \
+                and prev != self._unpaired_js:
+            self._note_unpaired(prev, w_stamp)
+        self._waiting_js = js_stamp
+        if w_stamp > js_stamp + tolerance and js_stamp != self._unpaired_js:
+            self._note_unpaired(js_stamp, w_stamp)
+
     def _note_unpaired(self, js_stamp: int, w_stamp: int) -> None:
         """Lock-step: a joint state and a wrench that do not pair within pair_tolerance."""
         self._unpaired_js = js_stamp
         self.unpaired += 1
-        if self.unpaired > 1:  # the first is the usual order of arrival: the other comes
-            self.get_logger().warning(
-                f'joint state {js_stamp * 1e-9:.6f} s and wrench {w_stamp * 1e-9:.6f} s do not '
-                f'pair within pair_tolerance {self.node_config.pair_tolerance:g} s '
-                f'({self.unpaired} so far): no sample computed', throttle_duration_sec=1.0)
+        self.get_logger().warning(
+            f'joint state {js_stamp * 1e-9:.6f} s and wrench {w_stamp * 1e-9:.6f} s do not '
+            f'pair within pair_tolerance {self.node_config.pair_tolerance:g} s '
+            f'({self.unpaired} so far): no sample computed', throttle_duration_sec=1.0)
 
     def _arrived(self) -> None:
         """Real time: a new sample came; the watchdog recovers if it had tripped."""

@@ -9,8 +9,9 @@ Record a run to MCAP the way rosbag2 does, so ``ros2 bag info/play`` and Foxglov
 * log_time = the sample's stamp in ns (header stamp, Clock time, and for an effort command
   the stamp of the sample it answers, carried in its layout: so also a retransmitted reply,
   a watchdog's safe command or a fallback is logged at its own sample). A message without a
-  sample stamp gets the latest sample stamp seen: a command from a foreign publisher, and a
-  parameter event, whose stamp is its node's clock (wall time in a node without sim time);
+  sample stamp gets the latest sample stamp seen: a command from a foreign publisher, a
+  parameter event, whose stamp is its node's clock (wall time in a node without sim time),
+  and a reference (stamped by whoever sent it): so each is logged at the sample it came in;
 * zstd-compressed chunks, so a file cut short stays readable up to its last complete chunk;
 * a metadata record ``arc_force_control`` with the run's scenario, controller mode and every
   parameter value of the nodes (read through their parameter services).
@@ -47,7 +48,12 @@ RUN_TOPICS = {
     '/arc_controller/internals': 'sensor_msgs/msg/JointState',
     '/parameter_events': 'rcl_interfaces/msg/ParameterEvent',
     '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
+    '/arc_controller/reference/force': 'geometry_msgs/msg/WrenchStamped',
+    '/arc_controller/reference/motion': 'trajectory_msgs/msg/JointTrajectory',
 }
+#: Topics stamped by their publisher's clock, not by a sample: logged at the latest sample.
+PUBLISHER_STAMPED = frozenset({'/arc_controller/reference/force',
+                               '/arc_controller/reference/motion'})
 METADATA_NAME = 'arc_force_control'
 INFINITE_NS = 9223372036854775807
 
@@ -163,7 +169,8 @@ class Recorder:
         return all(self.subscriptions[t].get_publisher_count() > 0 for t in topics)
 
     def _callback(self, topic: str, type_name: str, cls):
-        stamp_of = _stamp_reader(type_name)
+        stamp_of = (_stamp_reader(type_name) if topic not in PUBLISHER_STAMPED
+                    else lambda data, cls: None)
 
         def on_data(data: bytes) -> None:
             cid = self.writer.channels.get(topic)

@@ -75,6 +75,8 @@ class ReferenceInput:
             except ReferenceRefused as exc:
                 self._refuse(str(exc))
                 continue
+            if done.endswith('already followed'):
+                continue  # the same target published again: nothing to say
             self.taken += 1
             self.node.get_logger().info(done)
             self.node._status(0, done)
