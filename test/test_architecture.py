@@ -71,3 +71,42 @@ def test_ament_python_layout():
             'python3-numpy', 'python3-scipy', 'python3-yaml'} <= deps
     tests = {e.text for e in pkg.findall('test_depend')}
     assert {'ament_flake8', 'ament_pep257', 'python3-pytest'} <= tests
+
+
+def test_package_xml_names_every_ros_package_the_code_imports():
+    """Each message, service and ROS Python package imported anywhere has an exec_depend."""
+    pkg = ET.parse(ROOT / 'package.xml').getroot()
+    deps = {e.text for e in pkg.findall('exec_depend')}
+    ros = {'rclpy', 'std_msgs', 'sensor_msgs', 'geometry_msgs', 'rosgraph_msgs',
+           'builtin_interfaces', 'rcl_interfaces', 'diagnostic_msgs', 'std_srvs',
+           'lifecycle_msgs', 'trajectory_msgs', 'ament_index_python', 'launch', 'launch_ros'}
+    used = set()
+    for path in [*PKG.rglob('*.py'), *(ROOT / 'launch').glob('*.py')]:
+        for mod in imported_modules(path):
+            if mod and mod.split('.')[0] in ros:
+                used.add(mod.split('.')[0])
+    assert used and used <= deps, used - deps
+    assert {'python3-numpy', 'python3-yaml', 'python3-zstandard'} <= deps
+
+
+def test_the_launch_file_compiles_names_installed_executables_and_existing_files():
+    """The launch package is not on the index here: check what can be checked without it."""
+    import re
+    launch = ROOT / 'launch' / 'arc_force_control.launch.py'
+    text = launch.read_text()
+    tree = ast.parse(text, str(launch))
+    compile(tree, str(launch), 'exec')
+    setup = (ROOT / 'setup.py').read_text()
+    for exe in set(re.findall(r"executable='(\w+)'", text)):
+        assert f"'{exe} = " in setup, exe
+    for name in re.findall(r"'([\w./]+\.yaml)'", text):
+        assert (ROOT / 'config' / name).is_file(), name
+    args = next(n for n in ast.walk(tree) if isinstance(n, ast.Assign)
+                and getattr(n.targets[0], 'id', '') == 'ARGUMENTS')
+    names = {k.value for k in args.value.keys}
+    assert names == {'scenario', 'controller', 'timing', 'duration', 'params_file', 'sim',
+                     'record', 'autostart'}
+    readme = (ROOT / 'README.md').read_text()
+    for name in names:
+        assert f'`{name}`' in readme.split('launch/arc_force_control.launch.py', 1)[1], name
+    assert "('share/' + package_name + '/launch', glob('launch/*.launch.py'))" in setup

@@ -7,7 +7,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 #: What is checked: the source, not run output that may lie under runs/.
-PATHS = [ROOT / d for d in ('arc_force_control', 'test', 'benchmarks', 'docs', 'setup.py')]
+PATHS = [ROOT / d for d in
+         ('arc_force_control', 'test', 'benchmarks', 'docs', 'launch', 'setup.py')]
 
 
 @pytest.mark.flake8
