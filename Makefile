@@ -38,6 +38,7 @@ docs: $(STAMP)  ## regenerate docs/figures (from the ROS reproduction) and READM
 	$(BIN)/arc-force-control reproduce --out runs/docs
 	cp runs/docs/*.png docs/figures/
 	$(BIN)/arc-force-control study --out docs/study.md
+	$(BIN)/arc-force-control demos --out docs/figures --markdown docs/demos.md
 	$(BIN)/python docs/update_readme.py
 
 clean:

@@ -319,6 +319,19 @@ def cmd_study(args: argparse.Namespace) -> int:
     return 0 if (ok or not args.check) else 1
 
 
+def cmd_demos(args: argparse.Namespace) -> int:
+    from .analysis.demos import demos_markdown, DEMO_FIGURES, write_demos
+    numbers = write_demos(args.out)
+    text = demos_markdown(numbers)
+    print(text)
+    print(f'\n{len(DEMO_FIGURES)} figures written to {args.out}', file=sys.stderr)
+    if args.markdown:
+        Path(args.markdown).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.markdown).write_text(text + '\n')
+        print(f'written to {args.markdown}', file=sys.stderr)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog='arc-force-control',
@@ -416,6 +429,19 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument('--check', action='store_true',
                     help='exit with status 1 when a claim is not confirmed')
     st.set_defaults(func=cmd_study)
+
+    dm = sub.add_parser('demos', help='offline runs of what a real arm needs: approach, '
+                                      'references, gain change, force low-pass',
+                        description='Run the demonstrations offline (each equals the run '
+                                    'through the nodes): approach-contact-track-retract, '
+                                    'live references, a gain change mid-run, the force '
+                                    'low-pass on a noisy sensor, and the first-contact peak '
+                                    'over surface stiffness. Writes four figures and prints '
+                                    'the numbers as markdown.')
+    dm.add_argument('--out', default='runs/demos', metavar='DIR',
+                    help='folder for the figures (default runs/demos)')
+    dm.add_argument('--markdown', metavar='FILE.md', help='also write the numbers to FILE.md')
+    dm.set_defaults(func=cmd_demos)
     return ap
 
 

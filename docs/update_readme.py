@@ -1,24 +1,28 @@
-"""Copy docs/study.md (written by ``arc-force-control study``) into README.md's results block."""
+"""Copy the generated markdown (docs/study.md, docs/demos.md) into README.md's blocks."""
 
 from pathlib import Path
 import sys
 
 ROOT = Path(__file__).resolve().parents[1]
-BEGIN, END = '<!-- study:begin -->', '<!-- study:end -->'
+#: README block name -> the file ``make docs`` writes it from
+BLOCKS = {'study': 'docs/study.md', 'demos': 'docs/demos.md'}
 
 
 def main() -> int:
-    """Replace the text between the README's study markers; fail loudly if they are missing."""
+    """Replace the text between each block's markers; fail loudly if they are missing."""
     readme = ROOT / 'README.md'
     text = readme.read_text()
-    study = (ROOT / 'docs' / 'study.md').read_text().strip()
-    if BEGIN not in text or END not in text:
-        print(f'README.md has no {BEGIN} ... {END} block', file=sys.stderr)
-        return 1
-    head, rest = text.split(BEGIN, 1)
-    _, tail = rest.split(END, 1)
-    readme.write_text(f'{head}{BEGIN}\n{study}\n{END}{tail}')
-    print('README.md results block updated from docs/study.md')
+    for name, source in BLOCKS.items():
+        begin, end = f'<!-- {name}:begin -->', f'<!-- {name}:end -->'
+        if begin not in text or end not in text:
+            print(f'README.md has no {begin} ... {end} block', file=sys.stderr)
+            return 1
+        body = (ROOT / source).read_text().strip()
+        head, rest = text.split(begin, 1)
+        _, tail = rest.split(end, 1)
+        text = f'{head}{begin}\n{body}\n{end}{tail}'
+        print(f'README.md {name} block updated from {source}')
+    readme.write_text(text)
     return 0
 
 

@@ -17,24 +17,40 @@ def test_readme_results_are_current(study):
 
 
 def _outside_generated(text: str) -> str:
-    head, rest = text.split('<!-- study:begin -->', 1)
-    return head + rest.split('<!-- study:end -->', 1)[1]
+    for name in ('study', 'demos'):
+        head, rest = text.split(f'<!-- {name}:begin -->', 1)
+        text = head + rest.split(f'<!-- {name}:end -->', 1)[1]
+    return text
+
+
+def test_readme_demo_numbers_are_current(tmp_path):
+    """The demonstrations block is what ``arc-force-control demos`` prints now."""
+    from arc_force_control.analysis.demos import DEMO_FIGURES, demos_markdown, write_demos
+    text = (ROOT / 'README.md').read_text()
+    block = text.split('<!-- demos:begin -->', 1)[1].split('<!-- demos:end -->', 1)[0].strip()
+    assert block == demos_markdown(write_demos(tmp_path)).strip(), \
+        'README.md is stale: run `make docs`'
+    assert sorted(p.name for p in tmp_path.glob('*.png')) == sorted(DEMO_FIGURES)
 
 
 def test_every_figure_the_readme_shows_is_generated_by_make_docs():
     """Each image outside the generated block is one write_study_figures writes to docs/."""
     import re
     from arc_force_control.analysis.plots import write_study_figures  # noqa: F401
+    from arc_force_control.analysis.demos import DEMO_FIGURES
     from test_plots import NAMES
     text = _outside_generated((ROOT / 'README.md').read_text())
     images = re.findall(r'!\[[^\]]*\]\(([^)]+)\)', text)
     assert images
     for image in images:
         path = ROOT / image
-        assert path.parent == ROOT / 'docs' / 'figures' and path.name in NAMES, image
+        assert path.parent == ROOT / 'docs' / 'figures', image
+        assert path.name in NAMES | set(DEMO_FIGURES), image
         assert path.is_file(), image
+    assert {'approach_retract.png', 'reference_change.png'} <= {Path(i).name for i in images}
     makefile = (ROOT / 'Makefile').read_text()
     assert 'cp runs/docs/*.png docs/figures/' in makefile
+    assert 'arc-force-control demos --out docs/figures --markdown docs/demos.md' in makefile
 
 
 def test_the_section_iv_maxima_the_readme_quotes_are_the_study_s(study):
