@@ -34,3 +34,11 @@ scara_sim:
     force_bias: [0.0, 0.0]    # [N] in the published frame
     force_noise: 0.0          # [N] white noise, standard deviation per component
     seed: 0                   # of the noise: a noisy run is reproducible
+    force_bandwidth: 0.0      # [Hz] first-order sensor bandwidth (0: ideal)
+    force_quantization: 0.0   # [N] resolution (0: none)
+    force_delay_samples: 0    # the wrench reports the force of this many samples ago
+    # the joint encoders
+    joint_quantization: 0.0   # [rad] resolution (0: none)
+    velocity_source: measured # measured | differentiated (backward difference, low-passed)
+    velocity_cutoff: 200.0    # [Hz] the differentiated velocity's low-pass
+    command_delay_samples: 0  # lock-step: the command acts one sample late (0 | 1)

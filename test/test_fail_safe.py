@@ -284,10 +284,13 @@ INTRUDER = """
 import time
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
+from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from arc_force_control.ros.runtime import QOS
 rclpy.init()
 node = rclpy.create_node('intruder')
+# a subscriber the sim counts before it starts, so the intruder is there from sample 0
+node.create_subscription(JointState, '/joint_states', lambda m: None, QOS)
 pub = node.create_publisher(Float64MultiArray, '/effort_controller/commands', QOS)
 seen, echoed = [], set()
 def echo(msg):
@@ -323,7 +326,10 @@ def test_a_second_publisher_and_retransmissions_do_not_shift_the_run(tmp_path):
     try:
         assert intruder.stdout.readline().strip() == 'intruding'
         bag = tmp_path / 'run.mcap'
-        result = run(RunSpec('s2', 'arc', 1.0, record=str(bag), log_dir=str(tmp_path)))
+        # the sim waits for the controller, the recorder and the intruder (discovery may
+        # take seconds here; a run that started without the intruder would test nothing)
+        result = run(RunSpec('s2', 'arc', 1.0, record=str(bag), log_dir=str(tmp_path),
+                             sim_params={'min_subscribers': 3}))
     finally:
         intruder.send_signal(signal.SIGINT)
         intruder.wait(timeout=10)

@@ -21,13 +21,15 @@ and sign -> bias -> seeded white noise.
 
 from __future__ import annotations
 
+from collections import deque
 from math import cos, exp, pi, sin
 import random
 from typing import NamedTuple, Sequence
 
 from .params import ForceSensorConfig, SensorConfig
 
-__all__ = ['ForceFrontEnd', 'FrontEndState', 'SensorModel', 'rotate', 'sensor_angle_in_base']
+__all__ = ['ForceFrontEnd', 'FrontEndState', 'SensorModel', 'quantize', 'rotate',
+           'sensor_angle_in_base']
 
 
 def rotate(v: Sequence[float], angle: float) -> tuple[float, float]:
@@ -127,26 +129,52 @@ class ForceFrontEnd:
 
 class SensorModel:
     """
-    The sim's force sensor: frame, sign, bias and seeded noise; see the module docstring.
+    The sim's force sensor; see the module docstring.
 
-    Deterministic: the noise comes from its own generator seeded by ``seed``, drawn once per
-    sample in order, so a noisy run is reproducible bit for bit (offline and through ROS).
+    Per sample, in order: the true base-frame force on the surface -> the sensor's
+    first-order bandwidth -> the configured frame and sign -> bias -> a delay of whole
+    samples -> seeded white noise -> quantization. Deterministic: the noise comes from its own
+    generator seeded by ``seed``, drawn once per sample in order, so a noisy run is
+    reproducible bit for bit (offline and through ROS). Every stage is skipped when off, so
+    the default sensor is exact.
     """
 
-    def __init__(self, config: SensorConfig) -> None:
+    def __init__(self, config: SensorConfig, sample_period: float = 0.002) -> None:
         self.config = config
         self._rng = random.Random(config.seed)
+        # y_k = y_{k-1} + a (x_k - y_{k-1}): the exact discrete first-order lag at the samples
+        self._a = (1.0 - exp(-2.0 * pi * config.force_bandwidth * sample_period)
+                   if config.force_bandwidth > 0.0 else 1.0)
+        self._lagged: tuple | None = None
+        self._delay: deque = deque(maxlen=config.force_delay_samples + 1)
 
     def measure(self, force_on_surface: Sequence[float], q: Sequence[float]) -> tuple:
         """Return the published force, from the true base-frame force on the surface."""
         c = self.config
         f = (force_on_surface[0], force_on_surface[1])
+        if self._a < 1.0:
+            if self._lagged is not None:  # the first sample: the sensor has settled
+                a, y = self._a, self._lagged
+                f = (y[0] + a * (f[0] - y[0]), y[1] + a * (f[1] - y[1]))
+            self._lagged = f
         if c.sensor_sign == 'on_sensor':
             f = (-f[0], -f[1])
         if c.sensor_frame == 'sensor':
             f = rotate(f, -sensor_angle_in_base(q, c.sensor_angle))
         f = (f[0] + c.force_bias[0], f[1] + c.force_bias[1])
+        if c.force_delay_samples:
+            if not self._delay:  # before the run: the sensor read the first force
+                self._delay.extend([f] * c.force_delay_samples)
+            self._delay.append(f)
+            f = self._delay[0]
         if c.force_noise > 0.0:
             g = self._rng.gauss
             f = (f[0] + g(0.0, c.force_noise), f[1] + g(0.0, c.force_noise))
+        if c.force_quantization > 0.0:
+            f = (quantize(f[0], c.force_quantization), quantize(f[1], c.force_quantization))
         return f
+
+
+def quantize(x: float, step: float) -> float:
+    """Round x to the nearest multiple of ``step`` (a sensor's resolution)."""
+    return round(x / step) * step

@@ -49,6 +49,7 @@ __all__ = [
 CONTROLLER_NODE = 'arc_controller'
 SIM_NODE = 'scara_sim'
 MODES = ('arc', 'drc', 'ac')
+VELOCITY_SOURCES = ('measured', 'differentiated')
 
 
 class ConfigError(ValueError):
@@ -597,9 +598,11 @@ class TaskConfig(_Section):
 @dataclass(frozen=True)
 class SensorConfig(_Section):
     """
-    What the sim's force sensor reports (:class:`~arc_force_control.core.ft_sensor.SensorModel`).
+    What the sim's sensors report and when its command acts.
 
-    Defaults: the exact base-frame force on the surface of Section IV.
+    The force sensor (:class:`~arc_force_control.core.ft_sensor.SensorModel`), the joint
+    encoders (:class:`~arc_force_control.core.encoders.EncoderModel`) and a command delay.
+    Defaults: exact, undelayed measurements, the base-frame force on the surface of Section IV.
     """
 
     SECTION = 'sensor'
@@ -616,6 +619,22 @@ class SensorConfig(_Section):
                             'N', lo=0.0, hi=1000.0)
     seed: int = _p(0, 'seed of the sensor noise: a noisy run is reproducible', lo=0,
                    hi=2**31 - 1)
+    force_bandwidth: float = _p(0.0, 'first-order bandwidth of the force sensor (0: ideal)',
+                                'Hz', lo=0.0, hi=1e5)
+    force_quantization: float = _p(0.0, 'resolution of each published force component (0: '
+                                   'none)', 'N', lo=0.0, hi=100.0)
+    force_delay_samples: int = _p(0, 'the wrench reports the force of this many whole '
+                                  'samples ago', lo=0, hi=100)
+    joint_quantization: float = _p(0.0, 'encoder resolution of the published positions (0: '
+                                   'none)', 'rad', lo=0.0, hi=0.1)
+    velocity_source: str = _p('measured', 'measured: the true joint velocity; '
+                              'differentiated: the backward difference of the published '
+                              'positions, low-passed (as many drivers do)',
+                              choices=VELOCITY_SOURCES)
+    velocity_cutoff: float = _positive(200.0, 'first-order low-pass of the differentiated '
+                                       'velocity', 'Hz', hi=1e5)
+    command_delay_samples: int = _p(0, 'lock-step: the plant applies the command of this many '
+                                    'samples before (0 or 1)', lo=0, hi=1)
 
 
 def config_dir() -> Path:

@@ -16,6 +16,7 @@ from typing import Iterable
 
 import numpy as np
 
+from .encoders import EncoderModel
 from .ft_sensor import SensorModel
 from .params import (ControllerConfig, ForceSensorConfig, GeometryConfig, PlantConfig,
                      SafetyConfig, SensorConfig, TaskConfig)
@@ -98,11 +99,16 @@ class Simulator:
                  sensor_config: SensorConfig | None = None) -> None:
         self.plant = Plant(geometry, plant_config)
         self.config = plant_config
-        self.sensor = SensorModel(sensor_config or SensorConfig())
+        sensor_config = sensor_config or SensorConfig()
+        self.sensor = SensorModel(sensor_config, plant_config.sample_period)
+        self.encoders = EncoderModel(sensor_config, plant_config.sample_period)
+        self.command_delay = sensor_config.command_delay_samples
         self.k = 0
         self.x = self.plant.initial_state()
         self._output: PlantOutput | None = None
         self._measured: tuple | None = None
+        self._joints: tuple | None = None
+        self._held = (0.0, 0.0)   # with a command delay: the command of the sample before
 
     @property
     def t(self) -> float:
@@ -132,9 +138,24 @@ class Simulator:
             self._measured = self.sensor.measure(y.force_xy, y.q)
         return self._measured
 
+    def measured_joints(self) -> tuple:
+        """Return the encoders' (q, qd) of this sample (quantized, differentiated if so)."""
+        if self._joints is None:
+            y = self.output()
+            self._joints = self.encoders.measure(y.q, y.qd)
+        return self._joints
+
     def advance(self, tau: tuple[float, float]) -> None:
-        """Hold the joint torque ``tau`` [N m] (and the disturbance) over one sample."""
+        """
+        Hold the joint torque ``tau`` [N m] (and the disturbance) over one sample.
+
+        With ``command_delay_samples`` = 1 the plant holds the command of the sample before
+        instead (zero over the first sample), as a driver that applies what it received
+        during the previous period does.
+        """
         c = self.config
+        if self.command_delay:
+            tau, self._held = self._held, (tau[0], tau[1])
         t, y = self.t, self.output()
         d = self.plant.disturbance(t + 0.5 * c.sample_period)
         self.x = self.plant.advance(t, self.x, (tau[0], tau[1], d[0], d[1]), c.plant_step,
@@ -142,6 +163,7 @@ class Simulator:
         self.k += 1
         self._output = None
         self._measured = None
+        self._joints = None
 
     def reconfigure(self, plant_config: PlantConfig) -> None:
         """Use new plant values from the next sample on (the state and time are kept)."""
@@ -177,7 +199,8 @@ def simulate(geometry: GeometryConfig, plant_config: PlantConfig,
         The controller's safety layer, force sensor front end and task (default: the
         package defaults, which leave Section IV as the paper has it).
     sensor : SensorConfig, optional
-        What the plant's force sensor reports (default: the exact base-frame force).
+        What the plant's sensors report and how late its command acts (default: exact
+        measurements, the base-frame force, no delay).
     before_sample : callable(t, controller), optional
         Called before each sample with its time and the GuardedController: a change made
         there (a reference, new gains) acts from that sample on, as one through ROS would.
@@ -197,10 +220,10 @@ def simulate(geometry: GeometryConfig, plant_config: PlantConfig,
     controller = GuardedController(geometry, controller_config, safety, force_sensor, task)
     plant_rows, internal_rows = [], []
     for k in range(n + 1):
-        y = sim.output()
+        q, qd = sim.measured_joints()
         if before_sample is not None:
             before_sample(sim.t, controller)
-        cmd = controller.step(sim.t, y.q, y.qd, sim.measured_force())
+        cmd = controller.step(sim.t, q, qd, sim.measured_force())
         plant_rows.append(sim.row())
         internal_rows.append(internals_values(cmd))
         if k < n:

@@ -148,9 +148,9 @@ class SimNode(Node):
         The controller's two inputs go first: it computes as soon as both are in, while the
         clock message (which only moves ROS time forward) follows.
         """
-        y = self.sim.output()
+        q, qd = self.sim.measured_joints()
         m = self.messages
-        m.fill(y.q, y.qd, self.tau, self.sim.measured_force(), self.stamp_ns)
+        m.fill(q, qd, self.tau, self.sim.measured_force(), self.stamp_ns)
         self.pub_wrench.publish(m.wrench)
         self.pub_js.publish(m.joint_state)
         self.pub_clock.publish(m.clock)
