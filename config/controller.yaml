@@ -51,6 +51,16 @@ arc_controller:
     beta_hat0: [1.8, 0.1, 0.1]
     mu_hat0: 0.0
     vartheta_hat0: [900.0, 50.0, 50.0]
+    # classic baselines (mode hybrid | admittance; arc_force_control/core/baselines.py):
+    # frozen from `make tune` (docs/tuning.md), nominal model = the initial estimates above
+    motion_kp: 250000.0       # [1/s^2] PD motion loop of both baselines (omega = 500 rad/s)
+    motion_kd: 1000.0         # [1/s]   critically damped
+    hybrid_force_kp: 40.0     # PI on the force error, with f_nr fed forward
+    hybrid_force_ki: 3200.0   # [1/s]
+    hybrid_normal_damping: 800.0  # [1/s] normal velocity damping
+    admittance_mass: 1.0      # [kg] virtual mass along the normal
+    admittance_damping: 5.0   # [N s/m]
+    admittance_stiffness: 0.0 # [N/m] (0: the force error is integrated away)
     # ROS side
     joints: [joint1, joint2]  # effort command order; JointState.name decides the input order
     timing: lock_step         # lock_step | realtime (500 Hz timer on the latest inputs)

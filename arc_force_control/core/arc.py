@@ -71,6 +71,11 @@ class ArcState(NamedTuple):
     mu_hat: float
     vartheta_hat: tuple
     t: float
+    # the admittance baseline's normal reference x_a [m], its rate [m/s] and its start [m]
+    # (arc_force_control.core.baselines; the ARC law leaves them at 0)
+    x_a: float = 0.0
+    v_a: float = 0.0
+    x_a0: float = 0.0
 
 
 class ArcDiagnostics(NamedTuple):
@@ -501,7 +506,8 @@ class ArcController:
                       'f_nd_frequency', 'filter_omega')
 
     def __init__(self, geometry: GeometryConfig, config: ControllerConfig) -> None:
-        self.law = ArcLaw(geometry, config)
+        from .baselines import make_law
+        self.law = make_law(geometry, config)
         self.state: ArcState | None = None
         self._restart = False
         self.origin = 0.0          # when the task began: the desired trajectories start there
@@ -516,15 +522,21 @@ class ArcController:
         (:meth:`set_desired`): no jump. A change of the filter corner re-initializes
         them, I_f and z_p by (57) at the next sample. A change of ``mode`` keeps the
         estimates: DRC freezes them where they are, AC continues from them unprojected, ARC
-        projects them back into their sets
-        at its next adaptation step.
+        projects them back into their sets at its next adaptation step. A change to or from
+        a baseline law (:mod:`~arc_force_control.core.baselines`) restarts by (57).
         """
         old = self.law.config
         if config.sample_period != old.sample_period:
             raise ValueError('sample_period cannot change while the controller runs')
-        self.law = ArcLaw(self.law.geometry, config)
+        from .baselines import make_law
+        self.law = make_law(self.law.geometry, config)
         if self.state is None:
             return
+        from .baselines import BASELINE_MODES
+        switched = (config.mode in BASELINE_MODES) != (old.mode in BASELINE_MODES) or (
+            config.mode != old.mode and config.mode in BASELINE_MODES)
+        if switched:  # another law's state: start it by (57), the desired trajectories kept
+            self._restart = True
         if config.filter_omega != old.filter_omega:  # new filter dynamics: restart by (57)
             self._restart = True
             self._desired = self.law.desired(self.origin)

@@ -28,8 +28,10 @@ The YAML files use the ROS 2 parameter file format::
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 from dataclasses import dataclass, field
+import functools
 import math
 from pathlib import Path
 from typing import Any, Iterable, Mapping
@@ -39,6 +41,7 @@ import yaml
 __all__ = [
     'ConfigError', 'Spec', 'GeometryConfig', 'PlantConfig', 'ControllerConfig',
     'ControllerNodeConfig', 'SafetyConfig', 'SimNodeConfig', 'TIMINGS', 'SAFE_COMMANDS', 'MODES',
+    'PAPER_MODES',
     'ForceSensorConfig', 'TaskConfig', 'SensorConfig', 'WRENCH_FRAMES', 'WRENCH_SIGNS',
     'FORCE_FILTERS', 'START_PHASES',
     'CONTROLLER_NODE', 'SIM_NODE',
@@ -48,7 +51,9 @@ __all__ = [
 
 CONTROLLER_NODE = 'arc_controller'
 SIM_NODE = 'scara_sim'
-MODES = ('arc', 'drc', 'ac')
+#: The laws of Section IV (the paper's study) and the classic baselines beside them.
+PAPER_MODES = ('arc', 'drc', 'ac')
+MODES = PAPER_MODES + ('hybrid', 'admittance')
 VELOCITY_SOURCES = ('measured', 'differentiated')
 
 
@@ -258,7 +263,9 @@ class ControllerConfig(_Section):
 
     SECTION = 'controller'
     mode: str = _p('arc', 'control law: arc (adaptive robust), drc (estimates frozen), '
-                   'ac (adaptive, no robust terms, no projection)', choices=MODES)
+                   'ac (adaptive, no robust terms, no projection); baselines: hybrid '
+                   '(PI force / PD motion), admittance (mass-damper force loop)',
+                   choices=MODES)
     sample_period: float = _p(0.002, 'sample period Delta T of the law', 's', lo=1e-5, hi=0.1)
     # Desired trajectories (Section IV) and their filters.
     r_pd_amplitude: float = _p(0.14, 'r_pd(t) = a (1 - cos(2 pi f t)): amplitude a', 'm',
@@ -322,6 +329,19 @@ class ControllerConfig(_Section):
     mu_hat0: float = _p(0.0, 'initial estimate of mu', lo=0.0)
     vartheta_hat0: tuple = _positive((900.0, 50.0, 50.0), 'initial estimate of vartheta',
                                      length=3)
+    # Classic baselines (arc_force_control/core/baselines.py), on the nominal model (the
+    # initial estimates); tuned by `arc-force-control tune`, see docs/baselines.md.
+    motion_kp: float = _positive(250000.0, 'baselines: PD motion loop, position gain', '1/s^2')
+    motion_kd: float = _positive(1000.0, 'baselines: PD motion loop, velocity gain', '1/s')
+    hybrid_force_kp: float = _p(40.0, 'hybrid: proportional gain on the force error', lo=0.0)
+    hybrid_force_ki: float = _p(3200.0, 'hybrid: integral gain on the force error', '1/s',
+                                lo=0.0)
+    hybrid_normal_damping: float = _p(800.0, 'hybrid: damping of the normal velocity', '1/s',
+                                      lo=0.0)
+    admittance_mass: float = _positive(1.0, 'admittance: virtual mass', 'kg')
+    admittance_damping: float = _positive(5.0, 'admittance: virtual damping', 'N s/m')
+    admittance_stiffness: float = _p(0.0, 'admittance: virtual stiffness about the start '
+                                     '(0: the force error is integrated away)', 'N/m', lo=0.0)
 
     def _check(self) -> None:
         r = self._require
@@ -661,7 +681,7 @@ def read_params_files(paths: Iterable[str | Path], node_name: str) -> dict[str, 
     for path in paths:
         path = Path(path)
         try:
-            doc = yaml.safe_load(path.read_text())
+            doc = copy.deepcopy(_parse_yaml(path, path.stat().st_mtime_ns))
         except (OSError, yaml.YAMLError) as exc:
             raise ConfigError(f'{path}: cannot read parameter file: {exc}') from exc
         if not isinstance(doc, dict):
@@ -675,6 +695,12 @@ def read_params_files(paths: Iterable[str | Path], node_name: str) -> dict[str, 
                 raise ConfigError(f'{path}: section {key!r} has no ros__parameters mapping')
             merged.update(params)
     return merged
+
+
+@functools.lru_cache(maxsize=64)
+def _parse_yaml(path: Path, mtime_ns: int) -> Any:
+    """Parse a parameter file once per version (sweeps load them for every case)."""
+    return yaml.safe_load(path.read_text())
 
 
 def _default_files(*names: str) -> list[Path]:
