@@ -36,6 +36,7 @@ from math import sin
 from typing import NamedTuple, Sequence
 
 from .arc import ArcController, ArcDiagnostics
+from .certificate import Certificate, CertificateSample
 from .ft_sensor import ForceFrontEnd
 from .params import ControllerConfig, ForceSensorConfig, GeometryConfig, SafetyConfig, TaskConfig
 from .references import (check_force_target, check_motion_target, ReferenceRefused,
@@ -52,7 +53,10 @@ __all__ = ['RejectedInput', 'InputGuard', 'SafetyLayer', 'SafetyCounters', 'Cont
 #: contact flag, whether the command was saturated, whether adaptation was frozen, the
 #: task's phase (:data:`~arc_force_control.core.supervisor.PHASE_CODES`), and the task time
 #: [s] (the law's time: from the task's start, whatever the stamps' epoch).
-SAFETY_FIELDS = ('cmd1', 'cmd2', 'contact', 'saturated', 'frozen', 'phase', 'task_time')
+#: Then the online check of Theorem 1 (:mod:`~arc_force_control.core.certificate`): the bound
+#: B(t) on V, the margin B - V, and 1 while V <= B, 0 when exceeded (NaN: no guarantee).
+SAFETY_FIELDS = ('cmd1', 'cmd2', 'contact', 'saturated', 'frozen', 'phase', 'task_time',
+                 'V_bound', 'V_margin', 'certificate')
 #: Every internal of a sample, in the order of :func:`internals_values` (t is the stamp).
 INTERNAL_NAMES = tuple(n for n in ArcDiagnostics._fields if n != 't') + SAFETY_FIELDS
 _NO_DIAG = (math.nan,) * (len(ArcDiagnostics._fields) - 1)
@@ -89,6 +93,7 @@ class SafetyCounters:
     contact_lost_samples: int = 0
     contact_losses: int = 0
     restarts: int = 0
+    certificate_exceeded: int = 0
 
 
 class InputGuard:
@@ -359,14 +364,18 @@ class Command(NamedTuple):
     frozen: bool
     phase: str = 'contact'
     t: float = math.nan
+    restarted: bool = False
+    certificate: CertificateSample = CertificateSample(math.nan, math.nan, False)
 
 
 def internals_values(cmd: Command) -> tuple:
     """Return the values of :data:`INTERNAL_NAMES` of a sample (NaN where the law did not run)."""
     diag = _NO_DIAG if cmd.diag is None else cmd.diag[1:]
+    c = cmd.certificate
+    held = math.nan if math.isnan(c.bound) else float(not c.exceeded)
     return diag + (cmd.tau[0], cmd.tau[1], float(cmd.contact),
                    float(cmd.status == 'saturated'), float(cmd.frozen), PHASE_CODES[cmd.phase],
-                   cmd.t)
+                   cmd.t, c.bound, c.margin, held)
 
 
 class GuardedController:
@@ -387,6 +396,7 @@ class GuardedController:
         safety = safety or SafetyConfig()
         self.geometry = geometry
         self.controller = ArcController(geometry, config)
+        self.certificate = Certificate(geometry, config)
         self.counters = SafetyCounters()
         self.configure_safety(safety)
         self.front = ForceFrontEnd(sensor or ForceSensorConfig(), config.sample_period)
@@ -451,6 +461,7 @@ class GuardedController:
         """Use new law parameters from the next sample on (see ArcController.reconfigure)."""
         self.controller.reconfigure(config)
         self.supervisor.reconfigure(self.supervisor.task, config)
+        self.certificate.configure(config)
 
     def configure_task(self, task: TaskConfig | None = None,
                        sensor: ForceSensorConfig | None = None) -> None:
@@ -480,6 +491,24 @@ class GuardedController:
 
     def step(self, t: float, q: Sequence[float], qd: Sequence[float],
              force: Sequence[float], contents_checked: bool = False) -> Command:
+        """
+        Return the command for the sample at task time t [s] (q [rad], qd [rad/s]).
+
+        See :meth:`_step`; the command also carries the online check of Theorem 1 on the
+        law's own V (with the estimates): a sample in contact on which the law ran and was
+        applied (not frozen) advances the bound, any other leaves no guarantee until the next.
+        """
+        cmd = self._step(t, q, qd, force, contents_checked)
+        d = cmd.diag
+        valid = d is not None and cmd.status == 'ok' and not cmd.frozen
+        sample = self.certificate.update(cmd.t, q, d, d.V if valid else math.nan,
+                                         cmd.restarted, valid)
+        if sample.exceeded:
+            self.counters.certificate_exceeded += 1
+        return cmd._replace(certificate=sample)
+
+    def _step(self, t: float, q: Sequence[float], qd: Sequence[float],
+              force: Sequence[float], contents_checked: bool = False) -> Command:
         """
         Return the command for the sample at task time t [s] (q [rad], qd [rad/s]).
 
@@ -559,7 +588,7 @@ class GuardedController:
             if gap:
                 event = event or 'restart after a gap'
         return Command(tau, 'saturated' if clipped else 'ok', '', event, step.diag,
-                       contact[0], freeze or clipped, sup.phase, m.t)
+                       contact[0], freeze or clipped, sup.phase, m.t, step.restarted)
 
     def _accept(self, m: Measurement, front_state, pull: int) -> None:
         self.front.commit(front_state)
@@ -618,4 +647,4 @@ class GuardedController:
         ctl.commit(step.state if not clipped else ctl.law.hold(step.start, step.state))
         self._accept(m, front_state, pull)
         return Command(tau, 'saturated' if clipped else 'ok', '', 'contact made: the law '
-                       'starts by (57)', step.diag, True, clipped, 'contact', m.t)
+                       'starts by (57)', step.diag, True, clipped, 'contact', m.t, True)

@@ -553,6 +553,13 @@ class ControllerNode(LifecycleNode):
         elif cmd.event:
             self.get_logger().info(cmd.event)
             self._status(OK, cmd.event)
+        elif cmd.certificate.exceeded and c.certificate_exceeded == 1 or (
+                cmd.certificate.exceeded and c.samples % 250 == 0):
+            text = ('the bound (63) of Theorem 1 is exceeded: an assumption no longer holds '
+                    '(disturbance above disturbance_bound, parameters outside their sets, '
+                    'surface faster than delta_e); the tracking guarantee is void')
+            self.get_logger().warning(text, throttle_duration_sec=1.0)
+            self._status(WARN, text)
         elif c.samples % 250 == 0 or (cmd.status == 'saturated' and c.saturated == 1):
             saturated = cmd.status == 'saturated'
             self._status(WARN if saturated or cmd.phase == 'lost' else OK,
@@ -577,6 +584,9 @@ class ControllerNode(LifecycleNode):
                            'contact_losses': c.contact_losses,
                            'contact_lost_samples': c.contact_lost_samples,
                            'restarts': c.restarts,
+                           'certificate_exceeded_samples': c.certificate_exceeded,
+                           'V_bound': f'{g.certificate.bound:.6g}',
+                           'V_slack': f'{g.certificate.slack:.6g}',
                            'in_contact': self.guarded.contact.in_contact,
                            'watchdog_tripped': self.guarded.layer.tripped})
         return values

@@ -1,0 +1,227 @@
+"""
+The guarantee of Theorem 1 checked while running: the bound (63) on V, computed online.
+
+Lemma 3 gives, along any solution while the assumptions hold (parameters in their sets,
+|f~| within the assumed disturbance bound, the surface's rest position within delta_e),
+
+    dV/dt <= -lambda V + eps                                                     (47)
+
+with V of (38) (the dP_theta term vanishes: theta_hat' = P_theta exactly, (61)), and with
+lambda(t), eps(t) evaluated at the state (docs/certificate.md derives each term):
+
+    lambda(t) = min{ lambda_Vf, lambda_Vp, 2 lambda_min(K_z) / k_r(t) }
+    lambda_Vf = 2 D_2 / theta_max                    (sup K_f over the set Omega_theta)
+    lambda_Vp = q_xi_p / lambda_max(P_xi_p)          (33), (36)
+    k_r(t)    = max over the vertices of Omega_beta of lambda_max(M_q(q, beta))
+                / sigma_min(J(q))^2                  >= lambda_max(M_r)
+    eps(t)    = w_f (h_f |xi_f| + xi_f u_fs) + (h_z ||z_2|| + z_2^T u_rs)         (22), (45)
+
+The last line is the left side of (22-ii) and (45-ii) with the uncertainty at its bound:
+it never exceeds the design constants, eps(t) <= w_f eps_f + eps_z with eps_z = phi_z (the
+boundary-layer u_rs: h_z delta_b = h_z phi_z / (h_z + 1) < phi_z). The comparison lemma then
+gives V(t) <= B(t), B' = -lambda(t) B + eps(t), B(t_0) = V(t_0) = 0 by (57); with the
+constants this is (63). :class:`Certificate` integrates B exactly over each sample (with the
+smaller lambda and the larger eps of its two ends held) and the slack S of the dissipation
+inequality (53) (docs/certificate.md), and reports a trip when S < 0 or V > B: then an
+assumption of the theorem no longer holds. It restarts with every (57) restart (contact
+regained, inputs back), and holds no guarantee while contact is lost or for the laws
+without one (ac, whose estimates leave their sets, and the baselines): there it reports NaN.
+"""
+
+from __future__ import annotations
+
+import itertools
+from math import cos, exp, isfinite, nan, sin, sqrt
+from typing import NamedTuple, Sequence
+
+from .params import ControllerConfig, GeometryConfig
+
+__all__ = ['Certificate', 'CertificateSample', 'rates', 'a_priori_bound', 'mass_bound']
+
+#: Relative and absolute slack of the check: V is sampled and B integrated per sample.
+RELATIVE_SLACK = 1e-3
+ABSOLUTE_SLACK = 1e-9
+
+
+class CertificateSample(NamedTuple):
+    """One sample of the check: the bound B(t) (63), the slack S(t) >= 0, whether S < 0."""
+
+    bound: float
+    margin: float
+    exceeded: bool
+
+
+def _lambda_max_2x2(a: float, b: float, d: float) -> float:
+    """Largest eigenvalue of the symmetric [[a, b], [b, d]]."""
+    return 0.5 * (a + d) + sqrt(0.25 * (a - d) ** 2 + b * b)
+
+
+def rates(config: ControllerConfig) -> tuple[float, float]:
+    """(lambda_Vf, lambda_Vp) [1/s] of Lemmas 1 and 2 for ``config``."""
+    from .arc import lyapunov_p
+    p = lyapunov_p(config)
+    lam_vf = 2.0 * config.d2 / config.theta_max
+    lam_vp = config.q_xi_p / _lambda_max_2x2(p[0, 0], p[0, 1], p[1, 1])
+    return lam_vf, lam_vp
+
+
+def mass_bound(q: Sequence[float], geometry: GeometryConfig,
+               beta_box: Sequence[Sequence[float]]) -> float:
+    """
+    k_r(q) >= lambda_max(M_r) for every beta in the box: lambda_max(M_q) / sigma_min(J)^2.
+
+    M_r = J^-T M_q J^-1 and the task frame's rotation does not change norms, so the SCARA's
+    own Jacobian serves; lambda_max is convex in beta (M_q is linear in it), so the box's
+    vertices give the maximum.
+    """
+    l1, l2 = geometry.l1, geometry.l2
+    s1, c1 = sin(q[0]), cos(q[0])
+    s12, c12 = sin(q[0] + q[1]), cos(q[0] + q[1])
+    j = ((-l1 * s1 - l2 * s12, -l2 * s12), (l1 * c1 + l2 * c12, l2 * c12))
+    # sigma_min^2 of a 2x2: the smaller eigenvalue of J^T J
+    a = j[0][0] ** 2 + j[1][0] ** 2
+    b = j[0][0] * j[0][1] + j[1][0] * j[1][1]
+    d = j[0][1] ** 2 + j[1][1] ** 2
+    det = j[0][0] * j[1][1] - j[0][1] * j[1][0]
+    s_min2 = det * det / _lambda_max_2x2(a, b, d)
+    c2 = cos(q[1])
+    m = max(_lambda_max_2x2(p1 + 2.0 * p3 * c2, p2 + p3 * c2, p2)
+            for p1, p2, p3 in itertools.product(*zip(*beta_box)))
+    return m / s_min2
+
+
+def a_priori_bound(config: ControllerConfig, k_r_star: float) -> tuple[float, float]:
+    """(lambda_V, eps) of (47) as constants: (63) reads V <= eps / lambda_V (1 - e^-lambda t)."""
+    lam_vf, lam_vp = rates(config)
+    lam = min(lam_vf, lam_vp, 2.0 * min(config.k_z) / k_r_star)
+    return lam, config.w_f * config.eps_f + config.phi_z
+
+
+class Certificate:
+    """The online bound B(t) >= V(t); see the module docstring."""
+
+    def __init__(self, geometry: GeometryConfig, config: ControllerConfig) -> None:
+        self.geometry = geometry
+        self.configure(config)
+
+    def configure(self, config: ControllerConfig) -> None:
+        """Use new gains; the bound starts again from V at the next sample."""
+        self.config = config
+        self.applies = config.mode in ('arc', 'drc')
+        self._lam_vf, self._lam_vp = rates(config)
+        self._beta_box = (tuple(config.beta_min), tuple(config.beta_max))
+        self._kz = min(config.k_z)
+        self.bound = nan
+        self.slack = nan
+        self.tolerance = 0.0
+        self._step = None   # (lambda, eps, D, V) of the last sample
+
+    def reset(self) -> None:
+        """No guarantee from here until the next valid sample (contact lost, law stopped)."""
+        self.bound = nan
+        self.slack = nan
+        self._step = None
+
+    def rate(self, q: Sequence[float]) -> float:
+        """lambda(t) [1/s] at the configuration q."""
+        k_r = mass_bound(q, self.geometry, self._beta_box)
+        return min(self._lam_vf, self._lam_vp, 2.0 * self._kz / k_r)
+
+    def epsilon(self, d) -> float:
+        """eps(t) from the law's internals ``d`` (ArcDiagnostics) at this sample."""
+        c = self.config
+        eps_f = d.h_f * abs(d.xi_f) + d.xi_f * d.u_fs
+        z_norm = sqrt(d.z2_f * d.z2_f + d.z2_p * d.z2_p)
+        eps_z = d.h_z * z_norm + d.z2_f * d.u_rs1 + d.z2_p * d.u_rs2
+        return c.w_f * max(eps_f, 0.0) + max(eps_z, 0.0)
+
+    def dissipation(self, d) -> float:
+        """D(t) = w_f D_2 xi_f^2 + 1/2 q_xi_p |x_xi_p|^2 + z_2^T K_z z_2 of (53)."""
+        c = self.config
+        return (c.w_f * c.d2 * d.xi_f * d.xi_f + 0.5 * c.q_xi_p * (d.z_p * d.z_p + d.e_p * d.e_p)
+                + c.k_z[0] * d.z2_f * d.z2_f + c.k_z[1] * d.z2_p * d.z2_p)
+
+    def update(self, t: float, q: Sequence[float], d, V: float, restarted: bool,
+               valid: bool) -> CertificateSample:
+        """
+        Advance B to this sample and compare it with V (true or estimated).
+
+        ``restarted``: the law started by (57) at this sample (B = V = 0 here).
+        ``valid``: the theorem applies to this sample (in contact, law computed).
+        """
+        if not self.applies or not valid or not isfinite(V):
+            self.reset()
+            return CertificateSample(nan, nan, False)
+        lam, eps, dis = self.rate(q), self.epsilon(d), self.dissipation(d)
+        T = self.config.sample_period
+        if restarted or self._step is None or not isfinite(self.bound):
+            self.bound, self.slack = V, 0.0
+        else:
+            # over [t_k-1, t_k]: the slower rate and the larger eps of the two ends (the
+            # samples see only the ends; eps grows from 0 right after a (57) start)
+            lam0, eps0, dis0, v0 = self._step
+            lam_k, eps_k = min(lam0, lam), max(eps0, eps)
+            decay = exp(-lam_k * T)
+            self.bound = self.bound * decay + eps_k / lam_k * (1.0 - decay)
+            # the slack of (53): S' = (eps - D) - V' - lambda S, trapezoid over the sample
+            self.slack = (self.slack * decay + 0.5 * T * ((eps0 - dis0) + (eps - dis))
+                          - (V - v0))
+        self._step = (lam, eps, dis, V)
+        scale = max(abs(V), self.tolerance)
+        exceeded = self.slack < -RELATIVE_SLACK * scale - ABSOLUTE_SLACK or V > self.bound * (
+            1.0 + RELATIVE_SLACK) + ABSOLUTE_SLACK
+        return CertificateSample(self.bound, self.slack, exceeded)
+
+
+def true_lyapunov(t: float, q: Sequence[float], qd: Sequence[float], d, geometry,
+                  config: ControllerConfig, theta: float, beta: Sequence[float]) -> float:
+    """
+    V of (38) with the true K_f = ``theta`` and ``beta`` (the law's own V uses estimates).
+
+    ``d`` has the law's xi_f, z_p, e_p (= r_p - r_pr), z2_f, z2_p of the sample.
+    """
+    from .arc import lyapunov_p
+    from .surface import task_map
+    from .task_space import task_model
+    p = lyapunov_p(config)
+    v_p = 0.5 * (p[0, 0] * d.z_p ** 2 + 2.0 * p[0, 1] * d.z_p * d.e_p + p[1, 1] * d.e_p ** 2)
+    m = task_model(task_map(t, q, qd, geometry), q, qd).M_r(beta)
+    z = (d.z2_f, d.z2_p)
+    v_z = 0.5 * (z[0] * (m[0][0] * z[0] + m[0][1] * z[1]) + z[1] * (m[1][0] * z[0]
+                                                                    + m[1][1] * z[1]))
+    return 0.5 * config.w_f * theta * d.xi_f ** 2 + float(v_p) + v_z
+
+
+class _Row:
+    """One sample of a Log's columns as the attributes the certificate reads."""
+
+    def __init__(self, log, k: int) -> None:
+        for name in ('h_f', 'xi_f', 'u_fs', 'z2_f', 'z2_p', 'h_z', 'u_rs1', 'u_rs2', 'z_p'):
+            setattr(self, name, float(log[name][k]))
+        self.e_p = float(log['e_p_r'][k])
+
+
+def check_log(log, geometry, config: ControllerConfig, theta: float,
+              beta: Sequence[float]) -> dict:
+    """
+    Run the check again over a finished run, on the TRUE V (offline, the plant is known).
+
+    The samples and (57) anchors are the online check's (the law's V is 0 exactly at a
+    (57) start). Returns arrays ``V_true``, ``bound``, ``slack``, ``exceeded``.
+    """
+    import numpy as np
+    cert = Certificate(geometry, config)
+    n = len(log)
+    out = {k: np.full(n, np.nan) for k in ('V_true', 'bound', 'slack')}
+    out['exceeded'] = np.zeros(n, dtype=bool)
+    for k in range(n):
+        if not isfinite(log['V_bound'][k]):
+            cert.reset()
+            continue
+        d = _Row(log, k)
+        q, qd = (log['q1'][k], log['q2'][k]), (log['qd1'][k], log['qd2'][k])
+        v = true_lyapunov(log['task_time'][k], q, qd, d, geometry, config, theta, beta)
+        s = cert.update(log['task_time'][k], q, d, v, log['V'][k] == 0.0, True)
+        out['V_true'][k], out['bound'][k], out['slack'][k] = v, s.bound, s.margin
+        out['exceeded'][k] = s.exceeded
+    return out
