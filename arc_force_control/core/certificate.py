@@ -30,7 +30,6 @@ without one (ac, whose estimates leave their sets, and the baselines): there it 
 
 from __future__ import annotations
 
-import itertools
 from math import cos, exp, isfinite, nan, sin, sqrt
 from typing import NamedTuple, Sequence
 
@@ -71,22 +70,19 @@ def mass_bound(q: Sequence[float], geometry: GeometryConfig,
     k_r(q) >= lambda_max(M_r) for every beta in the box: lambda_max(M_q) / sigma_min(J)^2.
 
     M_r = J^-T M_q J^-1 and the task frame's rotation does not change norms, so the SCARA's
-    own Jacobian serves; lambda_max is convex in beta (M_q is linear in it), so the box's
-    vertices give the maximum.
+    own Jacobian serves; both factors depend on q2 only. lambda_max is convex in beta (M_q
+    is linear in it), so the box's vertices give the maximum, and it grows with beta_1
+    (d lambda_max / d beta_1 = v_1^2 >= 0): the four vertices with beta_1 at its top suffice.
     """
     l1, l2 = geometry.l1, geometry.l2
-    s1, c1 = sin(q[0]), cos(q[0])
-    s12, c12 = sin(q[0] + q[1]), cos(q[0] + q[1])
-    j = ((-l1 * s1 - l2 * s12, -l2 * s12), (l1 * c1 + l2 * c12, l2 * c12))
-    # sigma_min^2 of a 2x2: the smaller eigenvalue of J^T J
-    a = j[0][0] ** 2 + j[1][0] ** 2
-    b = j[0][0] * j[0][1] + j[1][0] * j[1][1]
-    d = j[0][1] ** 2 + j[1][1] ** 2
-    det = j[0][0] * j[1][1] - j[0][1] * j[1][0]
-    s_min2 = det * det / _lambda_max_2x2(a, b, d)
-    c2 = cos(q[1])
+    c2, s2 = cos(q[1]), sin(q[1])
+    # J^T J of the SCARA: [[l1^2 + l2^2 + 2 l1 l2 c2, l2^2 + l1 l2 c2], [., l2^2]]
+    det = l1 * l2 * s2
+    s_min2 = det * det / _lambda_max_2x2(l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * c2,
+                                         l2 * l2 + l1 * l2 * c2, l2 * l2)
+    (_, b2_lo, b3_lo), (p1, b2_hi, b3_hi) = beta_box
     m = max(_lambda_max_2x2(p1 + 2.0 * p3 * c2, p2 + p3 * c2, p2)
-            for p1, p2, p3 in itertools.product(*zip(*beta_box)))
+            for p2 in (b2_lo, b2_hi) for p3 in (b3_lo, b3_hi))
     return m / s_min2
 
 
