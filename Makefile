@@ -10,12 +10,12 @@ OUT    ?= runs/reproduce
 # DDS stays on this machine (docs/design.md); the tests pick their own private domain id.
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 
-.PHONY: install reproduce test soak bench docs clean
+.PHONY: install reproduce test soak bench docs clean sweep tune
 
 $(STAMP): setup.py setup.cfg package.xml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[ros,analysis,test]'
+	$(BIN)/python -m pip install --quiet -e '.[ros,analysis,test,sweep]'
 	touch $(STAMP)
 
 install: $(STAMP)  ## create .venv and install the package with ROS wheels, plots and tests
@@ -29,16 +29,25 @@ test: $(STAMP)  ## the test suite (what .ci/run calls)
 soak: $(STAMP)  ## the long runs: a 10-minute (simulated) lock-step soak through the nodes
 	$(BIN)/python -m pytest -m soak -s
 
+sweep: $(STAMP)  ## the default robustness sweep (500 cases): runs/sweep/results.csv, report.md
+	$(BIN)/arc-force-control sweep --out runs/sweep
+
+tune: $(STAMP)  ## the baselines' grid search on nominal S1; writes docs/tuning.md
+	$(BIN)/arc-force-control tune --out runs/tune --markdown docs/tuning.md
+
 bench: $(STAMP)  ## performance figures and the plant-step convergence study
 	$(BIN)/python benchmarks/bench_core.py
 	$(BIN)/python benchmarks/convergence.py
 	$(BIN)/python benchmarks/bench_ros.py
+	$(BIN)/python benchmarks/bench_sweep.py --cases 100
 
 docs: $(STAMP)  ## regenerate docs/figures (from the ROS reproduction) and README's results
 	$(BIN)/arc-force-control reproduce --out runs/docs
 	cp runs/docs/*.png docs/figures/
 	$(BIN)/arc-force-control study --out docs/study.md
 	$(BIN)/arc-force-control demos --out docs/figures --markdown docs/demos.md
+	$(BIN)/arc-force-control sweep --out runs/docs_sweep --fresh --quiet \
+		--report docs/sweep.md --figures docs/figures
 	$(BIN)/python docs/update_readme.py
 
 clean:

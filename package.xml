@@ -35,6 +35,9 @@
        install them with pip: pip install .[analysis] (setup.py extras). -->
   <exec_depend>python3-mcap-pip</exec_depend>
   <exec_depend>python3-mcap-ros2-support-pip</exec_depend>
+  <!-- robustness sweeps: progress bars; Dask (dask.distributed, only for sweep - -dask) is
+       installed with pip: pip install .[sweep] -->
+  <exec_depend>python3-tqdm</exec_depend>
 
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>

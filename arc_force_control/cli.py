@@ -26,7 +26,8 @@ import yaml
 
 from .core.params import (config_dir, ConfigError, CONTROLLER_NODE, ControllerConfig,
                           GeometryConfig, load_controller_config, load_plant_config, MODES,
-                          PlantConfig, read_params_files, SafetyConfig, specs)
+                          PAPER_MODES, PlantConfig, read_params_files, SafetyConfig,
+                          SensorConfig, SIM_NODE, specs)
 
 SCENARIOS = ('s1', 's2')
 
@@ -47,7 +48,8 @@ def _split_overrides(values: dict[str, Any]) -> tuple[dict, dict, dict]:
     ctrl_names = set(specs(ControllerConfig)) | set(specs(GeometryConfig))
     plant_names = set(specs(PlantConfig)) | set(specs(GeometryConfig))
     safety_names = set(specs(SafetyConfig))
-    unknown = sorted(set(values) - ctrl_names - plant_names - safety_names)
+    sensor_names = set(specs(SensorConfig))  # the sim's sensors: see load_sensor
+    unknown = sorted(set(values) - ctrl_names - plant_names - safety_names - sensor_names)
     if unknown:
         raise ConfigError(f'--set: unknown parameter(s) {", ".join(unknown)}')
     return ({k: v for k, v in values.items() if k in ctrl_names},
@@ -75,6 +77,15 @@ def load_run(scenario: str, controller: str, params_files: Sequence[str] = (),
     if geometry_c != geometry:
         raise ConfigError('the controller and the plant were given different geometry')
     return geometry, plant, ctrl
+
+
+def load_sensor(params_files: Sequence[str] = (), overrides: dict[str, Any] | None = None
+                ) -> SensorConfig:
+    """Load the sim's sensor model: sim.yaml, ``params_files``, then ``overrides``."""
+    params = read_params_files([config_dir() / 'sim.yaml', *params_files], SIM_NODE)
+    names = specs(SensorConfig)
+    params.update({k: v for k, v in (overrides or {}).items() if k in names})
+    return SensorConfig.from_params({k: v for k, v in params.items() if k in names})
 
 
 def load_safety(params_files: Sequence[str] = (), overrides: dict[str, Any] | None = None
@@ -122,8 +133,9 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     geometry, plant, ctrl = load_run(args.scenario, args.controller, args.params_file,
                                      overrides)
     safety = load_safety(args.params_file, overrides)
+    sensor = load_sensor(args.params_file, overrides)
     t0 = time.perf_counter()
-    log = simulate(geometry, plant, ctrl, args.duration, safety)
+    log = simulate(geometry, plant, ctrl, args.duration, safety, sensor)
     wall = time.perf_counter() - t0
     print(_summary(run_metrics(log.columns), args.scenario, args.controller, wall, len(log)))
     if args.trace:
@@ -136,7 +148,9 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 def cmd_run(args: argparse.Namespace) -> int:
     from .analysis.metrics import run_metrics
     from .ros.bringup import run, RunFailed, RunSpec
-    ctrl_over, sim_over, safety_over = _split_overrides(_parse_set(args.set))
+    values = _parse_set(args.set)
+    ctrl_over, sim_over, safety_over = _split_overrides(values)
+    sim_over.update({k: v for k, v in values.items() if k in specs(SensorConfig)})
     spec = RunSpec(args.scenario, args.controller, args.duration, args.realtime,
                    args.params_file, {**ctrl_over, **safety_over}, sim_over,
                    log_dir=args.log_dir,
@@ -195,7 +209,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    runs = [(s, m) for s in SCENARIOS for m in MODES]
+    runs = [(s, m) for s in SCENARIOS for m in PAPER_MODES]
     bags = [out / f'{scenario}_{mode}.mcap' for scenario, mode in runs]
     specs = [RunSpec(scenario, mode, args.duration, record=str(bag),
                      log_dir=str(out / 'logs' / f'{scenario}_{mode}'))
@@ -241,7 +255,7 @@ def run_study(duration: float, overrides: dict | None = None, progress=None):
     results, logs = {}, {}
     truth = bounds = None
     for scenario in SCENARIOS:
-        for mode in MODES:
+        for mode in PAPER_MODES:
             geometry, plant, ctrl = load_run(scenario, mode, (), overrides)
             log = simulate(geometry, plant, ctrl, duration)
             logs[scenario, mode] = log
@@ -330,6 +344,66 @@ def cmd_demos(args: argparse.Namespace) -> int:
         Path(args.markdown).write_text(text + '\n')
         print(f'written to {args.markdown}', file=sys.stderr)
     return 0
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from .analysis.sweep import load_spec, run_sweep
+    from .analysis.sweep_report import write_report
+    spec = load_spec(args.spec)
+    out = Path(args.out)
+    results = out / 'results.csv'
+    if args.fresh and results.exists():
+        results.unlink()
+    t0 = time.perf_counter()
+    try:
+        rows = run_sweep(spec, results, workers=args.workers, dask_address=args.dask,
+                         progress=not args.quiet)
+    except KeyboardInterrupt:
+        print(f'\ninterrupted: finished cases are in {results}; run the same command again '
+              'to resume', file=sys.stderr)
+        return 130
+    wall = time.perf_counter() - t0
+    names = [a.name for a in spec.axes]
+    x_axis = args.x or (names[0] if names else None)
+    y_axis = args.y or (names[1] if len(names) > 1 else None)
+    print(f'{len(rows)} cases in {results} ({wall:.1f} s wall this time)')
+    if x_axis and y_axis:
+        for axis in (x_axis, y_axis):
+            if axis not in names:
+                raise ConfigError(f'--x/--y: {axis!r} is not an axis of {args.spec} '
+                                  f'({", ".join(names)})')
+        report = write_report(rows, out, names, spec.controllers, x_axis, y_axis,
+                              f'Sweep {spec.name}',
+                              [a.name for a in spec.axes if a.scale == 'log'],
+                              report=args.report, figures=args.figures)
+        print(f'report: {report}')
+    return 0
+
+
+def cmd_tune(args: argparse.Namespace) -> int:
+    from .analysis.sweep import run_case
+    from .analysis.tuning import gains_of, GRIDS, reference_case, tune, tuning_markdown
+    results, motion = {}, None
+    for mode in [m for m in GRIDS if m in (args.controller or GRIDS)]:
+        fixed = None
+        if mode == 'admittance':  # the same inner motion loop as the hybrid law's
+            if motion is None:
+                ctrl = load_run('s1', 'hybrid')[2]
+                motion = {'motion_kp': ctrl.motion_kp, 'motion_kd': ctrl.motion_kd}
+            fixed = motion
+        best, rows = tune(mode, args.out, args.workers, progress=not args.quiet, fixed=fixed)
+        results[mode] = (best, rows)
+        if mode == 'hybrid' and best is not None:
+            g = gains_of(best, 'hybrid')
+            motion = {'motion_kp': g['motion_kp'], 'motion_kd': g['motion_kd']}
+    arc = run_case(reference_case('arc'))
+    text = tuning_markdown(results, arc, fixed={'admittance': motion} if motion else None)
+    print(text)
+    if args.markdown:
+        Path(args.markdown).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.markdown).write_text(text)
+        print(f'written to {args.markdown}', file=sys.stderr)
+    return 0 if all(best is not None for best, _ in results.values()) else 1
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -442,6 +516,49 @@ def build_parser() -> argparse.ArgumentParser:
                     help='folder for the figures (default runs/demos)')
     dm.add_argument('--markdown', metavar='FILE.md', help='also write the numbers to FILE.md')
     dm.set_defaults(func=cmd_demos)
+
+    sw = sub.add_parser('sweep', help='a robustness study: many offline runs over surfaces, '
+                                      'sensing and controllers, a table and heat maps',
+                        description='Run every case of a sweep spec (YAML: base scenario, '
+                                    'controllers, axes; grid or Latin hypercube) offline, '
+                                    'on all local cores or a Dask cluster. Each finished case '
+                                    'is appended to OUT/results.csv with the command that '
+                                    'reruns it; running again resumes. Writes OUT/report.md '
+                                    'with heat maps.')
+    sw.add_argument('spec', nargs='?', default=str(config_dir() / 'sweeps' / 'default.yaml'),
+                    metavar='SPEC.yaml', help='sweep spec (default config/sweeps/default.yaml)')
+    sw.add_argument('--out', default='runs/sweep', metavar='DIR',
+                    help='results and report folder (default runs/sweep)')
+    sw.add_argument('--workers', type=int, metavar='N',
+                    help='local worker processes (default: all cores)')
+    sw.add_argument('--dask', metavar='ADDRESS',
+                    help='run on this Dask distributed scheduler (e.g. tcp://host:8786)')
+    sw.add_argument('--x', metavar='AXIS', help='heat map x axis (default: the first axis)')
+    sw.add_argument('--y', metavar='AXIS', help='heat map y axis (default: the second axis)')
+    sw.add_argument('--report', metavar='FILE.md',
+                    help='write the report here (default OUT/report.md)')
+    sw.add_argument('--figures', metavar='DIR', help='write the heat maps here (default OUT)')
+    sw.add_argument('--fresh', action='store_true',
+                    help='discard earlier results in OUT instead of resuming')
+    sw.add_argument('--quiet', action='store_true', help='no progress bar')
+    sw.set_defaults(func=cmd_sweep)
+
+    tu = sub.add_parser('tune', help="the baselines' gains: a grid search on the nominal S1 "
+                                     'case, the best qualifying point reported',
+                        description="Search each baseline's gains over its grid on S1 (10 s, "
+                                    'exact sensors) for the least RMS e_p [mm] + RMS e_f [N] '
+                                    'with contact kept, no saturation, no safe command and '
+                                    'no chattering; print (and write) the report. The chosen '
+                                    'gains are frozen in config/controller.yaml by hand.')
+    tu.add_argument('--controller', action='append', choices=['hybrid', 'admittance'],
+                    help='tune only this baseline (repeatable; default both)')
+    tu.add_argument('--out', default='runs/tune', metavar='DIR',
+                    help='folder of the grid results (default runs/tune; resumable)')
+    tu.add_argument('--markdown', metavar='FILE.md', help='also write the report to FILE.md')
+    tu.add_argument('--workers', type=int, metavar='N',
+                    help='local worker processes (default: all cores)')
+    tu.add_argument('--quiet', action='store_true', help='no progress bar')
+    tu.set_defaults(func=cmd_tune)
     return ap
 
 

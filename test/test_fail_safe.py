@@ -284,13 +284,15 @@ INTRUDER = """
 import time
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
+from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from arc_force_control.ros.runtime import QOS
 rclpy.init()
 node = rclpy.create_node('intruder')
-# a subscriber the sim counts before it starts, so the intruder is there from sample 0
+# subscribers the sim counts before it starts, so the intruder is there from sample 0
 node.create_subscription(JointState, '/joint_states', lambda m: None, QOS)
+node.create_subscription(WrenchStamped, '/ft_sensor/wrench', lambda m: None, QOS)
 pub = node.create_publisher(Float64MultiArray, '/effort_controller/commands', QOS)
 seen, echoed = [], set()
 def echo(msg):

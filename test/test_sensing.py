@@ -17,9 +17,9 @@ import numpy as np
 import pytest
 
 T = 0.002
-REALISM = dict(force_noise=0.5, force_bias=(0.3, -0.2), force_bandwidth=200.0,
-               force_quantization=0.05, force_delay_samples=2, joint_quantization=1e-5,
-               velocity_source='differentiated', velocity_cutoff=150.0, seed=11)
+REALISM = {'force_noise': 0.5, 'force_bias': (0.3, -0.2), 'force_bandwidth': 200.0,
+           'force_quantization': 0.05, 'force_delay_samples': 2, 'joint_quantization': 1e-5,
+           'velocity_source': 'differentiated', 'velocity_cutoff': 150.0, 'seed': 11}
 
 
 def test_the_force_bandwidth_is_a_first_order_lag():

@@ -19,7 +19,27 @@ from .plots import plt, save
 __all__ = ['DEMO_FIGURES', 'demos_markdown', 'run_with_twin', 'write_demos']
 
 DEMO_FIGURES = ('approach_retract.png', 'reference_change.png', 'gain_change.png',
-                'force_filter.png')
+                'force_filter.png', 'certificate.png')
+
+#: The robot and surface ARC is told within +-2 % (``known_robot``) and the disturbances of
+#: the certificate demonstration: assumed |f~| <= 5 N, applied 60 N (S2's shape).
+TRUE_BETA = (5.1023, 0.7502, 1.03685)
+ASSUMED_DISTURBANCE, APPLIED_DISTURBANCE = 5.0, 60.0
+
+
+def known_robot(rel: float = 0.02, disturbance_bound: float = ASSUMED_DISTURBANCE,
+                k_e: float = 4000.0, mu: float = 0.3) -> dict:
+    """Return ARC's parameter sets and estimates for a robot and surface known within rel."""
+    th = 1.0 / k_e
+    b = TRUE_BETA
+    return {
+        'beta_min': [x * (1 - rel) for x in b], 'beta_max': [x * (1 + rel) for x in b],
+        'beta_hat0': list(b), 'mu_min': mu * (1 - rel), 'mu_max': mu * (1 + rel),
+        'mu_hat0': mu, 'vartheta_min': [k_e * x * (1 - rel) ** 2 for x in b],
+        'vartheta_max': [k_e * x * (1 + rel) ** 2 for x in b],
+        'vartheta_hat0': [k_e * x for x in b], 'theta_min': th / (1 + rel),
+        'theta_max': th / (1 - rel), 'theta_n': th, 'w_theta': 1.0 / (th * rel * 1.2),
+        'theta_hat0': th, 'disturbance_bound': disturbance_bound}
 
 
 def _normal_force(log, geometry):
@@ -227,6 +247,66 @@ def force_filter(out: Path) -> dict:
     return numbers
 
 
+def certificate(out: Path) -> dict:
+    """
+    V(t) against the online bound of Theorem 1: S1 and S2, and a run that breaks it.
+
+    The third run is ARC told the robot within 2 % and |f~| <= 5 N, with S2's disturbance
+    at 60 N: the assumption no longer holds and the check trips.
+    """
+    from ..cli import load_run
+    from ..core.certificate import check_log, rates
+    from ..core.simulate import simulate
+    runs = [('S1', 's1', {}), ('S2', 's2', {}),
+            (f'S2, {APPLIED_DISTURBANCE:g} N where {ASSUMED_DISTURBANCE:g} N is assumed', 's2',
+             {**known_robot(), 'disturbance_amplitude': APPLIED_DISTURBANCE})]
+    fig, axes = plt.subplots(len(runs), 2, figsize=(10.0, 7.2), sharex=True)
+    numbers = {}
+    for (ax, ax_s), (title, scenario, over) in zip(axes, runs):
+        geometry, plant, ctrl = load_run(scenario, 'arc', overrides=over)
+        log = simulate(geometry, plant, ctrl, 10.0)
+        true = check_log(log, geometry, ctrl, 1.0 / plant.k_e, plant.beta)
+        t = np.asarray(log['t'])
+        ax.semilogy(t[1:], true['bound'][1:], color='0.3', lw=1.0, label='bound B(t), (63)')
+        ax.semilogy(t[1:], true['V_true'][1:], color='#1f4e9c', lw=0.9,
+                    label='V (true K_f, beta)')
+        ax.semilogy(t[1:], np.asarray(log['V'])[1:], color='#d2691e', lw=0.7, ls='--',
+                    label="V (the law's estimates)")
+        ax_s.plot(t, true['slack'], color='#1f4e9c', lw=0.9, label='slack S(t), true V')
+        ax_s.plot(t, log['V_margin'], color='#d2691e', lw=0.7, ls='--',
+                  label="slack S(t), the law's V")
+        ax_s.axhline(0.0, color='0.2', lw=0.8)
+        ax_s.set_yscale('symlog', linthresh=1e-2)
+        tripped = np.flatnonzero(true['exceeded'])
+        for a in (ax, ax_s):
+            if tripped.size:
+                a.fill_between(t, 0, 1, where=true['exceeded'], transform=a.get_xaxis_transform(),
+                               color='#f4cccc', lw=0, label='check tripped')
+            a.grid(True, color='0.85', lw=0.6)
+            a.legend(loc='lower right', fontsize=7, ncol=2)
+        ax.set_title(title, fontsize=9)
+        ax_s.set_title(f'{title}: slack S of (53)', fontsize=9)
+        ax.set_ylabel('V')
+        ax_s.set_ylabel('S')
+        lam_vf, lam_vp = rates(ctrl)
+        numbers[title] = {
+            'max_V_true': float(np.nanmax(true['V_true'])),
+            'max_V_law': float(np.nanmax(log['V'])),
+            'min_ratio': float(np.nanmin(true['bound'][1:] / true['V_true'][1:])),
+            'min_slack': float(np.nanmin(true['slack'])),
+            'final_bound': float(true['bound'][-1]),
+            'tripped_true': int(true['exceeded'].sum()),
+            'tripped_law': int(log.meta['counters']['certificate_exceeded']),
+            'first_trip': float(t[tripped[0]]) if tripped.size else None,
+            'lambda_vf': lam_vf, 'lambda_vp': lam_vp}
+    for a in axes[-1]:
+        a.set_xlabel('time t [s]')
+    fig.suptitle('Theorem 1 checked online: V(t) and the bound (ARC)', fontsize=10)
+    fig.tight_layout()
+    save(fig, out / 'certificate.png')
+    return numbers
+
+
 def impact_sweep(stiffness=(500.0, 1500.0, 5000.0, 15000.0, 50000.0)) -> dict:
     """
     Measure the first-contact force peak over k_e, approach from a 5 mm gap.
@@ -280,14 +360,28 @@ def demos_markdown(numbers: dict) -> str:
         f'{100 * f["30 Hz"]["chatter_u_r1"]:.1f} %. The law\'s own e_f, on the filtered '
         f'force, reads {f["off"]["rms_e_f_as_measured"]:.2f} N and '
         f'{f["30 Hz"]["rms_e_f_as_measured"]:.2f} N.',
+        _certificate_line(numbers['certificate']),
     ])
 
 
+def _certificate_line(c: dict) -> str:
+    (n1, s1), (n2, s2), (n3, s3) = c.items()
+    return (f'- Theorem 1 online (10 s): the bound holds on S1 and S2 with the true V (max '
+            f'{s1["max_V_true"]:.3f} and {s2["max_V_true"]:.3f}; the law\'s own V, '
+            f'{s1["max_V_law"]:.3f} and {s2["max_V_law"]:.3f}), at least '
+            f'{s1["min_ratio"]:.1f}x and {s2["min_ratio"]:.1f}x above it; lambda_Vf = '
+            f'{s1["lambda_vf"]:.3g} 1/s, lambda_Vp = {s1["lambda_vp"]:.3g} 1/s. Told the robot '
+            f'within 2 % and |f~| <= {ASSUMED_DISTURBANCE:g} N under {APPLIED_DISTURBANCE:g} '
+            f'N, the slack of (53) goes negative at t = {s3["first_trip"]:.2f} s (down to '
+            f'{s3["min_slack"]:.2f}; {s3["tripped_true"]} samples on the true V, '
+            f'{s3["tripped_law"]} on the law\'s) while V stays under the bound (63) itself.')
+
+
 def write_demos(out_dir) -> dict:
-    """Write the four figures into ``out_dir``; return the numbers each gave."""
+    """Write the figures into ``out_dir``; return the numbers each gave."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     return {'approach_retract': approach_retract(out),
             'reference_change': reference_change(out),
             'gain_change': gain_change(out), 'force_filter': force_filter(out),
-            'impact_sweep': impact_sweep()}
+            'certificate': certificate(out), 'impact_sweep': impact_sweep()}

@@ -1,0 +1,421 @@
+"""
+Robustness sweeps: many offline closed-loop runs over surfaces, sensing and controllers.
+
+A sweep spec (YAML, see ``config/sweeps/default.yaml``) names a base scenario, a duration,
+the controllers, and axes; a *design* turns it into cases:
+
+* ``grid``: every combination of each axis's ``values``;
+* ``lhs``: ``cases`` Latin-hypercube points over each axis's ``range`` (``scale: log`` or
+  ``linear``; integer axes are rounded), seeded by ``seed``, each run for every controller.
+
+An axis is any parameter ``arc-force-control simulate --set`` takes (plant, sensor,
+controller, safety), plus three conveniences: ``beta_scale`` (the true robot's beta times
+this factor: a payload mismatch), a scalar ``force_bias`` (the same bias on x and y) and
+``motion_omega`` (the baselines' PD loop critically damped: k_p = omega^2, k_d = 2 omega).
+Each case is resolved to plain ``--set`` values, so every row of the results carries the
+command that reruns it alone (:func:`case_command`).
+
+Cases run on a local process pool (all cores by default) or on a Dask distributed cluster;
+each result row is appended to the CSV as it finishes, so an interrupted sweep resumes
+where it stopped: cases whose ``case_id`` is already in the file are not run again. A case
+is a pure function of its spec, so a row is the same whichever worker ran it.
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import as_completed, ProcessPoolExecutor
+import csv
+from dataclasses import dataclass, field
+import hashlib
+import itertools
+import json
+import math
+import os
+from pathlib import Path
+import time
+from typing import Any, Callable, Iterable, Sequence
+
+import numpy as np
+import yaml
+
+from ..core.params import ConfigError, MODES
+
+__all__ = ['SweepSpec', 'Axis', 'load_spec', 'make_cases', 'run_case', 'run_sweep',
+           'read_results', 'case_command', 'RESULT_COLUMNS']
+
+#: The result table's columns after the case's own values (one per axis), in order.
+RESULT_COLUMNS = (
+    'case_id', 'index', 'controller', 'scenario', 'duration', 'failed', 'contact_kept',
+    'contact_lost_time', 'contact_losses', 'rms_e_p', 'max_e_p', 'rms_e_f', 'max_e_f',
+    'rms_e_p_final', 'rms_e_f_final', 'max_tau1', 'max_tau2', 'chatter', 'saturated',
+    'output_faults', 'certificate_held', 'certificate_exceeded', 'wall', 'overrides',
+    'command',
+)
+SPECIAL_AXES = ('beta_scale', 'force_bias', 'motion_omega')
+#: Columns read back as text (a hex case id such as '1e5...' must not become a number).
+TEXT_COLUMNS = ('case_id', 'controller', 'scenario', 'overrides', 'command',
+                'velocity_source')
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One swept parameter: explicit ``values`` (grid) or a ``range`` with a ``scale`` (lhs)."""
+
+    name: str
+    values: tuple = ()
+    range: tuple = ()  # noqa: A003 - the spec's own word
+    scale: str = 'linear'
+    integer: bool = False
+
+    def sample(self, u: float) -> Any:
+        """Map u in [0, 1) to the axis (Latin hypercube)."""
+        lo, hi = self.range
+        if self.scale == 'log':
+            x = math.exp(math.log(lo) + u * (math.log(hi) - math.log(lo)))
+        else:
+            x = lo + u * (hi - lo)
+        return int(round(x)) if self.integer else float(x)
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A sweep: what to run; see the module docstring."""
+
+    name: str = 'sweep'
+    scenario: str = 's1'
+    duration: float = 4.0
+    controllers: tuple = ('arc', 'drc', 'ac', 'hybrid', 'admittance')
+    design: str = 'grid'
+    cases: int = 0
+    seed: int = 0
+    axes: tuple = ()
+    fixed: dict = field(default_factory=dict)
+
+
+def _reject(where: str, why: str) -> None:
+    raise ConfigError(f'sweep spec {where}: {why}')
+
+
+def load_spec(path: str | Path) -> SweepSpec:
+    """Read and validate a sweep spec YAML file; ConfigError names the field and the reason."""
+    try:
+        raw = yaml.safe_load(Path(path).read_text()) or {}
+    except (OSError, yaml.YAMLError) as exc:
+        raise ConfigError(f'sweep spec {path}: {exc}') from exc
+    return spec_from_dict(raw, str(path))
+
+
+def spec_from_dict(raw: dict, where: str = 'sweep spec') -> SweepSpec:
+    """Validate a sweep spec given as a dict (the YAML's content)."""
+    if not isinstance(raw, dict):
+        _reject(where, 'must be a mapping')
+    known = {'name', 'scenario', 'duration', 'controllers', 'design', 'cases', 'seed', 'axes',
+             'fixed'}
+    unknown = sorted(set(raw) - known)
+    if unknown:
+        _reject(where, f'unknown key(s) {", ".join(unknown)}; known: {", ".join(sorted(known))}')
+    design = raw.get('design', 'grid')
+    if design not in ('grid', 'lhs'):
+        _reject(f'{where}: design', f'{design!r} is not grid or lhs')
+    controllers = tuple(raw.get('controllers', SweepSpec.controllers))
+    bad = [c for c in controllers if c not in MODES]
+    if not controllers or bad:
+        _reject(f'{where}: controllers', f'{bad or "none"} not among {", ".join(MODES)}')
+    duration = raw.get('duration', SweepSpec.duration)
+    if not isinstance(duration, (int, float)) or not 0.0 < duration <= 60.0:
+        _reject(f'{where}: duration', f'{duration!r} must be a number in (0, 60] s')
+    axes = []
+    for name, a in (raw.get('axes') or {}).items():
+        at = f'{where}: axes.{name}'
+        if not isinstance(a, dict):
+            a = {'values': a}
+        if design == 'grid':
+            values = a.get('values')
+            if not isinstance(values, list) or not values:
+                _reject(at, 'a grid axis needs a non-empty list of values')
+            axes.append(Axis(name, values=tuple(values)))
+        else:
+            rng = a.get('range')
+            if (not isinstance(rng, list) or len(rng) != 2
+                    or not all(isinstance(v, (int, float)) for v in rng) or rng[0] >= rng[1]):
+                _reject(at, 'an lhs axis needs range: [low, high] with low < high')
+            scale = a.get('scale', 'linear')
+            if scale not in ('linear', 'log') or (scale == 'log' and rng[0] <= 0):
+                _reject(at, f'scale {scale!r}: linear, or log with a positive range')
+            axes.append(Axis(name, range=tuple(float(v) for v in rng), scale=scale,
+                             integer=bool(a.get('integer', False))))
+    cases = raw.get('cases', 0)
+    if design == 'lhs' and (not isinstance(cases, int) or cases < 1):
+        _reject(f'{where}: cases', 'an lhs design needs cases: a positive integer')
+    spec = SweepSpec(str(raw.get('name', 'sweep')), str(raw.get('scenario', 's1')),
+                     float(duration), controllers, design, int(cases), int(raw.get('seed', 0)),
+                     tuple(axes), dict(raw.get('fixed') or {}))
+    for name in [a.name for a in spec.axes] + list(spec.fixed):
+        _check_name(name, where)
+    # every case must be a valid configuration: resolve the first one now
+    first = next(iter(make_cases(spec)), None)
+    if first is not None:
+        _validate(first, where)
+    return spec
+
+
+def _check_name(name: str, where: str) -> None:
+    from ..cli import _split_overrides
+    if name in SPECIAL_AXES or name == 'controller':
+        return
+    try:
+        _split_overrides({name: 0})
+    except ConfigError:
+        _reject(f'{where}: axes.{name}', 'not a parameter of the plant, the sensors, the '
+                'controller or the safety layer')
+
+
+def _validate(case: dict, where: str) -> None:
+    from ..cli import load_run, load_safety, load_sensor
+    try:
+        load_run(case['scenario'], case['controller'], (), case['overrides'])
+        load_safety((), case['overrides'])
+        load_sensor((), case['overrides'])
+    except ConfigError as exc:
+        _reject(where, f'a case is not a valid configuration: {exc}')
+
+
+def _resolve(values: dict, scenario: str) -> dict:
+    """Turn axis values into plain ``--set`` overrides (beta_scale, scalar force_bias)."""
+    out = {}
+    for name, v in values.items():
+        if name == 'beta_scale':
+            from ..core.params import load_plant_config
+            beta = load_plant_config(scenario)[1].beta
+            out['beta'] = [float(b) * float(v) for b in beta]
+        elif name == 'motion_omega':  # the baselines' PD loop, critically damped
+            out['motion_kp'], out['motion_kd'] = float(v) ** 2, 2.0 * float(v)
+        elif name == 'force_bias' and not isinstance(v, (list, tuple)):
+            out['force_bias'] = [float(v), float(v)]
+        else:
+            out[name] = v
+    return out
+
+
+def make_cases(spec: SweepSpec) -> list[dict]:
+    """Return the cases of ``spec``: dicts with the axis values, the overrides and an id."""
+    names = [a.name for a in spec.axes]
+    if spec.design == 'grid':
+        points = [dict(zip(names, combo)) for combo in
+                  itertools.product(*(a.values for a in spec.axes))]
+    else:
+        rng = np.random.default_rng(spec.seed)
+        n = spec.cases
+        u = {a.name: (rng.permutation(n) + rng.random(n)) / n for a in spec.axes}
+        points = [{a.name: a.sample(float(u[a.name][i])) for a in spec.axes} for i in range(n)]
+    cases = []
+    for point in points:
+        controllers = ([point.pop('controller')] if 'controller' in point
+                       else list(spec.controllers))
+        for ctl in controllers:
+            overrides = _resolve({**spec.fixed, **point}, spec.scenario)
+            case = {'index': len(cases), 'controller': ctl, 'scenario': spec.scenario,
+                    'duration': spec.duration, 'values': dict(point), 'overrides': overrides}
+            case['case_id'] = case_id(case)
+            cases.append(case)
+    return cases
+
+
+def case_id(case: dict) -> str:
+    """Return a stable id of what a case runs (controller, scenario, duration, overrides)."""
+    key = json.dumps([case['controller'], case['scenario'], case['duration'],
+                      case['overrides']], sort_keys=True)
+    return hashlib.sha1(key.encode()).hexdigest()[:12]
+
+
+def case_command(case: dict) -> str:
+    """Return the command that reruns ``case`` alone and prints its metrics."""
+    sets = ' '.join(f"--set {k}={json.dumps(v).replace(' ', '')}"
+                    for k, v in sorted(case['overrides'].items()))
+    return (f'arc-force-control simulate --scenario {case["scenario"]} --controller '
+            f'{case["controller"]} --duration {case["duration"]:g} {sets}').strip()
+
+
+def run_case(case: dict) -> dict:
+    """Run one case offline and return its result row (see RESULT_COLUMNS)."""
+    from ..cli import load_run, load_safety, load_sensor
+    from ..core.simulate import simulate
+    from .metrics import chattering_ratio
+    t0 = time.perf_counter()
+    over = case['overrides']
+    geometry, plant, ctrl = load_run(case['scenario'], case['controller'], (), over)
+    log = simulate(geometry, plant, ctrl, case['duration'], load_safety((), over),
+                   load_sensor((), over))
+    counters = log.meta['counters']
+    T = ctrl.sample_period
+    t = log['t']
+    final = t >= max(0.0, t[-1] - 0.5 * case['duration'])
+    # A sample the safety layer answered with the safe command has no law internals (NaN):
+    # the errors are over the samples the law computed, the torque is the one sent.
+    e_p, e_f = log['e_p'], log['e_f']
+    finite = bool(np.all(np.isfinite(log['cmd1'])) and np.all(np.isfinite(log['cmd2'])))
+    lost = counters['contact_lost_samples']
+    row = {
+        **case['values'],
+        'case_id': case['case_id'], 'index': case['index'], 'controller': case['controller'],
+        'scenario': case['scenario'], 'duration': case['duration'],
+        'failed': int(lost > 0 or counters['output_faults'] > 0 or not finite),
+        'contact_kept': int(lost == 0), 'contact_lost_time': lost * T,
+        'contact_losses': counters['contact_losses'],
+        'rms_e_p': _rms(e_p), 'max_e_p': _peak(e_p), 'rms_e_f': _rms(e_f),
+        'max_e_f': _peak(e_f), 'rms_e_p_final': _rms(e_p[final]),
+        'rms_e_f_final': _rms(e_f[final]),
+        'max_tau1': _peak(log['cmd1']), 'max_tau2': _peak(log['cmd2']),
+        'chatter': max(chattering_ratio(np.nan_to_num(log['u_r1']), T),
+                       chattering_ratio(np.nan_to_num(log['u_r2']), T)),
+        'saturated': counters['saturated'], 'output_faults': counters['output_faults'],
+        # Theorem 1's online check on the law's own V (arc and drc only; NaN otherwise)
+        'certificate_held': (float(counters['certificate_exceeded'] == 0)
+                             if np.any(np.isfinite(log['V_bound'])) else math.nan),
+        'certificate_exceeded': counters['certificate_exceeded'],
+        'wall': time.perf_counter() - t0,
+        'overrides': json.dumps(over, sort_keys=True), 'command': case_command(case),
+    }
+    return row
+
+
+def _rms(x: np.ndarray) -> float:
+    x = x[np.isfinite(x)]
+    return float(np.sqrt(np.mean(x * x))) if x.size else math.nan
+
+
+def _peak(x: np.ndarray) -> float:
+    x = x[np.isfinite(x)]
+    return float(np.max(np.abs(x))) if x.size else math.nan
+
+
+def read_results(path: str | Path) -> list[dict]:
+    """Read a results CSV (numbers as floats where they parse); [] if there is none."""
+    path = Path(path)
+    if not path.is_file():
+        return []
+    rows = []
+    with open(path, newline='') as f:
+        for row in csv.DictReader(f):
+            if None in row or None in row.values():  # a line cut short (an interrupted write)
+                continue
+            rows.append({k: v if k in TEXT_COLUMNS else _number(v) for k, v in row.items()})
+    return rows
+
+
+def _number(v: str) -> Any:
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return v
+
+
+def _columns(spec: SweepSpec) -> list[str]:
+    return [a.name for a in spec.axes if a.name not in RESULT_COLUMNS] + list(RESULT_COLUMNS)
+
+
+def run_sweep(spec: SweepSpec, out: str | Path, workers: int | None = None,
+              dask_address: str | None = None, progress: bool = True,
+              submit: Callable | None = None) -> list[dict]:
+    """
+    Run every case of ``spec`` not yet in ``out`` (a CSV), appending rows as they finish.
+
+    ``workers``: local processes (default: all cores; 1 runs in this process). With
+    ``dask_address`` the cases go to that Dask distributed scheduler instead (an address, or
+    a ``Client`` / ``LocalCluster`` object for tests). Returns all rows of the file, in
+    case order.
+    """
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    cases = make_cases(spec)
+    _drop_partial_line(out)
+    done = {r['case_id'] for r in read_results(out)}
+    todo = [c for c in cases if c['case_id'] not in done]
+    columns = _header(out, _columns(spec))
+    new_file = not out.is_file() or out.stat().st_size == 0
+    with open(out, 'a', newline='') as f:
+        writer = csv.DictWriter(f, fieldnames=columns, extrasaction='ignore', restval='')
+        if new_file:
+            writer.writeheader()
+        bar = _progress(len(todo), len(cases) - len(todo), spec.name, progress)
+        for row in _execute(todo, workers, dask_address):
+            writer.writerow(row)
+            f.flush()
+            bar.update(1)
+        bar.close()
+    rows = read_results(out)
+    order = {c['case_id']: c['index'] for c in cases}
+    return sorted((r for r in rows if r['case_id'] in order), key=lambda r: order[r['case_id']])
+
+
+def _header(path: Path, columns: list[str]) -> list[str]:
+    """
+    Return the columns to append with: the file's own, widened if needed.
+
+    If this spec has columns the file lacks, the file is rewritten under the wider header,
+    so every row stays under its own columns.
+    """
+    if not path.is_file() or path.stat().st_size == 0:
+        return columns
+    with open(path, newline='') as f:
+        header = next(csv.reader(f), [])
+    missing = [c for c in columns if c not in header]
+    if not missing:
+        return header
+    rows = read_results(path)
+    union = missing + header
+    with open(path, 'w', newline='') as f:
+        writer = csv.DictWriter(f, fieldnames=union, restval='')
+        writer.writeheader()
+        writer.writerows(rows)
+    return union
+
+
+def _drop_partial_line(path: Path) -> None:
+    """Remove a line an interrupted write left cut short at the end of the file."""
+    if not path.is_file():
+        return
+    data = path.read_bytes()
+    if data and not data.endswith(b'\n'):
+        path.write_bytes(data[:data.rfind(b'\n') + 1])
+
+
+def _progress(total: int, skipped: int, name: str, enabled: bool):
+    from tqdm import tqdm
+    desc = f'{name} ({skipped} done before)' if skipped else name
+    return tqdm(total=total, desc=desc, unit='case', disable=not enabled, smoothing=0.1)
+
+
+def _execute(cases: Sequence[dict], workers: int | None, dask_address) -> Iterable[dict]:
+    """Yield the result rows of ``cases`` as they finish."""
+    if not cases:
+        return
+    if dask_address is not None:
+        yield from _execute_dask(cases, dask_address)
+        return
+    workers = workers or os.cpu_count() or 1
+    if workers == 1:
+        for case in cases:
+            yield run_case(case)
+        return
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        futures = [pool.submit(run_case, c) for c in cases]
+        try:
+            for fut in as_completed(futures):
+                yield fut.result()
+        except BaseException:
+            for fut in futures:
+                fut.cancel()
+            raise
+
+
+def _execute_dask(cases: Sequence[dict], address) -> Iterable[dict]:
+    from dask.distributed import as_completed as dask_completed, Client
+    client = address if isinstance(address, Client) else Client(address)
+    try:
+        futures = client.map(run_case, list(cases), pure=False)
+        for fut in dask_completed(futures):
+            yield fut.result()
+    finally:
+        if client is not address:
+            client.close()

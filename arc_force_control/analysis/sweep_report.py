@@ -1,0 +1,210 @@
+"""
+The report of a robustness sweep: heat maps per controller and where each fails first.
+
+Cases are binned over two axes (log bins for an axis that spans more than a decade); each
+cell shows, per controller, the fraction of cases that failed (contact lost, a torque
+fault, or a non-finite run) and the median final RMS force error of the cases that did not.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+__all__ = ['write_report', 'bin_edges', 'failure_table']
+
+BINS = 5
+
+
+def _values(rows: Sequence[dict], axis: str) -> np.ndarray:
+    return np.array([float(r[axis]) for r in rows])
+
+
+def bin_edges(values: np.ndarray, log: bool = False, bins: int = BINS
+              ) -> tuple[np.ndarray, bool]:
+    """Edges of ``bins`` bins over ``values`` (log-spaced for a log axis); a grid axis's."""
+    lo, hi = float(values.min()), float(values.max())
+    distinct = np.unique(values)
+    if distinct.size <= bins:   # a grid axis: one bin per value
+        mids = distinct
+        edges = np.concatenate([[mids[0] - 0.5 * _step(mids)],
+                                0.5 * (mids[1:] + mids[:-1]), [mids[-1] + 0.5 * _step(mids)]])
+        return edges, False
+    log = log and lo > 0
+    edges = (np.geomspace(lo, hi, bins + 1) if log else np.linspace(lo, hi, bins + 1))
+    edges[-1] = np.nextafter(edges[-1], math.inf)
+    return edges, log
+
+
+def _step(mids: np.ndarray) -> float:
+    return float(np.min(np.diff(mids))) if mids.size > 1 else 1.0
+
+
+def _label(edges: np.ndarray, i: int) -> str:
+    a, b = edges[i], edges[i + 1]
+    return f'{_fmt(a)}-{_fmt(b)}'
+
+
+def _fmt(x: float) -> str:
+    return f'{x:.3g}'
+
+
+def _grid(rows, x_axis, y_axis, controller, ex, ey):
+    fail = np.full((len(ey) - 1, len(ex) - 1), np.nan)
+    err = np.full_like(fail, np.nan)
+    mine = [r for r in rows if r['controller'] == controller]
+    xs, ys = _values(mine, x_axis), _values(mine, y_axis)
+    ix = np.clip(np.searchsorted(ex, xs, side='right') - 1, 0, len(ex) - 2)
+    iy = np.clip(np.searchsorted(ey, ys, side='right') - 1, 0, len(ey) - 2)
+    for j in range(len(ey) - 1):
+        for i in range(len(ex) - 1):
+            cell = [r for r, a, b in zip(mine, ix, iy) if a == i and b == j]
+            if cell:
+                fail[j, i] = np.mean([r['failed'] for r in cell])
+                ok = [r['rms_e_f_final'] for r in cell if not r['failed']]
+                if ok:
+                    err[j, i] = float(np.median(ok))
+    return fail, err
+
+
+def failure_table(rows: Sequence[dict], axes: Sequence[str], controllers: Sequence[str],
+                  log_axes: Sequence[str] = ()) -> list[list[str]]:
+    """
+    Tabulate, per controller, its failure rate and where along each axis it fails.
+
+    Per axis (others marginalized): the bin where it fails most and the bin where it fails
+    least, with their rates.
+
+    An axis along which the rate barely changes (under 20 points between those bins) shows
+    '-': it does not tell where the controller fails.
+    """
+    table = []
+    for ctl in controllers:
+        mine = [r for r in rows if r['controller'] == ctl]
+        if not mine:
+            continue
+        cells = [ctl, f'{100 * np.mean([r["failed"] for r in mine]):.0f} %']
+        for axis in axes:
+            edges, _ = bin_edges(_values(rows, axis), axis in log_axes)
+            v = _values(mine, axis)
+            idx = np.clip(np.searchsorted(edges, v, side='right') - 1, 0, len(edges) - 2)
+            rates = {}
+            for i in range(len(edges) - 1):
+                f = [r['failed'] for r, k in zip(mine, idx) if k == i]
+                if f:
+                    rates[i] = float(np.mean(f))
+            worst, best = max(rates, key=rates.get), min(rates, key=rates.get)
+            if rates[worst] - rates[best] < 0.2:
+                cells.append('-')
+            else:
+                cells.append(f'most {_label(edges, worst)} ({100 * rates[worst]:.0f} %), least '
+                             f'{_label(edges, best)} ({100 * rates[best]:.0f} %)')
+        table.append(cells)
+    return table
+
+
+def write_report(rows: Sequence[dict], out_dir: str | Path, axes: Sequence[str],
+                 controllers: Sequence[str], x_axis: str, y_axis: str,
+                 title: str = 'Robustness sweep', log_axes: Sequence[str] = (),
+                 report: str | Path | None = None, figures: str | Path | None = None) -> Path:
+    """
+    Write the heat maps (PNG) and the report (markdown); return the report's path.
+
+    Both go into ``out_dir`` unless ``report`` (a .md path) and ``figures`` (a folder) say
+    otherwise; the report links the figures relative to where it is.
+    """
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    fig_dir = Path(figures) if figures is not None else out
+    fig_dir.mkdir(parents=True, exist_ok=True)
+    report_path = Path(report) if report is not None else out / 'report.md'
+    report_path.parent.mkdir(parents=True, exist_ok=True)
+    controllers = [c for c in controllers if any(r['controller'] == c for r in rows)]
+    ex, logx = bin_edges(_values(rows, x_axis), x_axis in log_axes)
+    ey, logy = bin_edges(_values(rows, y_axis), y_axis in log_axes)
+    grids = {c: _grid(rows, x_axis, y_axis, c, ex, ey) for c in controllers}
+    links = {}
+    for which, title_part, cmap, norm in (
+            ('failed', 'fraction of cases failed (contact lost or torque fault)', 'Reds',
+             matplotlib.colors.Normalize(0.0, 1.0)),
+            ('error', 'median final RMS force error of the cases kept [N]', 'viridis',
+             matplotlib.colors.LogNorm(*_error_range(grids)))):
+        fig, axs = plt.subplots(1, len(controllers), figsize=(3.1 * len(controllers) + 1.2, 3.4),
+                                sharey=True, squeeze=False)
+        for ax, ctl in zip(axs[0], controllers):
+            data = grids[ctl][0 if which == 'failed' else 1]
+            im = ax.imshow(data, origin='lower', cmap=cmap, norm=norm, aspect='auto')
+            ax.set_title(ctl)
+            ax.set_xticks(range(len(ex) - 1), [_fmt(math.sqrt(ex[i] * ex[i + 1]) if logx
+                                                    else 0.5 * (ex[i] + ex[i + 1]))
+                                               for i in range(len(ex) - 1)],
+                          rotation=45, fontsize=7)
+            ax.set_xlabel(x_axis)
+            for j in range(data.shape[0]):
+                for i in range(data.shape[1]):
+                    if np.isfinite(data[j, i]):
+                        txt = (f'{100 * data[j, i]:.0f}' if which == 'failed'
+                               else f'{data[j, i]:.2g}')
+                        ax.text(i, j, txt, ha='center', va='center', fontsize=7,
+                                color='black' if which == 'failed' else 'white')
+        axs[0][0].set_yticks(range(len(ey) - 1), [_fmt(math.sqrt(ey[j] * ey[j + 1]) if logy
+                                                       else 0.5 * (ey[j] + ey[j + 1]))
+                                                  for j in range(len(ey) - 1)], fontsize=7)
+        axs[0][0].set_ylabel(y_axis)
+        fig.colorbar(im, ax=axs[0].tolist(), shrink=0.85)
+        fig.suptitle(f'{title}: {title_part}', fontsize=10)
+        path = fig_dir / f'heatmap_{which}.png'
+        fig.savefig(path, dpi=110, bbox_inches='tight')
+        plt.close(fig)
+        links[which] = os.path.relpath(path, report_path.parent)
+    table = failure_table(rows, axes, controllers, log_axes)
+    lines = [f'# {title}', '',
+             f'{len(rows)} cases; bins over {x_axis} (x) and {y_axis} (y), every other axis '
+             'marginalized. A case fails when contact is lost, a torque fault sends the safe '
+             'command, or the run is not finite.', '',
+             f'![fraction failed]({links["failed"]})', '',
+             f'![final force error]({links["error"]})', '',
+             'Each cell holds the cases whose two values fall in it (white in the error map: '
+             'none of them kept contact). With a few cases per cell, differences of a few '
+             'tens of percent are within chance: the `seed` axis, which cannot matter, shows '
+             'the size of that noise in the table below.', '',
+             '## Where each controller fails', '',
+             '| controller | failed | ' + ' | '.join(axes) + ' |',
+             '| --- | --- | ' + ' | '.join('---' for _ in axes) + ' |']
+    lines += ['| ' + ' | '.join(r) + ' |' for r in table]
+    lines += ['', '## Per controller', '', 'Errors and chattering: medians over the cases that '
+              'did not fail. Certificate: the cases where the online check of Theorem 1 held '
+              '(arc and drc only).', '',
+              '| controller | cases | failed | contact lost | median RMS e_p [mm] | '
+              'median RMS e_f [N] | median chatter | certificate held |',
+              '| --- | --- | --- | --- | --- | --- | --- | --- |']
+    for ctl in controllers:
+        mine = [r for r in rows if r['controller'] == ctl]
+        ok = [r for r in mine if not r['failed']] or mine
+        held = [r['certificate_held'] for r in mine
+                if isinstance(r.get('certificate_held'), float)
+                and np.isfinite(r['certificate_held'])]
+        lines.append(f'| {ctl} | {len(mine)} | {sum(r["failed"] for r in mine):.0f} | '
+                     f'{sum(1 - r["contact_kept"] for r in mine):.0f} | '
+                     f'{1e3 * np.nanmedian([r["rms_e_p"] for r in ok]):.2f} | '
+                     f'{np.nanmedian([r["rms_e_f"] for r in ok]):.2f} | '
+                     f'{np.nanmedian([r["chatter"] for r in ok]):.3f} | '
+                     + (f'{sum(held):.0f} of {len(held)}' if held else '-') + ' |')
+    report_path.write_text('\n'.join(lines) + '\n')
+    return report_path
+
+
+def _error_range(grids: dict) -> tuple[float, float]:
+    vals = np.concatenate([g[1][np.isfinite(g[1])] for g in grids.values()] or [np.ones(1)])
+    vals = vals[vals > 0]
+    if vals.size == 0:
+        return 0.01, 1.0
+    lo, hi = float(vals.min()), float(vals.max())
+    return lo, max(hi, lo * 1.01)

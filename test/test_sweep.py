@@ -1,0 +1,166 @@
+"""The robustness sweep: designs, validation, resume, local pool and Dask alike, report."""
+
+import contextlib
+import io
+import math
+import shlex
+
+from arc_force_control import cli
+from arc_force_control.analysis.sweep import (case_command, load_spec, make_cases,
+                                              run_case, run_sweep, spec_from_dict)
+from arc_force_control.analysis.sweep_report import write_report
+from arc_force_control.core.params import config_dir, ConfigError
+import numpy as np
+import pytest
+
+SMALL = {'name': 'small', 'scenario': 's1', 'duration': 0.3, 'controllers': ['arc', 'hybrid'],
+         'design': 'grid', 'axes': {'k_e': [2000.0, 8000.0], 'force_noise': [0.0, 1.0]}}
+TIMING = ('wall',)
+
+
+def _same(a: dict, b: dict) -> None:
+    assert a.keys() == b.keys()
+    for k in a:
+        if k in TIMING:
+            continue
+        if isinstance(a[k], float) and math.isnan(a[k]):
+            assert isinstance(b[k], float) and math.isnan(b[k]), k
+        else:
+            assert a[k] == b[k], (k, a[k], b[k])
+
+
+def test_a_grid_has_every_combination_for_every_controller():
+    cases = make_cases(spec_from_dict(SMALL))
+    assert len(cases) == 2 * 2 * 2 and len({c['case_id'] for c in cases}) == 8
+    assert {(c['controller'], c['values']['k_e'], c['values']['force_noise']) for c in cases} \
+        == {(m, k, n) for m in ('arc', 'hybrid') for k in (2000.0, 8000.0) for n in (0.0, 1.0)}
+
+
+def test_a_latin_hypercube_puts_one_point_in_each_stratum_of_each_axis():
+    spec = spec_from_dict({'design': 'lhs', 'cases': 40, 'seed': 3, 'controllers': ['arc'],
+                           'axes': {'k_e': {'range': [500.0, 50000.0], 'scale': 'log'},
+                                    'mu': {'range': [0.0, 0.6]},
+                                    'force_delay_samples': {'range': [0, 3], 'integer': True}}})
+    cases = make_cases(spec)
+    assert len(cases) == 40
+    k = np.array([c['values']['k_e'] for c in cases])
+    mu = np.array([c['values']['mu'] for c in cases])
+    strata_k = np.floor((np.log(k) - np.log(500.0)) / (np.log(100.0)) * 40).astype(int)
+    strata_mu = np.floor(mu / 0.6 * 40).astype(int)
+    assert sorted(strata_k) == list(range(40)) and sorted(strata_mu) == list(range(40))
+    delays = {c['values']['force_delay_samples'] for c in cases}
+    assert delays == {0, 1, 2, 3} and all(isinstance(d, int) for d in delays)
+    assert make_cases(spec) == cases   # the seed fixes the design
+
+
+def test_conveniences_resolve_to_plain_parameters():
+    spec = spec_from_dict({**SMALL, 'axes': {'beta_scale': [2.0], 'force_bias': [1.5],
+                                             'motion_omega': [100.0]}})
+    over = make_cases(spec)[0]['overrides']
+    assert over['beta'] == pytest.approx([2 * 5.1023, 2 * 0.7502, 2 * 1.03685])
+    assert over['force_bias'] == [1.5, 1.5]
+    assert over['motion_kp'] == 10000.0 and over['motion_kd'] == 200.0
+
+
+@pytest.mark.parametrize('raw, message', [
+    ({'axes': {'stiffness': [1.0]}}, 'axes.stiffness: not a parameter'),
+    ({'controllers': ['pid']}, "['pid'] not among"),
+    ({'design': 'random'}, "'random' is not grid or lhs"),
+    ({'design': 'lhs', 'cases': 10, 'axes': {'mu': {'range': [0.5, 0.1]}}}, 'low < high'),
+    ({'design': 'lhs', 'axes': {'mu': {'range': [0.0, 0.5]}}}, 'cases: a positive integer'),
+    ({'axes': {'k_e': [-5.0]}}, 'not a valid configuration'),
+    ({'duration': 0}, 'duration'),
+    ({'speed': 1}, 'unknown key(s) speed'),
+])
+def test_a_bad_spec_is_refused_with_the_reason(raw, message):
+    with pytest.raises(ConfigError, match=None) as info:
+        spec_from_dict(raw)
+    assert message in str(info.value), str(info.value)
+
+
+def test_the_default_spec_has_at_least_500_cases():
+    spec = load_spec(config_dir() / 'sweeps' / 'default.yaml')
+    assert len(make_cases(spec)) >= 500 and len(spec.controllers) == 5
+
+
+def test_an_interrupted_sweep_resumes_without_rerunning_finished_cases(tmp_path):
+    spec = spec_from_dict(SMALL)
+    out = tmp_path / 'results.csv'
+    full = run_sweep(spec, out, workers=1, progress=False)
+    assert [r['index'] for r in full] == list(range(8))
+    lines = out.read_text().splitlines()
+    # an interruption: two rows finished, the third cut off mid-line
+    out.write_text('\n'.join(lines[:3]) + '\n' + lines[3][:40])
+    ran = []
+    import arc_force_control.analysis.sweep as sweep
+
+    def counting(case):
+        ran.append(case['case_id'])
+        return run_case(case)
+    original = sweep.run_case
+    sweep.run_case = counting
+    try:
+        again = run_sweep(spec, out, workers=1, progress=False)
+    finally:
+        sweep.run_case = original
+    assert len(ran) == 6 and not set(ran) & {r['case_id'] for r in full[:2]}
+    assert len(again) == 8
+    for a, b in zip(full, again):
+        _same(a, b)
+    assert sum(1 for _ in out.open()) == 9   # the header and 8 rows: the cut line is gone
+
+
+def test_two_local_workers_and_a_dask_cluster_give_the_same_rows(tmp_path):
+    from dask.distributed import Client, LocalCluster
+    spec = spec_from_dict(SMALL)
+    one = run_sweep(spec, tmp_path / 'one.csv', workers=1, progress=False)
+    two = run_sweep(spec, tmp_path / 'two.csv', workers=2, progress=False)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        dask = run_sweep(spec, tmp_path / 'dask.csv', dask_address=client, progress=False)
+    for a, b, c in zip(one, two, dask):
+        _same(a, b)
+        _same(a, c)
+
+
+def test_a_row_reruns_alone_with_its_command(tmp_path):
+    spec = spec_from_dict({**SMALL, 'axes': {'k_e': [3000.0], 'force_noise': [0.5],
+                                             'force_delay_samples': [1]}})
+    case = make_cases(spec)[0]
+    row = run_case(case)
+    argv = shlex.split(case_command(case))
+    assert argv[0] == 'arc-force-control' and row['command'] == case_command(case)
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        assert cli.main(argv[1:]) == 0
+    text = buf.getvalue()
+    assert f'{row["rms_e_f"]:.3f} N' in text and f'{1e3 * row["rms_e_p"]:.3f} mm' in text
+
+
+def test_the_report_has_heat_maps_and_a_line_per_controller(tmp_path):
+    spec = spec_from_dict(SMALL)
+    rows = run_sweep(spec, tmp_path / 'r.csv', workers=1, progress=False)
+    report = write_report(rows, tmp_path, ['k_e', 'force_noise'], spec.controllers, 'k_e',
+                          'force_noise', 'small', log_axes=['k_e'])
+    text = report.read_text()
+    for name in ('heatmap_failed.png', 'heatmap_error.png'):
+        assert (tmp_path / name).stat().st_size > 10_000 and name in text
+    assert '| arc |' in text and '| hybrid |' in text
+
+
+def test_a_spec_with_another_axis_appends_under_a_widened_header(tmp_path):
+    out = tmp_path / 'results.csv'
+    first = run_sweep(spec_from_dict({**SMALL, 'controllers': ['arc']}), out, workers=1,
+                      progress=False)
+    wider = spec_from_dict({**SMALL, 'controllers': ['arc'],
+                            'axes': {**SMALL['axes'], 'force_delay_samples': [1]}})
+    second = run_sweep(wider, out, workers=1, progress=False)
+    from arc_force_control.analysis.sweep import read_results
+    rows = {r['case_id']: r for r in read_results(out)}
+    assert len(rows) == len(first) + len(second) == 8
+    for r in first:   # the earlier rows keep their values under the wider header
+        assert rows[r['case_id']]['rms_e_f'] == r['rms_e_f']
+        assert rows[r['case_id']]['k_e'] == r['k_e']
+    for r in second:
+        assert rows[r['case_id']]['force_delay_samples'] == 1.0
+        assert rows[r['case_id']]['rms_e_f'] == r['rms_e_f']
