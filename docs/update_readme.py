@@ -1,23 +1,32 @@
-"""Copy the generated markdown (docs/study.md, docs/demos.md) into README.md's blocks."""
+"""Copy the generated markdown (docs/study.md, demos.md, sweep.md) into README.md's blocks."""
 
 from pathlib import Path
 import sys
 
 ROOT = Path(__file__).resolve().parents[1]
-#: README block name -> the file ``make docs`` writes it from
-BLOCKS = {'study': 'docs/study.md', 'demos': 'docs/demos.md'}
+#: README block name -> the file ``make docs`` writes it from (and the section of it, if one)
+BLOCKS = {'study': ('docs/study.md', None), 'demos': ('docs/demos.md', None),
+          'sweep': ('docs/sweep.md', '## Per controller')}
+
+
+def block_text(source: str, section: str | None) -> str:
+    """Return the generated text of a block: the file, or one of its sections."""
+    body = (ROOT / source).read_text()
+    if section is not None:
+        body = body.split(section + '\n', 1)[1].split('\n## ', 1)[0]
+    return body.strip()
 
 
 def main() -> int:
     """Replace the text between each block's markers; fail loudly if they are missing."""
     readme = ROOT / 'README.md'
     text = readme.read_text()
-    for name, source in BLOCKS.items():
+    for name, (source, section) in BLOCKS.items():
         begin, end = f'<!-- {name}:begin -->', f'<!-- {name}:end -->'
         if begin not in text or end not in text:
             print(f'README.md has no {begin} ... {end} block', file=sys.stderr)
             return 1
-        body = (ROOT / source).read_text().strip()
+        body = block_text(source, section)
         head, rest = text.split(begin, 1)
         _, tail = rest.split(end, 1)
         text = f'{head}{begin}\n{body}\n{end}{tail}'

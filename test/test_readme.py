@@ -5,6 +5,7 @@ from pathlib import Path
 from arc_force_control.cli import study_markdown
 
 ROOT = Path(__file__).resolve().parents[1]
+SWEEP_FIGURES = ('heatmap_failed.png', 'heatmap_error.png')
 
 
 def test_readme_results_are_current(study):
@@ -17,7 +18,7 @@ def test_readme_results_are_current(study):
 
 
 def _outside_generated(text: str) -> str:
-    for name in ('study', 'demos'):
+    for name in ('study', 'demos', 'sweep'):
         head, rest = text.split(f'<!-- {name}:begin -->', 1)
         text = head + rest.split(f'<!-- {name}:end -->', 1)[1]
     return text
@@ -45,12 +46,42 @@ def test_every_figure_the_readme_shows_is_generated_by_make_docs():
     for image in images:
         path = ROOT / image
         assert path.parent == ROOT / 'docs' / 'figures', image
-        assert path.name in NAMES | set(DEMO_FIGURES), image
+        assert path.name in NAMES | set(DEMO_FIGURES) | set(SWEEP_FIGURES), image
         assert path.is_file(), image
-    assert {'approach_retract.png', 'reference_change.png'} <= {Path(i).name for i in images}
+    assert {'approach_retract.png', 'reference_change.png', 'certificate.png',
+            *SWEEP_FIGURES} <= {Path(i).name for i in images}
     makefile = (ROOT / 'Makefile').read_text()
     assert 'cp runs/docs/*.png docs/figures/' in makefile
     assert 'arc-force-control demos --out docs/figures --markdown docs/demos.md' in makefile
+    assert '--report docs/sweep.md --figures docs/figures' in makefile
+
+
+def test_the_sweep_block_is_the_committed_report_s_and_the_report_is_the_default_spec_s():
+    """The README's sweep table is docs/sweep.md's, which covers the default spec's cases."""
+    import re
+    import sys
+    sys.path.insert(0, str(ROOT / 'docs'))
+    from update_readme import block_text
+    from arc_force_control.analysis.sweep import load_spec, make_cases
+    text = (ROOT / 'README.md').read_text()
+    block = text.split('<!-- sweep:begin -->', 1)[1].split('<!-- sweep:end -->', 1)[0].strip()
+    assert block == block_text('docs/sweep.md', '## Per controller')
+    report = (ROOT / 'docs' / 'sweep.md').read_text()
+    spec = load_spec(ROOT / 'config' / 'sweeps' / 'default.yaml')
+    assert re.search(rf'^{len(make_cases(spec))} cases;', report, re.M)
+    for name in SWEEP_FIGURES:
+        assert f'(figures/{name})' in report and (ROOT / 'docs' / 'figures' / name).is_file()
+
+
+def test_the_frozen_baseline_gains_are_the_tuning_report_s():
+    """config/controller.yaml holds the gains docs/tuning.md (make tune) chose."""
+    from arc_force_control.analysis.tuning import frozen_gains
+    from arc_force_control.cli import load_run
+    chosen = frozen_gains(ROOT / 'docs' / 'tuning.md')
+    assert {'motion_kp', 'hybrid_force_ki', 'admittance_mass'} <= set(chosen)
+    ctrl = load_run('s1', 'hybrid')[2]
+    for name, value in chosen.items():
+        assert getattr(ctrl, name) == value, name
 
 
 def test_the_section_iv_maxima_the_readme_quotes_are_the_study_s(study):
