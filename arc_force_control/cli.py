@@ -364,8 +364,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         return 130
     wall = time.perf_counter() - t0
     names = [a.name for a in spec.axes]
-    x_axis = args.x or (names[0] if names else None)
-    y_axis = args.y or (names[1] if len(names) > 1 else None)
+    default_xy = spec.heatmap or tuple(names[:2])
+    x_axis = args.x or (default_xy[0] if default_xy else None)
+    y_axis = args.y or (default_xy[1] if len(default_xy) > 1 else None)
     print(f'{len(rows)} cases in {results} ({wall:.1f} s wall this time)')
     if x_axis and y_axis:
         for axis in (x_axis, y_axis):
@@ -533,8 +534,10 @@ def build_parser() -> argparse.ArgumentParser:
                     help='local worker processes (default: all cores)')
     sw.add_argument('--dask', metavar='ADDRESS',
                     help='run on this Dask distributed scheduler (e.g. tcp://host:8786)')
-    sw.add_argument('--x', metavar='AXIS', help='heat map x axis (default: the first axis)')
-    sw.add_argument('--y', metavar='AXIS', help='heat map y axis (default: the second axis)')
+    sw.add_argument('--x', metavar='AXIS',
+                    help="heat map x axis (default: the spec's heatmap, else its first axis)")
+    sw.add_argument('--y', metavar='AXIS',
+                    help="heat map y axis (default: the spec's heatmap, else its second axis)")
     sw.add_argument('--report', metavar='FILE.md',
                     help='write the report here (default OUT/report.md)')
     sw.add_argument('--figures', metavar='DIR', help='write the heat maps here (default OUT)')

@@ -111,3 +111,25 @@ def test_no_guarantee_is_claimed_for_the_laws_without_one(mode):
     geometry, plant, ctrl = load_run('s1', mode)
     log = simulate(geometry, plant, ctrl, 0.2)
     assert np.all(np.isnan(log['V_bound'])) and np.all(np.isnan(log['certificate']))
+
+
+def test_the_node_reports_a_trip_on_diagnostics_and_records_the_check(tmp_path):
+    from arc_force_control.analysis.bag import read_bag
+    from arc_force_control.ros.bringup import run, RunSpec
+    bag = tmp_path / 'run.mcap'
+    params = known_robot()
+    result = run(RunSpec('s2', 'arc', 1.0, record=str(bag), log_dir=str(tmp_path),
+                         controller_params=params,
+                         sim_params={'disturbance_amplitude': 60.0}))
+    geometry, plant, ctrl = load_run('s2', 'arc', overrides={**params,
+                                                              'disturbance_amplitude': 60.0})
+    offline = simulate(geometry, plant, ctrl, 1.0)
+    for name in ('V_bound', 'V_margin', 'certificate'):
+        np.testing.assert_array_equal(result.columns[name], offline[name], err_msg=name)
+    assert np.sum(result.columns['certificate'] == 0.0) > 20   # from 0.29 s on
+    statuses = [m.status[0] for _, m in read_bag(bag, topics=['/diagnostics'])
+                .messages['/diagnostics']]
+    warned = [s for s in statuses if 'bound (63)' in s.message]
+    assert warned and all(s.level in (1, b'\x01') for s in warned)   # WARN
+    keys = {kv.key: kv.value for kv in warned[-1].values}
+    assert int(keys['certificate_exceeded_samples']) > 0

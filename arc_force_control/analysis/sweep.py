@@ -90,6 +90,7 @@ class SweepSpec:
     seed: int = 0
     axes: tuple = ()
     fixed: dict = field(default_factory=dict)
+    heatmap: tuple = ()   # the report's two axes (x, y); default the first two
 
 
 def _reject(where: str, why: str) -> None:
@@ -110,7 +111,7 @@ def spec_from_dict(raw: dict, where: str = 'sweep spec') -> SweepSpec:
     if not isinstance(raw, dict):
         _reject(where, 'must be a mapping')
     known = {'name', 'scenario', 'duration', 'controllers', 'design', 'cases', 'seed', 'axes',
-             'fixed'}
+             'fixed', 'heatmap'}
     unknown = sorted(set(raw) - known)
     if unknown:
         _reject(where, f'unknown key(s) {", ".join(unknown)}; known: {", ".join(sorted(known))}')
@@ -147,9 +148,14 @@ def spec_from_dict(raw: dict, where: str = 'sweep spec') -> SweepSpec:
     cases = raw.get('cases', 0)
     if design == 'lhs' and (not isinstance(cases, int) or cases < 1):
         _reject(f'{where}: cases', 'an lhs design needs cases: a positive integer')
+    heatmap = tuple(raw.get('heatmap') or ())
+    names = [a.name for a in axes]
+    if heatmap and (len(heatmap) != 2 or any(h not in names for h in heatmap)):
+        _reject(f'{where}: heatmap', f'{list(heatmap)} must name two of the axes '
+                f'({", ".join(names)})')
     spec = SweepSpec(str(raw.get('name', 'sweep')), str(raw.get('scenario', 's1')),
                      float(duration), controllers, design, int(cases), int(raw.get('seed', 0)),
-                     tuple(axes), dict(raw.get('fixed') or {}))
+                     tuple(axes), dict(raw.get('fixed') or {}), heatmap)
     for name in [a.name for a in spec.axes] + list(spec.fixed):
         _check_name(name, where)
     # every case must be a valid configuration: resolve the first one now

@@ -9,6 +9,7 @@ controllers: [arc, drc, ac, hybrid, admittance]
 design: lhs
 cases: 100
 seed: 2026
+heatmap: [k_e, force_delay_samples]   # the report's two most telling axes
 axes:
   k_e: {range: [500.0, 50000.0], scale: log}     # [N/m] surface stiffness
   mu: {range: [0.0, 0.6]}                        # surface friction
