@@ -121,8 +121,8 @@ def test_the_node_reports_a_trip_on_diagnostics_and_records_the_check(tmp_path):
     result = run(RunSpec('s2', 'arc', 1.0, record=str(bag), log_dir=str(tmp_path),
                          controller_params=params,
                          sim_params={'disturbance_amplitude': 60.0}))
-    geometry, plant, ctrl = load_run('s2', 'arc', overrides={**params,
-                                                              'disturbance_amplitude': 60.0})
+    geometry, plant, ctrl = load_run('s2', 'arc',
+                                     overrides={**params, 'disturbance_amplitude': 60.0})
     offline = simulate(geometry, plant, ctrl, 1.0)
     for name in ('V_bound', 'V_margin', 'certificate'):
         np.testing.assert_array_equal(result.columns[name], offline[name], err_msg=name)
