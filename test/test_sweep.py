@@ -164,3 +164,10 @@ def test_a_spec_with_another_axis_appends_under_a_widened_header(tmp_path):
     for r in second:
         assert rows[r['case_id']]['force_delay_samples'] == 1.0
         assert rows[r['case_id']]['rms_e_f'] == r['rms_e_f']
+
+
+@pytest.mark.parametrize('path', sorted((config_dir() / 'sweeps').glob('*.yaml')),
+                         ids=lambda p: p.stem)
+def test_every_shipped_spec_is_valid(path):
+    spec = load_spec(path)
+    assert make_cases(spec) and (not spec.heatmap or len(spec.heatmap) == 2)
