@@ -2,7 +2,7 @@
 # Symbols are the paper's; equation numbers in arc_force_control/core/params.py.
 arc_controller:
   ros__parameters:
-    mode: arc                 # arc | drc | ac
+    mode: arc                 # arc | drc | ac | hybrid | admittance (baselines)
     sample_period: 0.002      # [s] Delta T
     # desired trajectories r_pd = 0.14 (1 - cos 2 pi t), f_nd = -40 + 20 cos 2 pi t
     r_pd_amplitude: 0.14
