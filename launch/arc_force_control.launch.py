@@ -8,10 +8,11 @@ against; ``arc-force-control run`` does the same without it):
     ros2 launch arc_force_control arc_force_control.launch.py sim:=false params_file:=arm.yaml
 
 Arguments: ``scenario`` (s1, s2), ``controller`` (arc, drc, ac, hybrid, admittance),
-``timing`` (lock_step, realtime), ``duration`` [s], ``params_file`` (an extra ROS parameter file for both nodes,
-read last), ``sim`` (true: start the simulated robot; false: a real arm's drivers publish
-the inputs), ``record`` (an .mcap path: start the recorder), ``autostart`` (true: the
-controller configures and activates itself; false: drive its lifecycle services).
+``timing`` (lock_step, realtime), ``duration`` [s], ``params_file`` (an extra ROS parameter
+file for both nodes, read last), ``sim`` (true: start the simulated robot; false: a real
+arm's drivers publish the inputs), ``record`` (an .mcap path: start the recorder),
+``autostart`` (true: the controller configures and activates itself; false: drive its
+lifecycle services).
 """
 
 import os
