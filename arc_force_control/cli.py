@@ -511,15 +511,21 @@ def build_parser() -> argparse.ArgumentParser:
                                     'through the nodes): approach-contact-track-retract, '
                                     'live references, a gain change mid-run, the force '
                                     'low-pass on a noisy sensor, and the first-contact peak '
-                                    'over surface stiffness. Writes four figures and prints '
-                                    'the numbers as markdown.')
+                                    'over surface stiffness, and Theorem 1 checked online. '
+                                    'Writes five figures and prints the numbers as markdown.')
     dm.add_argument('--out', default='runs/demos', metavar='DIR',
                     help='folder for the figures (default runs/demos)')
     dm.add_argument('--markdown', metavar='FILE.md', help='also write the numbers to FILE.md')
     dm.set_defaults(func=cmd_demos)
 
-    sw = sub.add_parser('sweep', help='a robustness study: many offline runs over surfaces, '
-                                      'sensing and controllers, a table and heat maps',
+    pool = argparse.ArgumentParser(add_help=False)   # how sweep and tune run their cases
+    pool.add_argument('--workers', type=int, metavar='N',
+                      help='local worker processes (default: all cores)')
+    pool.add_argument('--quiet', action='store_true', help='no progress bar')
+
+    sw = sub.add_parser('sweep', parents=[pool],
+                        help='a robustness study: many offline runs over surfaces, sensing '
+                             'and controllers, a table and heat maps',
                         description='Run every case of a sweep spec (YAML: base scenario, '
                                     'controllers, axes; grid or Latin hypercube) offline, '
                                     'on all local cores or a Dask cluster. Each finished case '
@@ -530,8 +536,6 @@ def build_parser() -> argparse.ArgumentParser:
                     metavar='SPEC.yaml', help='sweep spec (default config/sweeps/default.yaml)')
     sw.add_argument('--out', default='runs/sweep', metavar='DIR',
                     help='results and report folder (default runs/sweep)')
-    sw.add_argument('--workers', type=int, metavar='N',
-                    help='local worker processes (default: all cores)')
     sw.add_argument('--dask', metavar='ADDRESS',
                     help='run on this Dask distributed scheduler (e.g. tcp://host:8786)')
     sw.add_argument('--x', metavar='AXIS',
@@ -543,11 +547,11 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument('--figures', metavar='DIR', help='write the heat maps here (default OUT)')
     sw.add_argument('--fresh', action='store_true',
                     help='discard earlier results in OUT instead of resuming')
-    sw.add_argument('--quiet', action='store_true', help='no progress bar')
     sw.set_defaults(func=cmd_sweep)
 
-    tu = sub.add_parser('tune', help="the baselines' gains: a grid search on the nominal S1 "
-                                     'case, the best qualifying point reported',
+    tu = sub.add_parser('tune', parents=[pool],
+                        help="the baselines' gains: a grid search on the nominal S1 case, the "
+                             'best qualifying point reported',
                         description="Search each baseline's gains over its grid on S1 (10 s, "
                                     'exact sensors) for the least RMS e_p [mm] + RMS e_f [N] '
                                     'with contact kept, no saturation, no safe command and '
@@ -558,9 +562,6 @@ def build_parser() -> argparse.ArgumentParser:
     tu.add_argument('--out', default='runs/tune', metavar='DIR',
                     help='folder of the grid results (default runs/tune; resumable)')
     tu.add_argument('--markdown', metavar='FILE.md', help='also write the report to FILE.md')
-    tu.add_argument('--workers', type=int, metavar='N',
-                    help='local worker processes (default: all cores)')
-    tu.add_argument('--quiet', action='store_true', help='no progress bar')
     tu.set_defaults(func=cmd_tune)
     return ap
 

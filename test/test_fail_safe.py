@@ -176,14 +176,7 @@ def test_the_last_command_is_zero_whatever_ends_the_controller(tmp_path, ros_nod
     assert f'{"deactivated" if ending == "deactivate" else "exit"}: zero torque sent' \
         in ctl.output()
     if ending == 'deactivate':
-        # inactive: inputs are ignored, nothing more is sent
-        n = len(fake.commands)
-        fake.sim.advance(ZERO)
-        fake.publish()
-        end = time.monotonic() + 0.5
-        while time.monotonic() < end:
-            rclpy.spin_once(ros_node, timeout_sec=0.05)
-        assert len(fake.commands) == n
+        fake.assert_silent()   # inactive: inputs are ignored, nothing more is sent
         assert ctl.stop() == 0
     assert 'Traceback' not in ctl.output() or ending == 'exception'
 

@@ -204,13 +204,7 @@ def test_every_lifecycle_transition_from_another_process(tmp_path, ros_node):
     fake.step(ctl)
     assert _lifecycle(ros_node, 'deactivate') and state() == 'inactive'
     settle(lambda: fake.commands[-1][1] == ZERO)
-    n = len(fake.commands)
-    fake.sim.advance(ZERO)
-    fake.publish()
-    end = time.monotonic() + 0.5
-    while time.monotonic() < end:
-        rclpy.spin_once(ros_node, timeout_sec=0.05)
-    assert len(fake.commands) == n
+    fake.assert_silent()   # inactive: inputs are ignored, nothing is sent
     assert _lifecycle(ros_node, 'cleanup') and state() == 'unconfigured'
     settle(lambda: 'arc_controller' not in publishers('/effort_controller/commands'))
     assert _lifecycle(ros_node, 'unconfigured_shutdown') and state() == 'finalized'

@@ -117,6 +117,17 @@ class FakeSim:
             rclpy.spin_once(self.node, timeout_sec=0.05)
         return self.replies[stamp]
 
+    def assert_silent(self, seconds: float = 0.5) -> None:
+        """Advance the plant, publish its sample and check that no command answers it."""
+        import rclpy
+        n = len(self.commands)
+        self.sim.advance((0.0, 0.0))
+        self.publish()
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            rclpy.spin_once(self.node, timeout_sec=0.05)
+        assert len(self.commands) == n, self.commands[n:]
+
     def expected(self) -> tuple:
         """Step the offline guarded law on the current sample; return its command."""
         y = self.sim.output()

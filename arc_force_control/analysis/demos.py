@@ -42,6 +42,20 @@ def known_robot(rel: float = 0.02, disturbance_bound: float = ASSUMED_DISTURBANC
         'theta_hat0': th, 'disturbance_bound': disturbance_bound}
 
 
+def _finish(fig, axes, path: Path, title: str, mark: float | None = None,
+            legend: bool = True, fontsize: int = 10) -> None:
+    """Grid (a marked time, legends) on every axis, the title on the first; save."""
+    for ax in axes:
+        if mark is not None:
+            ax.axvline(mark, color='0.5', lw=0.8, ls=':')
+        if legend:
+            ax.legend(loc='upper right', fontsize=7)
+        ax.grid(True, color='0.85', lw=0.6)
+    axes[0].set_title(title, fontsize=fontsize)
+    fig.tight_layout()
+    save(fig, path)
+
+
 def _normal_force(log, geometry):
     from ..core.surface import normal_force, SurfaceAngle
     return np.array([normal_force((fx, fy), SurfaceAngle.at(t, geometry).phi)
@@ -81,12 +95,9 @@ def approach_retract(out: Path) -> dict:
     axes[1].set_ylabel('normal coordinate [mm]')
     axes[1].set_xlabel('time t [s]')
     axes[1].legend(loc='upper right', fontsize=7)
-    axes[0].set_title('Approach, first contact, ARC tracking, retract and hold (S1, 1 cm gap)',
-                      fontsize=10)
-    for ax in axes:
-        ax.grid(True, color='0.85', lw=0.6)
-    fig.tight_layout()
-    save(fig, out / 'approach_retract.png')
+    _finish(fig, axes, out / 'approach_retract.png',
+            'Approach, first contact, ARC tracking, retract and hold (S1, 1 cm gap)',
+            legend=False)
     first = int(np.flatnonzero(phase == PHASES.index('contact'))[0])
     touch = int(np.flatnonzero(np.asarray(log['in_contact']) == 1.0)[0])
     return {'contact_at': float(t[first]), 'impact_peak': float(-f_n[touch:first + 6].min()),
@@ -120,14 +131,8 @@ def reference_change(out: Path) -> dict:
     axes[2].plot(t[1:], steps[:, 1], color='#2e8b57', lw=1.0, label='|d tau2| per sample')
     axes[2].set_ylabel('torque step [N m]')
     axes[2].set_xlabel('time t [s]')
-    for ax in axes:
-        ax.axvline(3.0, color='0.5', lw=0.8, ls=':')
-        ax.legend(loc='upper right', fontsize=7)
-        ax.grid(True, color='0.85', lw=0.6)
-    axes[0].set_title('References from topics at t = 3 s: f_nd to -30 N, r_pd to 50 mm (S1)',
-                      fontsize=10)
-    fig.tight_layout()
-    save(fig, out / 'reference_change.png')
+    _finish(fig, axes, out / 'reference_change.png',
+            'References from topics at t = 3 s: f_nd to -30 N, r_pd to 50 mm (S1)', mark=3.0)
     return {'step_at_change': [float(v) for v in steps[k - 1:k + 10].max(axis=0)],
             'step_before': [float(v) for v in steps[k - 501:k - 1].max(axis=0)]}
 
@@ -195,14 +200,9 @@ def gain_change(out: Path) -> dict:
     axes[1].plot([t_change], [steps[k - 1, 1]], 'o', mfc='none', color='#2e8b57', ms=7)
     axes[1].set_ylabel('torque step [N m]')
     axes[1].set_xlabel('time t [s]')
-    for ax in axes:
-        ax.axvline(t_change, color='0.5', lw=0.8, ls=':')
-        ax.legend(loc='upper right', fontsize=7)
-        ax.grid(True, color='0.85', lw=0.6)
-    axes[0].set_title(f'K_z and K_rs doubled mid-run at t = {t_change} s (S2, ARC); '
-                      'spikes every 0.5 s: velocity reversals', fontsize=9)
-    fig.tight_layout()
-    save(fig, out / 'gain_change.png')
+    _finish(fig, axes, out / 'gain_change.png',
+            f'K_z and K_rs doubled mid-run at t = {t_change} s (S2, ARC); spikes every 0.5 s: '
+            'velocity reversals', mark=t_change, fontsize=9)
     return {'step_at_change': [float(v) for v in steps[k - 1]],
             'own_part': [float(v) for v in own], 'regular_step': [float(v) for v in regular],
             'largest_step_before': [float(v) for v in steps[:k - 1].max(axis=0)]}
@@ -237,13 +237,8 @@ def force_filter(out: Path) -> dict:
     axes[0].set_ylabel('true f_n - f_nd [N]')
     axes[1].set_ylabel('u_r1 [N]')
     axes[1].set_xlabel('time t [s]')
-    for ax in axes:
-        ax.legend(loc='upper right', fontsize=7)
-        ax.grid(True, color='0.85', lw=0.6)
-    axes[0].set_title('Force sensor noise 2 N (S1): the low-pass off and second order at 30 Hz',
-                      fontsize=10)
-    fig.tight_layout()
-    save(fig, out / 'force_filter.png')
+    _finish(fig, axes, out / 'force_filter.png',
+            'Force sensor noise 2 N (S1): the low-pass off and second order at 30 Hz')
     return numbers
 
 

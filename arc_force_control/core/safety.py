@@ -562,21 +562,14 @@ class GuardedController:
             (self.layer.timeout_samples + 0.5) * ctl.config.sample_period
         try:
             contact = self.contact.propose(f_n)
-            freeze = not contact[0] or f_n >= self.safety.contact_lost_force
-            step = ctl.compute(m.t, m.q, m.qd, surface, freeze,
-                               restart=gap or contact[2] == 'regained')
-        except Exception as exc:  # noqa: BLE001 - any failure of the law: the safe command
+        except Exception as exc:  # noqa: BLE001 - any failure here: the safe command
             self.counters.output_faults += 1
             return self.safe_command(f'the law failed: {type(exc).__name__}: {exc}')
-        fault = self.layer.fault(step.tau)
-        if fault:
-            self.counters.output_faults += 1
-            return self.safe_command(fault)
-        tau, clipped = self.layer.saturate(step.tau, checked=True)
-        state = step.state
-        if clipped and not freeze:
-            state = ctl.law.hold(step.start, state)
-        ctl.commit(state)
+        freeze = not contact[0] or f_n >= self.safety.contact_lost_force
+        done = self._law_sample(m, surface, freeze, gap or contact[2] == 'regained')
+        if isinstance(done, Command):
+            return done
+        step, tau, clipped = done
         self.contact.accept(contact)
         self._accept(m, front_state, pull)
         if sup.contact_since is None:
@@ -628,15 +621,19 @@ class GuardedController:
         return Command(tau, 'saturated' if clipped else 'ok', '', event, None,
                        f_n < self.safety.contact_lost_force, True, sup.phase, m.t)
 
-    def step_law_after_contact(self, m: Measurement, f_n: float, front_state,
-                               pull: int) -> Command:
-        """Run the first law sample after an approach (its state starts by (57) here)."""
+    def _law_sample(self, m: Measurement, surface: Sequence[float], freeze: bool,
+                    restart: bool):
+        """
+        Compute the law's sample, guard its torque and commit its state.
+
+        Returns (step, tau, clipped), or the safe Command (nothing committed) when the law
+        fails or its torque is a fault. A clipped torque was not applied: the estimates and
+        integrators keep their values (anti-windup) unless they are frozen already.
+        """
         ctl = self.controller
-        surface = self.front.filtered(self.front.surface_force(m.force_xy, m.q))[0]
         try:
-            step = ctl.compute(m.t, m.q, m.qd, surface, False,
-                               restart=ctl.state is not None)
-        except Exception as exc:  # noqa: BLE001
+            step = ctl.compute(m.t, m.q, m.qd, surface, freeze, restart=restart)
+        except Exception as exc:  # noqa: BLE001 - any failure of the law: the safe command
             self.counters.output_faults += 1
             return self.safe_command(f'the law failed: {type(exc).__name__}: {exc}')
         fault = self.layer.fault(step.tau)
@@ -644,7 +641,18 @@ class GuardedController:
             self.counters.output_faults += 1
             return self.safe_command(fault)
         tau, clipped = self.layer.saturate(step.tau, checked=True)
-        ctl.commit(step.state if not clipped else ctl.law.hold(step.start, step.state))
+        ctl.commit(ctl.law.hold(step.start, step.state) if clipped and not freeze
+                   else step.state)
+        return step, tau, clipped
+
+    def step_law_after_contact(self, m: Measurement, f_n: float, front_state,
+                               pull: int) -> Command:
+        """Run the first law sample after an approach (its state starts by (57) here)."""
+        surface = self.front.filtered(self.front.surface_force(m.force_xy, m.q))[0]
+        done = self._law_sample(m, surface, False, self.controller.state is not None)
+        if isinstance(done, Command):
+            return done
+        step, tau, clipped = done
         self._accept(m, front_state, pull)
         return Command(tau, 'saturated' if clipped else 'ok', '', 'contact made: the law '
                        'starts by (57)', step.diag, True, clipped, 'contact', m.t, True)
