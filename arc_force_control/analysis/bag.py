@@ -10,14 +10,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 import json
 from pathlib import Path
-import struct
-from typing import NamedTuple
 
 from mcap.exceptions import McapError
 from mcap.reader import make_reader, NonSeekingReader
 from mcap_ros2.decoder import DecoderFactory
 import numpy as np
 
+from ..cdr import decode_joint_state, JointStateDecoder, JointStateRecord
 from ..core.simulate import log_columns
 
 __all__ = ['Bag', 'read_bag', 'run_columns', 'BagError', 'decode_joint_state',
@@ -51,87 +50,6 @@ class Bag:
     def run(self) -> dict:
         """Return the run's metadata record (scenario, controller, parameters)."""
         return self.metadata.get('arc_force_control', {})
-
-
-class Stamp(NamedTuple):
-    """builtin_interfaces/Time as decoded here."""
-
-    sec: int
-    nanosec: int
-
-
-class Header(NamedTuple):
-    """std_msgs/Header as decoded here."""
-
-    stamp: Stamp
-    frame_id: str
-
-
-class JointStateRecord(NamedTuple):
-    """sensor_msgs/JointState as decoded by :func:`decode_joint_state`."""
-
-    header: Header
-    name: list
-    position: tuple
-    velocity: tuple
-    effort: tuple
-
-
-class JointStateDecoder:
-    """
-    Decode sensor_msgs/JointState from CDR bytes with ``struct``.
-
-    Several times faster than a generic decoder; one per channel: the names, the same from
-    message to message on a topic, are parsed once and then only compared as bytes.
-
-    CDR: a 4-byte encapsulation header (its second byte 1 for little endian), then the
-    fields in order, each aligned to its size relative to the end of that header: Time
-    (int32, uint32), frame_id (uint32 length with the NUL, bytes), name (uint32 count, then
-    strings), position, velocity, effort (uint32 count, then float64s aligned to 8).
-    """
-
-    def __init__(self) -> None:
-        self._names_bytes = None
-        self._names = None
-
-    def __call__(self, data: bytes) -> JointStateRecord:
-        e = '<' if data[1] == 1 else '>'
-        u32 = struct.Struct(e + 'I')
-        sec, nsec = struct.unpack_from(e + 'iI', data, 4)
-
-        def string(off):
-            (n,) = u32.unpack_from(data, off)
-            text = data[off + 4:off + 3 + n].decode('utf-8')
-            off += 4 + n
-            return text, off + (-(off - 4) % 4)
-
-        frame_id, off = string(12)
-        known = self._names_bytes
-        if known is not None and data.startswith(known, off):
-            names, off = list(self._names), off + len(known)
-        else:
-            start = off
-            (count,) = u32.unpack_from(data, off)
-            off += 4
-            names = []
-            for _ in range(count):
-                name, off = string(off)
-                names.append(name)
-            self._names_bytes, self._names = bytes(data[start:off]), tuple(names)
-        arrays = []
-        for _ in range(3):
-            off += -(off - 4) % 4
-            (count,) = u32.unpack_from(data, off)
-            off += 4
-            off += -(off - 4) % 8 if count else 0
-            arrays.append(struct.unpack_from(f'{e}{count}d', data, off))
-            off += 8 * count
-        return JointStateRecord(Header(Stamp(sec, nsec), frame_id), names, *arrays)
-
-
-def decode_joint_state(data: bytes) -> JointStateRecord:
-    """Decode one sensor_msgs/JointState (see :class:`JointStateDecoder`)."""
-    return JointStateDecoder()(data)
 
 
 #: Types read without the generic decoder: a factory of decoders, one per channel.

@@ -58,6 +58,7 @@ from . import runtime
 from .parameters import ParameterBridge
 from .references import ReferenceInput
 from .runtime import input_qos, make_executor, peak_rss_mb, Phases, QOS, spin
+from ..cdr import decode_wrench, JointStateDecoder
 from ..core.params import (ConfigError, CONTROLLER_NODE, ControllerConfig,
                            ControllerNodeConfig, ForceSensorConfig, GeometryConfig,
                            NODE_SECTIONS, SafetyConfig, specs, TaskConfig)
@@ -137,6 +138,7 @@ class ControllerNode(LifecycleNode):
         self.pub_internals = self.create_publisher(JointState, '~/internals', QOS)
         self.pub_status = self.create_publisher(DiagnosticArray, '/diagnostics', QOS)
         self.internals = cv.InternalsMessage(INTERNAL_NAMES)
+        self._js_decoder = JointStateDecoder()
         self.command = cv.EffortCommand()
         qos = input_qos(self.node_config.input_qos)
         events = lambda topic: SubscriptionEventCallbacks(  # noqa: E731
@@ -145,10 +147,11 @@ class ControllerNode(LifecycleNode):
                 f'{info.last_policy_kind.name.lower()} policy); the subscription is '
                 f'{self.node_config.input_qos} (parameter input_qos)'))
         self._subs = [
-            self.create_subscription(JointState, 'joint_states', self._on_joint_state, qos,
-                                     event_callbacks=events('/joint_states')),
-            self.create_subscription(WrenchStamped, 'ft_sensor/wrench', self._on_wrench, qos,
-                                     event_callbacks=events('/ft_sensor/wrench')),
+            self.create_subscription(JointState, 'joint_states', self._on_joint_state_data,
+                                     qos, event_callbacks=events('/joint_states'), raw=True),
+            self.create_subscription(WrenchStamped, 'ft_sensor/wrench', self._on_wrench_data,
+                                     qos, event_callbacks=events('/ft_sensor/wrench'),
+                                     raw=True),
             *self.references.subscriptions()]
         self._task_services = [
             self.create_service(Trigger, '~/tare', self._on_tare),
@@ -282,6 +285,25 @@ class ControllerNode(LifecycleNode):
         return response
 
     # ------------------------------------------------------------------ inputs
+    def _decoded(self, data: bytes, decode, msg_type, topic: str):
+        """Decode an input's CDR bytes (see conversions.decode_raw); None if undecodable."""
+        try:
+            return cv.decode_raw(data, decode, msg_type)
+        except cv.InputError as exc:
+            self.rejected += 1
+            self.get_logger().warning(f'{topic} rejected: {exc}', throttle_duration_sec=1.0)
+            return None
+
+    def _on_joint_state_data(self, data: bytes) -> None:
+        msg = self._decoded(data, self._js_decoder, JointState, '/joint_states')
+        if msg is not None:
+            self._on_joint_state(msg)
+
+    def _on_wrench_data(self, data: bytes) -> None:
+        msg = self._decoded(data, decode_wrench, WrenchStamped, '/ft_sensor/wrench')
+        if msg is not None:
+            self._on_wrench(msg)
+
     def _on_joint_state(self, msg: JointState) -> None:
         if not self.active:
             return

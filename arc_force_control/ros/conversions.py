@@ -20,13 +20,15 @@ from typing import Iterable, Sequence
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import WrenchStamped
+from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
+from ..cdr import CdrError, CommandRecord, WrenchRecord
 from ..core.safety import RejectedInput
 
-__all__ = ['InputError', 'stamp_to_ns', 'ns_to_stamp', 'joint_state_to_arrays',
+__all__ = ['InputError', 'decode_raw', 'stamp_to_ns', 'ns_to_stamp', 'joint_state_to_arrays',
            'wrench_to_force_xy', 'make_joint_state', 'make_wrench', 'make_effort_command',
            'effort_command_to_tau', 'command_stamp', 'command_stamp_from_cdr', 'make_clock',
            'InternalsMessage', 'internals_to_columns', 'SampleMessages', 'EffortCommand',
@@ -38,6 +40,25 @@ STAMP_LABEL = 'stamp_ns='
 
 class InputError(RejectedInput):
     """A message that must not reach the law: its text says why."""
+
+
+def decode_raw(data: bytes, decode, msg_type):
+    """
+    Return a raw subscription's message: ``decode``'s record (see ``cdr``), else rclpy's.
+
+    The nodes take their inputs as CDR bytes (rclpy building a message object cost more
+    than the law does); what the struct decoder cannot read goes the generic way. Raises
+    InputError for bytes neither reads.
+    """
+    try:
+        return decode(data)
+    except CdrError:
+        pass
+    try:
+        return deserialize_message(data, msg_type)
+    except Exception as exc:  # noqa: BLE001 - whatever the generic decoder raises
+        raise InputError(f'undecodable {msg_type.__name__} ({len(data)} bytes): {exc}'
+                         ) from None
 
 
 def stamp_to_ns(stamp: Time) -> int:
@@ -99,12 +120,15 @@ def wrench_to_force_xy(msg: WrenchStamped) -> tuple[float, float]:
     Force (x, y) [N] the end effector exerts on the surface, base frame.
 
     The SCARA is planar: the z force and the torques are not used. Raises InputError for a
-    non-finite force.
+    non-finite force. ``msg`` is a WrenchStamped or its ``cdr.WrenchRecord``.
     """
-    f = msg.wrench.force
-    force = (float(f.x), float(f.y))
-    _finite((f.x, f.y, f.z), 'wrench.force')
-    return force
+    if type(msg) is WrenchRecord:
+        x, y, z = msg.force
+    else:
+        f = msg.wrench.force
+        x, y, z = f.x, f.y, f.z
+    _finite((x, y, z), 'wrench.force')
+    return float(x), float(y)
 
 
 def make_joint_state(joints: Sequence[str], q: Sequence[float], qd: Sequence[float],
@@ -146,9 +170,10 @@ def make_effort_command(tau: Sequence[float], stamp_ns: int | None = None
     return msg
 
 
-def effort_command_to_tau(msg: Float64MultiArray, n: int = 2) -> tuple[float, ...]:
+def effort_command_to_tau(msg: Float64MultiArray | CommandRecord, n: int = 2
+                          ) -> tuple[float, ...]:
     """Joint torques from an effort command; InputError for a wrong length or non-finite."""
-    data = list(msg.data)
+    data = msg.data
     if len(data) != n:
         raise InputError(f'effort command has {len(data)} values, expected {n}')
     _finite(data, 'effort command')
@@ -164,8 +189,10 @@ def _parse_stamp(label: str) -> int | None:
         return None
 
 
-def command_stamp(msg: Float64MultiArray) -> int | None:
+def command_stamp(msg: Float64MultiArray | CommandRecord) -> int | None:
     """Return the sample stamp [ns] an effort command carries, or None if unstamped."""
+    if type(msg) is CommandRecord:
+        return _parse_stamp(msg.labels[0]) if msg.labels else None
     dims = msg.layout.dim
     return _parse_stamp(dims[0].label) if len(dims) else None
 

@@ -40,6 +40,7 @@ from . import conversions as cv
 from . import runtime
 from .parameters import ParameterBridge
 from .runtime import make_executor, Phases, QOS, QOS_COMMANDS
+from ..cdr import decode_command
 from ..core.params import (GeometryConfig, NODE_SECTIONS, PlantConfig, SensorConfig, SIM_NODE,
                            SimNodeConfig)
 from ..core.simulate import Simulator
@@ -71,7 +72,8 @@ class SimNode(Node):
         self.pub_wrench = self.create_publisher(WrenchStamped, 'ft_sensor/wrench', QOS)
         self.sub_cmd = self.create_subscription(Float64MultiArray,
                                                 'effort_controller/commands',
-                                                self._on_command, QOS_COMMANDS)
+                                                self._on_command_data, QOS_COMMANDS,
+                                                raw=True)
         self.loop_start = time.monotonic()
         self.wait_s = 0.0         # lock-step: time spent waiting for commands
         self.messages = cv.SampleMessages(self.node_config.joints, self.node_config.frame_id)
@@ -102,8 +104,15 @@ class SimNode(Node):
         if SimNodeConfig in configs:
             self.node_config = configs[SimNodeConfig]
 
-    def _on_command(self, msg: Float64MultiArray) -> None:
+    def _on_command_data(self, data: bytes) -> None:
+        """Take a command from its CDR bytes (see conversions.decode_raw)."""
         start = time.perf_counter()
+        try:
+            msg = cv.decode_raw(data, decode_command, Float64MultiArray)
+        except cv.InputError as exc:
+            self.bad_commands += 1
+            self.get_logger().warning(f'command rejected: {exc}', throttle_duration_sec=1.0)
+            return
         self._take_command(msg)
         self.phases.add('receive', time.perf_counter() - start)
 
@@ -114,8 +123,8 @@ class SimNode(Node):
             self.bad_commands += 1
             self.get_logger().warning(f'command rejected: {exc}', throttle_duration_sec=1.0)
             return
+        stamp = cv.command_stamp(msg)
         if self.node_config.timing == 'lock_step':
-            stamp = cv.command_stamp(msg)
             if stamp != self.stamp_ns:
                 self.mismatched += 1
                 now = time.monotonic()
@@ -127,7 +136,7 @@ class SimNode(Node):
                         f'{self.sim.t:.6f} s ({self.mismatched} so far)')
                 return
         self.reply = tau
-        self.reply_stamp = cv.command_stamp(msg)
+        self.reply_stamp = stamp
         self.reply_ns = time.monotonic_ns()
         self.reply_time = self.reply_ns * 1e-9
 
