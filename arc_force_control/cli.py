@@ -154,7 +154,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     spec = RunSpec(args.scenario, args.controller, args.duration, args.realtime,
                    args.params_file, {**ctrl_over, **safety_over}, sim_over,
                    log_dir=args.log_dir,
-                   record=args.record)
+                   record=args.record, pin=args.pin)
     t0 = time.perf_counter()
     try:
         result = run(spec, progress=lambda s: print(
@@ -212,7 +212,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     runs = [(s, m) for s in SCENARIOS for m in PAPER_MODES]
     bags = [out / f'{scenario}_{mode}.mcap' for scenario, mode in runs]
     specs = [RunSpec(scenario, mode, args.duration, record=str(bag),
-                     log_dir=str(out / 'logs' / f'{scenario}_{mode}'))
+                     log_dir=str(out / 'logs' / f'{scenario}_{mode}'), pin=args.pin)
              for (scenario, mode), bag in zip(runs, bags)]
     # lock-step loops are latency-bound and discovery waits idle: two runs per core
     jobs = args.jobs or min(len(specs), 2 * (os.cpu_count() or 1))
@@ -453,6 +453,10 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument('--record', metavar='FILE.mcap',
                    help='record every topic of the run to an MCAP bag (rosbag2 conventions)')
     r.add_argument('--log-dir', metavar='DIR', help="keep the nodes' output in DIR")
+    r.add_argument('--no-pin', dest='pin', action='store_false',
+                   help='leave the processes wherever the scheduler puts them (default: a '
+                        'lock-step run on one CPU, which saves a cross-CPU wake-up per '
+                        'message)')
     r.set_defaults(func=cmd_run)
 
     a = sub.add_parser('analyze', help='metrics, a report and figures from recorded bags',
@@ -492,6 +496,9 @@ def build_parser() -> argparse.ArgumentParser:
     rr.add_argument('--jobs', type=int, default=0, metavar='N',
                     help='runs at a time, each on its own ROS_DOMAIN_ID (default: two per '
                          'core; 1: one after the other)')
+    rr.add_argument('--no-pin', dest='pin', action='store_false',
+                    help='leave the processes wherever the scheduler puts them (default: '
+                         'each run on one CPU, the runs spread over the CPUs)')
     rr.set_defaults(func=cmd_reproduce)
 
     st = sub.add_parser('study', parents=[common],

@@ -69,6 +69,7 @@ arc_controller:
     pair_tolerance: 1.0e-4    # [s] a joint state and a wrench this close make one sample
     hardware_id: scara        # of the /diagnostics status
     realtime_priority: 50     # real time: SCHED_FIFO priority (0: ordinary scheduling)
+    cpu_affinity: -1          # the CPU the process runs on (-1: not pinned)
     # safety layer (arc_force_control/core/safety.py); Section IV never reaches these
     torque_limits: [300.0, 100.0]  # [N m] beyond: saturated and counted (study peaks 182, 36)
     torque_fault_factor: 3.0  # beyond 3 x the limit: a fault, the safe command instead

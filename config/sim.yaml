@@ -19,6 +19,7 @@ scara_sim:
     frame_id: base_link       # frame of /ft_sensor/wrench (the robot base)
     timing: lock_step         # lock_step | realtime
     realtime_priority: 50     # real time: SCHED_FIFO priority (0: ordinary scheduling)
+    cpu_affinity: -1          # the CPU the process runs on (-1: not pinned)
     duration: 10.0            # [s] the node exits at the end of the run
     reply_timeout: 2.0        # [s] lock-step: longest wait for a command
     start_timeout: 30.0       # [s] lock-step: longest wait for the first reply

@@ -7,6 +7,7 @@ this process's environment, which every node started here inherits.
 
 import os
 from pathlib import Path
+import re
 import signal
 import subprocess
 import time
@@ -188,14 +189,20 @@ def controller(tmp_path):
     node.stop()
 
 
-def test_lock_step_run_equals_offline_simulate(tmp_path):
+@pytest.mark.parametrize('pin', [True, False], ids=['one CPU', 'unpinned'])
+def test_lock_step_run_equals_offline_simulate(tmp_path, pin):
     """
     Two processes, real messages: the internals of every sample equal offline simulate().
 
     S2 has the moving surface and the disturbance switches; the run is the same to 1e-9
-    (in fact bit for bit: the same code on the same floats).
+    (in fact bit for bit: the same code on the same floats), wherever the processes run.
     """
-    result = run(RunSpec('s2', 'arc', duration=2.0, log_dir=str(tmp_path)))
+    before = os.sched_getaffinity(0)
+    result = run(RunSpec('s2', 'arc', duration=2.0, log_dir=str(tmp_path), pin=pin))
+    assert os.sched_getaffinity(0) == before  # the monitor's pinning undone
+    cpu = min(before)
+    for log in (result.sim_log, result.controller_log):
+        assert (f'pinned to CPU {cpu} (' in log) == pin, log
     geometry, plant, ctrl = load_run('s2', 'arc')
     offline = simulate(geometry, plant, ctrl, 2.0)
     assert result.samples == len(offline) == 1001
@@ -326,3 +333,8 @@ def test_runs_side_by_side_equal_runs_one_after_the_other(tmp_path):
         for name in ArcDiagnostics._fields[1:]:
             np.testing.assert_array_equal(a.columns[name], b.columns[name], err_msg=name)
     assert together[0].env['ROS_DOMAIN_ID'] != together[1].env['ROS_DOMAIN_ID']
+    if len(os.sched_getaffinity(0)) > 1:  # side by side, each run on a CPU of its own
+        cpus = [re.search(r'pinned to CPU (\d+)', r.sim_log).group(1) for r in together]
+        assert cpus[0] != cpus[1]
+        assert all(re.search(r'pinned to CPU (\d+)', r.controller_log).group(1) == c
+                   for r, c in zip(together, cpus))

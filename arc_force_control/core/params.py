@@ -406,6 +406,10 @@ class ControllerNodeConfig(_Section):
     realtime_priority: int = _p(50, 'real time: SCHED_FIFO priority of the process (0: '
                                 'ordinary scheduling); refused without the right, with a '
                                 'warning', lo=0, hi=99)
+    cpu_affinity: int = _p(-1, 'the CPU the whole process (its middleware threads too) runs '
+                           "on, as ros2_control's cpu_affinity; -1: wherever the scheduler "
+                           'puts it. A CPU this machine lacks gets a warning, no pinning',
+                           lo=-1, hi=4095)
     input_qos: str = _p('reliable', 'reliability of the joint state and wrench subscriptions: '
                         'reliable (matches reliable publishers only) or best_effort (matches '
                         'both, e.g. a sensor-data publisher)', choices=('reliable',
@@ -512,6 +516,9 @@ class SimNodeConfig(_Section):
     realtime_priority: int = _p(50, 'real time: SCHED_FIFO priority of the process (0: '
                                 'ordinary scheduling); refused without the right, with a '
                                 'warning', lo=0, hi=99)
+    cpu_affinity: int = _p(-1, 'the CPU the whole process (its middleware threads too) runs '
+                           'on; -1: wherever the scheduler puts it. A CPU this machine lacks '
+                           'gets a warning, no pinning', lo=-1, hi=4095)
     duration: float = _p(10.0, 'simulated time of the run; the node exits at its end', 's',
                          lo=0.0, hi=1e6)
     reply_timeout: float = _positive(2.0, 'lock-step: longest wait for a command before the '

@@ -13,6 +13,7 @@ once the monitor is matched to the controller, so no sample is missed.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 from dataclasses import dataclass, field
 import os
@@ -31,7 +32,7 @@ from ..core.params import (config_dir, CONTROLLER_NODE, PlantConfig, read_params
 from ..core.simulate import log_columns
 
 __all__ = ['RunSpec', 'RunResult', 'RunFailed', 'run', 'run_many', 'node_command',
-           'change_state']
+           'change_state', 'placement']
 
 
 class RunFailed(RuntimeError):
@@ -52,6 +53,11 @@ class RunSpec:
     domain_id: int | None = None
     log_dir: str | None = None
     record: str | None = None
+    #: CPUs of the sim, the controller and this process's monitor (the recorder, if any);
+    #: None: see :func:`placement`.
+    cpus: tuple[int, int, int] | None = None
+    #: False: leave the processes wherever the scheduler puts them.
+    pin: bool = True
 
 
 @dataclass
@@ -82,12 +88,63 @@ def _environment(spec: RunSpec) -> dict:
     return ros_environment(domain_id=spec.domain_id)
 
 
+def placement(spec: RunSpec, index: int = 0) -> tuple[int, int, int] | None:
+    """
+    Return the CPUs (sim, controller, monitor) of a run, or None to leave them unpinned.
+
+    By default one CPU holds the sim and the controller: in lock-step only one of them works
+    at a time, and a message that wakes a process on another CPU costs a cross-CPU wake-up
+    (on a VM an interrupt through the hypervisor: about 0.15 ms each way on the 2-core VM
+    this was measured on, more than the law and the plant together). The monitor joins
+    them, except that a recorder, which takes every message of the run while the nodes
+    work, gets the next CPU. ``index`` spreads runs that go side by side over the CPUs this
+    process may use. A real-time run is left unpinned unless ``spec.cpus`` says otherwise:
+    there the two nodes run against the wall clock at once, and one CPU would queue the
+    sim's deadline behind the controller's work.
+    """
+    if not spec.pin:
+        return None
+    if spec.cpus is not None:
+        return tuple(int(c) for c in spec.cpus)
+    if spec.realtime:
+        return None
+    try:
+        cpus = sorted(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return None
+    cpu = cpus[index % len(cpus)]
+    return cpu, cpu, cpus[(index + 1) % len(cpus)] if spec.record else cpu
+
+
+@contextlib.contextmanager
+def _pinned(cpu: int | None):
+    """Run this thread, and the threads it starts meanwhile, on ``cpu``; restore after."""
+    if cpu is None:
+        yield
+        return
+    saved = os.sched_getaffinity(0)
+    os.sched_setaffinity(0, {cpu})
+    try:
+        yield
+    finally:
+        os.sched_setaffinity(0, saved)
+
+
 def run(spec: RunSpec, progress: Callable[[str], None] | None = None) -> RunResult:
     """
     Run the two nodes until the sim ends; raise RunFailed with a reason if anything fails.
 
-    Returns the controller's internals of every sample as Log columns.
+    Returns the controller's internals of every sample as Log columns. The sim and the
+    controller run where :func:`placement` puts them; lock-step results do not depend on
+    it.
     """
+    cpus = placement(spec)
+    with _pinned(cpus[2] if cpus else None):
+        return _run(spec, cpus, progress)
+
+
+def _run(spec: RunSpec, cpus: tuple[int, int, int] | None,
+         progress: Callable[[str], None] | None) -> RunResult:
     env = _environment(spec)
     os.environ.update({k: env[k] for k in ('ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_DOMAIN_ID')})
     base = config_dir()
@@ -101,10 +158,12 @@ def run(spec: RunSpec, progress: Callable[[str], None] | None = None) -> RunResu
     overrides.write_text(yaml.safe_dump({
         CONTROLLER_NODE: {'ros__parameters': {'mode': spec.controller, 'timing': timing,
                                               'use_sim_time': False, 'autostart': False,
+                                              'cpu_affinity': cpus[1] if cpus else -1,
                                               **spec.controller_params}},
         SIM_NODE: {'ros__parameters': {'duration': float(spec.duration), 'timing': timing,
                                        'min_subscribers': 2 if spec.record else 1,
                                        'clock_subscribers': 1 if spec.record else 0,
+                                       'cpu_affinity': cpus[0] if cpus else -1,
                                        **spec.sim_params}},
     }))
     extra = [str(f) for f in spec.params_files]
@@ -194,13 +253,18 @@ def run(spec: RunSpec, progress: Callable[[str], None] | None = None) -> RunResu
             writer.metadata(METADATA_NAME, meta)
         n_expected = int(round(spec.duration / period)) + 1
         last_report = time.monotonic()
+        spin_once, clock = executor.spin_once, time.monotonic
         while sim.poll() is None and not interrupted:
             if ctrl.poll() is not None:
                 raise RunFailed(f'controller_node died (status {ctrl.returncode}) during the '
                                 f'run: {_tail(ctrl_log)}')
-            executor.spin_once(timeout_sec=0.05)
-            if progress and time.monotonic() - last_report > 1.0:
-                last_report = time.monotonic()
+            # the processes are looked at ten times a second, not once per message: the
+            # monitor may share its CPU with the nodes, and every call it makes is theirs
+            check = clock() + 0.1
+            while clock() < check:
+                spin_once(timeout_sec=0.05)
+            if progress and clock() - last_report > 1.0:
+                last_report = clock()
                 progress(f'{len(received)} samples, t = {len(received) * period:.2f} s')
         if interrupted:
             _stop(sim)
@@ -261,7 +325,8 @@ def run_many(specs: Sequence[RunSpec], jobs: int = 1,
     from .runtime import ros_environment
     base = int(ros_environment()['ROS_DOMAIN_ID'])
     specs = [s if s.domain_id is not None or jobs <= 1
-             else dataclasses.replace(s, domain_id=1 + (base + i) % 100)
+             else dataclasses.replace(s, domain_id=1 + (base + i) % 100,
+                                      cpus=s.cpus if s.cpus else placement(s, i % jobs))
              for i, s in enumerate(specs)]
     if jobs <= 1:
         results = []

@@ -83,6 +83,7 @@ class ControllerNode(LifecycleNode):
         self.params = ParameterBridge(self, NODE_SECTIONS[CONTROLLER_NODE], READ_ONLY,
                                       self._on_change)
         self.node_config = self.params.get(ControllerNodeConfig)
+        runtime.log_os_setting(self, runtime.set_cpu_affinity(self.node_config.cpu_affinity))
         self.joints = self.node_config.joints
         self.guarded: GuardedController | None = None
         self.active = False
@@ -478,7 +479,8 @@ class ControllerNode(LifecycleNode):
         ``input_timeout_samples`` sample periods; past it the safe command goes out once per
         period until a sample comes again.
         """
-        self.get_logger().info(runtime.set_realtime_priority(self.node_config.realtime_priority))
+        runtime.log_os_setting(self, runtime.set_realtime_priority(
+            self.node_config.realtime_priority))
         self.collector.start()
         try:
             self._realtime_loop(executor)

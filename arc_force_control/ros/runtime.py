@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import signal
+import threading
 import time
 
 import rclpy
@@ -17,7 +18,8 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 __all__ = ['make_executor', 'spin', 'ros_environment', 'QOS', 'QOS_LATEST', 'QOS_COMMANDS',
-           'input_qos', 'Phases', 'peak_rss_mb', 'set_realtime_priority', 'wait_until',
+           'input_qos', 'Phases', 'peak_rss_mb', 'set_realtime_priority',
+           'set_cpu_affinity', 'log_os_setting', 'wait_until',
            'Histogram',
            'PeriodMeter', 'RealtimeGC', 'init',
            'running']
@@ -186,6 +188,41 @@ def set_realtime_priority(priority: int) -> str:
     except (AttributeError, PermissionError, OSError) as exc:
         return f'SCHED_FIFO {priority} refused ({exc}): ordinary scheduling'
     return f'SCHED_FIFO priority {priority} for {len(threads)} threads'
+
+
+def set_cpu_affinity(cpu: int) -> str:
+    """
+    Run this whole process on CPU ``cpu`` from now on; -1 leaves it where it is.
+
+    Every thread, as for :func:`set_realtime_priority`: the middleware's receive threads wake
+    for each message, and on a small machine a node whose threads wander onto the other
+    node's CPU delays the very sample it waits for. Returns what happened, for the log (a
+    CPU this process may not use gets a warning text, not an error).
+    """
+    if cpu < 0:
+        return 'CPU affinity left as it is'
+    try:
+        os.sched_setaffinity(0, {cpu})
+    except (AttributeError, OSError) as exc:
+        return f'CPU affinity {cpu} refused ({exc}): not pinned'
+    try:
+        threads = [int(t) for t in os.listdir('/proc/self/task')]
+    except OSError:
+        threads = []
+    done = 1
+    for tid in threads:
+        if tid != threading.get_native_id():
+            try:
+                os.sched_setaffinity(tid, {cpu})
+                done += 1
+            except OSError:  # a thread that ended meanwhile
+                pass
+    return f'pinned to CPU {cpu} ({done} threads)'
+
+
+def log_os_setting(node, text: str) -> None:
+    """Log what :func:`set_cpu_affinity` or :func:`set_realtime_priority` did (refusals warn)."""
+    (node.get_logger().warning if 'refused' in text else node.get_logger().info)(text)
 
 
 #: How long before a deadline a loop stops spinning and sleeps the rest [s]: the executor's

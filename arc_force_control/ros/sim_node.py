@@ -49,7 +49,7 @@ __all__ = ['SimNode', 'RunError', 'main']
 
 READ_ONLY = ('l1', 'l2', 'd', 'phi_mean', 'phi_amplitude', 'phi_rate', 'scenario',
              'sample_period', 'initial_r_p', 'initial_f_n', 'joints', 'frame_id',
-             'timing', 'realtime_priority', 'seed', 'stamp_epoch')
+             'timing', 'realtime_priority', 'cpu_affinity', 'seed', 'stamp_epoch')
 
 
 class RunError(RuntimeError):
@@ -94,6 +94,7 @@ class SimNode(Node):
         self.stale_samples = 0    # realtime: samples run with zero torque, the command too old
         self._stale = False
         self.done = False
+        runtime.log_os_setting(self, runtime.set_cpu_affinity(self.node_config.cpu_affinity))
         self.get_logger().info(
             f'scenario {self.sim.config.scenario}, timing {self.node_config.timing}, '
             f'duration {self.node_config.duration:g} s')
@@ -251,7 +252,8 @@ class SimNode(Node):
         samples: the slots are skipped and counted.
         """
         self._wait_connected(executor)
-        self.get_logger().info(runtime.set_realtime_priority(self.node_config.realtime_priority))
+        runtime.log_os_setting(self, runtime.set_realtime_priority(
+            self.node_config.realtime_priority))
         period = int(round(self.sim.config.sample_period * 1e9))
         self.meter = runtime.PeriodMeter(period)
         collector = runtime.RealtimeGC()
