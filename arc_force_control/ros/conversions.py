@@ -14,6 +14,7 @@ the recorder logs each command at its own sample's time.
 
 from __future__ import annotations
 
+from array import array
 import math
 import struct
 from typing import Iterable, Sequence
@@ -235,7 +236,7 @@ class EffortCommand:
 
     def fill(self, tau: Sequence[float], stamp_ns: int | None) -> Float64MultiArray:
         """Set the torques [N m] and the sample stamp; returns the (reused) message."""
-        self.msg.data = [float(tau[0]), float(tau[1])]
+        self.msg.data = array('d', tau)
         self._dim.label = '' if stamp_ns is None else f'{STAMP_LABEL}{int(stamp_ns)}'
         return self.msg
 
@@ -258,9 +259,9 @@ class SampleMessages:
         sec, nsec = int(stamp_ns // 1_000_000_000), int(stamp_ns % 1_000_000_000)
         js = self.joint_state
         js.header.stamp.sec, js.header.stamp.nanosec = sec, nsec
-        js.position = [float(q[0]), float(q[1])]
-        js.velocity = [float(qd[0]), float(qd[1])]
-        js.effort = [float(effort[0]), float(effort[1])]
+        js.position = array('d', q)  # an array('d') is taken as it is, not checked per value
+        js.velocity = array('d', qd)
+        js.effort = array('d', effort)
         w = self.wrench
         w.header.stamp.sec, w.header.stamp.nanosec = sec, nsec
         w.wrench.force.x, w.wrench.force.y = float(force_xy[0]), float(force_xy[1])
@@ -286,8 +287,9 @@ class InternalsMessage:
 
     def fill(self, values: Sequence[float], stamp_ns: int) -> JointState:
         """Set the values and stamp; returns the (reused) message."""
-        self.msg.header.stamp = ns_to_stamp(stamp_ns)
-        self.msg.position = [float(v) for v in values]
+        stamp = self.msg.header.stamp
+        stamp.sec, stamp.nanosec = int(stamp_ns // 1_000_000_000), int(stamp_ns % 1_000_000_000)
+        self.msg.position = array('d', values)
         return self.msg
 
 
