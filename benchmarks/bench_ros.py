@@ -45,31 +45,39 @@ def spread(values, unit='', scale=1.0, digits=3) -> str:
             f'{unit}')
 
 
-def transport_floor(samples: int = SAMPLES) -> float:
-    """Time the bare lock-step pattern for ``samples`` samples [s]."""
+def transport_floor(samples: int = SAMPLES, cpu: int | None = None) -> float:
+    """Time the bare lock-step pattern for ``samples`` samples [s], both on ``cpu`` if given."""
     env = dict(os.environ)
+    pin = None if cpu is None else (lambda: os.sched_setaffinity(0, {cpu}))
     answer = subprocess.Popen([sys.executable, str(HERE / 'transport_floor.py'), 'answer'],
-                              env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                              env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                              preexec_fn=pin)
     try:
         out = subprocess.run([sys.executable, str(HERE / 'transport_floor.py'), 'plant',
                               str(samples)], env=env, capture_output=True, text=True,
-                             timeout=300).stdout
+                             timeout=300, preexec_fn=pin).stdout
     finally:
         answer.terminate()
         answer.wait(timeout=10)
     return float(re.search(r'samples in ([\d.]+) s', out).group(1))
 
 
-def lock_step(scenario: str, mode: str, log_dir: Path, record: str | None = None) -> dict:
+def lock_step(scenario: str, mode: str, log_dir: Path, record: str | None = None,
+              pin: bool = True) -> dict:
     """One 10 s lock-step run through ``run``: loop time, breakdowns, memory."""
-    res = run(RunSpec(scenario, mode, 10.0, log_dir=str(log_dir), record=record))
+    res = run(RunSpec(scenario, mode, 10.0, log_dir=str(log_dir), record=record, pin=pin))
     loop = float(re.search(r', ([\d.]+) s wall', res.sim_log).group(1))
     sim = re.search(r'time per sample: (.*?) per sample', res.sim_log)
     ctl = re.search(r'time per sample: (.*?) per sample', res.controller_log)
     mem = re.search(r'peak resident memory ([\d.]+) MB', res.controller_log)
+    cpu = [re.search(r'used the CPU (\d+) us per sample', log) for log in
+           (res.sim_log, res.controller_log)]
+    cpu = [f'{m.group(1)} us' if m else '?' for m in cpu]
     return {'loop': loop, 'sim': sim.group(1) if sim else '?',
             'controller': ctl.group(1) if ctl else '?',
-            'rss': float(mem.group(1)) if mem else float('nan')}
+            'rss': float(mem.group(1)) if mem else float('nan'),
+            'cpu': f'sim {cpu[0]}, controller {cpu[1]}, monitor '
+                   f'{res.monitor_cpu / SAMPLES * 1e6:.0f} us'}
 
 
 def deadline_floor(seconds: float, period_ns: int = 2_000_000) -> dict:
@@ -103,6 +111,50 @@ def realtime(seconds: float, log_dir: Path) -> dict:
             'max_gap': float(gap.group(1)) * 1e-3 if gap else float('nan')}
 
 
+#: Where the processes run: (name, pin the run, CPU of the floor's two processes).
+PLACEMENTS = (('unpinned', False, None), ('one CPU', True, 0))
+
+
+def lock_step_figures(repeat: int, log_dir: Path, rss: list) -> None:
+    """
+    Lock-step loops beside their floors, unpinned and with each run on one CPU.
+
+    Each run gets the floor measured right before it with the same placement (the ratio sees
+    one machine speed and one placement); the one-CPU runs are also given against the
+    unpinned floor, the pattern as first measured.
+    """
+    cpu = sorted(os.sched_getaffinity(0))[0]
+    floors = {name: [] for name, _, _ in PLACEMENTS}
+    loops = {(name, key): [] for name, _, _ in PLACEMENTS for key in RUNS}
+    ratios = {k: [] for k in loops}
+    across = {key: [] for key in RUNS}
+    breakdown = {}
+    for _ in range(repeat):
+        for key in RUNS:
+            for name, pin, floor_cpu in PLACEMENTS:
+                floor = transport_floor(cpu=None if floor_cpu is None else cpu)
+                r = lock_step(*key, log_dir / 'ls', pin=pin)
+                floors[name].append(floor)
+                loops[name, key].append(r['loop'])
+                ratios[name, key].append(r['loop'] / floor)
+                rss.append(r['rss'])
+                breakdown[name, key] = (r['sim'], r['controller'], r['cpu'])
+            across[key].append(loops['one CPU', key][-1] / floors['unpinned'][-1])
+    for name, _, floor_cpu in PLACEMENTS:
+        where = 'both processes unpinned' if floor_cpu is None else f'both on CPU {cpu}'
+        print(f'\ntransport floor, {SAMPLES} samples, {where}: {spread(floors[name], " s")}')
+        for key in RUNS:
+            print(f'lock-step {key[0].upper()} {key[1].upper()} 10 s, {name}, sim loop: '
+                  f'{spread(loops[name, key], " s")}; ratio to this floor '
+                  f'{spread(ratios[name, key], "x")}   [target: <= 1.3x]')
+    print('\nthe runs on one CPU against the unpinned floor (the pattern as first measured):')
+    for key in RUNS:
+        print(f'  {key[0].upper()} {key[1].upper()}: {spread(across[key], "x")}')
+    for (name, key), (sim, ctl, cpu) in breakdown.items():
+        print(f'  per sample, last {key[0].upper()} {key[1].upper()} run, {name}: sim {sim}; '
+              f'controller {ctl}; CPU used: {cpu}')
+
+
 def main() -> None:
     """Run the ROS benchmarks and print their figures."""
     ap = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
@@ -120,25 +172,7 @@ def main() -> None:
 
     rss = []
     if 'lockstep' not in args.skip:
-        floors, ratios, loops = [], {k: [] for k in RUNS}, {k: [] for k in RUNS}
-        breakdown = {}
-        for _ in range(args.repeat):
-            for key in RUNS:  # a floor right before each run: the ratio sees one speed
-                floor = transport_floor()
-                r = lock_step(*key, log_dir / 'ls')
-                floors.append(floor)
-                loops[key].append(r['loop'])
-                ratios[key].append(r['loop'] / floor)
-                rss.append(r['rss'])
-                breakdown[key] = (r['sim'], r['controller'])
-        print(f'\ntransport floor, {SAMPLES} samples: {spread(floors, " s")}')
-        for key in RUNS:
-            print(f'lock-step {key[0].upper()} {key[1].upper()} 10 s, sim loop: '
-                  f'{spread(loops[key], " s")}; ratio to its floor {spread(ratios[key], "x")}'
-                  '   [target: <= 1.3x]')
-        for key, (sim, ctl) in breakdown.items():
-            print(f'  per sample, last {key[0].upper()} {key[1].upper()} run: sim {sim}; '
-                  f'controller {ctl}')
+        lock_step_figures(args.repeat, log_dir, rss)
 
     if 'recording' not in args.skip:
         overhead, pairs = [], []

@@ -71,6 +71,8 @@ class RunResult:
     controller_log: str
     env: dict
     interrupted: bool = False
+    #: CPU time [s] this process (the monitor or recorder) used from the sim's start on
+    monitor_cpu: float = float('nan')
 
 
 def node_command(executable: str, files: Sequence[Path | str],
@@ -244,6 +246,7 @@ def _run(spec: RunSpec, cpus: tuple[int, int, int] | None,
         if progress:
             progress(f'controller up (ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}); starting the sim')
         sim = _start(sim_cmd, env, sim_log)
+        cpu0 = time.process_time()
         procs.append(sim)
         if recorder is not None:
             meta = {'scenario': spec.scenario, 'controller': spec.controller,
@@ -275,6 +278,7 @@ def _run(spec: RunSpec, cpus: tuple[int, int, int] | None,
         while len(received) < n_expected and time.monotonic() < end and not interrupted:
             executor.spin_once(timeout_sec=0.05)
         wall = time.monotonic() - t0
+        monitor_cpu = time.process_time() - cpu0
     finally:
         for p in procs:  # a node stopped here may still send (the controller's zero)
             if p.poll() is None:
@@ -300,7 +304,7 @@ def _run(spec: RunSpec, cpus: tuple[int, int, int] | None,
         cols = {k: [v[i] for i in keep] for k, v in cols.items()}
     out = log_columns(cols)
     return RunResult(out, len(cols['t']), wall, sim_log.read_text(), ctrl_log.read_text(),
-                     env, bool(interrupted))
+                     env, bool(interrupted), monitor_cpu)
 
 
 def _run_in_worker(spec: RunSpec) -> RunResult:

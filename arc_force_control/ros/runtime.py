@@ -133,11 +133,13 @@ class Phases:
     def __init__(self) -> None:
         self.total: dict[str, float] = {}
         self.t0 = None
+        self.cpu0 = None
 
     def start(self) -> None:
         """Mark the loop's start at the first sample."""
         if self.t0 is None:
             self.t0 = time.perf_counter()
+            self.cpu0 = time.process_time()
 
     def add(self, name: str, seconds: float) -> None:
         """Add ``seconds`` to phase ``name``."""
@@ -150,8 +152,10 @@ class Phases:
         wall = time.perf_counter() - self.t0
         parts = dict(self.total)
         parts['other'] = wall - sum(self.total.values())
+        cpu = time.process_time() - self.cpu0
         return ', '.join(f'{k} {v / samples * 1e6:.0f} us' for k, v in parts.items()) + \
-            f' per sample ({samples} samples, {wall:.3f} s)'
+            f' per sample ({samples} samples, {wall:.3f} s); the process (all its threads) ' \
+            f'used the CPU {cpu / samples * 1e6:.0f} us per sample'
 
 
 def peak_rss_mb() -> float:
