@@ -118,3 +118,10 @@ def test_what_the_fast_path_cannot_read_goes_the_generic_way():
     assert cv.decode_raw(data, decode_wrench, WrenchStamped).force[:2] == (1.0, 2.0)
     with pytest.raises(cv.InputError, match='undecodable WrenchStamped'):
         cv.decode_raw(b'\x00\x01\x00\x00\x01', refuse, WrenchStamped)
+
+
+def test_the_recorder_reads_a_command_stamp_straight_from_its_bytes():
+    for msg in _commands(50):
+        data = serialize_message(msg)
+        assert cv.command_stamp_from_cdr(data) == cv.command_stamp(msg)
+        assert cv.command_stamp_from_cdr(data[:9]) is None  # cut short: no stamp, no error

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 from array import array
 import math
-import struct
 from typing import Iterable, Sequence
 
 from builtin_interfaces.msg import Time
@@ -26,7 +25,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from ..cdr import CdrError, CommandRecord, WrenchRecord
+from ..cdr import CdrError, CommandRecord, decode_command, WrenchRecord
 from ..core.safety import RejectedInput
 
 __all__ = ['InputError', 'decode_raw', 'stamp_to_ns', 'ns_to_stamp', 'joint_state_to_arrays',
@@ -199,22 +198,11 @@ def command_stamp(msg: Float64MultiArray | CommandRecord) -> int | None:
 
 
 def command_stamp_from_cdr(data: bytes) -> int | None:
-    """
-    :func:`command_stamp` read from a Float64MultiArray's CDR bytes, without decoding.
-
-    After the 4-byte encapsulation header: uint32 number of dimensions, then the first
-    dimension's label as uint32 length (with its NUL) and characters.
-    """
-    if len(data) < 12:
+    """:func:`command_stamp` read from a Float64MultiArray's CDR bytes (None if unreadable)."""
+    try:
+        return command_stamp(decode_command(data))
+    except CdrError:
         return None
-    fmt = '<I' if data[1] == 1 else '>I'
-    (dims,) = struct.unpack_from(fmt, data, 4)
-    if dims == 0:
-        return None
-    (length,) = struct.unpack_from(fmt, data, 8)
-    if length < 1 or 12 + length > len(data):
-        return None
-    return _parse_stamp(data[12:12 + length - 1].decode('ascii', 'replace'))
 
 
 def make_clock(stamp_ns: int) -> Clock:

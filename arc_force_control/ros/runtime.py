@@ -170,6 +170,14 @@ def peak_rss_mb() -> float:
     return float('nan')
 
 
+def _threads() -> list[int]:
+    """Return the ids of this process's threads (empty without /proc)."""
+    try:
+        return [int(t) for t in os.listdir('/proc/self/task')]
+    except OSError:
+        return []
+
+
 def set_realtime_priority(priority: int) -> str:
     """
     Put this process in the SCHED_FIFO class at ``priority`` (1-99); 0 leaves it as it is.
@@ -182,10 +190,7 @@ def set_realtime_priority(priority: int) -> str:
         return 'scheduling left as it is'
     # Every thread: the middleware's receive threads, created before this call, deliver the
     # messages the loop waits for; threads created later inherit the class.
-    try:
-        threads = [int(t) for t in os.listdir('/proc/self/task')]
-    except OSError:
-        threads = [0]
+    threads = _threads() or [0]
     try:
         for tid in threads:
             os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
@@ -209,12 +214,8 @@ def set_cpu_affinity(cpu: int) -> str:
         os.sched_setaffinity(0, {cpu})
     except (AttributeError, OSError) as exc:
         return f'CPU affinity {cpu} refused ({exc}): not pinned'
-    try:
-        threads = [int(t) for t in os.listdir('/proc/self/task')]
-    except OSError:
-        threads = []
     done = 1
-    for tid in threads:
+    for tid in _threads():
         if tid != threading.get_native_id():
             try:
                 os.sched_setaffinity(tid, {cpu})
