@@ -73,7 +73,12 @@ arc_controller:
     # safety layer (arc_force_control/core/safety.py); Section IV never reaches these
     torque_limits: [300.0, 100.0]  # [N m] beyond: saturated and counted (study peaks 182, 36)
     torque_fault_factor: 3.0  # beyond 3 x the limit: a fault, the safe command instead
-    safe_command: zero        # zero | hold (shutdown and deactivation always send zero)
+    safe_command: zero        # a sample that cannot be computed: zero | hold (the last)
+    safe_reaction: hold       # the latched stop: hold | brake | zero (core/stop.py)
+    brake_damping: [200.0, 50.0]      # [N m s/rad] the stop's joint damping
+    hold_stiffness: [3000.0, 1000.0]  # [N m/rad] hold: the spring at the stopped position
+    stop_deceleration: [30.0, 40.0]   # [rad/s^2] the stop's ramp; stop now if it would end ...
+    stop_margin: 0.05         # [rad] ... closer than this to a limit
     input_timeout_samples: 25 # watchdog: 50 ms without new inputs, then the safe command
     joint_position_min: [-2.8, -2.8]   # [rad] workspace
     joint_position_max: [2.8, 2.8]     # [rad]
@@ -86,13 +91,17 @@ arc_controller:
     jump_tolerance_position: 0.01   # [rad] noise allowance of the jump bounds
     jump_tolerance_velocity: 0.5    # [rad/s]
     jump_tolerance_force: 10.0      # [N]
-    max_stamp_skew: 0.05      # [s] joint state and wrench used together must agree this well
-    max_stamp_lead: 1.0       # [s] further ahead of the last sample: needs the other topic too
+    max_stamp_skew: 0.0025    # [s] real time: joint state and wrench used together (1.25 T)
+    max_stamp_lead: 1.0       # [s] further ahead of the last sample: a clock jump ...
+    clock_jump_samples: 5     # ... taken once this many consecutive samples confirm it
+    max_integration_samples: 5.0  # the law integrates over the stamps' dt, at most 5 T
     contact_lost_force: 0.0   # [N] f_n >= this: no contact
     contact_force: -0.5       # [N] f_n <= this: contact (the gap is the hysteresis)
     contact_debounce_samples: 3   # samples that change the contact state
-    wrong_sign_force: 2.0     # [N] a pull this strong ...
-    wrong_sign_samples: 50    # ... this long: the wrench's sign or frame is wrong, go safe
+    wrong_sign_force: 4.0     # [N] allowance of the wrong-sign / wrong-frame CUSUMs ...
+    wrong_sign_evidence: 50.0 # [N] ... whose sum latches the stop (core/wrench_check.py)
+    friction_cone_ratio: 1.0  # largest |f_t| / |f_n| the surface can exert
+    max_contact_force: 0.0    # [N] force ceiling; 0: 2 x the largest |f_nd| (Section IV: 120)
     # force/torque sensor front end (arc_force_control/core/ft_sensor.py)
     wrench_frame: base        # base | sensor (on link 2, force_torque_sensor_broadcaster)
     wrench_frame_id: base_link  # a wrench in another frame is refused

@@ -343,12 +343,18 @@ def test_a_second_publisher_and_retransmissions_do_not_shift_the_run(tmp_path):
 
 
 def test_lock_step_equals_offline_when_limits_bind_and_contact_is_lost(tmp_path):
-    """The same safety layer on both sides: saturation, anti-windup and contact loss too."""
+    """
+    The same safety layer on both sides: saturation, anti-windup and contact loss too.
+
+    The ceiling is raised: the impact of each contact regained under these torque limits
+    reaches twice the largest desired force (46 N), which would latch the stop at the first.
+    """
     params = {'torque_limits': [100.0, 12.0], 'torque_fault_factor': 1000.0,
-              'f_nd_offset': -8.0, 'f_nd_amplitude': 15.0}
+              'f_nd_offset': -8.0, 'f_nd_amplitude': 15.0, 'max_contact_force': 200.0}
     result = run(RunSpec('s1', 'arc', 2.0, log_dir=str(tmp_path), controller_params=params))
     geometry, plant, ctrl = load_run('s1', 'arc', overrides=params)
-    safety = SafetyConfig(torque_limits=(100.0, 12.0), torque_fault_factor=1000.0)
+    safety = SafetyConfig(torque_limits=(100.0, 12.0), torque_fault_factor=1000.0,
+                          max_contact_force=200.0)
     offline = simulate(geometry, plant, ctrl, 2.0, safety)
     cols = {k: np.asarray(v) for k, v in result.columns.items()}
     assert (cols['saturated'] == 1).sum() > 50 and (cols['contact'] == 0).sum() > 50

@@ -200,7 +200,9 @@ def test_a_wrench_of_the_wrong_sign_is_reported_and_the_controller_goes_safe(tmp
         plant.spin(0.1)
     assert ctl.stop() == 0
     assert any(t != (0.0, 0.0) for t in sent[:10])   # it did act at first ...
-    assert all(t == (0.0, 0.0) for t in sent[60:])   # ... and is safe after 50 pulls
+    # ... and stops after the 5 N pull accumulated 50 N of evidence over the 4 N allowance:
+    # the plant stands still at q0, so the hold servo on where it stopped gives zero torque
+    assert all(t == (0.0, 0.0) for t in sent[60:])
     errors = [s.message for s in statuses if s.level == DiagnosticStatus.ERROR]
     print(errors[0], '...', errors[-1])
     assert 'wrench_sign' in errors[-1]   # latched: the last word is the wrong sign

@@ -73,10 +73,14 @@ def test_a_wrench_of_the_wrong_sign_is_caught_and_the_controller_goes_safe():
     geometry, plant, ctrl = load_run('s1', 'arc')
     log = simulate(geometry, plant, ctrl, 1.0, sensor=SensorConfig(sensor_sign='on_sensor'))
     cmd = np.c_[log['cmd1'], log['cmd2']]
-    assert log.meta['counters']['output_faults'] >= 1
-    latched = SafetyConfig().wrong_sign_samples + 3  # the measured pull starts at once
-    assert np.all(cmd[latched:] == 0.0)  # latched until a new activation
+    assert log.meta['counters']['stops'] == 1
+    stop = np.asarray(log['stop'])
+    latched = int(np.argmax(stop > 0))
+    assert 0 < latched < 50 and np.all(stop[latched:] == 1.0)  # until a new activation
     assert np.any(cmd[:latched] != 0.0)
+    assert np.all(np.abs(cmd) <= np.asarray(SafetyConfig().torque_limits))
+    qd = np.abs(np.c_[log['qd1'], log['qd2']])
+    assert np.all(qd[latched + 250:] < 0.1)  # the stop holds the arm at rest
 
 
 # ---------------------------------------------------------------- approach, contact, retract

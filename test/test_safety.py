@@ -82,10 +82,6 @@ def test_contact_has_hysteresis_and_a_debounce():
 
 
 @pytest.mark.parametrize('q, qd, force, reason', [
-    ((0.1, 0.0), (0.0, 0.0), (0.0, -5.0), 'elbow singularity'),
-    ((0.1, -0.03), (0.0, 0.0), (0.0, -5.0), 'elbow singularity'),
-    ((3.0, 1.0), (0.0, 0.0), (0.0, -5.0), 'outside the workspace'),
-    ((0.1, 1.0), (0.0, 25.0), (0.0, -5.0), 'max_joint_velocity'),
     ((0.1, 1.0), (0.0, 0.0), (2000.0, 0.0), 'max_force'),
     ((math.nan, 1.0), (0.0, 0.0), (0.0, -5.0), 'not finite'),
     ((0.1, 1.0), (0.0, math.inf), (0.0, -5.0), 'not finite'),
@@ -95,6 +91,23 @@ def test_the_guard_refuses_impossible_measurements(geometry, q, qd, force, reaso
     guard = InputGuard(geometry, SafetyConfig())
     with pytest.raises(RejectedInput, match=reason):
         guard.check(Measurement(0.0, q, qd, force), None)
+
+
+@pytest.mark.parametrize('q, qd, reason', [
+    ((0.1, 0.0), (0.0, 0.0), 'elbow singularity'),
+    ((0.1, -0.03), (0.0, 0.0), 'elbow singularity'),
+    ((3.0, 1.0), (0.0, 0.0), 'outside the workspace'),
+    ((0.1, 1.0), (0.0, 25.0), 'max_joint_velocity'),
+    ((2.5, 1.0), (8.0, 0.0), 'would stop at'),     # 2.5 + 64 / 50 is past 2.8
+    ((0.1, -2.5), (0.0, -5.0), 'would stop at'),   # -2.5 - 25 / 80 is within 0.05 of -2.8
+])
+def test_the_guard_names_possible_but_dangerous_states(geometry, q, qd, reason):
+    guard = InputGuard(geometry, SafetyConfig())
+    m = Measurement(0.0, q, qd, (0.0, -5.0))
+    guard.check(m, None)  # nothing impossible in it
+    assert reason in guard.danger(m, 0.0)
+    safe = Measurement(0.0, (2.5, 1.0), (2.0, 0.0), (0.0, -5.0))  # stops at 2.57
+    assert guard.danger(safe, 0.0) == ''
 
 
 def test_the_guard_refuses_jumps_the_dynamics_do_not_allow(geometry):
@@ -113,10 +126,17 @@ def test_the_guard_refuses_jumps_the_dynamics_do_not_allow(geometry):
             guard.check(m, prev)
     # after a long gap the bounds grow with the time step
     guard.check(Measurement(2.0, (q0[0] + 0.1, q0[1]), (0.5, 6.0), (3.0, -300.0)), prev)
+    # a position may move as fast as the measured velocities say, not faster
+    fast = Measurement(1.0, q0, (15.0, -0.5), (3.0, -4.0))
+    guard.check(Measurement(1.0 + dt, (q0[0] + 0.03, q0[1]), (15.0, -0.5), (3.0, -4.0)), fast)
+    with pytest.raises(RejectedInput, match='q1 jumped'):
+        guard.check(Measurement(1.0 + dt, (q0[0] + 0.06, q0[1]), (15.0, -0.5), (3.0, -4.0)),
+                    fast)
     far = Measurement(1.0 + dt, (0.0, 0.9), (0.0, 0.0), (0.0, 0.0))  # r_f = -0.075 m
-    InputGuard(geometry, SafetyConfig(max_surface_distance=0.08)).check(far, None)
-    with pytest.raises(RejectedInput, match='max_surface_distance'):
-        InputGuard(geometry, SafetyConfig(max_surface_distance=0.07)).check(far, None)
+    assert InputGuard(geometry, SafetyConfig(max_surface_distance=0.08)).danger(far, -0.075) \
+        == ''
+    assert 'max_surface_distance' in InputGuard(
+        geometry, SafetyConfig(max_surface_distance=0.07)).danger(far, -0.075)
 
 
 def _guarded(geometry, plant_s1, controller_config, n=50, **safety):
@@ -127,7 +147,11 @@ def _guarded(geometry, plant_s1, controller_config, n=50, **safety):
 
 def test_the_singular_sample_of_the_review_is_refused_and_changes_nothing(
         geometry, plant_s1, controller_config):
-    """q2 = 0 used to give 1e34 N m torques (clipped and sent) and estimates at their bounds."""
+    """
+    q2 = 0 used to give 1e34 N m torques (clipped and sent) and estimates at their bounds.
+
+    From q2 = 1.9 rad a sample earlier it is a jump no arm makes: refused alone, a glitch.
+    """
     ctl, sim = _guarded(geometry, plant_s1, controller_config)
     reference = ArcController(geometry, controller_config)
     ref_sim = _run(geometry, plant_s1[1], GuardedController(geometry, controller_config), 0)
@@ -138,7 +162,7 @@ def test_the_singular_sample_of_the_review_is_refused_and_changes_nothing(
     before, last = _state_key(ctl.controller.state), ctl.last
     y = sim.output()
     cmd = ctl.step(sim.t, (y.q[0], 0.0), y.qd, y.force_xy)
-    assert cmd.status == 'safe' and cmd.tau == (0.0, 0.0) and 'singularity' in cmd.reason
+    assert cmd.status == 'safe' and cmd.tau == (0.0, 0.0) and 'q2 jumped' in cmd.reason
     assert _state_key(ctl.controller.state) == before and ctl.last is last
     assert ctl.counters.rejected_inputs == 1
     cmd = ctl.step(sim.t, y.q, y.qd, y.force_xy)
@@ -278,3 +302,54 @@ def test_simulate_runs_the_same_safety_layer(geometry, plant_s1, controller_conf
     # sample k + 1 with the same estimate
     idx = np.flatnonzero(sat[:-1])
     assert np.all(theta[idx + 1] == theta[idx])
+
+
+def test_the_law_integrates_over_the_time_between_accepted_samples(geometry, plant_s1,
+                                                                   controller_config):
+    """Missed samples: I_f, z_p and the estimates advance by the stamps' dt, not by T."""
+    T = controller_config.sample_period
+    ctl, sim = _guarded(geometry, plant_s1, controller_config, n=50)
+    assert ctl.integration_step(sim.t) == T  # 2 ms after the last, to the nanosecond
+    assert ctl.integration_step(ctl.last.t + T + 4e-10) == T
+    assert ctl.integration_step(ctl.last.t + 3 * T) == pytest.approx(3 * T)
+    assert ctl.integration_step(ctl.last.t + 1.0) == pytest.approx(5 * T)  # the bound
+    sim.advance(ctl.layer.last_command)  # one sample missed: the next comes 4 ms later
+    y = sim.output()
+    before = ctl.controller.state
+    step = ctl.controller.compute(sim.t, y.q, y.qd, y.force_xy, dt=ctl.integration_step(sim.t))
+    d = step.diag
+    assert step.state.I_f == pytest.approx(before.I_f + 2 * T * d.e_f, rel=1e-12)
+    assert d.P_theta != 0.0 and step.state.theta_hat == pytest.approx(
+        before.theta_hat + 2 * T * d.P_theta, rel=1e-12)  # inside its set: not projected
+    cmd = ctl.step(sim.t, y.q, y.qd, y.force_xy)
+    assert cmd.status == 'ok' and ctl.controller.state.I_f == step.state.I_f
+
+
+def test_the_admittance_state_integrates_over_the_stamps_dt(geometry, plant_s1):
+    from arc_force_control.cli import load_run
+    _, _, ctrl = load_run('s1', 'admittance')
+    ctl, sim = _guarded(geometry, plant_s1, ctrl, n=50)
+    law, state, y = ctl.controller.law, ctl.controller.state, sim.output()
+    f_n = ctl.controller.normal_force(sim.t, y.force_xy)
+    _, one, _ = law.step(state, sim.t, y.q, y.qd, f_n)
+    _, two, _ = law.step(state, sim.t, y.q, y.qd, f_n, dt=2 * ctrl.sample_period)
+    assert two.v_a - state.v_a == pytest.approx(2.0 * (one.v_a - state.v_a), rel=1e-12)
+    assert two.I_f - state.I_f == pytest.approx(2.0 * (one.I_f - state.I_f), rel=1e-12)
+
+
+def test_a_lone_clock_jump_is_refused_and_a_confirmed_one_taken():
+    from arc_force_control.core.timeline import StampTimeline
+    T = 2_000_000
+    line = StampTimeline(lead_ns=1_000_000_000, confirm=3)
+    last = 100 * T
+    assert line.check(last + T, last) is None
+    jump = last + 10**15  # 1e6 s ahead
+    for stamp in (jump, jump):  # the joint state and the wrench of the jumped sample
+        with pytest.raises(RejectedInput, match=r'clock jump .* \(1 so far\)'):
+            line.check(stamp, last)
+    assert line.check(last + T, last) is None  # the old timeline goes on: the jump is dropped
+    with pytest.raises(RejectedInput, match=r'\(1 so far\)'):
+        line.check(jump + T, last + T)
+    with pytest.raises(RejectedInput, match=r'\(2 so far\)'):
+        line.check(jump + 2 * T, last + T)
+    assert line.check(jump + 3 * T, last + T) == jump + T  # confirmed: its first stamp

@@ -48,8 +48,8 @@ RESULT_COLUMNS = (
     'case_id', 'index', 'controller', 'scenario', 'duration', 'failed', 'contact_kept',
     'contact_lost_time', 'contact_losses', 'rms_e_p', 'max_e_p', 'rms_e_f', 'max_e_f',
     'rms_e_p_final', 'rms_e_f_final', 'max_tau1', 'max_tau2', 'chatter', 'saturated',
-    'output_faults', 'certificate_held', 'certificate_exceeded', 'wall', 'overrides',
-    'command',
+    'output_faults', 'stops', 'certificate_held', 'certificate_exceeded', 'wall',
+    'overrides', 'command',
 )
 SPECIAL_AXES = ('beta_scale', 'force_bias', 'motion_omega')
 #: Columns read back as text (a hex case id such as '1e5...' must not become a number).
@@ -265,7 +265,8 @@ def run_case(case: dict) -> dict:
         **case['values'],
         'case_id': case['case_id'], 'index': case['index'], 'controller': case['controller'],
         'scenario': case['scenario'], 'duration': case['duration'],
-        'failed': int(lost > 0 or counters['output_faults'] > 0 or not finite),
+        'failed': int(lost > 0 or counters['output_faults'] > 0 or counters['stops'] > 0
+                      or not finite),
         'contact_kept': int(lost == 0), 'contact_lost_time': lost * T,
         'contact_losses': counters['contact_losses'],
         'rms_e_p': _rms(e_p), 'max_e_p': _peak(e_p), 'rms_e_f': _rms(e_f),
@@ -275,6 +276,7 @@ def run_case(case: dict) -> dict:
         'chatter': max(chattering_ratio(np.nan_to_num(log['u_r1']), T),
                        chattering_ratio(np.nan_to_num(log['u_r2']), T)),
         'saturated': counters['saturated'], 'output_faults': counters['output_faults'],
+        'stops': counters['stops'],
         # Theorem 1's online check on the law's own V (arc and drc only; NaN otherwise)
         'certificate_held': (float(counters['certificate_exceeded'] == 0)
                              if np.any(np.isfinite(log['V_bound'])) else math.nan),

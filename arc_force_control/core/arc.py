@@ -258,7 +258,7 @@ class ArcLaw:
 
     # ------------------------------------------------------------------ one sample
     def step(self, state: ArcState, t: float, q: Sequence[float], qd: Sequence[float],
-             f_n: float, freeze: bool = False
+             f_n: float, freeze: bool = False, dt: float | None = None
              ) -> tuple[tuple[float, float], ArcState, ArcDiagnostics]:
         """
         Compute the joint torque for the sample at time t and advance the law's state.
@@ -276,6 +276,11 @@ class ArcLaw:
         freeze : bool
             Keep every estimate and the integrators I_f, z_p as they are this sample
             (contact lost: the model (3) the adaptation rests on does not hold; P_theta = 0).
+        dt : float [s], optional
+            The time this sample's rates are integrated over: the time since the previous
+            sample (default: the sample period T). Each state x advances as
+            x + dt * dx/dt(t_k), forward Euler over the sample's own interval, so the states
+            keep pace with real time when samples are missed or come late.
 
         Returns
         -------
@@ -293,7 +298,7 @@ class ArcLaw:
         mode = c.mode
         robust = mode != 'ac'
         adapt = mode != 'drc' and not freeze
-        dt = c.sample_period
+        dt = c.sample_period if dt is None else dt
         task = task_map(t, q, qd, self.geometry)
         model = task_model(task, q, qd)
         rdot_f, rdot_p = task.rdot
@@ -576,14 +581,16 @@ class ArcController:
         self._restart = self.state is not None
 
     def compute(self, t: float, q: Sequence[float], qd: Sequence[float],
-                force_xy: Sequence[float], freeze: bool = False, restart: bool = False
-                ) -> 'LawStep':
+                force_xy: Sequence[float], freeze: bool = False, restart: bool = False,
+                dt: float | None = None) -> 'LawStep':
         """
         One sample of the law without changing this object: see :class:`LawStep`.
 
         The law starts from its first state by (57) at the first sample, and restarts by (57)
         (keeping the estimates) when ``restart`` is set or a restart was requested.
-        ``freeze`` holds the estimates and integrators this sample.
+        ``freeze`` holds the estimates and integrators this sample. ``dt`` [s]: the time
+        since the previous sample, which the states integrate over (see
+        :meth:`ArcLaw.step`); a sample that starts or restarts the law integrates over T.
         """
         f_n = self.normal_force(t, force_xy)
         start = self.state
@@ -594,7 +601,8 @@ class ArcController:
             start = self.law.restart(start, t, q, qd, f_n, self._desired)
         if self._retarget is not None and not (restarted and self._desired is not None):
             start = self.law.retarget(start, t, *self._retarget)
-        tau, state, diag = self.law.step(start, t, q, qd, f_n, freeze)
+        tau, state, diag = self.law.step(start, t, q, qd, f_n, freeze,
+                                         None if restarted else dt)
         return LawStep(tau, start, state, diag, restarted)
 
     def commit(self, state: ArcState) -> None:

@@ -65,13 +65,13 @@ class BaselineLaw(ArcLaw):
         return new._replace(I_f=start.I_f, z_p=start.z_p, x_a=start.x_a, v_a=start.v_a)
 
     def step(self, state: ArcState, t: float, q: Sequence[float], qd: Sequence[float],
-             f_n: float, freeze: bool = False
+             f_n: float, freeze: bool = False, dt: float | None = None
              ) -> tuple[tuple[float, float], ArcState, ArcDiagnostics]:
         """Compute the joint torque at time t and advance the state (as :meth:`ArcLaw.step`)."""
         t, f_n = float(t), float(f_n)
         q, qd = (float(q[0]), float(q[1])), (float(qd[0]), float(qd[1]))
         c = self.config
-        dt = c.sample_period
+        dt = c.sample_period if dt is None else dt
         task = task_map(t, q, qd, self.geometry)
         model = task_model(task, q, qd)
         (r_f, r_p), (rdot_f, rdot_p) = task.r, task.rdot

@@ -40,7 +40,8 @@ import yaml
 
 __all__ = [
     'ConfigError', 'Spec', 'GeometryConfig', 'PlantConfig', 'ControllerConfig',
-    'ControllerNodeConfig', 'SafetyConfig', 'SimNodeConfig', 'TIMINGS', 'SAFE_COMMANDS', 'MODES',
+    'ControllerNodeConfig', 'SafetyConfig', 'SimNodeConfig', 'TIMINGS', 'SAFE_COMMANDS',
+    'SAFE_REACTIONS', 'MODES',
     'PAPER_MODES',
     'ForceSensorConfig', 'TaskConfig', 'SensorConfig', 'WRENCH_FRAMES', 'WRENCH_SIGNS',
     'FORCE_FILTERS', 'START_PHASES',
@@ -421,6 +422,8 @@ class ControllerNodeConfig(_Section):
 
 
 SAFE_COMMANDS = ('zero', 'hold')
+#: What a latched stop commands (:mod:`arc_force_control.core.stop`).
+SAFE_REACTIONS = ('hold', 'brake', 'zero')
 
 
 @dataclass(frozen=True)
@@ -440,9 +443,29 @@ class SafetyConfig(_Section):
     torque_fault_factor: float = _p(3.0, 'a torque beyond this many times its limit is a '
                                     'fault, treated like a non-finite one (safe command, '
                                     'state not advanced)', lo=1.0, hi=1e6)
-    safe_command: str = _p('zero', 'command while inputs are stale or the output unusable: '
-                           'zero torque, or hold the last command sent (shutdown and '
-                           'deactivation always send zero)', choices=SAFE_COMMANDS)
+    safe_command: str = _p('zero', 'command for a sample that cannot be computed (a refused '
+                           'measurement, stale inputs, a law that failed): zero torque, or '
+                           'hold the last command sent (shutdown and deactivation always send '
+                           'zero)', choices=SAFE_COMMANDS)
+    safe_reaction: str = _p('hold', 'the latched stop on a plausible but dangerous state '
+                            '(overspeed, a joint limit, the singularity, the force ceiling, a '
+                            'wrong-sign wrench): hold (joint damping within the torque '
+                            'limits to standstill, then a spring at the position reached), '
+                            'brake (the damping alone, kept on) or zero (coast)',
+                            choices=SAFE_REACTIONS)
+    brake_damping: tuple = _positive((200.0, 50.0), 'joint damping D of the stop (the '
+                                     "servo's in hold, all of brake)", 'N m s/rad', length=2)
+    hold_stiffness: tuple = _positive((3000.0, 1000.0), 'hold: joint stiffness K of the servo '
+                                      'on the stopping reference (a 60 N push at the tool '
+                                      'moves it 0.01 rad at most)', 'N m/rad', length=2)
+    stop_deceleration: tuple = _positive((30.0, 40.0), "deceleration of the stop's reference "
+                                         '(within what the torque limits give over the '
+                                         'workspace); a joint whose stopping point '
+                                         'qd |qd| / (2 a) lies past its limit is stopped now',
+                                         'rad/s^2', length=2)
+    stop_margin: float = _p(0.05, 'the stop aims to end this far inside each joint limit, and '
+                            'starts when a joint would otherwise stop closer to it', 'rad',
+                            lo=0.0, hi=1.0)
     input_timeout_samples: int = _p(25, 'watchdog: samples without a new joint state and '
                                     'wrench after which the safe command is sent (25 = 50 '
                                     'ms: over twice the largest gap between samples of '
@@ -471,11 +494,22 @@ class SafetyConfig(_Section):
                                         'rad/s', lo=0.0, hi=1000.0)
     jump_tolerance_force: float = _p(10.0, 'allowance added to the force jump bound (sensor '
                                      'noise)', 'N', lo=0.0, hi=1e5)
-    max_stamp_skew: float = _positive(0.05, 'largest difference between the stamps of the '
-                                      'joint state and the wrench used together', 's')
+    max_stamp_skew: float = _positive(0.0025, 'real time: largest difference between the '
+                                      'stamps of the joint state and the wrench used together '
+                                      '(1.25 samples: two unsynchronized 500 Hz drivers are '
+                                      'less than a sample apart; the measured skew is on '
+                                      '/diagnostics, WARN above one sample)', 's')
     max_stamp_lead: float = _positive(1.0, 'a stamp further than this ahead of the last '
                                       'sample computed is refused unless the other input '
                                       'topic has reached it too', 's')
+    clock_jump_samples: int = _p(5, 'a forward jump of the stamps beyond max_stamp_lead is '
+                                 'taken as a new timeline once this many consecutive samples '
+                                 'follow it; until then the jumped samples are refused and '
+                                 'the old timeline is still answered', lo=1, hi=10000)
+    max_integration_samples: float = _p(5.0, 'the law integrates I_f, z_p, its estimates and '
+                                        'the admittance over the time since the last '
+                                        'accepted sample, at most this many sample periods',
+                                        lo=1.0, hi=1000.0)
     contact_lost_force: float = _p(0.0, 'f_n at or above this means no contact (contact is '
                                    'declared lost after contact_debounce_samples of them)',
                                    'N', lo=-1000.0, hi=1000.0)
@@ -485,13 +519,22 @@ class SafetyConfig(_Section):
                               lo=-1000.0, hi=1000.0)
     contact_debounce_samples: int = _p(3, 'consecutive samples that change the contact state',
                                        lo=1, hi=10000)
-    wrong_sign_force: float = _positive(2.0, 'a measured f_n above this (a pull, which a '
-                                        'unilateral surface cannot exert) for '
-                                        'wrong_sign_samples in a row means the wrench has the '
-                                        'wrong sign or frame: the safe command until the node '
-                                        'is activated again', 'N')
-    wrong_sign_samples: int = _p(50, 'samples of wrong_sign_force that trip the sign check',
-                                 lo=1, hi=100000)
+    wrong_sign_force: float = _positive(4.0, 'allowance of the wrong-sign / wrong-frame tests '
+                                        '(core/wrench_check.py): evidence per sample beyond '
+                                        'it accumulates (4/3 of the 3 N noise of the sensing '
+                                        'profile: a 5 N pull at rest trips in 50 samples)',
+                                        'N')
+    wrong_sign_evidence: float = _positive(50.0, 'accumulated evidence that latches the stop: '
+                                           'a pull, a force outside the friction cone, or a '
+                                           'force that falls as the tool moves into the '
+                                           'surface', 'N')
+    friction_cone_ratio: float = _positive(1.0, 'largest |f_t| / |f_n| the surface can exert '
+                                           '(above any friction coefficient the law allows)')
+    max_contact_force: float = _p(0.0, '|f_n| above this is a fault: the stop. 0: 2 x the '
+                                  'largest |f_nd| of the task (its configured trajectory and '
+                                  'every live force reference taken; Section IV: 120 N against '
+                                  'its peak of 69.5 N, room for the impact of a contact '
+                                  'regained)', 'N', lo=0.0, hi=1e6)
 
     def _check(self) -> None:
         r = self._require

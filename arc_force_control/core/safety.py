@@ -41,13 +41,19 @@ from .ft_sensor import ForceFrontEnd
 from .params import ControllerConfig, ForceSensorConfig, GeometryConfig, SafetyConfig, TaskConfig
 from .references import (check_force_target, check_motion_target, ReferenceRefused,
                          setpoint_move)
+from .stop import StopReaction
 from .supervisor import PHASE_CODES, TaskSupervisor
 from .surface import normal_coordinate
 from .trajectories import SetpointMove
+from .wrench_check import WrenchCheck
 
 __all__ = ['RejectedInput', 'InputGuard', 'SafetyLayer', 'SafetyCounters', 'ContactMonitor',
            'GuardedController', 'Command', 'Measurement', 'finite', 'INTERNAL_NAMES',
-           'SAFETY_FIELDS', 'internals_values', 'ReferenceRefused']
+           'SAFETY_FIELDS', 'internals_values', 'ReferenceRefused', 'largest_desired_force',
+           'CEILING_FACTOR']
+
+#: The force ceiling's default: this many times the largest |f_nd| the task asks for.
+CEILING_FACTOR = 2.0
 
 #: What the safety layer adds to the law's internals: the command sent [N m], the debounced
 #: contact flag, whether the command was saturated, whether adaptation was frozen, the
@@ -55,8 +61,9 @@ __all__ = ['RejectedInput', 'InputGuard', 'SafetyLayer', 'SafetyCounters', 'Cont
 #: [s] (the law's time: from the task's start, whatever the stamps' epoch).
 #: Then the online check of Theorem 1 (:mod:`~arc_force_control.core.certificate`): the bound
 #: B(t) on V, the margin B - V, and 1 while V <= B, 0 when exceeded (NaN: no guarantee).
+#: Last, 1 while the stop of :mod:`~arc_force_control.core.stop` is latched.
 SAFETY_FIELDS = ('cmd1', 'cmd2', 'contact', 'saturated', 'frozen', 'phase', 'task_time',
-                 'V_bound', 'V_margin', 'certificate')
+                 'V_bound', 'V_margin', 'certificate', 'stop')
 #: Every internal of a sample, in the order of :func:`internals_values` (t is the stamp).
 INTERNAL_NAMES = tuple(n for n in ArcDiagnostics._fields if n != 't') + SAFETY_FIELDS
 _NO_DIAG = (math.nan,) * (len(ArcDiagnostics._fields) - 1)
@@ -94,11 +101,19 @@ class SafetyCounters:
     contact_losses: int = 0
     restarts: int = 0
     certificate_exceeded: int = 0
+    stops: int = 0
+    stop_samples: int = 0
 
 
 class InputGuard:
     """
-    Plausibility checks of measurements; each raises :class:`RejectedInput` with the reason.
+    Plausibility checks of measurements, in two kinds.
+
+    :meth:`check` finds what cannot be true (a glitch): a non-finite value, a force beyond
+    the sensor's range, or a jump from the last accepted sample that the dynamics cannot
+    make. It raises :class:`RejectedInput`; the sample is refused alone. :meth:`danger` finds
+    what can be true but must not go on: it returns the reason, and the stop follows
+    (:mod:`~arc_force_control.core.stop`).
 
     Parameters
     ----------
@@ -113,27 +128,15 @@ class InputGuard:
         self._sin_margin = sin(config.singularity_margin)
 
     def check_joints(self, q: Sequence[float], qd: Sequence[float]) -> None:
-        """Finite, inside the workspace, away from the elbow singularity, |qd| bounded."""
-        c = self.config
-        for i in (0, 1):
-            if not math.isfinite(q[i]):
-                raise RejectedInput(f'position[{i}] = {q[i]!r} is not finite')
-            if not math.isfinite(qd[i]):
-                raise RejectedInput(f'velocity[{i}] = {qd[i]!r} is not finite')
-            if not c.joint_position_min[i] <= q[i] <= c.joint_position_max[i]:
-                raise RejectedInput(
-                    f'q{i + 1} = {q[i]:.6g} rad is outside the workspace '
-                    f'[{c.joint_position_min[i]:g}, {c.joint_position_max[i]:g}]')
-            if abs(qd[i]) > c.max_joint_velocity[i]:
-                raise RejectedInput(f'|qd{i + 1}| = {abs(qd[i]):.6g} rad/s exceeds '
-                                    f'max_joint_velocity {c.max_joint_velocity[i]:g}')
-        # det J = l1 l2 sin q2: within the margin of 0 or +-pi the arm is singular.
-        if abs(sin(q[1])) < self._sin_margin:
-            raise RejectedInput(f'q2 = {q[1]:.6g} rad is within {c.singularity_margin:g} rad '
-                                'of the elbow singularity')
+        """Every position and velocity finite (a message's own check)."""
+        for i, (p, v) in enumerate(zip(q, qd)):
+            if not math.isfinite(p):
+                raise RejectedInput(f'position[{i}] = {p!r} is not finite')
+            if not math.isfinite(v):
+                raise RejectedInput(f'velocity[{i}] = {v!r} is not finite')
 
     def check_force(self, force_xy: Sequence[float]) -> None:
-        """Finite and within the sensor's range."""
+        """Finite and within the sensor's range (a message's own check)."""
         for i in (0, 1):
             if not math.isfinite(force_xy[i]):
                 raise RejectedInput(f'force[{i}] = {force_xy[i]!r} is not finite')
@@ -145,42 +148,102 @@ class InputGuard:
     def check(self, m: Measurement, previous: Measurement | None,
               contents_checked: bool = False) -> None:
         """
-        Every check of one sample, the jumps from ``previous`` (the last accepted) too.
+        Refuse what cannot be true: the message checks, then the jumps from ``previous``.
 
-        ``contents_checked``: :meth:`check_joints` and :meth:`check_force` already passed (the
-        node runs them on each message as it comes).
+        A position may move by what the measured velocities allow over the time step, a
+        velocity by ``max_joint_acceleration`` times it, the force by ``max_force_rate``
+        times it, each plus its noise allowance. ``contents_checked``: :meth:`check_joints`
+        and :meth:`check_force` already passed (the node runs them on each message).
         """
         if not contents_checked:
             self.check_joints(m.q, m.qd)
             self.check_force(m.force_xy)
-        c = self.config
-        r_f = normal_coordinate(m.t, m.q, self.geometry)
-        if abs(r_f) > c.max_surface_distance:
-            raise RejectedInput(f'|r_f| = {abs(r_f):.6g} m: the tool is farther than '
-                                f'max_surface_distance {c.max_surface_distance:g} m from the '
-                                'surface')
         if previous is None:
             return
-        dt = m.t - previous.t
+        self.check_joint_jumps(m.t, m.q, m.qd, previous)
+        self.check_force_jump(m.t, m.force_xy, previous)
+
+    @staticmethod
+    def _step(t: float, previous: Measurement) -> float:
+        dt = t - previous.t
         if dt <= 0.0:
-            raise RejectedInput(f'time {m.t:.9f} s does not follow the last accepted sample '
+            raise RejectedInput(f'time {t:.9f} s does not follow the last accepted sample '
                                 f'{previous.t:.9f} s')
-        for i in (0, 1):
-            dq = abs(m.q[i] - previous.q[i])
-            bound = c.max_joint_velocity[i] * dt + c.jump_tolerance_position
-            if dq > bound:
-                raise RejectedInput(f'q{i + 1} jumped {dq:.6g} rad in {dt:.6g} s (at most '
-                                    f'{bound:.6g})')
-            dv = abs(m.qd[i] - previous.qd[i])
+        return dt
+
+    def check_joint_jumps(self, t: float, q: Sequence[float], qd: Sequence[float],
+                          previous: Measurement) -> None:
+        """Refuse joint positions or velocities at time t that jumped since ``previous``."""
+        c = self.config
+        dt = self._step(t, previous)
+        for i in range(len(q)):
+            dv = abs(qd[i] - previous.qd[i])
             bound = c.max_joint_acceleration[i] * dt + c.jump_tolerance_velocity
             if dv > bound:
                 raise RejectedInput(f'qd{i + 1} jumped {dv:.6g} rad/s in {dt:.6g} s (at most '
                                     f'{bound:.6g})')
-        df = math.hypot(m.force_xy[0] - previous.force_xy[0],
-                        m.force_xy[1] - previous.force_xy[1])
+            dq = abs(q[i] - previous.q[i])
+            bound = (max(abs(qd[i]), abs(previous.qd[i])) * dt
+                     + 0.5 * c.max_joint_acceleration[i] * dt * dt + c.jump_tolerance_position)
+            if dq > bound:
+                raise RejectedInput(f'q{i + 1} jumped {dq:.6g} rad in {dt:.6g} s (at most '
+                                    f'{bound:.6g} at the measured velocities)')
+
+    def check_force_jump(self, t: float, force_xy: Sequence[float],
+                         previous: Measurement) -> None:
+        """
+        Refuse a force at time t that jumped since ``previous``.
+
+        Over abs(t - previous.t): a wrench may lag the joint state it pairs with (real time,
+        up to ``max_stamp_skew``), so its stamp may precede the last sample's.
+        """
+        c = self.config
+        dt = abs(t - previous.t)
+        df = math.hypot(force_xy[0] - previous.force_xy[0], force_xy[1] - previous.force_xy[1])
         bound = c.max_force_rate * dt + c.jump_tolerance_force
         if df > bound:
             raise RejectedInput(f'F jumped {df:.6g} N in {dt:.6g} s (at most {bound:.6g})')
+
+    def danger(self, m: Measurement, r_f: float) -> str:
+        """
+        Return why a possible state must not go on ('' if it may).
+
+        A joint outside the workspace, faster than ``max_joint_velocity``, or heading to its
+        limit faster than the stop's ``stop_deceleration`` can stop it ``stop_margin`` before
+        the limit; the
+        elbow within ``singularity_margin`` of its singularity (det J = l1 l2 sin q2); the
+        tool farther than ``max_surface_distance`` from the surface line (``r_f``, Eq. 69).
+        """
+        c = self.config
+        why = self.joint_danger(m.q, m.qd)
+        if why:
+            return why
+        if abs(r_f) > c.max_surface_distance:
+            return (f'|r_f| = {abs(r_f):.6g} m: the tool is farther than '
+                    f'max_surface_distance {c.max_surface_distance:g} m from the surface')
+        return ''
+
+    def joint_danger(self, q_: Sequence[float], qd_: Sequence[float]) -> str:
+        """Return why the joint state alone must not go on ('' if it may): see danger."""
+        c = self.config
+        for i in range(len(q_)):
+            q, qd = q_[i], qd_[i]
+            lo, hi = c.joint_position_min[i], c.joint_position_max[i]
+            if not lo <= q <= hi:
+                return f'q{i + 1} = {q:.6g} rad is outside the workspace [{lo:g}, {hi:g}]'
+            if abs(qd) > c.max_joint_velocity[i]:
+                return (f'|qd{i + 1}| = {abs(qd):.6g} rad/s exceeds max_joint_velocity '
+                        f'{c.max_joint_velocity[i]:g}')
+            reach = q + qd * abs(qd) / (2.0 * c.stop_deceleration[i])
+            if not lo + c.stop_margin <= reach <= hi - c.stop_margin:
+                return (f'q{i + 1} = {q:.6g} rad at {qd:.6g} rad/s would stop at {reach:.6g} '
+                        f'rad, within stop_margin {c.stop_margin:g} of its limit or past it, '
+                        f'at stop_deceleration {c.stop_deceleration[i]:g} rad/s^2')
+        # det J = l1 l2 sin q2: within the margin of 0 or +-pi the arm is singular.
+        if abs(sin(q_[1])) < self._sin_margin:
+            return (f'q2 = {q_[1]:.6g} rad is within {c.singularity_margin:g} rad of the '
+                    'elbow singularity')
+        return ''
 
 
 class ContactMonitor:
@@ -343,7 +406,8 @@ class Command(NamedTuple):
     tau : (2,) [N m]
         The joint torque to send.
     status : str
-        'ok', 'saturated' (clipped to the limits) or 'safe' (the safe command: see reason).
+        'ok', 'saturated' (clipped to the limits), 'safe' (the safe command: see reason) or
+        'stop' (the latched stop of :mod:`~arc_force_control.core.stop`: see reason).
     reason : str
         Why the safe command was sent; '' otherwise.
     event : str
@@ -375,7 +439,7 @@ def internals_values(cmd: Command) -> tuple:
     held = math.nan if math.isnan(c.bound) else float(not c.exceeded)
     return diag + (cmd.tau[0], cmd.tau[1], float(cmd.contact),
                    float(cmd.status == 'saturated'), float(cmd.frozen), PHASE_CODES[cmd.phase],
-                   cmd.t, c.bound, c.margin, held)
+                   cmd.t, c.bound, c.margin, held, float(cmd.status == 'stop'))
 
 
 class GuardedController:
@@ -398,12 +462,13 @@ class GuardedController:
         self.controller = ArcController(geometry, config)
         self.certificate = Certificate(geometry, config)
         self.counters = SafetyCounters()
+        self.wrench = WrenchCheck(safety, config)
         self.configure_safety(safety)
         self.front = ForceFrontEnd(sensor or ForceSensorConfig(), config.sample_period)
         self.supervisor = TaskSupervisor(geometry, task or TaskConfig(), config)
         self.last: Measurement | None = None
-        self.sign_fault = ''   # latched: the measured force pulls, the wrench is wrong
-        self._pull = 0
+        self._largest_force = largest_desired_force(config)
+        self._yielding = False   # the stop gives way: the force is above its ceiling
         self._t = math.nan
         self._pending = {}     # references waiting for the law to run
 
@@ -416,6 +481,7 @@ class GuardedController:
         """
         if kind == 'force':
             check_force_target(target, self.controller.config)
+            self._largest_force = max(self._largest_force, abs(target))
         else:
             check_motion_target(target, t, self.geometry, self.safety)
         ctl = self.controller
@@ -439,9 +505,22 @@ class GuardedController:
         ctl.set_desired(**{kind: move})
         return True
 
+    @property
+    def sign_fault(self) -> str:
+        """Why the stop is latched ('' while it is not); kept under its old name."""
+        return self.stop.reason
+
+    @property
+    def max_contact_force(self) -> float:
+        """Return the force ceiling [N]: ``max_contact_force``, or 2 x the largest |f_nd|."""
+        c = self.safety.max_contact_force
+        return c if c > 0.0 else CEILING_FACTOR * self._largest_force
+
     def reset_faults(self) -> None:
-        """Clear the latched sign fault (on a new activation)."""
-        self.sign_fault, self._pull = '', 0
+        """Release the latched stop and forget the wrench evidence (a new activation)."""
+        self.stop.reset()
+        self.wrench.reset()
+        self._yielding = False
 
     def configure_safety(self, safety: SafetyConfig) -> None:
         """Use new safety parameters from the next sample on (counters and states kept)."""
@@ -449,6 +528,9 @@ class GuardedController:
         self.safety = safety
         self.guard = InputGuard(self.geometry, safety)
         self.layer = SafetyLayer.from_config(safety, self.counters)
+        self.wrench.configure(safety, self.controller.config)
+        stop = getattr(self, 'stop', None)
+        self.stop = StopReaction(safety)
         contact = getattr(self, 'contact', None)
         self.contact = ContactMonitor(safety, self.counters,
                                       True if contact is None else contact.in_contact)
@@ -456,12 +538,15 @@ class GuardedController:
             self.layer.tripped, self.layer.last_command = old.tripped, old.last_command
             self.layer._since_input = old._since_input
             self.contact.run = contact.run
+            self.stop.reason, self.stop.anchor = stop.reason, stop.anchor
 
     def reconfigure(self, config: ControllerConfig) -> None:
         """Use new law parameters from the next sample on (see ArcController.reconfigure)."""
         self.controller.reconfigure(config)
         self.supervisor.reconfigure(self.supervisor.task, config)
         self.certificate.configure(config)
+        self.wrench.configure(self.safety, config)
+        self._largest_force = max(self._largest_force, largest_desired_force(config))
 
     def configure_task(self, task: TaskConfig | None = None,
                        sensor: ForceSensorConfig | None = None) -> None:
@@ -489,6 +574,23 @@ class GuardedController:
         return Command(self.layer.safe(), 'safe', reason, '', None, self.contact.in_contact,
                        True, self.supervisor.phase, self._t)
 
+    def integration_step(self, t: float) -> float:
+        """
+        Return the time [s] the law integrates this sample over: since the last accepted one.
+
+        Stamps have nanosecond resolution: a step within 1 ns of the sample period T is T
+        exactly (so a lock-step run integrates as the offline one, bit for bit). At most
+        ``max_integration_samples`` T: after a longer gap the rates of one sample would be
+        held too long (past ``input_timeout_samples`` the law restarts by (57) anyway).
+        """
+        T = self.controller.config.sample_period
+        if self.last is None:
+            return T
+        dt = t - self.last.t
+        if abs(dt - T) <= 1e-9:
+            return T
+        return min(dt, self.safety.max_integration_samples * T)
+
     def step(self, t: float, q: Sequence[float], qd: Sequence[float],
              force: Sequence[float], contents_checked: bool = False) -> Command:
         """
@@ -513,46 +615,54 @@ class GuardedController:
         Return the command for the sample at task time t [s] (q [rad], qd [rad/s]).
 
         ``force`` [N] is the wrench's force as measured (the front end turns it into the
-        base-frame force on the surface). A refused measurement or a failing law gives the
-        safe command with the reason and changes no state; otherwise the law (or the
-        supervisor's approach / retract loop) advances, with adaptation and integrators held
-        while contact is lost or the torque saturates. ``contents_checked``: the caller ran
-        the guard's per-message checks already (see :meth:`InputGuard.check`).
+        base-frame force on the surface). A measurement that cannot be true gives the safe
+        command with the reason and changes no state; a state that must not go on (see
+        :meth:`InputGuard.danger`, the force ceiling, :class:`WrenchCheck`) latches the stop.
+        Otherwise the law (or the supervisor's approach / retract loop) advances, with
+        adaptation and integrators held while contact is lost or the torque saturates.
+        ``contents_checked``: the caller ran the guard's per-message checks already (see
+        :meth:`InputGuard.check`).
         """
-        m = Measurement(float(t), (float(q[0]), float(q[1])), (float(qd[0]), float(qd[1])),
+        m = Measurement(float(t), tuple(float(v) for v in q), tuple(float(v) for v in qd),
                         (float(force[0]), float(force[1])))
         self._t = m.t
-        if self.sign_fault:
-            return self.safe_command(self.sign_fault)
         try:
             self.guard.check(m, self.last, contents_checked)
         except RejectedInput as exc:
             self.counters.rejected_inputs += 1
             return self.safe_command(f'input refused: {exc}')
+        if self.stop.active:
+            return self._stopping(m)
+        r_f = normal_coordinate(m.t, m.q, self.geometry)
+        danger = self.guard.danger(m, r_f)
+        if danger and self.last is None:  # no sample before it: a glitch or not, refuse it
+            self.counters.rejected_inputs += 1
+            return self.safe_command(f'input refused: {danger}')
+        if danger:
+            return self._start_stop(m, danger)
         ctl, sup = self.controller, self.supervisor
         try:
-            surface, front_state = self.front.filtered(self.front.surface_force(m.force_xy,
-                                                                                m.q))
+            raw = self.front.surface_force(m.force_xy, m.q)
+            surface, front_state = self.front.filtered(raw)
             f_n = ctl.normal_force(m.t, surface)
+            f_n_raw = ctl.normal_force(m.t, raw)
         except Exception as exc:  # noqa: BLE001
             self.counters.output_faults += 1
             return self.safe_command(f'the force front end failed: {exc}')
-        # a unilateral surface cannot pull: a sustained pull is a wrong sign or frame
-        pull = self._pull + 1 if f_n > self.safety.wrong_sign_force else 0
-        self._pull = pull  # a property of the measurements: counted whatever the law does
-        if pull >= self.safety.wrong_sign_samples:
-            self.sign_fault = (
-                f'the measured normal force pulls (f_n > {self.safety.wrong_sign_force:g} N '
-                f'for {pull} samples), which the surface cannot do: the wrench has the wrong '
-                'sign or frame (check force_sensor.wrench_sign / wrench_frame); safe command '
-                'until the controller is activated again')
-            self.counters.output_faults += 1
-            return self.safe_command(self.sign_fault)
+        if abs(f_n_raw) > self.max_contact_force:
+            return self._start_stop(m, f'|f_n| = {abs(f_n_raw):.4g} N exceeds the force '
+                                       f'ceiling max_contact_force '
+                                       f'{self.max_contact_force:.4g} N')
+        # a property of the measurements: counted whatever the law does
+        wrong = self.wrench.update(f_n_raw, raw, r_f)
+        if wrong:
+            return self._start_stop(m, f'{wrong}: the wrench has the wrong sign or frame '
+                                       '(check force_sensor.wrench_sign / wrench_frame)')
         if sup.phase in ('approach', 'retract', 'hold'):
-            return self._supervised(m, f_n, front_state, pull)
+            return self._supervised(m, f_n, front_state)
         if sup.retract_due(m.t):
             sup.start_retract(m.t, m.q, m.qd)
-            return self._supervised(m, f_n, front_state, pull, event='retract')
+            return self._supervised(m, f_n, front_state, event='retract')
         if self._pending and ctl.state is not None:
             for kind, target in self._pending.items():
                 self._apply_reference(kind, target, m.t)
@@ -571,7 +681,7 @@ class GuardedController:
             return done
         step, tau, clipped = done
         self.contact.accept(contact)
-        self._accept(m, front_state, pull)
+        self._accept(m, front_state)
         if sup.contact_since is None:
             sup.contact_since = m.t
         sup.phase = 'contact' if contact[0] else 'lost'
@@ -583,16 +693,42 @@ class GuardedController:
         return Command(tau, 'saturated' if clipped else 'ok', '', event, step.diag,
                        contact[0], freeze or clipped, sup.phase, m.t, step.restarted)
 
-    def _accept(self, m: Measurement, front_state, pull: int) -> None:
+    def _start_stop(self, m: Measurement, reason: str) -> Command:
+        """Latch the stop for ``reason`` and command its first sample."""
+        self.stop.start(reason)
+        self.counters.stops += 1
+        return self._stopping(m, event=f'stop ({self.safety.safe_reaction}): {reason}')
+
+    def _stopping(self, m: Measurement, event: str = '') -> Command:
+        """
+        Command a sample of the latched stop, from this (plausible) measurement.
+
+        The stop yields while the measured |f_n| is above the force ceiling, and holds
+        again below 0.9 times it (:meth:`StopReaction.command`).
+        """
+        try:
+            f_n = abs(self.controller.normal_force(
+                m.t, self.front.surface_force(m.force_xy, m.q)))
+        except Exception:  # noqa: BLE001 - no usable force: hold as the reaction says
+            f_n = 0.0
+        ceiling = self.max_contact_force
+        self._yielding = f_n > (0.9 if self._yielding else 1.0) * ceiling
+        tau = self.stop.command(m.t, m.q, m.qd, self._yielding)
+        self.layer.last_command = tau
+        self.last = m
+        self.counters.samples += 1
+        self.counters.stop_samples += 1
+        return Command(tau, 'stop', self.stop.reason, event, None, self.contact.in_contact,
+                       True, self.supervisor.phase, m.t)
+
+    def _accept(self, m: Measurement, front_state) -> None:
         self.front.commit(front_state)
         if self.front.taring:
             self.front.tare_sample(m.force_xy)
-        self._pull = pull
         self.last = m
         self.counters.samples += 1
 
-    def _supervised(self, m: Measurement, f_n: float, front_state, pull: int,
-                    event: str = '') -> Command:
+    def _supervised(self, m: Measurement, f_n: float, front_state, event: str = '') -> Command:
         """Run an approach, retract or hold sample: the supervisor's loop, no law."""
         sup, ctl = self.supervisor, self.controller
         if sup.phase == 'approach':
@@ -601,7 +737,7 @@ class GuardedController:
                 ctl.origin = m.t
                 sup.start_contact(m.t)
                 self.contact.in_contact, self.contact.run = True, 0
-                return self.step_law_after_contact(m, f_n, front_state, pull)
+                return self.step_law_after_contact(m, front_state)
         try:
             tau, phase = sup.command(m.t, m.q, m.qd, f_n)
         except Exception as exc:  # noqa: BLE001
@@ -617,7 +753,7 @@ class GuardedController:
         if phase == 'hold' and sup.phase == 'retract':
             event = 'holding off the surface'
         sup.phase = phase
-        self._accept(m, front_state, pull)
+        self._accept(m, front_state)
         return Command(tau, 'saturated' if clipped else 'ok', '', event, None,
                        f_n < self.safety.contact_lost_force, True, sup.phase, m.t)
 
@@ -632,7 +768,8 @@ class GuardedController:
         """
         ctl = self.controller
         try:
-            step = ctl.compute(m.t, m.q, m.qd, surface, freeze, restart=restart)
+            step = ctl.compute(m.t, m.q, m.qd, surface, freeze, restart=restart,
+                               dt=self.integration_step(m.t))
         except Exception as exc:  # noqa: BLE001 - any failure of the law: the safe command
             self.counters.output_faults += 1
             return self.safe_command(f'the law failed: {type(exc).__name__}: {exc}')
@@ -645,14 +782,18 @@ class GuardedController:
                    else step.state)
         return step, tau, clipped
 
-    def step_law_after_contact(self, m: Measurement, f_n: float, front_state,
-                               pull: int) -> Command:
+    def step_law_after_contact(self, m: Measurement, front_state) -> Command:
         """Run the first law sample after an approach (its state starts by (57) here)."""
         surface = self.front.filtered(self.front.surface_force(m.force_xy, m.q))[0]
         done = self._law_sample(m, surface, False, self.controller.state is not None)
         if isinstance(done, Command):
             return done
         step, tau, clipped = done
-        self._accept(m, front_state, pull)
+        self._accept(m, front_state)
         return Command(tau, 'saturated' if clipped else 'ok', '', 'contact made: the law '
                        'starts by (57)', step.diag, True, clipped, 'contact', m.t, True)
+
+
+def largest_desired_force(config: ControllerConfig) -> float:
+    """Return the largest |f_nd| [N] of the configured f_nd = offset + amplitude cos(...)."""
+    return abs(config.f_nd_offset) + abs(config.f_nd_amplitude)

@@ -1,0 +1,123 @@
+"""
+The stop: what the controller commands once a state is plausible but dangerous.
+
+A measurement that cannot be true (a value that jumped further than the dynamics allow since
+the last accepted sample) is refused for that sample alone and the safe command goes out
+(:mod:`~arc_force_control.core.safety`). A state that can be true but must not go on (a joint
+faster than ``max_joint_velocity``, a joint at or heading past its limit faster than it can
+stop, the elbow at its singularity, a force above the ceiling, a wrench of the wrong sign)
+needs the arm stopped, and zero torque does not stop it: the arm coasts on, and a compressed
+surface gives back its stored energy. The stop is latched until the controller is activated
+again, and ``safe_reaction`` says how:
+
+* ``hold`` (the default): a controlled stop to standstill, then the position held (stop
+  category 2 of IEC 60204-1). Each joint follows a reference that starts where the joint is,
+  at its velocity, and decelerates at ``stop_deceleration`` (more if that would end within
+  ``stop_margin`` of the joint's limit) to rest:
+
+      v_ref(s) = v0 - sign(v0) a s,   q_ref(s) = q0 + v0 s - sign(v0) a s^2 / 2,  s <= |v0| / a
+
+  then stays at its end point; the torque is a joint servo on it,
+  tau = K (q_ref - q) + D (v_ref - qd) (``hold_stiffness``, ``brake_damping``), clipped to
+  ``torque_limits``. The arm stops within |v0| / a whatever pushes on it (a disturbance, a
+  person), ends inside its limits, and stays there: an external force moves it only by
+  force / K. Held against a surface that moves into it, the contact force would grow without
+  bound: while |f_n| is above the force ceiling the stop yields (the damping alone, so the
+  surface pushes the arm back), and holds again from where it is once the force is below
+  0.9 times the ceiling.
+* ``brake``: joint damping alone, tau_i = -D_i qd_i clipped, kept on. Passive: the power it
+  puts in, qd^T tau, is never positive, so it cannot add energy whatever the model error, the
+  fault or the contact; but an external force keeps the arm moving at force / D (a compressed
+  surface pushes it back slowly). For a drive whose own brakes engage at standstill.
+* ``zero``: zero torque at once: the arm coasts (stop category 0 only where the drive cuts
+  the power itself).
+
+The default is ``hold`` because it is the one that ends with the arm at rest inside its limits
+in a bounded time under any external force, within the torque limits and without a model of
+the arm.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+from .params import SAFE_REACTIONS, SafetyConfig
+
+__all__ = ['StopReaction', 'SAFE_REACTIONS']
+
+
+class StopReaction:
+    """
+    The latched stop of the module docstring.
+
+    ``start(reason)`` latches it, ``command(t, q, qd)`` gives each sample's torque (the first
+    call after ``start`` anchors the stopping reference), ``reset()`` (a new activation)
+    releases it.
+    """
+
+    def __init__(self, config: SafetyConfig) -> None:
+        self.config = config
+        self.reason = ''
+        self.anchor: tuple | None = None   # (t0, q0, v0, a): where the reference starts
+
+    @property
+    def active(self) -> bool:
+        """Whether the stop is latched."""
+        return bool(self.reason)
+
+    def start(self, reason: str) -> None:
+        """Latch the stop (a later reason does not replace the first)."""
+        if not self.reason:
+            self.reason = reason
+            self.anchor = None
+
+    def reset(self) -> None:
+        """Release the stop (on a new activation)."""
+        self.reason = ''
+        self.anchor = None
+
+    def _deceleration(self, i: int, q0: float, v0: float) -> float:
+        """stop_deceleration, or more if it would stop within stop_margin of the limit."""
+        c = self.config
+        a = c.stop_deceleration[i]
+        room = (c.joint_position_max[i] - q0) if v0 > 0.0 else (q0 - c.joint_position_min[i])
+        return max(a, v0 * v0 / (2.0 * max(room - c.stop_margin, 1e-3)))
+
+    def reference(self, t: float, i: int) -> tuple[float, float]:
+        """Return (q_ref, v_ref) of joint i at time t [rad, rad/s] (after the first command)."""
+        t0, q0, v0, a = self.anchor
+        v, acc = v0[i], a[i]
+        s = min(t - t0, abs(v) / acc)
+        sign = 1.0 if v > 0.0 else -1.0
+        return q0[i] + v * s - sign * 0.5 * acc * s * s, v - sign * acc * s
+
+    def command(self, t: float, q: Sequence[float], qd: Sequence[float],
+                yield_: bool = False) -> tuple:
+        """
+        Return the torque [N m] of the sample at time t [s], within the torque limits.
+
+        ``yield_``: the contact force is above its ceiling, so the arm must give way rather
+        than hold: this sample is the damping alone, and holding starts afresh (a new
+        reference from the state then) at the first sample that does not yield.
+        """
+        c = self.config
+        n = len(c.torque_limits)
+        if c.safe_reaction == 'zero':
+            return (0.0,) * n
+        if yield_:
+            self.anchor = None
+            return tuple(float(min(lim, max(-lim, -d * v)))
+                         for d, v, lim in zip(c.brake_damping, qd, c.torque_limits))
+        if self.anchor is None:
+            self.anchor = (t, tuple(q), tuple(qd),
+                           tuple(self._deceleration(i, q[i], qd[i]) for i in range(n)))
+        tau = []
+        for i in range(n):
+            if c.safe_reaction == 'hold':
+                q_ref, v_ref = self.reference(t, i)
+                v = c.hold_stiffness[i] * (q_ref - q[i]) + c.brake_damping[i] * (v_ref - qd[i])
+            else:
+                v = -c.brake_damping[i] * qd[i]
+            lim = c.torque_limits[i]
+            tau.append(float(min(lim, max(-lim, v))))
+        return tuple(tau)

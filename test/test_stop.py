@@ -1,0 +1,155 @@
+"""
+A plausible but dangerous state gets a stop, not a coast; a glitch is refused alone.
+
+Scored from the plant's truth: its joint positions and velocities, and the torque sent.
+"""
+
+from arc_force_control.analysis.sweep import load_spec, make_cases
+from arc_force_control.cli import load_run, load_safety, load_sensor
+from arc_force_control.core.params import config_dir, SafetyConfig
+from arc_force_control.core.safety import GuardedController
+from arc_force_control.core.simulate import simulate, Simulator
+from arc_force_control.core.stop import StopReaction
+import numpy as np
+import pytest
+
+SAFETY = SafetyConfig()
+LIMITS = np.asarray(SAFETY.torque_limits)
+Q_MAX = np.asarray(SAFETY.joint_position_max)
+Q_MIN = np.asarray(SAFETY.joint_position_min)
+
+
+def _standstill_after(qd: np.ndarray, k: int, T: float) -> float:
+    """Return the seconds from sample k until every |qd| < 0.1 rad/s for 0.1 s on end."""
+    slow = np.all(np.abs(qd) < 0.1, axis=1)
+    for j in range(k, len(slow) - 50):
+        if slow[j:j + 50].all():
+            return (j - k) * T
+    return np.inf
+
+
+def test_the_sweep_case_that_spun_joint_1_to_11_8_rad_now_stops_inside_its_limits():
+    """Default sweep case 15 (ARC, k_e 1000 N/m): q2 overspeeds at 10.1 rad/s at t = 0.43 s."""
+    case = make_cases(load_spec(config_dir() / 'sweeps' / 'default.yaml'))[15]
+    over = case['overrides']
+    geometry, plant, ctrl = load_run(case['scenario'], case['controller'], (), over)
+    log = simulate(geometry, plant, ctrl, case['duration'], load_safety((), over),
+                   load_sensor((), over))
+    q = np.c_[log['q1'], log['q2']]
+    qd = np.c_[log['qd1'], log['qd2']]
+    assert np.all((Q_MIN <= q) & (q <= Q_MAX)), (q.min(axis=0), q.max(axis=0))
+    assert np.all(np.abs(np.c_[log['cmd1'], log['cmd2']]) <= LIMITS)
+    stop = np.asarray(log['stop'])
+    k = int(np.argmax(stop > 0))
+    assert stop[k] == 1.0 and np.all(stop[k:] == 1.0)
+    assert np.abs(qd[k]).max() > SAFETY.max_joint_velocity[1]  # it was a real overspeed
+    assert _standstill_after(qd, k, ctrl.sample_period) <= 0.5
+    assert log.meta['counters']['stops'] == 1
+
+
+def _runaway(reaction: str, joint: int = 0, torque: float = 300.0, n: int = 1500):
+    """
+    Drive ``joint`` with ``torque`` (a runaway) until the stop latches, then the controller.
+
+    The surface is soft (100 N/m) and the force ceiling out of the way: where the runaway
+    drives the tool into the surface, the joint limits are still the test.
+    The controller sees every sample; its command is applied once it has latched the stop.
+    Returns (q, qd, applied torque, the latch sample, the controller).
+    """
+    geometry, plant, ctrl = load_run('s1', 'arc', overrides={'k_e': 100.0})
+    sim = Simulator(geometry, plant)
+    safety = SafetyConfig(safe_reaction=reaction, max_contact_force=1e5)
+    guarded = GuardedController(geometry, ctrl, safety)
+    qs, qds, taus, latch = [], [], [], None
+    for k in range(n):
+        q, qd = sim.measured_joints()
+        cmd = guarded.step(sim.t, q, qd, sim.measured_force())
+        if latch is None and cmd.status == 'stop':
+            latch = k
+        tau = cmd.tau if latch is not None else tuple(
+            torque if i == joint else 0.0 for i in range(2))
+        qs.append(q), qds.append(qd), taus.append(tau)
+        sim.advance(tau)
+    return np.array(qs), np.array(qds), np.array(taus), latch, guarded
+
+
+@pytest.mark.parametrize('joint, torque', [(0, 300.0), (0, -300.0), (1, 100.0), (1, -100.0)])
+def test_a_joint_driven_toward_its_limit_is_stopped_inside_it(joint, torque):
+    q, qd, tau, k, guarded = _runaway('hold', joint, torque)
+    assert k is not None, 'never stopped'
+    assert 'would stop at' in guarded.stop.reason or 'max_joint_velocity' in \
+        guarded.stop.reason, guarded.stop.reason
+    assert abs(qd[k, joint]) > 2.0  # it was moving fast towards the limit
+    assert np.all((Q_MIN <= q) & (q <= Q_MAX)), (q.min(axis=0), q.max(axis=0))
+    assert np.all(np.abs(tau) <= LIMITS)
+    assert _standstill_after(qd, k, 0.002) <= 0.5
+
+
+def test_zero_coasts_brake_is_passive_hold_stands_still():
+    # zero: nothing but zero torque after the latch; the arm keeps its speed
+    _, qd, tau, k, _ = _runaway('zero')
+    assert np.all(tau[k:] == 0.0) and np.abs(qd[-1]).max() > 1.0
+    # brake: the power qd . tau it puts in is never positive
+    _, qd, tau, k, _ = _runaway('brake')
+    assert np.all(np.sum(qd[k:] * tau[k:], axis=1) <= 1e-12)
+    assert np.abs(qd[-1]).max() < 0.1
+    # hold: at rest inside the limits, and it stays where it stopped
+    q, qd, tau, k, _ = _runaway('hold')
+    assert np.abs(qd[-200:]).max() < 0.01 and np.ptp(q[-200:], axis=0).max() < 0.005
+
+
+def test_the_stop_reference_decelerates_at_the_stated_rate_and_ends_inside_the_limits():
+    config = SafetyConfig(stop_deceleration=(25.0, 40.0), stop_margin=0.05)  # stated here
+    stop = StopReaction(config)
+    stop.start('test')
+    stop.command(1.0, (2.0, -2.0), (10.0, -4.0))
+    # joint 1: 10 rad/s at 25 rad/s^2 would stop at 2 + 2 = 4 rad: it decelerates harder,
+    # ending stop_margin inside 2.8; joint 2: -2 - 16 / 80 = -2.2, at the stated 40 rad/s^2
+    end1, v1 = stop.reference(10.0, 0)
+    end2, v2 = stop.reference(10.0, 1)
+    assert v1 == 0.0 and v2 == 0.0
+    assert end1 == pytest.approx(2.8 - 0.05) and end2 == pytest.approx(-2.2)
+    q_mid, v_mid = stop.reference(1.05, 1)
+    assert v_mid == pytest.approx(-4.0 + 40.0 * 0.05)
+    assert q_mid == pytest.approx(-2.0 - 4.0 * 0.05 + 0.5 * 40.0 * 0.05 ** 2)
+
+
+def test_a_lone_glitch_is_refused_and_the_law_goes_on_a_real_overspeed_stops(
+        geometry, controller_config):
+    _, plant, _ = load_run('s1', 'arc')
+    sim = Simulator(geometry, plant)
+    # the law's torque for the made-up velocities below is no fault: the guard is the test
+    guarded = GuardedController(geometry, controller_config,
+                                SafetyConfig(torque_fault_factor=1e6))
+    for _ in range(50):
+        q, qd = sim.measured_joints()
+        sim.advance(guarded.step(sim.t, q, qd, sim.measured_force()).tau)
+    q, qd = sim.measured_joints()
+    glitch = guarded.step(sim.t, (q[0] + 1.0, q[1]), qd, sim.measured_force())
+    assert glitch.status == 'safe' and 'q1 jumped' in glitch.reason
+    assert not guarded.stop.active
+    cmd = guarded.step(sim.t, q, qd, sim.measured_force())
+    assert cmd.status == 'ok'
+    # +11 rad/s on q2 reached within what the dynamics allow from sample to sample
+    sim.advance(cmd.tau)
+    q, qd = sim.measured_joints()
+    last = guarded.last.qd
+    fast = (last[0], last[1] + 4.0)  # +4 rad/s in 2 ms is within 2000 rad/s^2 + 0.5
+    cmd = guarded.step(sim.t, q, fast, sim.measured_force())
+    assert cmd.status in ('ok', 'saturated'), cmd.reason
+    for _ in range(3):
+        sim.advance(cmd.tau)
+        q, _ = sim.measured_joints()
+        fast = (fast[0], fast[1] + 3.5)
+        cmd = guarded.step(sim.t, q, fast, sim.measured_force())
+    assert cmd.status == 'stop' and 'would stop at' in cmd.reason  # too fast for its limit
+
+
+def test_hold_yields_while_the_force_is_above_the_ceiling():
+    stop = StopReaction(SafetyConfig())
+    stop.start('test')
+    held = stop.command(0.0, (0.1, 1.0), (0.5, -0.5))
+    given = stop.command(0.002, (0.1, 1.0), (0.5, -0.5), yield_=True)
+    assert given == (-200.0 * 0.5, 50.0 * 0.5)  # the damping alone
+    assert stop.anchor is None  # holds afresh from where it is when it stops yielding
+    assert held != given

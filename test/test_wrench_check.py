@@ -1,0 +1,168 @@
+"""
+A wrench of the wrong sign or frame latches the stop before the push hurts; no false trips.
+
+Every figure is scored from the plant's true contact force, never from what the controller
+measured. The largest desired force of the task is 60 N (f_nd = -40 + 20 cos 2 pi t): the
+stop must latch before the true push exceeds twice that.
+"""
+
+import math
+
+from arc_force_control.analysis.sweep import load_spec, make_cases
+from arc_force_control.cli import load_run, load_safety, load_sensor
+from arc_force_control.core.params import (config_dir, ControllerConfig, ForceSensorConfig,
+                                           SafetyConfig, SensorConfig, TaskConfig)
+from arc_force_control.core.simulate import simulate
+from arc_force_control.core.surface import normal_force, SurfaceAngle
+from arc_force_control.core.wrench_check import SIGN_WINDOW, WrenchCheck
+import numpy as np
+import pytest
+
+#: How the sim publishes the wrench and how the controller was told to read it.
+FAULTS = {
+    'sign flipped': (SensorConfig(sensor_sign='on_sensor'), ForceSensorConfig()),
+    'frame +90 deg': (SensorConfig(sensor_frame='sensor'),
+                      ForceSensorConfig(wrench_frame='sensor', sensor_angle=math.pi / 2)),
+    'frame -90 deg': (SensorConfig(sensor_frame='sensor'),
+                      ForceSensorConfig(wrench_frame='sensor', sensor_angle=-math.pi / 2)),
+    'frame 180 deg': (SensorConfig(sensor_frame='sensor'),
+                      ForceSensorConfig(wrench_frame='sensor', sensor_angle=math.pi)),
+}
+LARGEST_DESIRED = 60.0
+
+
+def _true_push(log, geometry):
+    """Return the plant's true push on the surface, -f_n [N], per sample."""
+    return -np.array([normal_force((x, y), SurfaceAngle.at(t, geometry).phi)
+                      for t, x, y in zip(log['t'], log['fx'], log['fy'])])
+
+
+@pytest.mark.parametrize('start', ['contact', 'approach'])
+@pytest.mark.parametrize('k_e', [500.0, 4000.0, 50000.0])
+@pytest.mark.parametrize('fault', list(FAULTS))
+def test_a_wrong_wrench_latches_before_the_push_exceeds_twice_the_task_force(
+        fault, k_e, start):
+    geometry, plant, ctrl = load_run('s1', 'arc', overrides={'k_e': k_e})
+    task = TaskConfig()
+    duration = 1.0
+    if start == 'approach':
+        plant, task, duration = plant.replace(initial_gap=0.01), \
+            TaskConfig(start_phase='approach'), 2.0
+    sensor, front = FAULTS[fault]
+    log = simulate(geometry, plant, ctrl, duration, sensor=sensor, force_sensor=front,
+                   task=task)
+    stop = np.asarray(log['stop'])
+    assert stop.any(), 'the stop never latched'
+    k = int(np.argmax(stop > 0))
+    assert np.all(stop[k:] == 1.0)  # latched
+    push = _true_push(log, geometry)
+    assert push[:k + 1].max() < 2.0 * LARGEST_DESIRED, (k, push[:k + 1].max())
+    cmd = np.abs(np.c_[log['cmd1'], log['cmd2']])
+    assert np.all(cmd <= np.asarray(SafetyConfig().torque_limits))
+
+
+def test_the_wrong_sign_is_named_and_the_reaction_is_the_stop():
+    geometry, plant, ctrl = load_run('s1', 'arc', overrides={'k_e': 50000.0})
+    sensor, front = FAULTS['sign flipped']
+    from arc_force_control.core.safety import GuardedController
+    from arc_force_control.core.simulate import Simulator
+    sim = Simulator(geometry, plant, sensor)
+    ctl = GuardedController(geometry, ctrl, SafetyConfig(), front)
+    for _ in range(100):
+        q, qd = sim.measured_joints()
+        cmd = ctl.step(sim.t, q, qd, sim.measured_force())
+        if cmd.status == 'stop':
+            break
+        sim.advance(cmd.tau)
+    assert cmd.status == 'stop' and cmd.event.startswith('stop (hold)')
+    assert 'pulls' in cmd.reason and 'wrench_sign' in cmd.reason
+    ctl.reset_faults()  # a new activation releases it
+    assert not ctl.stop.active and ctl.wrench.evidence == (0.0, 0.0, 0.0)
+
+
+@pytest.mark.parametrize('mode', ['arc', 'drc', 'ac', 'hybrid', 'admittance'])
+@pytest.mark.parametrize('scenario', ['s1', 's2'])
+def test_no_false_trip_on_section_iv_with_3_n_of_force_noise(scenario, mode):
+    geometry, plant, ctrl = load_run(scenario, mode)
+    log = simulate(geometry, plant, ctrl, 10.0, sensor=SensorConfig(force_noise=3.0, seed=3))
+    assert log.meta['counters']['stops'] == 0 and not np.any(log['stop'])
+
+
+def test_no_false_trip_in_the_approach_demo_with_force_noise():
+    """Approach, contact, retract and hold, with 3 N of noise: the pull test sees f_n ~ 0."""
+    geometry, plant, ctrl = load_run('s1', 'arc')
+    plant = plant.replace(initial_gap=0.01)
+    task = TaskConfig(start_phase='approach', task_duration=4.0)
+    log = simulate(geometry, plant, ctrl, 8.0, sensor=SensorConfig(force_noise=3.0, seed=4),
+                   task=task)
+    assert log.meta['counters']['stops'] == 0
+    assert {0.0, 1.0, 3.0, 4.0} <= set(np.unique(log['phase']))  # every phase was run
+
+
+#: The default sweep's noisiest cases (force noise 2.7-2.9 N, with bias, delay, surface
+#: motion and disturbances) whose laws keep contact.
+NOISY_SWEEP_CASES = (85, 86, 87, 88, 190, 192, 194, 380, 382, 415, 417, 418)
+
+
+def test_no_false_trip_on_the_noisiest_default_sweep_cases_that_keep_contact():
+    cases = make_cases(load_spec(config_dir() / 'sweeps' / 'default.yaml'))
+    for i in NOISY_SWEEP_CASES:
+        case = cases[i]
+        over = case['overrides']
+        assert over['force_noise'] > 2.6
+        geometry, plant, ctrl = load_run(case['scenario'], case['controller'], (), over)
+        log = simulate(geometry, plant, ctrl, case['duration'], load_safety((), over),
+                       load_sensor((), over))
+        counters = log.meta['counters']
+        assert counters['contact_lost_samples'] == 0, i
+        assert counters['stops'] == 0, (i, case['controller'])
+
+
+def test_each_cusum_against_its_definition():
+    """The three sums of the module docstring, on hand-built samples."""
+    safety = SafetyConfig(wrong_sign_force=5.0, wrong_sign_evidence=50.0)  # stated here
+    check = WrenchCheck(safety, ControllerConfig())
+    # a push inside the cone: nothing accumulates
+    for _ in range(100):
+        assert check.update(-20.0, (0.0, -20.0), 0.0) == ''
+    assert check.evidence == (0.0, 0.0, 0.0)
+    # a steady 12 N pull: 7 N of evidence per sample trips at the 8th (56 >= 50)
+    for k in range(1, 8):
+        assert check.update(12.0, (0.0, 12.0), 0.0) == ''
+        assert check.evidence.pull == pytest.approx(7.0 * k)
+    assert 'pulls' in check.update(12.0, (0.0, 12.0), 0.0)
+    # the pull's evidence drains by the allowance per sample without it
+    check.reset()
+    check.update(12.0, (0.0, 12.0), 0.0)
+    check.update(0.0, (0.0, 0.0), 0.0)
+    assert check.evidence.pull == pytest.approx(2.0)
+    # outside the friction cone: |f_t| - ratio |f_n| - allowance
+    check.reset()
+    assert check.update(-2.0, (30.0, -2.0), 0.0) == ''
+    assert check.evidence.cone == pytest.approx(30.0 - 2.0 - 5.0)
+    assert check.update(-2.0, (30.0, -2.0), 0.0) == ''  # 46 N
+    assert 'friction cone' in check.update(-2.0, (30.0, -2.0), 0.0)  # 69 N
+
+
+def test_the_contact_model_sign_test_needs_motion_faster_than_the_surface():
+    """The force must grow into the surface as the tool moves into it (k_e > 0, Eq. 3)."""
+    config = ControllerConfig()
+    check = WrenchCheck(SafetyConfig(), config)
+    T, n = config.sample_period, SIGN_WINDOW
+    fast = 4.0 * config.delta_e  # twice what qualifies
+    # moving in at `fast` on a 20000 N/m surface read with the wrong sign: the force falls
+    for k in range(3 * n):
+        r_f = -fast * k * T
+        f_n = -500.0 - 20000.0 * r_f  # wrong sign: falls as it goes in, yet stays a push
+        why = check.update(f_n, (0.0, f_n), r_f)
+        if why:
+            break
+    assert 'falls as the tool moves into the surface' in why
+    # the same motion read the right way, or slower than delta_e the wrong way: no evidence
+    for speed, sign in ((fast, 1.0), (0.5 * config.delta_e, -1.0)):
+        check.reset()
+        for k in range(6 * n):
+            r_f = -speed * k * T
+            f_n = -500.0 + sign * 20000.0 * r_f
+            assert check.update(f_n, (0.0, f_n), r_f) == ''
+        assert check.evidence.sign == 0.0
