@@ -63,6 +63,7 @@ from ..core.params import (ConfigError, CONTROLLER_NODE, ControllerConfig,
                            ControllerNodeConfig, ForceSensorConfig, GeometryConfig,
                            NODE_SECTIONS, SafetyConfig, specs, TaskConfig)
 from ..core.safety import Command, GuardedController, INTERNAL_NAMES, internals_values
+from ..core.timeline import StampTimeline
 
 __all__ = ['ControllerNode', 'main', 'INTERNAL_NAMES']
 
@@ -90,6 +91,8 @@ class ControllerNode(LifecycleNode):
         self.pub_cmd = self.pub_internals = self.pub_status = None
         self._subs = []
         self.rejected = 0          # messages refused at the edge
+        self.timeline = None       # the stamps' timeline (clock jumps), from configure on
+        self.skew = None           # Histogram of the stamp skew of computed samples
         self.compute_s = 0.0
         self.arrivals = None       # real time: PeriodMeter of the sample arrivals
         self.collector = runtime.RealtimeGC()
@@ -112,7 +115,8 @@ class ControllerNode(LifecycleNode):
         self.refused = {}          # lock-step: topic -> (stamp, reason) last refused
         self._unpaired_js = None   # the last joint state counted as unpaired
         self._waiting_js = None    # the last joint state that waited for its wrench
-        self.seen = {}             # topic -> stamp of its last message, accepted or not
+        if getattr(self, 'timeline', None) is not None:
+            self.timeline.clear()  # a clock jump waiting for confirmation
         self.used = (None, None)   # stamps of the joint state and wrench last computed on
         self.last_input_stamp = None  # the newest of those (inputs older than it are stale)
         self.last_arrival = None
@@ -132,6 +136,11 @@ class ControllerNode(LifecycleNode):
         self.node_config = self.params.get(ControllerNodeConfig)
         self.period_ns = int(round(self.guarded.config.sample_period * 1e9))
         self.arrivals = runtime.PeriodMeter(self.period_ns)
+        safety = self.guarded.safety
+        self.timeline = StampTimeline(int(round(safety.max_stamp_lead * 1e9)),
+                                      safety.clock_jump_samples)
+        self.skew = runtime.Histogram()  # |joint state - wrench| stamps of computed samples
+        self._skew_warned = False
         self.origin_ns = None  # the stamp of task time 0: the first sample computed
         self.references = ReferenceInput(self)
         self.pub_cmd = self.create_publisher(Float64MultiArray, 'effort_controller/commands',
@@ -250,6 +259,9 @@ class ControllerNode(LifecycleNode):
         safety = configs.get(SafetyConfig)
         if safety is not None:
             self.guarded.configure_safety(safety)
+            if self.timeline is not None:
+                self.timeline = StampTimeline(int(round(safety.max_stamp_lead * 1e9)),
+                                              safety.clock_jump_samples)
             self.get_logger().info('safety parameters changed')
         if TaskConfig in configs or ForceSensorConfig in configs:
             self.guarded.configure_task(configs.get(TaskConfig), configs.get(ForceSensorConfig))
@@ -314,6 +326,15 @@ class ControllerNode(LifecycleNode):
             q, qd = cv.joint_state_to_arrays(msg, self.joints)
             self.guarded.guard.check_joints(q, qd)
             self._check_stamp('/joint_states', stamp)
+            previous = self._previous(stamp)
+            if previous is not None:
+                self.guarded.guard.check_joint_jumps(previous[0], q, qd, previous[1])
+            elif self.guarded.last is None:
+                # nothing to tell a glitch from a danger by: refuse it here, before it can
+                # pair with the next wrench (the law would refuse it too)
+                why = self.guarded.guard.joint_danger(q, qd)
+                if why:
+                    raise cv.InputError(why)
         except ValueError as exc:
             self._reject('/joint_states', exc, stamp)
             return
@@ -338,6 +359,9 @@ class ControllerNode(LifecycleNode):
             force = cv.wrench_to_force_xy(msg)
             self.guarded.guard.check_force(force)
             self._check_stamp('/ft_sensor/wrench', stamp)
+            previous = self._previous(stamp)
+            if previous is not None:
+                self.guarded.guard.check_force_jump(previous[0], force, previous[1])
         except ValueError as exc:
             self._reject('/ft_sensor/wrench', exc, stamp)
             return
@@ -360,26 +384,40 @@ class ControllerNode(LifecycleNode):
 
     def _check_stamp(self, topic: str, stamp: int) -> None:
         """
-        Refuse a message older than the last sample computed on, or far ahead of it.
+        Refuse a message older than the last of its topic computed on, or far ahead of both.
 
-        Far ahead (``max_stamp_lead``) is accepted only once the other input topic has come
-        near that stamp too: a lone future-stamped message is refused and locks nothing
-        out, while a clock that jumps for both topics costs one sample.
+        A stamp more than ``max_stamp_lead`` ahead is a clock jump, taken only once
+        ``clock_jump_samples`` consecutive samples confirm it (:class:`StampTimeline`):
+        a lone jumped pair is refused and locks nothing out. A confirmed jump moves the task
+        time's origin, so the law's time goes on by one sample period across it.
         """
-        self.seen[topic] = stamp
+        own = self.used[0 if topic == '/joint_states' else 1]
+        if own is not None and stamp < own:
+            raise cv.InputError(f'stamp {stamp * 1e-9:.6f} s is older than the last {topic} '
+                                f'computed on, {own * 1e-9:.6f} s')
         last = self.last_input_stamp
-        if last is None:
+        first = self.timeline.check(stamp, last)
+        if first is None:
             return
-        if stamp < last:
-            raise cv.InputError(f'stamp {stamp * 1e-9:.6f} s is older than the last sample '
-                                f'computed, {last * 1e-9:.6f} s')
-        safety = self.guarded.safety
-        if (stamp - last) * 1e-9 > safety.max_stamp_lead:
-            other = self.seen.get(OTHER[topic])
-            if other is None or abs(other - stamp) * 1e-9 > safety.max_stamp_skew:
-                raise cv.InputError(
-                    f'stamp {stamp * 1e-9:.6f} s is {(stamp - last) * 1e-9:.3f} s ahead of the '
-                    f'last sample computed and of {OTHER[topic]}')
+        if self.origin_ns is not None:
+            self.origin_ns += first - last - self.period_ns
+        self.last_input_stamp = stamp
+        text = (f'{topic}: the stamps jumped {(first - last) * 1e-9:.6f} s ahead, confirmed by '
+                f'{self.timeline.confirm} consecutive samples: the new timeline is taken, the '
+                'task time goes on')
+        self.get_logger().warning(text)
+        self._status(WARN, text)
+
+    def _previous(self, stamp: int):
+        """
+        (task time of ``stamp``, the last accepted measurement) for the jump checks, or None.
+
+        None before the first sample, and for a retransmitted sample (the one answered last).
+        """
+        g = self.guarded
+        if g.last is None or self.origin_ns is None or stamp == self.last_stamp:
+            return None
+        return (stamp - self.origin_ns) * 1e-9, g.last
 
     def _reject(self, topic: str, exc: Exception, stamp: int) -> None:
         self.rejected += 1
@@ -433,6 +471,18 @@ class ControllerNode(LifecycleNode):
             self.pub_cmd.publish(self.last_cmd)
             return
         self._compute(stamp, stamp)
+
+    def _note_skew(self, skew_ns: int) -> None:
+        """Count a computed sample's stamp skew [ns]; WARN once above one sample."""
+        self.skew.add(skew_ns)
+        if skew_ns > self.period_ns and not self._skew_warned:
+            self._skew_warned = True
+            text = (f'the joint state and the wrench of a sample are {skew_ns * 1e-6:.3f} ms '
+                    f'apart, more than one sample ({self.period_ns * 1e-6:g} ms): the force is '
+                    'that much older than the joints (max_stamp_skew '
+                    f'{self.guarded.safety.max_stamp_skew * 1e3:g} ms)')
+            self.get_logger().warning(text)
+            self._status(WARN, text)
 
     def _note_waiting(self, js_stamp: int, w_stamp: int, tolerance: int) -> None:
         """
@@ -541,6 +591,7 @@ class ControllerNode(LifecycleNode):
         _, q, qd = self.joint_state
         self.used = (self.joint_state[0], self.wrench[0])
         self.last_input_stamp = max(self.used)
+        self._note_skew(abs(self.used[0] - self.used[1]))
         if self.origin_ns is None:  # task time 0: stamps only order and pair samples
             self.origin_ns = stamp_ns
         t = (t_ns - self.origin_ns) * 1e-9
@@ -561,7 +612,15 @@ class ControllerNode(LifecycleNode):
         if cmd.status != 'safe':
             self.pub_internals.publish(self.internals.fill(internals_values(cmd), t_ns))
         c = self.guarded.counters
-        if cmd.status == 'safe':
+        if cmd.status == 'stop':
+            if cmd.event:
+                text = f'{cmd.event}; latched until the controller is activated again'
+                self.get_logger().error(text)
+                self._status(ERROR, text)
+            elif c.stop_samples % 250 == 0:
+                self._status(ERROR, f'stopped ({self.guarded.safety.safe_reaction}): '
+                                    f'{cmd.reason}')
+        elif cmd.status == 'safe':
             if cmd.reason != 'watchdog':
                 self.get_logger().warning(f'safe command sent: {cmd.reason}',
                                           throttle_duration_sec=1.0)
@@ -602,12 +661,17 @@ class ControllerNode(LifecycleNode):
             g = self.guarded
             values.update({'phase': g.supervisor.phase,
                            'force_bias': f'{g.front.bias[0]:.4g} {g.front.bias[1]:.4g}',
-                           'sign_fault': bool(g.sign_fault), 'unpaired_inputs': self.unpaired})
+                           'sign_fault': 'wrench has the wrong sign' in g.stop.reason,
+                           'stop': g.stop.reason or 'none',
+                           'unpaired_inputs': self.unpaired})
+            if self.skew is not None and self.skew.n:
+                values.update({'stamp_skew_median_ms': f'{self.skew.percentile(50) * 1e3:.3f}',
+                               'stamp_skew_max_ms': f'{self.skew.max_ns * 1e-6:.3f}'})
             values.update({'saturated_samples': c.saturated, 'output_faults': c.output_faults,
                            'watchdog_trips': c.watchdog_trips, 'stale_samples': c.stale_samples,
                            'contact_losses': c.contact_losses,
                            'contact_lost_samples': c.contact_lost_samples,
-                           'restarts': c.restarts,
+                           'restarts': c.restarts, 'stops': c.stops,
                            'certificate_exceeded_samples': c.certificate_exceeded,
                            'V_bound': f'{g.certificate.bound:.6g}',
                            'V_slack': f'{g.certificate.slack:.6g}',

@@ -82,8 +82,10 @@ def joint_state_to_arrays(msg: JointState, joints: Sequence[str]
     """
     Positions and velocities of ``joints`` from a JointState, in that order.
 
-    The order is taken from ``msg.name``, never assumed. Raises InputError for a missing or
-    unknown joint name, arrays whose lengths differ from ``name``, or a non-finite value.
+    The order is taken from ``msg.name``, never assumed, and joints that are not in
+    ``joints`` (a gripper's fingers, other axes of a joint_state_broadcaster) are ignored.
+    Raises InputError for a missing joint (named), repeated names, arrays whose lengths
+    differ from ``name``, or a non-finite value of a configured joint.
     """
     names = msg.name
     if len(names) == 2 and names[0] == joints[0] and names[1] == joints[1] \
@@ -100,14 +102,11 @@ def joint_state_to_arrays(msg: JointState, joints: Sequence[str]
                          f'{len(msg.position)}, velocity {len(msg.velocity)}')
     if len(set(names)) != n:
         raise InputError(f'JointState names repeat: {names}')
-    extra = sorted(set(names) - set(joints))
-    if extra:
-        raise InputError(f'JointState has unknown joint(s) {extra}; expected {list(joints)}')
     try:
         idx = [names.index(j) for j in joints]
     except ValueError:
         missing = [j for j in joints if j not in names]
-        raise InputError(f'JointState lacks joint(s) {missing}') from None
+        raise InputError(f'JointState lacks joint(s) {missing} of {list(joints)}') from None
     q = (float(msg.position[idx[0]]), float(msg.position[idx[1]]))
     qd = (float(msg.velocity[idx[0]]), float(msg.velocity[idx[1]]))
     _finite(q, 'position')

@@ -1,0 +1,181 @@
+"""
+The controller node's input guards driven from another process, as drivers send inputs.
+
+A glitched pair of stamps must not lock the controller out; joint states with more joints
+than it controls are read by name; the stamp skew of real-time pairs is on /diagnostics.
+"""
+
+import math
+import time
+
+from arc_force_control.core.params import SafetyConfig
+from arc_force_control.ros import conversions as cv
+import numpy as np
+from test_faults import _connect
+from test_ros_nodes import CONTROLLER_FILES, FakeSim, node_file, NodeProcess
+
+LIMITS = SafetyConfig().torque_limits
+
+
+def _publish(fake, q, qd, force, stamp, names=('joint1', 'joint2')):
+    fake.pub_w.publish(cv.make_wrench(force, 'base_link', stamp))
+    fake.pub_js.publish(cv.make_joint_state(list(names), q, qd, [0.0] * len(q), stamp))
+
+
+def _reply(fake, stamp, controller, timeout=1.0):
+    """Return the command answering ``stamp``, or None if none came within ``timeout`` s."""
+    import rclpy
+    deadline = time.monotonic() + timeout
+    while stamp not in fake.replies and time.monotonic() < deadline:
+        assert controller.proc.poll() is None, controller.output()
+        rclpy.spin_once(fake.node, timeout_sec=0.02)
+    return fake.replies.get(stamp)
+
+
+def test_impossible_samples_and_a_jumped_pair_of_stamps_lock_nothing_out(tmp_path, ros_node):
+    """
+    20 valid samples, 8 impossible ones, then 50 valid: the controller answers on.
+
+    Among the impossible ones, a joint state and a wrench both stamped 1e6 s ahead: taken
+    as a clock jump it would make every later sample older than the last one computed.
+    """
+    ctl = NodeProcess('controller_node', CONTROLLER_FILES, tmp_path / 'c.log')
+    ctl.wait_for('active')
+    fake = FakeSim(ros_node)
+    sim = fake.sim
+    for _ in range(20):
+        fake.step(ctl)
+    y = sim.output()
+    q, qd, f = list(y.q), list(y.qd), list(y.force_xy)
+    s, T = sim.stamp_ns, 2_000_000
+    impossible = [  # each on a sample of its own, stamped as the plant's next samples
+        ('q2 = 0', (q[0], 0.0), qd, f, s),
+        ('q1 + 1 rad', (q[0] + 1.0, q[1]), qd, f, s + T),
+        ('1e3 rad/s', q, (1e3, qd[1]), f, s + 2 * T),
+        ('+1e6 N', q, qd, (1e6, f[1]), s + 3 * T),
+        ('-1e6 N', q, qd, (f[0], -1e6), s + 4 * T),
+        ('1e300 rad', (1e300, q[1]), qd, f, s + 5 * T),
+        ('stamps 1e6 s ahead', q, qd, f, s + 6 * T + 10**15),
+        ('stamps 1e6 s ahead, the next', q, qd, f, s + 7 * T + 10**15),
+    ]
+    answered_bad = {}
+    for name, qq, vv, ff, stamp in impossible:
+        _publish(fake, qq, vv, ff, stamp)
+        got = _reply(fake, stamp, ctl, timeout=0.5)
+        answered_bad[name] = got
+        # the safe command; none where both halves were refused (the stamps ahead)
+        assert got is None or got == (0.0, 0.0), (name, got)
+    # the plant held zero torque over those 8 samples; the controller never saw them as valid
+    for _ in range(8):
+        sim.advance((0.0, 0.0))
+    answered, equal = 0, 0
+    for _ in range(50):
+        fake.publish()
+        got = _reply(fake, sim.stamp_ns, ctl)
+        expected = fake.expected()
+        if got is not None:
+            answered += 1
+            assert all(abs(v) < lim for v, lim in zip(got, LIMITS)), got  # none saturated
+            equal += got == expected
+        sim.advance(got if got is not None else (0.0, 0.0))
+    assert ctl.proc.poll() is None
+    assert answered >= 45, (answered, ctl.output()[-3000:])
+    assert equal == answered  # as a guarded law that saw only the valid samples
+    assert ctl.stop() == 0
+    assert 'Traceback' not in ctl.output()
+    print(f'{answered} of 50 valid samples answered after 8 impossible ones, each equal to the '
+          f'guarded law; the impossible ones answered {answered_bad}')
+
+
+def test_a_confirmed_clock_jump_is_taken_and_the_task_time_goes_on(tmp_path, ros_node):
+    """Five consecutive samples on a timeline 1000 s ahead: taken, the law keeps its time."""
+    ctl = NodeProcess('controller_node', CONTROLLER_FILES, tmp_path / 'c.log')
+    ctl.wait_for('active')
+    fake = FakeSim(ros_node)
+    sim = fake.sim
+    for _ in range(20):
+        fake.step(ctl)
+    jump = 10**12
+    replies = []
+    for k in range(8):
+        y = sim.output()
+        _publish(fake, y.q, y.qd, y.force_xy, sim.stamp_ns + jump)
+        got = _reply(fake, sim.stamp_ns + jump, ctl)
+        replies.append(got)
+        sim.advance(got if got is not None else (0.0, 0.0))
+    # four refused (both halves of each: no reply in lock-step), the fifth confirms the
+    # jump and is computed, and so are the samples after it
+    assert replies[:4] == [None] * 4, replies
+    assert all(r is not None and r != (0.0, 0.0) for r in replies[4:]), replies
+    ctl.wait_for('the new timeline is taken')
+    assert ctl.stop() == 0
+
+
+def test_extra_joints_are_ignored_and_a_missing_one_is_refused_by_name(tmp_path, ros_node):
+    """A joint_state_broadcaster of a 4-axis SCARA with a gripper: only joint1, joint2 used."""
+    ctl = NodeProcess('controller_node', CONTROLLER_FILES, tmp_path / 'c.log')
+    ctl.wait_for('active')
+    fake = FakeSim(ros_node)
+    sim = fake.sim
+    names = ('gripper_finger', 'joint2', 'joint4', 'joint1', 'joint3')
+    for _ in range(30):
+        y = sim.output()
+        q = (0.01, y.q[1], 0.3, y.q[0], -0.02)
+        qd = (0.0, y.qd[1], 0.1, y.qd[0], 0.0)
+        _publish(fake, q, qd, y.force_xy, sim.stamp_ns, names)
+        got = _reply(fake, sim.stamp_ns, ctl, timeout=20.0)
+        assert got == fake.expected(), sim.k
+        sim.advance(got)
+    y = sim.output()
+    _publish(fake, (y.q[0], 0.3), (y.qd[0], 0.0), y.force_xy, sim.stamp_ns,
+             ('joint1', 'joint3'))
+    assert _reply(fake, sim.stamp_ns, ctl) == (0.0, 0.0)  # refused: the safe command
+    ctl.wait_for("lacks joint(s) ['joint2']")
+    assert ctl.stop() == 0
+
+
+def test_the_stamp_skew_of_real_time_pairs_is_on_diagnostics(tmp_path, ros_node):
+    """A wrench 2.2 ms behind the joint states: paired, its skew published, WARN > 1 sample."""
+    import rclpy
+    from arc_force_control.cli import load_run
+    from arc_force_control.core.simulate import Simulator
+    from arc_force_control.ros.runtime import QOS
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import WrenchStamped
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+    files = CONTROLLER_FILES + [node_file(tmp_path, 'arc_controller', timing='realtime')]
+    ctl = NodeProcess('controller_node', files, tmp_path / 'c.log')
+    ctl.wait_for('active')
+    geometry, plant, _ = load_run('s1', 'arc')
+    sim = Simulator(geometry, plant)
+    commands, status = [], []
+    pub_js = ros_node.create_publisher(JointState, '/joint_states', QOS)
+    pub_w = ros_node.create_publisher(WrenchStamped, '/ft_sensor/wrench', QOS)
+    sub_cmd = ros_node.create_subscription(Float64MultiArray, '/effort_controller/commands',
+                                           lambda m: commands.append(tuple(m.data)), QOS)
+    sub_status = ros_node.create_subscription(DiagnosticArray, '/diagnostics',
+                                              lambda m: status.append(m.status[0]), QOS)
+    _connect(ros_node, (pub_js, pub_w), (sub_cmd, sub_status))
+    skew = 2_200_000
+    for _ in range(300):
+        y = sim.output()
+        pub_w.publish(cv.make_wrench(y.force_xy, 'base_link', sim.stamp_ns - skew))
+        pub_js.publish(cv.make_joint_state(['joint1', 'joint2'], y.q, y.qd, (0, 0),
+                                           sim.stamp_ns))
+        rclpy.spin_once(ros_node, timeout_sec=0.002)
+        sim.advance(commands[-1] if commands else (0.0, 0.0))
+    deadline = time.monotonic() + 10.0
+    while not any('stamp_skew_max_ms' in {v.key for v in s.values} for s in status):
+        assert time.monotonic() < deadline, ctl.output()
+        rclpy.spin_once(ros_node, timeout_sec=0.05)
+    assert ctl.stop() == 0
+    values = {v.key: v.value for s in status for v in s.values}
+    print('skew on /diagnostics: median', values['stamp_skew_median_ms'], 'ms, max',
+          values['stamp_skew_max_ms'], 'ms')
+    # every wrench taken, though it precedes the joint state of the sample before
+    assert math.isclose(float(values['stamp_skew_max_ms']), 2.2, abs_tol=0.011)
+    assert math.isclose(float(values['stamp_skew_median_ms']), 2.2, abs_tol=0.011)
+    warned = [s for s in status if 'more than one sample' in s.message]
+    assert warned and warned[0].level == bytes([1])
+    assert np.any(np.asarray(commands) != 0.0)
