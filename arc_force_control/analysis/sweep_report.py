@@ -168,7 +168,7 @@ def write_report(rows: Sequence[dict], out_dir: str | Path, axes: Sequence[str],
     lines = [f'# {title}', '',
              f'{len(rows)} cases; bins over {x_axis} (x) and {y_axis} (y), every other axis '
              'marginalized. A case fails when contact is lost, a torque fault sends the safe '
-             'command, or the run is not finite.', '',
+             'command, the safety layer stops the arm, or the run is not finite.', '',
              f'![fraction failed]({links["failed"]})', '',
              f'![final force error]({links["error"]})', '',
              'Each cell holds the cases whose two values fall in it (white in the error map: '
