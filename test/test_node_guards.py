@@ -32,6 +32,16 @@ def _reply(fake, stamp, controller, timeout=1.0):
     return fake.replies.get(stamp)
 
 
+def _lock_step_controller(tmp_path, ros_node, samples: int):
+    """Start a lock-step controller and run ``samples`` valid samples through it."""
+    ctl = NodeProcess('controller_node', CONTROLLER_FILES, tmp_path / 'c.log')
+    ctl.wait_for('active')
+    fake = FakeSim(ros_node)
+    for _ in range(samples):
+        fake.step(ctl)
+    return ctl, fake
+
+
 def test_impossible_samples_and_a_jumped_pair_of_stamps_lock_nothing_out(tmp_path, ros_node):
     """
     20 valid samples, 8 impossible ones, then 50 valid: the controller answers on.
@@ -39,12 +49,8 @@ def test_impossible_samples_and_a_jumped_pair_of_stamps_lock_nothing_out(tmp_pat
     Among the impossible ones, a joint state and a wrench both stamped 1e6 s ahead: taken
     as a clock jump it would make every later sample older than the last one computed.
     """
-    ctl = NodeProcess('controller_node', CONTROLLER_FILES, tmp_path / 'c.log')
-    ctl.wait_for('active')
-    fake = FakeSim(ros_node)
+    ctl, fake = _lock_step_controller(tmp_path, ros_node, 20)
     sim = fake.sim
-    for _ in range(20):
-        fake.step(ctl)
     y = sim.output()
     q, qd, f = list(y.q), list(y.qd), list(y.force_xy)
     s, T = sim.stamp_ns, 2_000_000
@@ -89,12 +95,8 @@ def test_impossible_samples_and_a_jumped_pair_of_stamps_lock_nothing_out(tmp_pat
 
 def test_a_confirmed_clock_jump_is_taken_and_the_task_time_goes_on(tmp_path, ros_node):
     """Five consecutive samples on a timeline 1000 s ahead: taken, the law keeps its time."""
-    ctl = NodeProcess('controller_node', CONTROLLER_FILES, tmp_path / 'c.log')
-    ctl.wait_for('active')
-    fake = FakeSim(ros_node)
+    ctl, fake = _lock_step_controller(tmp_path, ros_node, 20)
     sim = fake.sim
-    for _ in range(20):
-        fake.step(ctl)
     jump = 10**12
     replies = []
     for k in range(8):
@@ -113,9 +115,7 @@ def test_a_confirmed_clock_jump_is_taken_and_the_task_time_goes_on(tmp_path, ros
 
 def test_extra_joints_are_ignored_and_a_missing_one_is_refused_by_name(tmp_path, ros_node):
     """A joint_state_broadcaster of a 4-axis SCARA with a gripper: only joint1, joint2 used."""
-    ctl = NodeProcess('controller_node', CONTROLLER_FILES, tmp_path / 'c.log')
-    ctl.wait_for('active')
-    fake = FakeSim(ros_node)
+    ctl, fake = _lock_step_controller(tmp_path, ros_node, 0)
     sim = fake.sim
     names = ('gripper_finger', 'joint2', 'joint4', 'joint1', 'joint3')
     for _ in range(30):
