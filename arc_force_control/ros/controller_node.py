@@ -384,17 +384,29 @@ class ControllerNode(LifecycleNode):
 
     def _check_stamp(self, topic: str, stamp: int) -> None:
         """
-        Refuse a message older than the last of its topic computed on, or far ahead of both.
+        Refuse a message older than its topic's last computed on or the last sample answered.
+
+        Or far ahead of both. A wrench may be older than the last sample answered by the
+        pairing skew (``pair_tolerance`` in lock-step, ``max_stamp_skew`` in real time), as a
+        driver's lagging sensor is.
 
         A stamp more than ``max_stamp_lead`` ahead is a clock jump, taken only once
         ``clock_jump_samples`` consecutive samples confirm it (:class:`StampTimeline`):
         a lone jumped pair is refused and locks nothing out. A confirmed jump moves the task
         time's origin, so the law's time goes on by one sample period across it.
         """
-        own = self.used[0 if topic == '/joint_states' else 1]
-        if own is not None and stamp < own:
+        joints = topic == '/joint_states'
+        floor = self.used[0 if joints else 1]
+        if self.last_stamp is not None:  # the last sample answered (a safe answer too)
+            # a wrench may lag its joint state by the pairing skew, no more
+            skew = (self.node_config.pair_tolerance if self.node_config.timing == 'lock_step'
+                    else self.guarded.safety.max_stamp_skew)
+            lag = 0 if joints else int(1e9 * skew)
+            floor = max(floor or 0, self.last_stamp - lag)
+        if floor is not None and stamp < floor:
             raise cv.InputError(f'stamp {stamp * 1e-9:.6f} s is older than the last {topic} '
-                                f'computed on, {own * 1e-9:.6f} s')
+                                f'computed on or the last sample answered, '
+                                f'{floor * 1e-9:.6f} s')
         last = self.last_input_stamp
         first = self.timeline.check(stamp, last)
         if first is None:
