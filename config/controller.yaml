@@ -82,11 +82,11 @@ arc_controller:
     input_timeout_samples: 25 # watchdog: 50 ms without new inputs, then the safe command
     joint_position_min: [-2.8, -2.8]   # [rad] workspace
     joint_position_max: [2.8, 2.8]     # [rad]
-    singularity_margin: 0.05  # [rad] q2 this close to 0 or +-pi is refused
-    max_surface_distance: 0.2 # [m] largest |r_f| accepted
-    max_joint_velocity: [10.0, 10.0]        # [rad/s] (Section IV: 5.3)
+    singularity_margin: 0.05  # [rad] q2 this close to 0 or +-pi: the stop
+    max_surface_distance: 0.2 # [m] the tool farther from the surface line: the stop
+    max_joint_velocity: [10.0, 10.0]        # [rad/s] faster: the stop (Section IV: 5.3)
     max_joint_acceleration: [2000.0, 2000.0]  # [rad/s^2] velocity jumps (Section IV: 100)
-    max_force: 1000.0         # [N] (Section IV: 73)
+    max_force: 1000.0         # [N] sensor range; beyond it: the stop (Section IV: 73)
     max_force_rate: 1.0e+5    # [N/s] force jumps (Section IV: 2.1e4)
     jump_tolerance_position: 0.01   # [rad] noise allowance of the jump bounds
     jump_tolerance_velocity: 0.5    # [rad/s]
@@ -101,7 +101,7 @@ arc_controller:
     wrong_sign_force: 4.0     # [N] allowance of the wrong-sign / wrong-frame CUSUMs ...
     wrong_sign_evidence: 50.0 # [N] ... whose sum latches the stop (core/wrench_check.py)
     friction_cone_ratio: 1.0  # largest |f_t| / |f_n| the surface can exert
-    max_contact_force: 0.0    # [N] force ceiling; 0: 2 x the largest |f_nd| (Section IV: 120)
+    max_contact_force: 0.0    # [N] force ceiling on |F|; 0: 2 x the largest |f_nd| (IV: 120)
     # force/torque sensor front end (arc_force_control/core/ft_sensor.py)
     wrench_frame: base        # base | sensor (on link 2, force_torque_sensor_broadcaster)
     wrench_frame_id: base_link  # a wrench in another frame is refused

@@ -70,7 +70,7 @@ def test_impossible_samples_and_a_jumped_pair_of_stamps_lock_nothing_out(tmp_pat
         got = _reply(fake, stamp, ctl, timeout=0.5)
         answered_bad[name] = got
         # the safe command; none where both halves were refused (the stamps ahead)
-        assert got is None or got == (0.0, 0.0), (name, got)
+        assert got == (None if 'ahead' in name else (0.0, 0.0)), (name, got)
     # the plant held zero torque over those 8 samples; the controller never saw them as valid
     for _ in range(8):
         sim.advance((0.0, 0.0))
@@ -98,17 +98,19 @@ def test_a_confirmed_clock_jump_is_taken_and_the_task_time_goes_on(tmp_path, ros
     ctl, fake = _lock_step_controller(tmp_path, ros_node, 20)
     sim = fake.sim
     jump = 10**12
-    replies = []
+    replies, expected = [], []
     for k in range(8):
         y = sim.output()
         _publish(fake, y.q, y.qd, y.force_xy, sim.stamp_ns + jump)
         got = _reply(fake, sim.stamp_ns + jump, ctl)
         replies.append(got)
+        # from the fifth on, the guarded law at the plant's own time: the task time went on
+        expected.append(fake.expected() if k >= 4 else None)
         sim.advance(got if got is not None else (0.0, 0.0))
     # four refused (both halves of each: no reply in lock-step), the fifth confirms the
     # jump and is computed, and so are the samples after it
     assert replies[:4] == [None] * 4, replies
-    assert all(r is not None and r != (0.0, 0.0) for r in replies[4:]), replies
+    assert replies[4:] == expected[4:] and all(r != (0.0, 0.0) for r in replies[4:])
     ctl.wait_for('the new timeline is taken')
     assert ctl.stop() == 0
 

@@ -206,3 +206,4 @@ def test_a_wrench_of_the_wrong_sign_is_reported_and_the_controller_goes_safe(tmp
     errors = [s.message for s in statuses if s.level == DiagnosticStatus.ERROR]
     print(errors[0], '...', errors[-1])
     assert 'wrench_sign' in errors[-1]   # latched: the last word is the wrong sign
+    assert any(m.startswith('stop (hold)') for m in errors)  # the stop, not a zero command

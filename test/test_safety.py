@@ -82,7 +82,6 @@ def test_contact_has_hysteresis_and_a_debounce():
 
 
 @pytest.mark.parametrize('q, qd, force, reason', [
-    ((0.1, 1.0), (0.0, 0.0), (2000.0, 0.0), 'max_force'),
     ((math.nan, 1.0), (0.0, 0.0), (0.0, -5.0), 'not finite'),
     ((0.1, 1.0), (0.0, math.inf), (0.0, -5.0), 'not finite'),
     ((0.1, 1.0), (0.0, 0.0), (math.nan, -5.0), 'not finite'),
@@ -106,6 +105,9 @@ def test_the_guard_names_possible_but_dangerous_states(geometry, q, qd, reason):
     m = Measurement(0.0, q, qd, (0.0, -5.0))
     guard.check(m, None)  # nothing impossible in it
     assert reason in guard.danger(m, 0.0)
+    beyond = Measurement(0.0, (0.1, 1.0), (0.0, 0.0), (2000.0, 0.0))
+    guard.check(beyond, None)
+    assert 'max_force' in guard.danger(beyond, 0.0)  # a sensor at its range: a collision
     safe = Measurement(0.0, (2.5, 1.0), (2.0, 0.0), (0.0, -5.0))  # stops at 2.57
     assert guard.danger(safe, 0.0) == ''
 

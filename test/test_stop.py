@@ -104,11 +104,12 @@ def test_the_stop_reference_decelerates_at_the_stated_rate_and_ends_inside_the_l
     stop.start('test')
     stop.command(1.0, (2.0, -2.0), (10.0, -4.0))
     # joint 1: 10 rad/s at 25 rad/s^2 would stop at 2 + 2 = 4 rad: it decelerates harder,
-    # ending stop_margin inside 2.8; joint 2: -2 - 16 / 80 = -2.2, at the stated 40 rad/s^2
+    # ending twice stop_margin inside 2.8 (so the arm may run again from there: the stop
+    # starts within one margin); joint 2: -2 - 16 / 80 = -2.2, at the stated 40 rad/s^2
     end1, v1 = stop.reference(10.0, 0)
     end2, v2 = stop.reference(10.0, 1)
     assert v1 == 0.0 and v2 == 0.0
-    assert end1 == pytest.approx(2.8 - 0.05) and end2 == pytest.approx(-2.2)
+    assert end1 == pytest.approx(2.8 - 0.1) and end2 == pytest.approx(-2.2)
     q_mid, v_mid = stop.reference(1.05, 1)
     assert v_mid == pytest.approx(-4.0 + 40.0 * 0.05)
     assert q_mid == pytest.approx(-2.0 - 4.0 * 0.05 + 0.5 * 40.0 * 0.05 ** 2)
@@ -145,11 +146,58 @@ def test_a_lone_glitch_is_refused_and_the_law_goes_on_a_real_overspeed_stops(
     assert cmd.status == 'stop' and 'would stop at' in cmd.reason  # too fast for its limit
 
 
-def test_hold_yields_while_the_force_is_above_the_ceiling():
-    stop = StopReaction(SafetyConfig())
+def test_hold_yields_while_the_force_is_above_the_ceiling_with_a_hysteresis(
+        geometry, controller_config):
+    """Above the ceiling (120 N): damping alone; holding again below 0.9 x 120 = 108 N."""
+    guarded = GuardedController(geometry, controller_config)
+    q, qd = (-0.6873491930542706, 1.9584236108728583), (0.5, -0.5)
+    T = controller_config.sample_period
+    forces = [(0.0, -130.0)] + [(0.0, f) for f in (-125.0, -115.0, -110.0, -105.0, -100.0)]
+    taus = []
+    for k, f in enumerate(forces):
+        cmd = guarded.step(k * T, q, qd, f)
+        taus.append(cmd.tau)
+    assert guarded.stop.active and 'force ceiling' in guarded.stop.reason
+    damping = (-200.0 * 0.5, 50.0 * 0.5)
+    assert taus[:4] == [damping] * 4   # 130, 125 above; 115, 110 still above 108
+    assert taus[4] != damping and taus[5] != damping  # 105, 100: held (a fresh reference)
+
+
+def test_the_stop_starts_afresh_after_samples_it_did_not_command():
+    """A stale reference would pull the arm back to where it was stopped long ago."""
+    stop = StopReaction(SafetyConfig(), 0.002)
     stop.start('test')
-    held = stop.command(0.0, (0.1, 1.0), (0.5, -0.5))
-    given = stop.command(0.002, (0.1, 1.0), (0.5, -0.5), yield_=True)
-    assert given == (-200.0 * 0.5, 50.0 * 0.5)  # the damping alone
-    assert stop.anchor is None  # holds afresh from where it is when it stops yielding
-    assert held != given
+    stop.command(0.0, (0.0, 1.0), (1.0, 0.0))
+    stop.command(0.002, (0.002, 1.0), (1.0, 0.0))
+    assert stop.anchor[0] == 0.0
+    stop.command(0.010, (0.3, 1.0), (0.5, 0.0))  # 3 samples missed: from here, at 0.5 rad/s
+    assert stop.anchor[0] == 0.010 and stop.anchor[1] == (0.3, 1.0)
+
+
+def test_an_arm_started_in_a_dangerous_state_is_refused_once_then_held(geometry,
+                                                                       controller_config):
+    """The first sample cannot tell a glitch from a state; a second that follows it can."""
+    guarded = GuardedController(geometry, controller_config)
+    q, T = (0.2, 2.78), controller_config.sample_period  # within stop_margin of q2's limit
+    first = guarded.step(0.0, q, (0.0, 0.0), (0.0, 0.0))
+    assert first.status == 'safe' and 'would stop at' in first.reason
+    glitch = guarded.step(T, (q[0] + 1.0, q[1]), (0.0, 0.0), (0.0, 0.0))
+    assert glitch.status == 'safe'  # not plausible after the first: refused again
+    second = guarded.step(2 * T, q, (0.0, 0.0), (0.0, 0.0))
+    assert second.status == 'safe'  # compared with the glitch it followed: refused
+    third = guarded.step(3 * T, q, (0.0, 0.0), (0.0, 0.0))
+    assert third.status == 'stop' and guarded.stop.active
+
+
+def test_a_force_beyond_the_sensor_range_that_builds_up_latches_the_stop(geometry,
+                                                                         controller_config):
+    guarded = GuardedController(geometry, controller_config,
+                                SafetyConfig(max_contact_force=1e6))  # the range is the test
+    q, qd, T = (-0.6873491930542706, 1.9584236108728583), (0.0, 0.0), 0.002
+    status = [guarded.step(k * T, q, qd, (0.0, -900.0 - 60.0 * k)).status for k in range(5)]
+    assert 'stop' not in status[:2] and status[2:] == ['stop'] * 3, status  # 1020 N on
+    assert 'max_force' in guarded.stop.reason
+    jump = GuardedController(geometry, controller_config)
+    jump.step(0.0, q, qd, (0.0, -5.0))
+    assert jump.step(T, q, qd, (0.0, -5000.0)).status == 'safe'  # a jump: refused alone
+    assert not jump.stop.active

@@ -124,24 +124,24 @@ def test_each_cusum_against_its_definition():
     check = WrenchCheck(safety, ControllerConfig())
     # a push inside the cone: nothing accumulates
     for _ in range(100):
-        assert check.update(-20.0, (0.0, -20.0), 0.0) == ''
+        assert check.update(-20.0, (0.0, -20.0), 0.0, 0.0) == ''
     assert check.evidence == (0.0, 0.0, 0.0)
     # a steady 12 N pull: 7 N of evidence per sample trips at the 8th (56 >= 50)
     for k in range(1, 8):
-        assert check.update(12.0, (0.0, 12.0), 0.0) == ''
+        assert check.update(12.0, (0.0, 12.0), 0.0, 0.0) == ''
         assert check.evidence.pull == pytest.approx(7.0 * k)
-    assert 'pulls' in check.update(12.0, (0.0, 12.0), 0.0)
+    assert 'pulls' in check.update(12.0, (0.0, 12.0), 0.0, 0.0)
     # the pull's evidence drains by the allowance per sample without it
     check.reset()
-    check.update(12.0, (0.0, 12.0), 0.0)
-    check.update(0.0, (0.0, 0.0), 0.0)
+    check.update(12.0, (0.0, 12.0), 0.0, 0.0)
+    check.update(0.0, (0.0, 0.0), 0.0, 0.0)
     assert check.evidence.pull == pytest.approx(2.0)
     # outside the friction cone: |f_t| - ratio |f_n| - allowance
     check.reset()
-    assert check.update(-2.0, (30.0, -2.0), 0.0) == ''
+    assert check.update(-2.0, (30.0, -2.0), 0.0, 0.0) == ''
     assert check.evidence.cone == pytest.approx(30.0 - 2.0 - 5.0)
-    assert check.update(-2.0, (30.0, -2.0), 0.0) == ''  # 46 N
-    assert 'friction cone' in check.update(-2.0, (30.0, -2.0), 0.0)  # 69 N
+    assert check.update(-2.0, (30.0, -2.0), 0.0, 0.0) == ''  # 46 N
+    assert 'friction cone' in check.update(-2.0, (30.0, -2.0), 0.0, 0.0)  # 69 N
 
 
 def test_the_contact_model_sign_test_needs_motion_faster_than_the_surface():
@@ -154,7 +154,7 @@ def test_the_contact_model_sign_test_needs_motion_faster_than_the_surface():
     for k in range(3 * n):
         r_f = -fast * k * T
         f_n = -500.0 - 20000.0 * r_f  # wrong sign: falls as it goes in, yet stays a push
-        why = check.update(f_n, (0.0, f_n), r_f)
+        why = check.update(f_n, (0.0, f_n), r_f, k * T)
         if why:
             break
     assert 'falls as the tool moves into the surface' in why
@@ -164,5 +164,42 @@ def test_the_contact_model_sign_test_needs_motion_faster_than_the_surface():
         for k in range(6 * n):
             r_f = -speed * k * T
             f_n = -500.0 + sign * 20000.0 * r_f
-            assert check.update(f_n, (0.0, f_n), r_f) == ''
+            assert check.update(f_n, (0.0, f_n), r_f, k * T) == ''
         assert check.evidence.sign == 0.0
+
+
+def test_the_cone_test_ignores_free_space_where_a_bias_points_anywhere():
+    """An untared 3 + 3 N bias with 3 N noise, off the surface: no evidence of a frame."""
+    check = WrenchCheck(SafetyConfig(), ControllerConfig())
+    rng = np.random.default_rng(1)
+    for k in range(5000):
+        f = (3.0 + rng.normal(0.0, 3.0), 3.0 + rng.normal(0.0, 3.0))
+        f_n = -0.38 * f[0] + 0.92 * f[1]  # the normal component at phi(0) = pi / 8 + ...
+        assert 'cone' not in check.update(min(f_n, 0.0), f, 0.05, k * 0.002)
+    # the same bias under a real push turned 90 degrees: |F| is large, the cone counts
+    check.reset()
+    reasons = [check.update(-1.0, (60.0, 0.0), 0.0, k * 0.002) for k in range(5)]
+    assert any('friction cone' in r for r in reasons)
+
+
+def test_the_force_ceiling_follows_the_task_with_a_floor_and_a_cap(geometry):
+    from arc_force_control.core.safety import GuardedController
+    from arc_force_control.core.trajectories import SetpointMove
+    _, _, ctrl = load_run('s1', 'arc')
+    g = GuardedController(geometry, ctrl)
+    assert g.max_contact_force() == 120.0  # 2 x (40 + 20)
+    light = GuardedController(geometry, ctrl.replace(f_nd_offset=-5.0, f_nd_amplitude=0.0))
+    assert light.max_contact_force() == 25.0  # 5 N + 2 x max_impact_force, not 10 N
+    heavy = GuardedController(geometry, ctrl, SafetyConfig(max_force=500.0))
+    heavy._pending['force'] = -400.0  # a reference waiting for the law
+    assert heavy.max_contact_force() == 500.0  # never above the sensor's range
+    # a live reference from -60 N down to -10 N: its start counts until the move is done
+    q, qd = (-0.6873491930542706, 1.9584236108728583), (0.0, 0.0)
+    g.step(0.0, q, qd, (3.5355, -3.5355))
+    move = SetpointMove(-60.0, -10.0, 1.0, 0.5)
+    g.controller.set_desired(force=move)
+    assert g.max_contact_force(1.2) == 120.0  # waiting for the law's next sample
+    g.step(0.002, q, qd, (3.5355, -3.5355))   # the law follows it from here
+    assert g.controller.state.force_filter.desired == move
+    assert g.max_contact_force(1.2) == 120.0
+    assert g.max_contact_force(1.6) == 30.0  # 10 N + 20 N: the floor

@@ -449,10 +449,10 @@ class SafetyConfig(_Section):
                            'zero)', choices=SAFE_COMMANDS)
     safe_reaction: str = _p('hold', 'the latched stop on a plausible but dangerous state '
                             '(overspeed, a joint limit, the singularity, the force ceiling, a '
-                            'wrong-sign wrench): hold (joint damping within the torque '
-                            'limits to standstill, then a spring at the position reached), '
-                            'brake (the damping alone, kept on) or zero (coast)',
-                            choices=SAFE_REACTIONS)
+                            'wrong-sign wrench): hold (a joint servo on a reference that '
+                            'decelerates to rest at stop_deceleration and stays there, within '
+                            'the torque limits), brake (joint damping alone, kept on) or '
+                            'zero (coast)', choices=SAFE_REACTIONS)
     brake_damping: tuple = _positive((200.0, 50.0), 'joint damping D of the stop (the '
                                      "servo's in hold, all of brake)", 'N m s/rad', length=2)
     hold_stiffness: tuple = _positive((3000.0, 1000.0), 'hold: joint stiffness K of the servo '
@@ -475,17 +475,20 @@ class SafetyConfig(_Section):
                                    'rad', lo=-10.0, hi=10.0, length=2)
     joint_position_max: tuple = _p((2.8, 2.8), 'workspace: largest joint positions', 'rad',
                                    lo=-10.0, hi=10.0, length=2)
-    singularity_margin: float = _p(0.05, 'elbow singularity: joint 2 positions within this '
-                                   'of 0 or +-pi are refused (det J = l1 l2 sin q2)', 'rad',
+    singularity_margin: float = _p(0.05, 'elbow singularity: joint 2 within this of 0 or '
+                                   '+-pi latches the stop (det J = l1 l2 sin q2)', 'rad',
                                    lo=0.0, hi=1.5)
-    max_surface_distance: float = _positive(0.2, 'largest |r_f| (distance of the tool from '
-                                            "the surface's axis line, Eq. 69) accepted", 'm')
-    max_joint_velocity: tuple = _positive((10.0, 10.0), 'largest |joint velocity| accepted',
-                                          'rad/s', length=2)
+    max_surface_distance: float = _positive(0.2, 'the tool farther than this from the '
+                                            "surface's axis line (|r_f|, Eq. 69) latches the "
+                                            'stop', 'm')
+    max_joint_velocity: tuple = _positive((10.0, 10.0), 'a joint faster than this latches the '
+                                          'stop', 'rad/s', length=2)
     max_joint_acceleration: tuple = _positive(
         (2000.0, 2000.0), 'largest joint acceleration between consecutive samples: a larger '
         'velocity jump is refused', 'rad/s^2', length=2)
-    max_force: float = _positive(1000.0, 'largest |F| accepted (sensor range)', 'N')
+    max_force: float = _positive(1000.0, "the sensor's range: a larger |F| that did not jump "
+                                 'there latches the stop (a collision); the force ceiling '
+                                 'stays below it', 'N')
     max_force_rate: float = _positive(1e5, 'largest |dF/dt| between consecutive samples',
                                       'N/s')
     jump_tolerance_position: float = _p(0.01, 'allowance added to each position jump bound '
@@ -500,12 +503,13 @@ class SafetyConfig(_Section):
                                       'less than a sample apart; the measured skew is on '
                                       '/diagnostics, WARN above one sample)', 's')
     max_stamp_lead: float = _positive(1.0, 'a stamp further than this ahead of the last '
-                                      'sample computed is refused unless the other input '
-                                      'topic has reached it too', 's')
-    clock_jump_samples: int = _p(5, 'a forward jump of the stamps beyond max_stamp_lead is '
-                                 'taken as a new timeline once this many consecutive samples '
-                                 'follow it; until then the jumped samples are refused and '
-                                 'the old timeline is still answered', lo=1, hi=10000)
+                                      'sample computed is a clock jump; in real time also one '
+                                      'further ahead than the wall time since that sample '
+                                      'arrived plus input_timeout_samples periods', 's')
+    clock_jump_samples: int = _p(5, 'a clock jump is taken as a new timeline once this many '
+                                 'consecutive samples are on it (the first jumped one '
+                                 'counted); the ones before are refused and the old timeline '
+                                 'is still answered', lo=1, hi=10000)
     max_integration_samples: float = _p(5.0, 'the law integrates I_f, z_p, its estimates and '
                                         'the admittance over the time since the last '
                                         'accepted sample, at most this many sample periods',
@@ -530,11 +534,11 @@ class SafetyConfig(_Section):
                                            'surface', 'N')
     friction_cone_ratio: float = _positive(1.0, 'largest |f_t| / |f_n| the surface can exert '
                                            '(above any friction coefficient the law allows)')
-    max_contact_force: float = _p(0.0, '|f_n| above this is a fault: the stop. 0: 2 x the '
-                                  'largest |f_nd| of the task (its configured trajectory and '
-                                  'every live force reference taken; Section IV: 120 N against '
-                                  'its peak of 69.5 N, room for the impact of a contact '
-                                  'regained)', 'N', lo=0.0, hi=1e6)
+    max_contact_force: float = _p(0.0, '|F| above this latches the stop. 0: 2 x the largest '
+                                  '|f_nd| the task asks for now (the configured trajectory, '
+                                  'a live reference and its move), at least that plus 2 x '
+                                  'max_impact_force, at most max_force (Section IV: 120 N '
+                                  'against its peak |F| of 72.6 N)', 'N', lo=0.0, hi=1e6)
 
     def _check(self) -> None:
         r = self._require

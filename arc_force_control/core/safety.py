@@ -109,11 +109,10 @@ class InputGuard:
     """
     Plausibility checks of measurements, in two kinds.
 
-    :meth:`check` finds what cannot be true (a glitch): a non-finite value, a force beyond
-    the sensor's range, or a jump from the last accepted sample that the dynamics cannot
-    make. It raises :class:`RejectedInput`; the sample is refused alone. :meth:`danger` finds
-    what can be true but must not go on: it returns the reason, and the stop follows
-    (:mod:`~arc_force_control.core.stop`).
+    :meth:`check` finds what cannot be true (a glitch): a non-finite value, or a jump from
+    the last accepted sample that the dynamics cannot make. It raises :class:`RejectedInput`;
+    the sample is refused alone. :meth:`danger` finds what can be true but must not go on: it
+    returns the reason, and the stop follows (:mod:`~arc_force_control.core.stop`).
 
     Parameters
     ----------
@@ -136,14 +135,10 @@ class InputGuard:
                 raise RejectedInput(f'velocity[{i}] = {v!r} is not finite')
 
     def check_force(self, force_xy: Sequence[float]) -> None:
-        """Finite and within the sensor's range (a message's own check)."""
+        """Every force component finite (a message's own check)."""
         for i in (0, 1):
             if not math.isfinite(force_xy[i]):
                 raise RejectedInput(f'force[{i}] = {force_xy[i]!r} is not finite')
-        norm = math.hypot(force_xy[0], force_xy[1])
-        if norm > self.config.max_force:
-            raise RejectedInput(f'|F| = {norm:.6g} N exceeds max_force '
-                                f'{self.config.max_force:g}')
 
     def check(self, m: Measurement, previous: Measurement | None,
               contents_checked: bool = False) -> None:
@@ -210,7 +205,8 @@ class InputGuard:
 
         A joint outside the workspace, faster than ``max_joint_velocity``, or heading to its
         limit faster than the stop's ``stop_deceleration`` can stop it ``stop_margin`` before
-        the limit; the
+        the limit; a force beyond the sensor's range ``max_force`` that did not jump there (a
+        collision); the
         elbow within ``singularity_margin`` of its singularity (det J = l1 l2 sin q2); the
         tool farther than ``max_surface_distance`` from the surface line (``r_f``, Eq. 69).
         """
@@ -218,6 +214,9 @@ class InputGuard:
         why = self.joint_danger(m.q, m.qd)
         if why:
             return why
+        norm = math.hypot(m.force_xy[0], m.force_xy[1])
+        if norm > c.max_force:
+            return f'|F| = {norm:.6g} N exceeds the sensor range max_force {c.max_force:g} N'
         if abs(r_f) > c.max_surface_distance:
             return (f'|r_f| = {abs(r_f):.6g} m: the tool is farther than '
                     f'max_surface_distance {c.max_surface_distance:g} m from the surface')
@@ -467,8 +466,8 @@ class GuardedController:
         self.front = ForceFrontEnd(sensor or ForceSensorConfig(), config.sample_period)
         self.supervisor = TaskSupervisor(geometry, task or TaskConfig(), config)
         self.last: Measurement | None = None
-        self._largest_force = largest_desired_force(config)
         self._yielding = False   # the stop gives way: the force is above its ceiling
+        self._suspect: Measurement | None = None  # a refused first sample in danger
         self._t = math.nan
         self._pending = {}     # references waiting for the law to run
 
@@ -481,7 +480,6 @@ class GuardedController:
         """
         if kind == 'force':
             check_force_target(target, self.controller.config)
-            self._largest_force = max(self._largest_force, abs(target))
         else:
             check_motion_target(target, t, self.geometry, self.safety)
         ctl = self.controller
@@ -510,17 +508,44 @@ class GuardedController:
         """Why the stop is latched ('' while it is not); kept under its old name."""
         return self.stop.reason
 
-    @property
-    def max_contact_force(self) -> float:
-        """Return the force ceiling [N]: ``max_contact_force``, or 2 x the largest |f_nd|."""
+    def max_contact_force(self, t: float = math.inf) -> float:
+        """
+        Return the force ceiling [N] at task time t: ``max_contact_force``, or its default.
+
+        The default is CEILING_FACTOR times the largest |f_nd| the task asks for now (the
+        configured trajectory, a live reference's move from its start to its target until it
+        is done, then its target, and a reference waiting for the law), at least that plus
+        twice ``max_impact_force`` (room for the impact of a first or regained contact on a
+        light task), and never above the sensor's range ``max_force``.
+        """
         c = self.safety.max_contact_force
-        return c if c > 0.0 else CEILING_FACTOR * self._largest_force
+        if c > 0.0:
+            return c
+        largest = self.largest_force(t)
+        return min(max(CEILING_FACTOR * largest,
+                       largest + 2.0 * self.supervisor.task.max_impact_force),
+                   self.safety.max_force)
+
+    def largest_force(self, t: float) -> float:
+        """Return the largest |f_nd| [N] the task asks for at task time t (see the ceiling)."""
+        ctl = self.controller
+        values = [abs(self._pending['force'])] if 'force' in self._pending else []
+        state = ctl.state
+        for d in (ctl.pending_desired('force'),
+                  state.force_filter.desired if state is not None else None):
+            if isinstance(d, SetpointMove):
+                done = t >= d.t0 + max(d.duration, d.fade)
+                values += [abs(d.target)] if done else [abs(d.start), abs(d.target)]
+            elif d is not None:
+                values.append(largest_desired_force(ctl.config))
+        return max(values) if values else largest_desired_force(ctl.config)
 
     def reset_faults(self) -> None:
         """Release the latched stop and forget the wrench evidence (a new activation)."""
         self.stop.reset()
         self.wrench.reset()
         self._yielding = False
+        self._suspect = None
 
     def configure_safety(self, safety: SafetyConfig) -> None:
         """Use new safety parameters from the next sample on (counters and states kept)."""
@@ -530,7 +555,7 @@ class GuardedController:
         self.layer = SafetyLayer.from_config(safety, self.counters)
         self.wrench.configure(safety, self.controller.config)
         stop = getattr(self, 'stop', None)
-        self.stop = StopReaction(safety)
+        self.stop = StopReaction(safety, self.controller.config.sample_period)
         contact = getattr(self, 'contact', None)
         self.contact = ContactMonitor(safety, self.counters,
                                       True if contact is None else contact.in_contact)
@@ -538,7 +563,9 @@ class GuardedController:
             self.layer.tripped, self.layer.last_command = old.tripped, old.last_command
             self.layer._since_input = old._since_input
             self.contact.run = contact.run
-            self.stop.reason, self.stop.anchor = stop.reason, stop.anchor
+            self.stop.reason = stop.reason
+            if stop.config.safe_reaction == safety.safe_reaction:
+                self.stop.anchor, self.stop.last_t = stop.anchor, stop.last_t
 
     def reconfigure(self, config: ControllerConfig) -> None:
         """Use new law parameters from the next sample on (see ArcController.reconfigure)."""
@@ -546,7 +573,6 @@ class GuardedController:
         self.supervisor.reconfigure(self.supervisor.task, config)
         self.certificate.configure(config)
         self.wrench.configure(self.safety, config)
-        self._largest_force = max(self._largest_force, largest_desired_force(config))
 
     def configure_task(self, task: TaskConfig | None = None,
                        sensor: ForceSensorConfig | None = None) -> None:
@@ -630,14 +656,28 @@ class GuardedController:
             self.guard.check(m, self.last, contents_checked)
         except RejectedInput as exc:
             self.counters.rejected_inputs += 1
+            if self.stop.active:  # the stop goes on with its last torque
+                return Command(self.layer.last_command, 'stop', self.stop.reason,
+                               f'input refused: {exc}', None, self.contact.in_contact, True,
+                               self.supervisor.phase, m.t)
             return self.safe_command(f'input refused: {exc}')
         if self.stop.active:
             return self._stopping(m)
         r_f = normal_coordinate(m.t, m.q, self.geometry)
         danger = self.guard.danger(m, r_f)
-        if danger and self.last is None:  # no sample before it: a glitch or not, refuse it
-            self.counters.rejected_inputs += 1
-            return self.safe_command(f'input refused: {danger}')
+        if danger and self.last is None:
+            # Nothing before it tells a glitch from a state: refuse it, and keep it to
+            # compare the next sample with. A next sample that follows it plausibly (an arm
+            # activated where it must not run) latches the stop there.
+            suspect, self._suspect = self._suspect, m
+            try:
+                if suspect is None:
+                    raise RejectedInput('no sample before it')
+                self.guard.check(m, suspect, contents_checked=True)
+            except RejectedInput:
+                self.counters.rejected_inputs += 1
+                return self.safe_command(f'input refused: {danger}')
+        self._suspect = None
         if danger:
             return self._start_stop(m, danger)
         ctl, sup = self.controller, self.supervisor
@@ -649,12 +689,13 @@ class GuardedController:
         except Exception as exc:  # noqa: BLE001
             self.counters.output_faults += 1
             return self.safe_command(f'the force front end failed: {exc}')
-        if abs(f_n_raw) > self.max_contact_force:
-            return self._start_stop(m, f'|f_n| = {abs(f_n_raw):.4g} N exceeds the force '
-                                       f'ceiling max_contact_force '
-                                       f'{self.max_contact_force:.4g} N')
+        magnitude = math.hypot(raw[0], raw[1])
+        ceiling = self.max_contact_force(m.t)
+        if magnitude > ceiling:
+            return self._start_stop(m, f'|F| = {magnitude:.4g} N exceeds the force ceiling '
+                                       f'{ceiling:.4g} N (max_contact_force)')
         # a property of the measurements: counted whatever the law does
-        wrong = self.wrench.update(f_n_raw, raw, r_f)
+        wrong = self.wrench.update(f_n_raw, raw, r_f, m.t)
         if wrong:
             return self._start_stop(m, f'{wrong}: the wrench has the wrong sign or frame '
                                        '(check force_sensor.wrench_sign / wrench_frame)')
@@ -703,16 +744,12 @@ class GuardedController:
         """
         Command a sample of the latched stop, from this (plausible) measurement.
 
-        The stop yields while the measured |f_n| is above the force ceiling, and holds
-        again below 0.9 times it (:meth:`StopReaction.command`).
+        The stop yields while the measured |F| (whatever its frame) is above the force
+        ceiling, and holds again below 0.9 times it (:meth:`StopReaction.command`).
         """
-        try:
-            f_n = abs(self.controller.normal_force(
-                m.t, self.front.surface_force(m.force_xy, m.q)))
-        except Exception:  # noqa: BLE001 - no usable force: hold as the reaction says
-            f_n = 0.0
-        ceiling = self.max_contact_force
-        self._yielding = f_n > (0.9 if self._yielding else 1.0) * ceiling
+        ceiling = self.max_contact_force(m.t)
+        force = math.hypot(m.force_xy[0] - self.front.bias[0], m.force_xy[1] - self.front.bias[1])
+        self._yielding = force > (0.9 if self._yielding else 1.0) * ceiling
         tau = self.stop.command(m.t, m.q, m.qd, self._yielding)
         self.layer.last_command = tau
         self.last = m

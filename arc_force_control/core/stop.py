@@ -13,7 +13,7 @@ again, and ``safe_reaction`` says how:
 * ``hold`` (the default): a controlled stop to standstill, then the position held (stop
   category 2 of IEC 60204-1). Each joint follows a reference that starts where the joint is,
   at its velocity, and decelerates at ``stop_deceleration`` (more if that would end within
-  ``stop_margin`` of the joint's limit) to rest:
+  twice ``stop_margin`` of the joint's limit, so the arm can run again from there) to rest:
 
       v_ref(s) = v0 - sign(v0) a s,   q_ref(s) = q0 + v0 s - sign(v0) a s^2 / 2,  s <= |v0| / a
 
@@ -24,7 +24,8 @@ again, and ``safe_reaction`` says how:
   force / K. Held against a surface that moves into it, the contact force would grow without
   bound: while |f_n| is above the force ceiling the stop yields (the damping alone, so the
   surface pushes the arm back), and holds again from where it is once the force is below
-  0.9 times the ceiling.
+  0.9 times the ceiling. After samples the stop did not command (refused ones, stale
+  inputs), it starts afresh from the state then: a stale reference would pull the arm back.
 * ``brake``: joint damping alone, tau_i = -D_i qd_i clipped, kept on. Passive: the power it
   puts in, qd^T tau, is never positive, so it cannot add energy whatever the model error, the
   fault or the contact; but an external force keeps the arm moving at force / D (a compressed
@@ -39,6 +40,7 @@ the arm.
 
 from __future__ import annotations
 
+import math
 from typing import Sequence
 
 from .params import SAFE_REACTIONS, SafetyConfig
@@ -55,10 +57,12 @@ class StopReaction:
     releases it.
     """
 
-    def __init__(self, config: SafetyConfig) -> None:
+    def __init__(self, config: SafetyConfig, sample_period: float = 0.002) -> None:
         self.config = config
+        self.sample_period = sample_period
         self.reason = ''
         self.anchor: tuple | None = None   # (t0, q0, v0, a): where the reference starts
+        self.last_t = -math.inf            # the last sample the stop commanded
 
     @property
     def active(self) -> bool:
@@ -69,19 +73,23 @@ class StopReaction:
         """Latch the stop (a later reason does not replace the first)."""
         if not self.reason:
             self.reason = reason
-            self.anchor = None
+            self.anchor, self.last_t = None, -math.inf
 
     def reset(self) -> None:
         """Release the stop (on a new activation)."""
         self.reason = ''
-        self.anchor = None
+        self.anchor, self.last_t = None, -math.inf
 
     def _deceleration(self, i: int, q0: float, v0: float) -> float:
-        """stop_deceleration, or more if it would stop within stop_margin of the limit."""
+        """
+        Return stop_deceleration, or more if it would stop within 2 stop_margin of the limit.
+
+        Twice the margin that starts the stop, so an arm stopped at a limit can run again.
+        """
         c = self.config
         a = c.stop_deceleration[i]
         room = (c.joint_position_max[i] - q0) if v0 > 0.0 else (q0 - c.joint_position_min[i])
-        return max(a, v0 * v0 / (2.0 * max(room - c.stop_margin, 1e-3)))
+        return max(a, v0 * v0 / (2.0 * max(room - 2.0 * c.stop_margin, 1e-3)))
 
     def reference(self, t: float, i: int) -> tuple[float, float]:
         """Return (q_ref, v_ref) of joint i at time t [rad, rad/s] (after the first command)."""
@@ -104,6 +112,9 @@ class StopReaction:
         n = len(c.torque_limits)
         if c.safe_reaction == 'zero':
             return (0.0,) * n
+        if self.anchor is not None and t - self.last_t > 2.5 * self.sample_period:
+            self.anchor = None  # samples it did not command: stop afresh from where it is
+        self.last_t = t
         if yield_:
             self.anchor = None
             return tuple(float(min(lim, max(-lim, -d * v)))

@@ -1,14 +1,14 @@
 """
 Which stamps belong to the samples' timeline: a clock jump is taken only once confirmed.
 
-A driver's stamps can jump: a clock stepped by NTP or PTP, a sim restarted, one glitched
-message. Taking a lone stamp far ahead as the new time would refuse every later sample on
-the true timeline as older, and lock the controller out until it is restarted. So a stamp
-more than ``max_stamp_lead`` ahead of the last sample computed starts a candidate timeline,
-refused; each later sample (a new stamp) within ``max_stamp_lead`` ahead of the candidate's
-newest continues it, and after ``clock_jump_samples`` consecutive samples the jump is taken.
-A sample back on the old timeline ends the candidate. Pure logic: the controller node feeds
-it the stamps [ns] of its inputs.
+A driver's stamps can jump: a clock stepped forward by NTP or PTP, one glitched message.
+Taking a lone stamp far ahead as the new time would refuse every later sample on the true
+timeline as older, and lock the controller out until it is restarted. So a stamp more than
+``max_stamp_lead`` ahead of the last sample computed starts a candidate timeline, refused;
+each later sample (a new stamp) within ``max_stamp_lead`` ahead of the candidate's newest
+continues it, and after ``clock_jump_samples`` consecutive samples the jump is taken. A
+sample back on the old timeline ends the candidate. Pure logic: the controller node feeds it
+the stamps [ns] of its inputs.
 """
 
 from __future__ import annotations
@@ -36,9 +36,12 @@ class StampTimeline:
         self.confirm = confirm
         self.candidate: tuple[int, int, int] | None = None  # (first, newest, samples)
 
-    def check(self, stamp: int, last: int | None) -> int | None:
+    def check(self, stamp: int, last: int | None, lead_ns: int | None = None) -> int | None:
         """
         Place ``stamp`` against ``last``, the newest stamp computed on.
+
+        ``lead_ns``: a tighter bound than ``max_stamp_lead`` for this stamp (the wall time
+        since the last sample arrived, in real time).
 
         Returns None for a stamp on the current timeline (whether it is older than what its
         topic already gave is the caller's to check), or the first stamp of a jump that
@@ -47,7 +50,8 @@ class StampTimeline:
         """
         if last is None:
             return None
-        if stamp - last <= self.lead_ns:
+        lead = self.lead_ns if lead_ns is None else min(self.lead_ns, lead_ns)
+        if stamp - last <= lead:
             self.candidate = None  # back on the old timeline: a jump is not confirmed
             return None
         c = self.candidate

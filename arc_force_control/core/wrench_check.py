@@ -17,15 +17,17 @@ and drains at k_a per sample while there is none:
   or turned by 180 degrees, reads every push as a pull.
 * **friction cone**, x = |f_t| - ``friction_cone_ratio`` max(-f_n, 0): the surface exerts its
   normal force and a friction force at most mu |f_n| along it (Eq. 70), so the tangential
-  component stays inside the cone. A frame turned by 90 degrees reads the push as a
-  tangential force with (almost) no normal one. The default ratio 1 is above any friction
-  coefficient the law allows and any pad a force-controlled tool uses; a frame wrong by less
-  than about 45 degrees stays inside the cone, and then misreads the force by at most
-  1 / cos(45 deg) = 1.41 times.
+  component stays inside the cone. Only where |F| is at least twice the allowance: in free
+  space an untared bias and the noise point anywhere. A frame turned by 90 degrees reads
+  the push as a tangential force with (almost) no normal one. The default ratio 1 is above
+  any friction coefficient the law allows and any pad a force-controlled tool uses; a frame
+  wrong by less than about 45 degrees stays inside the cone, and then misreads the force by
+  at most 1 / cos(45 deg) = 1.41 times.
 * **the contact model's sign**, from Eq. (3): f_n = k_e (r_f - Phi_e) with k_e > 0, so
   df_n/dt = k_e (dr_f/dt - dPhi_e/dt) has the sign of dr_f/dt whenever the tool moves faster
   than the surface can, |dr_f/dt| > delta_e (9). Over a window of W samples, with
-  Delta r_f = r_f(t_k) - r_f(t_k - W T) beyond twice what the surface can move in that time,
+  Delta r_f = r_f(t_k) - r_f(t_{k-W}) beyond twice what the surface can move in that time,
+  2 delta_e (t_k - t_{k-W}),
   x = -sign(Delta r_f) Delta f_n: negative (no evidence) when the force grows into the
   surface as the tool moves into it, positive when it does the opposite. Samples that do not
   qualify add only -k_a.
@@ -82,15 +84,14 @@ class WrenchCheck:
         self.allowance = safety.wrong_sign_force
         self.threshold = safety.wrong_sign_evidence
         self.cone_ratio = safety.friction_cone_ratio
-        # the surface moves at most delta_e W T over the window: twice that qualifies
-        self.min_travel = 2.0 * config.delta_e * SIGN_WINDOW * config.sample_period
+        self.delta_e = config.delta_e  # the surface moves at most delta_e dt in dt
 
     def reset(self) -> None:
         """Forget all evidence (a new activation)."""
         self.evidence = WrenchEvidence(0.0, 0.0, 0.0)
         self._window.clear()
 
-    def update(self, f_n: float, force_xy: tuple, r_f: float) -> str:
+    def update(self, f_n: float, force_xy: tuple, r_f: float, t: float) -> str:
         """
         Add one sample; return why the wrench is wrong ('' while it may be right).
 
@@ -102,20 +103,24 @@ class WrenchCheck:
             The base-frame force the tool exerts on the surface, as measured.
         r_f : float [m]
             The tool's normal coordinate (Eq. 69) at this sample.
+        t : float [s]
+            The sample's time.
 
         """
         k = self.allowance
         s = self.evidence
         pull = max(0.0, s.pull + f_n - k)
-        tangential = sqrt(max(0.0, force_xy[0] ** 2 + force_xy[1] ** 2 - f_n * f_n))
-        cone = max(0.0, s.cone + tangential - self.cone_ratio * max(-f_n, 0.0) - k)
+        square = force_xy[0] ** 2 + force_xy[1] ** 2
+        tangential = sqrt(max(0.0, square - f_n * f_n))
+        excess = tangential - self.cone_ratio * max(-f_n, 0.0) if square >= 4.0 * k * k else 0.0
+        cone = max(0.0, s.cone + excess - k)
         window = self._window
-        window.append((r_f, f_n))
+        window.append((t, r_f, f_n))
         x = 0.0
         if len(window) == window.maxlen:
-            r0, f0 = window[0]
+            t0, r0, f0 = window[0]
             travel = r_f - r0
-            if abs(travel) > self.min_travel:
+            if abs(travel) > 2.0 * self.delta_e * (t - t0):
                 x = -copysign(1.0, travel) * (f_n - f0)
         sign = max(0.0, s.sign + x - k)
         self.evidence = WrenchEvidence(pull, cone, sign)

@@ -100,7 +100,7 @@ class ControllerNode(LifecycleNode):
         self.stale_count = 0
         self.unpaired = 0
         self.recoveries = 0       # real time: watchdog trips the inputs came back from
-        self.last_stamp = None     # stamp of the last sample answered
+        self.last_stamp = None     # stamp of the last command sent (a watchdog's too)
         self.last_cmd = None
         self._taring = False
         self.phases = Phases()
@@ -117,6 +117,7 @@ class ControllerNode(LifecycleNode):
         self._waiting_js = None    # the last joint state that waited for its wrench
         if getattr(self, 'timeline', None) is not None:
             self.timeline.clear()  # a clock jump waiting for confirmation
+        self.answered = None       # stamp of the last sample answered (a real one)
         self.used = (None, None)   # stamps of the joint state and wrench last computed on
         self.last_input_stamp = None  # the newest of those (inputs older than it are stale)
         self.last_arrival = None
@@ -390,25 +391,34 @@ class ControllerNode(LifecycleNode):
         pairing skew (``pair_tolerance`` in lock-step, ``max_stamp_skew`` in real time), as a
         driver's lagging sensor is.
 
-        A stamp more than ``max_stamp_lead`` ahead is a clock jump, taken only once
+        A stamp more than ``max_stamp_lead`` ahead (in real time, or more than the wall time
+        since the last sample arrived plus the watchdog's timeout) is a clock jump, taken once
         ``clock_jump_samples`` consecutive samples confirm it (:class:`StampTimeline`):
         a lone jumped pair is refused and locks nothing out. A confirmed jump moves the task
         time's origin, so the law's time goes on by one sample period across it.
         """
         joints = topic == '/joint_states'
         floor = self.used[0 if joints else 1]
-        if self.last_stamp is not None:  # the last sample answered (a safe answer too)
+        if self.answered is not None:  # the last sample answered (a safe answer too)
             # a wrench may lag its joint state by the pairing skew, no more
             skew = (self.node_config.pair_tolerance if self.node_config.timing == 'lock_step'
                     else self.guarded.safety.max_stamp_skew)
             lag = 0 if joints else int(1e9 * skew)
-            floor = max(floor or 0, self.last_stamp - lag)
+            floor = max(floor or 0, self.answered - lag)
         if floor is not None and stamp < floor:
             raise cv.InputError(f'stamp {stamp * 1e-9:.6f} s is older than the last {topic} '
                                 f'computed on or the last sample answered, '
                                 f'{floor * 1e-9:.6f} s')
         last = self.last_input_stamp
-        first = self.timeline.check(stamp, last)
+        lead = None
+        if self.node_config.timing != 'lock_step' and self.last_arrival is not None:
+            # stamps and arrivals advance alike: a stamp further ahead than the wall time
+            # since the last sample came, plus the watchdog's timeout (a delivery later
+            # than that trips it anyway), is a jump, however small; a glitch within that
+            # costs at most the timeout's samples
+            lead = time.monotonic_ns() - self.last_arrival + \
+                self.guarded.layer.timeout_samples * self.period_ns
+        first = self.timeline.check(stamp, last, lead)
         if first is None:
             return
         if self.origin_ns is not None:
@@ -455,6 +465,7 @@ class ControllerNode(LifecycleNode):
             if other is not None and other[0] == stamp:
                 self.last_input_stamp = stamp
                 self._publish(stamp, stamp, self.guarded.safe_command(reason))
+                self.answered = stamp
                 return
 
     # ------------------------------------------------------------------ the law
@@ -611,6 +622,7 @@ class ControllerNode(LifecycleNode):
         cmd = self.guarded.step(t, q, qd, self.wrench[1], contents_checked=True)
         computed = clock()
         self._publish(stamp_ns, t_ns, cmd)
+        self.answered = stamp_ns
         end = clock()
         self.phases.add('compute', computed - start)
         self.phases.add('publish', end - computed)
