@@ -171,18 +171,18 @@ class InputGuard:
         """Refuse joint positions or velocities at time t that jumped since ``previous``."""
         c = self.config
         dt = self._step(t, previous)
-        for i in range(len(q)):
-            dv = abs(qd[i] - previous.qd[i])
-            bound = c.max_joint_acceleration[i] * dt + c.jump_tolerance_velocity
-            if dv > bound:
+        tol_q, tol_v = c.jump_tolerance_position, c.jump_tolerance_velocity
+        for i, (p, v, p0, v0, a) in enumerate(zip(q, qd, previous.q, previous.qd,
+                                                  c.max_joint_acceleration)):
+            dv = abs(v - v0)
+            if dv > a * dt + tol_v:
                 raise RejectedInput(f'qd{i + 1} jumped {dv:.6g} rad/s in {dt:.6g} s (at most '
-                                    f'{bound:.6g})')
-            dq = abs(q[i] - previous.q[i])
-            bound = (max(abs(qd[i]), abs(previous.qd[i])) * dt
-                     + 0.5 * c.max_joint_acceleration[i] * dt * dt + c.jump_tolerance_position)
-            if dq > bound:
-                raise RejectedInput(f'q{i + 1} jumped {dq:.6g} rad in {dt:.6g} s (at most '
-                                    f'{bound:.6g} at the measured velocities)')
+                                    f'{a * dt + tol_v:.6g})')
+            # a position moves by what the measured velocities allow, plus the acceleration's
+            bound = max(abs(v), abs(v0)) * dt + 0.5 * a * dt * dt + tol_q
+            if abs(p - p0) > bound:
+                raise RejectedInput(f'q{i + 1} jumped {abs(p - p0):.6g} rad in {dt:.6g} s (at '
+                                    f'most {bound:.6g} at the measured velocities)')
 
     def check_force_jump(self, t: float, force_xy: Sequence[float],
                          previous: Measurement) -> None:
@@ -468,6 +468,7 @@ class GuardedController:
         self.last: Measurement | None = None
         self._yielding = False   # the stop gives way: the force is above its ceiling
         self._suspect: Measurement | None = None  # a refused first sample in danger
+        self._largest = None     # (what it depends on, largest |f_nd|, valid until t)
         self._t = math.nan
         self._pending = {}     # references waiting for the law to run
 
@@ -529,16 +530,25 @@ class GuardedController:
     def largest_force(self, t: float) -> float:
         """Return the largest |f_nd| [N] the task asks for at task time t (see the ceiling)."""
         ctl = self.controller
-        values = [abs(self._pending['force'])] if 'force' in self._pending else []
         state = ctl.state
-        for d in (ctl.pending_desired('force'),
-                  state.force_filter.desired if state is not None else None):
+        key = (self._pending.get('force'), ctl.pending_desired('force'),
+               state.force_filter.desired if state is not None else None, ctl.config)
+        cached = self._largest
+        if cached is not None and cached[0] == key and t < cached[2]:
+            return cached[1]
+        values = [abs(key[0])] if key[0] is not None else []
+        until = math.inf  # the value holds until a move in it is done
+        for d in key[1:3]:
             if isinstance(d, SetpointMove):
-                done = t >= d.t0 + max(d.duration, d.fade)
-                values += [abs(d.target)] if done else [abs(d.start), abs(d.target)]
+                end = d.t0 + max(d.duration, d.fade)
+                values += [abs(d.target)] if t >= end else [abs(d.start), abs(d.target)]
+                if t < end:
+                    until = min(until, end)
             elif d is not None:
                 values.append(largest_desired_force(ctl.config))
-        return max(values) if values else largest_desired_force(ctl.config)
+        value = max(values) if values else largest_desired_force(ctl.config)
+        self._largest = (key, value, until)
+        return value
 
     def reset_faults(self) -> None:
         """Release the latched stop and forget the wrench evidence (a new activation)."""
@@ -685,7 +695,7 @@ class GuardedController:
             raw = self.front.surface_force(m.force_xy, m.q)
             surface, front_state = self.front.filtered(raw)
             f_n = ctl.normal_force(m.t, surface)
-            f_n_raw = ctl.normal_force(m.t, raw)
+            f_n_raw = f_n if surface == raw else ctl.normal_force(m.t, raw)
         except Exception as exc:  # noqa: BLE001
             self.counters.output_faults += 1
             return self.safe_command(f'the force front end failed: {exc}')
