@@ -33,14 +33,31 @@ SCENARIOS = ('s1', 's2')
 
 
 def _parse_set(items: Sequence[str]) -> dict[str, Any]:
-    """``NAME=VALUE`` pairs, VALUE parsed as YAML (numbers, lists, strings)."""
+    """
+    ``NAME=VALUE`` pairs, VALUE parsed as YAML (numbers, lists, strings).
+
+    YAML 1.1 reads ``1e-05`` (no dot, what Python and JSON write) as a string: a string that
+    Python reads as a number is taken as that number, in lists too.
+    """
     out = {}
     for item in items:
         name, sep, value = item.partition('=')
         if not sep or not name:
             raise ConfigError(f'--set {item!r}: expected NAME=VALUE')
-        out[name.strip()] = yaml.safe_load(value)
+        out[name.strip()] = _number_or_text(yaml.safe_load(value))
     return out
+
+
+def _number_or_text(value: Any) -> Any:
+    """Return ``value`` with number-like strings (``1e-05``) as floats, lists element-wise."""
+    if isinstance(value, list):
+        return [_number_or_text(v) for v in value]
+    if isinstance(value, str):
+        try:
+            return float(value)
+        except ValueError:
+            return value
+    return value
 
 
 def _split_overrides(values: dict[str, Any]) -> tuple[dict, dict, dict]:
@@ -103,7 +120,9 @@ def _summary(metrics: dict, scenario: str, mode: str, wall: float, samples: int)
     full = f'0-{m["t_end"]:g} s'
     end = f'{m["final_from"]:g}-{m["t_end"]:g} s'
     lines = [
-        f'{scenario.upper()} {mode.upper()}: {samples} samples in {wall:.2f} s wall',
+        f'{scenario.upper()} {mode.upper()}: {samples} samples in {wall:.2f} s wall'
+        + (f'; the law computed {m["law_samples"]:.0f} of them (the errors are theirs)'
+           if m.get('law_samples', samples) < samples else ''),
         f'  e_p = r_p - r_pd   RMS {full:>8} {m["rms_e_p_all"] * 1e3:8.3f} mm   max '
         f'{m["max_e_p_all"] * 1e3:8.3f} mm   RMS {end:>8} {m["rms_e_p_final"] * 1e3:8.3f} mm'
         f'   max {m["max_e_p_final"] * 1e3:8.3f} mm',

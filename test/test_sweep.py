@@ -115,12 +115,53 @@ def test_two_local_workers_and_a_dask_cluster_give_the_same_rows(tmp_path):
     spec = spec_from_dict(SMALL)
     one = run_sweep(spec, tmp_path / 'one.csv', workers=1, progress=False)
     two = run_sweep(spec, tmp_path / 'two.csv', workers=2, progress=False)
+    from dask.distributed import get_task_stream
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                       dashboard_address=None) as cluster, Client(cluster) as client:
-        dask = run_sweep(spec, tmp_path / 'dask.csv', dask_address=client, progress=False)
-    for a, b, c in zip(one, two, dask):
+        with get_task_stream(client) as stream:
+            dask = run_sweep(spec, tmp_path / 'dask.csv', dask_address=client, progress=False)
+        workers = set(cluster.scheduler_info['workers'])
+    cases = make_cases(spec)
+    ran = [t for t in stream.data if str(t['key']).startswith('run_case')]
+    assert len(ran) == len(cases) == 8  # every case ran as a task on the cluster
+    assert {t['worker'] for t in ran} <= workers
+    assert [r['case_id'] for r in dask] == [r['case_id'] for r in one] \
+        == [c['case_id'] for c in cases]
+    for a, b, c in zip(one, two, dask, strict=True):
         _same(a, b)
         _same(a, c)
+
+
+def test_a_rerun_takes_the_numbers_json_writes_and_agrees_with_a_row_of_stops(tmp_path):
+    """1e-05 (no dot) must be a number; a row whose law stopped prints its own numbers."""
+    spec = spec_from_dict({**SMALL, 'duration': 2.0, 'controllers': ['arc'],
+                           'axes': {'k_e': [700.0], 'gamma_theta': [1e-05]}})
+    case = make_cases(spec)[0]
+    row = run_case(case)
+    assert row['stops'] == 1  # too soft to press 60 N within reach: the arm runs away
+    command = case_command(case)
+    assert '--set gamma_theta=1e-05' in command
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        assert cli.main(shlex.split(command)[1:]) == 0
+    text = buf.getvalue()
+    assert 'the law computed' in text and 'nan' not in text.lower()
+    assert f'{row["rms_e_f"]:.3f} N' in text and f'{1e3 * row["rms_e_p"]:.3f} mm' in text
+
+
+def test_resume_reruns_every_case_once_the_code_or_configuration_changed(
+        tmp_path, monkeypatch):
+    import arc_force_control.analysis.sweep as sweep
+    spec = spec_from_dict({**SMALL, 'controllers': ['arc']})
+    out = tmp_path / 'r.csv'
+    first = run_sweep(spec, out, workers=1, progress=False)
+    assert len(run_sweep(spec, out, workers=1, progress=False)) == 4  # nothing to rerun
+    monkeypatch.setattr(sweep, 'code_fingerprint', lambda: 'changed')
+    ran = []
+    monkeypatch.setattr(sweep, 'run_case', lambda c: ran.append(c) or run_case(c))
+    again = run_sweep(spec, out, workers=1, progress=False)
+    assert len(ran) == 4 and len(again) == 4
+    assert {r['case_id'] for r in again}.isdisjoint({r['case_id'] for r in first})
 
 
 def test_a_row_reruns_alone_with_its_command(tmp_path):

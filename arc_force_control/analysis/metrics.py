@@ -22,21 +22,31 @@ ESTIMATES = ('theta_hat', 'beta_hat1', 'beta_hat2', 'beta_hat3', 'mu_hat', 'vart
 
 
 def rms(x: np.ndarray) -> float:
-    """Root mean square; NaN for an empty array."""
+    """
+    Root mean square over the finite samples; NaN if there are none.
+
+    A sample the safety layer answered without the law (the safe command, the stop) has
+    NaN internals: the errors are those of the samples the law computed.
+    """
     x = np.asarray(x, dtype=float)
+    x = x[np.isfinite(x)]
     return float(np.sqrt(np.mean(x * x))) if x.size else float('nan')
 
 
 def peak(x: np.ndarray) -> float:
-    """Return max |x|; NaN for an empty array."""
+    """Return max |x| over the finite samples; NaN if there are none."""
     x = np.asarray(x, dtype=float)
+    x = x[np.isfinite(x)]
     return float(np.max(np.abs(x))) if x.size else float('nan')
 
 
 def iae(t: np.ndarray, x: np.ndarray) -> float:
-    """Integral of |x| over t by the trapezoidal rule; 0 for fewer than two samples."""
+    """Integral of |x| over t by the trapezoidal rule, over the intervals with finite ends."""
     t, x = np.asarray(t, dtype=float), np.abs(np.asarray(x, dtype=float))
-    return float(np.sum(0.5 * (x[1:] + x[:-1]) * np.diff(t))) if t.size > 1 else 0.0
+    if t.size < 2:
+        return 0.0
+    parts = 0.5 * (x[1:] + x[:-1]) * np.diff(t)
+    return float(np.sum(parts[np.isfinite(parts)]))
 
 
 def excursion(t: np.ndarray, x: np.ndarray, lo: float, hi: float) -> float:
@@ -112,17 +122,22 @@ def run_metrics(log: Mapping[str, np.ndarray], sample_period: float | None = Non
             out[f'rms_{err}_{name}'] = rms(x)
             out[f'max_{err}_{name}'] = peak(x)
             out[f'iae_{err}_{name}'] = iae(t[w], x)
-    out['max_f_n'] = float(np.max(log['f_n']))
-    out['contact_kept'] = float(np.all(np.asarray(log['f_n']) < 0.0))
+    out['law_samples'] = float(np.count_nonzero(np.isfinite(np.asarray(log['e_f'], float))))
+    f_n = np.asarray(log['f_n'], dtype=float)
+    f_n = f_n[np.isfinite(f_n)]
+    out['max_f_n'] = float(np.max(f_n)) if f_n.size else float('nan')
+    out['contact_kept'] = float(f_n.size > 0 and np.all(f_n < 0.0))
     for u in ('u_r1', 'u_r2'):
         x = np.asarray(log[u], dtype=float)
         out[f'max_{u}'] = peak(x)
-        out[f'chatter_{u}'] = chattering_ratio(x, sample_period)
+        # the samples the law did not compute count as zero input, as in the sweep
+        out[f'chatter_{u}'] = chattering_ratio(np.nan_to_num(x), sample_period)
     for est in ESTIMATES:
         x = np.asarray(log[est], dtype=float)
-        out[f'final_{est}'] = float(x[-1])
-        out[f'min_{est}'] = float(np.min(x))
-        out[f'max_{est}'] = float(np.max(x))
+        x = x[np.isfinite(x)]  # the last value the law had, and its range
+        out[f'final_{est}'] = float(x[-1]) if x.size else float('nan')
+        out[f'min_{est}'] = float(np.min(x)) if x.size else float('nan')
+        out[f'max_{est}'] = float(np.max(x)) if x.size else float('nan')
     if bounds is not None:
         out['excursion'] = 0.0
         for est in ESTIMATES:

@@ -26,6 +26,7 @@ from __future__ import annotations
 from concurrent.futures import as_completed, ProcessPoolExecutor
 import csv
 from dataclasses import dataclass, field
+import functools
 import hashlib
 import itertools
 import json
@@ -228,10 +229,35 @@ def make_cases(spec: SweepSpec) -> list[dict]:
 
 
 def case_id(case: dict) -> str:
-    """Return a stable id of what a case runs (controller, scenario, duration, overrides)."""
+    """
+    Return a stable id of what a case runs and of what runs it.
+
+    The controller, scenario, duration and overrides, and :func:`code_fingerprint`: a
+    resumed sweep reruns every case once the code or the configuration files changed.
+    """
     key = json.dumps([case['controller'], case['scenario'], case['duration'],
-                      case['overrides']], sort_keys=True)
+                      case['overrides'], code_fingerprint()], sort_keys=True)
     return hashlib.sha1(key.encode()).hexdigest()[:12]
+
+
+@functools.lru_cache(maxsize=1)
+def code_fingerprint() -> str:
+    """
+    Return a hash of what an offline case's result depends on besides its own values.
+
+    The numerical core, the loading of a run's configuration, this module and the metrics,
+    and the package's configuration files (the defaults every override applies to).
+    """
+    from ..core.params import config_dir
+    package = Path(__file__).resolve().parents[1]
+    files = sorted([*package.glob('core/*.py'), package / 'cli.py', package / 'analysis' /
+                    'sweep.py', package / 'analysis' / 'metrics.py',
+                    *config_dir().glob('*.yaml'), *config_dir().glob('scenarios/*.yaml')])
+    digest = hashlib.sha1()
+    for path in files:
+        digest.update(path.name.encode())
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:12]
 
 
 def case_command(case: dict) -> str:
@@ -246,7 +272,7 @@ def run_case(case: dict) -> dict:
     """Run one case offline and return its result row (see RESULT_COLUMNS)."""
     from ..cli import load_run, load_safety, load_sensor
     from ..core.simulate import simulate
-    from .metrics import chattering_ratio
+    from .metrics import chattering_ratio, peak, rms
     t0 = time.perf_counter()
     over = case['overrides']
     geometry, plant, ctrl = load_run(case['scenario'], case['controller'], (), over)
@@ -269,10 +295,10 @@ def run_case(case: dict) -> dict:
                       or not finite),
         'contact_kept': int(lost == 0), 'contact_lost_time': lost * T,
         'contact_losses': counters['contact_losses'],
-        'rms_e_p': _rms(e_p), 'max_e_p': _peak(e_p), 'rms_e_f': _rms(e_f),
-        'max_e_f': _peak(e_f), 'rms_e_p_final': _rms(e_p[final]),
-        'rms_e_f_final': _rms(e_f[final]),
-        'max_tau1': _peak(log['cmd1']), 'max_tau2': _peak(log['cmd2']),
+        'rms_e_p': rms(e_p), 'max_e_p': peak(e_p), 'rms_e_f': rms(e_f),
+        'max_e_f': peak(e_f), 'rms_e_p_final': rms(e_p[final]),
+        'rms_e_f_final': rms(e_f[final]),
+        'max_tau1': peak(log['cmd1']), 'max_tau2': peak(log['cmd2']),
         'chatter': max(chattering_ratio(np.nan_to_num(log['u_r1']), T),
                        chattering_ratio(np.nan_to_num(log['u_r2']), T)),
         'saturated': counters['saturated'], 'output_faults': counters['output_faults'],
@@ -285,16 +311,6 @@ def run_case(case: dict) -> dict:
         'overrides': json.dumps(over, sort_keys=True), 'command': case_command(case),
     }
     return row
-
-
-def _rms(x: np.ndarray) -> float:
-    x = x[np.isfinite(x)]
-    return float(np.sqrt(np.mean(x * x))) if x.size else math.nan
-
-
-def _peak(x: np.ndarray) -> float:
-    x = x[np.isfinite(x)]
-    return float(np.max(np.abs(x))) if x.size else math.nan
 
 
 def read_results(path: str | Path) -> list[dict]:
