@@ -5,7 +5,7 @@ Each stage against its analytic behaviour; off by default (Section IV unchanged)
 run with all of it on is reproducible bit for bit, and the same through the ROS nodes.
 """
 
-from math import exp, pi
+from math import pi
 
 from arc_force_control.cli import load_run
 from arc_force_control.core.encoders import EncoderModel
@@ -22,15 +22,36 @@ REALISM = {'force_noise': 0.5, 'force_bias': (0.3, -0.2), 'force_bandwidth': 200
            'velocity_source': 'differentiated', 'velocity_cutoff': 150.0, 'seed': 11}
 
 
-def test_the_force_bandwidth_is_a_first_order_lag():
-    fc = 40.0
+def _continuous_lag(fc: float, t: np.ndarray, x: np.ndarray, y0: float) -> np.ndarray:
+    """Return the continuous first-order sensor y' = (x - y) / tau on a fine grid (scipy)."""
+    from scipy import signal
+    tau = 1.0 / (2.0 * pi * fc)
+    system = signal.lti([1.0], [tau, 1.0])
+    return signal.lsim(system, x, t, X0=[y0 * tau])[1]
+
+
+@pytest.mark.parametrize('fc', [40.0, 100.0, 200.0])
+def test_the_force_bandwidth_is_the_continuous_first_order_sensor(fc):
+    """
+    Sampled, the sensor reads what the continuous lag gives at each sample.
+
+    Against scipy's continuous response on a 20 us grid to a force that ramps up fast, holds
+    and ramps down (linear between samples, as a plant's force is over 2 ms). On a ramp the
+    reading lags by tau = 1 / (2 pi f_c), not the tau - T / 2 of the plain recursion.
+    """
+    fine = 100
+    t = np.arange(0, 60 * fine + 1) * (T / fine)
+    x = np.interp(t, [0.0, 0.01, 0.04, 0.05, 0.12], [0.0, 30.0, 30.0, 12.0, 12.0])
+    y = _continuous_lag(fc, t, x, 0.0)
     sensor = SensorModel(SensorConfig(force_bandwidth=fc), T)
-    sensor.measure((0.0, 0.0), (0.0, 0.0))           # settled at zero
-    steps = [sensor.measure((10.0, -4.0), (0.0, 0.0)) for _ in range(50)]
-    for k, f in enumerate(steps, start=1):
-        expected = 1.0 - exp(-2.0 * pi * fc * k * T)  # the sampled step response
-        assert f[0] == pytest.approx(10.0 * expected, rel=1e-12)
-        assert f[1] == pytest.approx(-4.0 * expected, rel=1e-12)
+    for k in range(61):
+        f = sensor.measure((x[k * fine], -0.5 * x[k * fine]), (0.0, 0.0))
+        assert f[0] == pytest.approx(y[k * fine], abs=1e-6), k
+        assert f[1] == pytest.approx(-0.5 * y[k * fine], abs=1e-6), k
+    ramp = SensorModel(SensorConfig(force_bandwidth=fc), T)
+    readings = [ramp.measure((1000.0 * k * T, 0.0), (0.0, 0.0))[0] for k in range(400)]
+    lag = (1000.0 * 399 * T - readings[-1]) / 1000.0
+    assert lag == pytest.approx(1.0 / (2.0 * pi * fc), rel=1e-6)
 
 
 def test_a_delay_reports_the_force_of_d_samples_ago(rng):
@@ -58,17 +79,31 @@ def test_quantization_rounds_to_the_resolution(rng):
         assert qd == (0.3, -0.2)   # the velocity is measured, not quantized
 
 
-def test_the_differentiated_velocity_is_the_low_passed_backward_difference():
-    """A joint ramp q = v t seen from rest: v_k = v (1 - (1 - a)^k), a = 1 - exp(-2 pi f T)."""
-    fc, v = 100.0, 0.8
+@pytest.mark.parametrize('fc', [100.0, 150.0])
+def test_the_differentiated_velocity_lags_by_the_filter_and_half_a_sample(fc):
+    """
+    The backward difference is the true velocity T / 2 before; then the continuous lag.
+
+    A joint accelerating from rest, q = r t^2 / 2: the published velocity is scipy's
+    continuous first-order response to r (t - T / 2) at each sample, and on the ramp it lags
+    the true velocity by 1 / (2 pi f_c) + T / 2.
+    """
+    r, fine = 3.0, 100
     enc = EncoderModel(SensorConfig(velocity_source='differentiated', velocity_cutoff=fc), T)
-    a = 1.0 - exp(-2.0 * pi * fc * T)
-    _, qd0 = enc.measure((0.0, 0.0), (0.0, 0.0))   # the driver starts at rest
-    assert qd0 == (0.0, 0.0)
-    for k in range(1, 60):
-        _, qd = enc.measure((v * k * T, -v * k * T), (v, -v))
-        assert qd[0] == pytest.approx(v * (1.0 - (1.0 - a) ** k), rel=1e-9)
-        assert qd[1] == pytest.approx(-qd[0], rel=1e-12)
+    t = np.arange(0, 400 * fine + 1) * (T / fine)
+    delayed = np.where(t >= 0.5 * T, r * (t - 0.5 * T), 0.0)
+    y = _continuous_lag(fc, t, delayed, 0.0)
+    published = []
+    for k in range(401):
+        tk = k * T
+        _, qd = enc.measure((0.5 * r * tk * tk, -0.25 * r * tk * tk), (r * tk, -0.5 * r * tk))
+        published.append(qd)
+        assert qd[1] == pytest.approx(-0.5 * qd[0], rel=1e-12, abs=1e-15)
+    steady = range(200, 401)  # after the start's transient (tau <= 1.6 ms) has died out
+    for k in steady:
+        assert published[k][0] == pytest.approx(y[k * fine], abs=1e-6), k
+    lag = (r * 400 * T - published[-1][0]) / r
+    assert lag == pytest.approx(1.0 / (2.0 * pi * fc) + 0.5 * T, rel=1e-6)
 
 
 def test_a_command_delay_applies_the_command_of_the_sample_before(geometry, plant_s1):

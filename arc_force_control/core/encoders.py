@@ -6,19 +6,21 @@ either the true one (``velocity_source: measured``, a tachometer or a driver's o
 as many drivers do, the backward difference of the published positions low-passed by a
 first-order filter at ``velocity_cutoff`` [Hz]:
 
-    v_raw,k = (q_k - q_{k-1}) / T,     v_k = v_{k-1} + a (v_raw,k - v_{k-1}),
-    a = 1 - exp(-2 pi f_c T)
+    v_raw,k = (q_k - q_{k-1}) / T,     v = the first-order lag of v_raw at f_c
 
-which lags the true velocity by about 1 / (2 pi f_c) + T / 2 and turns one count of
-quantization into a velocity step of a q_res / T. With the defaults the measurement is exact.
+The difference is the mean velocity over the last sample, the true one T / 2 before; the
+filter is the continuous lag of :mod:`~arc_force_control.core.lag` on it. So the published
+velocity lags the true one by 1 / (2 pi f_c) + T / 2, and one count of quantization becomes
+a velocity step of q_res / T through the filter. With the defaults the measurement is
+exact.
 """
 
 from __future__ import annotations
 
-from math import exp, pi
 from typing import Sequence
 
 from .ft_sensor import quantize
+from .lag import FirstOrderLag
 from .params import SensorConfig
 
 __all__ = ['EncoderModel']
@@ -34,9 +36,10 @@ class EncoderModel:
     def __init__(self, config: SensorConfig, sample_period: float) -> None:
         self.config = config
         self.T = sample_period
-        self._a = 1.0 - exp(-2.0 * pi * config.velocity_cutoff * sample_period)
+        self._lag = FirstOrderLag(config.velocity_cutoff, sample_period)
         self._q_prev: tuple | None = None
         self._v: tuple | None = None
+        self._raw: tuple | None = None   # the last backward difference, the filter's input
 
     @property
     def exact(self) -> bool:
@@ -55,11 +58,10 @@ class EncoderModel:
             q = (q[0], q[1])
         if c.velocity_source == 'differentiated':
             if self._q_prev is None:  # the driver starts with the arm at its true velocity
-                v = (qd[0], qd[1])
+                v = raw = (qd[0], qd[1])
             else:
                 raw = ((q[0] - self._q_prev[0]) / self.T, (q[1] - self._q_prev[1]) / self.T)
-                a, p = self._a, self._v
-                v = (p[0] + a * (raw[0] - p[0]), p[1] + a * (raw[1] - p[1]))
-            self._q_prev, self._v = q, v
+                v = self._lag.step(self._v, self._raw, raw)
+            self._q_prev, self._v, self._raw = q, v, raw
             qd = v
         return q, qd

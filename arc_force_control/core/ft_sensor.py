@@ -26,6 +26,7 @@ from math import cos, exp, pi, sin
 import random
 from typing import NamedTuple, Sequence
 
+from .lag import FirstOrderLag
 from .params import ForceSensorConfig, SensorConfig
 
 __all__ = ['ForceFrontEnd', 'FrontEndState', 'SensorModel', 'quantize', 'rotate',
@@ -132,7 +133,8 @@ class SensorModel:
     The sim's force sensor; see the module docstring.
 
     Per sample, in order: the true base-frame force on the surface -> the sensor's
-    first-order bandwidth -> the configured frame and sign -> bias -> a delay of whole
+    first-order bandwidth (the continuous lag, :mod:`~arc_force_control.core.lag`) -> the
+    configured frame and sign -> bias -> a delay of whole
     samples -> seeded white noise -> quantization. Deterministic: the noise comes from its own
     generator seeded by ``seed``, drawn once per sample in order, so a noisy run is
     reproducible bit for bit (offline and through ROS). Every stage is skipped when off, so
@@ -142,21 +144,21 @@ class SensorModel:
     def __init__(self, config: SensorConfig, sample_period: float = 0.002) -> None:
         self.config = config
         self._rng = random.Random(config.seed)
-        # y_k = y_{k-1} + a (x_k - y_{k-1}): the exact discrete first-order lag at the samples
-        self._a = (1.0 - exp(-2.0 * pi * config.force_bandwidth * sample_period)
-                   if config.force_bandwidth > 0.0 else 1.0)
-        self._lagged: tuple | None = None
+        # the sensor's bandwidth: the continuous first-order lag at the samples (core/lag.py)
+        self._lag = (FirstOrderLag(config.force_bandwidth, sample_period)
+                     if config.force_bandwidth > 0.0 else None)
+        self._lagged: tuple | None = None   # (y_{k-1}, x_{k-1}) of the lag
         self._delay: deque = deque(maxlen=config.force_delay_samples + 1)
 
     def measure(self, force_on_surface: Sequence[float], q: Sequence[float]) -> tuple:
         """Return the published force, from the true base-frame force on the surface."""
         c = self.config
         f = (force_on_surface[0], force_on_surface[1])
-        if self._a < 1.0:
+        if self._lag is not None:
+            x = f
             if self._lagged is not None:  # the first sample: the sensor has settled
-                a, y = self._a, self._lagged
-                f = (y[0] + a * (f[0] - y[0]), y[1] + a * (f[1] - y[1]))
-            self._lagged = f
+                f = self._lag.step(self._lagged[0], self._lagged[1], x)
+            self._lagged = (f, x)
         if c.sensor_sign == 'on_sensor':
             f = (-f[0], -f[1])
         if c.sensor_frame == 'sensor':
