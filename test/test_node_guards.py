@@ -94,7 +94,7 @@ def test_impossible_samples_and_a_jumped_pair_of_stamps_lock_nothing_out(tmp_pat
 
 
 def test_a_confirmed_clock_jump_is_taken_and_the_task_time_goes_on(tmp_path, ros_node):
-    """Five consecutive samples on a timeline 1000 s ahead: taken, the law keeps its time."""
+    """Five consecutive samples on a timeline 1000 s ahead, then back: taken, time goes on."""
     ctl, fake = _lock_step_controller(tmp_path, ros_node, 20)
     sim = fake.sim
     jump = 10**12
@@ -112,6 +112,16 @@ def test_a_confirmed_clock_jump_is_taken_and_the_task_time_goes_on(tmp_path, ros
     assert replies[:4] == [None] * 4, replies
     assert replies[4:] == expected[4:] and all(r != (0.0, 0.0) for r in replies[4:])
     ctl.wait_for('the new timeline is taken')
+    # and back to the old timeline, as a plant restarted on its own clock would be
+    back = []
+    for k in range(8):
+        fake.publish()
+        got = _reply(fake, sim.stamp_ns, ctl)
+        back.append((got, fake.expected() if k >= 4 else None))
+        sim.advance(got if got is not None else (0.0, 0.0))
+    assert [g for g, _ in back[:4]] == [None] * 4, back
+    assert all(g == e for g, e in back[4:]), back
+    ctl.wait_for('s back, confirmed')
     assert ctl.stop() == 0
 
 

@@ -355,3 +355,10 @@ def test_a_lone_clock_jump_is_refused_and_a_confirmed_one_taken():
     with pytest.raises(RejectedInput, match=r'\(2 so far\)'):
         line.check(jump + 2 * T, last + T)
     assert line.check(jump + 3 * T, last + T) == jump + T  # confirmed: its first stamp
+    # and back: a sim restarted on its old time, 1e6 s behind the timeline taken
+    now = jump + 3 * T
+    for k in range(1, 3):
+        with pytest.raises(RejectedInput, match=rf'behind .* \({k} so far\)'):
+            line.check(last + k * T, now)
+    assert line.check(last + 3 * T, now) == last + T
+    assert line.check(now - 100 * T, now) is None  # 0.2 s behind: on the timeline (older)

@@ -1,10 +1,12 @@
 """
 Which stamps belong to the samples' timeline: a clock jump is taken only once confirmed.
 
-A driver's stamps can jump: a clock stepped forward by NTP or PTP, one glitched message.
+A driver's stamps can jump: a clock stepped by NTP or PTP, a sim restarted under a running
+controller, one glitched message.
 Taking a lone stamp far ahead as the new time would refuse every later sample on the true
 timeline as older, and lock the controller out until it is restarted. So a stamp more than
-``max_stamp_lead`` ahead of the last sample computed starts a candidate timeline, refused;
+``max_stamp_lead`` ahead of the last sample computed, or as far behind it, starts a candidate
+timeline, refused;
 each later sample (a new stamp) within ``max_stamp_lead`` ahead of the candidate's newest
 continues it, and after ``clock_jump_samples`` consecutive samples the jump is taken. A
 sample back on the old timeline ends the candidate. Pure logic: the controller node feeds it
@@ -43,15 +45,16 @@ class StampTimeline:
         ``lead_ns``: a tighter bound than ``max_stamp_lead`` for this stamp (the wall time
         since the last sample arrived, in real time).
 
-        Returns None for a stamp on the current timeline (whether it is older than what its
-        topic already gave is the caller's to check), or the first stamp of a jump that
+        Returns None for a stamp on the current timeline, up to ``max_stamp_lead`` behind
+        ``last`` (whether it is older than what its topic already gave is the caller's to
+        check), or the first stamp of a jump, forward or backward, that
         ``stamp`` confirms (take the new timeline from there). Raises RejectedInput for a
         jumped stamp not yet confirmed.
         """
         if last is None:
             return None
         lead = self.lead_ns if lead_ns is None else min(self.lead_ns, lead_ns)
-        if stamp - last <= lead:
+        if -self.lead_ns <= stamp - last <= lead:
             self.candidate = None  # back on the old timeline: a jump is not confirmed
             return None
         c = self.candidate
@@ -63,10 +66,11 @@ class StampTimeline:
         if c[2] >= self.confirm:
             self.candidate = None
             return c[0]
+        where = 'ahead of' if stamp > last else 'behind'
         raise RejectedInput(
-            f'stamp {stamp * 1e-9:.6f} s is {(stamp - last) * 1e-9:.3f} s ahead of the last '
+            f'stamp {stamp * 1e-9:.6f} s is {abs(stamp - last) * 1e-9:.3f} s {where} the last '
             f'sample computed: a clock jump is taken once {self.confirm} consecutive samples '
-            f'follow it ({c[2]} so far)')
+            f'are on it ({c[2]} so far)')
 
     def clear(self) -> None:
         """Forget a candidate jump (new inputs, a new activation)."""

@@ -391,12 +391,39 @@ class ControllerNode(LifecycleNode):
         pairing skew (``pair_tolerance`` in lock-step, ``max_stamp_skew`` in real time), as a
         driver's lagging sensor is.
 
-        A stamp more than ``max_stamp_lead`` ahead (in real time, or more than the wall time
-        since the last sample arrived plus the watchdog's timeout) is a clock jump, taken once
+        A stamp more than ``max_stamp_lead`` ahead or behind (in real time, ahead by more than
+        the wall time since the last sample arrived plus the watchdog's timeout) is a clock
+        jump, forward or backward, taken once
         ``clock_jump_samples`` consecutive samples confirm it (:class:`StampTimeline`):
         a lone jumped pair is refused and locks nothing out. A confirmed jump moves the task
         time's origin, so the law's time goes on by one sample period across it.
         """
+        last = self.last_input_stamp
+        lead = None
+        if self.node_config.timing != 'lock_step' and self.last_arrival is not None:
+            # stamps and arrivals advance alike: a stamp further ahead than the wall time
+            # since the last sample came, plus the watchdog's timeout (a delivery later
+            # than that trips it anyway), is a jump, however small; a glitch within that
+            # costs at most the timeout's samples
+            lead = time.monotonic_ns() - self.last_arrival + \
+                self.guarded.layer.timeout_samples * self.period_ns
+        first = self.timeline.check(stamp, last, lead)
+        if first is None:
+            self._check_order(topic, stamp)
+            return
+        if self.origin_ns is not None:
+            self.origin_ns += first - last - self.period_ns
+        self.last_input_stamp = stamp
+        self.used, self.answered = (None, None), None  # the old timeline's order is gone
+        text = (f'{topic}: the stamps jumped {abs(first - last) * 1e-9:.6f} s '
+                f'{"ahead" if first > last else "back"}, confirmed by '
+                f'{self.timeline.confirm} consecutive samples: the new timeline is taken, the '
+                'task time goes on')
+        self.get_logger().warning(text)
+        self._status(WARN, text)
+
+    def _check_order(self, topic: str, stamp: int) -> None:
+        """Refuse a stamp older than its topic's last computed on or the last answered."""
         joints = topic == '/joint_states'
         floor = self.used[0 if joints else 1]
         if self.answered is not None:  # the last sample answered (a safe answer too)
@@ -409,26 +436,6 @@ class ControllerNode(LifecycleNode):
             raise cv.InputError(f'stamp {stamp * 1e-9:.6f} s is older than the last {topic} '
                                 f'computed on or the last sample answered, '
                                 f'{floor * 1e-9:.6f} s')
-        last = self.last_input_stamp
-        lead = None
-        if self.node_config.timing != 'lock_step' and self.last_arrival is not None:
-            # stamps and arrivals advance alike: a stamp further ahead than the wall time
-            # since the last sample came, plus the watchdog's timeout (a delivery later
-            # than that trips it anyway), is a jump, however small; a glitch within that
-            # costs at most the timeout's samples
-            lead = time.monotonic_ns() - self.last_arrival + \
-                self.guarded.layer.timeout_samples * self.period_ns
-        first = self.timeline.check(stamp, last, lead)
-        if first is None:
-            return
-        if self.origin_ns is not None:
-            self.origin_ns += first - last - self.period_ns
-        self.last_input_stamp = stamp
-        text = (f'{topic}: the stamps jumped {(first - last) * 1e-9:.6f} s ahead, confirmed by '
-                f'{self.timeline.confirm} consecutive samples: the new timeline is taken, the '
-                'task time goes on')
-        self.get_logger().warning(text)
-        self._status(WARN, text)
 
     def _previous(self, stamp: int):
         """
@@ -458,7 +465,7 @@ class ControllerNode(LifecycleNode):
         """
         have = {'/joint_states': self.joint_state, '/ft_sensor/wrench': self.wrench}
         for topic, (stamp, reason) in list(self.refused.items()):
-            if self.last_stamp is not None and stamp <= self.last_stamp:
+            if self.answered is not None and stamp <= self.answered:
                 del self.refused[topic]
                 continue
             other = have[OTHER[topic]]
