@@ -6,7 +6,8 @@ import sys
 ROOT = Path(__file__).resolve().parents[1]
 #: README block name -> the file ``make docs`` writes it from (and the section of it, if one)
 BLOCKS = {'study': ('docs/study.md', None), 'demos': ('docs/demos.md', None),
-          'sweep': ('docs/sweep.md', '## Per controller')}
+          'sweep': ('docs/sweep.md',
+                    "## Failures of the feasible cases, inside and outside the law's assumptions")}
 
 
 def block_text(source: str, section: str | None) -> str:

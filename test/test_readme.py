@@ -61,14 +61,14 @@ def test_the_sweep_block_is_the_committed_report_s_and_the_report_is_the_default
     import re
     import sys
     sys.path.insert(0, str(ROOT / 'docs'))
-    from update_readme import block_text
+    from update_readme import block_text, BLOCKS
     from arc_force_control.analysis.sweep import load_spec, make_cases
     text = (ROOT / 'README.md').read_text()
     block = text.split('<!-- sweep:begin -->', 1)[1].split('<!-- sweep:end -->', 1)[0].strip()
-    assert block == block_text('docs/sweep.md', '## Per controller')
+    assert block == block_text(*BLOCKS['sweep']) and block.startswith('| controller | inside')
     report = (ROOT / 'docs' / 'sweep.md').read_text()
     spec = load_spec(ROOT / 'config' / 'sweeps' / 'default.yaml')
-    assert re.search(rf'^{len(make_cases(spec))} cases;', report, re.M)
+    assert re.search(rf'^{len(make_cases(spec))} cases, \d+ of them infeasible', report, re.M)
     for name in SWEEP_FIGURES:
         assert f'(figures/{name})' in report and (ROOT / 'docs' / 'figures' / name).is_file()
 

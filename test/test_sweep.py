@@ -212,3 +212,52 @@ def test_a_spec_with_another_axis_appends_under_a_widened_header(tmp_path):
 def test_every_shipped_spec_is_valid(path):
     spec = load_spec(path)
     assert make_cases(spec) and (not spec.heatmap or len(spec.heatmap) == 2)
+
+
+def test_feasibility_and_the_laws_assumptions_are_judged_from_the_case():
+    from arc_force_control.analysis.feasibility import assumptions, feasibility
+    from arc_force_control.cli import load_run, load_safety
+    from arc_force_control.core.params import SafetyConfig
+    for scenario in ('s1', 's2'):  # Section IV: feasible, inside every set and bound
+        geometry, plant, ctrl = load_run(scenario, 'arc')
+        assert feasibility(geometry, plant, ctrl, load_safety(), 10.0) == ''
+        assert assumptions(plant, ctrl) == ''
+    # 500 N/m: pressing 60 N takes the tool 12 cm into the surface, beyond the 0.6 m reach
+    geometry, plant, ctrl = load_run('s1', 'arc', overrides={'k_e': 500.0})
+    assert 'from the base' in feasibility(geometry, plant, ctrl, load_safety(), 4.0)
+    assert 'k_e 500 outside [250' not in assumptions(plant, ctrl)  # 500 >= 1 / theta_max
+    # the static torque: 60 N at the tool needs more than 10 N m on joint 1
+    geometry, plant, ctrl = load_run('s1', 'arc')
+    weak = SafetyConfig(torque_limits=(10.0, 100.0))
+    assert 'on joint 1' in feasibility(geometry, plant, ctrl, weak, 4.0)
+    # each set and bound on its own
+    for over, text in (({'k_e': 8000.0}, 'k_e 8000'), ({'mu': 0.5}, 'mu 0.50'),
+                       ({'beta': [20.0, 0.75, 1.0]}, 'beta'),
+                       ({'w_e': 30.0}, 'dPhi_e/dt'), ({'disturbance_amplitude': 40.0}, '|f~|')):
+        _, plant, ctrl = load_run('s1', 'arc', overrides=over)
+        assert text in assumptions(plant, ctrl), over
+
+
+def test_contact_is_scored_from_the_plant_and_the_rates_carry_their_intervals():
+    from arc_force_control.analysis.sweep_report import split_table, wilson
+    from arc_force_control.cli import load_run, load_safety, load_sensor
+    from arc_force_control.core.simulate import simulate
+    spec = spec_from_dict({**SMALL, 'duration': 2.0, 'controllers': ['arc'],
+                           'axes': {'f_nd_offset': [-8.0], 'f_nd_amplitude': [15.0],
+                                    'max_contact_force': [200.0]}})
+    case = make_cases(spec)[0]
+    row = run_case(case)
+    geometry, plant, ctrl = load_run('s1', 'arc', (), case['overrides'])
+    log = simulate(geometry, plant, ctrl, 2.0, load_safety((), case['overrides']),
+                   load_sensor((), case['overrides']))
+    off = np.asarray(log['in_contact']) == 0.0  # the plant's truth, not the controller's
+    assert off.sum() > 50 and row['contact_lost_time'] == pytest.approx(0.002 * off.sum())
+    assert row['failed'] == 1 and row['contact_kept'] == 0 and row['feasible'] == 1
+    # Wilson's interval against its formula's known values
+    assert wilson(0, 2) == pytest.approx((0.0, 0.6576), abs=1e-4)
+    assert wilson(28, 78) == pytest.approx((0.2615, 0.4695), abs=1e-3)
+    rows = [{'controller': 'arc', 'feasible': f, 'inside': i, 'failed': x}
+            for f, i, x in ((1, 1, 0), (1, 0, 1), (1, 0, 0), (0, 0, 1))]
+    (line,) = split_table(rows, ['arc'])
+    assert line[1].startswith('0 of 1') and line[2].startswith('1 of 2')
+    assert line[4] == '1 (1 failed)'

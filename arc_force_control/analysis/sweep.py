@@ -46,16 +46,16 @@ __all__ = ['SweepSpec', 'Axis', 'load_spec', 'make_cases', 'run_case', 'run_swee
 
 #: The result table's columns after the case's own values (one per axis), in order.
 RESULT_COLUMNS = (
-    'case_id', 'index', 'controller', 'scenario', 'duration', 'failed', 'contact_kept',
-    'contact_lost_time', 'contact_losses', 'rms_e_p', 'max_e_p', 'rms_e_f', 'max_e_f',
-    'rms_e_p_final', 'rms_e_f_final', 'max_tau1', 'max_tau2', 'chatter', 'saturated',
-    'output_faults', 'stops', 'certificate_held', 'certificate_exceeded', 'wall',
-    'overrides', 'command',
+    'case_id', 'index', 'controller', 'scenario', 'duration', 'feasible', 'inside', 'failed',
+    'contact_kept', 'contact_lost_time', 'contact_losses', 'contact_lost_seen', 'rms_e_p',
+    'max_e_p', 'rms_e_f', 'max_e_f', 'rms_e_p_final', 'rms_e_f_final', 'max_tau1', 'max_tau2',
+    'chatter', 'saturated', 'refused', 'output_faults', 'stops', 'certificate_held',
+    'certificate_exceeded', 'infeasible_why', 'outside_why', 'wall', 'overrides', 'command',
 )
 SPECIAL_AXES = ('beta_scale', 'force_bias', 'motion_omega')
 #: Columns read back as text (a hex case id such as '1e5...' must not become a number).
 TEXT_COLUMNS = ('case_id', 'controller', 'scenario', 'overrides', 'command',
-                'velocity_source')
+                'velocity_source', 'infeasible_why', 'outside_why')
 
 
 @dataclass(frozen=True)
@@ -272,12 +272,13 @@ def run_case(case: dict) -> dict:
     """Run one case offline and return its result row (see RESULT_COLUMNS)."""
     from ..cli import load_run, load_safety, load_sensor
     from ..core.simulate import simulate
+    from .feasibility import assumptions, feasibility
     from .metrics import chattering_ratio, peak, rms
     t0 = time.perf_counter()
     over = case['overrides']
     geometry, plant, ctrl = load_run(case['scenario'], case['controller'], (), over)
-    log = simulate(geometry, plant, ctrl, case['duration'], load_safety((), over),
-                   load_sensor((), over))
+    safety = load_safety((), over)
+    log = simulate(geometry, plant, ctrl, case['duration'], safety, load_sensor((), over))
     counters = log.meta['counters']
     T = ctrl.sample_period
     t = log['t']
@@ -286,27 +287,34 @@ def run_case(case: dict) -> dict:
     # the errors are over the samples the law computed, the torque is the one sent.
     e_p, e_f = log['e_p'], log['e_f']
     finite = bool(np.all(np.isfinite(log['cmd1'])) and np.all(np.isfinite(log['cmd2'])))
-    lost = counters['contact_lost_samples']
+    # contact from the plant's truth: a sample with the tool not pressed into the surface
+    off = np.asarray(log['in_contact']) == 0.0
+    lost = int(np.count_nonzero(off))
+    infeasible = feasibility(geometry, plant, ctrl, safety, case['duration'])
+    outside = assumptions(plant, ctrl)
     row = {
         **case['values'],
         'case_id': case['case_id'], 'index': case['index'], 'controller': case['controller'],
         'scenario': case['scenario'], 'duration': case['duration'],
+        'feasible': int(not infeasible), 'inside': int(not outside),
         'failed': int(lost > 0 or counters['output_faults'] > 0 or counters['stops'] > 0
                       or not finite),
         'contact_kept': int(lost == 0), 'contact_lost_time': lost * T,
-        'contact_losses': counters['contact_losses'],
+        'contact_losses': int(np.count_nonzero(off[1:] & ~off[:-1]) + off[0]),
+        'contact_lost_seen': counters['contact_lost_samples'] * T,
         'rms_e_p': rms(e_p), 'max_e_p': peak(e_p), 'rms_e_f': rms(e_f),
         'max_e_f': peak(e_f), 'rms_e_p_final': rms(e_p[final]),
         'rms_e_f_final': rms(e_f[final]),
         'max_tau1': peak(log['cmd1']), 'max_tau2': peak(log['cmd2']),
         'chatter': max(chattering_ratio(np.nan_to_num(log['u_r1']), T),
                        chattering_ratio(np.nan_to_num(log['u_r2']), T)),
-        'saturated': counters['saturated'], 'output_faults': counters['output_faults'],
-        'stops': counters['stops'],
+        'saturated': counters['saturated'], 'refused': counters['rejected_inputs'],
+        'output_faults': counters['output_faults'], 'stops': counters['stops'],
         # Theorem 1's online check on the law's own V (arc and drc only; NaN otherwise)
         'certificate_held': (float(counters['certificate_exceeded'] == 0)
                              if np.any(np.isfinite(log['V_bound'])) else math.nan),
         'certificate_exceeded': counters['certificate_exceeded'],
+        'infeasible_why': infeasible, 'outside_why': outside,
         'wall': time.perf_counter() - t0,
         'overrides': json.dumps(over, sort_keys=True), 'command': case_command(case),
     }

@@ -2,8 +2,13 @@
 The report of a robustness sweep: heat maps per controller and where each fails first.
 
 Cases are binned over two axes (log bins for an axis that spans more than a decade); each
-cell shows, per controller, the fraction of cases that failed (contact lost, a torque
-fault, or a non-finite run) and the median final RMS force error of the cases that did not.
+cell shows, per controller, the fraction of cases that failed and the median final RMS
+force error of the cases that did not. A case fails when the plant's tool leaves the
+surface on any sample, a torque fault sends the safe command, the safety layer stops the
+arm, or the run is not finite. Cases whose task the arm cannot do
+(:mod:`~arc_force_control.analysis.feasibility`) are counted apart, never as a law's
+failure; the rates are given inside and outside the law's own assumptions, each with its
+95 % Wilson interval.
 """
 
 from __future__ import annotations
@@ -15,9 +20,41 @@ from typing import Sequence
 
 import numpy as np
 
-__all__ = ['write_report', 'bin_edges', 'failure_table']
+__all__ = ['write_report', 'bin_edges', 'failure_table', 'wilson', 'split_table']
 
 BINS = 5
+
+
+def wilson(failed: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """Return the Wilson score interval of a proportion failed / n (95 % for z = 1.96)."""
+    if n == 0:
+        return math.nan, math.nan
+    p = failed / n
+    mid = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return max(0.0, mid - half), min(1.0, mid + half)
+
+
+def _rate(rows: Sequence[dict]) -> str:
+    n, f = len(rows), int(sum(r['failed'] for r in rows))
+    if n == 0:
+        return '-'
+    lo, hi = wilson(f, n)
+    return f'{f} of {n}: {100 * f / n:.0f} % ({100 * lo:.0f}-{100 * hi:.0f} %)'
+
+
+def split_table(rows: Sequence[dict], controllers: Sequence[str]) -> list[list[str]]:
+    """Per controller: failures inside and outside the law's assumptions, infeasible apart."""
+    table = []
+    for ctl in controllers:
+        mine = [r for r in rows if r['controller'] == ctl]
+        feasible = [r for r in mine if r.get('feasible', 1)]
+        inside = [r for r in feasible if r.get('inside', 0)]
+        outside = [r for r in feasible if not r.get('inside', 0)]
+        infeasible = [r for r in mine if not r.get('feasible', 1)]
+        table.append([ctl, _rate(inside), _rate(outside), _rate(feasible),
+                      f'{len(infeasible)} ({int(sum(r["failed"] for r in infeasible))} failed)'])
+    return table
 
 
 def _values(rows: Sequence[dict], axis: str) -> np.ndarray:
@@ -127,12 +164,14 @@ def write_report(rows: Sequence[dict], out_dir: str | Path, axes: Sequence[str],
     report_path = Path(report) if report is not None else out / 'report.md'
     report_path.parent.mkdir(parents=True, exist_ok=True)
     controllers = [c for c in controllers if any(r['controller'] == c for r in rows)]
+    every = list(rows)
+    rows = [r for r in every if r.get('feasible', 1)] or every  # the laws' cases
     ex, logx = bin_edges(_values(rows, x_axis), x_axis in log_axes)
     ey, logy = bin_edges(_values(rows, y_axis), y_axis in log_axes)
     grids = {c: _grid(rows, x_axis, y_axis, c, ex, ey) for c in controllers}
     links = {}
     for which, title_part, cmap, norm in (
-            ('failed', 'fraction of cases failed (contact lost or torque fault)', 'Reds',
+            ('failed', 'fraction of feasible cases failed', 'Reds',
              matplotlib.colors.Normalize(0.0, 1.0)),
             ('error', 'median final RMS force error of the cases kept [N]', 'viridis',
              matplotlib.colors.LogNorm(*_error_range(grids)))):
@@ -165,26 +204,41 @@ def write_report(rows: Sequence[dict], out_dir: str | Path, axes: Sequence[str],
         plt.close(fig)
         links[which] = os.path.relpath(path, report_path.parent)
     table = failure_table(rows, axes, controllers, log_axes)
+    split = split_table(every, controllers)
     lines = [f'# {title}', '',
-             f'{len(rows)} cases; bins over {x_axis} (x) and {y_axis} (y), every other axis '
-             'marginalized. A case fails when contact is lost, a torque fault sends the safe '
-             'command, the safety layer stops the arm, or the run is not finite.', '',
-             f'![fraction failed]({links["failed"]})', '',
-             f'![final force error]({links["error"]})', '',
-             'Each cell holds the cases whose two values fall in it (white in the error map: '
-             'none of them kept contact). With a few cases per cell, differences of a few '
-             'tens of percent are within chance: the `seed` axis, which cannot matter, shows '
-             'the size of that noise in the table below.', '',
-             '## Where each controller fails', '',
-             '| controller | failed | ' + ' | '.join(axes) + ' |',
-             '| --- | --- | ' + ' | '.join('---' for _ in axes) + ' |']
+             f'{len(every)} cases, {len(every) - len(rows)} of them infeasible (the pressed '
+             "tool out of the arm's reach with a 1 cm margin, or the static torque of the "
+             'desired force over the limits, at some instant: no law can do them). A case '
+             "fails when the plant's tool leaves the surface on any sample, a torque fault "
+             'sends the safe command, the safety layer stops the arm, or the run is not '
+             'finite; saturated and refused samples are columns of the results. Inside: the '
+             'plant lies in every set and bound the law assumes (k_e, beta, mu, vartheta, '
+             '|dPhi_e/dt| <= delta_e, |f~| <= disturbance_bound). In brackets: the 95 % Wilson '
+             'interval.', '',
+             "## Failures of the feasible cases, inside and outside the law's assumptions",
+             '',
+             '| controller | inside | outside | all feasible | infeasible |',
+             '| --- | --- | --- | --- | --- |']
+    lines += ['| ' + ' | '.join(r) + ' |' for r in split]
+    lines += ['', '## Heat maps', '',
+              f'The heat maps and the tables below: the {len(rows)} feasible cases; bins '
+              f'over {x_axis} (x) and {y_axis} (y), every other axis marginalized.', '',
+              f'![fraction failed]({links["failed"]})', '',
+              f'![final force error]({links["error"]})', '',
+              'Each cell holds the cases whose two values fall in it (white in the error map: '
+              'none of them kept contact). With a few cases per cell, differences of a few '
+              'tens of percent are within chance: the `seed` axis, which cannot matter, shows '
+              'the size of that noise in the table below.', '',
+              '## Where each controller fails', '',
+              '| controller | failed | ' + ' | '.join(axes) + ' |',
+              '| --- | --- | ' + ' | '.join('---' for _ in axes) + ' |']
     lines += ['| ' + ' | '.join(r) + ' |' for r in table]
     lines += ['', '## Per controller', '', 'Errors and chattering: medians over the cases that '
               'did not fail. Certificate: the cases where the online check of Theorem 1 held '
               '(arc and drc only).', '',
-              '| controller | cases | failed | contact lost | median RMS e_p [mm] | '
-              'median RMS e_f [N] | median chatter | certificate held |',
-              '| --- | --- | --- | --- | --- | --- | --- | --- |']
+              '| controller | cases | failed | contact lost | saturated | median RMS e_p [mm] '
+              '| median RMS e_f [N] | median chatter | certificate held |',
+              '| --- | --- | --- | --- | --- | --- | --- | --- | --- |']
     for ctl in controllers:
         mine = [r for r in rows if r['controller'] == ctl]
         ok = [r for r in mine if not r['failed']] or mine
@@ -193,6 +247,7 @@ def write_report(rows: Sequence[dict], out_dir: str | Path, axes: Sequence[str],
                 and np.isfinite(r['certificate_held'])]
         lines.append(f'| {ctl} | {len(mine)} | {sum(r["failed"] for r in mine):.0f} | '
                      f'{sum(1 - r["contact_kept"] for r in mine):.0f} | '
+                     f'{sum(1 for r in mine if r.get("saturated", 0) > 0):.0f} | '
                      f'{1e3 * np.nanmedian([r["rms_e_p"] for r in ok]):.2f} | '
                      f'{np.nanmedian([r["rms_e_f"] for r in ok]):.2f} | '
                      f'{np.nanmedian([r["chatter"] for r in ok]):.3f} | '
