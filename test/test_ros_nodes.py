@@ -297,13 +297,21 @@ def test_sim_without_controller_ends_with_a_clear_error(tmp_path):
 
 
 def test_a_controller_that_dies_ends_the_lock_step_run_with_an_error(tmp_path):
+    """
+    Killed mid-run, the controller's silence ends the run within reply_timeout.
+
+    The kill lands after the first reply: before it, the sim would wait start_timeout (a
+    controller starting up answers its first sample late), which is another test's matter.
+    """
     ctl = NodeProcess('controller_node', CONTROLLER_FILES, tmp_path / 'c.log')
     ctl.wait_for('timing lock_step')
-    files = SIM_FILES + [node_file(tmp_path, 'scara_sim', duration=600.0, reply_timeout=1.0)]
+    files = SIM_FILES + [node_file(tmp_path, 'scara_sim', duration=600.0, reply_timeout=1.0,
+                                   start_timeout=5.0)]
     sim = NodeProcess('sim_node', files, tmp_path / 's.log')
     sim.wait_for('controller connected: running', timeout=60)
+    time.sleep(0.5)  # well past the first reply (tens of ms here)
     ctl.proc.kill()
-    assert sim.proc.wait(timeout=30) == 1
+    assert sim.proc.wait(timeout=30) == 1, sim.output()
     assert 'no command for sample' in sim.output() and 'within 1 s' in sim.output()
 
 
