@@ -14,14 +14,17 @@ The motion along the surface is the PD loop of both baselines::
 
     a_p = r_pr'' + k_d (r_pr' - r_p') + k_p (r_pr - r_p)     (motion_kp, motion_kd)
 
-``hybrid`` (Raibert-Craig hybrid position/force control): explicit PI force control along
-the normal with feedforward of the desired force, and velocity damping::
+``hybrid``: explicit PI force control along the normal with feedforward of the desired
+force, and velocity damping, on the operational-space computed-torque law above (the
+directions split as in Raibert and Craig's hybrid position/force control, whose scheme had no
+inverse dynamics)::
 
     w_f = f_nr - k_pf e_f - k_if I_f,   a_f = -k_vf r_f',   e_f = f_n - f_nr,  I_f = int e_f
 
-``admittance`` (the law of ros2_controllers' admittance_controller along the normal): a
-virtual mass-damper-spring driven by the force error moves a normal position reference x_a,
-which the same PD loop tracks (the wrench felt by the robot is -f_n, its reference -f_nr)::
+``admittance``: the admittance rule of ros2_controllers' admittance_controller along the
+normal, a virtual mass-damper-spring driven by the force error that moves a normal position
+reference x_a, tracked by the same computed-torque PD loop (ros2_controllers hands it to a
+joint position loop instead; the wrench felt by the robot is -f_n, its reference -f_nr)::
 
     m_a x_a'' + d_a x_a' + k_a (x_a - x_a0) = -(f_n - f_nr)
     a_f = x_a'' + k_d (x_a' - r_f') + k_p (x_a - r_f),   w_f = 0
