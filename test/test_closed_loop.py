@@ -2,7 +2,7 @@
 
 from arc_force_control.analysis.claims import check_claims, EXPECTED_CLAIMS
 from arc_force_control.cli import load_run
-from arc_force_control.core.simulate import TRACE_COLUMNS
+from arc_force_control.core.simulate import CERTIFICATE_COLUMNS, TRACE_COLUMNS
 import numpy as np
 import pytest
 
@@ -61,7 +61,13 @@ def test_trace_has_every_required_column(study):
     log = study[3]['s2', 'ac']
     assert len(log) == 5001
     for name in TRACE_COLUMNS:
-        assert np.all(np.isfinite(log[name])), name
+        if name in CERTIFICATE_COLUMNS:  # AC has no guarantee to check
+            assert np.all(np.isnan(log[name])), name
+        else:
+            assert np.all(np.isfinite(log[name])), name
+    arc = study[3]['s2', 'arc']  # the certificate's columns, as on the node's internals
+    assert np.all(np.isfinite(arc['V_bound'])) and np.all(arc['V_margin'] >= 0.0)
+    assert set(np.unique(arc['certificate'])) == {1.0}
 
 
 @pytest.mark.parametrize('scenario', ['s1'])

@@ -23,7 +23,8 @@ from .params import (ControllerConfig, ForceSensorConfig, GeometryConfig, PlantC
 from .plant import Plant, PlantOutput
 from .safety import GuardedController, INTERNAL_NAMES, internals_values
 
-__all__ = ['Log', 'Simulator', 'simulate', 'log_columns', 'TRACE_COLUMNS', 'PLANT_COLUMNS']
+__all__ = ['Log', 'Simulator', 'simulate', 'log_columns', 'TRACE_COLUMNS', 'PLANT_COLUMNS',
+           'CERTIFICATE_COLUMNS']
 
 #: Columns from the plant side of each sample.
 PLANT_COLUMNS = ('t', 'q1', 'q2', 'qd1', 'qd2', 'fx', 'fy', 'in_contact', 'phi_e', 'fmx', 'fmy')
@@ -33,8 +34,11 @@ TRACE_COLUMNS = (
     'u_r1', 'u_r2', 'tau1', 'tau2', 'theta_hat', 'mu_hat', 'beta_hat1', 'beta_hat2',
     'beta_hat3', 'vartheta_hat1', 'vartheta_hat2', 'vartheta_hat3',
     'e_p', 'e_f', 'xi_f', 'z2_f', 'z2_p', 'u_f', 'u_p', 'u_fs', 'u_rs1', 'u_rs2', 'h_f', 'h_z',
-    'V', 'in_contact', 'phi_e',
+    'V', 'in_contact', 'phi_e', 'V_bound', 'V_margin', 'certificate', 'stop',
 )
+#: The trace's columns of Theorem 1's online check: NaN where it gives no guarantee (AC,
+#: the baselines, samples without the law in contact), as on the node's internals.
+CERTIFICATE_COLUMNS = ('V_bound', 'V_margin', 'certificate')
 
 
 @dataclass
