@@ -26,6 +26,33 @@ def _connect(ros_node, pubs=(), subs=(), timeout=20.0):
         rclpy.spin_once(ros_node, timeout_sec=0.05)
 
 
+def realtime_controller(tmp_path, ros_node, keep):
+    """
+    Start a real-time controller and play its plant from this process.
+
+    Returns (controller, Simulator, commands received, statuses kept by ``keep`` from each
+    /diagnostics message, the joint state and wrench publishers), once all are connected.
+    """
+    from arc_force_control.ros.runtime import QOS
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import WrenchStamped
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+    files = CONTROLLER_FILES + [node_file(tmp_path, 'arc_controller', timing='realtime')]
+    ctl = NodeProcess('controller_node', files, tmp_path / 'c.log')
+    ctl.wait_for('active')
+    geometry, plant, _ = load_run('s1', 'arc')
+    commands, status = [], []
+    pub_js = ros_node.create_publisher(JointState, '/joint_states', QOS)
+    pub_w = ros_node.create_publisher(WrenchStamped, '/ft_sensor/wrench', QOS)
+    sub_cmd = ros_node.create_subscription(Float64MultiArray, '/effort_controller/commands',
+                                           lambda m: commands.append(tuple(m.data)), QOS)
+    sub_status = ros_node.create_subscription(DiagnosticArray, '/diagnostics',
+                                              lambda m: status.append(keep(m)), QOS)
+    _connect(ros_node, (pub_js, pub_w), (sub_cmd, sub_status))
+    return ctl, Simulator(geometry, plant), commands, status, pub_js, pub_w
+
+
 def _longest_zero_run(commands):
     """(start, length) of the longest run of consecutive zero commands."""
     best, start, run = (0, 0), 0, 0
@@ -226,25 +253,8 @@ def test_watchdog_trips_on_a_dead_sim_and_recovers(tmp_path, ros_node):
     """
     import rclpy
     from arc_force_control.ros import conversions as cv
-    from arc_force_control.ros.runtime import QOS
-    from diagnostic_msgs.msg import DiagnosticArray
-    from geometry_msgs.msg import WrenchStamped
-    from sensor_msgs.msg import JointState
-    from std_msgs.msg import Float64MultiArray
-    files = CONTROLLER_FILES + [node_file(tmp_path, 'arc_controller', timing='realtime')]
-    ctl = NodeProcess('controller_node', files, tmp_path / 'c.log')
-    ctl.wait_for('active')
-    geometry, plant, _ = load_run('s1', 'arc')
-    sim = Simulator(geometry, plant)
-    commands, status = [], []
-    pub_js = ros_node.create_publisher(JointState, '/joint_states', QOS)
-    pub_w = ros_node.create_publisher(WrenchStamped, '/ft_sensor/wrench', QOS)
-    sub_cmd = ros_node.create_subscription(Float64MultiArray, '/effort_controller/commands',
-                                           lambda m: commands.append(tuple(m.data)), QOS)
-    sub_status = ros_node.create_subscription(
-        DiagnosticArray, '/diagnostics',
-        lambda m: status.append(m.status[0].message), QOS)
-    _connect(ros_node, (pub_js, pub_w), (sub_cmd, sub_status))
+    ctl, sim, commands, status, pub_js, pub_w = realtime_controller(
+        tmp_path, ros_node, lambda m: m.status[0].message)
 
     def feed(samples):
         """Play the real-time plant: publish, take the commands, apply the newest."""

@@ -11,8 +11,8 @@ import time
 from arc_force_control.core.params import SafetyConfig
 from arc_force_control.ros import conversions as cv
 import numpy as np
-from test_faults import _connect
-from test_ros_nodes import CONTROLLER_FILES, FakeSim, node_file, NodeProcess
+from test_faults import realtime_controller
+from test_ros_nodes import CONTROLLER_FILES, FakeSim, NodeProcess
 
 LIMITS = SafetyConfig().torque_limits
 
@@ -149,26 +149,8 @@ def test_extra_joints_are_ignored_and_a_missing_one_is_refused_by_name(tmp_path,
 def test_the_stamp_skew_of_real_time_pairs_is_on_diagnostics(tmp_path, ros_node):
     """A wrench 2.2 ms behind the joint states: paired, its skew published, WARN > 1 sample."""
     import rclpy
-    from arc_force_control.cli import load_run
-    from arc_force_control.core.simulate import Simulator
-    from arc_force_control.ros.runtime import QOS
-    from diagnostic_msgs.msg import DiagnosticArray
-    from geometry_msgs.msg import WrenchStamped
-    from sensor_msgs.msg import JointState
-    from std_msgs.msg import Float64MultiArray
-    files = CONTROLLER_FILES + [node_file(tmp_path, 'arc_controller', timing='realtime')]
-    ctl = NodeProcess('controller_node', files, tmp_path / 'c.log')
-    ctl.wait_for('active')
-    geometry, plant, _ = load_run('s1', 'arc')
-    sim = Simulator(geometry, plant)
-    commands, status = [], []
-    pub_js = ros_node.create_publisher(JointState, '/joint_states', QOS)
-    pub_w = ros_node.create_publisher(WrenchStamped, '/ft_sensor/wrench', QOS)
-    sub_cmd = ros_node.create_subscription(Float64MultiArray, '/effort_controller/commands',
-                                           lambda m: commands.append(tuple(m.data)), QOS)
-    sub_status = ros_node.create_subscription(DiagnosticArray, '/diagnostics',
-                                              lambda m: status.append(m.status[0]), QOS)
-    _connect(ros_node, (pub_js, pub_w), (sub_cmd, sub_status))
+    ctl, sim, commands, status, pub_js, pub_w = realtime_controller(
+        tmp_path, ros_node, lambda m: m.status[0])
     skew = 2_200_000
     for _ in range(300):
         y = sim.output()
