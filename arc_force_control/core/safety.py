@@ -504,11 +504,6 @@ class GuardedController:
         ctl.set_desired(**{kind: move})
         return True
 
-    @property
-    def sign_fault(self) -> str:
-        """Why the stop is latched ('' while it is not); kept under its old name."""
-        return self.stop.reason
-
     def max_contact_force(self, t: float = math.inf) -> float:
         """
         Return the force ceiling [N] at task time t: ``max_contact_force``, or its default.
@@ -758,7 +753,7 @@ class GuardedController:
         ceiling, and holds again below 0.9 times it (:meth:`StopReaction.command`).
         """
         ceiling = self.max_contact_force(m.t)
-        force = math.hypot(m.force_xy[0] - self.front.bias[0], m.force_xy[1] - self.front.bias[1])
+        force = math.hypot(*self.front.surface_force(m.force_xy, m.q))  # frame-free
         self._yielding = force > (0.9 if self._yielding else 1.0) * ceiling
         tau = self.stop.command(m.t, m.q, m.qd, self._yielding)
         self.layer.last_command = tau
