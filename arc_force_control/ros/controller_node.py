@@ -137,9 +137,7 @@ class ControllerNode(LifecycleNode):
         self.node_config = self.params.get(ControllerNodeConfig)
         self.period_ns = int(round(self.guarded.config.sample_period * 1e9))
         self.arrivals = runtime.PeriodMeter(self.period_ns)
-        safety = self.guarded.safety
-        self.timeline = StampTimeline(int(round(safety.max_stamp_lead * 1e9)),
-                                      safety.clock_jump_samples)
+        self.timeline = self._timeline(self.guarded.safety)
         self.skew = runtime.Histogram()  # |joint state - wrench| stamps of computed samples
         self._skew_warned = False
         self.origin_ns = None  # the stamp of task time 0: the first sample computed
@@ -261,8 +259,7 @@ class ControllerNode(LifecycleNode):
         if safety is not None:
             self.guarded.configure_safety(safety)
             if self.timeline is not None:
-                self.timeline = StampTimeline(int(round(safety.max_stamp_lead * 1e9)),
-                                              safety.clock_jump_samples)
+                self.timeline = self._timeline(safety)
             self.get_logger().info('safety parameters changed')
         if TaskConfig in configs or ForceSensorConfig in configs:
             self.guarded.configure_task(configs.get(TaskConfig), configs.get(ForceSensorConfig))
@@ -382,6 +379,11 @@ class ControllerNode(LifecycleNode):
         if front.tare_sample(force):
             self.get_logger().info(f'tare done: bias ({front.bias[0]:.4g}, {front.bias[1]:.4g}) N')
             self._status(OK, f'tare done: bias ({front.bias[0]:.4g}, {front.bias[1]:.4g}) N')
+
+    @staticmethod
+    def _timeline(safety: SafetyConfig) -> StampTimeline:
+        """Return the stamps' timeline of these safety parameters (no jump pending)."""
+        return StampTimeline(int(round(safety.max_stamp_lead * 1e9)), safety.clock_jump_samples)
 
     def _check_stamp(self, topic: str, stamp: int) -> None:
         """
