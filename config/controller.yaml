@@ -29,6 +29,7 @@ arc_controller:
     k_rs: [600.0, 600.0]
     phi_z: 1500.0
     disturbance_bound: 45.0
+    certificate_window: 0.1   # [s] online check of Theorem 1: (53) over this window
     # adaptation rates
     gamma_theta: 1.0e-5
     gamma_beta: [4.0, 0.2, 0.2]

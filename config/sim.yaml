@@ -9,6 +9,7 @@ scara_sim:
     phi_e_amplitude: 0.0025   # [m] Phi_e(t) = a cos(w_e t)
     w_e: 0.0                  # [rad/s]
     disturbance_amplitude: 0.0  # [N] f~ = (-1)^round(t) [a, a] in Eq. (4)
+    disturbance_start: 0.0    # [s] the disturbance acts from this time on
     initial_r_p: 0.0          # [m]
     initial_f_n: -5.0         # [N] preload, negative = pushing on the surface
     initial_gap: 0.0          # [m] > 0: start this far off the surface instead

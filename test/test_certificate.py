@@ -6,6 +6,7 @@ own V; it trips when the disturbance exceeds what the law assumes; no guarantee 
 for the laws without one.
 """
 
+import math
 from types import SimpleNamespace
 
 from arc_force_control.analysis.demos import known_robot
@@ -133,3 +134,80 @@ def test_the_node_reports_a_trip_on_diagnostics_and_records_the_check(tmp_path):
     assert warned and all(s.level in (1, b'\x01') for s in warned)   # WARN
     keys = {kv.key: kv.value for kv in warned[-1].values}
     assert int(keys['certificate_exceeded_samples']) > 0
+
+
+def test_a_burst_beyond_the_assumed_bound_trips_the_check_soon_after_it_starts():
+    """The law told the robot within 2 % and |f~| <= 5 N; 60 N from t = 2 s on."""
+    over = {**known_robot(0.02, 5.0), 'disturbance_amplitude': 60.0, 'disturbance_start': 2.0}
+    geometry, plant, ctrl = load_run('s2', 'arc', overrides=over)
+    log = simulate(geometry, plant, ctrl, 3.0)
+    tripped = log['t'][log['certificate'] == 0.0]
+    assert tripped.size > 0 and tripped.min() >= 2.0   # nothing before the burst
+    print('first trip', tripped.min() - 2.0, 's after the burst began')
+    assert tripped.min() < 2.6
+
+
+def _sample(z_p=0.0):
+    """Internals with eps = 0 and D = q_xi_p z_p^2 / 2 (no force or backstepping error)."""
+    return SimpleNamespace(h_f=0.0, xi_f=0.0, u_fs=0.0, z2_f=0.0, z2_p=0.0, h_z=0.0,
+                           u_rs1=0.0, u_rs2=0.0, z_p=z_p, e_p=0.0)
+
+
+def test_credit_built_while_v_falls_cannot_hide_a_later_rise(geometry, controller_config):
+    """(53) with eps = D = 0 says V may not rise: V falls for 1 s, rests, then rises."""
+    cert = Certificate(geometry, controller_config)
+    q, T = (0.5, 1.5), controller_config.sample_period
+    trips, t = [], 0.0
+    for k in range(500):                  # V falls from 100 to 0: a large credit
+        t = k * T
+        trips.append(cert.update(t, q, _sample(), 100.0 * (1 - k / 499), k == 0, True))
+    for k in range(100):                  # then 0.2 s at rest
+        t += T
+        trips.append(cert.update(t, q, _sample(), 0.0, False, True))
+    assert not any(s.exceeded for s in trips)
+    rise = [cert.update(t + (k + 1) * T, q, _sample(), 0.01 * (k + 1), False, True)
+            for k in range(10)]
+    assert all(s.exceeded for s in rise)
+    assert all(s.bound > s.margin for s in rise)   # V stays far under B: only (53) sees it
+
+
+def test_gaps_and_saturated_samples_do_not_reset_the_check(geometry, controller_config):
+    cert = Certificate(geometry, controller_config)
+    q, T = (0.5, 1.5), controller_config.sample_period
+    for k in range(20):
+        cert.update(k * T, q, _sample(), 1.0, k == 0, True)
+    for k in range(20, 25):               # refused samples: a gap shorter than the window
+        assert not cert.update(k * T, q, None, math.nan, False, False).exceeded
+    after = cert.update(25 * T, q, _sample(), 2.0, False, True)
+    assert after.exceeded                 # V rose across the gap with nothing to allow it
+    # a gap longer than the window starts the check again: nothing to compare across
+    late = 25 * T + controller_config.certificate_window + T
+    assert not cert.update(late, q, _sample(), 5.0, False, True).exceeded
+    # in a closed loop, saturated samples are checked (the theorem assumes no saturation)
+    from arc_force_control.cli import load_safety
+    over = {'torque_limits': [100.0, 20.0]}
+    geometry, plant, ctrl = load_run('s1', 'arc', overrides=over)
+    log = simulate(geometry, plant, ctrl, 2.0, load_safety((), over))
+    saturated = log['saturated'] == 1.0
+    assert saturated.sum() > 20 and np.all(np.isfinite(log['certificate'][saturated]))
+
+
+def test_the_window_holds_the_last_w_seconds_through_restarts_and_gaps(
+        rng, geometry, controller_config):
+    cert = Certificate(geometry, controller_config)
+    q, T = (0.5, 1.5), controller_config.sample_period
+    t = 0.0
+    for k in range(3000):
+        t += T * (1 if rng.random() < 0.9 else rng.integers(2, 80))
+        valid = rng.random() < 0.95
+        v = float(rng.uniform(0.0, 10.0))
+        cert.update(t, q, _sample(float(rng.uniform(0, 1))), v, rng.random() < 0.01, valid)
+        samples = list(cert._samples)
+        assert len(cert._increments) == max(0, len(samples) - 1)
+        if valid:
+            # the window ends at this sample and starts at the last one at or before t - W
+            # (a longer gap started it again: then at the first one after the gap)
+            w = controller_config.certificate_window
+            assert samples[-1][0] == t
+            assert len(samples) == 1 or samples[1][0] > t - w + 1e-9
+            assert all(b[0] - a[0] <= w + 1e-9 for a, b in zip(samples, samples[1:]))

@@ -20,17 +20,29 @@ The last line is the left side of (22-ii) and (45-ii) with the uncertainty at it
 it never exceeds the design constants, eps(t) <= w_f eps_f + eps_z with eps_z = phi_z (the
 boundary-layer u_rs: h_z delta_b = h_z phi_z / (h_z + 1) < phi_z). The comparison lemma then
 gives V(t) <= B(t), B' = -lambda(t) B + eps(t), B(t_0) = V(t_0) = 0 by (57); with the
-constants this is (63). :class:`Certificate` integrates B exactly over each sample (with the
-smaller lambda and the larger eps of its two ends held) and the slack S of the dissipation
-inequality (53) (docs/certificate.md), and reports a trip when S < 0 or V > B: then an
-assumption of the theorem no longer holds. It restarts with every (57) restart (contact
-regained, inputs back), and holds no guarantee while contact is lost or for the laws
-without one (ac, whose estimates leave their sets, and the baselines): there it reports NaN.
+constants this is (63).
+
+:class:`Certificate` checks two things on every sample the law computed:
+
+* the dissipation inequality (53), dV/dt <= eps - D, integrated over a sliding window of
+  ``certificate_window`` seconds: S_W(t) = int_{t-W}^t (eps - D) ds - (V(t) - V(t-W)) >= 0
+  (trapezoids over the samples). It depends on the last W seconds only: credit that
+  builds up while things go well cannot hide a later violation;
+* the bound itself, V <= B, with B integrated exactly over each sample (the smaller lambda
+  and the larger eps of its two ends held) from the last (57) start.
+
+A trip means an assumption of the theorem does not hold (or the law's input was not
+applied). Saturated samples and samples with adaptation frozen are checked like any other:
+the theorem assumes neither, so they must not reset it. Samples without the law (the safe
+command, the stop, a refused input) leave a gap: the window spans gaps shorter than itself
+and starts again after a longer one, as B does. The check holds no guarantee for the laws
+without one (ac, whose estimates leave their sets, and the baselines): there it is NaN.
 """
 
 from __future__ import annotations
 
-from math import cos, exp, isfinite, nan, sin, sqrt
+from collections import deque
+from math import cos, exp, fsum, isfinite, nan, sin, sqrt
 from typing import NamedTuple, Sequence
 
 from .params import ControllerConfig, GeometryConfig
@@ -43,7 +55,7 @@ ABSOLUTE_SLACK = 1e-9
 
 
 class CertificateSample(NamedTuple):
-    """One sample of the check: the bound B(t) (63), the slack S(t) >= 0, whether S < 0."""
+    """One sample of the check: the bound B(t) (63), the window's slack S_W, whether it tripped."""
 
     bound: float
     margin: float
@@ -101,22 +113,23 @@ class Certificate:
         self.configure(config)
 
     def configure(self, config: ControllerConfig) -> None:
-        """Use new gains; the bound starts again from V at the next sample."""
+        """Use new gains; the check starts again at the next sample."""
         self.config = config
         self.applies = config.mode in ('arc', 'drc')
         self._lam_vf, self._lam_vp = rates(config)
         self._beta_box = (tuple(config.beta_min), tuple(config.beta_max))
         self._kz = min(config.k_z)
-        self.bound = nan
-        self.slack = nan
+        self.window = config.certificate_window
         self.tolerance = 0.0
-        self._step = None   # (lambda, eps, D, V) of the last sample
+        self.reset()
 
     def reset(self) -> None:
-        """No guarantee from here until the next valid sample (contact lost, law stopped)."""
+        """Forget every sample: the next valid one starts the window and anchors B = V."""
         self.bound = nan
         self.slack = nan
-        self._step = None
+        self._step = None   # (t, lambda, eps, D, V) of the last valid sample
+        self._samples: deque = deque()     # (t, V) of the window's samples
+        self._increments: deque = deque()  # int (eps - D) between consecutive ones
 
     def rate(self, q: Sequence[float]) -> float:
         """lambda(t) [1/s] at the configuration q."""
@@ -140,30 +153,40 @@ class Certificate:
     def update(self, t: float, q: Sequence[float], d, V: float, restarted: bool,
                valid: bool) -> CertificateSample:
         """
-        Advance B to this sample and compare it with V (true or estimated).
+        Advance the check to this sample at time t [s] and compare V (true or estimated).
 
         ``restarted``: the law started by (57) at this sample (B = V = 0 here).
-        ``valid``: the theorem applies to this sample (in contact, law computed).
+        ``valid``: the law computed this sample (its V and internals are in ``d``); any
+        other sample is a gap, which neither advances nor resets the check.
         """
-        if not self.applies or not valid or not isfinite(V):
-            self.reset()
+        if not self.applies:
+            return CertificateSample(nan, nan, False)
+        if not valid or not isfinite(V):
             return CertificateSample(nan, nan, False)
         lam, eps, dis = self.rate(q), self.epsilon(d), self.dissipation(d)
-        T = self.config.sample_period
-        if restarted or self._step is None or not isfinite(self.bound):
-            self.bound, self.slack = V, 0.0
-        else:
+        last = self._step
+        if last is not None and t - last[0] > self.window:
+            self.reset()   # a gap longer than the window: nothing to compare across
+            last = None
+        if last is not None:
             # over [t_k-1, t_k]: the slower rate and the larger eps of the two ends (the
             # samples see only the ends; eps grows from 0 right after a (57) start)
-            lam0, eps0, dis0, v0 = self._step
+            t0, lam0, eps0, dis0, _ = last
+            dt = t - t0
             lam_k, eps_k = min(lam0, lam), max(eps0, eps)
-            decay = exp(-lam_k * T)
+            decay = exp(-lam_k * dt)
             self.bound = self.bound * decay + eps_k / lam_k * (1.0 - decay)
-            # the slack of (53): S' = (eps - D) - V' - lambda S, trapezoid over the sample
-            self.slack = (self.slack * decay + 0.5 * T * ((eps0 - dis0) + (eps - dis))
-                          - (V - v0))
-        self._step = (lam, eps, dis, V)
-        scale = max(abs(V), self.tolerance)
+            self._increments.append(0.5 * dt * ((eps0 - dis0) + (eps - dis)))
+        if restarted or last is None or not isfinite(self.bound):
+            self.bound = V
+        self._samples.append((t, V))
+        while len(self._samples) > 1 and t - self._samples[1][0] >= self.window - 1e-9:
+            self._samples.popleft()    # the window still starts at or before t - W
+            self._increments.popleft()
+        self._step = (t, lam, eps, dis, V)
+        v_start = self._samples[0][1]
+        self.slack = fsum(self._increments) - (V - v_start)
+        scale = max(abs(V), abs(v_start), self.tolerance)
         exceeded = self.slack < -RELATIVE_SLACK * scale - ABSOLUTE_SLACK or V > self.bound * (
             1.0 + RELATIVE_SLACK) + ABSOLUTE_SLACK
         return CertificateSample(self.bound, self.slack, exceeded)
@@ -212,7 +235,6 @@ def check_log(log, geometry, config: ControllerConfig, theta: float,
     out['exceeded'] = np.zeros(n, dtype=bool)
     for k in range(n):
         if not isfinite(log['V_bound'][k]):
-            cert.reset()
             continue
         d = _Row(log, k)
         q, qd = (log['q1'][k], log['q2'][k]), (log['qd1'][k], log['qd2'][k])

@@ -235,6 +235,8 @@ class PlantConfig(_Section):
     disturbance_amplitude: float = _p(
         0.0, 'amplitude of the task-space disturbance (-1)^round(t) [a, a] in Eq. (4)', 'N',
         lo=0.0, hi=1000.0)
+    disturbance_start: float = _p(0.0, 'the disturbance acts from this time on (a burst)', 's',
+                                  lo=0.0, hi=1e6)
     initial_r_p: float = _p(0.0, 'initial position along the surface r_p(0)', 'm',
                             lo=-0.5, hi=0.5)
     initial_f_n: float = _p(-5.0, 'initial (preload) normal force f_n(0), negative = pushing',
@@ -299,6 +301,9 @@ class ControllerConfig(_Section):
     phi_z: float = _positive(1500.0, 'phi_z: boundary layer thickness is phi_z / (h_z + 1)')
     disturbance_bound: float = _p(45.0, 'assumed bound of the disturbance |f~| in h_z (55)',
                                   'N', lo=0.0)
+    certificate_window: float = _positive(0.1, 'the online check of Theorem 1: the window '
+                                          'over which the dissipation inequality (53) is '
+                                          'integrated', 's', hi=10.0)
     # Adaptation rates (58), (61).
     gamma_theta: float = _p(1e-5, 'adaptation rate Gamma_theta = sigma_theta of (61)',
                             lo=0.0)

@@ -69,11 +69,13 @@ class Plant:
         """
         f~(t) = (-1)^round(t) [a, a] [N] (Section IV, S2); round half up at t = k + 0.5.
 
+        Zero before ``disturbance_start`` (0 in Section IV).
+
         The simulator samples it at the middle of each control sample and holds it, like the
         torque: the switching instants k + 0.5 s fall on sample boundaries.
         """
         a = self.config.disturbance_amplitude
-        if a == 0.0:
+        if a == 0.0 or t < self.config.disturbance_start:
             return (0.0, 0.0)
         sgn = 1.0 if int(floor(t + 0.5)) % 2 == 0 else -1.0
         return (sgn * a, sgn * a)

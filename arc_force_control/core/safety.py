@@ -628,12 +628,13 @@ class GuardedController:
         Return the command for the sample at task time t [s] (q [rad], qd [rad/s]).
 
         See :meth:`_step`; the command also carries the online check of Theorem 1 on the
-        law's own V (with the estimates): a sample in contact on which the law ran and was
-        applied (not frozen) advances the bound, any other leaves no guarantee until the next.
+        law's own V (with the estimates): every sample the law computed is checked, saturated
+        or frozen ones included (the theorem assumes neither); a sample without the law is a
+        gap in the check.
         """
         cmd = self._step(t, q, qd, force, contents_checked)
         d = cmd.diag
-        valid = d is not None and cmd.status == 'ok' and not cmd.frozen
+        valid = d is not None and cmd.status in ('ok', 'saturated')
         sample = self.certificate.update(cmd.t, q, d, d.V if valid else math.nan,
                                          cmd.restarted, valid)
         if sample.exceeded:
