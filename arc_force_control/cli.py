@@ -401,29 +401,21 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def cmd_tune(args: argparse.Namespace) -> int:
-    from .analysis.sweep import run_case
-    from .analysis.tuning import gains_of, GRIDS, reference_case, tune, tuning_markdown
-    results, motion = {}, None
-    for mode in [m for m in GRIDS if m in (args.controller or GRIDS)]:
-        fixed = None
-        if mode == 'admittance':  # the same inner motion loop as the hybrid law's
-            if motion is None:
-                ctrl = load_run('s1', 'hybrid')[2]
-                motion = {'motion_kp': ctrl.motion_kp, 'motion_kd': ctrl.motion_kd}
-            fixed = motion
-        best, rows = tune(mode, args.out, args.workers, progress=not args.quiet, fixed=fixed)
-        results[mode] = (best, rows)
-        if mode == 'hybrid' and best is not None:
-            g = gains_of(best, 'hybrid')
-            motion = {'motion_kp': g['motion_kp'], 'motion_kd': g['motion_kd']}
-    arc = run_case(reference_case('arc'))
-    text = tuning_markdown(results, arc, fixed={'admittance': motion} if motion else None)
+    from .analysis.tuning import SPACES, tune, tuning_markdown, write_gains
+    results = {}
+    for mode in [m for m in SPACES if m in (args.controller or SPACES)]:
+        best, summary, cands = tune(mode, args.out, args.workers, progress=not args.quiet)
+        results[mode] = (best, summary, cands)
+        if args.write_gains:
+            path = write_gains(mode, cands[best['candidate']])
+            print(f'{mode}: gains written to {path}', file=sys.stderr)
+    text = tuning_markdown(results)
     print(text)
     if args.markdown:
         Path(args.markdown).parent.mkdir(parents=True, exist_ok=True)
         Path(args.markdown).write_text(text)
         print(f'written to {args.markdown}', file=sys.stderr)
-    return 0 if all(best is not None for best, _ in results.values()) else 1
+    return 0 if all(b['passed'] == b['cases'] for b, _, _ in results.values()) else 1
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -576,18 +568,25 @@ def build_parser() -> argparse.ArgumentParser:
     sw.set_defaults(func=cmd_sweep)
 
     tu = sub.add_parser('tune', parents=[pool],
-                        help="the baselines' gains: a grid search on the nominal S1 case, the "
-                             'best qualifying point reported',
-                        description="Search each baseline's gains over its grid on S1 (10 s, "
-                                    'exact sensors) for the least RMS e_p [mm] + RMS e_f [N] '
-                                    'with contact kept, no saturation, no safe command and '
-                                    'no chattering; print (and write) the report. The chosen '
-                                    'gains are frozen in config/controller.yaml by hand.')
-    tu.add_argument('--controller', action='append', choices=['hybrid', 'admittance'],
-                    help='tune only this baseline (repeatable; default both)')
+                        help="every law's gains by one procedure: the same budget, a robust "
+                             'objective over a sensing profile',
+                        description='Tune each law (arc, drc, ac, hybrid, admittance) the same '
+                                    'way: its incumbent gains and 24 Latin-hypercube points '
+                                    'over its ranges, each run on S1 and S2 (4 s) under force '
+                                    'delay 0-2 samples, command delay 0-1, 1 N noise and bias. '
+                                    'The candidate that fails the fewest of these cases, then '
+                                    'has the least worst RMS e_p [mm] + RMS e_f [N], is '
+                                    'chosen. Prints (and writes) the report; exits 1 if a '
+                                    'chosen candidate does not pass every case.')
+    tu.add_argument('--controller', action='append', choices=['arc', 'drc', 'ac', 'hybrid',
+                                                              'admittance'],
+                    help='tune only this law (repeatable; default all five)')
     tu.add_argument('--out', default='runs/tune', metavar='DIR',
-                    help='folder of the grid results (default runs/tune; resumable)')
+                    help="folder of the cases' results (default runs/tune; resumable)")
     tu.add_argument('--markdown', metavar='FILE.md', help='also write the report to FILE.md')
+    tu.add_argument('--write-gains', action='store_true',
+                    help="write each chosen law's gains to config/tuned/<law>.yaml (what the "
+                         'sweeps run)')
     tu.set_defaults(func=cmd_tune)
     return ap
 

@@ -53,14 +53,16 @@ arc_controller:
     mu_hat0: 0.0
     vartheta_hat0: [900.0, 50.0, 50.0]
     # classic baselines (mode hybrid | admittance; arc_force_control/core/baselines.py):
-    # frozen from `make tune` (docs/tuning.md), nominal model = the initial estimates above
-    motion_kp: 250000.0       # [1/s^2] PD motion loop of both baselines (omega = 500 rad/s)
-    motion_kd: 1000.0         # [1/s]   critically damped
-    hybrid_force_kp: 40.0     # PI on the force error, with f_nr fed forward
-    hybrid_force_ki: 3200.0   # [1/s]
-    hybrid_normal_damping: 800.0  # [1/s] normal velocity damping
-    admittance_mass: 1.0      # [kg] virtual mass along the normal
-    admittance_damping: 5.0   # [N s/m]
+    # their gains from `make tune` (docs/tuning.md, config/tuned/), nominal model = the
+    # initial estimates above; the motion loop is the hybrid law's (the admittance law's
+    # own is in config/tuned/admittance.yaml)
+    motion_kp: 2046.66        # [1/s^2] PD motion loop of both baselines (omega = 45.2 rad/s)
+    motion_kd: 90.48          # [1/s]   critically damped
+    hybrid_force_kp: 10.38    # PI on the force error, with f_nr fed forward
+    hybrid_force_ki: 442.0    # [1/s]
+    hybrid_normal_damping: 525.5  # [1/s] normal velocity damping
+    admittance_mass: 1.665    # [kg] virtual mass along the normal
+    admittance_damping: 127.7 # [N s/m]
     admittance_stiffness: 0.0 # [N/m] (0: the force error is integrated away)
     # ROS side
     joints: [joint1, joint2]  # effort command order; JointState.name decides the input order

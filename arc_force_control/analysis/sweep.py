@@ -9,11 +9,15 @@ the controllers, and axes; a *design* turns it into cases:
   ``linear``; integer axes are rounded), seeded by ``seed``, each run for every controller.
 
 An axis is any parameter ``arc-force-control simulate --set`` takes (plant, sensor,
-controller, safety), plus three conveniences: ``beta_scale`` (the true robot's beta times
-this factor: a payload mismatch), a scalar ``force_bias`` (the same bias on x and y) and
-``motion_omega`` (the baselines' PD loop critically damped: k_p = omega^2, k_d = 2 omega).
-Each case is resolved to plain ``--set`` values, so every row of the results carries the
-command that reruns it alone (:func:`case_command`).
+controller, safety), plus conveniences: ``beta_scale`` (the true robot's beta times this
+factor: a payload mismatch), a scalar ``force_bias`` (the same bias on x and y),
+``motion_omega`` (the baselines' PD loop critically damped: k_p = omega^2, k_d = 2 omega),
+``compensator_omega`` (ARC's motion compensator (29) likewise: C_p = omega^2, D_p = 2 omega,
+A_p = 0, B_p = 1), ``k_z_scale`` and ``k_rs_scale`` (the paper's K_z, K_rs times a factor).
+The controllers are law labels (:mod:`~arc_force_control.analysis.laws`): a mode with its
+tuned gains, or ``arc_paper``. Each case is resolved to plain ``--set`` values, the law's
+gains included, so every row of the results carries the command that reruns it alone
+(:func:`case_command`).
 
 Cases run on a local process pool (all cores by default) or on a Dask distributed cluster;
 each result row is appended to the CSV as it finishes, so an interrupted sweep resumes
@@ -34,25 +38,28 @@ import math
 import os
 from pathlib import Path
 import time
-from typing import Any, Callable, Iterable, Sequence
+from typing import Any, Iterable, Sequence
 
 import numpy as np
 import yaml
 
-from ..core.params import ConfigError, MODES
+from .laws import law_gains, law_mode, LAWS
+from ..core.params import ConfigError, load_controller_config
 
 __all__ = ['SweepSpec', 'Axis', 'load_spec', 'make_cases', 'run_case', 'run_sweep',
-           'read_results', 'case_command', 'RESULT_COLUMNS']
+           'run_cases', 'read_results', 'case_command', 'RESULT_COLUMNS']
 
 #: The result table's columns after the case's own values (one per axis), in order.
 RESULT_COLUMNS = (
     'case_id', 'index', 'controller', 'scenario', 'duration', 'feasible', 'inside', 'failed',
     'contact_kept', 'contact_lost_time', 'contact_losses', 'contact_lost_seen', 'rms_e_p',
     'max_e_p', 'rms_e_f', 'max_e_f', 'rms_e_p_final', 'rms_e_f_final', 'max_tau1', 'max_tau2',
-    'chatter', 'saturated', 'refused', 'output_faults', 'stops', 'certificate_held',
-    'certificate_exceeded', 'infeasible_why', 'outside_why', 'wall', 'overrides', 'command',
+    'chatter', 'saturated', 'refused', 'output_faults', 'stops', 'failed_at',
+    'certificate_held', 'certificate_exceeded', 'certificate_first', 'infeasible_why',
+    'outside_why', 'wall', 'overrides', 'command',
 )
-SPECIAL_AXES = ('beta_scale', 'force_bias', 'motion_omega')
+SPECIAL_AXES = ('beta_scale', 'force_bias', 'motion_omega', 'compensator_omega', 'k_z_scale',
+                'k_rs_scale')
 #: Columns read back as text (a hex case id such as '1e5...' must not become a number).
 TEXT_COLUMNS = ('case_id', 'controller', 'scenario', 'overrides', 'command',
                 'velocity_source', 'infeasible_why', 'outside_why')
@@ -120,9 +127,9 @@ def spec_from_dict(raw: dict, where: str = 'sweep spec') -> SweepSpec:
     if design not in ('grid', 'lhs'):
         _reject(f'{where}: design', f'{design!r} is not grid or lhs')
     controllers = tuple(raw.get('controllers', SweepSpec.controllers))
-    bad = [c for c in controllers if c not in MODES]
+    bad = [c for c in controllers if c not in LAWS]
     if not controllers or bad:
-        _reject(f'{where}: controllers', f'{bad or "none"} not among {", ".join(MODES)}')
+        _reject(f'{where}: controllers', f'{bad or "none"} not among {", ".join(LAWS)}')
     duration = raw.get('duration', SweepSpec.duration)
     if not isinstance(duration, (int, float)) or not 0.0 < duration <= 60.0:
         _reject(f'{where}: duration', f'{duration!r} must be a number in (0, 60] s')
@@ -180,7 +187,7 @@ def _check_name(name: str, where: str) -> None:
 def _validate(case: dict, where: str) -> None:
     from ..cli import load_run, load_safety, load_sensor
     try:
-        load_run(case['scenario'], case['controller'], (), case['overrides'])
+        load_run(case['scenario'], case['mode'], (), case['overrides'])
         load_safety((), case['overrides'])
         load_sensor((), case['overrides'])
     except ConfigError as exc:
@@ -188,9 +195,18 @@ def _validate(case: dict, where: str) -> None:
 
 
 def _resolve(values: dict, scenario: str) -> dict:
-    """Turn axis values into plain ``--set`` overrides (beta_scale, scalar force_bias)."""
+    """Turn axis values into plain ``--set`` overrides (see the module's conveniences)."""
     out = {}
+    paper = None
     for name, v in values.items():
+        if name in ('k_z_scale', 'k_rs_scale'):
+            paper = paper or load_controller_config()[1]
+            base = paper.k_z if name == 'k_z_scale' else paper.k_rs
+            out[name[:-6]] = [float(b) * float(v) for b in base]
+            continue
+        if name == 'compensator_omega':  # (29) critically damped, as in Section IV
+            out.update(a_p=0.0, b_p=1.0, c_p=float(v) ** 2, d_p=2.0 * float(v))
+            continue
         if name == 'beta_scale':
             from ..core.params import load_plant_config
             beta = load_plant_config(scenario)[1].beta
@@ -220,9 +236,10 @@ def make_cases(spec: SweepSpec) -> list[dict]:
         controllers = ([point.pop('controller')] if 'controller' in point
                        else list(spec.controllers))
         for ctl in controllers:
-            overrides = _resolve({**spec.fixed, **point}, spec.scenario)
-            case = {'index': len(cases), 'controller': ctl, 'scenario': spec.scenario,
-                    'duration': spec.duration, 'values': dict(point), 'overrides': overrides}
+            overrides = {**law_gains(ctl), **_resolve({**spec.fixed, **point}, spec.scenario)}
+            case = {'index': len(cases), 'controller': ctl, 'mode': law_mode(ctl),
+                    'scenario': spec.scenario, 'duration': spec.duration,
+                    'values': dict(point), 'overrides': overrides}
             case['case_id'] = case_id(case)
             cases.append(case)
     return cases
@@ -252,7 +269,8 @@ def code_fingerprint() -> str:
     package = Path(__file__).resolve().parents[1]
     files = sorted([*package.glob('core/*.py'), package / 'cli.py', package / 'analysis' /
                     'sweep.py', package / 'analysis' / 'metrics.py',
-                    *config_dir().glob('*.yaml'), *config_dir().glob('scenarios/*.yaml')])
+                    *config_dir().glob('*.yaml'), *config_dir().glob('scenarios/*.yaml'),
+                    *config_dir().glob('tuned/*.yaml')])
     digest = hashlib.sha1()
     for path in files:
         digest.update(path.name.encode())
@@ -265,7 +283,7 @@ def case_command(case: dict) -> str:
     sets = ' '.join(f"--set {k}={json.dumps(v).replace(' ', '')}"
                     for k, v in sorted(case['overrides'].items()))
     return (f'arc-force-control simulate --scenario {case["scenario"]} --controller '
-            f'{case["controller"]} --duration {case["duration"]:g} {sets}').strip()
+            f'{case["mode"]} --duration {case["duration"]:g} {sets}').strip()
 
 
 def run_case(case: dict) -> dict:
@@ -276,7 +294,7 @@ def run_case(case: dict) -> dict:
     from .metrics import chattering_ratio, peak, rms
     t0 = time.perf_counter()
     over = case['overrides']
-    geometry, plant, ctrl = load_run(case['scenario'], case['controller'], (), over)
+    geometry, plant, ctrl = load_run(case['scenario'], case['mode'], (), over)
     safety = load_safety((), over)
     log = simulate(geometry, plant, ctrl, case['duration'], safety, load_sensor((), over))
     counters = log.meta['counters']
@@ -290,6 +308,13 @@ def run_case(case: dict) -> dict:
     # contact from the plant's truth: a sample with the tool not pressed into the surface
     off = np.asarray(log['in_contact']) == 0.0
     lost = int(np.count_nonzero(off))
+    # when it failed: the first sample off the surface, stopped or not finite (NaN: never;
+    # a safe command from an output fault has no sample of its own: the run's end)
+    finite_cmd = np.isfinite(log['cmd1']) & np.isfinite(log['cmd2'])
+    bad = off | (np.asarray(log['stop']) == 1.0) | ~finite_cmd
+    failed_at = (float(t[np.argmax(bad)]) if bad.any()
+                 else float(t[-1]) if counters['output_faults'] else math.nan)
+    tripped = np.asarray(log['certificate']) == 0.0
     infeasible = feasibility(geometry, plant, ctrl, safety, case['duration'])
     outside = assumptions(plant, ctrl)
     row = {
@@ -310,10 +335,12 @@ def run_case(case: dict) -> dict:
                        chattering_ratio(np.nan_to_num(log['u_r2']), T)),
         'saturated': counters['saturated'], 'refused': counters['rejected_inputs'],
         'output_faults': counters['output_faults'], 'stops': counters['stops'],
+        'failed_at': failed_at,
         # Theorem 1's online check on the law's own V (arc and drc only; NaN otherwise)
         'certificate_held': (float(counters['certificate_exceeded'] == 0)
                              if np.any(np.isfinite(log['V_bound'])) else math.nan),
         'certificate_exceeded': counters['certificate_exceeded'],
+        'certificate_first': float(t[np.argmax(tripped)]) if tripped.any() else math.nan,
         'infeasible_why': infeasible, 'outside_why': outside,
         'wall': time.perf_counter() - t0,
         'overrides': json.dumps(over, sort_keys=True), 'command': case_command(case),
@@ -347,8 +374,7 @@ def _columns(spec: SweepSpec) -> list[str]:
 
 
 def run_sweep(spec: SweepSpec, out: str | Path, workers: int | None = None,
-              dask_address: str | None = None, progress: bool = True,
-              submit: Callable | None = None) -> list[dict]:
+              dask_address: str | None = None, progress: bool = True) -> list[dict]:
     """
     Run every case of ``spec`` not yet in ``out`` (a CSV), appending rows as they finish.
 
@@ -357,19 +383,26 @@ def run_sweep(spec: SweepSpec, out: str | Path, workers: int | None = None,
     a ``Client`` / ``LocalCluster`` object for tests). Returns all rows of the file, in
     case order.
     """
+    return run_cases(make_cases(spec), out, _columns(spec), spec.name, workers, dask_address,
+                     progress)
+
+
+def run_cases(cases: Sequence[dict], out: str | Path, columns: Sequence[str], name: str,
+              workers: int | None = None, dask_address: str | None = None,
+              progress: bool = True) -> list[dict]:
+    """Run the ``cases`` not yet in ``out`` as :func:`run_sweep` does; return their rows."""
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    cases = make_cases(spec)
     _drop_partial_line(out)
     done = {r['case_id'] for r in read_results(out)}
     todo = [c for c in cases if c['case_id'] not in done]
-    columns = _header(out, _columns(spec))
+    columns = _header(out, list(columns))
     new_file = not out.is_file() or out.stat().st_size == 0
     with open(out, 'a', newline='') as f:
         writer = csv.DictWriter(f, fieldnames=columns, extrasaction='ignore', restval='')
         if new_file:
             writer.writeheader()
-        bar = _progress(len(todo), len(cases) - len(todo), spec.name, progress)
+        bar = _progress(len(todo), len(cases) - len(todo), name, progress)
         for row in _execute(todo, workers, dask_address):
             writer.writerow(row)
             f.flush()

@@ -1,69 +1,187 @@
 """
-Fair tuning of the classic baselines: a documented grid search on the nominal S1 case.
+One tuning procedure for every law: the same budget, the same robust objective, the same sensors.
 
-Every baseline gets the same torque limits, sample rate, safety layer, filtered references
-and (57) start as ARC, whose gains stay the paper's. Each baseline's gains come from a grid
-over its own parameters on Section IV's S1 (10 s, exact sensors); the score is the combined
-RMS error ``rms e_p [mm] + rms e_f [N]`` over the whole run, and a grid point qualifies only
-if the run keeps contact, never saturates a torque or sends the safe command, and does not
-chatter (RMS of u_r above 50 Hz under 2 % of its peak, the threshold the claims use). The
-best qualifying point is frozen into ``config/controller.yaml``.
+Each law (ARC, DRC, AC and the two baselines) searches its own gains over ranges that hold
+the physically sensible region (:data:`SPACES`, each range with its reason). The budget is
+the same for all: the law's incumbent gains (ARC, DRC, AC: the paper's; the baselines: the
+package's previous ones), :data:`GLOBAL` points of a seeded Latin hypercube over its ranges
+(log scale), then :data:`LOCAL` points around the best of those (:func:`refine`). Every
+candidate runs the whole sensing profile (:data:`PROFILE`): Section IV's S1 and S2 (4 s
+each) under force delays of 0, 1 and 2 samples and command delays of 0 and 1 sample, each
+with 1 N of force noise and a 1 N bias: twelve cases, scored from the plant's truth as in
+the sweep.
 
-The motion loop's two gains are searched as one natural frequency, critically damped:
-k_p = omega^2, k_d = 2 omega (the ``motion_omega`` axis).
+The objective is robust, a candidate's worst case: first the number of profile cases it does
+not pass (a plant-truth failure, or any saturated sample), then its largest
+``rms e_p [mm] + rms e_f [N]`` over the profile. The least of both is chosen and written to
+``config/tuned/<mode>.yaml`` (:mod:`~arc_force_control.analysis.laws`). Each baseline
+searches its own PD motion loop with its force gains; the package's defaults for the nodes
+(``config/controller.yaml``) hold the hybrid law's motion loop and each baseline's own gains,
+and ``config/tuned/admittance.yaml`` the admittance law's whole set.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+import math
 from pathlib import Path
 from typing import Sequence
 
-from .sweep import run_sweep, spec_from_dict
+import numpy as np
+import yaml
 
-__all__ = ['GRIDS', 'tuning_spec', 'tune', 'score', 'qualifies', 'tuning_markdown',
-           'CHATTER_LIMIT', 'reference_case', 'gains_of', 'frozen_gains']
+from .laws import tuned_file
+from .sweep import _resolve, case_id, RESULT_COLUMNS, run_cases
+from ..core.params import CONTROLLER_NODE, load_controller_config
 
-CHATTER_LIMIT = 0.02
-#: Grid points within this fraction of the best score tie; see :func:`choose`.
-TIE = 0.02
+__all__ = ['SPACES', 'PROFILE', 'BUDGET', 'GLOBAL', 'LOCAL', 'Range', 'candidates', 'refine',
+           'profile_cases', 'evaluate', 'choose', 'tune', 'tuning_markdown', 'write_gains',
+           'score']
 
-#: The grids searched, per baseline: parameter -> values.
-GRIDS = {
+
+@dataclass(frozen=True)
+class Range:
+    """A searched gain's range [lo, hi] (log or linear) and why it is that range."""
+
+    lo: float
+    hi: float
+    why: str
+    scale: str = 'log'
+
+    def sample(self, u: float) -> float:
+        """Map u in [0, 1) to the range."""
+        if self.scale == 'log':
+            return math.exp(math.log(self.lo) + u * (math.log(self.hi) - math.log(self.lo)))
+        return self.lo + u * (self.hi - self.lo)
+
+
+_ARC = {
+    'd1': Range(2.0, 50.0, 'D_1 of xi_f = e_f + D_1 I_f (16), the corner of the force '
+                'integral [1/s]: 10 in Section IV; from below the 1 Hz reference to well '
+                'above it'),
+    'd2': Range(0.002, 0.05, 'D_2 of u_fa (21) [m/(N s)]: the force loop runs at k_e D_2, 2 '
+                '1/s on 1000 N/m at the low end (slower than the reference), 250 1/s on 5000 '
+                'N/m at the top (omega T = 0.5, where two samples of delay cost 57 degrees)'),
+    'k_z_scale': Range(0.25, 4.0, 'K_z = (200, 400) N s/m of (44) times this: the '
+                       'backstepping loop k_z / M_r from about 20 to 1000 1/s'),
+    'k_rs_scale': Range(0.25, 4.0, "K_rs = (600, 600) of u_rs times this: the robust term's "
+                        'slope inside its boundary layer'),
+    'compensator_omega': Range(4.0, 40.0, 'the motion compensator (29) critically damped, '
+                               'C_p = omega^2, D_p = 2 omega [rad/s]: 10 in Section IV; the '
+                               'reference moves at 2 pi rad/s'),
+    'phi_z': Range(300.0, 6000.0, 'phi_z of the boundary layer phi_z / (h_z + 1): thin '
+                   'approaches a switching term (chattering), thick a weak one; 1500 in '
+                   'Section IV'),
+}
+
+#: The baselines' PD motion loop: each baseline searches its own.
+_MOTION = Range(20.0, 700.0, 'the PD motion loop critically damped, k_p = omega^2, k_d = 2 '
+                'omega [rad/s]: omega T from 0.04 to 1.4 at T = 2 ms (the reference moves at 2 '
+                'pi rad/s); near 1 a sample of command delay takes its phase margin')
+
+#: The gains each law searches: name (a ``--set`` parameter or a sweep convenience) -> Range.
+SPACES: dict[str, dict[str, Range]] = {
+    'arc': dict(_ARC),
+    'drc': dict(_ARC),
+    # AC has no robust term: K_rs and phi_z do nothing there
+    'ac': {k: v for k, v in _ARC.items() if k not in ('k_rs_scale', 'phi_z')},
     'hybrid': {
-        'motion_omega': [300.0, 500.0, 700.0, 1000.0],
-        'hybrid_force_kp': [40.0, 80.0, 160.0, 320.0],
-        'hybrid_force_ki': [200.0, 800.0, 3200.0],
-        'hybrid_normal_damping': [200.0, 400.0, 800.0],
+        'motion_omega': _MOTION,
+        'hybrid_force_kp': Range(0.5, 100.0, 'proportional force gain [N/N]: above a few the '
+                                 "loop feeds the sensor's noise to the command"),
+        'hybrid_force_ki': Range(10.0, 3200.0, 'integral force gain [1/s]: from below the '
+                                 'reference frequency to the previous exact-sensor choice'),
+        'hybrid_normal_damping': Range(50.0, 1600.0, 'normal velocity damping [1/s]: on a '
+                                       'surface of 1000-5000 N/m the arm bounces at about '
+                                       '20-70 rad/s, which this must damp'),
     },
-    # the admittance drives the same inner motion loop: hybrid's tuned motion_kp, motion_kd
     'admittance': {
-        'admittance_mass': [0.125, 0.25, 0.5, 1.0, 2.0, 4.0],
-        'admittance_damping': [0.5, 1.0, 2.0, 5.0, 10.0, 20.0],
+        'motion_omega': _MOTION,
+        'admittance_mass': Range(0.02, 10.0, 'the virtual mass m_a [kg], from a fiftieth to '
+                                 'ten times the previous 1 kg'),
+        'admittance_damping': Range(2.0, 1000.0, 'the virtual damping d_a [N s/m]: critical '
+                                    'damping on the surface, 2 sqrt(k_e m_a), is 9 N s/m on '
+                                    '1000 N/m with 0.02 kg and 450 on 5000 N/m with 10 kg'),
     },
 }
 
-
-def reference_case(controller: str = 'arc', duration: float = 10.0) -> dict:
-    """Return the tuning case itself (nominal S1, exact sensors) for ``controller``."""
-    case = {'index': 0, 'controller': controller, 'scenario': 's1', 'duration': duration,
-            'values': {}, 'overrides': {}}
-    from .sweep import case_id
-    return {**case, 'case_id': case_id(case)}
-
-
-def tuning_spec(mode: str, grid: dict | None = None, duration: float = 10.0,
-                fixed: dict | None = None):
-    """Return the sweep that tunes ``mode``: its grid on S1, exact sensors, 10 s."""
-    return spec_from_dict({'name': f'tune-{mode}', 'scenario': 's1', 'duration': duration,
-                           'controllers': [mode], 'design': 'grid', 'fixed': fixed or {},
-                           'axes': {k: list(v) for k, v in (grid or GRIDS[mode]).items()}},
-                          f'tuning grid of {mode}')
+#: Candidates per law besides its incumbent: a Latin hypercube over the ranges, then as many
+#: again as LOCAL around the best of it (a box of LOCAL_SPAN of each range on either side).
+GLOBAL, LOCAL = 16, 8
+BUDGET = GLOBAL + LOCAL
+LOCAL_SPAN = 0.15
+SEED = 2026
+DURATION = 4.0
+NOISE, BIAS = 1.0, 1.0   # [N] of the profile's force sensor
+#: The sensing profile every candidate runs: (scenario, force delay, command delay).
+PROFILE = tuple((s, fd, cd) for s in ('s1', 's2') for cd in (0, 1) for fd in (0, 1, 2))
 
 
-def qualifies(row: dict) -> bool:
-    """Contact kept, no saturation, no safe command, no chattering."""
-    return (not row['failed'] and row['saturated'] == 0 and row['output_faults'] == 0
-            and row['chatter'] < CHATTER_LIMIT)
+def incumbent(mode: str) -> dict:
+    """Return the law's current gains as values of its space (the paper's for ARC, DRC, AC)."""
+    c = load_controller_config()[1]
+    paper = {'d1': c.d1, 'd2': c.d2, 'k_z_scale': 1.0, 'k_rs_scale': 1.0,
+             'compensator_omega': math.sqrt(c.c_p), 'phi_z': c.phi_z}
+    base = {'motion_omega': math.sqrt(c.motion_kp), 'hybrid_force_kp': c.hybrid_force_kp,
+            'hybrid_force_ki': c.hybrid_force_ki,
+            'hybrid_normal_damping': c.hybrid_normal_damping,
+            'admittance_mass': c.admittance_mass, 'admittance_damping': c.admittance_damping}
+    return {k: {**paper, **base}[k] for k in SPACES[mode]}
+
+
+def candidates(mode: str, budget: int = GLOBAL, seed: int = SEED) -> list[dict]:
+    """Return the incumbent and ``budget`` Latin-hypercube points over the law's space."""
+    space = SPACES[mode]
+    rng = np.random.default_rng([seed, list(SPACES).index(mode)])
+    u = {k: (rng.permutation(budget) + rng.random(budget)) / budget for k in space}
+    drawn = [{k: float(f'{r.sample(float(u[k][i])):.4g}') for k, r in space.items()}
+             for i in range(budget)]
+    return [incumbent(mode)] + drawn
+
+
+def refine(mode: str, best: dict, budget: int = LOCAL, seed: int = SEED) -> list[dict]:
+    """
+    Return ``budget`` Latin-hypercube points in a box around ``best``, inside the ranges.
+
+    The box spans LOCAL_SPAN of each range (in its own scale) on either side of the best,
+    shifted inward where it would leave the range.
+    """
+    space = SPACES[mode]
+    rng = np.random.default_rng([seed, list(SPACES).index(mode), 1])
+    u = {k: (rng.permutation(budget) + rng.random(budget)) / budget for k in space}
+    out = [{} for _ in range(budget)]
+    for k, r in space.items():
+        log = r.scale == 'log'
+        lo, hi = (math.log(r.lo), math.log(r.hi)) if log else (r.lo, r.hi)
+        x = math.log(best[k]) if log else best[k]
+        half = LOCAL_SPAN * (hi - lo)
+        a = min(max(x - half, lo), hi - 2.0 * half)
+        for i in range(budget):
+            v = a + 2.0 * half * float(u[k][i])
+            out[i][k] = float(f'{math.exp(v) if log else v:.4g}')
+    return out
+
+
+def profile_cases(mode: str, cands: Sequence[dict], duration: float = DURATION) -> list[dict]:
+    """Return every candidate's profile cases, in order (candidate-major)."""
+    cases = []
+    for i, cand in enumerate(cands):
+        for j, (scenario, fd, cd) in enumerate(PROFILE):
+            sensing = {'force_delay_samples': fd, 'command_delay_samples': cd,
+                       'force_noise': NOISE, 'force_bias': [BIAS, BIAS], 'seed': 101 + j}
+            overrides = {**gains(mode, cand), **_resolve(sensing, scenario)}
+            case = {'index': len(cases), 'controller': mode, 'mode': mode,
+                    'scenario': scenario, 'duration': duration, 'overrides': overrides,
+                    'values': {'candidate': i, **cand, 'force_delay_samples': fd,
+                               'command_delay_samples': cd}}
+            case['case_id'] = case_id(case)
+            cases.append(case)
+    return cases
+
+
+def passes(row: dict) -> bool:
+    """Tell whether a profile case passes: no plant-truth failure, no saturated sample."""
+    return not row['failed'] and row['saturated'] == 0
 
 
 def score(row: dict) -> float:
@@ -71,101 +189,141 @@ def score(row: dict) -> float:
     return 1e3 * row['rms_e_p'] + row['rms_e_f']
 
 
-def tune(mode: str, out: str | Path, workers: int | None = None, grid: dict | None = None,
-         duration: float = 10.0, progress: bool = True, fixed: dict | None = None
-         ) -> tuple[dict | None, list[dict]]:
-    """
-    Run the grid of ``mode`` (resumable, in ``out``); return (the chosen row, all rows).
-
-    ``fixed``: parameters held for the whole grid (the admittance's inner motion loop).
-    """
-    spec = tuning_spec(mode, grid, duration, fixed)
-    rows = run_sweep(spec, Path(out) / f'tune_{mode}.csv', workers=workers, progress=progress)
-    return choose(rows), rows
-
-
-def choose(rows: list[dict]) -> dict | None:
-    """
-    Return the qualifying row of least chattering among those within TIE of the best.
-
-    On the exact nominal case the score reaches a floor (the filtered references' own
-    transient against f_nd, r_pd) that ever higher gains only approach: past that point a
-    grid point buys nothing here and costs robustness, so the tie goes to the smoothest input.
-    """
-    ok = [r for r in rows if qualifies(r)]
-    if not ok:
-        return None
-    best = min(score(r) for r in ok)
-    return min((r for r in ok if score(r) <= best * (1.0 + TIE)), key=lambda r: r['chatter'])
-
-
-def gains_of(row: dict, mode: str, grid: dict | None = None) -> dict:
-    """Return the controller parameters a tuning row stands for (motion_omega expanded)."""
+def evaluate(rows: Sequence[dict]) -> list[dict]:
+    """Summarize the rows per candidate: passed, worst and median score, in candidate order."""
     out = {}
-    for name in (grid or GRIDS[mode]):
-        if name == 'motion_omega':
-            w = float(row[name])
-            out['motion_kp'], out['motion_kd'] = w * w, 2.0 * w
-        else:
-            out[name] = float(row[name])
-    return out
+    for r in rows:
+        out.setdefault(int(r['candidate']), []).append(r)
+    summary = []
+    for i, rs in sorted(out.items()):
+        scores = [score(r) for r in rs]
+        finite = [s for s in scores if math.isfinite(s)]
+        summary.append({'candidate': i, 'cases': len(rs), 'passed': sum(map(passes, rs)),
+                        'worst': max(finite) if len(finite) == len(scores) else math.inf,
+                        'median': float(np.median(finite)) if finite else math.inf,
+                        'rows': rs})
+    return summary
 
 
-def tuning_markdown(results: dict, arc_row: dict | None = None,
-                    grids: dict | None = None, fixed: dict | None = None) -> str:
-    """Write the tuning report: the method, each grid, the chosen gains, the runners-up."""
-    grids = grids or GRIDS
-    lines = ['Each baseline is tuned by a grid search on the nominal S1 case (10 s, exact '
-             'sensors, the same torque limits, safety layer and references as ARC). Score: '
-             'RMS e_p [mm] + RMS e_f [N] over the run; a point qualifies only with contact '
-             f'kept, no saturation, no safe command and chattering under {CHATTER_LIMIT:.0%}. '
-             f'Points within {TIE:.0%} of the best score tie, and the tie goes to the least '
-             'chattering input: on this exact case the score has a floor that ever higher '
-             'gains only approach. '
-             "ARC keeps the paper's gains. Regenerate with `make tune`.", '']
-    if arc_row is not None:
-        lines += [f'ARC on the same case: RMS e_p {1e3 * arc_row["rms_e_p"]:.2f} mm, RMS e_f '
-                  f'{arc_row["rms_e_f"]:.2f} N, score {score(arc_row):.2f}.', '']
-    for mode, (best, rows) in results.items():
-        grid = grids[mode]
-        ok = sorted((r for r in rows if qualifies(r)), key=score)
-        ties = [r for r in ok if score(r) <= score(ok[0]) * (1.0 + TIE)] if ok else []
-        lines += [f'### {mode}', '',
-                  'Grid: ' + '; '.join(f'`{k}` {", ".join(f"{v:g}" for v in vals)}'
-                                       for k, vals in grid.items())
-                  + f' ({len(rows)} points, {len(ok)} qualify).'
-                  + (' Held: ' + ', '.join(f'`{k}: {v:g}`' for k, v in fixed[mode].items())
-                     + ' (the inner motion loop of the hybrid law).'
-                     if fixed and mode in fixed else ''), '']
-        if best is None:
-            lines += ['No grid point qualifies.', '']
-            continue
-        chosen = gains_of(best, mode, grid)
-        lines += ['Chosen: ' + ', '.join(f'`{k}: {v:g}`' for k, v in chosen.items())
-                  + f' - RMS e_p {1e3 * best["rms_e_p"]:.2f} mm, RMS e_f '
-                  f'{best["rms_e_f"]:.2f} N, score {score(best):.2f}, chatter '
-                  f'{best["chatter"]:.3f} ({len(ties)} points tie).', '',
-                  '| ' + ' | '.join(grid) + ' | RMS e_p [mm] | RMS e_f [N] | score | chatter |',
-                  '| ' + ' | '.join('---' for _ in grid) + ' | --- | --- | --- | --- |']
-        shown = ok[:5] + [r for r in sorted(ties, key=lambda r: r['chatter'])[:3]
-                          if r not in ok[:5]]
-        for r in shown:
-            lines.append('| ' + ' | '.join(f'{r[k]:g}' for k in grid)
-                         + f' | {1e3 * r["rms_e_p"]:.2f} | {r["rms_e_f"]:.2f} | '
-                         f'{score(r):.2f} | {r["chatter"]:.3f} |')
+def choose(summary: Sequence[dict]) -> dict:
+    """Return the candidate that fails the fewest profile cases, then has the least worst."""
+    return min(summary, key=lambda s: (s['cases'] - s['passed'], s['worst'], s['candidate']))
+
+
+def tune(mode: str, out: str | Path, workers: int | None = None, progress: bool = True,
+         sizes: tuple[int, int] = (GLOBAL, LOCAL), duration: float = DURATION
+         ) -> tuple[dict, list[dict], list[dict]]:
+    """
+    Tune ``mode`` (resumable: the cases go to ``out``/tune_<mode>.csv).
+
+    ``sizes``: the Latin hypercube's candidates and the local search's. Returns (the chosen
+    candidate's summary, every summary, the candidates).
+    """
+    columns = ['candidate', *SPACES[mode], 'force_delay_samples', 'command_delay_samples']
+    path = Path(out) / f'tune_{mode}.csv'
+
+    def run(cands):
+        rows = run_cases(profile_cases(mode, cands, duration), path,
+                         columns + list(RESULT_COLUMNS), f'tune {mode}', workers=workers,
+                         progress=progress)
+        return evaluate(rows)
+    cands = candidates(mode, sizes[0])
+    first = choose(run(cands))
+    cands += refine(mode, cands[first['candidate']], sizes[1])
+    summary = run(cands)
+    return choose(summary), summary, cands
+
+
+def gains(mode: str, values: dict) -> dict:
+    """Return the ``--set`` parameters a candidate stands for (conveniences resolved)."""
+    resolved = _resolve({k: values[k] for k in SPACES[mode]}, 's1')
+    return {k: _round(v) for k, v in resolved.items()}
+
+
+def _round(v):
+    """Six significant digits: what the parameter file holds is what the tuning ran."""
+    if isinstance(v, (list, tuple)):
+        return [_round(x) for x in v]
+    return float(f'{v:.6g}')
+
+
+def write_gains(mode: str, values: dict, path: str | Path | None = None) -> Path:
+    """Write the chosen gains of ``mode`` as the controller node's parameter file."""
+    path = Path(path) if path else tuned_file(mode)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    params = {'mode': mode, **gains(mode, values)}
+    head = (f"# The {mode} law's gains chosen by `arc-force-control tune` (docs/tuning.md):\n"
+            '# the robust objective over the sensing profile (force delay 0-2 samples, command\n'
+            '# delay 0-1, 1 N noise and bias). A ROS parameter file of the controller node.\n')
+    body = ''.join(f'    {k}: {yaml.safe_dump(v, default_flow_style=True).strip()}\n'
+                   .replace('\n...', '') for k, v in params.items())
+    path.write_text(f'{head}{CONTROLLER_NODE}:\n  ros__parameters:\n{body}')
+    return path
+
+
+def _fmt(v: float) -> str:
+    return f'{v:.4g}'
+
+
+def tuning_markdown(results: dict) -> str:
+    """
+    Write the tuning report: the procedure, and per law its ranges, choice and runners-up.
+
+    ``results``: mode -> (chosen summary, all summaries, candidates), as :func:`tune` returns.
+    """
+    profile = ', '.join(sorted({s for s, _, _ in PROFILE}))
+    lines = [
+        'Every law is tuned by one procedure with one budget: its incumbent gains (ARC, DRC, '
+        "AC: the paper's; the baselines: the previous exact-sensor choice), "
+        f'{GLOBAL} Latin-hypercube points over its ranges (log scale, seed {SEED}), then '
+        f'{LOCAL} more in a box around the best of those ({LOCAL_SPAN:.0%} of each range on '
+        f'either side): {BUDGET + 1} candidates each. Every candidate runs the sensing '
+        'profile: '
+        f'{profile.upper()} ({DURATION:g} s) x force delay 0, 1, 2 samples x command delay '
+        f'0, 1 sample, with {NOISE:g} N of force noise and a {BIAS:g} N bias '
+        f'({len(PROFILE)} cases). A case passes when the plant never lost contact, no '
+        'stop or safe command came and no torque saturated. The choice is robust: the '
+        'fewest cases not passed, then the least worst RMS e_p [mm] + RMS e_f [N] over the '
+        'profile. Each baseline searches its own motion loop. '
+        'Regenerate with `make tune`, which also writes `config/tuned/<law>.yaml`; '
+        "`arc_paper` in the sweeps is ARC with the paper's gains.", '',
+        '## Summary', '',
+        f'Of the {len(PROFILE)} profile cases, how many each law passes with the gains chosen '
+        "and with its incumbent (the paper's for ARC, DRC and AC), and the worst score.", '',
+        '| law | chosen: passed | worst score | incumbent: passed | worst score |',
+        '| --- | --- | --- | --- | --- |']
+    for mode, (best, summary, _) in results.items():
+        inc = summary[0]
+        lines.append(f'| {mode} | {best["passed"]} of {best["cases"]} | {best["worst"]:.2f} | '
+                     f'{inc["passed"]} of {inc["cases"]} | {inc["worst"]:.2f} |')
+    lines.append('')
+    for mode, (best, summary, cands) in results.items():
+        space = SPACES[mode]
+        lines += [f'## {mode}', '', '| gain | range | why |', '| --- | --- | --- |']
+        lines += [f'| `{k}` | {_fmt(r.lo)} - {_fmt(r.hi)} | {r.why} |' for k, r in space.items()]
+        lines.append('')
+        chosen = gains(mode, cands[best['candidate']])
+        inc = summary[0]
+        lines += [f'Chosen (candidate {best["candidate"]}): '
+                  + ', '.join(f'`{k}: {_value(v)}`' for k, v in chosen.items())
+                  + f' - passes {best["passed"]} of {best["cases"]} profile cases, worst '
+                  f'score {best["worst"]:.2f}, median {best["median"]:.2f}.', '',
+                  f'The incumbent (candidate 0) passes {inc["passed"]} of {inc["cases"]}, '
+                  f'worst {inc["worst"]:.2f}, median {inc["median"]:.2f}.', '',
+                  '| candidate | ' + ' | '.join(space) + ' | passed | worst | median |',
+                  '| --- | ' + ' | '.join('---' for _ in space) + ' | --- | --- | --- |']
+        ranked = sorted(summary, key=lambda s: (s['cases'] - s['passed'], s['worst']))
+        shown = ranked[:5] + ([inc] if inc not in ranked[:5] else [])
+        for s in shown:
+            c = cands[s['candidate']]
+            lines.append(f'| {s["candidate"]} | ' + ' | '.join(_fmt(c[k]) for k in space)
+                         + f' | {s["passed"]}/{s["cases"]} | {s["worst"]:.2f} | '
+                         f'{s["median"]:.2f} |')
         lines.append('')
     return '\n'.join(lines).rstrip() + '\n'
 
 
-def frozen_gains(path: str | Path, modes: Sequence[str] = tuple(GRIDS)) -> dict:
-    """Read the chosen gains back from a tuning report (``Chosen: `name: value`, ...``)."""
-    import re
-    text = Path(path).read_text()
-    out = {}
-    for mode in modes:
-        section = text.split(f'### {mode}', 1)[1].split('###', 1)[0]
-        chosen = re.search(r'^Chosen: (.*)$', section, re.M)
-        if chosen:
-            for name, value in re.findall(r'`(\w+): ([-\d.e+]+)`', chosen.group(1)):
-                out[name] = float(value)
-    return out
+def _value(v) -> str:
+    if isinstance(v, (list, tuple)):
+        return '[' + ', '.join(_fmt(x) for x in v) + ']'
+    return _fmt(v)

@@ -336,16 +336,16 @@ class ControllerConfig(_Section):
     vartheta_hat0: tuple = _positive((900.0, 50.0, 50.0), 'initial estimate of vartheta',
                                      length=3)
     # Classic baselines (arc_force_control/core/baselines.py), on the nominal model (the
-    # initial estimates); tuned by `arc-force-control tune`, see docs/baselines.md.
-    motion_kp: float = _positive(250000.0, 'baselines: PD motion loop, position gain', '1/s^2')
-    motion_kd: float = _positive(1000.0, 'baselines: PD motion loop, velocity gain', '1/s')
-    hybrid_force_kp: float = _p(40.0, 'hybrid: proportional gain on the force error', lo=0.0)
-    hybrid_force_ki: float = _p(3200.0, 'hybrid: integral gain on the force error', '1/s',
+    # initial estimates); tuned by `arc-force-control tune`, see docs/tuning.md.
+    motion_kp: float = _positive(2046.66, 'baselines: PD motion loop, position gain', '1/s^2')
+    motion_kd: float = _positive(90.48, 'baselines: PD motion loop, velocity gain', '1/s')
+    hybrid_force_kp: float = _p(10.38, 'hybrid: proportional gain on the force error', lo=0.0)
+    hybrid_force_ki: float = _p(442.0, 'hybrid: integral gain on the force error', '1/s',
                                 lo=0.0)
-    hybrid_normal_damping: float = _p(800.0, 'hybrid: damping of the normal velocity', '1/s',
+    hybrid_normal_damping: float = _p(525.5, 'hybrid: damping of the normal velocity', '1/s',
                                       lo=0.0)
-    admittance_mass: float = _positive(1.0, 'admittance: virtual mass', 'kg')
-    admittance_damping: float = _positive(5.0, 'admittance: virtual damping', 'N s/m')
+    admittance_mass: float = _positive(1.665, 'admittance: virtual mass', 'kg')
+    admittance_damping: float = _positive(127.7, 'admittance: virtual damping', 'N s/m')
     admittance_stiffness: float = _p(0.0, 'admittance: virtual stiffness about the start '
                                      '(0: the force error is integrated away)', 'N/m', lo=0.0)
 
