@@ -29,11 +29,12 @@ test: $(STAMP)  ## the test suite (what .ci/run calls)
 soak: $(STAMP)  ## the long runs: a 10-minute (simulated) lock-step soak through the nodes
 	$(BIN)/python -m pytest -m soak -s
 
-sweep: $(STAMP)  ## the default robustness sweep (500 cases): runs/sweep/results.csv, report.md
+sweep: $(STAMP)  ## the two robustness sweeps (600 + 480 cases): runs/sweep*/results.csv, report.md
 	$(BIN)/arc-force-control sweep --out runs/sweep
+	$(BIN)/arc-force-control sweep config/sweeps/inside.yaml --out runs/sweep_inside
 
-tune: $(STAMP)  ## the baselines' grid search on nominal S1; writes docs/tuning.md
-	$(BIN)/arc-force-control tune --out runs/tune --markdown docs/tuning.md
+tune: $(STAMP)  ## every law tuned by one procedure; writes docs/tuning.md and config/tuned/
+	$(BIN)/arc-force-control tune --out runs/tune --markdown docs/tuning.md --write-gains
 
 bench: $(STAMP)  ## performance figures and the plant-step convergence study
 	$(BIN)/python benchmarks/bench_core.py
@@ -48,6 +49,8 @@ docs: $(STAMP)  ## regenerate docs/figures (from the ROS reproduction) and READM
 	$(BIN)/arc-force-control demos --out docs/figures --markdown docs/demos.md
 	$(BIN)/arc-force-control sweep --out runs/docs_sweep --fresh --quiet \
 		--report docs/sweep.md --figures docs/figures
+	$(BIN)/arc-force-control sweep config/sweeps/inside.yaml --out runs/docs_sweep_inside \
+		--fresh --quiet --report docs/sweep_inside.md --figures docs/figures/inside
 	$(BIN)/python docs/update_readme.py
 
 clean:

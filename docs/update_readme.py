@@ -1,13 +1,17 @@
-"""Copy the generated markdown (docs/study.md, demos.md, sweep.md) into README.md's blocks."""
+"""Copy the generated markdown (docs/study.md, demos.md, tuning.md, sweep*.md) into README.md."""
 
 from pathlib import Path
 import sys
 
 ROOT = Path(__file__).resolve().parents[1]
 #: README block name -> the file ``make docs`` writes it from (and the section of it, if one)
+FAILURES = "## Failures of the feasible cases, inside and outside the law's assumptions"
 BLOCKS = {'study': ('docs/study.md', None), 'demos': ('docs/demos.md', None),
-          'sweep': ('docs/sweep.md',
-                    "## Failures of the feasible cases, inside and outside the law's assumptions")}
+          'tuning': ('docs/tuning.md', '## Summary'),
+          'sweep': ('docs/sweep.md', FAILURES),
+          'sweep_inside': ('docs/sweep_inside.md', FAILURES),
+          'sweep_delays': ('docs/sweep_inside.md', '## Inside the assumptions, per sensor delay'),
+          'certificate_power': ('docs/sweep.md', "## The online check's power")}
 
 
 def block_text(source: str, section: str | None) -> str:

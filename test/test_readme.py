@@ -18,7 +18,10 @@ def test_readme_results_are_current(study):
 
 
 def _outside_generated(text: str) -> str:
-    for name in ('study', 'demos', 'sweep'):
+    import sys
+    sys.path.insert(0, str(ROOT / 'docs'))
+    from update_readme import BLOCKS
+    for name in BLOCKS:
         head, rest = text.split(f'<!-- {name}:begin -->', 1)
         text = head + rest.split(f'<!-- {name}:end -->', 1)[1]
     return text
@@ -45,7 +48,8 @@ def test_every_figure_the_readme_shows_is_generated_by_make_docs():
     assert images
     for image in images:
         path = ROOT / image
-        assert path.parent == ROOT / 'docs' / 'figures', image
+        assert path.parent in (ROOT / 'docs' / 'figures', ROOT / 'docs' / 'figures' / 'inside'), \
+            image
         assert path.name in NAMES | set(DEMO_FIGURES) | set(SWEEP_FIGURES), image
         assert path.is_file(), image
     assert {'approach_retract.png', 'reference_change.png', 'certificate.png',
@@ -56,32 +60,29 @@ def test_every_figure_the_readme_shows_is_generated_by_make_docs():
     assert '--report docs/sweep.md --figures docs/figures' in makefile
 
 
-def test_the_sweep_block_is_the_committed_report_s_and_the_report_is_the_default_spec_s():
-    """The README's sweep table is docs/sweep.md's, which covers the default spec's cases."""
+def test_the_sweep_blocks_are_the_committed_reports_and_the_reports_the_specs():
+    """The README's generated blocks are the docs' sections; each report covers its spec."""
     import re
     import sys
     sys.path.insert(0, str(ROOT / 'docs'))
     from update_readme import block_text, BLOCKS
     from arc_force_control.analysis.sweep import load_spec, make_cases
     text = (ROOT / 'README.md').read_text()
-    block = text.split('<!-- sweep:begin -->', 1)[1].split('<!-- sweep:end -->', 1)[0].strip()
-    assert block == block_text(*BLOCKS['sweep']) and block.startswith('| controller | inside')
-    report = (ROOT / 'docs' / 'sweep.md').read_text()
-    spec = load_spec(ROOT / 'config' / 'sweeps' / 'default.yaml')
-    assert re.search(rf'^{len(make_cases(spec))} cases, \d+ of them infeasible', report, re.M)
-    for name in SWEEP_FIGURES:
-        assert f'(figures/{name})' in report and (ROOT / 'docs' / 'figures' / name).is_file()
-
-
-def test_the_frozen_baseline_gains_are_the_tuning_report_s():
-    """config/controller.yaml holds the gains docs/tuning.md (make tune) chose."""
-    from arc_force_control.analysis.tuning import frozen_gains
-    from arc_force_control.cli import load_run
-    chosen = frozen_gains(ROOT / 'docs' / 'tuning.md')
-    assert {'motion_kp', 'hybrid_force_ki', 'admittance_mass'} <= set(chosen)
-    ctrl = load_run('s1', 'hybrid')[2]
-    for name, value in chosen.items():
-        assert getattr(ctrl, name) == value, name
+    for name in BLOCKS:
+        block = text.split(f'<!-- {name}:begin -->', 1)[1].split(f'<!-- {name}:end -->', 1)[0]
+        assert block.strip() == block_text(*BLOCKS[name]), f'{name}: run `make docs`'
+    assert block_text(*BLOCKS['sweep']).startswith('| controller | inside')
+    for spec_name, report_name, figures in (('default', 'sweep.md', 'figures'),
+                                            ('inside', 'sweep_inside.md', 'figures/inside')):
+        report = (ROOT / 'docs' / report_name).read_text()
+        spec = load_spec(ROOT / 'config' / 'sweeps' / f'{spec_name}.yaml')
+        assert re.search(rf'^{len(make_cases(spec))} cases, \d+ of them infeasible', report,
+                         re.M), report_name
+        for law in spec.controllers:
+            assert f'| {law} |' in report, (report_name, law)
+        for name in SWEEP_FIGURES:
+            assert f'({figures}/{name})' in report
+            assert (ROOT / 'docs' / figures / name).is_file()
 
 
 def test_the_section_iv_maxima_the_readme_quotes_are_the_study_s(study):

@@ -28,13 +28,19 @@ def _standstill_after(qd: np.ndarray, k: int, T: float) -> float:
     return np.inf
 
 
+#: A sweep case that once spun joint 1 to 11.8 rad with zero torque (ARC, the paper's gains).
+SPUN = {'k_e': 793.3094960739784, 'mu': 0.07007297877932128, 'w_e': 14.524816820512187,
+        'phi_e_amplitude': 0.00196421132132658, 'disturbance_amplitude': 13.145346009770154,
+        'force_noise': 0.2335865706579478, 'force_bias': [2.53780670410267, 2.53780670410267],
+        'force_delay_samples': 1, 'seed': 742072,
+        'beta': [5.567442465190245, 0.8185907017199542, 1.131372659395274]}
+
+
 def test_the_sweep_case_that_spun_joint_1_to_11_8_rad_now_stops_inside_its_limits():
-    """Default sweep case 15 (ARC, k_e 1000 N/m): q2 overspeeds at 10.1 rad/s at t = 0.43 s."""
-    case = make_cases(load_spec(config_dir() / 'sweeps' / 'default.yaml'))[15]
-    over = case['overrides']
-    geometry, plant, ctrl = load_run(case['scenario'], case['controller'], (), over)
-    log = simulate(geometry, plant, ctrl, case['duration'], load_safety((), over),
-                   load_sensor((), over))
+    """ARC on 793 N/m, 4 s of S1: q2 overspeeds at 10.1 rad/s at t = 0.43 s."""
+    over = SPUN
+    geometry, plant, ctrl = load_run('s1', 'arc', (), over)
+    log = simulate(geometry, plant, ctrl, 4.0, load_safety((), over), load_sensor((), over))
     q = np.c_[log['q1'], log['q2']]
     qd = np.c_[log['qd1'], log['qd2']]
     assert np.all((Q_MIN <= q) & (q <= Q_MAX)), (q.min(axis=0), q.max(axis=0))

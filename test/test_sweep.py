@@ -60,6 +60,10 @@ def test_conveniences_resolve_to_plain_parameters():
     assert over['beta'] == pytest.approx([2 * 5.1023, 2 * 0.7502, 2 * 1.03685])
     assert over['force_bias'] == [1.5, 1.5]
     assert over['motion_kp'] == 10000.0 and over['motion_kd'] == 200.0
+    arc = make_cases(spec_from_dict({**SMALL, 'controllers': ['arc'], 'axes': {
+        'k_z_scale': [2.0], 'k_rs_scale': [0.5], 'compensator_omega': [20.0]}}))[0]['overrides']
+    assert arc['k_z'] == [400.0, 800.0] and arc['k_rs'] == [300.0, 300.0]
+    assert (arc['a_p'], arc['b_p'], arc['c_p'], arc['d_p']) == (0.0, 1.0, 400.0, 40.0)
 
 
 @pytest.mark.parametrize('raw, message', [
@@ -78,9 +82,26 @@ def test_a_bad_spec_is_refused_with_the_reason(raw, message):
     assert message in str(info.value), str(info.value)
 
 
-def test_the_default_spec_has_at_least_500_cases():
+def test_the_default_spec_has_at_least_500_cases_and_a_command_delay_axis():
     spec = load_spec(config_dir() / 'sweeps' / 'default.yaml')
-    assert len(make_cases(spec)) >= 500 and len(spec.controllers) == 5
+    assert len(make_cases(spec)) >= 500 and len(spec.controllers) == 6
+    assert 'arc_paper' in spec.controllers
+    delays = {c['values']['command_delay_samples'] for c in make_cases(spec)}
+    assert delays == {0, 1}
+
+
+def test_every_point_of_the_inside_spec_lies_inside_the_law_s_assumptions():
+    from arc_force_control.analysis.feasibility import assumptions
+    spec = load_spec(config_dir() / 'sweeps' / 'inside.yaml')
+    cases = [c for c in make_cases(spec) if c['controller'] == 'arc_paper']
+    assert len(cases) == spec.cases >= 60
+    for case in cases:
+        _, plant, ctrl = cli.load_run('s1', 'arc', (), case['overrides'])
+        assert assumptions(plant, ctrl) == '', case['values']
+    values = [c['values'] for c in cases]
+    assert {v['force_delay_samples'] for v in values} == {0, 1, 2}
+    assert {v['command_delay_samples'] for v in values} == {0, 1}
+    assert max(v['force_noise'] for v in values) > 1.9
 
 
 def test_an_interrupted_sweep_resumes_without_rerunning_finished_cases(tmp_path):
@@ -134,7 +155,7 @@ def test_two_local_workers_and_a_dask_cluster_give_the_same_rows(tmp_path):
 
 def test_a_rerun_takes_the_numbers_json_writes_and_agrees_with_a_row_of_stops(tmp_path):
     """1e-05 (no dot) must be a number; a row whose law stopped prints its own numbers."""
-    spec = spec_from_dict({**SMALL, 'duration': 2.0, 'controllers': ['arc'],
+    spec = spec_from_dict({**SMALL, 'duration': 2.0, 'controllers': ['arc_paper'],
                            'axes': {'k_e': [700.0], 'gamma_theta': [1e-05]}})
     case = make_cases(spec)[0]
     row = run_case(case)
@@ -261,3 +282,58 @@ def test_contact_is_scored_from_the_plant_and_the_rates_carry_their_intervals():
     (line,) = split_table(rows, ['arc'])
     assert line[1].startswith('0 of 1') and line[2].startswith('1 of 2')
     assert line[4] == '1 (1 failed)'
+
+
+def test_a_row_says_when_the_case_failed_and_when_the_check_first_tripped():
+    from arc_force_control.analysis.demos import known_robot
+    from arc_force_control.cli import load_safety, load_sensor, load_run
+    from arc_force_control.core.simulate import simulate
+    spec = spec_from_dict({**SMALL, 'duration': 2.0, 'controllers': ['arc_paper'],
+                           'axes': {'k_e': [700.0]}})
+    case = make_cases(spec)[0]
+    row = run_case(case)
+    geometry, plant, ctrl = load_run('s1', 'arc', (), case['overrides'])
+    log = simulate(geometry, plant, ctrl, 2.0, load_safety((), case['overrides']),
+                   load_sensor((), case['overrides']))
+    bad = (log['in_contact'] == 0.0) | (log['stop'] == 1.0)
+    assert row['failed'] == 1 and row['failed_at'] == log['t'][np.argmax(bad)]
+    ok = run_case(make_cases(spec_from_dict({**SMALL, 'duration': 0.5,
+                                             'controllers': ['arc_paper'],
+                                             'axes': {'k_e': [4000.0]}}))[0])
+    assert ok['failed'] == 0 and math.isnan(ok['failed_at'])
+    assert math.isnan(ok['certificate_first'])
+    burst = {**known_robot(0.02, 5.0), 'disturbance_amplitude': 60.0, 'disturbance_start': 1.0}
+    spec = spec_from_dict({'name': 'b', 'scenario': 's2', 'duration': 1.6,
+                           'controllers': ['arc_paper'], 'fixed': burst,
+                           'axes': {'seed': [1]}})
+    tripped = run_case(make_cases(spec)[0])
+    assert 1.0 <= tripped['certificate_first'] < 1.6
+
+
+def test_the_report_s_tables_count_what_they_say():
+    from arc_force_control.analysis.sweep_report import (bootstrap_median, certificate_table,
+                                                         delay_table)
+    m, lo, hi = bootstrap_median(list(range(1, 102)))
+    assert m == 51 and lo < 51 < hi and hi - lo < 25
+    m2, lo2, hi2 = bootstrap_median(list(range(1, 102)) * 9)
+    assert m2 == 51 and hi2 - lo2 < 0.5 * (hi - lo)   # more cases, a narrower interval
+    nan = math.nan
+    rows = [  # failed and flagged 0.2 s before; failed unflagged; kept with and without trips
+        {'controller': 'arc', 'feasible': 1, 'inside': 1, 'failed': 1, 'failed_at': 1.0,
+         'certificate_first': 0.8, 'certificate_held': 0.0, 'certificate_exceeded': 5},
+        {'controller': 'arc', 'feasible': 1, 'inside': 0, 'failed': 1, 'failed_at': 1.0,
+         'certificate_first': 1.5, 'certificate_held': 0.0, 'certificate_exceeded': 5},
+        {'controller': 'arc', 'feasible': 1, 'inside': 1, 'failed': 0, 'failed_at': nan,
+         'certificate_first': 2.0, 'certificate_held': 0.0, 'certificate_exceeded': 1},
+        {'controller': 'arc', 'feasible': 1, 'inside': 0, 'failed': 0, 'failed_at': nan,
+         'certificate_first': nan, 'certificate_held': 1.0, 'certificate_exceeded': 0},
+        {'controller': 'hybrid', 'feasible': 1, 'inside': 1, 'failed': 0, 'failed_at': nan,
+         'certificate_first': nan, 'certificate_held': nan, 'certificate_exceeded': 0}]
+    (arc,) = certificate_table(rows, ['arc', 'hybrid'])
+    assert arc[1].startswith('1 of 2') and arc[2] == '0.200'
+    assert arc[3].startswith('1 of 1') and arc[4].startswith('1 of 2')
+    for r, (fd, cd) in zip(rows, ((0, 0), (0, 1), (0, 1), (2, 0), (0, 1))):
+        r.update(force_delay_samples=float(fd), command_delay_samples=float(cd))
+    heads, table = delay_table(rows, ['arc', 'hybrid'])
+    assert heads == ['force 0, command 0', 'force 0, command 1']   # inside only
+    assert table == [['arc', '1 of 1', '0 of 1'], ['hybrid', '-', '0 of 1']]

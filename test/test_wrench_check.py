@@ -99,23 +99,46 @@ def test_no_false_trip_in_the_approach_demo_with_force_noise():
     assert {0.0, 1.0, 3.0, 4.0} <= set(np.unique(log['phase']))  # every phase was run
 
 
-#: The default sweep's noisiest cases (force noise 2.7-2.9 N, with bias, delay, surface
-#: motion and disturbances) whose laws keep contact.
-NOISY_SWEEP_CASES = (85, 86, 87, 88, 190, 192, 194, 380, 382, 415, 417, 418)
+#: Noisy sweep points (force noise 2.7-2.9 N, with bias, delay, surface motion and
+#: disturbances) and the laws that keep contact on them (ARC, DRC, AC: the paper's gains;
+#: the baselines: the package's defaults).
+NOISY_POINTS = (
+    (('arc', 'drc', 'ac', 'hybrid'),
+     {'k_e': 5467.797495435476, 'mu': 0.3489733713451234, 'w_e': 9.063511900513697,
+      'phi_e_amplitude': 0.0012129467583751998, 'disturbance_amplitude': 38.65290360969381,
+      'force_noise': 2.8773029668331787, 'force_bias': [1.90599120893092, 1.90599120893092],
+      'force_delay_samples': 1, 'seed': 372676,
+      'beta': [5.0370140404244825, 0.7406008923674514, 1.02358309151052]}),
+    (('arc', 'ac', 'hybrid'),
+     {'k_e': 1152.2239345677733, 'mu': 0.19799661880662708, 'w_e': 12.706789416720893,
+      'phi_e_amplitude': 0.004831723961190055, 'disturbance_amplitude': 35.71533990724412,
+      'force_noise': 2.7725567471051287,
+      'force_bias': [0.8953192587307637, 0.8953192587307637], 'force_delay_samples': 2,
+      'seed': 635273, 'beta': [5.4818912035831895, 0.8060119516547654, 1.1139875927395941]}),
+    (('arc', 'drc', 'ac'),
+     {'k_e': 6100.222081053434, 'mu': 0.42109809248899255, 'w_e': 18.828299898303396,
+      'phi_e_amplitude': 0.0023195760644589307, 'disturbance_amplitude': 30.873794809511,
+      'force_noise': 2.8439279218566087,
+      'force_bias': [1.0383624894949373, 1.0383624894949373], 'force_delay_samples': 2,
+      'seed': 443974, 'beta': [6.080568987221137, 0.894036582367422, 1.2356462682320202]}),
+    (('arc', 'drc', 'ac', 'hybrid', 'admittance'),
+     {'k_e': 1522.8012059679227, 'mu': 0.4171546698004774, 'w_e': 13.963174149358233,
+      'phi_e_amplitude': 0.0005954054766744348, 'disturbance_amplitude': 12.528851428039617,
+      'force_noise': 2.6834256066221225,
+      'force_bias': [-2.943758469202333, -2.943758469202333], 'force_delay_samples': 1,
+      'seed': 369628, 'beta': [4.104965224329026, 0.6035601417579594, 0.8341793294877902]}),
+)
 
 
-def test_no_false_trip_on_the_noisiest_default_sweep_cases_that_keep_contact():
-    cases = make_cases(load_spec(config_dir() / 'sweeps' / 'default.yaml'))
-    for i in NOISY_SWEEP_CASES:
-        case = cases[i]
-        over = case['overrides']
-        assert over['force_noise'] > 2.6
-        geometry, plant, ctrl = load_run(case['scenario'], case['controller'], (), over)
-        log = simulate(geometry, plant, ctrl, case['duration'], load_safety((), over),
-                       load_sensor((), over))
-        counters = log.meta['counters']
-        assert counters['contact_lost_samples'] == 0, i
-        assert counters['stops'] == 0, (i, case['controller'])
+def test_no_false_trip_on_noisy_sweep_points_whose_laws_keep_contact():
+    for modes, over in NOISY_POINTS:
+        for mode in modes:
+            geometry, plant, ctrl = load_run('s1', mode, (), over)
+            log = simulate(geometry, plant, ctrl, 4.0, load_safety((), over),
+                           load_sensor((), over))
+            counters = log.meta['counters']
+            assert counters['contact_lost_samples'] == 0, (mode, over['k_e'])
+            assert counters['stops'] == 0, (mode, over['k_e'])
 
 
 def test_each_cusum_against_its_definition():

@@ -8,7 +8,9 @@ surface on any sample, a torque fault sends the safe command, the safety layer s
 arm, or the run is not finite. Cases whose task the arm cannot do
 (:mod:`~arc_force_control.analysis.feasibility`) are counted apart, never as a law's
 failure; the rates are given inside and outside the law's own assumptions, each with its
-95 % Wilson interval.
+95 % Wilson interval, and the median force errors with a 95 % bootstrap interval. For the
+laws with Theorem 1's online check, the report measures its power: the share of failed cases
+it flagged before they failed, and its trips on cases that did not fail.
 """
 
 from __future__ import annotations
@@ -20,9 +22,12 @@ from typing import Sequence
 
 import numpy as np
 
-__all__ = ['write_report', 'bin_edges', 'failure_table', 'wilson', 'split_table']
+__all__ = ['write_report', 'bin_edges', 'failure_table', 'wilson', 'split_table',
+           'bootstrap_median', 'certificate_table', 'delay_table', 'gains_table']
 
 BINS = 5
+#: Resamples of the bootstrap intervals (seeded: a report is reproducible).
+BOOTSTRAP = 2000
 
 
 def wilson(failed: int, n: int, z: float = 1.96) -> tuple[float, float]:
@@ -35,6 +40,26 @@ def wilson(failed: int, n: int, z: float = 1.96) -> tuple[float, float]:
     return max(0.0, mid - half), min(1.0, mid + half)
 
 
+def bootstrap_median(values: Sequence[float], resamples: int = BOOTSTRAP, seed: int = 0
+                     ) -> tuple[float, float, float]:
+    """Return the median of ``values`` and its 95 % percentile-bootstrap interval."""
+    v = np.asarray([x for x in values if np.isfinite(x)], dtype=float)
+    if v.size == 0:
+        return math.nan, math.nan, math.nan
+    rng = np.random.default_rng(seed)
+    medians = np.median(v[rng.integers(0, v.size, size=(resamples, v.size))], axis=1)
+    lo, hi = np.percentile(medians, [2.5, 97.5])
+    return float(np.median(v)), float(lo), float(hi)
+
+
+def _median_error(rows: Sequence[dict]) -> str:
+    kept = [r.get('rms_e_f', math.nan) for r in rows if not r['failed']]
+    if not any(np.isfinite(kept)):
+        return '-'
+    m, lo, hi = bootstrap_median(kept)
+    return f'{m:.2f} ({lo:.2f}-{hi:.2f})'
+
+
 def _rate(rows: Sequence[dict]) -> str:
     n, f = len(rows), int(sum(r['failed'] for r in rows))
     if n == 0:
@@ -44,7 +69,11 @@ def _rate(rows: Sequence[dict]) -> str:
 
 
 def split_table(rows: Sequence[dict], controllers: Sequence[str]) -> list[list[str]]:
-    """Per controller: failures inside and outside the law's assumptions, infeasible apart."""
+    """
+    Per controller: failures inside and outside the law's assumptions, infeasible apart.
+
+    Also the median RMS e_f [N] of the feasible cases inside the assumptions that did not fail.
+    """
     table = []
     for ctl in controllers:
         mine = [r for r in rows if r['controller'] == ctl]
@@ -53,8 +82,102 @@ def split_table(rows: Sequence[dict], controllers: Sequence[str]) -> list[list[s
         outside = [r for r in feasible if not r.get('inside', 0)]
         infeasible = [r for r in mine if not r.get('feasible', 1)]
         table.append([ctl, _rate(inside), _rate(outside), _rate(feasible),
-                      f'{len(infeasible)} ({int(sum(r["failed"] for r in infeasible))} failed)'])
+                      f'{len(infeasible)} ({int(sum(r["failed"] for r in infeasible))} failed)',
+                      _median_error(inside)])
     return table
+
+
+def _number(v) -> float:
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+def certificate_table(rows: Sequence[dict], controllers: Sequence[str]) -> list[list[str]]:
+    """
+    Tabulate the online check's power per controller that has one, over the feasible cases.
+
+    Flagged: of the cases that failed, those where the check tripped before the failure
+    (``certificate_first`` < ``failed_at``), with the median lead; false trips: of the cases
+    that did not fail, those where it tripped, inside the assumptions and in all.
+    """
+    table = []
+    for ctl in controllers:
+        mine = [r for r in rows if r['controller'] == ctl and r.get('feasible', 1)
+                and np.isfinite(_number(r.get('certificate_held')))]
+        if not mine:
+            continue
+        failed = [r for r in mine if r['failed']]
+        early = [r for r in failed if _number(r.get('certificate_first')) < _number(
+            r.get('failed_at'))]
+        leads = [_number(r['failed_at']) - _number(r['certificate_first']) for r in early]
+        kept = [r for r in mine if not r['failed']]
+        tripped = [r for r in kept if r['certificate_exceeded'] > 0]
+        inside = [r for r in kept if r.get('inside', 0)]
+        tripped_in = [r for r in inside if r['certificate_exceeded'] > 0]
+        table.append([ctl, _share(early, failed),
+                      f'{np.median(leads):.3f}' if leads else '-',
+                      _share(tripped_in, inside), _share(tripped, kept)])
+    return table
+
+
+def _share(part: Sequence, whole: Sequence) -> str:
+    n, k = len(whole), len(part)
+    if n == 0:
+        return '-'
+    lo, hi = wilson(k, n)
+    return f'{k} of {n}: {100 * k / n:.0f} % ({100 * lo:.0f}-{100 * hi:.0f} %)'
+
+
+def delay_table(rows: Sequence[dict], controllers: Sequence[str]
+                ) -> tuple[list[str], list[list[str]]]:
+    """
+    Failures of the feasible cases inside the assumptions per force and command delay.
+
+    Returns (the column heads, the rows); no columns when the cases have no delay axes.
+    """
+    keys = ('force_delay_samples', 'command_delay_samples')
+    mine = [r for r in rows if r.get('feasible', 1) and r.get('inside', 0)]
+    if not mine or any(not all(isinstance(r.get(k), float) for k in keys) for r in mine):
+        return [], []
+    combos = sorted({(int(r[keys[0]]), int(r[keys[1]])) for r in mine})
+    heads = [f'force {fd}, command {cd}' for fd, cd in combos]
+    table = []
+    for ctl in controllers:
+        cells = [ctl]
+        for fd, cd in combos:
+            cell = [r for r in mine if r['controller'] == ctl and int(r[keys[0]]) == fd
+                    and int(r[keys[1]]) == cd]
+            cells.append(f'{int(sum(r["failed"] for r in cell))} of {len(cell)}' if cell
+                         else '-')
+        table.append(cells)
+    return heads, table
+
+
+def gains_table(rows: Sequence[dict], controllers: Sequence[str]) -> list[list[str]]:
+    """Per controller, the gains its cases ran with (the tuned ones; ``arc_paper``: none)."""
+    import json
+    from .laws import law_mode
+    from .tuning import SPACES, gains
+    table = []
+    for ctl in controllers:
+        row = next((r for r in rows if r['controller'] == ctl), None)
+        if row is None:
+            continue
+        over = json.loads(row['overrides'])
+        mode = law_mode(ctl)
+        names = list(gains(mode, dict.fromkeys(SPACES[mode], 1.0)))
+        shown = {k: over[k] for k in names if k in over}
+        text = ', '.join(f'{k} {_gain(v)}' for k, v in shown.items())
+        table.append([ctl, text or "the paper's (Section IV)"])
+    return table
+
+
+def _gain(v) -> str:
+    if isinstance(v, list):
+        return '[' + ', '.join(f'{x:.4g}' for x in v) + ']'
+    return f'{v:.4g}'
 
 
 def _values(rows: Sequence[dict], axis: str) -> np.ndarray:
@@ -217,9 +340,33 @@ def write_report(rows: Sequence[dict], out_dir: str | Path, axes: Sequence[str],
              'interval.', '',
              "## Failures of the feasible cases, inside and outside the law's assumptions",
              '',
-             '| controller | inside | outside | all feasible | infeasible |',
-             '| --- | --- | --- | --- | --- |']
+             '| controller | inside | outside | all feasible | infeasible | median RMS e_f '
+             'inside, kept [N] |',
+             '| --- | --- | --- | --- | --- | --- |']
     lines += ['| ' + ' | '.join(r) + ' |' for r in split]
+    heads, delays = delay_table(every, controllers)
+    if heads:
+        lines += ['', '## Inside the assumptions, per sensor delay', '',
+                  'Feasible cases inside the assumptions that failed, per force delay and '
+                  'command delay [samples].', '',
+                  '| controller | ' + ' | '.join(heads) + ' |',
+                  '| --- | ' + ' | '.join('---' for _ in heads) + ' |']
+        lines += ['| ' + ' | '.join(r) + ' |' for r in delays]
+    cert = certificate_table(every, controllers)
+    if cert:
+        lines += ['', "## The online check's power", '',
+                  "Theorem 1 checked online on the law's own V (docs/certificate.md), over "
+                  'the feasible cases. Flagged: failed cases where it tripped before the '
+                  'failure (the first sample off the surface or stopped); lead: how long '
+                  'before. False trips: cases that did not fail on which it tripped.', '',
+                  '| controller | failed, flagged before | median lead [s] | false trips '
+                  'inside | false trips, all kept |', '| --- | --- | --- | --- | --- |']
+        lines += ['| ' + ' | '.join(r) + ' |' for r in cert]
+    lines += ['', '## The laws and their gains', '',
+              'Every law but `arc_paper` runs the gains `arc-force-control tune` chose for it '
+              'by one procedure and budget over a sensing profile (docs/tuning.md).', '',
+              '| controller | gains |', '| --- | --- |']
+    lines += ['| ' + ' | '.join(r) + ' |' for r in gains_table(every, controllers)]
     lines += ['', '## Heat maps', '',
               f'The heat maps and the tables below: the {len(rows)} feasible cases; bins '
               f'over {x_axis} (x) and {y_axis} (y), every other axis marginalized.', '',

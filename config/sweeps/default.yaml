@@ -1,11 +1,12 @@
 # The default robustness sweep (make sweep): 100 Latin-hypercube points over surfaces,
-# sensing and model mismatch, each run by the five controllers (500 cases, 4 s of S1 each).
+# sensing and model mismatch, each run by the six laws (600 cases, 4 s of S1 each): the
+# five tuned ones (config/tuned/) and ARC with the paper's gains (arc_paper).
 # Axis names are `arc-force-control simulate --set` parameters (plus beta_scale and a
 # scalar force_bias); see arc_force_control/analysis/sweep.py.
 name: default
 scenario: s1
 duration: 4.0
-controllers: [arc, drc, ac, hybrid, admittance]
+controllers: [arc, arc_paper, drc, ac, hybrid, admittance]
 design: lhs
 cases: 100
 seed: 2026
@@ -19,5 +20,6 @@ axes:
   force_noise: {range: [0.0, 3.0]}               # [N] white noise per component
   force_bias: {range: [-3.0, 3.0]}               # [N] the same on x and y
   force_delay_samples: {range: [0, 3], integer: true}
+  command_delay_samples: {range: [0, 1], integer: true}   # topic -> effort interface
   beta_scale: {range: [0.7, 1.5]}                # payload mismatch: true beta x this
   seed: {range: [0, 1000000], integer: true}     # of the sensor noise
