@@ -8,10 +8,9 @@ stop must latch before the true push exceeds twice that.
 
 import math
 
-from arc_force_control.analysis.sweep import load_spec, make_cases
 from arc_force_control.cli import load_run, load_safety, load_sensor
-from arc_force_control.core.params import (config_dir, ControllerConfig, ForceSensorConfig,
-                                           SafetyConfig, SensorConfig, TaskConfig)
+from arc_force_control.core.params import (ControllerConfig, ForceSensorConfig, SafetyConfig,
+                                           SensorConfig, TaskConfig)
 from arc_force_control.core.simulate import simulate
 from arc_force_control.core.surface import normal_force, SurfaceAngle
 from arc_force_control.core.wrench_check import SIGN_WINDOW, WrenchCheck
