@@ -211,3 +211,41 @@ def test_the_window_holds_the_last_w_seconds_through_restarts_and_gaps(
             assert samples[-1][0] == t
             assert len(samples) == 1 or samples[1][0] > t - w + 1e-9
             assert all(b[0] - a[0] <= w + 1e-9 for a, b in zip(samples, samples[1:]))
+
+
+def test_a_restart_lends_no_credit_from_before_it(geometry, controller_config):
+    """
+    V = 50 before a (57) start, 0 at it: a slow rise after it trips as if nothing came before.
+
+    After the start eps = 5 and D = 2500 (h_f = 10, xi_f = 1, z_p = 1): (53) asks V to fall
+    at about 2500 1/s, while B may grow at 5 1/s, so only (53) sees the rise of 0.5 1/s.
+    """
+    q, T = (0.5, 1.5), controller_config.sample_period
+    w = int(round(controller_config.certificate_window / T))
+    after = SimpleNamespace(**{**vars(_sample(z_p=1.0)), 'h_f': 10.0, 'xi_f': 1.0})
+
+    def rise_after(prefix):
+        cert = Certificate(geometry, controller_config)
+        t = 0.0
+        for k, v in enumerate(prefix):
+            cert.update(k * T, q, _sample(), v, k == 0, True)
+            t = k * T
+        cert.update(t + T, q, _sample(), 0.0, True, True)   # the (57) start
+        out = [cert.update(t + (k + 2) * T, q, after, 1e-3 * (k + 1), False, True)
+               for k in range(2 * w)]
+        assert not any(s.bound < 1e-3 * (k + 1) for k, s in enumerate(out))
+        return [s.exceeded for s in out]
+    fresh = rise_after([])
+    assert any(fresh[w:])
+    assert rise_after([50.0] * (w // 2)) == fresh
+
+
+@pytest.mark.parametrize('scenario', ['s1', 's2'])
+def test_no_trip_under_sensor_noise_alone(scenario):
+    """3 N of force noise is not a violated assumption the check may report as one."""
+    from arc_force_control.cli import load_sensor
+    for seed in (0, 1):
+        over = {'force_noise': 3.0, 'seed': seed}
+        geometry, plant, ctrl = load_run(scenario, 'arc', overrides=over)
+        log = simulate(geometry, plant, ctrl, 10.0, None, load_sensor((), over))
+        assert log.meta['counters']['certificate_exceeded'] == 0, seed

@@ -25,24 +25,27 @@ constants this is (63).
 :class:`Certificate` checks two things on every sample the law computed:
 
 * the dissipation inequality (53), dV/dt <= eps - D, integrated over a sliding window of
-  ``certificate_window`` seconds: S_W(t) = int_{t-W}^t (eps - D) ds - (V(t) - V(t-W)) >= 0
-  (trapezoids over the samples). It depends on the last W seconds only: credit that
-  builds up while things go well cannot hide a later violation;
+  ``certificate_window`` seconds: S_W(t) = int_{t-W}^t (eps - D) ds - (V(t) - V(t-W)) >= 0,
+  each sample's part taken at the larger eps and the smaller D of its two ends. It depends
+  on the last W seconds only: credit that builds up while things go well cannot hide a
+  later violation. It is judged over whole windows: for the first W after a start, a
+  sampled V with noisy measurements is no derivative to speak of;
 * the bound itself, V <= B, with B integrated exactly over each sample (the smaller lambda
   and the larger eps of its two ends held) from the last (57) start.
 
 A trip means an assumption of the theorem does not hold (or the law's input was not
 applied). Saturated samples and samples with adaptation frozen are checked like any other:
-the theorem assumes neither, so they must not reset it. Samples without the law (the safe
-command, the stop, a refused input) leave a gap: the window spans gaps shorter than itself
-and starts again after a longer one, as B does. The check holds no guarantee for the laws
+they must not reset the check. Samples without the law (the safe command, the stop, a
+refused input) leave a gap: the window spans gaps shorter than itself and starts again
+after a longer one, and at every (57) start, where V is 0 again.
+The check holds no guarantee for the laws
 without one (ac, whose estimates leave their sets, and the baselines): there it is NaN.
 """
 
 from __future__ import annotations
 
 from collections import deque
-from math import cos, exp, fsum, isfinite, nan, sin, sqrt
+from math import cos, exp, expm1, fsum, isfinite, nan, sin, sqrt
 from typing import NamedTuple, Sequence
 
 from .params import ControllerConfig, GeometryConfig
@@ -120,7 +123,6 @@ class Certificate:
         self._beta_box = (tuple(config.beta_min), tuple(config.beta_max))
         self._kz = min(config.k_z)
         self.window = config.certificate_window
-        self.tolerance = 0.0
         self.reset()
 
     def reset(self) -> None:
@@ -165,20 +167,21 @@ class Certificate:
             return CertificateSample(nan, nan, False)
         lam, eps, dis = self.rate(q), self.epsilon(d), self.dissipation(d)
         last = self._step
-        if last is not None and t - last[0] > self.window:
-            self.reset()   # a gap longer than the window: nothing to compare across
+        if restarted or (last is not None and t - last[0] > self.window):
+            # a (57) start (V = 0 again: the samples before it must not lend it credit), or
+            # a gap longer than the window (nothing to compare across): start afresh
+            self.reset()
             last = None
-        if last is not None:
-            # over [t_k-1, t_k]: the slower rate and the larger eps of the two ends (the
-            # samples see only the ends; eps grows from 0 right after a (57) start)
+        if last is None:
+            self.bound = V
+        else:
+            # over [t_k-1, t_k] the samples see only the ends: the slower rate, the larger
+            # eps and the smaller D of the two (eps grows from 0 right after a (57) start)
             t0, lam0, eps0, dis0, _ = last
             dt = t - t0
             lam_k, eps_k = min(lam0, lam), max(eps0, eps)
-            decay = exp(-lam_k * dt)
-            self.bound = self.bound * decay + eps_k / lam_k * (1.0 - decay)
-            self._increments.append(0.5 * dt * ((eps0 - dis0) + (eps - dis)))
-        if restarted or last is None or not isfinite(self.bound):
-            self.bound = V
+            self.bound = self.bound * exp(-lam_k * dt) - eps_k * expm1(-lam_k * dt) / lam_k
+            self._increments.append(dt * (eps_k - min(dis0, dis)))
         self._samples.append((t, V))
         while len(self._samples) > 1 and t - self._samples[1][0] >= self.window - 1e-9:
             self._samples.popleft()    # the window still starts at or before t - W
@@ -186,9 +189,12 @@ class Certificate:
         self._step = (t, lam, eps, dis, V)
         v_start = self._samples[0][1]
         self.slack = fsum(self._increments) - (V - v_start)
-        scale = max(abs(V), abs(v_start), self.tolerance)
-        exceeded = self.slack < -RELATIVE_SLACK * scale - ABSOLUTE_SLACK or V > self.bound * (
-            1.0 + RELATIVE_SLACK) + ABSOLUTE_SLACK
+        # (53) is judged over whole windows only: the first W after a start holds too few
+        # samples for a sampled, noisy V to speak for its derivative (B is checked throughout)
+        whole = t - self._samples[0][0] >= self.window - 1e-9
+        scale = max(abs(V), abs(v_start))
+        exceeded = (whole and self.slack < -RELATIVE_SLACK * scale - ABSOLUTE_SLACK) or (
+            V > self.bound * (1.0 + RELATIVE_SLACK) + ABSOLUTE_SLACK)
         return CertificateSample(self.bound, self.slack, exceeded)
 
 
