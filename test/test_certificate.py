@@ -249,3 +249,13 @@ def test_no_trip_under_sensor_noise_alone(scenario):
         geometry, plant, ctrl = load_run(scenario, 'arc', overrides=over)
         log = simulate(geometry, plant, ctrl, 10.0, None, load_sensor((), over))
         assert log.meta['counters']['certificate_exceeded'] == 0, seed
+
+
+def test_the_check_answers_at_the_elbow_singularity_without_raising(geometry, controller_config):
+    """q2 = 0: no finite mass bound, lambda = 0; B grows by eps dt and nothing divides by 0."""
+    cert = Certificate(geometry, controller_config)
+    d = SimpleNamespace(**{**vars(_sample()), 'h_f': 10.0, 'xi_f': 1.0})
+    first = cert.update(0.0, (0.5, 0.0), d, 1.0, True, True)
+    second = cert.update(0.002, (0.5, 0.0), d, 1.0, False, True)
+    assert cert.rate((0.5, 0.0)) == 0.0 and first.bound == 1.0
+    assert second.bound == pytest.approx(1.0 + cert.epsilon(d) * 0.002)

@@ -93,6 +93,8 @@ def mass_bound(q: Sequence[float], geometry: GeometryConfig,
     c2, s2 = cos(q[1]), sin(q[1])
     # J^T J of the SCARA: [[l1^2 + l2^2 + 2 l1 l2 c2, l2^2 + l1 l2 c2], [., l2^2]]
     det = l1 * l2 * s2
+    if det == 0.0:   # at the singularity no finite bound holds (the safety layer stops first)
+        return float('inf')
     s_min2 = det * det / _lambda_max_2x2(l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * c2,
                                          l2 * l2 + l1 * l2 * c2, l2 * l2)
     (_, b2_lo, b3_lo), (p1, b2_hi, b3_hi) = beta_box
@@ -180,7 +182,8 @@ class Certificate:
             t0, lam0, eps0, dis0, _ = last
             dt = t - t0
             lam_k, eps_k = min(lam0, lam), max(eps0, eps)
-            self.bound = self.bound * exp(-lam_k * dt) - eps_k * expm1(-lam_k * dt) / lam_k
+            self.bound = (self.bound * exp(-lam_k * dt) - eps_k * expm1(-lam_k * dt) / lam_k
+                          if lam_k > 0.0 else self.bound + eps_k * dt)
             self._increments.append(dt * (eps_k - min(dis0, dis)))
         self._samples.append((t, V))
         while len(self._samples) > 1 and t - self._samples[1][0] >= self.window - 1e-9:
