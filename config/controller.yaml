@@ -54,13 +54,14 @@ arc_controller:
     vartheta_hat0: [900.0, 50.0, 50.0]
     # classic baselines (mode hybrid | admittance; arc_force_control/core/baselines.py):
     # their gains from `make tune` (docs/tuning.md, config/tuned/), nominal model = the
-    # initial estimates above; the motion loop is the hybrid law's (the admittance law's
-    # own is in config/tuned/admittance.yaml)
-    motion_kp: 2046.66        # [1/s^2] PD motion loop of both baselines (omega = 45.2 rad/s)
+    # initial estimates above
+    motion_kp: 2046.66        # [1/s^2] hybrid: PD motion loop (omega = 45.2 rad/s)
     motion_kd: 90.48          # [1/s]   critically damped
     hybrid_force_kp: 10.38    # PI on the force error, with f_nr fed forward
     hybrid_force_ki: 442.0    # [1/s]
     hybrid_normal_damping: 525.5  # [1/s] normal velocity damping
+    admittance_kp: 132714.0   # [1/s^2] admittance: its PD loop (omega = 364 rad/s)
+    admittance_kd: 728.6      # [1/s]   critically damped
     admittance_mass: 1.665    # [kg] virtual mass along the normal
     admittance_damping: 127.7 # [N s/m]
     admittance_stiffness: 0.0 # [N/m] (0: the force error is integrated away)

@@ -38,14 +38,16 @@ def test_the_torque_inverts_the_nominal_joint_dynamics(mode, rng, geometry, cont
         task = task_map(t2, q2, qd2, geometry)
         (r_f, r_p), (rdot_f, rdot_p) = task.r, task.rdot
         r_pr, r_pr_d, r_pr_dd = s.motion_filter.evaluate(t2)
-        a_p = r_pr_dd + c.motion_kd * (r_pr_d - rdot_p) + c.motion_kp * (r_pr - r_p)
+        kp, kd = ((c.motion_kp, c.motion_kd) if mode == 'hybrid'
+                  else (c.admittance_kp, c.admittance_kd))   # each law's own PD loop
+        a_p = r_pr_dd + kd * (r_pr_d - rdot_p) + kp * (r_pr - r_p)
         if mode == 'hybrid':
             a_f = -c.hybrid_normal_damping * rdot_f
             w_f = d.f_nr - c.hybrid_force_kp * d.e_f - c.hybrid_force_ki * s.I_f
         else:
             acc = (-d.e_f - c.admittance_damping * s.v_a
                    - c.admittance_stiffness * (s.x_a - s.x_a0)) / c.admittance_mass
-            a_f = acc + c.motion_kd * (s.v_a - rdot_f) + c.motion_kp * (s.x_a - r_f)
+            a_f = acc + kd * (s.v_a - rdot_f) + kp * (s.x_a - r_f)
             w_f = 0.0
         J, Jd = np.array(task.J), np.array(task.Jdot)
         qdd = np.linalg.solve(J, np.array([a_f, a_p]) - Jd @ qd2 - np.array(task.hdot_t))
@@ -63,7 +65,8 @@ def _nominal_plant(scenario, mode, **overrides):
     return geometry, plant.replace(beta=tuple(ctrl.beta_hat0), mu=0.0), ctrl
 
 
-GAINS = {'motion_kp': 10000.0, 'motion_kd': 200.0}
+GAINS = {'motion_kp': 10000.0, 'motion_kd': 200.0, 'admittance_kp': 10000.0,
+         'admittance_kd': 200.0}
 
 
 @pytest.mark.parametrize('mode', ['hybrid', 'admittance'])
@@ -107,7 +110,9 @@ def test_an_exact_model_leaves_only_the_motion_error_the_normal_force_drives(mod
             - ctrl.hybrid_force_ki * log['I_f'][k])
         d[k] = np.linalg.solve(m_r, [w_f - log['f_n'][k], 0.0])[1]
     # the ODE, d held over each sample (as the torque is), by RK4 in 10 substeps
-    kp, kd, h = ctrl.motion_kp, ctrl.motion_kd, ctrl.sample_period / 10
+    kp, kd = ((ctrl.motion_kp, ctrl.motion_kd) if mode == 'hybrid'
+              else (ctrl.admittance_kp, ctrl.admittance_kd))
+    h = ctrl.sample_period / 10
     x, predicted = np.zeros(2), [0.0]
     for k in range(len(log) - 1):
         def f(y, dk=d[k]):

@@ -26,7 +26,9 @@ def test_colcon_build_installs_runnable_executables(tmp_path):
     share = prefix / 'share'
     assert (share / 'ament_index' / 'resource_index' / 'packages' / 'arc_force_control').exists()
     for name in ('package.xml', 'config/controller.yaml', 'config/sim.yaml',
-                 'config/robot.yaml', 'config/scenarios/s2.yaml'):
+                 'config/robot.yaml', 'config/scenarios/s2.yaml', 'config/sweeps/default.yaml',
+                 'config/sweeps/inside.yaml', 'config/tuned/arc.yaml',
+                 'config/tuned/admittance.yaml'):
         assert (share / 'arc_force_control' / name).is_file(), name
     site = next(prefix.glob('lib/python3*/site-packages'))
     # what sourcing install/local_setup.sh would set

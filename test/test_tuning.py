@@ -27,7 +27,7 @@ def test_every_law_gets_the_same_budget_inside_its_stated_ranges():
     for mode, space in SPACES.items():
         cands = candidates(mode)
         assert len(cands) == GLOBAL + 1
-        assert cands[0] == incumbent(mode)
+        assert cands[0] == incumbent(mode) and set(cands[0]) == set(space)
         for c in cands[1:]:
             assert set(c) == set(space)
             for name, r in space.items():
@@ -48,9 +48,18 @@ def test_every_law_gets_the_same_budget_inside_its_stated_ranges():
                     span = math.log(r.hi / r.lo)
                     assert r.lo * (1 - 1e-3) <= c[name] <= r.hi * (1 + 1e-3)
                     assert abs(math.log(c[name] / best[name])) <= 2 * LOCAL_SPAN * span + 1e-3
+    # ARC's incumbent is Section IV's gains, which config/controller.yaml keeps
     paper = load_controller_config()[1]
-    arc = incumbent('arc')
-    assert arc['d1'] == paper.d1 and arc['compensator_omega'] ** 2 == pytest.approx(paper.c_p)
+    g = gains('arc', incumbent('arc'))
+    for name in ('d1', 'd2', 'k_z', 'k_rs', 'a_p', 'b_p', 'c_p', 'd_p', 'phi_z'):
+        assert g[name] == pytest.approx(getattr(paper, name)), name
+    # the baselines' incumbent is their earlier exact-sensor choice, whatever the defaults
+    assert gains('hybrid', incumbent('hybrid')) == {
+        'motion_kp': 250000.0, 'motion_kd': 1000.0, 'hybrid_force_kp': 40.0,
+        'hybrid_force_ki': 3200.0, 'hybrid_normal_damping': 800.0}
+    assert gains('admittance', incumbent('admittance')) == {
+        'admittance_kp': 250000.0, 'admittance_kd': 1000.0, 'admittance_mass': 1.0,
+        'admittance_damping': 5.0}
 
 
 def test_the_profile_is_the_sensing_a_real_arm_has():
@@ -135,6 +144,5 @@ def test_the_tuning_report_names_the_gains_the_files_hold():
             values = value if isinstance(value, list) else [value]
             shown = [float(x) for x in stated[name].strip('[]').split(',')]
             assert shown == pytest.approx(values, rel=1e-3), (mode, name)
-            # the nodes' defaults: each baseline's gains, the hybrid law's motion loop
-            if mode == 'hybrid' or (mode == 'admittance' and not name.startswith('motion')):
+            if mode in ('hybrid', 'admittance'):   # the nodes' defaults: both baselines'
                 assert getattr(ctrl, name) == pytest.approx(value, rel=1e-12), name

@@ -11,7 +11,8 @@ the controllers, and axes; a *design* turns it into cases:
 An axis is any parameter ``arc-force-control simulate --set`` takes (plant, sensor,
 controller, safety), plus conveniences: ``beta_scale`` (the true robot's beta times this
 factor: a payload mismatch), a scalar ``force_bias`` (the same bias on x and y),
-``motion_omega`` (the baselines' PD loop critically damped: k_p = omega^2, k_d = 2 omega),
+``motion_omega`` and ``admittance_omega`` (the hybrid law's and the admittance law's PD loop
+critically damped: k_p = omega^2, k_d = 2 omega),
 ``compensator_omega`` (ARC's motion compensator (29) likewise: C_p = omega^2, D_p = 2 omega,
 A_p = 0, B_p = 1), ``k_z_scale`` and ``k_rs_scale`` (the paper's K_z, K_rs times a factor).
 The controllers are law labels (:mod:`~arc_force_control.analysis.laws`): a mode with its
@@ -58,8 +59,8 @@ RESULT_COLUMNS = (
     'certificate_held', 'certificate_exceeded', 'certificate_first', 'infeasible_why',
     'outside_why', 'wall', 'overrides', 'command',
 )
-SPECIAL_AXES = ('beta_scale', 'force_bias', 'motion_omega', 'compensator_omega', 'k_z_scale',
-                'k_rs_scale')
+SPECIAL_AXES = ('beta_scale', 'force_bias', 'motion_omega', 'admittance_omega',
+                'compensator_omega', 'k_z_scale', 'k_rs_scale')
 #: Columns read back as text (a hex case id such as '1e5...' must not become a number).
 TEXT_COLUMNS = ('case_id', 'controller', 'scenario', 'overrides', 'command',
                 'velocity_source', 'infeasible_why', 'outside_why')
@@ -211,8 +212,10 @@ def _resolve(values: dict, scenario: str) -> dict:
             from ..core.params import load_plant_config
             beta = load_plant_config(scenario)[1].beta
             out['beta'] = [float(b) * float(v) for b in beta]
-        elif name == 'motion_omega':  # the baselines' PD loop, critically damped
+        elif name == 'motion_omega':  # the hybrid law's PD loop, critically damped
             out['motion_kp'], out['motion_kd'] = float(v) ** 2, 2.0 * float(v)
+        elif name == 'admittance_omega':  # the admittance law's PD loop, likewise
+            out['admittance_kp'], out['admittance_kd'] = float(v) ** 2, 2.0 * float(v)
         elif name == 'force_bias' and not isinstance(v, (list, tuple)):
             out['force_bias'] = [float(v), float(v)]
         else:
@@ -262,15 +265,16 @@ def code_fingerprint() -> str:
     """
     Return a hash of what an offline case's result depends on besides its own values.
 
-    The numerical core, the loading of a run's configuration, this module and the metrics,
-    and the package's configuration files (the defaults every override applies to).
+    The numerical core, the loading of a run's configuration, this module, the metrics and
+    the feasibility check, and the package's configuration files (the defaults every override
+    applies to). A law's tuned gains are not among them: they are in the case's overrides.
     """
     from ..core.params import config_dir
     package = Path(__file__).resolve().parents[1]
-    files = sorted([*package.glob('core/*.py'), package / 'cli.py', package / 'analysis' /
-                    'sweep.py', package / 'analysis' / 'metrics.py',
-                    *config_dir().glob('*.yaml'), *config_dir().glob('scenarios/*.yaml'),
-                    *config_dir().glob('tuned/*.yaml')])
+    analysis = package / 'analysis'
+    files = sorted([*package.glob('core/*.py'), package / 'cli.py', analysis / 'sweep.py',
+                    analysis / 'metrics.py', analysis / 'feasibility.py', analysis / 'laws.py',
+                    *config_dir().glob('*.yaml'), *config_dir().glob('scenarios/*.yaml')])
     digest = hashlib.sha1()
     for path in files:
         digest.update(path.name.encode())
@@ -308,12 +312,13 @@ def run_case(case: dict) -> dict:
     # contact from the plant's truth: a sample with the tool not pressed into the surface
     off = np.asarray(log['in_contact']) == 0.0
     lost = int(np.count_nonzero(off))
-    # when it failed: the first sample off the surface, stopped or not finite (NaN: never;
-    # a safe command from an output fault has no sample of its own: the run's end)
+    # when it failed: the first sample off the surface, stopped, not finite, or answered
+    # with the safe command of an output fault (NaN: never)
     finite_cmd = np.isfinite(log['cmd1']) & np.isfinite(log['cmd2'])
     bad = off | (np.asarray(log['stop']) == 1.0) | ~finite_cmd
-    failed_at = (float(t[np.argmax(bad)]) if bad.any()
-                 else float(t[-1]) if counters['output_faults'] else math.nan)
+    failed_at = min(float(t[np.argmax(bad)]) if bad.any() else math.inf,
+                    log.meta['first_output_fault'] if counters['output_faults'] else math.inf)
+    failed_at = failed_at if math.isfinite(failed_at) else math.nan
     tripped = np.asarray(log['certificate']) == 0.0
     infeasible = feasibility(geometry, plant, ctrl, safety, case['duration'])
     outside = assumptions(plant, ctrl)

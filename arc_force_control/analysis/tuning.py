@@ -14,10 +14,14 @@ the sweep.
 The objective is robust, a candidate's worst case: first the number of profile cases it does
 not pass (a plant-truth failure, or any saturated sample), then its largest
 ``rms e_p [mm] + rms e_f [N]`` over the profile. The least of both is chosen and written to
-``config/tuned/<mode>.yaml`` (:mod:`~arc_force_control.analysis.laws`). Each baseline
-searches its own PD motion loop with its force gains; the package's defaults for the nodes
-(``config/controller.yaml``) hold the hybrid law's motion loop and each baseline's own gains,
-and ``config/tuned/admittance.yaml`` the admittance law's whole set.
+``config/tuned/<mode>.yaml`` (:mod:`~arc_force_control.analysis.laws`). Each baseline has
+and searches its own PD loop (``motion_kp``, ``motion_kd``; ``admittance_kp``,
+``admittance_kd``), so the nodes' defaults in ``config/controller.yaml`` are both baselines'
+tuned gains at once.
+
+The profile is the nominal plant (k_e 4000 N/m, the true robot, mu 0.3) under varied sensing:
+the laws that adapt meet other plants better than the fixed-gain ones, and the sweeps, not
+the tuning, measure that.
 """
 
 from __future__ import annotations
@@ -32,11 +36,11 @@ import yaml
 
 from .laws import tuned_file
 from .sweep import _resolve, case_id, RESULT_COLUMNS, run_cases
-from ..core.params import CONTROLLER_NODE, load_controller_config
+from ..core.params import CONTROLLER_NODE
 
-__all__ = ['SPACES', 'PROFILE', 'BUDGET', 'GLOBAL', 'LOCAL', 'Range', 'candidates', 'refine',
-           'profile_cases', 'evaluate', 'choose', 'tune', 'tuning_markdown', 'write_gains',
-           'score']
+__all__ = ['SPACES', 'PROFILE', 'BUDGET', 'GLOBAL', 'LOCAL', 'INCUMBENTS', 'Range',
+           'candidates', 'refine', 'profile_cases', 'evaluate', 'choose', 'tune',
+           'tuning_markdown', 'write_gains', 'score']
 
 
 @dataclass(frozen=True)
@@ -56,15 +60,15 @@ class Range:
 
 
 _ARC = {
-    'd1': Range(2.0, 50.0, 'D_1 of xi_f = e_f + D_1 I_f (16), the corner of the force '
-                'integral [1/s]: 10 in Section IV; from below the 1 Hz reference to well '
-                'above it'),
+    'd1': Range(0.5, 50.0, 'D_1 of xi_f = e_f + D_1 I_f (16), the corner of the force '
+                'integral [1/s]: 10 in Section IV; from a twelfth of the 1 Hz reference to '
+                'well above it'),
     'd2': Range(0.002, 0.05, 'D_2 of u_fa (21) [m/(N s)]: the force loop runs at k_e D_2, 2 '
                 '1/s on 1000 N/m at the low end (slower than the reference), 250 1/s on 5000 '
                 'N/m at the top (omega T = 0.5, where two samples of delay cost 57 degrees)'),
-    'k_z_scale': Range(0.25, 4.0, 'K_z = (200, 400) N s/m of (44) times this: the '
-                       'backstepping loop k_z / M_r from about 20 to 1000 1/s'),
-    'k_rs_scale': Range(0.25, 4.0, "K_rs = (600, 600) of u_rs times this: the robust term's "
+    'k_z_scale': Range(0.25, 8.0, 'K_z = (200, 400) N s/m of (44) times this: the '
+                       'backstepping loop k_z / M_r from about 20 to 2000 1/s'),
+    'k_rs_scale': Range(0.25, 8.0, "K_rs = (600, 600) of u_rs times this: the robust term's "
                         'slope inside its boundary layer'),
     'compensator_omega': Range(4.0, 40.0, 'the motion compensator (29) critically damped, '
                                'C_p = omega^2, D_p = 2 omega [rad/s]: 10 in Section IV; the '
@@ -96,7 +100,7 @@ SPACES: dict[str, dict[str, Range]] = {
                                        '20-70 rad/s, which this must damp'),
     },
     'admittance': {
-        'motion_omega': _MOTION,
+        'admittance_omega': _MOTION,
         'admittance_mass': Range(0.02, 10.0, 'the virtual mass m_a [kg], from a fiftieth to '
                                  'ten times the previous 1 kg'),
         'admittance_damping': Range(2.0, 1000.0, 'the virtual damping d_a [N s/m]: critical '
@@ -117,16 +121,23 @@ NOISE, BIAS = 1.0, 1.0   # [N] of the profile's force sensor
 PROFILE = tuple((s, fd, cd) for s in ('s1', 's2') for cd in (0, 1) for fd in (0, 1, 2))
 
 
+#: Each law's incumbent, as values of its space. ARC, DRC, AC: Section IV's gains (D_1 = 10,
+#: D_2 = 0.01, K_z = (200, 400), K_rs = (600, 600), C_p = 100, D_p = 20, phi_z = 1500). The
+#: baselines: the gains the package chose for them on the exact nominal S1 case before this
+#: procedure (a 500 rad/s motion loop).
+INCUMBENTS = {
+    'paper': {'d1': 10.0, 'd2': 0.01, 'k_z_scale': 1.0, 'k_rs_scale': 1.0,
+              'compensator_omega': 10.0, 'phi_z': 1500.0},
+    'exact_sensor': {'motion_omega': 500.0, 'hybrid_force_kp': 40.0, 'hybrid_force_ki': 3200.0,
+                     'hybrid_normal_damping': 800.0, 'admittance_omega': 500.0,
+                     'admittance_mass': 1.0, 'admittance_damping': 5.0},
+}
+
+
 def incumbent(mode: str) -> dict:
-    """Return the law's current gains as values of its space (the paper's for ARC, DRC, AC)."""
-    c = load_controller_config()[1]
-    paper = {'d1': c.d1, 'd2': c.d2, 'k_z_scale': 1.0, 'k_rs_scale': 1.0,
-             'compensator_omega': math.sqrt(c.c_p), 'phi_z': c.phi_z}
-    base = {'motion_omega': math.sqrt(c.motion_kp), 'hybrid_force_kp': c.hybrid_force_kp,
-            'hybrid_force_ki': c.hybrid_force_ki,
-            'hybrid_normal_damping': c.hybrid_normal_damping,
-            'admittance_mass': c.admittance_mass, 'admittance_damping': c.admittance_damping}
-    return {k: {**paper, **base}[k] for k in SPACES[mode]}
+    """Return the law's incumbent gains as values of its space (see INCUMBENTS)."""
+    both = {**INCUMBENTS['paper'], **INCUMBENTS['exact_sensor']}
+    return {k: both[k] for k in SPACES[mode]}
 
 
 def candidates(mode: str, budget: int = GLOBAL, seed: int = SEED) -> list[dict]:
@@ -284,7 +295,9 @@ def tuning_markdown(results: dict) -> str:
         f'({len(PROFILE)} cases). A case passes when the plant never lost contact, no '
         'stop or safe command came and no torque saturated. The choice is robust: the '
         'fewest cases not passed, then the least worst RMS e_p [mm] + RMS e_f [N] over the '
-        'profile. Each baseline searches its own motion loop. '
+        "profile. Each baseline searches its own motion loop. The profile's plant is the "
+        'nominal one (k_e 4000 N/m, the true robot, mu 0.3): how each law meets other '
+        'plants is for the sweeps to measure, not tuned for. '
         'Regenerate with `make tune`, which also writes `config/tuned/<law>.yaml`; '
         "`arc_paper` in the sweeps is ARC with the paper's gains.", '',
         '## Summary', '',

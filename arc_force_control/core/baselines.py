@@ -10,9 +10,10 @@ torque limits and safety layer. With a = [a_f, a_p] an acceleration command and 
     tau = J^T u_r
 
 (M_r a + C_r r' + D_t is :func:`~arc_force_control.core.task_space.y_beta` times beta_hat0).
-The motion along the surface is the PD loop of both baselines::
+The motion along the surface is a PD loop, each baseline with its own gains::
 
-    a_p = r_pr'' + k_d (r_pr' - r_p') + k_p (r_pr - r_p)     (motion_kp, motion_kd)
+    a_p = r_pr'' + k_d (r_pr' - r_p') + k_p (r_pr - r_p)
+    (hybrid: motion_kp, motion_kd; admittance: admittance_kp, admittance_kd)
 
 ``hybrid``: explicit PI force control along the normal with feedforward of the desired
 force, and velocity damping, on the operational-space computed-torque law above (the
@@ -23,7 +24,7 @@ inverse dynamics)::
 
 ``admittance``: the admittance rule of ros2_controllers' admittance_controller along the
 normal, a virtual mass-damper-spring driven by the force error that moves a normal position
-reference x_a, tracked by the same computed-torque PD loop (ros2_controllers hands it to a
+reference x_a, tracked by its computed-torque PD loop (ros2_controllers hands it to a
 joint position loop instead; the wrench felt by the robot is -f_n, its reference -f_nr)::
 
     m_a x_a'' + d_a x_a' + k_a (x_a - x_a0) = -(f_n - f_nr)
@@ -81,7 +82,9 @@ class BaselineLaw(ArcLaw):
         f_nr, f_nr_d, _, f_nd = state.force_filter.evaluate_with_desired(t)
         r_pr, r_pr_d, r_pr_dd, r_pd = state.motion_filter.evaluate_with_desired(t)
         e_f, e_p = f_n - f_nr, r_p - r_pr
-        a_p = r_pr_dd + c.motion_kd * (r_pr_d - rdot_p) + c.motion_kp * (r_pr - r_p)
+        kp, kd = ((c.motion_kp, c.motion_kd) if c.mode == 'hybrid'
+                  else (c.admittance_kp, c.admittance_kd))
+        a_p = r_pr_dd + kd * (r_pr_d - rdot_p) + kp * (r_pr - r_p)
         x_a, v_a, i_f = state.x_a, state.v_a, state.I_f
         if c.mode == 'hybrid':
             w_f = f_nr - c.hybrid_force_kp * e_f - c.hybrid_force_ki * i_f
@@ -93,7 +96,7 @@ class BaselineLaw(ArcLaw):
             acc_a = (-e_f - c.admittance_damping * v_a
                      - c.admittance_stiffness * (x_a - state.x_a0)) / c.admittance_mass
             w_f = 0.0
-            a_f = acc_a + c.motion_kd * (v_a - rdot_f) + c.motion_kp * (x_a - r_f)
+            a_f = acc_a + kd * (v_a - rdot_f) + kp * (x_a - r_f)
             v_next = v_a + dt * acc_a
             x_next = x_a + dt * v_next
             i_next = i_f if freeze else i_f + dt * e_f

@@ -337,13 +337,16 @@ class ControllerConfig(_Section):
                                      length=3)
     # Classic baselines (arc_force_control/core/baselines.py), on the nominal model (the
     # initial estimates); tuned by `arc-force-control tune`, see docs/tuning.md.
-    motion_kp: float = _positive(2046.66, 'baselines: PD motion loop, position gain', '1/s^2')
-    motion_kd: float = _positive(90.48, 'baselines: PD motion loop, velocity gain', '1/s')
+    motion_kp: float = _positive(2046.66, 'hybrid: PD motion loop, position gain', '1/s^2')
+    motion_kd: float = _positive(90.48, 'hybrid: PD motion loop, velocity gain', '1/s')
     hybrid_force_kp: float = _p(10.38, 'hybrid: proportional gain on the force error', lo=0.0)
     hybrid_force_ki: float = _p(442.0, 'hybrid: integral gain on the force error', '1/s',
                                 lo=0.0)
     hybrid_normal_damping: float = _p(525.5, 'hybrid: damping of the normal velocity', '1/s',
                                       lo=0.0)
+    admittance_kp: float = _positive(132714.0, 'admittance: PD loop tracking its reference and '
+                                     'r_pr, position gain', '1/s^2')
+    admittance_kd: float = _positive(728.6, 'admittance: PD loop, velocity gain', '1/s')
     admittance_mass: float = _positive(1.665, 'admittance: virtual mass', 'kg')
     admittance_damping: float = _positive(127.7, 'admittance: virtual damping', 'N s/m')
     admittance_stiffness: float = _p(0.0, 'admittance: virtual stiffness about the start '

@@ -11,6 +11,7 @@ disturbance held.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+import math
 from pathlib import Path
 from typing import Iterable
 
@@ -223,16 +224,20 @@ def simulate(geometry: GeometryConfig, plant_config: PlantConfig,
     sim = Simulator(geometry, plant_config, sensor)
     controller = GuardedController(geometry, controller_config, safety, force_sensor, task)
     plant_rows, internal_rows = [], []
+    first_fault = math.nan   # the time of the first output fault (a safe command), if any
     for k in range(n + 1):
         q, qd = sim.measured_joints()
         if before_sample is not None:
             before_sample(sim.t, controller)
+        faults = controller.counters.output_faults
         cmd = controller.step(sim.t, q, qd, sim.measured_force())
+        if controller.counters.output_faults > faults and math.isnan(first_fault):
+            first_fault = sim.t
         plant_rows.append(sim.row())
         internal_rows.append(internals_values(cmd))
         if k < n:
             sim.advance(cmd.tau)
     meta = {'scenario': plant_config.scenario, 'controller': controller_config.mode,
             'duration': duration, 'plant_step': plant_config.plant_step,
-            'counters': dict(vars(controller.counters))}
+            'counters': dict(vars(controller.counters)), 'first_output_fault': first_fault}
     return Log.from_rows(plant_rows, internal_rows, meta)

@@ -4,9 +4,9 @@
 arc_controller:
   ros__parameters:
     mode: ac
-    d1: 2.714
+    d1: 0.7737
     d2: 0.01749
-    k_z: [787.8, 1575.6]
+    k_z: [1569.4, 3138.8]
     a_p: 0.0
     b_p: 1.0
     c_p: 109.202

@@ -4,7 +4,7 @@
 arc_controller:
   ros__parameters:
     mode: admittance
-    motion_kp: 132714.0
-    motion_kd: 728.6
+    admittance_kp: 132714.0
+    admittance_kd: 728.6
     admittance_mass: 1.665
     admittance_damping: 127.7
