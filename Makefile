@@ -51,6 +51,9 @@ docs: $(STAMP)  ## regenerate docs/figures (from the ROS reproduction) and READM
 		--report docs/sweep.md --figures docs/figures
 	$(BIN)/arc-force-control sweep config/sweeps/inside.yaml --out runs/docs_sweep_inside \
 		--fresh --quiet --report docs/sweep_inside.md --figures docs/figures/inside
+	$(BIN)/arc-force-control sweep config/sweeps/exact_sensor_gains.yaml \
+		--out runs/docs_sweep_exact --fresh --quiet --report docs/sweep_exact_gains.md \
+		--figures docs/figures/exact_gains
 	$(BIN)/python docs/update_readme.py
 
 clean:

@@ -11,6 +11,11 @@ BLOCKS = {'study': ('docs/study.md', None), 'demos': ('docs/demos.md', None),
           'sweep': ('docs/sweep.md', FAILURES),
           'sweep_inside': ('docs/sweep_inside.md', FAILURES),
           'sweep_delays': ('docs/sweep_inside.md', '## Inside the assumptions, per sensor delay'),
+          'sweep_conditions': ('docs/sweep.md', '## Failures by condition'),
+          'sweep_paired': ('docs/sweep.md', '## Each law against arc, point by point'),
+          'sweep_exact': ('docs/sweep_exact_gains.md', FAILURES),
+          'sweep_inside_paired': ('docs/sweep_inside.md',
+                                  '## Each law against arc, point by point'),
           'certificate_power': ('docs/sweep.md', "## The online check's power")}
 
 

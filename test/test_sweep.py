@@ -331,9 +331,55 @@ def test_the_report_s_tables_count_what_they_say():
          'certificate_first': nan, 'certificate_held': nan, 'certificate_exceeded': 0}]
     (arc,) = certificate_table(rows, ['arc', 'hybrid'])
     assert arc[1].startswith('1 of 2') and arc[2] == '0.200'
-    assert arc[3].startswith('1 of 1') and arc[4].startswith('1 of 2')
+    assert arc[3].startswith('1 of 1') and arc[4].startswith('0 of 1')
     for r, (fd, cd) in zip(rows, ((0, 0), (0, 1), (0, 1), (2, 0), (0, 1))):
         r.update(force_delay_samples=float(fd), command_delay_samples=float(cd))
     heads, table = delay_table(rows, ['arc', 'hybrid'])
     assert heads == ['force 0, command 0', 'force 0, command 1']   # inside only
     assert table == [['arc', '1 of 1', '0 of 1'], ['hybrid', '-', '0 of 1']]
+
+
+def test_the_paired_comparison_and_the_conditions_count_what_they_say():
+    from arc_force_control.analysis.sweep_report import conditions_table, mcnemar, paired_table
+    from scipy.stats import binomtest
+    for a, b in ((8, 0), (1, 11), (3, 0), (5, 5), (0, 0), (2, 9)):
+        expected = binomtest(min(a, b), a + b, 0.5).pvalue if a + b else 1.0
+        assert mcnemar(a, b) == pytest.approx(expected, rel=1e-12)
+
+    def row(ctl, k_e, failed, why='', delay=0.0, at=math.nan):
+        return {'controller': ctl, 'k_e': k_e, 'feasible': 1, 'failed': failed,
+                'outside_why': why, 'command_delay_samples': delay, 'failed_at': at}
+    stiff = 'k_e 9000 outside [250, 5000]'
+    rows = [row('arc', 1000.0, 0), row('ac', 1000.0, 0),
+            row('arc', 9000.0, 1, stiff, 1.0, 0.05), row('ac', 9000.0, 0, stiff, 1.0),
+            row('arc', 2000.0, 1, 'vartheta = k_e beta outside its set', 0.0, 0.5),
+            row('ac', 2000.0, 1, 'vartheta = k_e beta outside its set', 0.0, 0.2),
+            row('ac', 3000.0, 1)]    # no arc row at this point: not paired
+    for r, e in zip(rows, (1.0, 0.7, 2.0, 3.5, 1.0, 1.0, 1.0)):
+        r['rms_e_f'] = e
+    (ac,) = paired_table(rows, ['arc', 'ac'], ['k_e'])
+    assert ac[:5] == ['ac', '3', '1', '1', '0']
+    assert ac[6].startswith('-0.30 (') and ac[6].endswith(', 1 points')   # only 1000 N/m kept
+    heads, table = conditions_table(rows, ['arc', 'ac'])
+    assert heads == ['k_e in the set', 'k_e outside it', 'command delay 0', 'command delay 1',
+                     'failures within 0.1 s']
+    arc = table[0]
+    assert arc[1].startswith('1 of 2') and arc[2].startswith('1 of 1')   # vartheta is not k_e
+    assert arc[3].startswith('1 of 2') and arc[4].startswith('1 of 1') and arc[5] == '1 of 2'
+
+
+def test_the_exact_gains_spec_runs_the_default_points_with_the_earlier_baseline_gains():
+    from arc_force_control.analysis.tuning import gains, incumbent
+    default = make_cases(load_spec(config_dir() / 'sweeps' / 'default.yaml'))
+    exact = make_cases(load_spec(config_dir() / 'sweeps' / 'exact_sensor_gains.yaml'))
+    points = {json_key(c['values']) for c in default}
+    assert {json_key(c['values']) for c in exact} == points
+    for c in exact:
+        mode = c['controller']
+        for name, value in gains(mode, incumbent(mode)).items():
+            assert c['overrides'][name] == value, (mode, name)
+
+
+def json_key(values: dict) -> str:
+    import json
+    return json.dumps(values, sort_keys=True)

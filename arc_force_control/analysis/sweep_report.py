@@ -18,12 +18,14 @@ from __future__ import annotations
 import math
 import os
 from pathlib import Path
+import re
 from typing import Sequence
 
 import numpy as np
 
 __all__ = ['write_report', 'bin_edges', 'failure_table', 'wilson', 'split_table',
-           'bootstrap_median', 'certificate_table', 'delay_table', 'gains_table']
+           'bootstrap_median', 'certificate_table', 'delay_table', 'gains_table',
+           'mcnemar', 'paired_table', 'conditions_table']
 
 BINS = 5
 #: Resamples of the bootstrap intervals (seeded: a report is reproducible).
@@ -52,8 +54,8 @@ def bootstrap_median(values: Sequence[float], resamples: int = BOOTSTRAP, seed: 
     return float(np.median(v)), float(lo), float(hi)
 
 
-def _median_error(rows: Sequence[dict]) -> str:
-    kept = [r.get('rms_e_f', math.nan) for r in rows if not r['failed']]
+def _median_error(rows: Sequence[dict], column: str = 'rms_e_f') -> str:
+    kept = [r.get(column, math.nan) for r in rows if not r['failed']]
     if not any(np.isfinite(kept)):
         return '-'
     m, lo, hi = bootstrap_median(kept)
@@ -72,7 +74,8 @@ def split_table(rows: Sequence[dict], controllers: Sequence[str]) -> list[list[s
     """
     Per controller: failures inside and outside the law's assumptions, infeasible apart.
 
-    Also the median RMS e_f [N] of the feasible cases inside the assumptions that did not fail.
+    Also the median RMS e_f [N] of the feasible cases inside the assumptions that did not fail,
+    over the whole run and over its final half (the start's transient left out).
     """
     table = []
     for ctl in controllers:
@@ -83,7 +86,7 @@ def split_table(rows: Sequence[dict], controllers: Sequence[str]) -> list[list[s
         infeasible = [r for r in mine if not r.get('feasible', 1)]
         table.append([ctl, _rate(inside), _rate(outside), _rate(feasible),
                       f'{len(infeasible)} ({int(sum(r["failed"] for r in infeasible))} failed)',
-                      _median_error(inside)])
+                      _median_error(inside), _median_error(inside, 'rms_e_f_final')])
     return table
 
 
@@ -94,13 +97,90 @@ def _number(v) -> float:
         return math.nan
 
 
+def mcnemar(only_a: int, only_b: int) -> float:
+    """Return the exact two-sided McNemar p-value of discordant pair counts (binomial, 1/2)."""
+    n = only_a + only_b
+    if n == 0:
+        return 1.0
+    k = min(only_a, only_b)
+    tail = sum(math.comb(n, i) for i in range(k + 1)) / 2.0 ** n
+    return min(1.0, 2.0 * tail)
+
+
+def paired_table(rows: Sequence[dict], controllers: Sequence[str], axes: Sequence[str],
+                 reference: str = 'arc') -> list[list[str]]:
+    """
+    Compare each law with ``reference`` on the same feasible points (paired by axis values).
+
+    Per law: the points both failed, those only the reference failed, those only the law
+    failed, the exact McNemar p-value of the difference, and on the points both kept, the
+    median of the law's RMS e_f minus the reference's with its 95 % bootstrap interval.
+    """
+    def key(r):
+        return tuple(r[a] for a in axes)
+    ref = {key(r): r for r in rows if r['controller'] == reference and r.get('feasible', 1)}
+    table = []
+    for ctl in controllers:
+        if ctl == reference:
+            continue
+        pairs = [(ref[key(r)], r) for r in rows if r['controller'] == ctl
+                 and r.get('feasible', 1) and key(r) in ref]
+        if not pairs:
+            continue
+        both = sum(1 for a, b in pairs if a['failed'] and b['failed'])
+        only_ref = sum(1 for a, b in pairs if a['failed'] and not b['failed'])
+        only_law = sum(1 for a, b in pairs if b['failed'] and not a['failed'])
+        diff = [b['rms_e_f'] - a['rms_e_f'] for a, b in pairs
+                if not a['failed'] and not b['failed']]
+        m, lo, hi = bootstrap_median(diff)
+        table.append([ctl, str(len(pairs)), str(both), str(only_ref), str(only_law),
+                      f'{mcnemar(only_ref, only_law):.3g}',
+                      f'{m:+.2f} ({lo:+.2f} to {hi:+.2f}), {len(diff)} points' if diff
+                      else '-'])
+    return table
+
+
+def conditions_table(rows: Sequence[dict], controllers: Sequence[str]
+                     ) -> tuple[list[str], list[list[str]]]:
+    """
+    Tabulate failures of the feasible cases per condition (k_e in its set, command delay).
+
+    Also how many of the failures came within the first 0.1 s. Returns (heads, rows).
+    """
+    feasible = [r for r in rows if r.get('feasible', 1)]
+
+    def stiffness_outside(r):   # assumptions() names it first: 'k_e 7000 outside [...]'
+        return re.search(r'(^|; )k_e [\d.]+ outside', str(r.get('outside_why', ''))) is not None
+    conditions = [('k_e in the set', lambda r: not stiffness_outside(r)),
+                  ('k_e outside it', stiffness_outside)]
+    if feasible and all(isinstance(r.get('command_delay_samples'), float) for r in feasible):
+        conditions += [(f'command delay {d}', lambda r, d=d: int(r['command_delay_samples']) == d)
+                       for d in sorted({int(r['command_delay_samples']) for r in feasible})]
+    heads = [name for name, _ in conditions] + ['failures within 0.1 s']
+    table = []
+    for ctl in controllers:
+        mine = [r for r in feasible if r['controller'] == ctl]
+        if not mine:
+            continue
+        cells = [ctl]
+        for _, test in conditions:
+            cell = [r for r in mine if test(r)]
+            cells.append(_rate(cell) if cell else '-')
+        failed = [r for r in mine if r['failed']]
+        early = [r for r in failed if _number(r.get('failed_at')) < 0.1]
+        cells.append(f'{len(early)} of {len(failed)}' if failed else '-')
+        table.append(cells)
+    return heads, table
+
+
 def certificate_table(rows: Sequence[dict], controllers: Sequence[str]) -> list[list[str]]:
     """
     Tabulate the online check's power per controller that has one, over the feasible cases.
 
     Flagged: of the cases that failed, those where the check tripped before the failure
-    (``certificate_first`` < ``failed_at``), with the median lead; false trips: of the cases
-    that did not fail, those where it tripped, inside the assumptions and in all.
+    (``certificate_first`` < ``failed_at``), with the median lead. Trips without a failure:
+    of the cases that did not fail, those where it tripped, inside the law's assumptions
+    (where a trip is a false alarm, sensing aside) and outside them.
     """
     table = []
     for ctl in controllers:
@@ -113,12 +193,12 @@ def certificate_table(rows: Sequence[dict], controllers: Sequence[str]) -> list[
             r.get('failed_at'))]
         leads = [_number(r['failed_at']) - _number(r['certificate_first']) for r in early]
         kept = [r for r in mine if not r['failed']]
-        tripped = [r for r in kept if r['certificate_exceeded'] > 0]
         inside = [r for r in kept if r.get('inside', 0)]
-        tripped_in = [r for r in inside if r['certificate_exceeded'] > 0]
+        outside = [r for r in kept if not r.get('inside', 0)]
         table.append([ctl, _share(early, failed),
                       f'{np.median(leads):.3f}' if leads else '-',
-                      _share(tripped_in, inside), _share(tripped, kept)])
+                      _share([r for r in inside if r['certificate_exceeded'] > 0], inside),
+                      _share([r for r in outside if r['certificate_exceeded'] > 0], outside)])
     return table
 
 
@@ -341,8 +421,8 @@ def write_report(rows: Sequence[dict], out_dir: str | Path, axes: Sequence[str],
              "## Failures of the feasible cases, inside and outside the law's assumptions",
              '',
              '| controller | inside | outside | all feasible | infeasible | median RMS e_f '
-             'inside, kept [N] |',
-             '| --- | --- | --- | --- | --- | --- |']
+             'inside, kept [N] | the same, final half [N] |',
+             '| --- | --- | --- | --- | --- | --- | --- |']
     lines += ['| ' + ' | '.join(r) + ' |' for r in split]
     heads, delays = delay_table(every, controllers)
     if heads:
@@ -357,11 +437,35 @@ def write_report(rows: Sequence[dict], out_dir: str | Path, axes: Sequence[str],
         lines += ['', "## The online check's power", '',
                   "Theorem 1 checked online on the law's own V (docs/certificate.md), over "
                   'the feasible cases. Flagged: failed cases where it tripped before the '
-                  'failure (the first sample off the surface or stopped); lead: how long '
-                  'before. False trips: cases that did not fail on which it tripped.', '',
-                  '| controller | failed, flagged before | median lead [s] | false trips '
-                  'inside | false trips, all kept |', '| --- | --- | --- | --- | --- |']
+                  'failure (the first sample off the surface, stopped or answered with the '
+                  'safe command); lead: how long before. Trips without a failure: cases '
+                  "that did not fail on which it tripped, inside the law's assumptions and "
+                  'outside them.', '',
+                  '| controller | failed, flagged before | median lead [s] | trips without '
+                  'a failure, inside | trips without a failure, outside |',
+                  '| --- | --- | --- | --- | --- |']
         lines += ['| ' + ' | '.join(r) + ' |' for r in cert]
+    heads, conditions = conditions_table(every, controllers)
+    lines += ['', '## Failures by condition', '',
+              'Failures of the feasible cases with the surface stiffness inside and outside '
+              "the law's set, per command delay [samples], and how many failures came in the "
+              'first 0.1 s.', '',
+              '| controller | ' + ' | '.join(heads) + ' |',
+              '| --- | ' + ' | '.join('---' for _ in heads) + ' |']
+    lines += ['| ' + ' | '.join(r) + ' |' for r in conditions]
+    paired = paired_table(every, controllers, axes)
+    if paired:
+        lines += ['', '## Each law against arc, point by point', '',
+                  'The same feasible points run by both laws: how many both failed, how many '
+                  'only arc failed, how many only the other law failed, and the exact '
+                  "McNemar test's p-value of the difference (small: the difference is not "
+                  'chance); and on the points both kept, the median of its RMS e_f minus '
+                  "arc's, with its 95 % bootstrap interval (negative: it is the more "
+                  'accurate).', '',
+                  '| controller | points | both failed | only arc | only it | p | RMS e_f '
+                  "minus arc's [N] |",
+                  '| --- | --- | --- | --- | --- | --- | --- |']
+        lines += ['| ' + ' | '.join(r) + ' |' for r in paired]
     lines += ['', '## The laws and their gains', '',
               'Every law but `arc_paper` runs the gains `arc-force-control tune` chose for it '
               'by one procedure and budget over a sensing profile (docs/tuning.md).', '',
