@@ -174,14 +174,14 @@ def test_credit_built_while_v_falls_cannot_hide_a_later_rise(geometry, controlle
 def test_gaps_and_saturated_samples_do_not_reset_the_check(geometry, controller_config):
     cert = Certificate(geometry, controller_config)
     q, T = (0.5, 1.5), controller_config.sample_period
-    for k in range(20):
+    for k in range(60):                   # 0.12 s: a whole window
         cert.update(k * T, q, _sample(), 1.0, k == 0, True)
-    for k in range(20, 25):               # refused samples: a gap shorter than the window
+    for k in range(60, 65):               # refused samples: a gap shorter than the window
         assert not cert.update(k * T, q, None, math.nan, False, False).exceeded
-    after = cert.update(25 * T, q, _sample(), 2.0, False, True)
+    after = cert.update(65 * T, q, _sample(), 2.0, False, True)
     assert after.exceeded                 # V rose across the gap with nothing to allow it
     # a gap longer than the window starts the check again: nothing to compare across
-    late = 25 * T + controller_config.certificate_window + T
+    late = 65 * T + controller_config.certificate_window + T
     assert not cert.update(late, q, _sample(), 5.0, False, True).exceeded
     # in a closed loop, saturated samples are checked (the theorem assumes no saturation)
     from arc_force_control.cli import load_safety
@@ -242,13 +242,24 @@ def test_a_restart_lends_no_credit_from_before_it(geometry, controller_config):
 
 @pytest.mark.parametrize('scenario', ['s1', 's2'])
 def test_no_trip_under_sensor_noise_alone(scenario):
-    """3 N of force noise is not a violated assumption the check may report as one."""
+    """
+    3 N of force noise is not a violated assumption the check may report as one.
+
+    Noise trips came at the second sample after a start (seeds 25 and 36 among these, with
+    the tuned gains): 20 seeds over the first second, both gains, and one seed over 10 s.
+    """
+    from arc_force_control.analysis.laws import law_gains
     from arc_force_control.cli import load_sensor
-    for seed in (0, 1):
-        over = {'force_noise': 3.0, 'seed': seed}
-        geometry, plant, ctrl = load_run(scenario, 'arc', overrides=over)
-        log = simulate(geometry, plant, ctrl, 10.0, None, load_sensor((), over))
-        assert log.meta['counters']['certificate_exceeded'] == 0, seed
+    for gains in ({}, law_gains('arc')):
+        for seed in range(20, 40):
+            over = {**gains, 'force_noise': 3.0, 'seed': seed}
+            geometry, plant, ctrl = load_run(scenario, 'arc', overrides=over)
+            log = simulate(geometry, plant, ctrl, 1.0, None, load_sensor((), over))
+            assert log.meta['counters']['certificate_exceeded'] == 0, (seed, gains)
+    over = {'force_noise': 3.0, 'seed': 0}
+    geometry, plant, ctrl = load_run(scenario, 'arc', overrides=over)
+    log = simulate(geometry, plant, ctrl, 10.0, None, load_sensor((), over))
+    assert log.meta['counters']['certificate_exceeded'] == 0
 
 
 def test_the_check_answers_at_the_elbow_singularity_without_raising(geometry, controller_config):
@@ -259,3 +270,17 @@ def test_the_check_answers_at_the_elbow_singularity_without_raising(geometry, co
     second = cert.update(0.002, (0.5, 0.0), d, 1.0, False, True)
     assert cert.rate((0.5, 0.0)) == 0.0 and first.bound == 1.0
     assert second.bound == pytest.approx(1.0 + cert.epsilon(d) * 0.002)
+
+
+def test_the_offline_check_finds_every_restart_of_the_law():
+    """The law's V at a (57) start is 0 up to rounding, not exactly: check_log must see it."""
+    from arc_force_control.cli import load_safety
+    from arc_force_control.core.certificate import RESTART_V
+    over = {'f_nd_offset': -8.0, 'f_nd_amplitude': 15.0, 'max_contact_force': 200.0}
+    geometry, plant, ctrl = load_run('s1', 'arc', overrides=over)
+    log = simulate(geometry, plant, ctrl, 2.0, load_safety((), over))
+    starts = np.abs(log['V']) < RESTART_V
+    assert log.meta['counters']['restarts'] >= 1
+    assert starts.sum() == log.meta['counters']['restarts'] + 1   # and the first start
+    assert not np.any(log['V'][starts] == 0.0)   # rounding: == 0 would have missed them
+    assert np.nanmin(np.abs(log['V'][~starts])) > 1e6 * RESTART_V

@@ -28,10 +28,14 @@ constants this is (63).
   ``certificate_window`` seconds: S_W(t) = int_{t-W}^t (eps - D) ds - (V(t) - V(t-W)) >= 0,
   each sample's part taken at the larger eps and the smaller D of its two ends. It depends
   on the last W seconds only: credit that builds up while things go well cannot hide a
-  later violation. It is judged over whole windows: for the first W after a start, a
-  sampled V with noisy measurements is no derivative to speak of;
+  later violation;
 * the bound itself, V <= B, with B integrated exactly over each sample (the smaller lambda
   and the larger eps of its two ends held) from the last (57) start.
+
+Both are judged once the window is whole, W after a start: before that, V computed from
+noisy measurements jumps from its 0 at (57) by more than a few samples' eps allow. So the
+check is blind for W after every start, and a contact that keeps bouncing (restarting the
+law faster than W) is never judged.
 
 A trip means an assumption of the theorem does not hold (or the law's input was not
 applied). Saturated samples and samples with adaptation frozen are checked like any other:
@@ -52,6 +56,8 @@ from .params import ControllerConfig, GeometryConfig
 
 __all__ = ['Certificate', 'CertificateSample', 'rates', 'a_priori_bound', 'mass_bound']
 
+#: The law's V below this is a (57) start (0 up to rounding): how check_log finds them.
+RESTART_V = 1e-20
 #: Relative and absolute slack of the check: V is sampled and B integrated per sample.
 RELATIVE_SLACK = 1e-3
 ABSOLUTE_SLACK = 1e-9
@@ -93,10 +99,10 @@ def mass_bound(q: Sequence[float], geometry: GeometryConfig,
     c2, s2 = cos(q[1]), sin(q[1])
     # J^T J of the SCARA: [[l1^2 + l2^2 + 2 l1 l2 c2, l2^2 + l1 l2 c2], [., l2^2]]
     det = l1 * l2 * s2
-    if det == 0.0:   # at the singularity no finite bound holds (the safety layer stops first)
-        return float('inf')
     s_min2 = det * det / _lambda_max_2x2(l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * c2,
                                          l2 * l2 + l1 * l2 * c2, l2 * l2)
+    if s_min2 == 0.0:   # at the singularity no finite bound holds (the safety layer stops first)
+        return float('inf')
     (_, b2_lo, b3_lo), (p1, b2_hi, b3_hi) = beta_box
     m = max(_lambda_max_2x2(p1 + 2.0 * p3 * c2, p2 + p3 * c2, p2)
             for p2 in (b2_lo, b2_hi) for p3 in (b3_lo, b3_hi))
@@ -192,12 +198,12 @@ class Certificate:
         self._step = (t, lam, eps, dis, V)
         v_start = self._samples[0][1]
         self.slack = fsum(self._increments) - (V - v_start)
-        # (53) is judged over whole windows only: the first W after a start holds too few
-        # samples for a sampled, noisy V to speak for its derivative (B is checked throughout)
+        # judged over whole windows only: in the first W after a start, V computed from noisy
+        # measurements jumps from its 0 at (57) by more than a few samples' eps allow
         whole = t - self._samples[0][0] >= self.window - 1e-9
         scale = max(abs(V), abs(v_start))
-        exceeded = (whole and self.slack < -RELATIVE_SLACK * scale - ABSOLUTE_SLACK) or (
-            V > self.bound * (1.0 + RELATIVE_SLACK) + ABSOLUTE_SLACK)
+        exceeded = whole and (self.slack < -RELATIVE_SLACK * scale - ABSOLUTE_SLACK or (
+            V > self.bound * (1.0 + RELATIVE_SLACK) + ABSOLUTE_SLACK))
         return CertificateSample(self.bound, self.slack, exceeded)
 
 
@@ -248,7 +254,8 @@ def check_log(log, geometry, config: ControllerConfig, theta: float,
         d = _Row(log, k)
         q, qd = (log['q1'][k], log['q2'][k]), (log['qd1'][k], log['qd2'][k])
         v = true_lyapunov(log['task_time'][k], q, qd, d, geometry, config, theta, beta)
-        s = cert.update(log['task_time'][k], q, d, v, log['V'][k] == 0.0, True)
+        # the law's V at a (57) start is 0 up to rounding (1e-33 and so on)
+        s = cert.update(log['task_time'][k], q, d, v, abs(log['V'][k]) < RESTART_V, True)
         out['V_true'][k], out['bound'][k], out['slack'][k] = v, s.bound, s.margin
         out['exceeded'][k] = s.exceeded
     return out
