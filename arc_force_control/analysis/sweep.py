@@ -45,7 +45,7 @@ import numpy as np
 import yaml
 
 from .laws import law_gains, law_mode, LAWS
-from ..core.params import ConfigError, load_controller_config
+from ..core.params import ConfigError
 
 __all__ = ['SweepSpec', 'Axis', 'load_spec', 'make_cases', 'run_case', 'run_sweep',
            'run_cases', 'read_results', 'case_command', 'RESULT_COLUMNS']
@@ -59,6 +59,8 @@ RESULT_COLUMNS = (
     'certificate_held', 'certificate_exceeded', 'certificate_first', 'infeasible_why',
     'outside_why', 'wall', 'overrides', 'command',
 )
+#: Section IV's K_z and K_rs, which k_z_scale and k_rs_scale multiply.
+PAPER_K_Z, PAPER_K_RS = (200.0, 400.0), (600.0, 600.0)
 SPECIAL_AXES = ('beta_scale', 'force_bias', 'motion_omega', 'admittance_omega',
                 'compensator_omega', 'k_z_scale', 'k_rs_scale')
 #: Columns read back as text (a hex case id such as '1e5...' must not become a number).
@@ -198,11 +200,9 @@ def _validate(case: dict, where: str) -> None:
 def _resolve(values: dict, scenario: str) -> dict:
     """Turn axis values into plain ``--set`` overrides (see the module's conveniences)."""
     out = {}
-    paper = None
     for name, v in values.items():
-        if name in ('k_z_scale', 'k_rs_scale'):
-            paper = paper or load_controller_config()[1]
-            base = paper.k_z if name == 'k_z_scale' else paper.k_rs
+        if name in ('k_z_scale', 'k_rs_scale'):   # Section IV's K_z, K_rs times the factor
+            base = PAPER_K_Z if name == 'k_z_scale' else PAPER_K_RS
             out[name[:-6]] = [float(b) * float(v) for b in base]
             continue
         if name == 'compensator_omega':  # (29) critically damped, as in Section IV

@@ -66,14 +66,14 @@ _ARC = {
     'd2': Range(0.002, 0.05, 'D_2 of u_fa (21) [m/(N s)]: the force loop runs at k_e D_2, 2 '
                 '1/s on 1000 N/m at the low end (slower than the reference), 250 1/s on 5000 '
                 'N/m at the top (omega T = 0.5, where two samples of delay cost 57 degrees)'),
-    'k_z_scale': Range(0.25, 8.0, 'K_z = (200, 400) N s/m of (44) times this: the '
-                       'backstepping loop k_z / M_r from about 20 to 2000 1/s'),
-    'k_rs_scale': Range(0.25, 8.0, "K_rs = (600, 600) of u_rs times this: the robust term's "
+    'k_z_scale': Range(0.25, 16.0, 'K_z = (200, 400) N s/m of (44) times this: the '
+                       'backstepping loop k_z / M_r from about 20 to 4000 1/s'),
+    'k_rs_scale': Range(0.25, 16.0, "K_rs = (600, 600) of u_rs times this: the robust term's "
                         'slope inside its boundary layer'),
     'compensator_omega': Range(4.0, 40.0, 'the motion compensator (29) critically damped, '
                                'C_p = omega^2, D_p = 2 omega [rad/s]: 10 in Section IV; the '
                                'reference moves at 2 pi rad/s'),
-    'phi_z': Range(300.0, 6000.0, 'phi_z of the boundary layer phi_z / (h_z + 1): thin '
+    'phi_z': Range(300.0, 12000.0, 'phi_z of the boundary layer phi_z / (h_z + 1): thin '
                    'approaches a switching term (chattering), thick a weak one; 1500 in '
                    'Section IV'),
 }
@@ -272,6 +272,12 @@ def write_gains(mode: str, values: dict, path: str | Path | None = None) -> Path
     return path
 
 
+def _condition(row: dict) -> int:
+    """Return the place of a profile case's condition in PROFILE."""
+    return PROFILE.index((row['scenario'], int(row['force_delay_samples']),
+                          int(row['command_delay_samples'])))
+
+
 def _fmt(v: float) -> str:
     return f'{v:.4g}'
 
@@ -317,12 +323,19 @@ def tuning_markdown(results: dict) -> str:
         lines.append('')
         chosen = gains(mode, cands[best['candidate']])
         inc = summary[0]
+        few = inc['passed'] <= inc['cases'] // 2   # name the fewer: the passed or the rest
+        named = '; '.join(f'{r["scenario"].upper()}, force delay '
+                          f'{int(r["force_delay_samples"])}, command delay '
+                          f'{int(r["command_delay_samples"])}'
+                          for r in sorted(inc['rows'], key=_condition) if passes(r) == few)
+        passed = ('those at ' if few else 'all but ') + named
         lines += [f'Chosen (candidate {best["candidate"]}): '
                   + ', '.join(f'`{k}: {_value(v)}`' for k, v in chosen.items())
                   + f' - passes {best["passed"]} of {best["cases"]} profile cases, worst '
                   f'score {best["worst"]:.2f}, median {best["median"]:.2f}.', '',
-                  f'The incumbent (candidate 0) passes {inc["passed"]} of {inc["cases"]}, '
-                  f'worst {inc["worst"]:.2f}, median {inc["median"]:.2f}.', '',
+                  f'The incumbent (candidate 0) passes {inc["passed"]} of {inc["cases"]}'
+                  + (f' ({passed})' if 0 < inc['passed'] < inc['cases'] else '')
+                  + f', worst {inc["worst"]:.2f}, median {inc["median"]:.2f}.', '',
                   '| candidate | ' + ' | '.join(space) + ' | passed | worst | median |',
                   '| --- | ' + ' | '.join('---' for _ in space) + ' | --- | --- | --- |']
         ranked = sorted(summary, key=lambda s: (s['cases'] - s['passed'], s['worst']))
