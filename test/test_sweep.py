@@ -315,6 +315,9 @@ def test_the_report_s_tables_count_what_they_say():
                                                          delay_table)
     m, lo, hi = bootstrap_median(list(range(1, 102)))
     assert m == 51 and lo < 51 < hi and hi - lo < 25
+    from arc_force_control.analysis.sweep_report import _median_error
+    few = [{'failed': 0, 'rms_e_f': 8.82}]
+    assert _median_error(few) == '8.82 (n = 1)'   # no interval from a single case
     m2, lo2, hi2 = bootstrap_median(list(range(1, 102)) * 9)
     assert m2 == 51 and hi2 - lo2 < 0.5 * (hi - lo)   # more cases, a narrower interval
     nan = math.nan

@@ -30,6 +30,8 @@ __all__ = ['write_report', 'bin_edges', 'failure_table', 'wilson', 'split_table'
 BINS = 5
 #: Resamples of the bootstrap intervals (seeded: a report is reproducible).
 BOOTSTRAP = 2000
+#: Fewer cases than this: a median without an interval.
+MIN_BOOTSTRAP = 10
 
 
 def wilson(failed: int, n: int, z: float = 1.96) -> tuple[float, float]:
@@ -59,6 +61,9 @@ def _median_error(rows: Sequence[dict], column: str = 'rms_e_f') -> str:
     if not any(np.isfinite(kept)):
         return '-'
     m, lo, hi = bootstrap_median(kept)
+    n = int(np.count_nonzero(np.isfinite(kept)))
+    if n < MIN_BOOTSTRAP:   # too few cases for a percentile bootstrap to mean anything
+        return f'{m:.2f} (n = {n})'
     return f'{m:.2f} ({lo:.2f}-{hi:.2f})'
 
 
