@@ -15,7 +15,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 $(STAMP): setup.py setup.cfg package.xml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[ros,analysis,test,sweep]'
+	$(BIN)/python -m pip install --quiet -e '.[ros,analysis,test,sweep,arm]'
 	touch $(STAMP)
 
 install: $(STAMP)  ## create .venv and install the package with ROS wheels, plots and tests

@@ -1,0 +1,149 @@
+"""
+A serial arm's model from its URDF through pinocchio: what the law needs at a tool frame.
+
+The general arm's counterpart of :mod:`~arc_force_control.core.scara`'s closed form. It needs
+the optional ``pin`` package (``pip install .[arm]``); nothing on the SCARA path imports it.
+
+Dynamics, n joints, pi the 10 inertial parameters of every body (pinocchio's order: m,
+m c, the inertia about the joint frame's origin)::
+
+    M(q) qr_dd + C(q, qd) qr_d + g(q) = Y_SL(q, qd, qr_d, qr_dd) pi      (Property 3)
+
+pinocchio gives the joint-torque regressor Y(q, v, a) with Y pi = M a + C(q, v) v + g, not
+the Slotine-Li one. Its C is the Christoffel one, so C(q, v) w is a symmetric bilinear form
+in (v, w), and polarization gives Y_SL exactly from three calls (gravity enters the first
+once and cancels in the difference)::
+
+    Y_SL(q, qd, w, a) = Y(q, 0, a) + 1/4 [Y(q, qd + w, 0) - Y(q, qd - w, 0)]
+
+The inertia-only regressor (M a = Y_M pi) is Y(q, 0, a) - Y(q, 0, 0). Joint armature,
+viscous and Coulomb friction are not in pi: :meth:`ArmModel.joint_columns` gives their
+columns, diag(qr_dd), diag(qd) and diag(sign qd).
+
+Kinematics at the tool frame, in the base frame's axes (pinocchio's LOCAL_WORLD_ALIGNED):
+the position p, the rotation R, the 6 x n Jacobian J = [J_v; J_w] (linear, then angular),
+and dJ/dt qd (the frame's classical acceleration at zero joint acceleration).
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+import pinocchio as pin
+
+__all__ = ['ArmModel']
+
+
+class ArmModel:
+    """The rigid-body model of a serial arm at a tool frame; see the module docstring."""
+
+    def __init__(self, model: 'pin.Model', tool_frame: str) -> None:
+        if not model.existFrame(tool_frame):
+            frames = ', '.join(f.name for f in model.frames)
+            raise ValueError(f'tool frame {tool_frame!r} is not in the model (frames: {frames})')
+        self.model = model
+        self.data = model.createData()
+        self.tool_frame = tool_frame
+        self._frame = model.getFrameId(tool_frame)
+        self.n = model.nv
+        self.joint_names = tuple(model.names[1:])
+        if model.nq != model.nv:
+            raise ValueError('only revolute and prismatic joints are supported (nq != nv)')
+
+    @classmethod
+    def from_urdf(cls, urdf: str, tool_frame: str, joints: Sequence[str] | None = None
+                  ) -> 'ArmModel':
+        """
+        Build the model from a URDF string (``robot_description``) at ``tool_frame``.
+
+        ``joints``: the arm's joints, in command order; every other movable joint (a
+        gripper's fingers) is locked at 0. ValueError names what is wrong: a URDF that does
+        not parse, a joint or the tool frame that is not in it.
+        """
+        try:
+            model = pin.buildModelFromXML(urdf)
+        except Exception as exc:  # noqa: BLE001 - pinocchio raises plain RuntimeError
+            raise ValueError(f'the URDF does not parse: {exc}') from exc
+        if joints is not None:
+            names = list(model.names[1:])
+            missing = [j for j in joints if j not in names]
+            if missing:
+                raise ValueError(f'joint(s) {", ".join(missing)} not in the URDF '
+                                 f'(its joints: {", ".join(names)})')
+            locked = [model.getJointId(j) for j in names if j not in joints]
+            if locked:
+                model = pin.buildReducedModel(model, locked, pin.neutral(model))
+            chain = list(model.names)[1:]
+            if [chain.index(j) for j in joints] != list(range(len(joints))):
+                raise ValueError(f'joints {list(joints)} are not in the chain order of the '
+                                 f'URDF ({", ".join(chain)})')
+        return cls(model, tool_frame)
+
+    def _q(self, q: Sequence[float]) -> np.ndarray:
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.n,):
+            raise ValueError(f'expected {self.n} joint values, got shape {q.shape}')
+        return q
+
+    def forward(self, q: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
+        """Return the tool frame's position p (3,) [m] and rotation R (3, 3) in the base."""
+        q = self._q(q)
+        pin.framesForwardKinematics(self.model, self.data, q)
+        placement = self.data.oMf[self._frame]
+        return placement.translation.copy(), placement.rotation.copy()
+
+    def jacobian(self, q: Sequence[float]) -> np.ndarray:
+        """Return J (6, n): the tool frame's linear and angular velocity, base axes."""
+        q = self._q(q)
+        return pin.computeFrameJacobian(self.model, self.data, q, self._frame,
+                                        pin.LOCAL_WORLD_ALIGNED).copy()
+
+    def jacobian_dot_times(self, q: Sequence[float], qd: Sequence[float]) -> np.ndarray:
+        """Return dJ/dt qd (6,): the frame's classical acceleration at zero joint acceleration."""
+        q, qd = self._q(q), self._q(qd)
+        pin.forwardKinematics(self.model, self.data, q, qd, np.zeros(self.n))
+        acc = pin.getFrameClassicalAcceleration(self.model, self.data, self._frame,
+                                                pin.LOCAL_WORLD_ALIGNED)
+        return np.concatenate([acc.linear, acc.angular])
+
+    def mass(self, q: Sequence[float]) -> np.ndarray:
+        """Return M(q) (n, n), symmetric, without joint armature."""
+        m = pin.crba(self.model, self.data, self._q(q)).copy()
+        m = np.triu(m) + np.triu(m, 1).T   # crba fills the upper triangle
+        return m - np.diag(np.asarray(self.model.armature))
+
+    def coriolis(self, q: Sequence[float], qd: Sequence[float]) -> np.ndarray:
+        """Return the Christoffel C(q, qd) (n, n): dM/dt - 2 C is skew (Property 2)."""
+        return pin.computeCoriolisMatrix(self.model, self.data, self._q(q),
+                                         self._q(qd)).copy()
+
+    def gravity(self, q: Sequence[float]) -> np.ndarray:
+        """Return g(q) (n,) [N m]."""
+        return pin.computeGeneralizedGravity(self.model, self.data, self._q(q)).copy()
+
+    def parameters(self) -> np.ndarray:
+        """Return pi (10 x bodies): the model's inertial parameters, pinocchio's order."""
+        return np.concatenate([self.model.inertias[i].toDynamicParameters()
+                               for i in range(1, self.model.njoints)])
+
+    def _y(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        return pin.computeJointTorqueRegressor(self.model, self.data, q, v, a).copy()
+
+    def regressor(self, q: Sequence[float], qd: Sequence[float], qr_d: Sequence[float],
+                  qr_dd: Sequence[float]) -> np.ndarray:
+        """Return Y_SL (n, 10 x bodies): Y pi = M qr_dd + C(q, qd) qr_d + g (polarization)."""
+        q, qd, w, a = self._q(q), self._q(qd), self._q(qr_d), self._q(qr_dd)
+        zero = np.zeros(self.n)
+        return self._y(q, zero, a) + 0.25 * (self._y(q, qd + w, zero) - self._y(q, qd - w, zero))
+
+    def inertia_regressor(self, q: Sequence[float], a: Sequence[float]) -> np.ndarray:
+        """Return Y_M (n, 10 x bodies) with Y_M pi = M(q) a."""
+        q, a = self._q(q), self._q(a)
+        zero = np.zeros(self.n)
+        return self._y(q, zero, a) - self._y(q, zero, zero)
+
+    def joint_columns(self, qd: Sequence[float], qr_dd: Sequence[float]) -> np.ndarray:
+        """Return [diag(qr_dd), diag(qd), diag(sign qd)] (n, 3n): armature, viscous, Coulomb."""
+        qd, a = self._q(qd), self._q(qr_dd)
+        return np.hstack([np.diag(a), np.diag(qd), np.diag(np.sign(qd))])

@@ -1,0 +1,143 @@
+"""
+The general arm's model against independent computations.
+
+The regressors against pinocchio's own M (crba), C (computeCoriolisMatrix) and g; a SCARA
+written as a URDF against the package's closed form; J and dJ/dt qd against finite
+differences; Property 2 (dM/dt - 2 C skew) with dM/dt by finite differences.
+"""
+
+from arc_force_control.core import scara
+from arc_force_control.core.arm_model import ArmModel
+import numpy as np
+import pinocchio as pin
+import pytest
+
+#: Section IV's SCARA links [m] and made-up link inertias: a horizontal 2R as a URDF.
+L1, L2, LC1, LC2 = 0.36, 0.24, 0.18, 0.10
+M1, M2, I1, I2 = 8.0, 6.0, 0.09, 0.05
+
+
+def _scara_urdf(finger: bool = False) -> str:
+    extra = ('<joint name="finger" type="prismatic"><parent link="link2"/><child '
+             'link="finger_link"/><origin xyz="0.24 0 0"/><axis xyz="1 0 0"/><limit '
+             'lower="0" upper="0.04" effort="10" velocity="1"/></joint><link '
+             'name="finger_link"><inertial><mass value="0.2"/><inertia ixx="1e-4" ixy="0" '
+             'ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial></link>') if finger else ''
+    return f"""<?xml version="1.0"?>
+<robot name="scara">
+  <link name="base"/>
+  <link name="link1"><inertial><origin xyz="{LC1} 0 0"/><mass value="{M1}"/>
+    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="{I1}"/></inertial></link>
+  <link name="link2"><inertial><origin xyz="{LC2} 0 0"/><mass value="{M2}"/>
+    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="{I2}"/></inertial></link>
+  <link name="tool"/>
+  <joint name="joint1" type="revolute"><parent link="base"/><child link="link1"/>
+    <axis xyz="0 0 1"/><limit lower="-2.8" upper="2.8" effort="300" velocity="10"/></joint>
+  <joint name="joint2" type="revolute"><parent link="link1"/><child link="link2"/>
+    <origin xyz="{L1} 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="-2.8" upper="2.8" effort="100" velocity="10"/></joint>
+  <joint name="tool_joint" type="fixed"><parent link="link2"/><child link="tool"/>
+    <origin xyz="{L2} 0 0"/></joint>
+  {extra}
+</robot>"""
+
+
+def _scara_beta():
+    """p1, p2, p3 of the closed form from the links' masses, centres and inertias."""
+    p2 = I2 + M2 * LC2 ** 2
+    return (I1 + M1 * LC1 ** 2 + p2 + M2 * L1 ** 2, p2, M2 * L1 * LC2)
+
+
+@pytest.fixture(scope='module')
+def sample():
+    return ArmModel(pin.buildSampleModelManipulator(), 'effector_body')
+
+
+def _state(rng, n):
+    return (rng.uniform(-np.pi, np.pi, n), rng.normal(size=n) * 2.0, rng.normal(size=n),
+            rng.normal(size=n) * 5.0)
+
+
+def test_the_slotine_li_regressor_is_pinocchio_s_dynamics(sample, rng):
+    pi = sample.parameters()
+    worst = 0.0
+    for _ in range(50):
+        q, qd, w, a = _state(rng, sample.n)
+        expected = sample.mass(q) @ a + sample.coriolis(q, qd) @ w + sample.gravity(q)
+        got = sample.regressor(q, qd, w, a) @ pi
+        worst = max(worst, np.abs(got - expected).max() / np.abs(expected).max())
+        np.testing.assert_allclose(sample.inertia_regressor(q, a) @ pi, sample.mass(q) @ a,
+                                   rtol=1e-11, atol=1e-11)
+    print('largest relative error of Y_SL pi', worst)
+    assert worst < 1e-12
+    # and against rnea where qr = qd (the inverse dynamics itself), armature left out
+    q, qd, _, a = _state(rng, sample.n)
+    tau = pin.rnea(sample.model, sample.data, q, qd, a) - sample.model.armature * a
+    np.testing.assert_allclose(sample.regressor(q, qd, qd, a) @ pi, tau, rtol=1e-11,
+                               atol=1e-11)
+
+
+def test_a_scara_urdf_gives_the_closed_form_model(rng):
+    arm = ArmModel.from_urdf(_scara_urdf(), 'tool')
+    beta = _scara_beta()
+    pi = arm.parameters()
+    for _ in range(30):
+        q, qd, w, a = _state(rng, 2)
+        np.testing.assert_allclose(arm.mass(q), scara.mass_matrix(q, beta), rtol=1e-12,
+                                   atol=1e-12)
+        np.testing.assert_allclose(arm.coriolis(q, qd), scara.coriolis_matrix(q, qd, beta),
+                                   rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(arm.gravity(q), 0.0, atol=1e-12)   # horizontal
+        closed = np.array(scara.regressor(q, qd, w, a)) @ np.array(beta)
+        np.testing.assert_allclose(arm.regressor(q, qd, w, a) @ pi, closed, rtol=1e-12,
+                                   atol=1e-12)
+        p, _ = arm.forward(q)
+        assert p[:2] == pytest.approx([L1 * np.cos(q[0]) + L2 * np.cos(q[0] + q[1]),
+                                       L1 * np.sin(q[0]) + L2 * np.sin(q[0] + q[1])])
+
+
+def test_the_jacobian_and_its_derivative_against_finite_differences(sample, rng):
+    h = 1e-6
+    for _ in range(10):
+        q, qd, _, _ = _state(rng, sample.n)
+        J = sample.jacobian(q)
+        p0, r0 = sample.forward(q)
+        for i in range(sample.n):
+            dq = np.zeros(sample.n)
+            dq[i] = h
+            p1, r1 = sample.forward(q + dq)
+            np.testing.assert_allclose((p1 - p0) / h, J[:3, i], atol=1e-5)
+            np.testing.assert_allclose(pin.log3(r0.T @ r1) / h, r0.T @ J[3:, i], atol=1e-5)
+        jd = (sample.jacobian(q + h * qd) - sample.jacobian(q - h * qd)) / (2 * h)
+        np.testing.assert_allclose(sample.jacobian_dot_times(q, qd), jd @ qd, rtol=1e-5,
+                                   atol=1e-6)
+
+
+def test_property_2_dm_dt_minus_2c_is_skew(sample, rng):
+    h = 1e-6
+    for _ in range(10):
+        q, qd, _, _ = _state(rng, sample.n)
+        m_dot = (sample.mass(q + h * qd) - sample.mass(q - h * qd)) / (2 * h)
+        n = m_dot - 2.0 * sample.coriolis(q, qd)
+        np.testing.assert_allclose(n, -n.T, atol=1e-6 * np.abs(m_dot).max() + 1e-9)
+
+
+def test_joints_are_read_by_name_and_a_finger_is_locked():
+    arm = ArmModel.from_urdf(_scara_urdf(finger=True), 'tool', joints=['joint1', 'joint2'])
+    assert arm.n == 2 and arm.joint_names == ('joint1', 'joint2')
+    full = ArmModel.from_urdf(_scara_urdf(finger=True), 'tool')
+    assert full.n == 3
+    cols = arm.joint_columns([1.0, -2.0], [3.0, 4.0])
+    np.testing.assert_array_equal(cols, [[3, 0, 1, 0, 1, 0], [0, 4, 0, -2, 0, -1]])
+
+
+@pytest.mark.parametrize('urdf, frame, joints, message', [
+    ('<robot name="x"><link', 'tool', None, 'does not parse'),
+    (None, 'flange', None, "tool frame 'flange' is not in the model"),
+    (None, 'tool', ['joint1', 'joint7'], 'joint(s) joint7 not in the URDF'),
+    (None, 'tool', ['joint2', 'joint1'], 'not in the chain order'),
+])
+def test_a_bad_description_is_refused_with_the_reason(urdf, frame, joints, message):
+    with pytest.raises(ValueError, match=None) as info:
+        ArmModel.from_urdf(urdf or _scara_urdf(), frame, joints)
+    assert message in str(info.value), str(info.value)
