@@ -57,6 +57,19 @@ def test_importing_the_core_loads_no_ros_module():
     assert p.returncode == 0, p.stdout + p.stderr
 
 
+def test_the_scara_path_loads_neither_pinocchio_nor_mujoco():
+    """They come with the optional ``arm`` extra: the SCARA's core, CLI and sweeps stay light."""
+    code = ('import sys, arc_force_control.core.simulate, arc_force_control.cli, '
+            'arc_force_control.analysis.sweep, arc_force_control.analysis.tuning; '
+            'bad = [m for m in sys.modules if m.split(".")[0] in ("pinocchio", "mujoco")]; '
+            'print(bad); sys.exit(1 if bad else 0)')
+    p = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True)
+    assert p.returncode == 0, p.stdout + p.stderr
+    probe = subprocess.run([sys.executable, '-c', 'import arc_force_control.core.arm_model, '
+                            'sys; sys.exit(0 if "pinocchio" in sys.modules else 1)'])
+    assert probe.returncode == 0   # the probe itself sees an import when there is one
+
+
 def test_ament_python_layout():
     assert (ROOT / 'resource' / 'arc_force_control').is_file()
     cfg = configparser.ConfigParser()
