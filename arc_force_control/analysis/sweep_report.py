@@ -244,7 +244,7 @@ def gains_table(rows: Sequence[dict], controllers: Sequence[str]) -> list[list[s
     """Per controller, the gains its cases ran with (the tuned ones; ``arc_paper``: none)."""
     import json
     from .laws import law_mode
-    from .tuning import SPACES, gains
+    from .tuning import format_gain, gains, SPACES
     table = []
     for ctl in controllers:
         row = next((r for r in rows if r['controller'] == ctl), None)
@@ -254,15 +254,9 @@ def gains_table(rows: Sequence[dict], controllers: Sequence[str]) -> list[list[s
         mode = law_mode(ctl)
         names = list(gains(mode, dict.fromkeys(SPACES[mode], 1.0)))
         shown = {k: over[k] for k in names if k in over}
-        text = ', '.join(f'{k} {_gain(v)}' for k, v in shown.items())
+        text = ', '.join(f'{k} {format_gain(v)}' for k, v in shown.items())
         table.append([ctl, text or "the paper's (Section IV)"])
     return table
-
-
-def _gain(v) -> str:
-    if isinstance(v, list):
-        return '[' + ', '.join(f'{x:.4g}' for x in v) + ']'
-    return f'{v:.4g}'
 
 
 def _values(rows: Sequence[dict], axis: str) -> np.ndarray:

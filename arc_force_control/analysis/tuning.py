@@ -40,7 +40,7 @@ from ..core.params import CONTROLLER_NODE
 
 __all__ = ['SPACES', 'PROFILE', 'BUDGET', 'GLOBAL', 'LOCAL', 'INCUMBENTS', 'Range',
            'candidates', 'refine', 'profile_cases', 'evaluate', 'choose', 'tune',
-           'tuning_markdown', 'write_gains', 'score']
+           'tuning_markdown', 'write_gains', 'score', 'format_gain']
 
 
 @dataclass(frozen=True)
@@ -330,7 +330,7 @@ def tuning_markdown(results: dict) -> str:
                           for r in sorted(inc['rows'], key=_condition) if passes(r) == few)
         passed = ('those at ' if few else 'all but ') + named
         lines += [f'Chosen (candidate {best["candidate"]}): '
-                  + ', '.join(f'`{k}: {_value(v)}`' for k, v in chosen.items())
+                  + ', '.join(f'`{k}: {format_gain(v)}`' for k, v in chosen.items())
                   + f' - passes {best["passed"]} of {best["cases"]} profile cases, worst '
                   f'score {best["worst"]:.2f}, median {best["median"]:.2f}.', '',
                   f'The incumbent (candidate 0) passes {inc["passed"]} of {inc["cases"]}'
@@ -349,7 +349,8 @@ def tuning_markdown(results: dict) -> str:
     return '\n'.join(lines).rstrip() + '\n'
 
 
-def _value(v) -> str:
+def format_gain(v) -> str:
+    """Format a gain (a number or a list of them) to 4 significant digits."""
     if isinstance(v, (list, tuple)):
         return '[' + ', '.join(_fmt(x) for x in v) + ']'
     return _fmt(v)
