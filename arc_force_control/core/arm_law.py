@@ -381,6 +381,29 @@ class VectorLaw:
             out = out._replace(x_a=float(k.r[0]), v_a=float(k.rdot[0]), x_a0=float(k.r[0]))
         return out
 
+    def retarget(self, state: VectorState, t: float, force=None,
+                 motion: dict | None = None) -> VectorState:
+        """
+        Follow new desired trajectories from time t without a jump (the SCARA law's retarget).
+
+        ``force``: the new f_nd trajectory; ``motion``: {index among the position rows: the
+        new r_pd trajectory}. Each filter changed restarts on its new desired trajectory
+        with x_r(t) and dx_r/dt(t) kept (its own values), and I_f, z_p are kept: the errors
+        and the compensator state are the same just before and after.
+        """
+        omega = self.gains.filter_omega
+        out = state
+        if force is not None:
+            x, xd, _ = state.force_filter.evaluate(t)
+            out = out._replace(force_filter=FilteredTrajectory.start(force, omega, t, x, xd))
+        if motion:
+            filters = list(out.motion_filters)
+            for i, desired in motion.items():
+                x, xd, _ = filters[i].evaluate(t)
+                filters[i] = FilteredTrajectory.start(desired, omega, t, x, xd)
+            out = out._replace(motion_filters=tuple(filters))
+        return out
+
     @staticmethod
     def hold(start: VectorState, new: VectorState) -> VectorState:
         """Return ``new`` with the estimates and integrators of ``start`` (anti-windup)."""
