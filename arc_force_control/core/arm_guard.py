@@ -50,7 +50,8 @@ from .safety import (CEILING_FACTOR, ContactMonitor, InputGuard, Measurement, Re
 from .stop import StopReaction
 from .wrench_check import WrenchCheck
 
-__all__ = ['ArmLimits', 'arm_limits', 'ArmInputGuard', 'ArmCommand', 'ArmGuard']
+__all__ = ['ArmLimits', 'arm_limits', 'ArmInputGuard', 'ArmCommand', 'ArmGuard',
+           'arm_internal_names', 'arm_internals', 'STATUS_CODES']
 
 #: The integration step after a gap is at most this many sample periods (as the SCARA's).
 MAX_INTEGRATION_SAMPLES = 5.0
@@ -193,7 +194,9 @@ class ArmGuard:
         self.limits = arm_limits(setup.model, setup.home, safety, sample_period, payload)
         self.counters = SafetyCounters()
         self.guard = ArmInputGuard(self.limits)
-        self.layer = SafetyLayer(self.limits.torque_limits, safe_command=safety.safe_command,
+        self.layer = SafetyLayer(self.limits.torque_limits,
+                                 timeout_samples=safety.input_timeout_samples,
+                                 safe_command=safety.safe_command,
                                  fault_factor=safety.torque_fault_factor,
                                  counters=self.counters)
         self.contact = ContactMonitor(safety, self.counters)
@@ -377,3 +380,31 @@ class ArmGuard:
         return self._command(tau_sat, 'saturated' if saturated else 'ok', '',
                              f'contact {proposal[2]}' if proposal[2] else '', diag,
                              freeze or saturated, restarted, tau)
+
+
+#: The numbers of a command's status on the internals (``status``).
+STATUS_CODES = {'ok': 0.0, 'saturated': 1.0, 'safe': 2.0, 'stop': 3.0}
+
+
+def arm_internal_names(n: int, p: int) -> list[str]:
+    """
+    Return the names of the arm law's internals, n joints and p estimated parameters.
+
+    status (:data:`STATUS_CODES`), contact, frozen, f_n, f_nd, f_nr, e_f, xi_f, r1..rn (the
+    task coordinates: r_f, t1, t2, the orientation's three, [null]), r_pd1, r_pd2 and r_pr1,
+    r_pr2 (desired and filtered, the tangential rows), theta_hat, mu_hat, V, h_z,
+    tau_law1..n, beta_hat1..p.
+    """
+    return (['status', 'contact', 'frozen', 'f_n', 'f_nd', 'f_nr', 'e_f', 'xi_f']
+            + [f'r{i + 1}' for i in range(n)]
+            + ['r_pd1', 'r_pd2', 'r_pr1', 'r_pr2', 'theta_hat', 'mu_hat', 'V', 'h_z']
+            + [f'tau_law{i + 1}' for i in range(n)] + [f'beta_hat{i + 1}' for i in range(p)])
+
+
+def arm_internals(cmd: ArmCommand) -> list[float]:
+    """Return the internals of a command the law computed (``cmd.diag`` not None), by name."""
+    d = cmd.diag
+    return ([STATUS_CODES[cmd.status], float(cmd.contact), float(cmd.frozen), d.f_n, d.f_nd,
+             d.f_nr, d.e_f, d.xi_f, *d.r.tolist(), *d.r_pd[:2].tolist(),
+             *d.r_pr[:2].tolist(), d.theta_hat, d.mu_hat, d.V, d.h_z,
+             *cmd.tau_law.tolist(), *np.asarray(d.beta_hat, dtype=float).tolist()])

@@ -349,6 +349,12 @@ class ArmSafetyConfig(_Section):
                                            'surface', 'N')
     friction_cone_ratio: float = _positive(1.0, 'largest |f_t| / |f_n| the surface can exert '
                                            '(above any friction coefficient the law allows)')
+    input_timeout_samples: int = _p(25, 'real time: sample periods without a new joint state '
+                                    'and wrench after which the watchdog sends the safe '
+                                    'command each period (the law restarts by (57) when they '
+                                    'are back)', lo=1, hi=100000)
+    max_stamp_skew: float = _positive(0.0025, 'real time: a joint state and a wrench whose '
+                                      'stamps differ by at most this make one sample', 's')
 
     def _check(self) -> None:
         self._require(self.contact_force < self.contact_lost_force,
@@ -375,9 +381,25 @@ class ArmSimNodeConfig(SimLoopConfig):
 
 @dataclass(frozen=True)
 class ArmControllerNodeConfig(_Section):
-    """The arm controller node's own parameters: where its URDF and force come from."""
+    """The arm controller node's own parameters: its URDF, its force, its timing."""
 
     SECTION = 'arm_controller_node'
+    timing: str = _p('lock_step', 'lock_step: compute once per sample whose joint state and '
+                     'wrench stamps pair within pair_tolerance, a retransmission answered '
+                     'again; realtime: the same on each arrival, pairing within '
+                     "max_stamp_skew, with a watchdog on the inputs' age",
+                     choices=('lock_step', 'realtime'))
+    input_qos: str = _p('reliable', 'reliability of the joint state and wrench subscriptions: '
+                        'reliable, or best_effort (matches both, e.g. a sensor-data '
+                        'broadcaster)', choices=('reliable', 'best_effort'))
+    pair_tolerance: float = _p(1e-4, 'lock-step: a joint state and a wrench whose stamps '
+                               'differ by at most this make one sample', 's', lo=0.0, hi=0.1)
+    realtime_priority: int = _p(0, 'real time: SCHED_FIFO priority of the process (0: '
+                                'ordinary scheduling); refused without the right, with a '
+                                'warning', lo=0, hi=99)
+    hardware_id: str = _p('arm', 'hardware_id of the /diagnostics status')
+    tare_samples: int = _p(100, '~/tare averages this many wrenches into ft_tare', lo=1,
+                           hi=100000)
     robot_description: str = _p('', 'the URDF text; empty: wait for it on the latched '
                                 'robot_description topic (robot_state_publisher)')
     description_timeout: float = _positive(10.0, 'configure waits this long for '

@@ -1,9 +1,5 @@
 """
-The law on a 6- or 7-joint arm as a managed (lifecycle) ROS node: ``arm_controller``.
-
-A first version, lock-step: what it does, it does as the offline loop does, bit for bit
-(``test/test_arm_nodes.py``); what the SCARA's node also has (real time, /diagnostics, live
-references, approach and retract, tare as a service, internals) is not here yet.
+The law on a 6- or 7-joint arm as a managed (lifecycle) ROS node: ``arc_controller``.
 
 * **configure**: the URDF from the ``robot_description`` parameter or, when it is empty,
   the latched ``robot_description`` topic (waited for up to ``description_timeout``); the
@@ -11,54 +7,90 @@ references, approach and retract, tare as a service, internals) is not here yet.
   frame or joint fails the transition with the reason); the law
   (:func:`~arc_force_control.core.arm_setup.build_arm_law`) behind the arm's safety layer
   (:class:`~arc_force_control.core.arm_guard.ArmGuard`).
-* **inputs**: ``joint_states`` read by name (other joints, a gripper's, are ignored) and the
-  wrist F/T sensor's ``ft_sensor/wrench`` in its own frame. The law takes the contact force
-  F = R_ft (f_ft - ``ft_tare``): the wrench less its reading in free air at the start
-  posture (a tare before contact, the tool side's weight while the orientation is held),
-  rotated into the base frame, then a first-order low-pass of ``force_lowpass`` Hz (0: off).
-  A sample is a joint state and a wrench of the same stamp; a sample seen again (the sim
-  retransmits one whose reply is late) gets the same answer. A wrench in another frame than
-  ``ft_frame``, a missing joint or a non-finite value is refused as the safety layer
-  refuses its own (the safe command; a run of them latches the stop).
-* **output**: ``effort_controller/commands``, one torque per arm joint in the URDF's order,
-  stamped with the sample (the ros2_control effort convention, the SCARA node's layout).
-  Deactivation, a lifecycle error and exit send zero torque, acknowledged: on an arm the
-  drive must then hold it against gravity (brakes, or its own compensation). Activation
-  restarts the law by (57), its estimates kept.
+* **activate**: inputs are taken and torque sent; the law restarts by (57), its estimates
+  kept. **deactivate**, a lifecycle error and exit send zero torque, acknowledged (the
+  ros2_control convention): on an arm the drive must then hold it against gravity (brakes,
+  or its own compensation).
+
+Topics (relative names; remap them to the driver's):
+
+* ``joint_states`` (sensor_msgs/JointState) read by name: other joints (a gripper's) are
+  ignored, a missing or repeated arm joint refuses the sample.
+* ``ft_sensor/wrench`` (geometry_msgs/WrenchStamped) of the wrist F/T sensor in its own frame
+  ``ft_frame``. The law takes the contact force F = R_ft (f_ft - ``ft_tare``), rotated into
+  the base frame, through a first-order low-pass of ``force_lowpass`` Hz (0: off). The
+  sensor's torque is not used: the contact point is the tool frame's origin, from the URDF.
+* ``effort_controller/commands`` (std_msgs/Float64MultiArray) out: one torque per arm joint in
+  the URDF's order, stamped in its layout with the sample it answers (the SCARA node's
+  convention; a forward command controller ignores the label).
+* ``~/internals`` (sensor_msgs/JointState): the law's internals by name
+  (:func:`~arc_force_control.core.arm_guard.arm_internal_names`), one per computed sample.
+* ``/diagnostics``: the state and every counter, on each event and every 250 samples.
+* ``~/reference/force`` (WrenchStamped in frame ``surface``): ``wrench.force.z`` is the new
+  f_nd [N], negative while pushing. ``~/reference/path`` (nav_msgs/Path in frame ``surface``:
+  x = t1, y = t2, z = the outer normal, its origin the plane's point): a path on the surface
+  followed at ``reference_path_speed`` while f_nd holds; the poses' orientations are ignored
+  (the tool's is held). Both are checked and taken bumplessly, or refused with the reason
+  (:mod:`~arc_force_control.core.arm_references`); a path's inverse-kinematics check runs on
+  a thread and model of its own, so the loop does not wait for it.
+* ``~/tare`` (std_srvs/Trigger): average the next ``tare_samples`` wrenches into ``ft_tare``;
+  refused while the law is active in contact.
+
+Timing (``timing``): ``lock_step`` computes once per sample, a joint state and a wrench whose
+stamps pair within ``pair_tolerance``; a sample seen again (the sim retransmits one whose
+reply is late) gets the same answer. ``realtime`` computes on each arrival, pairing within
+``max_stamp_skew``, with a watchdog: past ``input_timeout_samples`` periods without a sample
+the safe command goes out each period, and the law restarts by (57) when samples are back.
+The task's time is the sample stamps' time since the first sample computed.
 """
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
+import queue
 import sys
+import time
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Path
 import numpy as np
 import rclpy
 from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.lifecycle import TransitionCallbackReturn
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
 
 from . import conversions as cv
 from . import runtime
 from .lifecycle import EffortLifecycleNode
 from .parameters import ParameterBridge
 from .robot_description import DescriptionTimeout, wait_for_robot_description
-from .runtime import make_executor, QOS, QOS_LATEST
-from ..core.arm_guard import ArmGuard
+from .runtime import input_qos, make_executor, peak_rss_mb, QOS
+from ..core.arm_guard import arm_internal_names, arm_internals, ArmGuard
 from ..core.arm_params import (ArmConfig, ArmControllerConfig, ArmControllerNodeConfig,
                                ArmSafetyConfig, CONTROLLER_NODE)
+from ..core.arm_references import ArmReferences, ArmTaskConfig, ReferenceRefused
 from ..core.arm_setup import build_arm_law
 from ..core.lag import FirstOrderLag
 from ..core.params import ConfigError, specs
 from ..core.robot_description import load_description
 
-__all__ = ['ArmControllerNode', 'main', 'ARM_CONTROLLER_SECTIONS']
+__all__ = ['ArmControllerNode', 'main', 'ARM_CONTROLLER_SECTIONS', 'REFERENCE_FRAME',
+           'joint_arrays']
 
-#: The arm controller's parameter sections (all read-only while it runs).
+#: The arm controller's parameter sections; all but the task's are read-only while it runs.
 ARM_CONTROLLER_SECTIONS = (ArmConfig, ArmControllerConfig, ArmSafetyConfig,
-                           ArmControllerNodeConfig)
+                           ArmControllerNodeConfig, ArmTaskConfig)
+#: The frame of the references: the plane's (x = t1, y = t2, z = the outer normal).
+REFERENCE_FRAME = 'surface'
+#: Diagnostic levels.
+OK, WARN, ERROR = 0, 1, 2
+#: /diagnostics carries the counters every this many samples.
+STATUS_EVERY = 250
 
 
 class ArmControllerNode(EffortLifecycleNode):
@@ -66,66 +98,100 @@ class ArmControllerNode(EffortLifecycleNode):
 
     def __init__(self, **kwargs) -> None:
         super().__init__(CONTROLLER_NODE, **kwargs)
-        read_only = [name for cls in ARM_CONTROLLER_SECTIONS for name in specs(cls)]
-        self.params = ParameterBridge(self, ARM_CONTROLLER_SECTIONS, read_only)
+        read_only = [name for cls in ARM_CONTROLLER_SECTIONS[:-1] for name in specs(cls)]
+        self.params = ParameterBridge(self, ARM_CONTROLLER_SECTIONS, read_only,
+                                      self._on_change)
         self.node_config = self.params.get(ArmControllerNodeConfig)
         self.guard: ArmGuard | None = None
-        self.active = False
-        self.pub_cmd = None
-        self._subs = []
-        self.samples = 0
+        self.refs: ArmReferences | None = None
+        self.pub_cmd = self.pub_internals = self.pub_status = None
+        self._subs, self._task_services = [], []
+        self._pool: ThreadPoolExecutor | None = None
+        self.samples = 0           # samples answered (a refused one too)
+        self.computed = 0          # samples the law computed
+        self.rejected = 0          # samples refused here (frame, joints, values)
+        self.unpaired = 0          # real time: a joint state and a wrench too far apart
+        self.stale_count = 0       # real time: safe commands for stale inputs
+        self.recoveries = 0        # real time: watchdog trips the inputs came back from
+        self.references_taken = self.references_refused = 0
+        self.collector = runtime.RealtimeGC()
+        self.arrivals = None
+        self.compute_s = 0.0
+        self.origin_ns = None      # the stamp of task time 0: the first sample computed
+        self.last_stamp = None
+        self.last_cmd = None
         self.get_logger().info(f'mode {self.params.get(ArmControllerConfig).mode}, timing '
-                               'lock_step, the arm from robot_description')
+                               f'{self.node_config.timing}, the arm from robot_description')
 
     # ------------------------------------------------------------------ lifecycle
     def on_configure(self, state) -> TransitionCallbackReturn:
         """Take the URDF, build the arm, the law and its safety layer; create the topics."""
         arm, law = self.params.get(ArmConfig), self.params.get(ArmControllerConfig)
+        c = self.params.get(ArmControllerNodeConfig)
         try:
             urdf, source = self._description()
             description = load_description(urdf, arm)
             setup = build_arm_law(arm, law, urdf)
+            planner = build_arm_law(arm, law, urdf)   # the path check's own model (a thread)
+            if c.force_lowpass >= 0.5 / law.sample_period:
+                raise ConfigError(f'force_lowpass = {c.force_lowpass:g} Hz is not below the '
+                                  f'Nyquist frequency {0.5 / law.sample_period:g} Hz of the '
+                                  'sample period')
         except (ConfigError, DescriptionTimeout, ValueError) as exc:
             self.get_logger().error(f'configure failed: {exc}')
             return TransitionCallbackReturn.FAILURE
-        self.setup, self.tool = setup, description.tool
+        self.node_config = c
+        self.setup, self.planner, self.tool = setup, planner, description.tool
         self.ft_frame = arm.ft_frame
         self.joints = list(setup.model.joint_names)
         self.guard = ArmGuard(setup, self.params.get(ArmSafetyConfig), law.sample_period,
                               abs(law.f_nd_offset) + abs(law.f_nd_amplitude),
                               (arm.payload_mass_min, arm.payload_mass_max,
                                arm.payload_inertia_max), law.delta_e)
-        c = self.node_config
-        if c.force_lowpass >= 0.5 / law.sample_period:
-            self.get_logger().error(f'configure failed: force_lowpass = {c.force_lowpass:g} Hz '
-                                    f'is not below the Nyquist frequency '
-                                    f'{0.5 / law.sample_period:g} Hz of the sample period')
-            return TransitionCallbackReturn.FAILURE
+        self.refs = ArmReferences(self.guard, self.params.get(ArmTaskConfig))
+        self.period_ns = int(round(law.sample_period * 1e9))
+        self.arrivals = runtime.PeriodMeter(self.period_ns)
+        self.tolerance_ns = int(round(1e9 * (c.pair_tolerance if c.timing == 'lock_step'
+                                             else self.guard.safety.max_stamp_skew)))
         self._tare = np.array(c.ft_tare, dtype=float)
+        self._taring: list | None = None
         self._lag = (FirstOrderLag(c.force_lowpass, law.sample_period)
                      if c.force_lowpass > 0.0 else None)
         self._lagged = None
+        self._pending: dict = {}                   # the loop thread's own
+        self._checked: queue.SimpleQueue = queue.SimpleQueue()   # paths checked, by the pool
+        self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix='path_check')
+        self.internals = cv.InternalsMessage(arm_internal_names(len(self.joints),
+                                                                setup.params.size))
         self.pub_cmd = self.create_publisher(Float64MultiArray, 'effort_controller/commands',
                                              QOS)
+        self.pub_internals = self.create_publisher(JointState, '~/internals', QOS)
+        self.pub_status = self.create_publisher(DiagnosticArray, '/diagnostics', QOS)
+        qos = input_qos(c.input_qos)
+        ref_qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         self._subs = [
-            self.create_subscription(JointState, 'joint_states', self._on_joint_state,
-                                     QOS_LATEST),
-            self.create_subscription(WrenchStamped, 'ft_sensor/wrench', self._on_wrench,
-                                     QOS_LATEST)]
+            self.create_subscription(JointState, 'joint_states', self._on_joint_state, qos),
+            self.create_subscription(WrenchStamped, 'ft_sensor/wrench', self._on_wrench, qos),
+            self.create_subscription(WrenchStamped, '~/reference/force', self._on_force_ref,
+                                     ref_qos),
+            self.create_subscription(Path, '~/reference/path', self._on_path_ref, ref_qos)]
+        self._task_services = [self.create_service(Trigger, '~/tare', self._on_tare)]
         self._reset_inputs()
-        self.get_logger().info(f'configured: {len(self.joints)} joints '
-                               f'{self.joints}, the URDF from {source}')
+        self.get_logger().info(f'configured: {len(self.joints)} joints {self.joints}, the URDF '
+                               f'from {source}')
         return TransitionCallbackReturn.SUCCESS
 
     def _reset_inputs(self) -> None:
         """Forget the last inputs, the sample answered and the low-pass's memory."""
-        self._js = self._w = None
-        self._answered = None      # (stamp, command) of the last sample answered
+        self._js = self._w = None      # (stamp_ns, message)
+        self._answered = None          # (stamp, command) of the last sample answered
+        self._used_w = None            # the stamp of the wrench last computed on
         self._lagged = None
+        self.last_arrival = None
 
     def _description(self) -> tuple[str, str]:
         """Return the URDF and where it came from: the parameter, else the latched topic."""
-        c = self.node_config
+        c = self.params.get(ArmControllerNodeConfig)
         if c.robot_description.strip():
             return c.robot_description, 'the robot_description parameter'
         # this node's executor is running this callback: wait on a helper node of our own
@@ -145,6 +211,7 @@ class ArmControllerNode(EffortLifecycleNode):
             self.guard.request_restart()
         self.active = True
         self.get_logger().info('active: sending torque')
+        self._status(OK, 'active')
         return TransitionCallbackReturn.SUCCESS
 
     def on_deactivate(self, state) -> TransitionCallbackReturn:
@@ -168,11 +235,18 @@ class ArmControllerNode(EffortLifecycleNode):
     def _destroy_topics(self) -> None:
         for sub in self._subs:
             self.destroy_subscription(sub)
-        self._subs = []
-        if self.pub_cmd is not None:
-            self.destroy_publisher(self.pub_cmd)
-            self.pub_cmd = None
-        self.guard = None
+        for srv in self._task_services:
+            self.destroy_service(srv)
+        self._subs, self._task_services = [], []
+        for name in ('pub_cmd', 'pub_internals', 'pub_status'):
+            pub = getattr(self, name)
+            if pub is not None:
+                self.destroy_publisher(pub)
+                setattr(self, name, None)
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+        self.guard = self.refs = None
 
     def go_safe(self, why: str) -> None:
         """
@@ -191,31 +265,176 @@ class ArmControllerNode(EffortLifecycleNode):
         except Exception as exc:  # noqa: BLE001 - on the way out: say it, do not raise
             print(f'[arm_controller] {why}: the zero command failed: {exc}', file=sys.stderr)
 
+    # ------------------------------------------------------------------ parameters
+    def _on_change(self, configs: dict) -> None:
+        task = configs.get(ArmTaskConfig)
+        if task is not None and self.refs is not None:
+            self.refs.config = task
+            self.get_logger().info('reference parameters changed')
+
+    # ------------------------------------------------------------------ services, references
+    def _on_tare(self, request, response):
+        """~/tare: average the next tare_samples wrenches into ft_tare."""
+        if self.guard is None:
+            response.success, response.message = False, 'not configured'
+        elif self.active and self.guard.contact.in_contact:
+            response.success = False
+            response.message = ('refused: the law is active in contact, so the wrench carries '
+                                'the contact force; tare in free air (inactive, or off the '
+                                'surface)')
+        else:
+            self._taring = []
+            response.success = True
+            response.message = (f'averaging the next {self.node_config.tare_samples} wrenches '
+                                'into ft_tare (reported on /diagnostics)')
+        return response
+
+    def _tare_sample(self, msg: WrenchStamped) -> None:
+        f = msg.wrench.force
+        value = (f.x, f.y, f.z)
+        if msg.header.frame_id != self.ft_frame or not np.all(np.isfinite(value)):
+            return
+        self._taring.append(value)
+        if len(self._taring) >= self.node_config.tare_samples:
+            self._tare = np.mean(np.array(self._taring), axis=0)
+            self._taring = None
+            text = 'tare done: ft_tare = ({:.4g}, {:.4g}, {:.4g}) N'.format(*self._tare)
+            self.get_logger().info(text)
+            self._status(OK, text)
+
+    def _refuse_reference(self, text: str) -> None:
+        self.references_refused += 1
+        self.get_logger().warning(f'reference refused: {text}')
+        self._status(WARN, f'reference refused: {text}; the last valid one is kept')
+
+    def _on_force_ref(self, msg: WrenchStamped) -> None:
+        if msg.header.frame_id != REFERENCE_FRAME:
+            self._refuse_reference(f"force reference in frame '{msg.header.frame_id}', not "
+                                   f"'{REFERENCE_FRAME}'")
+            return
+        self._pending['force'] = float(msg.wrench.force.z)
+
+    def _on_path_ref(self, msg: Path) -> None:
+        frames = {msg.header.frame_id} | {p.header.frame_id for p in msg.poses} - {''}
+        if frames != {REFERENCE_FRAME}:
+            self._refuse_reference(f"path in frame(s) {sorted(frames)}, not '{REFERENCE_FRAME}'")
+            return
+        if self.guard is None or self.guard.state is None or self.last_stamp is None:
+            self._refuse_reference('the law has not run yet: a path is taken from its first '
+                                   'sample on')
+            return
+        points = np.array([(p.pose.position.x, p.pose.position.y, p.pose.position.z)
+                           for p in msg.poses], dtype=float).reshape(-1, 3)
+        t = (self.last_stamp - self.origin_ns) * 1e-9
+        q = self.guard.last.q if self.guard.last is not None else self.setup.home
+        refs, planner = self.refs, self.planner
+        future = self._pool.submit(refs.check_path, points, t, np.array(q), planner)
+        future.add_done_callback(self._checked.put)
+
+    def _apply_references(self, t: float) -> None:
+        """Hand the waiting references to the law at task time t (in the loop's thread)."""
+        pending, self._pending = list(self._pending.items()), {}
+        while not self._checked.empty():   # in the order they came: each one said
+            pending.append(('path', self._checked.get()))
+        for kind, value in pending:
+            try:
+                if kind == 'force':
+                    text = self.refs.follow_force(value, t)
+                else:
+                    text = self.refs.follow_path(value.result(), t)
+            except ReferenceRefused as exc:
+                self._refuse_reference(str(exc))
+                continue
+            except Exception as exc:  # noqa: BLE001 - a failed check refuses, the loop goes on
+                self._refuse_reference(f'the check failed: {type(exc).__name__}: {exc}')
+                continue
+            self.references_taken += 1
+            self.get_logger().info(text)
+            self._status(OK, text)
+
     # ------------------------------------------------------------------ samples
     def _on_joint_state(self, msg: JointState) -> None:
         if not self.active:
             return
+        stamp = cv.stamp_to_ns(msg.header.stamp)
         answered = self._answered
-        if answered is not None and cv.stamp_to_ns(msg.header.stamp) == answered[0]:
-            self.pub_cmd.publish(answered[1])   # a retransmitted sample: the same answer
+        if answered is not None and stamp == answered[0]:
+            if self.node_config.timing == 'lock_step':
+                self.pub_cmd.publish(answered[1])   # a retransmitted sample: the same answer
             return
-        self._js = msg
-        self._compute()
+        self._js = (stamp, msg)
+        self._pair()
 
     def _on_wrench(self, msg: WrenchStamped) -> None:
+        if self._taring is not None:
+            self._tare_sample(msg)
         if self.active:
-            self._w = msg
-            self._compute()
+            self._w = (cv.stamp_to_ns(msg.header.stamp), msg)
+            self._pair()
 
-    def _compute(self) -> None:
-        """Answer the sample once its joint state and wrench of one stamp are in."""
+    def _pair(self) -> None:
+        """Answer the sample once a joint state and a wrench that pair are in."""
         js, w = self._js, self._w
         if js is None or w is None:
             return
-        stamp = cv.stamp_to_ns(js.header.stamp)
-        if stamp != cv.stamp_to_ns(w.header.stamp) or (
-                self._answered is not None and stamp == self._answered[0]):
+        stamp = js[0]
+        if self._answered is not None and stamp == self._answered[0]:
             return
+        if abs(stamp - w[0]) > self.tolerance_ns:
+            if self.node_config.timing == 'realtime' and w[0] != self._used_w:
+                self.unpaired += 1   # the newer half waits for its partner
+            return
+        if self.node_config.timing == 'realtime':
+            if w[0] == self._used_w:
+                return
+            self._arrived()
+        self._compute(stamp, js[1], w[1])
+        self._used_w = w[0]
+        self.collector.idle()
+
+    def _arrived(self) -> None:
+        """Real time: a new sample came; the watchdog recovers if it had tripped."""
+        now = time.monotonic_ns()
+        self.arrivals.tick(now)
+        self.last_arrival = now
+        if self.guard.layer.input_tick(True) == 'recover':
+            self.recoveries += 1
+            self.guard.request_restart()
+            self.get_logger().info('watchdog: inputs are back; the law restarts by (57)')
+            self._status(OK, 'inputs are back; the law restarted by (57)')
+
+    def _watchdog_layer(self):
+        return self.guard.layer
+
+    def _watchdog_expired(self, now: int) -> None:
+        """Send the safe command for one more period without inputs."""
+        layer = self.guard.layer
+        watch = layer.expire()
+        self.stale_count += 1
+        stamp = (self.last_stamp or 0) + self.period_ns
+        cmd = self.guard.safe_command('watchdog')
+        self._send(stamp, cmd.tau)
+        if watch == 'trip':
+            text = (f'watchdog: no new joint state and wrench for {layer.timeout_samples} '
+                    f'samples ({layer.timeout_samples * self.period_ns * 1e-6:g} ms); sending '
+                    f'the safe command ({layer.safe_command})')
+            self.get_logger().warning(text)
+            self._status(ERROR, text)
+
+    def _send(self, stamp: int, tau) -> None:
+        msg = cv.make_effort_command(tau, stamp)
+        self.pub_cmd.publish(msg)
+        self.last_stamp, self.last_cmd = stamp, msg
+        self._answered = (stamp, msg)
+
+    def _compute(self, stamp: int, js: JointState, w: WrenchStamped) -> None:
+        start = time.perf_counter()
+        g = self.guard
+        if self.origin_ns is None:
+            self.origin_ns = stamp
+        t = (stamp - self.origin_ns) * 1e-9
+        refused_before = g.counters.rejected_inputs
+        lagged = self._lagged
         try:
             q, qd = joint_arrays(js, self.joints)
             if w.header.frame_id != self.ft_frame:
@@ -226,35 +445,107 @@ class ArmControllerNode(EffortLifecycleNode):
             if not np.all(np.isfinite(f_ft)):
                 raise cv.InputError('a wrench force component is not finite')
         except cv.InputError as exc:
+            self.rejected += 1
             self.get_logger().warning(f'sample refused: {exc}', throttle_duration_sec=1.0)
-            cmd = self.guard.refuse(str(exc))   # counted; a run of them latches the stop
-            tau = cmd.tau
-            if cmd.status == 'stop' and cmd.event.startswith('stop'):
-                self.get_logger().error(f't = {stamp * 1e-9:.3f} s: {cmd.event}')
+            cmd = g.refuse(str(exc))   # counted; a run of them latches the stop
         else:
             force = self.tool.sensor_rotation(q) @ (f_ft - self._tare)
             if self._lag is not None:   # the first sample: the filter has settled
                 x = tuple(force.tolist())
-                y = x if self._lagged is None else self._lag.step(self._lagged[0],
-                                                                  self._lagged[1], x)
-                self._lagged = (y, x)
+                y = x if lagged is None else self._lag.step(lagged[0], lagged[1], x)
+                lagged = (y, x)
                 force = np.array(y)
-            cmd = self.guard.step(stamp * 1e-9, q, qd, force)
-            tau = cmd.tau
-            if cmd.event:
-                self.get_logger().warning(f't = {stamp * 1e-9:.3f} s: {cmd.event}')
+            if (self._pending or not self._checked.empty()) and g.state is not None:
+                self._apply_references(t)
+            cmd = g.step(t, q, qd, force)
+            if g.counters.rejected_inputs == refused_before:
+                self._lagged = lagged   # the low-pass advances on accepted samples only
         self.samples += 1
-        msg = cv.make_effort_command(tau, stamp)
-        self._answered = (stamp, msg)
-        self.pub_cmd.publish(msg)
+        self._send(stamp, cmd.tau)
+        if cmd.diag is not None:
+            self.computed += 1
+            self.pub_internals.publish(self.internals.fill(arm_internals(cmd), stamp))
+        self._report(stamp, cmd)
+        self.compute_s += time.perf_counter() - start
+
+    def _report(self, stamp: int, cmd) -> None:
+        """Log and publish on /diagnostics what a sample changed."""
+        if cmd.event:
+            level = ERROR if cmd.status == 'stop' else WARN
+            text = f't = {(stamp - self.origin_ns) * 1e-9:.3f} s: {cmd.event}'
+            (self.get_logger().error if level == ERROR else self.get_logger().warning)(text)
+            self._status(level, text)
+        elif cmd.status == 'safe':
+            self.get_logger().warning(f'safe command sent: {cmd.reason}',
+                                      throttle_duration_sec=1.0)
+            if self.guard.counters.rejected_inputs % STATUS_EVERY == 1:
+                self._status(ERROR, f'{cmd.reason}; safe command sent')
+        elif self.samples % STATUS_EVERY == 0:
+            if cmd.status == 'stop':
+                self._status(ERROR, f'stopped: {cmd.reason}')
+            else:
+                self._status(WARN if cmd.status == 'saturated' or not cmd.contact else OK,
+                             'torque saturated' if cmd.status == 'saturated' else
+                             ('running: in contact' if cmd.contact else 'running: no contact'))
+
+    def counters(self) -> dict:
+        """Every counter of the node and its safety layer."""
+        values = {'samples': self.samples, 'computed': self.computed,
+                  'inputs_rejected': self.rejected, 'unpaired_inputs': self.unpaired,
+                  'references_taken': self.references_taken,
+                  'references_refused': self.references_refused}
+        g = self.guard
+        if g is not None:
+            c = g.counters
+            values.update({'stop': g.stop.reason or 'none', 'in_contact': g.contact.in_contact,
+                           'ft_tare': ' '.join(f'{v:.4g}' for v in self._tare),
+                           'refused_samples': c.rejected_inputs, 'saturated_samples': c.saturated,
+                           'output_faults': c.output_faults, 'watchdog_trips': c.watchdog_trips,
+                           'stale_samples': c.stale_samples, 'contact_losses': c.contact_losses,
+                           'restarts': c.restarts, 'stops': c.stops,
+                           'watchdog_tripped': g.layer.tripped})
+            if g.state is not None:
+                values.update({'theta_hat': f'{g.state.theta_hat:.6g}',
+                               'mu_hat': f'{g.state.mu_hat:.6g}'})
+        return values
+
+    def _status(self, level: int, message: str) -> None:
+        """Publish the state on /diagnostics (what diagnostic_aggregator reads)."""
+        if self.pub_status is None:
+            return
+        status = DiagnosticStatus(level=bytes([level]), name=f'{self.get_name()}: control',
+                                  message=message, hardware_id=self.node_config.hardware_id,
+                                  values=[KeyValue(key=k, value=str(v)) for k, v in
+                                          self.counters().items()])
+        arr = DiagnosticArray(status=[status])
+        if self.last_stamp is not None:
+            arr.header.stamp = cv.ns_to_stamp(self.last_stamp)
+        self.pub_status.publish(arr)
+
+    def summary(self) -> str:
+        """One line of counters for the end of the run."""
+        v = self.counters()
+        return (f'{v["samples"]} samples answered, {v["computed"]} computed in '
+                f'{self.compute_s:.3f} s, {v["inputs_rejected"]} refused here, '
+                f'{v.get("refused_samples", 0)} refused in all, {v.get("watchdog_trips", 0)} '
+                f'watchdog trips, {v.get("stops", 0)} stops; peak resident memory '
+                f'{peak_rss_mb():.1f} MB')
+
+    def timing_report(self) -> str:
+        """Real-time mode: the period between sample arrivals and the watchdog's doing."""
+        arrivals = self.arrivals.report() if self.arrivals is not None else 'none'
+        trips = self.guard.counters.watchdog_trips if self.guard is not None else 0
+        return (f'arrivals: {arrivals}; {trips} watchdog trips ({self.recoveries} with the '
+                f'inputs back after it, mid-run), {self.stale_count} safe commands for stale '
+                f'inputs, {self.unpaired} unpaired inputs')
 
 
 def joint_arrays(msg: JointState, joints) -> tuple[np.ndarray, np.ndarray]:
     """
     Return (q, qd) of ``joints`` from a JointState, by name; other joints are ignored.
 
-    InputError for a missing joint (named), arrays whose lengths differ from the names, or a
-    non-finite value.
+    InputError for a missing or repeated joint (named), arrays whose lengths differ from the
+    names, or a non-finite value.
     """
     names = list(msg.name)
     if len(msg.position) != len(names) or len(msg.velocity) != len(names):
@@ -262,6 +553,9 @@ def joint_arrays(msg: JointState, joints) -> tuple[np.ndarray, np.ndarray]:
     missing = [j for j in joints if j not in names]
     if missing:
         raise cv.InputError(f'JointState lacks joint(s) {missing} of {list(joints)}')
+    twice = sorted({j for j in joints if names.count(j) > 1})
+    if twice:
+        raise cv.InputError(f'JointState names joint(s) {twice} more than once')
     idx = [names.index(j) for j in joints]
     q = np.array([msg.position[i] for i in idx], dtype=float)
     qd = np.array([msg.velocity[i] for i in idx], dtype=float)
@@ -280,7 +574,10 @@ def main(args=None) -> int:
         executor = make_executor(node)
         if node.node_config.autostart:
             runtime.autostart(node)
-        runtime.spin(executor)
+        if node.node_config.timing == 'realtime':
+            node.run_realtime(executor)
+        else:
+            runtime.spin(executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except Exception as exc:  # noqa: BLE001 - any failure: a message, zero torque, status 1
@@ -290,7 +587,9 @@ def main(args=None) -> int:
         if node is not None:
             if node.active:
                 node.go_safe('exit')
-            print(f'[arm_controller] {node.samples} samples answered', file=sys.stderr)
+            print(f'[arm_controller] {node.summary()}', file=sys.stderr)
+            if node.node_config.timing == 'realtime':
+                print(f'[arm_controller] {node.timing_report()}', file=sys.stderr)
             node.destroy_node()
         rclpy.try_shutdown()
     return rc

@@ -539,47 +539,9 @@ class ControllerNode(EffortLifecycleNode):
             self.get_logger().info('watchdog: inputs are back; the law restarts by (57)')
             self._status(OK, 'inputs are back; the law restarted by (57)')
 
-    def run_realtime(self, executor) -> None:
-        """
-        Real-time mode: compute on the arrival of each sample, with a watchdog on its age.
-
-        The plant (on a real arm, its driver) is the clock: the law runs as soon as a joint
-        state and a wrench of the same sample are in, as in lock-step. Between samples the
-        executor waits for messages until the watchdog's deadline, the last arrival plus
-        ``input_timeout_samples`` sample periods; past it the safe command goes out once per
-        period until a sample comes again.
-        """
-        runtime.log_os_setting(self, runtime.set_realtime_priority(
-            self.node_config.realtime_priority))
-        self.collector.start()
-        try:
-            self._realtime_loop(executor)
-        finally:
-            self.collector.stop()
-
-    def _realtime_loop(self, executor) -> None:
-        while runtime.running():
-            if not self.active or self.last_arrival is None:
-                executor.spin_once(timeout_sec=0.01)
-                continue
-            layer = self.guarded.layer
-            now = time.monotonic_ns()
-            limit = self.last_arrival + layer.timeout_samples * self.period_ns
-            if now < limit:
-                executor.spin_once(timeout_sec=(limit - now) * 1e-9)
-                continue
-            # late, perhaps only because this process was not scheduled: take what is
-            # waiting before calling the inputs stale
-            before = self.last_arrival
-            executor.spin_once(timeout_sec=0.0)
-            if self.last_arrival != before:
-                continue
-            self._watchdog_expired(now)
-            next_check = now + self.period_ns
-            while runtime.running() and self.last_arrival < now \
-                    and time.monotonic_ns() < next_check:
-                executor.spin_once(timeout_sec=max(0.0, (next_check - time.monotonic_ns())
-                                                   * 1e-9))
+    def _watchdog_layer(self):
+        """Return the safety layer whose watchdog the real-time loop runs."""
+        return self.guarded.layer
 
     def _watchdog_expired(self, now: int) -> None:
         """Send the safe command for one more period without inputs."""

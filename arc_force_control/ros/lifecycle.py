@@ -1,15 +1,24 @@
 """
-What every node that drives effort does on the way out of its lifecycle, once.
+What every node that drives effort shares: the way out of its lifecycle, and real time.
 
 :class:`EffortLifecycleNode` is a managed node whose subclasses say how to make the robot
 safe (``go_safe``) and how to drop their topics (``_destroy_topics``); shutting down from any
 state does both, and destroying the node destroys its lifecycle state machine too (which
 otherwise keeps the node alive).
+
+In real time (:meth:`EffortLifecycleNode.run_realtime`) the plant, or a real arm's driver,
+is the clock: a subclass computes on the arrival of each sample, and this loop waits for
+messages until the watchdog's deadline, calling the subclass's ``_watchdog_expired`` once a
+period while no sample comes.
 """
 
 from __future__ import annotations
 
+import time
+
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
+
+from . import runtime
 
 __all__ = ['EffortLifecycleNode']
 
@@ -18,6 +27,10 @@ class EffortLifecycleNode(LifecycleNode):
     """A lifecycle node that sends joint torque; see the module docstring."""
 
     active = False
+    #: monotonic ns of the last sample's arrival (real time), None before one
+    last_arrival = None
+    #: the sample period [ns]
+    period_ns = 0
 
     def go_safe(self, why: str) -> None:
         """Send the safe command and say why (the subclass's)."""
@@ -25,6 +38,14 @@ class EffortLifecycleNode(LifecycleNode):
 
     def _destroy_topics(self) -> None:
         """Destroy the node's publishers, subscriptions and services (the subclass's)."""
+        raise NotImplementedError
+
+    def _watchdog_layer(self):
+        """Return the SafetyLayer whose ``timeout_samples`` the watchdog waits (subclass's)."""
+        raise NotImplementedError
+
+    def _watchdog_expired(self, now: int) -> None:
+        """Send the safe command for one more period without inputs (the subclass's)."""
         raise NotImplementedError
 
     def on_shutdown(self, state) -> TransitionCallbackReturn:
@@ -39,3 +60,45 @@ class EffortLifecycleNode(LifecycleNode):
         """Destroy the node and its lifecycle state machine (which else keeps it alive)."""
         super().destroy_node()
         self._state_machine.destroy_when_not_in_use()
+
+    def run_realtime(self, executor) -> None:
+        """
+        Real-time mode: compute on the arrival of each sample, with a watchdog on its age.
+
+        The plant (on a real arm, its driver) is the clock: the law runs as soon as a joint
+        state and a wrench of the same sample are in, as in lock-step. Between samples the
+        executor waits for messages until the watchdog's deadline, the last arrival plus
+        ``input_timeout_samples`` sample periods; past it the safe command goes out once per
+        period until a sample comes again.
+        """
+        runtime.log_os_setting(self, runtime.set_realtime_priority(
+            self.node_config.realtime_priority))
+        self.collector.start()
+        try:
+            self._realtime_loop(executor)
+        finally:
+            self.collector.stop()
+
+    def _realtime_loop(self, executor) -> None:
+        while runtime.running():
+            if not self.active or self.last_arrival is None:
+                executor.spin_once(timeout_sec=0.01)
+                continue
+            layer = self._watchdog_layer()
+            now = time.monotonic_ns()
+            limit = self.last_arrival + layer.timeout_samples * self.period_ns
+            if now < limit:
+                executor.spin_once(timeout_sec=(limit - now) * 1e-9)
+                continue
+            # late, perhaps only because this process was not scheduled: take what is
+            # waiting before calling the inputs stale
+            before = self.last_arrival
+            executor.spin_once(timeout_sec=0.0)
+            if self.last_arrival != before:
+                continue
+            self._watchdog_expired(now)
+            next_check = now + self.period_ns
+            while runtime.running() and self.last_arrival < now \
+                    and time.monotonic_ns() < next_check:
+                executor.spin_once(timeout_sec=max(0.0, (next_check - time.monotonic_ns())
+                                                   * 1e-9))
