@@ -10,7 +10,7 @@ OUT    ?= runs/reproduce
 # DDS stays on this machine (docs/design.md); the tests pick their own private domain id.
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 
-.PHONY: install reproduce test soak bench docs clean sweep tune arm-study arm-tune
+.PHONY: install reproduce reproduce-arm test soak bench docs clean sweep tune arm-study arm-tune
 
 $(STAMP): setup.py setup.cfg package.xml
 	$(PYTHON) -m venv $(VENV)
@@ -22,6 +22,10 @@ install: $(STAMP)  ## create .venv and install the package with ROS wheels, plot
 
 reproduce: $(STAMP)  ## the main job: Section IV through the ROS nodes, recorded, analyzed
 	$(BIN)/arc-force-control reproduce --out $(OUT)
+
+reproduce-arm: $(STAMP)  ## a1, a2 x 5 laws on the UR5e and the Panda through the ROS nodes, recorded
+	$(BIN)/arc-force-control reproduce --robot ur5e --out runs/reproduce_ur5e
+	$(BIN)/arc-force-control reproduce --robot panda --out runs/reproduce_panda
 
 # pytest-xdist workers (at most 3), each taking whole modules, the session's study fixture's
 # users together (test/conftest.py), so fixtures are computed once; each worker's ROS

@@ -36,6 +36,8 @@ SCENARIOS = ('s1', 's2')
 #: The robots ``simulate --robot`` takes: Section IV's SCARA, and the general arms.
 ROBOTS = ('scara', 'ur5e', 'panda')
 ARM_SCENARIOS = ('a1', 'a2')
+#: Seconds per run of the arm's reproduction through the nodes (its final span: the last 2 s).
+ARM_REPRODUCTION_DURATION = 10.0
 
 
 def _parse_set(items: Sequence[str]) -> dict[str, Any]:
@@ -260,6 +262,14 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     from .analysis.bag import BagError
     from .analysis.report import analyze_bags
     try:
+        if _arm_bags(args.bags):
+            from .analysis.arm_reproduction import analyze_arm_bags
+            out = analyze_arm_bags(args.bags, args.out, 'Analysis of ' + ', '.join(
+                Path(b).name for b in args.bags))
+            print(out['report'].split('Figures:')[0].rstrip())
+            print(f'\nwritten: {args.out}/metrics.json, {args.out}/report.md and '
+                  f'{len(out["figures"])} figures', file=sys.stderr)
+            return 0
         out = analyze_bags(args.bags, args.out, title='Analysis of ' + ', '.join(
             Path(b).name for b in args.bags))
     except BagError as exc:
@@ -269,6 +279,16 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     print(f'\nwritten: {args.out}/metrics.json, {args.out}/report.md and '
           f'{len(out["figures"])} figures', file=sys.stderr)
     return 0
+
+
+def _arm_bags(paths) -> bool:
+    """Return whether the bags are of arm runs (all of them; a mix is refused)."""
+    from .analysis.arm_bag import is_arm_bag
+    from .analysis.bag import BagError, read_bag
+    kinds = {is_arm_bag(read_bag(p, topics=())) for p in paths}
+    if len(kinds) > 1:
+        raise BagError('the bags mix SCARA and arm runs: analyze each kind apart')
+    return kinds == {True}
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
@@ -287,7 +307,37 @@ def cmd_replay(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_reproduce_arm(args: argparse.Namespace) -> int:
+    """reproduce --robot: the arm's study through the ROS nodes (analysis/arm_reproduction)."""
+    from .analysis.arm_reproduction import reproduce_arm
+    from .ros.bringup import RunFailed
+    t0 = time.perf_counter()
+    duration = args.duration if args.duration is not None else ARM_REPRODUCTION_DURATION
+    out = Path(args.out if args.out is not None else f'runs/reproduce_{args.robot}')
+    jobs = args.jobs or 2 * (os.cpu_count() or 1)   # latency-bound loops: two per core
+    print(f'[{time.perf_counter() - t0:5.1f} s] {args.robot}: 10 runs of {duration:g} s, '
+          f'{jobs} at a time', file=sys.stderr)
+    try:
+        report = reproduce_arm(args.robot, out, duration, jobs, progress=lambda s: print(
+            f'[{time.perf_counter() - t0:5.1f} s] {s}', file=sys.stderr))
+    except RunFailed as exc:
+        print(f'arc-force-control reproduce: {exc}', file=sys.stderr)
+        return 1
+    print(report['report'].split('Figures:')[0].rstrip())
+    held = sum(ok for _, ok, _ in report['claims'])
+    print(f'\n[{time.perf_counter() - t0:5.1f} s] {held} of {len(report["claims"])} claims held; '
+          f'{out}/report.md, metrics.json, {len(report["figures"])} figures, 10 bags',
+          file=sys.stderr)
+    return 0 if report['held'] else 1
+
+
 def cmd_reproduce(args: argparse.Namespace) -> int:
+    if args.robot != 'scara':
+        return cmd_reproduce_arm(args)
+    if args.duration is None:
+        args.duration = 10.0
+    if args.out is None:
+        args.out = 'runs/reproduce'
     from .analysis.report import analyze_bags
     from .ros.bringup import run_many, RunFailed, RunSpec
     out = Path(args.out)
@@ -626,15 +676,20 @@ def build_parser() -> argparse.ArgumentParser:
                                     'sim_node and controller_node in lock-step, record each '
                                     'to DIR/<scenario>_<controller>.mcap, analyze the bags '
                                     'and write report.md, metrics.json and the figures.')
-    rr.add_argument('--out', default='runs/reproduce', metavar='DIR',
-                    help='output folder (default runs/reproduce)')
+    rr.add_argument('--robot', default='scara', choices=('scara', 'ur5e', 'panda'),
+                    help='scara (default): Section IV; ur5e or panda: a1 and a2 with ARC, DRC, '
+                         'AC, hybrid and admittance through arm_sim_node and '
+                         'arm_controller_node, recorded to DIR/<robot>_<scenario>_<law>.mcap, '
+                         f'{ARM_REPRODUCTION_DURATION:g} s each unless --duration says')
+    rr.add_argument('--out', default=None, metavar='DIR',
+                    help='output folder (default runs/reproduce, runs/reproduce_<robot>)')
     rr.add_argument('--jobs', type=int, default=0, metavar='N',
                     help='runs at a time, each on its own ROS_DOMAIN_ID (default: two per '
                          'core; 1: one after the other)')
     rr.add_argument('--no-pin', dest='pin', action='store_false',
                     help='leave the processes wherever the scheduler puts them (default: '
                          'each run on one CPU, the runs spread over the CPUs)')
-    rr.set_defaults(func=cmd_reproduce)
+    rr.set_defaults(func=cmd_reproduce, duration=None)   # by robot: 10 s, or the arm's
 
     st = sub.add_parser('study', parents=[common],
                         help='the six offline runs of Section IV: tables and claims',

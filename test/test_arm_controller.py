@@ -31,7 +31,7 @@ def _sim_tare(robot='ur5e'):
     arm, law = load_arm_config(robot)
     sim = ArmSimulation(arm, law, load_arm_plant_config('a1'),
                         sensor=ArmSensorConfig(force_source='flange_tared'))
-    return [float(v) for v in sim.sim._tare]
+    return [float(v) for v in sim.sim.free_air_force()]
 
 
 def _spin_until(ros_node, condition, what, timeout=20.0):

@@ -34,7 +34,7 @@ def test_lock_step_through_both_nodes_equals_offline(tmp_path, ros_node, robot):
     arm, law = load_arm_config(robot)
     offline = ArmSimulation(arm, law, load_arm_plant_config('a1'), 'arc',
                             ArmSensorConfig(force_source='flange_tared', force_bandwidth=30.0))
-    tare = [float(v) for v in offline.sim._tare]
+    tare = [float(v) for v in offline.sim.free_air_force()]
     commands = {}
     sub = ros_node.create_subscription(
         Float64MultiArray, '/effort_controller/commands',

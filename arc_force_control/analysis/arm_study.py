@@ -113,9 +113,15 @@ def arm_claims(results: Mapping) -> list[tuple[str, bool, str]]:
     return out
 
 
-def arm_study_markdown(results: Mapping, duration: float) -> tuple[str, bool]:
-    """Return the study as markdown and whether every claim held."""
-    lines = [f'Offline closed loop, {duration:g} s per run, the MuJoCo plant with the '
+def arm_study_markdown(results: Mapping, duration: float, intro: str | None = None,
+                       tuning_note: bool = True) -> tuple[str, bool]:
+    """
+    Return the study as markdown and whether every claim held.
+
+    ``intro``: the first paragraph (default: the offline study's); ``tuning_note``: say how
+    the gains were chosen and that these runs sense exactly (the offline study's case).
+    """
+    lines = [intro or f'Offline closed loop, {duration:g} s per run, the MuJoCo plant with the '
              'surface of Eq. (3); errors from the plant\'s truth; "final" = the last 2 s.', '']
     for robot in sorted({k[0] for k in results}):
         lines += [f'### {robot}', '',
@@ -139,13 +145,14 @@ def arm_study_markdown(results: Mapping, duration: float) -> tuple[str, bool]:
                 f'{m["final_k_e_hat"]:.0f} | {m["final_mu_hat"]:.3f} | '
                 f'{m["final_mass_hat"]:.3f} |')
         truth = next(m['truth'] for k, m in results.items() if k[0] == robot)
+        note = (' ARC, DRC, AC: the reference gains; ARC tuned, hybrid, admittance: each tuned '
+                'by the same procedure (docs/arm_tuning.md), over a noisy, delayed sensing '
+                'profile, while these runs sense exactly, as Section IV does.'
+                if tuning_note else '')
         lines += ['', f'True values: k_e = {truth["k_e"]:.0f} N/m, mu = {truth["mu"]:g}, '
                   f'payload mass = {truth["mass"]:g} kg. The baselines do not adapt: their '
-                  'columns show the nominal values they run on. ARC, DRC, AC: the reference '
-                  'gains; ARC tuned, hybrid, admittance: each tuned by the same procedure '
-                  '(docs/arm_tuning.md), over a noisy, delayed sensing profile, while these '
-                  'runs sense exactly, as Section IV does. The estimates need not converge '
-                  '(a2 is not an identification experiment).', '']
+                  f'columns show the nominal values they run on.{note} The estimates need not '
+                  'converge (a2 is not an identification experiment).', '']
         stopped = [(k, m['stop_reason']) for k, m in sorted(results.items())
                    if k[0] == robot and m.get('stop_reason')]
         if stopped:

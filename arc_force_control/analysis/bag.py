@@ -16,7 +16,7 @@ from mcap.reader import make_reader, NonSeekingReader
 from mcap_ros2.decoder import DecoderFactory
 import numpy as np
 
-from ..cdr import decode_joint_state, JointStateDecoder, JointStateRecord
+from ..cdr import decode_command, decode_joint_state, JointStateDecoder, JointStateRecord
 from ..core.simulate import log_columns
 
 __all__ = ['Bag', 'read_bag', 'run_columns', 'BagError', 'decode_joint_state',
@@ -53,7 +53,8 @@ class Bag:
 
 
 #: Types read without the generic decoder: a factory of decoders, one per channel.
-FAST_DECODERS = {'sensor_msgs/msg/JointState': JointStateDecoder}
+FAST_DECODERS = {'sensor_msgs/msg/JointState': JointStateDecoder,
+                 'std_msgs/msg/Float64MultiArray': lambda: decode_command}
 
 
 def _collect(bag: Bag, reader, topics=None, in_file_order: bool = False) -> None:
@@ -75,11 +76,13 @@ def _collect(bag: Bag, reader, topics=None, in_file_order: bool = False) -> None
         bag.messages.setdefault(topic, []).append((message.log_time, decode(message.data)))
 
 
-def read_bag(path: str | Path, topics=None) -> Bag:
+def read_bag(path: str | Path, topics=None, in_file_order: bool = False) -> Bag:
     """
     Read the messages (of ``topics``, default all) and the metadata records of an MCAP bag.
 
-    Raises BagError for a file that is not MCAP at all.
+    ``in_file_order``: the messages of each topic as written, not merged by log time (for a
+    reader that keys them by stamp: twice as fast). Raises BagError for a file that is not
+    MCAP at all.
     """
     path = Path(path)
     bag = Bag(str(path))
@@ -93,7 +96,7 @@ def read_bag(path: str | Path, topics=None) -> Bag:
             except (McapError, EOFError, ValueError, OSError):
                 summary = None
             if summary is not None:
-                _collect(bag, reader, topics)
+                _collect(bag, reader, topics, in_file_order)
                 for record in reader.iter_metadata():
                     bag.metadata[record.name] = dict(record.metadata)
                 return bag

@@ -401,9 +401,17 @@ def arm_internal_names(n: int, p: int) -> list[str]:
             + [f'tau_law{i + 1}' for i in range(n)] + [f'beta_hat{i + 1}' for i in range(p)])
 
 
-def arm_internals(cmd: ArmCommand) -> list[float]:
-    """Return the internals of a command the law computed (``cmd.diag`` not None), by name."""
+def arm_internals(cmd: ArmCommand, size: int) -> list[float]:
+    """
+    Return a command's internals in the order of :func:`arm_internal_names` (``size`` long).
+
+    A sample the law did not compute (``cmd.diag`` None: refused, a fault, the stop) has its
+    status, contact and frozen flags, and NaN for the rest.
+    """
     d = cmd.diag
+    if d is None:
+        return [STATUS_CODES[cmd.status], float(cmd.contact), float(cmd.frozen)] + \
+            [math.nan] * (size - 3)
     return ([STATUS_CODES[cmd.status], float(cmd.contact), float(cmd.frozen), d.f_n, d.f_nd,
              d.f_nr, d.e_f, d.xi_f, *d.r.tolist(), *d.r_pd[:2].tolist(),
              *d.r_pr[:2].tolist(), d.theta_hat, d.mu_hat, d.V, d.h_z,

@@ -91,6 +91,7 @@ class ArmSimulator:
         self.T = sample_period
         self._period_ns = int(round(sample_period * 1e9))
         urdf = arm.load_urdf() if urdf is None else urdf
+        self._urdf = urdf
         self.model = ArmModel.from_urdf(urdf, arm.tool_frame, arm.joint_names)
         self.home = np.array(arm.home, dtype=float)
         self.plane = Plane.make(arm.plane_normal, self.model.forward(self.home)[0],
@@ -125,17 +126,23 @@ class ArmSimulator:
         self._held = self.holding.copy()   # with a command delay: the command held now
         self.tool = (ToolWrench(self.model, arm.ft_frame, urdf)
                      if sensor.force_source != 'tip' else None)
-        self._tare = None
-        if sensor.force_source == 'flange_tared':
-            # the F/T reading in free air at home, the true tool side at rest: -R^T m g
-            side = self.tool.tool
-            if plant.payload_mass > 0.0:
-                side = side + payload_inertia(self.plant.payload_parameters())
-            rot = self.tool.sensor_rotation(self.home)
-            self._tare = -rot.T @ (side.mass * self.tool.gravity)
+        self._tare = self.free_air_force() if sensor.force_source == 'flange_tared' else None
         self._output = None
         self._joints = None
         self._force = None
+
+    def free_air_force(self) -> np.ndarray:
+        """
+        Return the F/T sensor's force in free air at home, its own frame [N]: -R^T m g.
+
+        The true tool side at rest (the URDF's probe and the plant's payload): what a tare
+        before contact reads, the ``ft_tare`` of a controller on this plant.
+        """
+        tool = self.tool or ToolWrench(self.model, self.arm.ft_frame, self._urdf)
+        side = tool.tool
+        if self.config.payload_mass > 0.0:
+            side = side + payload_inertia(self.plant.payload_parameters())
+        return -tool.sensor_rotation(self.home).T @ (side.mass * tool.gravity)
 
     @property
     def stamp_ns(self) -> int:

@@ -24,7 +24,8 @@ Topics (relative names; remap them to the driver's):
   the URDF's order, stamped in its layout with the sample it answers (the SCARA node's
   convention; a forward command controller ignores the label).
 * ``~/internals`` (sensor_msgs/JointState): the law's internals by name
-  (:func:`~arc_force_control.core.arm_guard.arm_internal_names`), one per computed sample.
+  (:func:`~arc_force_control.core.arm_guard.arm_internal_names`), one per sample answered
+  (NaN where the law did not compute it: its status says why).
 * ``/diagnostics``: the state and every counter, on each event and every 250 samples.
 * ``~/reference/force`` (WrenchStamped in frame ``surface``): ``wrench.force.z`` is the new
   f_nd [N], negative while pushing. ``~/reference/path`` (nav_msgs/Path in frame ``surface``:
@@ -464,7 +465,8 @@ class ArmControllerNode(EffortLifecycleNode):
         self._send(stamp, cmd.tau)
         if cmd.diag is not None:
             self.computed += 1
-            self.pub_internals.publish(self.internals.fill(arm_internals(cmd), stamp))
+        self.pub_internals.publish(self.internals.fill(
+            arm_internals(cmd, len(self.internals.names)), stamp))
         self._report(stamp, cmd)
         self.compute_s += time.perf_counter() - start
 

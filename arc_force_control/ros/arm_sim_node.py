@@ -12,7 +12,11 @@ the offline loop integrates. Each sample it publishes, with one stamp:
   the force and the moment about its origin that the robot side exerts on the tool side,
   the probe's and the payload's weight and inertia included, as a real sensor at the flange
   reports it (:mod:`~arc_force_control.core.tool_wrench` takes the contact force back out);
-* ``/clock``.
+* ``/clock``;
+* ``~/truth`` (sensor_msgs/JointState by name, as the controller's internals; with
+  ``publish_truth``): the plant's exact q1..qn, qd1..qn, f_n (the contact force along the
+  plane's outer normal, negative pressing), tip1..tip3 (the tool tip in the base frame) and
+  phi_e (the surface's rest position), what a run is scored by.
 
 At start it publishes the URDF on ``/robot_description``, latched, as robot_state_publisher
 does. It takes ``effort_controller/commands`` with one torque per arm joint, in the URDF's
@@ -25,9 +29,12 @@ from __future__ import annotations
 
 import sys
 
+from sensor_msgs.msg import JointState
+
 from . import conversions as cv
 from .parameters import ParameterBridge
 from .robot_description import publish_robot_description
+from .runtime import QOS
 from .sim_node import main as sim_main, SimNode
 from ..core.arm_params import (ArmConfig, ArmPlantConfig, ArmSensorConfig, ArmSimNodeConfig,
                                SIM_NODE as ARM_SIM_NODE)
@@ -64,6 +71,12 @@ class ArmSimNode(SimNode):
         self.scenario = self.params.get(ArmPlantConfig).scenario
         self.messages = cv.ArmSampleMessages(self.sim.model.joint_names, arm.ft_frame)
         self.pub_description = publish_robot_description(self, self.urdf)
+        n = self.n_joints
+        self.truth = cv.InternalsMessage([f'q{i + 1}' for i in range(n)]
+                                         + [f'qd{i + 1}' for i in range(n)]
+                                         + ['f_n', 'tip1', 'tip2', 'tip3', 'phi_e'])
+        self.pub_truth = (self.create_publisher(JointState, '~/truth', QOS)
+                          if self.node_config.publish_truth else None)
 
     @property
     def sample_period(self) -> float:
@@ -79,6 +92,9 @@ class ArmSimNode(SimNode):
         self.pub_wrench.publish(m.wrench)
         self.pub_js.publish(m.joint_state)
         self.pub_clock.publish(m.clock)
+        if self.pub_truth is not None:
+            self.pub_truth.publish(self.truth.fill(
+                [*y.q, *y.qd, y.f_n, *y.p_tip, y.phi_e], self.stamp_ns))
 
 
 def main(args=None) -> int:

@@ -37,7 +37,7 @@ import yaml
 from .conversions import command_stamp_from_cdr, stamp_to_ns
 from .schemas import message_definition
 
-__all__ = ['BagWriter', 'Recorder', 'RUN_TOPICS', 'qos_to_rosbag2', 'main', 'METADATA_NAME']
+__all__ = ['BagWriter', 'Recorder', 'RUN_TOPICS', 'ARM_TOPICS', 'qos_to_rosbag2', 'main', 'METADATA_NAME']
 
 #: Every topic of a run, with its type.
 RUN_TOPICS = {
@@ -51,9 +51,15 @@ RUN_TOPICS = {
     '/arc_controller/reference/force': 'geometry_msgs/msg/WrenchStamped',
     '/arc_controller/reference/motion': 'trajectory_msgs/msg/JointTrajectory',
 }
+#: The arm's run adds these: the plant's truth and the path reference.
+ARM_TOPICS = {
+    '/arm_sim/truth': 'sensor_msgs/msg/JointState',
+    '/arc_controller/reference/path': 'nav_msgs/msg/Path',
+}
 #: Topics stamped by their publisher's clock, not by a sample: logged at the latest sample.
 PUBLISHER_STAMPED = frozenset({'/arc_controller/reference/force',
-                               '/arc_controller/reference/motion'})
+                               '/arc_controller/reference/motion',
+                               '/arc_controller/reference/path'})
 METADATA_NAME = 'arc_force_control'
 INFINITE_NS = 9223372036854775807
 
@@ -158,10 +164,17 @@ class Recorder:
         self.on_message = on_message
         self.last_stamp = 0
         self.subscriptions = {}
+        self.add(self.topics)
+
+    def add(self, topics: dict) -> None:
+        """Subscribe to more ``topics`` ({topic: type name}) from now on."""
         from .runtime import QOS
-        for topic, type_name in self.topics.items():
+        for topic, type_name in topics.items():
+            if topic in self.subscriptions:
+                continue
+            self.topics[topic] = type_name
             cls = _msg_class(type_name)
-            self.subscriptions[topic] = node.create_subscription(
+            self.subscriptions[topic] = self.node.create_subscription(
                 cls, topic, self._callback(topic, type_name, cls), QOS, raw=True)
 
     def matched(self, topics: Iterable[str]) -> bool:

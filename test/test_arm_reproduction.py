@@ -1,0 +1,65 @@
+"""
+The arm's run through the nodes, recorded and analyzed: the bag scores as the offline loop.
+
+One lock-step run of ``arm_sim_node`` and ``arm_controller_node`` through
+:func:`~arc_force_control.ros.arm_bringup.run_arm`, recorded to MCAP; the columns read back
+from the bag (truth, internals, commands) equal the offline loop's with the same force path,
+bit for bit, and ``analyze`` reports from it with the metadata the bag carries.
+"""
+
+import subprocess
+import sys
+
+from arc_force_control.analysis.arm_bag import arm_bag_columns, arm_truth
+from arc_force_control.analysis.bag import parameters, read_bag
+from arc_force_control.core.arm_simulate import simulate_arm
+import numpy as np
+import pytest
+
+DURATION = 0.6
+
+
+@pytest.mark.parametrize('robot, law', [('ur5e', 'arc'), ('panda', 'hybrid')])
+def test_the_bag_of_a_node_run_equals_the_offline_log(tmp_path, robot, law):
+    from arc_force_control.ros.arm_bringup import ArmRunSpec, run_arm
+    from arc_force_control.ros.runtime import ros_environment
+    bag_path = tmp_path / f'{robot}.mcap'
+    domain = int(ros_environment()['ROS_DOMAIN_ID'])
+    result = run_arm(ArmRunSpec(robot, 'a1', law, duration=DURATION, record=str(bag_path),
+                                log_dir=str(tmp_path / 'logs'), domain_id=domain))
+    n = int(round(DURATION / 0.002)) + 1
+    assert result.samples == n, result.controller_log
+    bag = read_bag(bag_path)
+    assert bag.run['robot'] == robot and '<robot' in bag.run['urdf']
+    assert parameters(bag, 'arc_controller')['mode'] == law
+    assert arm_truth(bag) == {'k_e': 2000.0, 'mu': 0.2, 'mass': 2.0}
+    cols = arm_bag_columns(bag)
+    offline = simulate_arm(robot, 'a1', law, DURATION,
+                           sensor={'force_source': 'flange_tared', 'force_bandwidth': 30.0})
+    off = offline.columns
+    joints = len(offline.meta['joints'])
+    keys = ['t', 'f_n', 'f_nd', 'e_f', 'path1', 'path2', 'path_d1', 'path_d2', 'path_error',
+            'orientation_error', 'theta_hat', 'mu_hat', 'beta_hat1', 'saturated', 'fault',
+            'stop', *[f'q{i + 1}' for i in range(joints)],
+            *[f'tau{i + 1}' for i in range(joints)]]
+    for key in keys:
+        np.testing.assert_array_equal(cols[key], off[key], err_msg=key)
+    print(f'{robot} {law}: {n} samples through the nodes, {len(keys)} columns equal offline')
+
+
+def test_analyze_reads_an_arm_bag(tmp_path):
+    from arc_force_control.ros.arm_bringup import ArmRunSpec, run_arm
+    bags = []
+    for law in ('arc', 'drc'):
+        bags.append(str(tmp_path / f'{law}.mcap'))
+        run_arm(ArmRunSpec('ur5e', 'a1', law, duration=0.3, record=bags[-1],
+                           log_dir=str(tmp_path / law)))
+    out = subprocess.run([sys.executable, '-m', 'arc_force_control.cli', 'analyze', *bags,
+                          '--out', str(tmp_path / 'report')], capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert '| a1 | ARC |' in out.stdout and '| a1 | DRC |' in out.stdout, out.stdout
+    assert "ur5e a1: ARC's final errors at most a third of DRC's" in out.stdout
+    figures = sorted(p.name for p in (tmp_path / 'report').glob('*.png'))
+    assert figures == ['arm_ur5e_a1_estimates.png', 'arm_ur5e_a1_force.png',
+                       'arm_ur5e_a1_path.png', 'arm_ur5e_a1_torques.png']
