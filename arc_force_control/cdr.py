@@ -21,9 +21,29 @@ from __future__ import annotations
 import struct
 from typing import NamedTuple
 
-__all__ = ['CdrError', 'Stamp', 'Header', 'JointStateRecord', 'JointStateDecoder',
+__all__ = ['CdrError', 'STAMP_LABEL', 'label_stamp', 'record_stamp',
+           'Stamp', 'Header', 'JointStateRecord', 'JointStateDecoder',
            'decode_joint_state', 'WrenchRecord', 'decode_wrench', 'CommandRecord',
            'decode_command']
+
+
+#: The label of an effort command's first dimension that carries the sample it answers.
+STAMP_LABEL = 'stamp_ns='
+
+
+def label_stamp(label: str) -> int | None:
+    """Return the stamp [ns] a ``stamp_ns=<n>`` label carries, or None."""
+    if not label.startswith(STAMP_LABEL):
+        return None
+    try:
+        return int(label[len(STAMP_LABEL):])
+    except ValueError:
+        return None
+
+
+def record_stamp(record: 'CommandRecord') -> int | None:
+    """Return the sample stamp [ns] a decoded effort command carries, or None if unstamped."""
+    return label_stamp(record.labels[0]) if record.labels else None
 
 
 class CdrError(ValueError):

@@ -263,7 +263,7 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     from .analysis.report import analyze_bags
     try:
         if _arm_bags(args.bags):
-            from .analysis.arm_reproduction import analyze_arm_bags
+            from .analysis.arm_report import analyze_arm_bags
             out = analyze_arm_bags(args.bags, args.out, 'Analysis of ' + ', '.join(
                 Path(b).name for b in args.bags))
             print(out['report'].split('Figures:')[0].rstrip())
@@ -308,8 +308,8 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 
 def cmd_reproduce_arm(args: argparse.Namespace) -> int:
-    """reproduce --robot: the arm's study through the ROS nodes (analysis/arm_reproduction)."""
-    from .analysis.arm_reproduction import reproduce_arm
+    """Run reproduce --robot: the arm's study through the ROS nodes (ros/arm_bringup)."""
+    from .ros.arm_bringup import reproduce_arm
     from .ros.bringup import RunFailed
     t0 = time.perf_counter()
     duration = args.duration if args.duration is not None else ARM_REPRODUCTION_DURATION

@@ -2,32 +2,35 @@
 Launch the controller and the simulated robot, optionally with the recorder.
 
 For full ROS 2 installs (``launch`` is not on the package index this package is tested
-against; ``arc-force-control run`` does the same without it):
+against; ``arc-force-control run`` and ``reproduce`` do the same without it):
 
     ros2 launch arc_force_control arc_force_control.launch.py scenario:=s2 controller:=arc
-    ros2 launch arc_force_control arc_force_control.launch.py sim:=false params_file:=arm.yaml
+    ros2 launch arc_force_control arc_force_control.launch.py robot:=ur5e scenario:=a2
+    ros2 launch arc_force_control arc_force_control.launch.py robot:=panda sim:=false \
+        params_file:=my_cell.yaml autostart:=false
 
-Arguments: ``scenario`` (s1, s2), ``controller`` (arc, drc, ac, hybrid, admittance),
-``timing`` (lock_step, realtime), ``duration`` [s], ``params_file`` (an extra ROS parameter
-file for both nodes, read last), ``sim`` (true: start the simulated robot; false: a real
-arm's drivers publish the inputs), ``record`` (an .mcap path: start the recorder),
-``autostart`` (true: the controller configures and activates itself; false: drive its
-lifecycle services).
+Arguments: ``robot`` (scara: the paper's 2-DOF arm; ur5e, panda: the law on n joints, the
+URDF from /robot_description), ``scenario`` (s1, s2 on the SCARA, a1, a2 on an arm; default
+the first), ``controller`` (arc, drc, ac, hybrid, admittance; the baselines with their
+tuned gains), ``timing`` (lock_step, realtime), ``duration`` [s], ``params_file`` (an extra
+ROS parameter file for both nodes, read last), ``sim`` (true: start the simulated robot;
+false: a real arm's drivers publish the inputs and robot_state_publisher the URDF),
+``record`` (an .mcap path: start the recorder), ``autostart`` (true: the controller
+configures and activates itself; false: drive its lifecycle services).
+
+With ``robot:=ur5e|panda sim:=true`` the controller gets the sim's F/T reading in free air
+at the start posture as ``ft_tare`` and a 30 Hz force low-pass, as ``reproduce --robot``
+does; on a real arm set ``ft_tare`` (or call ``~/tare`` in free air) in ``params_file``.
 """
 
 import os
-
-from ament_index_python.packages import get_package_share_directory
-from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument, OpaqueFunction
-from launch.substitutions import LaunchConfiguration
-from launch_ros.actions import Node
 
 PACKAGE = 'arc_force_control'
 
 #: The launch arguments and their defaults (the README lists the same).
 ARGUMENTS = {
-    'scenario': 's1',
+    'robot': 'scara',
+    'scenario': '',
     'controller': 'arc',
     'timing': 'lock_step',
     'duration': '10.0',
@@ -36,39 +39,76 @@ ARGUMENTS = {
     'record': '',
     'autostart': 'true',
 }
+ARMS = ('ur5e', 'panda')
+
+
+def node_specs(arg, config: str) -> list:
+    """
+    Return the nodes to start as (executable, name, parameters) for the arguments ``arg``.
+
+    ``arg(name)`` gives an argument's value; ``config`` is the package's config folder.
+    Pure, so a test can check it without the launch package.
+    """
+    robot, timing, law = arg('robot'), arg('timing'), arg('controller')
+    if robot not in ('scara', *ARMS):
+        raise ValueError(f'robot:={robot} is not one of scara, {", ".join(ARMS)}')
+    extra = [arg('params_file')] if arg('params_file') else []
+    record = arg('record')
+    sim_common = {'timing': timing, 'duration': float(arg('duration')),
+                  'min_subscribers': 2 if record else 1, 'clock_subscribers': 1 if record else 0}
+    if robot == 'scara':
+        scenario = arg('scenario') or 's1'
+        controller = ('controller_node', 'arc_controller', [
+            os.path.join(config, 'robot.yaml'), os.path.join(config, 'controller.yaml'),
+            *extra, {'mode': law, 'timing': timing, 'autostart': arg('autostart') == 'true'}])
+        sim = ('sim_node', 'scara_sim', [
+            os.path.join(config, 'robot.yaml'), os.path.join(config, 'sim.yaml'),
+            os.path.join(config, 'scenarios', scenario + '.yaml'), *extra, sim_common])
+    else:
+        arms = os.path.join(config, 'arms')
+        scenario = arg('scenario') or 'a1'
+        tuned = os.path.join(arms, 'tuned', f'{robot}_{law}.yaml')
+        files = [os.path.join(arms, 'law.yaml'), os.path.join(arms, f'{robot}.yaml')]
+        if law in ('hybrid', 'admittance') and os.path.isfile(tuned):
+            files.append(tuned)
+        own = {'mode': law, 'timing': timing, 'autostart': arg('autostart') == 'true'}
+        if arg('sim') == 'true':
+            own.update(ft_tare=_free_air(robot, scenario), force_lowpass=30.0)
+        controller = ('arm_controller_node', 'arc_controller', [*files, *extra, own])
+        sim = ('arm_sim_node', 'arm_sim', [
+            os.path.join(arms, f'{robot}.yaml'),
+            os.path.join(arms, 'scenarios', scenario + '.yaml'), *extra, sim_common])
+    nodes = [controller]
+    if arg('sim') == 'true':
+        nodes.append(sim)
+    if record:
+        nodes.append(('recorder_node', 'arc_recorder', [{'output': record}]))
+    return nodes
+
+
+def _free_air(robot: str, scenario: str) -> list:
+    """Return the arm sim's F/T force in free air at home: the controller's ft_tare."""
+    from arc_force_control.ros.arm_bringup import ArmRunSpec, free_air_tare
+    return free_air_tare(ArmRunSpec(robot, scenario))
 
 
 def _nodes(context):
-    share = get_package_share_directory(PACKAGE)
-    config = os.path.join(share, 'config')
+    from ament_index_python.packages import get_package_share_directory
+    from launch.substitutions import LaunchConfiguration
+    from launch_ros.actions import Node
+    config = os.path.join(get_package_share_directory(PACKAGE), 'config')
 
     def arg(name):
         return LaunchConfiguration(name).perform(context)
-
-    extra = [arg('params_file')] if arg('params_file') else []
-    timing = arg('timing')
-    controller = Node(
-        package=PACKAGE, executable='controller_node', name='arc_controller', output='screen',
-        parameters=[os.path.join(config, 'robot.yaml'), os.path.join(config, 'controller.yaml'),
-                    *extra, {'mode': arg('controller'), 'timing': timing,
-                             'autostart': arg('autostart') == 'true'}])
-    nodes = [controller]
-    if arg('sim') == 'true':
-        nodes.append(Node(
-            package=PACKAGE, executable='sim_node', name='scara_sim', output='screen',
-            parameters=[os.path.join(config, 'robot.yaml'), os.path.join(config, 'sim.yaml'),
-                        os.path.join(config, 'scenarios', arg('scenario') + '.yaml'), *extra,
-                        {'timing': timing, 'duration': float(arg('duration')),
-                         'min_subscribers': 2 if arg('record') else 1,
-                         'clock_subscribers': 1 if arg('record') else 0}]))
-    if arg('record'):
-        nodes.append(Node(package=PACKAGE, executable='recorder_node', name='arc_recorder',
-                          output='screen', parameters=[{'output': arg('record')}]))
-    return nodes
+    return [Node(package=PACKAGE, executable=exe, name=name, output='screen',
+                 parameters=parameters)
+            for exe, name, parameters in node_specs(arg, config)]
 
 
 def generate_launch_description():
     """Declare the arguments and the nodes."""
+    from launch import LaunchDescription
+    from launch.actions import DeclareLaunchArgument, OpaqueFunction
     return LaunchDescription(
         [DeclareLaunchArgument(name, default_value=value) for name, value in ARGUMENTS.items()]
         + [OpaqueFunction(function=_nodes)])

@@ -7,6 +7,8 @@ import subprocess
 import sys
 import xml.etree.ElementTree as ET
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 PKG = ROOT / 'arc_force_control'
 ROS_MODULES = ('rclpy', 'std_msgs', 'sensor_msgs', 'geometry_msgs', 'rosgraph_msgs',
@@ -105,6 +107,16 @@ def test_package_xml_names_every_ros_package_the_code_imports():
     assert {'python3-numpy', 'python3-yaml', 'python3-zstandard'} <= deps
 
 
+def _launch_module():
+    """Import the launch file as a module (it imports launch only inside its functions)."""
+    import importlib.util
+    path = ROOT / 'launch' / 'arc_force_control.launch.py'
+    spec = importlib.util.spec_from_file_location('arc_launch', path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 def test_the_launch_file_compiles_names_installed_executables_and_existing_files():
     """The launch package is not on the index here: check what can be checked without it."""
     import re
@@ -113,16 +125,38 @@ def test_the_launch_file_compiles_names_installed_executables_and_existing_files
     tree = ast.parse(text, str(launch))
     compile(tree, str(launch), 'exec')
     setup = (ROOT / 'setup.py').read_text()
-    for exe in set(re.findall(r"executable='(\w+)'", text)):
-        assert f"'{exe} = " in setup, exe
-    for name in re.findall(r"'([\w./]+\.yaml)'", text):
-        assert (ROOT / 'config' / name).is_file(), name
-    args = next(n for n in ast.walk(tree) if isinstance(n, ast.Assign)
-                and getattr(n.targets[0], 'id', '') == 'ARGUMENTS')
-    names = {k.value for k in args.value.keys}
-    assert names == {'scenario', 'controller', 'timing', 'duration', 'params_file', 'sim',
-                     'record', 'autostart'}
+    module = _launch_module()
+    names = set(module.ARGUMENTS)
+    assert names == {'robot', 'scenario', 'controller', 'timing', 'duration', 'params_file',
+                     'sim', 'record', 'autostart'}
     readme = (ROOT / 'README.md').read_text()
     for name in names:
         assert f'`{name}`' in readme.split('launch/arc_force_control.launch.py', 1)[1], name
     assert "('share/' + package_name + '/launch', glob('launch/*.launch.py'))" in setup
+    # every robot, scenario and law: installed executables and parameter files that exist
+    for robot, scenarios in (('scara', ('', 's2')), ('ur5e', ('', 'a2')), ('panda', ('a1',))):
+        for scenario in scenarios:
+            for law in ('arc', 'hybrid'):
+                for sim, record in (('true', 'run.mcap'), ('false', '')):
+                    values = {**module.ARGUMENTS, 'robot': robot, 'scenario': scenario,
+                              'controller': law, 'sim': sim, 'record': record}
+                    nodes = module.node_specs(values.__getitem__, str(ROOT / 'config'))
+                    exes = [n[0] for n in nodes]
+                    arm = robot != 'scara'
+                    assert exes[0] == ('arm_controller_node' if arm else 'controller_node')
+                    assert (('arm_sim_node' if arm else 'sim_node') in exes) == (sim == 'true')
+                    assert ('recorder_node' in exes) == bool(record)
+                    for exe, name, params in nodes:
+                        assert f"'{exe} = " in setup, exe
+                        for p in params:
+                            assert isinstance(p, dict) or Path(p).is_file(), p
+                    own = nodes[0][2][-1]
+                    assert own['mode'] == law
+                    if arm and sim == 'true':
+                        assert len(own['ft_tare']) == 3 and own['force_lowpass'] == 30.0
+                    if arm and law == 'hybrid':
+                        assert any(str(p).endswith(f'tuned/{robot}_hybrid.yaml')
+                                   for p in nodes[0][2])
+    with pytest.raises(ValueError, match='robot:=kuka'):
+        module.node_specs({**module.ARGUMENTS, 'robot': 'kuka'}.__getitem__, 'config')
+    assert re.search(r'executable=exe', text)

@@ -225,3 +225,58 @@ def test_real_time_through_both_nodes_with_the_watchdog(tmp_path):
     print(f'{answered} of {samples} samples answered; {line}')
     assert answered >= 0.8 * samples, out
     assert '1 watchdog trips (0 with the inputs back after it, mid-run)' in line, out
+
+
+def test_a_drive_that_compensates_gravity_and_a_sensor_that_reads_the_reaction(
+        tmp_path, ros_node):
+    """
+    drive_gravity: arm takes g_0(q) of the URDF's links off; ft_sign: tool_on_robot negates.
+
+    A law whose arm is unknown (unknown: base) refuses drive_gravity: arm.
+    """
+    from geometry_msgs.msg import WrenchStamped
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+
+    from arc_force_control.ros.runtime import QOS
+    arm, law = load_arm_config('ur5e')
+    urdf = load_urdf('ur5e')
+    commands = {}
+    ros_node.create_subscription(Float64MultiArray, '/effort_controller/commands',
+                                 lambda m: commands.__setitem__(cv.command_stamp(m),
+                                                                tuple(m.data)), QOS)
+    pub_js = ros_node.create_publisher(JointState, '/joint_states', QOS)
+    pub_w = ros_node.create_publisher(WrenchStamped, '/ft_sensor/wrench', QOS)
+    ctl = NodeProcess('arm_controller_node',
+                      _files(tmp_path, robot_description=urdf, autostart=True,
+                             drive_gravity='arm', ft_sign='tool_on_robot'), tmp_path / 'ctl.log')
+    _spin_until(ros_node, lambda: pub_w.get_subscription_count() > 0
+                and pub_js.get_subscription_count() > 0, ctl.output)
+    offline = ArmSimulation(arm, law, load_arm_plant_config('a1'))
+    y = offline.sim.output()
+    q, qd = offline.sim.measured_joints()
+    setup = offline.setup
+    tool = ToolWrench(setup.model, arm.ft_frame, urdf)
+    force = setup.plane.normal * y.f_n
+    w = cv.make_wrench((0.0, 0.0), 'ft_sensor', 0)
+    w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = (   # the reaction: negated
+        -float(v) for v in tool.sensor_rotation(q).T @ force)
+    pub_w.publish(w)
+    pub_js.publish(cv.make_joint_state(list(setup.model.joint_names), q, qd, [0.0] * 6, 0))
+    _spin_until(ros_node, lambda: 0 in commands, ctl.output)
+    assert ctl.stop() == 0
+    guard = ArmGuard(build_arm_law(arm, law, urdf), ArmSafetyConfig(), law.sample_period,
+                     abs(law.f_nd_offset) + abs(law.f_nd_amplitude),
+                     (arm.payload_mass_min, arm.payload_mass_max, arm.payload_inertia_max),
+                     law.delta_e)
+    tau = guard.step(0.0, q, qd, tool.sensor_rotation(q) @ (tool.sensor_rotation(q).T @ force))
+    zero = np.zeros(6)
+    g0 = guard.setup.dynamics.regressor(q, zero, zero, zero)[1]
+    assert np.linalg.norm(g0) > 10.0    # the links' gravity is tens of N m
+    np.testing.assert_allclose(commands[0], tau.tau - g0, rtol=0.0, atol=1e-12)
+    bad = NodeProcess('arm_controller_node',
+                      _files(tmp_path, robot_description=urdf, autostart=True,
+                             drive_gravity='arm'), tmp_path / 'bad.log',
+                      extra=['-p', 'unknown:=base'])   # beside ur5e.yaml's /** value
+    assert bad.proc.wait(timeout=60) == 1
+    assert 'drive_gravity = arm needs unknown = payload' in bad.output(), bad.output()

@@ -28,6 +28,7 @@ from typing import Mapping
 import numpy as np
 
 from .bag import Bag, BagError, parameters
+from ..cdr import record_stamp
 
 __all__ = ['arm_bag_columns', 'is_arm_bag', 'arm_truth', 'TRUTH_TOPIC']
 
@@ -51,10 +52,9 @@ def _by_stamp(messages) -> dict:
 
 
 def _commands(bag: Bag) -> dict:
-    from ..ros.conversions import command_stamp
     out = {}
     for _, m in bag.messages.get(COMMANDS, []):
-        stamp = command_stamp(m)
+        stamp = record_stamp(m)
         if stamp is not None:
             out.setdefault(stamp, list(m.data))
     return out
@@ -94,7 +94,7 @@ def arm_bag_columns(bag: Bag) -> dict:
     if not internals:
         raise BagError(f'{bag.path}: no messages on {INTERNALS}')
     if not truth:
-        raise BagError(f'{bag.path}: no messages on {TRUTH_TOPIC} (the plant\'s truth)')
+        raise BagError(f"{bag.path}: no messages on {TRUTH_TOPIC} (the plant's truth)")
     commands = _commands(bag)
     stamps = sorted(s for s in internals if s in truth and s in commands)
     if not stamps:

@@ -403,6 +403,12 @@ class ArmControllerNodeConfig(_Section):
     hardware_id: str = _p('arm', 'hardware_id of the /diagnostics status')
     tare_samples: int = _p(100, '~/tare averages this many wrenches into ft_tare', lo=1,
                            hi=100000)
+    drive_gravity: str = _p('none', 'none: the drive applies the torque sent; arm: it adds '
+                            "its own gravity compensation of the arm's links (a UR's "
+                            "direct_torque, a Franka's torque interface), so the node sends the "
+                            "law's torque less the URDF links' gravity g_0(q) (the payload's "
+                            "stays the law's, adapted; needs unknown = payload)",
+                            choices=('none', 'arm'))
     robot_description: str = _p('', 'the URDF text; empty: wait for it on the latched '
                                 'robot_description topic (robot_state_publisher)')
     description_timeout: float = _positive(10.0, 'configure waits this long for '
@@ -413,6 +419,10 @@ class ArmControllerNodeConfig(_Section):
                         lo=-1e4, hi=1e4)
     force_lowpass: float = _p(0.0, 'first-order low-pass of the contact force (0: off)', 'Hz',
                               lo=0.0, hi=1e4)
+    ft_sign: str = _p('robot_on_tool', "what the F/T sensor's wrench is: robot_on_tool (the "
+                      "force the robot side exerts on the tool side, the sim's) or "
+                      'tool_on_robot (its reaction: negated)',
+                      choices=('robot_on_tool', 'tool_on_robot'))
     autostart: bool = _p(False, 'configure and activate at start, as a lifecycle manager would')
 
 

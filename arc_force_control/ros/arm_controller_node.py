@@ -17,12 +17,18 @@ Topics (relative names; remap them to the driver's):
 * ``joint_states`` (sensor_msgs/JointState) read by name: other joints (a gripper's) are
   ignored, a missing or repeated arm joint refuses the sample.
 * ``ft_sensor/wrench`` (geometry_msgs/WrenchStamped) of the wrist F/T sensor in its own frame
-  ``ft_frame``. The law takes the contact force F = R_ft (f_ft - ``ft_tare``), rotated into
-  the base frame, through a first-order low-pass of ``force_lowpass`` Hz (0: off). The
+  ``ft_frame``. The law takes the contact force F = s R_ft (f_ft - ``ft_tare``), rotated
+  into the base frame, through a first-order low-pass of ``force_lowpass`` Hz (0: off);
+  s = 1 for a wrench the robot side exerts on the tool side (``ft_sign: robot_on_tool``,
+  the sim's), -1 for its reaction (``tool_on_robot``). A wrong sign or frame is caught by the
+  safety layer's wrench check, which latches the stop. The
   sensor's torque is not used: the contact point is the tool frame's origin, from the URDF.
 * ``effort_controller/commands`` (std_msgs/Float64MultiArray) out: one torque per arm joint in
   the URDF's order, stamped in its layout with the sample it answers (the SCARA node's
-  convention; a forward command controller ignores the label).
+  convention; a forward command controller ignores the label). With ``drive_gravity: arm``
+  (a drive that adds its own gravity compensation, as a UR's direct torque and a Franka's
+  torque interface do) the URDF links' gravity g_0(q) at the last accepted joints is taken
+  off: the drive adds its own instead, the payload's part stays the law's.
 * ``~/internals`` (sensor_msgs/JointState): the law's internals by name
   (:func:`~arc_force_control.core.arm_guard.arm_internal_names`), one per sample answered
   (NaN where the law did not compute it: its status says why).
@@ -134,6 +140,9 @@ class ArmControllerNode(EffortLifecycleNode):
             description = load_description(urdf, arm)
             setup = build_arm_law(arm, law, urdf)
             planner = build_arm_law(arm, law, urdf)   # the path check's own model (a thread)
+            if c.drive_gravity == 'arm' and arm.unknown != 'payload':
+                raise ConfigError("drive_gravity = arm needs unknown = payload: the law's "
+                                  "gravity of the arm's links is then the URDF's, known")
             if c.force_lowpass >= 0.5 / law.sample_period:
                 raise ConfigError(f'force_lowpass = {c.force_lowpass:g} Hz is not below the '
                                   f'Nyquist frequency {0.5 / law.sample_period:g} Hz of the '
@@ -155,6 +164,8 @@ class ArmControllerNode(EffortLifecycleNode):
         self.tolerance_ns = int(round(1e9 * (c.pair_tolerance if c.timing == 'lock_step'
                                              else self.guard.safety.max_stamp_skew)))
         self._tare = np.array(c.ft_tare, dtype=float)
+        self._zero = np.zeros(len(self.joints))
+        self._sign = 1.0 if c.ft_sign == 'robot_on_tool' else -1.0
         self._taring: list | None = None
         self._lag = (FirstOrderLag(c.force_lowpass, law.sample_period)
                      if c.force_lowpass > 0.0 else None)
@@ -423,6 +434,11 @@ class ArmControllerNode(EffortLifecycleNode):
             self._status(ERROR, text)
 
     def _send(self, stamp: int, tau) -> None:
+        """Publish a sample's torque (less the links' gravity when the drive adds it)."""
+        if self.node_config.drive_gravity == 'arm' and self.guard.last is not None:
+            q = np.array(self.guard.last.q)   # the last accepted joints
+            tau = np.asarray(tau) - self.setup.dynamics.regressor(q, self._zero, self._zero,
+                                                                  self._zero)[1]
         msg = cv.make_effort_command(tau, stamp)
         self.pub_cmd.publish(msg)
         self.last_stamp, self.last_cmd = stamp, msg
@@ -450,7 +466,7 @@ class ArmControllerNode(EffortLifecycleNode):
             self.get_logger().warning(f'sample refused: {exc}', throttle_duration_sec=1.0)
             cmd = g.refuse(str(exc))   # counted; a run of them latches the stop
         else:
-            force = self.tool.sensor_rotation(q) @ (f_ft - self._tare)
+            force = self.tool.sensor_rotation(q) @ (self._sign * (f_ft - self._tare))
             if self._lag is not None:   # the first sample: the filter has settled
                 x = tuple(force.tolist())
                 y = x if lagged is None else self._lag.step(lagged[0], lagged[1], x)

@@ -25,7 +25,8 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from ..cdr import CdrError, CommandRecord, decode_command, WrenchRecord
+from ..cdr import (CdrError, CommandRecord, decode_command, label_stamp, STAMP_LABEL,
+                   WrenchRecord)
 from ..core.safety import RejectedInput
 
 __all__ = ['InputError', 'decode_raw', 'stamp_to_ns', 'ns_to_stamp', 'joint_state_to_arrays',
@@ -34,9 +35,6 @@ __all__ = ['InputError', 'decode_raw', 'stamp_to_ns', 'ns_to_stamp', 'joint_stat
            'InternalsMessage', 'internals_to_columns', 'SampleMessages', 'ArmSampleMessages',
            'EffortCommand',
            'STAMP_LABEL']
-
-#: Prefix of the layout label that carries a command's sample stamp.
-STAMP_LABEL = 'stamp_ns='
 
 
 class InputError(RejectedInput):
@@ -181,12 +179,7 @@ def effort_command_to_tau(msg: Float64MultiArray | CommandRecord, n: int = 2
 
 
 def _parse_stamp(label: str) -> int | None:
-    if not label.startswith(STAMP_LABEL):
-        return None
-    try:
-        return int(label[len(STAMP_LABEL):])
-    except ValueError:
-        return None
+    return label_stamp(label)
 
 
 def command_stamp(msg: Float64MultiArray | CommandRecord) -> int | None:

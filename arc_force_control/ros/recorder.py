@@ -37,7 +37,8 @@ import yaml
 from .conversions import command_stamp_from_cdr, stamp_to_ns
 from .schemas import message_definition
 
-__all__ = ['BagWriter', 'Recorder', 'RUN_TOPICS', 'ARM_TOPICS', 'qos_to_rosbag2', 'main', 'METADATA_NAME']
+__all__ = ['BagWriter', 'Recorder', 'RUN_TOPICS', 'ARM_TOPICS', 'qos_to_rosbag2', 'main',
+           'METADATA_NAME']
 
 #: Every topic of a run, with its type.
 RUN_TOPICS = {
