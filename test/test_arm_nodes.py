@@ -25,15 +25,22 @@ def _controller_files(tmp_path, robot, **params):
             node_file(tmp_path, 'arc_controller', autostart=True, **params)]
 
 
-@pytest.mark.parametrize('robot', ['ur5e', 'panda'])
-def test_lock_step_through_both_nodes_equals_offline(tmp_path, ros_node, robot):
+@pytest.mark.parametrize('robot, approach', [('ur5e', False), ('panda', False),
+                                             ('ur5e', True)])
+def test_lock_step_through_both_nodes_equals_offline(tmp_path, ros_node, robot, approach):
+    """Pressing from the start; or 1 cm above the table, approaching, the law from contact."""
     import rclpy
     from std_msgs.msg import Float64MultiArray
 
+    from arc_force_control.core.arm_supervisor import ArmApproachConfig
     from arc_force_control.ros.runtime import QOS
     arm, law = load_arm_config(robot)
+    gap = 0.01 if approach else 0.0
+    duration = 1.2 if approach else DURATION   # first contact at 0.73 s
+    phases = {'start_phase': 'approach'} if approach else {}
     offline = ArmSimulation(arm, law, load_arm_plant_config('a1'), 'arc',
-                            ArmSensorConfig(force_source='flange_tared', force_bandwidth=30.0))
+                            ArmSensorConfig(force_source='flange_tared', force_bandwidth=30.0),
+                            approach=ArmApproachConfig(**phases), initial_gap=gap)
     tare = [float(v) for v in offline.sim.free_air_force()]
     commands = {}
     sub = ros_node.create_subscription(
@@ -44,10 +51,12 @@ def test_lock_step_through_both_nodes_equals_offline(tmp_path, ros_node, robot):
     sim = NodeProcess('arm_sim_node',
                       [arm_config_dir() / f'{robot}.yaml',
                        arm_config_dir() / 'scenarios' / 'a1.yaml',
-                       node_file(tmp_path, 'arm_sim', duration=DURATION, min_subscribers=2)],
+                       node_file(tmp_path, 'arm_sim', duration=duration, min_subscribers=2,
+                                 initial_gap=gap)],
                       tmp_path / 'sim.log')
     ctl = NodeProcess('arm_controller_node',
-                      _controller_files(tmp_path, robot, ft_tare=tare, force_lowpass=30.0),
+                      _controller_files(tmp_path, robot, ft_tare=tare, force_lowpass=30.0,
+                                        **phases),
                       tmp_path / 'ctl.log')
     deadline = time.monotonic() + 60.0
     while sub.get_publisher_count() == 0:
@@ -74,7 +83,7 @@ def test_lock_step_through_both_nodes_equals_offline(tmp_path, ros_node, robot):
         rclpy.spin_once(ros_node, timeout_sec=0.05)
     assert commands.get(None) == (0.0,) * len(arm.home), ctl.output()
     assert 'the URDF from /robot_description' in ctl.output()
-    n = int(round(DURATION / 0.002))
+    n = int(round(duration / 0.002))
     # what arrives is every command from a sample at the very start on (a listener matched
     # a moment after the controller's publisher matched it misses the first ones)
     stamped = [k for k in commands if k is not None]
@@ -88,6 +97,9 @@ def test_lock_step_through_both_nodes_equals_offline(tmp_path, ros_node, robot):
         if k < n:
             offline.advance(tau)
     assert offline.counters.stops == 0 and np.all(offline.sim.output().f_n < 0.0)
+    assert offline.guard.supervisor.phase == 'contact'
+    if approach:
+        assert 'contact made: the law starts by (57)' in ctl.output(), ctl.output()
     print(f'{robot}: {len(commands)} commands through the nodes equal the offline ones')
 
 

@@ -132,6 +132,8 @@ def arm_bag_columns(bag: Bag) -> dict:
     while f'beta_hat{i}' in law:
         cols[f'beta_hat{i}'] = _ffill(law[f'beta_hat{i}'])
         i += 1
+    if 'phase' in law:
+        cols['phase'] = law['phase']
     cols['saturated'] = (status == 1.0).astype(float)
     cols['fault'] = (status == 2.0).astype(float)
     cols['stop'] = (status == 3.0).astype(float)

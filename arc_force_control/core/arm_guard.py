@@ -45,6 +45,7 @@ import numpy as np
 
 from .arm_law import SingularPosture
 from .arm_params import ArmSafetyConfig
+from .arm_supervisor import ArmApproachConfig, ArmTaskSupervisor, PHASE_CODES
 from .safety import (CEILING_FACTOR, ContactMonitor, InputGuard, Measurement, RejectedInput,
                      SafetyCounters, SafetyLayer)
 from .stop import StopReaction
@@ -159,7 +160,8 @@ class ArmCommand(NamedTuple):
     ``status``: 'ok', 'saturated' (clipped), 'safe' (the safe command: ``reason`` says why)
     or 'stop' (the latched stop: ``reason``). ``event``: 'contact lost', 'contact regained',
     the stop's start, or ''. ``diag``: the law's internals (None when it did not compute).
-    ``tau_law``: the torque the law asked for (NaN when it did not compute).
+    ``tau_law``: the torque the law asked for (NaN when it did not compute). ``phase``: the
+    task's (:mod:`~arc_force_control.core.arm_supervisor`) after the sample.
     """
 
     tau: np.ndarray
@@ -171,6 +173,7 @@ class ArmCommand(NamedTuple):
     frozen: bool
     restarted: bool
     tau_law: np.ndarray
+    phase: str = 'contact'
 
 
 class ArmGuard:
@@ -186,7 +189,7 @@ class ArmGuard:
 
     def __init__(self, setup, safety: ArmSafetyConfig, sample_period: float,
                  largest_force: float, payload: tuple[float, float, float] = (0.0, 0.0, 0.0),
-                 delta_e: float = 0.05) -> None:
+                 delta_e: float = 0.05, approach: ArmApproachConfig | None = None) -> None:
         self.setup = setup
         self.safety = safety
         self.T = sample_period
@@ -204,6 +207,11 @@ class ArmGuard:
         self.wrench = WrenchCheck(safety, _Bound(delta_e, sample_period))
         self.ceiling = (safety.max_contact_force if safety.max_contact_force > 0.0
                         else min(CEILING_FACTOR * largest_force, safety.max_force))
+        self.supervisor = ArmTaskSupervisor(setup, approach or ArmApproachConfig(),
+                                            setup.gains.theta_min)
+        if self.supervisor.phase == 'approach':
+            self.contact.in_contact = False
+        self.origin = 0.0               # the task's time 0: the start, or first contact
         self.state = None               # the law's state (None before its first sample)
         self.last: Measurement | None = None   # the last accepted sample
         self._suspect: Measurement | None = None
@@ -236,7 +244,7 @@ class ArmGuard:
                  frozen: bool = True, restarted: bool = False, tau_law=None) -> ArmCommand:
         return ArmCommand(np.array(tau, dtype=float), status, reason, event, diag,
                           self.contact.in_contact, frozen, restarted,
-                          self._nan if tau_law is None else tau_law)
+                          self._nan if tau_law is None else tau_law, self.supervisor.phase)
 
     def safe_command(self, reason: str) -> ArmCommand:
         """Return the safe command (nothing advances)."""
@@ -347,13 +355,30 @@ class ArmGuard:
         wrong = self.wrench.update(f_n, m.force_xy, r_f, m.t)
         if wrong:
             return self._start_stop(m, f'{wrong}: the wrench has the wrong sign or frame')
+        sup = self.supervisor
+        event = ''
+        if sup.phase == 'approach':
+            run, touched = sup.propose_contact(f_n)
+            if not touched:
+                return self._supervised(m, q, qd, f_n, run)
+            # first contact: the law starts here by (57), the task's time too
+            self.origin = m.t
+            sup.start_contact(m.t)
+            self.contact.in_contact, self.contact.run = True, 0
+            self._restart = self.state is not None
+            event = 'contact made: the law starts by (57)'
+        elif sup.phase in ('retract', 'hold'):
+            return self._supervised(m, q, qd, f_n)
+        elif sup.retract_due(m.t):
+            sup.start_retract(q)
+            return self._supervised(m, q, qd, f_n, event='retract')
         proposal = self.contact.propose(f_n)
         freeze = not proposal[0] or f_n >= self.safety.contact_lost_force
         start = self.state
         restarted = start is None or proposal[2] == 'regained' or self._restart
         try:
             if start is None:
-                start = law.initial_state(m.t, q, qd, f_n)
+                start = law.initial_state(m.t, q, qd, f_n, origin=self.origin)
             elif restarted:
                 start = law.restart(start, m.t, q, qd, f_n)
             tau, new, diag = law.step(start, m.t, q, qd, f_n, freeze=freeze,
@@ -377,9 +402,38 @@ class ArmGuard:
         self.state = new
         self.last = m
         self._restart = False
-        return self._command(tau_sat, 'saturated' if saturated else 'ok', '',
-                             f'contact {proposal[2]}' if proposal[2] else '', diag,
+        if sup.contact_since is None:
+            sup.contact_since = m.t
+        sup.phase = 'contact' if proposal[0] else 'lost'
+        if proposal[2]:
+            event = f'contact {proposal[2]}'
+        return self._command(tau_sat, 'saturated' if saturated else 'ok', '', event, diag,
                              freeze or saturated, restarted, tau)
+
+    def _supervised(self, m: Measurement, q: np.ndarray, qd: np.ndarray, f_n: float,
+                    run: int | None = None, event: str = '') -> ArmCommand:
+        """Run an approach, retract or hold sample: the supervisor's loop, no law."""
+        sup = self.supervisor
+        beta = self.setup.gains.beta_hat0 if self.state is None else self.state.beta_hat
+        try:
+            tau, phase = sup.command(q, qd, f_n, beta, self.integration_step(m.t))
+        except Exception as exc:  # noqa: BLE001 - any failure of the loop: the safe command
+            self.counters.output_faults += 1
+            return self.safe_command(f'the {sup.phase} loop failed: {type(exc).__name__}: '
+                                     f'{exc}')
+        fault = self.layer.fault(tau)
+        if fault:
+            self.counters.output_faults += 1
+            return self.safe_command(fault)
+        tau, clipped = self.layer.saturate(tau, checked=True)
+        sup.commit(run)
+        if phase == 'hold' and sup.phase == 'retract':
+            event = 'holding off the surface'
+        sup.phase = phase
+        self.contact.in_contact = f_n < self.safety.contact_lost_force
+        self.last = m
+        self.counters.samples += 1
+        return self._command(tau, 'saturated' if clipped else 'ok', '', event)
 
 
 #: The numbers of a command's status on the internals (``status``).
@@ -390,12 +444,13 @@ def arm_internal_names(n: int, p: int) -> list[str]:
     """
     Return the names of the arm law's internals, n joints and p estimated parameters.
 
-    status (:data:`STATUS_CODES`), contact, frozen, f_n, f_nd, f_nr, e_f, xi_f, r1..rn (the
+    status (:data:`STATUS_CODES`), contact, frozen, phase (:data:`~arc_force_control.core.
+    arm_supervisor.PHASE_CODES`), f_n, f_nd, f_nr, e_f, xi_f, r1..rn (the
     task coordinates: r_f, t1, t2, the orientation's three, [null]), r_pd1, r_pd2 and r_pr1,
     r_pr2 (desired and filtered, the tangential rows), theta_hat, mu_hat, V, h_z,
     tau_law1..n, beta_hat1..p.
     """
-    return (['status', 'contact', 'frozen', 'f_n', 'f_nd', 'f_nr', 'e_f', 'xi_f']
+    return (['status', 'contact', 'frozen', 'phase', 'f_n', 'f_nd', 'f_nr', 'e_f', 'xi_f']
             + [f'r{i + 1}' for i in range(n)]
             + ['r_pd1', 'r_pd2', 'r_pr1', 'r_pr2', 'theta_hat', 'mu_hat', 'V', 'h_z']
             + [f'tau_law{i + 1}' for i in range(n)] + [f'beta_hat{i + 1}' for i in range(p)])
@@ -409,10 +464,10 @@ def arm_internals(cmd: ArmCommand, size: int) -> list[float]:
     status, contact and frozen flags, and NaN for the rest.
     """
     d = cmd.diag
+    head = [STATUS_CODES[cmd.status], float(cmd.contact), float(cmd.frozen),
+            PHASE_CODES[cmd.phase]]
     if d is None:
-        return [STATUS_CODES[cmd.status], float(cmd.contact), float(cmd.frozen)] + \
-            [math.nan] * (size - 3)
-    return ([STATUS_CODES[cmd.status], float(cmd.contact), float(cmd.frozen), d.f_n, d.f_nd,
-             d.f_nr, d.e_f, d.xi_f, *d.r.tolist(), *d.r_pd[:2].tolist(),
-             *d.r_pr[:2].tolist(), d.theta_hat, d.mu_hat, d.V, d.h_z,
-             *cmd.tau_law.tolist(), *np.asarray(d.beta_hat, dtype=float).tolist()])
+        return head + [math.nan] * (size - len(head))
+    return head + [d.f_n, d.f_nd, d.f_nr, d.e_f, d.xi_f, *d.r.tolist(),
+                   *d.r_pd[:2].tolist(), *d.r_pr[:2].tolist(), d.theta_hat, d.mu_hat, d.V,
+                   d.h_z, *cmd.tau_law.tolist(), *np.asarray(d.beta_hat, dtype=float).tolist()]

@@ -377,6 +377,9 @@ class ArmSimNodeConfig(SimLoopConfig):
     initial_f_n: float = _p(-20.0, "the table's rest position is set so that the arm starts "
                             "at rest pressing with this f_n: the task's f_nd(0) (-30 + 10 "
                             'N by default)', 'N', lo=-1000.0, hi=0.0)
+    initial_gap: float = _p(0.0, '> 0: the tool starts at rest this far above the table (no '
+                            'force; for a controller that approaches), else pressing with '
+                            'initial_f_n', 'm', lo=0.0, hi=0.1)
     publish_truth: bool = _p(True, "publish the plant's truth on ~/truth each sample (joints, "
                              'contact force, tool tip, surface rest position), to score a run '
                              'by it; a real arm has none')

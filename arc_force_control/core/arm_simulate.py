@@ -40,6 +40,7 @@ from .arm_params import (ArmConfig, ArmControllerConfig, ArmPlantConfig, ArmSafe
                          ArmSensorConfig, load_arm_config, load_arm_plant_config)
 from .arm_plant import ArmPlant, Payload
 from .arm_setup import ArmSetup, build_arm_law
+from .arm_supervisor import ArmApproachConfig
 from .encoders import EncoderModel
 from .ft_sensor import SensorModel
 from .params import ConfigError
@@ -69,7 +70,8 @@ class ArmSimulator:
     simulated-robot node are both clocks around it. The table is the plane through the tool
     tip at ``home`` (``arm.plane_normal``, ``arm.plane_tangent``), its rest position offset so
     that the arm starts at rest pressing with ``initial_f_n`` [N] (f_nd(0): the law knows
-    neither the offset nor the table's motion).
+    neither the offset nor the table's motion), or, with ``initial_gap`` > 0 [m], at rest
+    that far above the table (for an approach).
 
     Parameters
     ----------
@@ -81,12 +83,14 @@ class ArmSimulator:
         What the sensors report (default: exact).
     urdf : str, optional
         The URDF text (default: ``arm.load_urdf()``).
+    initial_gap : float [m], optional
+        > 0: the table's rest position that far below the tool tip at home, no force.
 
     """
 
     def __init__(self, arm: ArmConfig, plant: ArmPlantConfig, sample_period: float,
                  initial_f_n: float, sensor: ArmSensorConfig | None = None,
-                 urdf: str | None = None) -> None:
+                 urdf: str | None = None, initial_gap: float = 0.0) -> None:
         self.arm, self.config = arm, plant
         self.T = sample_period
         self._period_ns = int(round(sample_period * 1e9))
@@ -98,7 +102,8 @@ class ArmSimulator:
                                 arm.plane_tangent)
         plane = self.plane
         # the rest surface's offset d_0 along n: f_n(0) = k_e (0 - Phi_e(0)) = f_nd(0)
-        self.rest_offset = -initial_f_n / plant.k_e - plant.rest_amplitude
+        self.rest_offset = ((-initial_gap if initial_gap > 0.0 else -initial_f_n / plant.k_e)
+                            - plant.rest_amplitude)
         point = plane.point + self.rest_offset * plane.normal
         self._dir = (plane.normal + plane.t1 + plane.t2) / math.sqrt(3.0)
         payload = (Payload(plant.payload_mass, plant.payload_com,
@@ -218,12 +223,17 @@ class ArmSimulation:
         What the sensors report (default: exact).
     safety : ArmSafetyConfig, optional
         The safety layer's parameters (default: its defaults).
+    approach : ArmApproachConfig, optional
+        The phases around the law (default: it starts in contact).
+    initial_gap : float [m], optional
+        > 0: the tool starts that far above the table (with ``start_phase: approach``).
 
     """
 
     def __init__(self, arm: ArmConfig, controller: ArmControllerConfig, plant: ArmPlantConfig,
                  mode: str | None = None, sensor: ArmSensorConfig | None = None,
-                 safety: ArmSafetyConfig | None = None) -> None:
+                 safety: ArmSafetyConfig | None = None,
+                 approach: ArmApproachConfig | None = None, initial_gap: float = 0.0) -> None:
         self.arm, self.controller, self.plant_config = arm, controller, plant
         urdf = arm.load_urdf()
         self.setup: ArmSetup = build_arm_law(arm, controller, urdf, mode)
@@ -233,7 +243,7 @@ class ArmSimulation:
             raise ConfigError('force_source flange needs unknown = payload: the tool side is '
                               "the URDF's probe and the estimated payload")
         self.sim = ArmSimulator(arm, plant, self.T, s.law.desired()[0].evaluate(0.0)[0], sensor,
-                                urdf)
+                                urdf, initial_gap)
         self.plant = self.sim.plant
         self.force_sensor = self.sim.force_sensor
         self.safety = safety or ArmSafetyConfig()
@@ -241,7 +251,7 @@ class ArmSimulation:
                               abs(controller.f_nd_offset) + abs(controller.f_nd_amplitude),
                               (arm.payload_mass_min, arm.payload_mass_max,
                                arm.payload_inertia_max),
-                              controller.delta_e)
+                              controller.delta_e, approach)
         self.limits = np.array(self.guard.limits.torque_limits)
         self.faults: dict = {}
         self._last_applied = np.zeros(s.model.n)
@@ -270,7 +280,7 @@ class ArmSimulation:
         if cmd.diag is None:   # the safe command or the stop: the law did not compute
             if cmd.status == 'safe':
                 self.faults.setdefault('first', f't = {t:.4f} s: {cmd.reason}')
-            elif cmd.event:
+            elif cmd.status == 'stop' and cmd.event:
                 self.faults.setdefault('stop', f't = {t:.4f} s: {cmd.reason}')
             return cmd.tau, self._row_without_law(t, y, f_n, cmd.status)
         diag = cmd.diag

@@ -42,6 +42,11 @@ Topics (relative names; remap them to the driver's):
   a thread and model of its own, so the loop does not wait for it.
 * ``~/tare`` (std_srvs/Trigger): average the next ``tare_samples`` wrenches into ``ft_tare``;
   refused while the law is active in contact.
+* **approach, contact, retract** (:mod:`~arc_force_control.core.arm_supervisor`): with
+  ``start_phase: approach`` the tool starts off the surface and a velocity loop moves it in
+  at an impact-limited speed until first contact, where the law starts by (57);
+  ``~/retract`` (or ``task_duration``) moves it out and holds it ``retract_gap`` beyond where
+  the force was released. The phase is on /diagnostics and in the internals.
 
 Timing (``timing``): ``lock_step`` computes once per sample, a joint state and a wrench whose
 stamps pair within ``pair_tolerance``; a sample seen again (the sim retransmits one whose
@@ -82,6 +87,7 @@ from ..core.arm_params import (ArmConfig, ArmControllerConfig, ArmControllerNode
                                ArmSafetyConfig, CONTROLLER_NODE)
 from ..core.arm_references import ArmReferences, ArmTaskConfig, ReferenceRefused
 from ..core.arm_setup import build_arm_law
+from ..core.arm_supervisor import ArmApproachConfig
 from ..core.lag import FirstOrderLag
 from ..core.params import ConfigError, specs
 from ..core.robot_description import load_description
@@ -89,9 +95,9 @@ from ..core.robot_description import load_description
 __all__ = ['ArmControllerNode', 'main', 'ARM_CONTROLLER_SECTIONS', 'REFERENCE_FRAME',
            'joint_arrays']
 
-#: The arm controller's parameter sections; all but the task's are read-only while it runs.
+#: The arm controller's parameter sections; the references' and the approach's are live.
 ARM_CONTROLLER_SECTIONS = (ArmConfig, ArmControllerConfig, ArmSafetyConfig,
-                           ArmControllerNodeConfig, ArmTaskConfig)
+                           ArmControllerNodeConfig, ArmTaskConfig, ArmApproachConfig)
 #: The frame of the references: the plane's (x = t1, y = t2, z = the outer normal).
 REFERENCE_FRAME = 'surface'
 #: Diagnostic levels.
@@ -105,7 +111,7 @@ class ArmControllerNode(EffortLifecycleNode):
 
     def __init__(self, **kwargs) -> None:
         super().__init__(CONTROLLER_NODE, **kwargs)
-        read_only = [name for cls in ARM_CONTROLLER_SECTIONS[:-1] for name in specs(cls)]
+        read_only = [name for cls in ARM_CONTROLLER_SECTIONS[:-2] for name in specs(cls)]
         self.params = ParameterBridge(self, ARM_CONTROLLER_SECTIONS, read_only,
                                       self._on_change)
         self.node_config = self.params.get(ArmControllerNodeConfig)
@@ -157,7 +163,8 @@ class ArmControllerNode(EffortLifecycleNode):
         self.guard = ArmGuard(setup, self.params.get(ArmSafetyConfig), law.sample_period,
                               abs(law.f_nd_offset) + abs(law.f_nd_amplitude),
                               (arm.payload_mass_min, arm.payload_mass_max,
-                               arm.payload_inertia_max), law.delta_e)
+                               arm.payload_inertia_max), law.delta_e,
+                              self.params.get(ArmApproachConfig))
         self.refs = ArmReferences(self.guard, self.params.get(ArmTaskConfig))
         self.period_ns = int(round(law.sample_period * 1e9))
         self.arrivals = runtime.PeriodMeter(self.period_ns)
@@ -187,7 +194,8 @@ class ArmControllerNode(EffortLifecycleNode):
             self.create_subscription(WrenchStamped, '~/reference/force', self._on_force_ref,
                                      ref_qos),
             self.create_subscription(Path, '~/reference/path', self._on_path_ref, ref_qos)]
-        self._task_services = [self.create_service(Trigger, '~/tare', self._on_tare)]
+        self._task_services = [self.create_service(Trigger, '~/tare', self._on_tare),
+                               self.create_service(Trigger, '~/retract', self._on_retract)]
         self._reset_inputs()
         self.get_logger().info(f'configured: {len(self.joints)} joints {self.joints}, the URDF '
                                f'from {source}')
@@ -283,13 +291,17 @@ class ArmControllerNode(EffortLifecycleNode):
         if task is not None and self.refs is not None:
             self.refs.config = task
             self.get_logger().info('reference parameters changed')
+        approach = configs.get(ArmApproachConfig)
+        if approach is not None and self.guard is not None:
+            self.guard.supervisor.reconfigure(approach)
+            self.get_logger().info('approach parameters changed')
 
     # ------------------------------------------------------------------ services, references
     def _on_tare(self, request, response):
         """~/tare: average the next tare_samples wrenches into ft_tare."""
         if self.guard is None:
             response.success, response.message = False, 'not configured'
-        elif self.active and self.guard.contact.in_contact:
+        elif self.active and self.guard.supervisor.phase in ('contact', 'lost'):
             response.success = False
             response.message = ('refused: the law is active in contact, so the wrench carries '
                                 'the contact force; tare in free air (inactive, or off the '
@@ -299,6 +311,21 @@ class ArmControllerNode(EffortLifecycleNode):
             response.success = True
             response.message = (f'averaging the next {self.node_config.tare_samples} wrenches '
                                 'into ft_tare (reported on /diagnostics)')
+        return response
+
+    def _on_retract(self, request, response):
+        """~/retract: leave the surface by retract_gap and hold there."""
+        g = self.guard
+        if g is None or not self.active:
+            response.success, response.message = False, 'not active'
+        elif g.supervisor.phase not in ('contact', 'lost'):
+            response.success = False
+            response.message = f'not in contact (phase {g.supervisor.phase})'
+        else:
+            g.supervisor.retract_requested = True
+            response.success = True
+            response.message = (f'retracting {g.supervisor.config.retract_gap:g} m beyond where '
+                                'the force is released')
         return response
 
     def _tare_sample(self, msg: WrenchStamped) -> None:
@@ -502,9 +529,9 @@ class ArmControllerNode(EffortLifecycleNode):
             if cmd.status == 'stop':
                 self._status(ERROR, f'stopped: {cmd.reason}')
             else:
-                self._status(WARN if cmd.status == 'saturated' or not cmd.contact else OK,
+                self._status(WARN if cmd.status == 'saturated' or cmd.phase == 'lost' else OK,
                              'torque saturated' if cmd.status == 'saturated' else
-                             ('running: in contact' if cmd.contact else 'running: no contact'))
+                             f'running: {cmd.phase}')
 
     def counters(self) -> dict:
         """Every counter of the node and its safety layer."""
@@ -515,7 +542,8 @@ class ArmControllerNode(EffortLifecycleNode):
         g = self.guard
         if g is not None:
             c = g.counters
-            values.update({'stop': g.stop.reason or 'none', 'in_contact': g.contact.in_contact,
+            values.update({'phase': g.supervisor.phase,
+                           'stop': g.stop.reason or 'none', 'in_contact': g.contact.in_contact,
                            'ft_tare': ' '.join(f'{v:.4g}' for v in self._tare),
                            'refused_samples': c.rejected_inputs, 'saturated_samples': c.saturated,
                            'output_faults': c.output_faults, 'watchdog_trips': c.watchdog_trips,

@@ -66,7 +66,8 @@ class ArmSimNode(SimNode):
         self.urdf = arm.load_urdf()
         self.sim = ArmSimulator(arm, self.params.get(ArmPlantConfig),
                                 self.node_config.sample_period, self.node_config.initial_f_n,
-                                self.params.get(ArmSensorConfig), self.urdf)
+                                self.params.get(ArmSensorConfig), self.urdf,
+                                self.node_config.initial_gap)
         self.n_joints = self.sim.model.n
         self.scenario = self.params.get(ArmPlantConfig).scenario
         self.messages = cv.ArmSampleMessages(self.sim.model.joint_names, arm.ft_frame)
