@@ -189,9 +189,11 @@ def _simulate_arm(args: argparse.Namespace) -> int:
         raise ConfigError("--params-file and --plant-step are the SCARA's; on an arm use "
                           '--set (the arm, law, plant, sensor and safety parameters)')
     law, plant, sensor, safety = split_plant_overrides(_parse_set(args.set))
+    lowpass = float(law.pop('force_lowpass', 0.0))   # the controller node's low-pass
     t0 = time.perf_counter()
     log = simulate_arm(args.robot, scenario, args.controller, args.duration, law, plant,
-                       tuned=True if args.tuned_gains else None, sensor=sensor, safety=safety)
+                       tuned=True if args.tuned_gains else None, sensor=sensor, safety=safety,
+                       force_lowpass=lowpass)
     wall = time.perf_counter() - t0
     print(_arm_summary(arm_metrics(log.columns), args.robot, scenario, args.controller, wall,
                        len(log)))

@@ -25,10 +25,18 @@ def _controller_files(tmp_path, robot, **params):
             node_file(tmp_path, 'arc_controller', autostart=True, **params)]
 
 
-@pytest.mark.parametrize('robot, approach', [('ur5e', False), ('panda', False),
-                                             ('ur5e', True)])
-def test_lock_step_through_both_nodes_equals_offline(tmp_path, ros_node, robot, approach):
-    """Pressing from the start; or 1 cm above the table, approaching, the law from contact."""
+NOISY = {'force_noise': 0.5, 'force_bias': [0.3, -0.2, 0.1], 'seed': 7}
+
+
+@pytest.mark.parametrize('robot, approach, sensing', [
+    ('ur5e', False, {}), ('panda', False, {}), ('ur5e', True, {}), ('panda', False, NOISY)])
+def test_lock_step_through_both_nodes_equals_offline(tmp_path, ros_node, robot, approach,
+                                                     sensing):
+    """
+    Pressing from the start; or 1 cm above the table, approaching, the law from contact.
+
+    With a noisy, biased F/T sensor (the sim's stages on its own reading, seeded), too.
+    """
     import rclpy
     from std_msgs.msg import Float64MultiArray
 
@@ -39,8 +47,10 @@ def test_lock_step_through_both_nodes_equals_offline(tmp_path, ros_node, robot, 
     duration = 1.2 if approach else DURATION   # first contact at 0.73 s
     phases = {'start_phase': 'approach'} if approach else {}
     offline = ArmSimulation(arm, law, load_arm_plant_config('a1'), 'arc',
-                            ArmSensorConfig(force_source='flange_tared', force_bandwidth=30.0),
-                            approach=ArmApproachConfig(**phases), initial_gap=gap)
+                            ArmSensorConfig.from_params({'force_source': 'flange_tared',
+                                                         **sensing}),
+                            approach=ArmApproachConfig(**phases), initial_gap=gap,
+                            force_lowpass=30.0)
     tare = [float(v) for v in offline.sim.free_air_force()]
     commands = {}
     sub = ros_node.create_subscription(
@@ -52,7 +62,7 @@ def test_lock_step_through_both_nodes_equals_offline(tmp_path, ros_node, robot, 
                       [arm_config_dir() / f'{robot}.yaml',
                        arm_config_dir() / 'scenarios' / 'a1.yaml',
                        node_file(tmp_path, 'arm_sim', duration=duration, min_subscribers=2,
-                                 initial_gap=gap)],
+                                 initial_gap=gap, **sensing)],
                       tmp_path / 'sim.log')
     ctl = NodeProcess('arm_controller_node',
                       _controller_files(tmp_path, robot, ft_tare=tare, force_lowpass=30.0,

@@ -35,7 +35,7 @@ def test_the_bag_of_a_node_run_equals_the_offline_log(tmp_path, robot, law):
     assert arm_truth(bag) == {'k_e': 2000.0, 'mu': 0.2, 'mass': 2.0}
     cols = arm_bag_columns(bag)
     offline = simulate_arm(robot, 'a1', law, DURATION,
-                           sensor={'force_source': 'flange_tared', 'force_bandwidth': 30.0})
+                           sensor={'force_source': 'flange_tared'}, force_lowpass=30.0)
     off = offline.columns
     joints = len(offline.meta['joints'])
     keys = ['t', 'f_n', 'f_nd', 'e_f', 'path1', 'path2', 'path_d1', 'path_d2', 'path_error',

@@ -98,7 +98,7 @@ def test_the_law_on_the_flange_sensor():
     stopped = raw['t'][np.argmax(raw['stop'] > 0)]
     assert np.any(raw['stop'] > 0) and stopped < 0.02, stopped
     filtered = simulate_arm('ur5e', 'a1', 'arc', 10.0,
-                            sensor={'force_source': 'flange_tared', 'force_bandwidth': 30.0})
+                            sensor={'force_source': 'flange_tared'}, force_lowpass=30.0)
     m = arm_metrics(filtered.columns)
     print('flange, tared, 30 Hz:', m['rms_path_mm_final'], m['rms_orientation_deg_final'],
           m['rms_e_f_final'])

@@ -43,6 +43,7 @@ from .arm_setup import ArmSetup, build_arm_law
 from .arm_supervisor import ArmApproachConfig
 from .encoders import EncoderModel
 from .ft_sensor import SensorModel
+from .lag import FirstOrderLag
 from .params import ConfigError
 from .safety import SafetyCounters
 from .simulate import Log
@@ -126,7 +127,8 @@ class ArmSimulator:
         self.k = 0
         sensor = sensor or ArmSensorConfig()
         self.sensor_config = sensor
-        self.force_sensor = SensorModel(sensor, sample_period)
+        self.force_sensor = SensorModel(sensor, sample_period)    # a sensor at the tip
+        self.wrench_sensor = SensorModel(sensor, sample_period)   # the F/T sensor's force
         self.encoders = EncoderModel(sensor, sample_period)
         self._held = self.holding.copy()   # with a command delay: the command held now
         self.tool = (ToolWrench(self.model, arm.ft_frame, urdf)
@@ -135,6 +137,7 @@ class ArmSimulator:
         self._output = None
         self._joints = None
         self._force = None
+        self._wrench = None
 
     def free_air_force(self) -> np.ndarray:
         """
@@ -183,22 +186,40 @@ class ArmSimulator:
         """
         Return the sensor's reading of the contact force F (3,) [N], the base frame.
 
-        With ``force_source`` flange, F as :class:`~arc_force_control.core.tool_wrench.
-        ToolWrench` takes it out of the F/T sensor's wrench, ``payload`` (a pinocchio Inertia
-        in the last joint's frame, or None) the tool side's load beyond the URDF's probe;
-        flange_tared: the wrench less its free-air reading at home, in the base frame.
-        Read once per sample (the sensor model's stages advance on each reading).
+        With ``force_source`` tip: the contact force through the sensor model's stages. With
+        flange, F as :class:`~arc_force_control.core.tool_wrench.ToolWrench` takes it out of
+        the F/T sensor's wrench (:meth:`measured_wrench`, the stages applied there),
+        ``payload`` (a pinocchio Inertia in the last joint's frame, or None) the tool side's
+        load beyond the URDF's probe; flange_tared: the wrench less its free-air reading at
+        home, in the base frame. Read once per sample (the stages advance on each reading).
         """
         if self._force is None:
             y = self.output()
             if self.tool is None:
-                force = y.force
-            elif self._tare is None:
-                force = self.tool.contact(y.q, y.ft_force, y.ft_torque, payload).force
-            else:   # tared: what is left is the contact force (and the tool side's m a)
-                force = self.tool.sensor_rotation(y.q) @ (y.ft_force - self._tare)
-            self._force = np.asarray(self.force_sensor.measure(force, y.q), dtype=float)
+                force = self.force_sensor.measure(y.force, y.q)
+            else:   # from the F/T sensor's reading, at the joints the encoders report
+                q = self.measured_joints()[0]
+                f_ft, m_ft = self.measured_wrench()
+                if self._tare is None:
+                    force = self.tool.contact(q, f_ft, m_ft, payload).force
+                else:   # tared: what is left is the contact force (and the tool side's m a)
+                    force = self.tool.sensor_rotation(q) @ (f_ft - self._tare)
+            self._force = np.asarray(force, dtype=float)
         return self._force
+
+    def measured_wrench(self) -> tuple[np.ndarray, np.ndarray]:
+        """
+        Return what the F/T sensor reports: its force (3,) and moment (3,), its own frame.
+
+        The force through the sensor model's stages (bandwidth, bias, delay, noise,
+        quantization) in the sensor's frame, where a sensor's bias and noise live; the moment
+        as the plant has it. Read once per sample (the stages advance on each reading).
+        """
+        if self._wrench is None:
+            y = self.output()
+            force = self.wrench_sensor.measure(y.ft_force, y.q)
+            self._wrench = (np.asarray(force, dtype=float), np.asarray(y.ft_torque, dtype=float))
+        return self._wrench
 
     def advance(self, tau) -> None:
         """Hold ``tau`` over one sample (the one before, with a command delay; 0 at first)."""
@@ -206,7 +227,7 @@ class ArmSimulator:
             tau, self._held = self._held, np.array(tau, dtype=float)
         self.plant.advance(tau, self.T)
         self.k += 1
-        self._output = self._joints = self._force = None
+        self._output = self._joints = self._force = self._wrench = None
 
 
 class ArmSimulation:
@@ -227,13 +248,17 @@ class ArmSimulation:
         The phases around the law (default: it starts in contact).
     initial_gap : float [m], optional
         > 0: the tool starts that far above the table (with ``start_phase: approach``).
+    force_lowpass : float [Hz], optional
+        The controller's first-order low-pass of the contact force it computes (0: off), as
+        the controller node's ``force_lowpass``: it advances on accepted samples only.
 
     """
 
     def __init__(self, arm: ArmConfig, controller: ArmControllerConfig, plant: ArmPlantConfig,
                  mode: str | None = None, sensor: ArmSensorConfig | None = None,
                  safety: ArmSafetyConfig | None = None,
-                 approach: ArmApproachConfig | None = None, initial_gap: float = 0.0) -> None:
+                 approach: ArmApproachConfig | None = None, initial_gap: float = 0.0,
+                 force_lowpass: float = 0.0) -> None:
         self.arm, self.controller, self.plant_config = arm, controller, plant
         urdf = arm.load_urdf()
         self.setup: ArmSetup = build_arm_law(arm, controller, urdf, mode)
@@ -254,6 +279,8 @@ class ArmSimulation:
                               controller.delta_e, approach)
         self.limits = np.array(self.guard.limits.torque_limits)
         self.faults: dict = {}
+        self._lag = (FirstOrderLag(force_lowpass, self.T) if force_lowpass > 0.0 else None)
+        self._lagged = None
         self._last_applied = np.zeros(s.model.n)
         self._last_row: dict | None = None
 
@@ -274,8 +301,17 @@ class ArmSimulation:
         y = sim.output()
         q, qd = sim.measured_joints()
         force = sim.measured_force(self._payload_estimate())
+        lagged = self._lagged
+        if self._lag is not None:   # the controller's low-pass (the first sample: settled)
+            x = tuple(force.tolist())
+            y_f = x if lagged is None else self._lag.step(lagged[0], lagged[1], x)
+            lagged = (y_f, x)
+            force = np.array(y_f)
         f_n = float(s.plane.normal @ force)
+        refused = self.guard.counters.rejected_inputs
         cmd = self.guard.step(t, q, qd, force)
+        if self.guard.counters.rejected_inputs == refused:
+            self._lagged = lagged
         self._last_applied = cmd.tau
         if cmd.diag is None:   # the safe command or the stop: the law did not compute
             if cmd.status == 'safe':
@@ -359,7 +395,7 @@ def _columns(rows: list[dict], n: int, p: int) -> dict:
 def simulate_arm(robot: str, scenario: str, mode: str | None = None, duration: float = 10.0,
                  overrides: Mapping | None = None, plant_overrides: Mapping | None = None,
                  tuned: bool | None = None, sensor: Mapping | None = None,
-                 safety: Mapping | None = None) -> Log:
+                 safety: Mapping | None = None, force_lowpass: float = 0.0) -> Log:
     """
     Run the arm's closed loop for ``duration`` seconds; samples t_k = k T, k = 0..N.
 
@@ -368,7 +404,8 @@ def simulate_arm(robot: str, scenario: str, mode: str | None = None, duration: f
     ``tuned`` the law's tuned gains on this robot are read first, if any (``config/arms/tuned``,
     ARC's for DRC and AC). The default, as on the SCARA's nodes: the baselines run their tuned
     gains, ARC, DRC and AC the reference gains of ``config/arms/law.yaml``. ``sensor``: the
-    sensor model's parameters (ArmSensorConfig). Columns:
+    sensor model's parameters (ArmSensorConfig); ``force_lowpass`` [Hz] the controller's
+    low-pass of the force (its node's parameter). Columns:
     t, q<i>, qd<i> (true), tau<i> (commanded, limited), tau_law<i>, f_n (true), f_n_measured,
     f_nd, f_nr, e_f, in_contact, phi_e,
     tip<1-3> (base frame), path<1-2> and path_d<1-2> (t1, t2 on the plane), path_error [m],
@@ -383,7 +420,8 @@ def simulate_arm(robot: str, scenario: str, mode: str | None = None, duration: f
     plant = load_arm_plant_config(scenario, plant_overrides)
     sim = ArmSimulation(arm, controller, plant, mode,
                         ArmSensorConfig.from_params(dict(sensor or {})),
-                        ArmSafetyConfig.from_params(dict(safety or {})))
+                        ArmSafetyConfig.from_params(dict(safety or {})),
+                        force_lowpass=force_lowpass)
     n = int(round(duration / controller.sample_period))
     rows = []
     for k in range(n + 1):

@@ -7,7 +7,7 @@ takes it from there in its configure, as on a ros2_control system. The controlle
 force at the flange, tared with the sensor's reading in free air at the start posture (what
 ``~/tare`` finds before contact; :meth:`~arc_force_control.core.arm_simulate.ArmSimulator.
 free_air_force`) and low-passed at 30 Hz, so a lock-step run equals the offline loop with
-``force_source = flange_tared``, ``force_bandwidth = 30`` bit for bit.
+``force_source = flange_tared``, ``force_lowpass = 30`` bit for bit.
 
 A monitor node in this process records every topic of the run to MCAP, the plant's truth
 (``/arm_sim/truth``) among them, with the robot, the scenario, the law, the URDF and every

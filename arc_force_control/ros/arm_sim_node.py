@@ -12,6 +12,8 @@ the offline loop integrates. Each sample it publishes, with one stamp:
   the force and the moment about its origin that the robot side exerts on the tool side,
   the probe's and the payload's weight and inertia included, as a real sensor at the flange
   reports it (:mod:`~arc_force_control.core.tool_wrench` takes the contact force back out);
+  the force through the ``arm_sensor`` stages (bandwidth, bias, delay, noise,
+  quantization) in that frame;
 * ``/clock``;
 * ``~/truth`` (sensor_msgs/JointState by name, as the controller's internals; with
   ``publish_truth``): the plant's exact q1..qn, qd1..qn, f_n (the contact force along the
@@ -88,8 +90,9 @@ class ArmSimNode(SimNode):
         """Publish the wrench, /joint_states and /clock of the current sample (that order)."""
         q, qd = self.sim.measured_joints()
         y = self.sim.output()
+        force, torque = self.sim.measured_wrench()
         m = self.messages
-        m.fill(q, qd, self.tau, y.ft_force, y.ft_torque, self.stamp_ns)
+        m.fill(q, qd, self.tau, force, torque, self.stamp_ns)
         self.pub_wrench.publish(m.wrench)
         self.pub_js.publish(m.joint_state)
         self.pub_clock.publish(m.clock)
