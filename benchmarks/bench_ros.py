@@ -15,9 +15,15 @@ figure is printed beside a floor measured right next to it, as a ratio, over rep
   0.1 %), watchdog trips mid-run (target 0), beside a bare 500 Hz deadline loop's own p99
   and misses;
 * controller_node peak resident memory (target <= 80 MB);
+* the arms: a1 ARC 10 s lock-step through ``arm_sim_node`` and ``arm_controller_node`` on
+  the UR5e and the Panda, each beside S1 ARC through the SCARA's nodes in the same
+  placement (both left to the scheduler), as pairs (target: the arm's loop <= 1.3x the
+  SCARA's), and the arm controller's peak resident memory with pinocchio loaded (target
+  <= 150 MB);
 * with ``--reproduce``: ``arc-force-control reproduce`` end to end (target <= 30 s).
 
     python benchmarks/bench_ros.py [--repeat N] [--realtime-duration S] [--reproduce]
+                                   [--skip lockstep recording realtime arm]
 """
 
 import argparse
@@ -30,6 +36,7 @@ import sys
 import tempfile
 import time
 
+from arc_force_control.ros.arm_bringup import ArmRunSpec, run_arm
 from arc_force_control.ros.bringup import run, RunSpec
 from arc_force_control.ros.runtime import ros_environment
 
@@ -155,6 +162,31 @@ def lock_step_figures(repeat: int, log_dir: Path, rss: list) -> None:
               f'controller {ctl}; CPU used: {cpu}')
 
 
+def arm_figures(repeat: int, log_dir: Path) -> None:
+    """Time the arms' lock-step loops beside the SCARA's, as pairs; the arm controller's RSS."""
+    ratios = {robot: [] for robot in ('ur5e', 'panda')}
+    loops = {robot: [] for robot in ('scara', 'ur5e', 'panda')}
+    rss = []
+    for _ in range(repeat):
+        scara = lock_step('s1', 'arc', log_dir / 'as', pin=False)['loop']
+        loops['scara'].append(scara)
+        for robot in ratios:
+            res = run_arm(ArmRunSpec(robot, 'a1', 'arc', 10.0, log_dir=str(log_dir / robot)))
+            loop = float(re.search(r', ([\d.]+) s wall', res.sim_log).group(1))
+            loops[robot].append(loop)
+            ratios[robot].append(loop / scara)
+            mem = re.search(r'peak resident memory ([\d.]+) MB', res.controller_log)
+            if mem:
+                rss.append(float(mem.group(1)))
+    print(f'\nlock-step 10 s, both processes left to the scheduler, sim loop: SCARA S1 ARC '
+          f'{spread(loops["scara"], " s")}')
+    for robot, r in ratios.items():
+        print(f'  {robot} a1 ARC: {spread(loops[robot], " s")}; ratio to the SCARA run before '
+              f'it {spread(r, "x")}   [target: <= 1.3x]')
+    print(f'arm_controller_node peak resident memory (pinocchio loaded): {spread(rss, " MB")}'
+          '   [target: <= 150 MB]')
+
+
 def main() -> None:
     """Run the ROS benchmarks and print their figures."""
     ap = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
@@ -163,7 +195,7 @@ def main() -> None:
     ap.add_argument('--reproduce', action='store_true',
                     help='also time arc-force-control reproduce (about a minute)')
     ap.add_argument('--skip', nargs='*', default=[],
-                    choices=['lockstep', 'recording', 'realtime'])
+                    choices=['lockstep', 'recording', 'realtime', 'arm'])
     args = ap.parse_args()
     os.environ.update(ros_environment())
     log_dir = Path(tempfile.mkdtemp(prefix='arc_bench_'))
@@ -201,6 +233,9 @@ def main() -> None:
                   f'(max {bare["max"] * 1e3:.2f}), missed {bare["missed"]} of {bare["periods"]} '
                   f'({bare["missed"] / bare["periods"]:.2%})')
         print('  [targets: p99 <= 0.5 ms, missed <= 0.1 %, no watchdog trip mid-run]')
+
+    if 'arm' not in args.skip:
+        arm_figures(args.repeat, log_dir)
 
     if rss:
         print(f'\ncontroller_node peak resident memory: {spread(rss, " MB")}   '

@@ -128,7 +128,7 @@ def test_tare_extra_joints_and_repeated_names(tmp_path, ros_node):
     for k in range(1, 6):   # in contact after the debounce
         sample(2_000_000 * k, names, q, qd)
     got = _trigger(ros_node, '/arc_controller/tare')
-    assert not got.success and 'in contact' in got.message
+    assert not got.success and 'not holding off the surface (phase contact)' in got.message
     held = commands[2_000_000 * 5]
     assert sample(12_000_000, names + [names[0]], list(q) + [0.0], list(qd) + [0.0]) == held
     assert ctl.stop() == 0

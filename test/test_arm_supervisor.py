@@ -22,24 +22,40 @@ def run(robot, seconds, **approach):
     config = ArmApproachConfig(start_phase='approach', **approach)
     sim = ArmSimulation(arm, law, load_arm_plant_config('a1'), approach=config,
                         initial_gap=GAP)
-    rows, phases = [], []
+    rows, phases, taus = [], [], []
     for k in range(int(round(seconds / sim.T))):
         t = sim.sim.t
         y = sim.sim.output()
         tau, row = sim.sample()
         rows.append((t, y.f_n, float(sim.setup.plane.distance(y.p_tip)), row['f_nd']))
         phases.append(sim.guard.supervisor.phase)
+        taus.append(tau)
         sim.advance(tau)
+    run.taus = np.array(taus)
     return sim, np.array(rows), phases
 
 
 @pytest.mark.parametrize('robot', ['ur5e', 'panda'])
 def test_approach_contact_retract_hold(robot):
-    sim, rows, phases = run(robot, 7.0, task_duration=3.0)
+    sim, rows, phases = run(robot, 8.5, task_duration=3.0)
     t, f_n, r_f, f_nd = rows.T
     first = phases.index('contact')
-    # from rest 1 cm up, at most 1 cm/s with a sag while the integral takes up the payload
-    assert 0.4 < t[first] < 1.2, t[first]
+    # from rest 1 cm up: 0.3 s held while the integral takes up the payload, then 1 cm/s
+    assert 1.0 < t[first] < 1.6, t[first]
+    sag = -np.min(r_f[:150] - r_f[0])
+    steps = np.abs(np.diff(run.taus, axis=0)).max(axis=1)
+    print(f'{robot}: the unknown payload sags the tool {sag * 1e3:.2f} mm while it settles; '
+          f'torque step at the handoff {steps[first - 1]:.3f} N m, at most '
+          f'{steps[first - 50:first - 1].max():.3f} N m in the 0.1 s before')
+    assert sag < 4e-3
+    # the integral's torque carried into the law: the handoff's step is the law's own start
+    # (its force loop's feedforward), without the weight the integral had taken up
+    taus = run.taus
+    run(robot, t[first] + 0.01, task_duration=3.0, handoff_fade=0.0)
+    dropped = np.abs(run.taus[first] - run.taus[first - 1]).max()
+    print(f'{robot}: dropping the integral at the handoff instead steps {dropped:.3f} N m')
+    assert steps[first - 1] < 0.7 * dropped
+    run.taus = taus
     speed = (r_f[first - 1] - r_f[first - 6]) / (5 * sim.T)
     impact = -f_n[first:first + 25].min()
     print(f'{robot}: first contact at {t[first]:.3f} s, {speed * 1e3:.2f} mm/s, '
@@ -84,8 +100,38 @@ def test_the_approach_speed_is_the_impact_bound_over_the_parameter_box():
     assert 0.0 < v <= v_sampled < c.approach_speed
 
 
+def test_a_tool_moved_while_inactive_is_held_where_it_is_not_pulled_back():
+    """After a re-activation the loop holds the tool where it is; far-off rows come slowly."""
+    sim, _, _ = run('ur5e', 0.4)
+    sup, s = sim.guard.supervisor, sim.setup
+    q, qd = sim.sim.measured_joints()
+    moved = q + np.array([0.05, 0.0, 0.0, 0.0, 0.0, 0.0])   # about 2.5 cm along the plane
+    beta = s.gains.beta_hat0
+    limits = np.array(sim.guard.limits.torque_limits)
+    tau, _ = sup.command(0.4, moved, np.zeros(6), 0.0, beta, sim.T)
+    assert np.all(np.abs(tau) < limits)       # u clipped at max_rate: no saturating pull
+    stale = np.abs(tau - sup.command(0.4, q, np.zeros(6), 0.0, beta, sim.T)[0]).max()
+    sim.guard.activate()
+    held, _ = sup.command(0.4, moved, np.zeros(6), 0.0, beta, sim.T)
+    sup.commit()
+    again, _ = sup.command(0.402, moved, np.zeros(6), 0.0, beta, sim.T)
+    print(f'the stale target pulls with {stale:.2f} N m more; after activate() the hold '
+          f'changes by {np.abs(again - held).max():.2e} N m')
+    assert stale > 1.0 and np.abs(again - held).max() < 1e-6
+
+
+def test_an_approach_called_off_backs_out_and_holds():
+    sim, _, phases = run('ur5e', 0.5)
+    sup = sim.guard.supervisor
+    assert sup.phase == 'approach'
+    sup.retract_requested = True
+    for _ in range(int(1.5 / sim.T)):
+        sim.advance(sim.sample()[0])
+    assert sup.phase == 'hold' and sim.counters.stops == 0
+
+
 def test_a_retract_on_request_and_a_loop_that_cannot_compute_fails_safe():
-    sim, _, _ = run('ur5e', 1.2)
+    sim, _, _ = run('ur5e', 1.5)
     sup = sim.guard.supervisor
     assert sup.phase == 'contact'
     sup.retract_requested = True
@@ -96,3 +142,13 @@ def test_a_retract_on_request_and_a_loop_that_cannot_compute_fails_safe():
     cmd = sim.guard.step(sim.sim.t, *sim.sim.measured_joints(), sim.sim.measured_force())
     assert cmd.status == 'safe' and 'the retract loop failed' in cmd.reason
     assert sim.guard.state is state
+
+
+def test_an_activation_releases_a_latched_stop_and_starts_from_zero():
+    sim, _, _ = run('ur5e', 0.1)
+    g = sim.guard
+    g.stop.start('a test')
+    g.layer.last_command = tuple(float(i) for i in range(6))
+    g.activate()
+    assert not g.stop.active and g.layer.last_command == (0.0,) * 6
+    assert g.refuse('a glitch').tau.tolist() == [0.0] * 6   # nothing known yet: zero

@@ -189,7 +189,8 @@ class ArmGuard:
 
     def __init__(self, setup, safety: ArmSafetyConfig, sample_period: float,
                  largest_force: float, payload: tuple[float, float, float] = (0.0, 0.0, 0.0),
-                 delta_e: float = 0.05, approach: ArmApproachConfig | None = None) -> None:
+                 delta_e: float = 0.05, approach: ArmApproachConfig | None = None,
+                 sensing_delay: float = 0.0) -> None:
         self.setup = setup
         self.safety = safety
         self.T = sample_period
@@ -208,7 +209,8 @@ class ArmGuard:
         self.ceiling = (safety.max_contact_force if safety.max_contact_force > 0.0
                         else min(CEILING_FACTOR * largest_force, safety.max_force))
         self.supervisor = ArmTaskSupervisor(setup, approach or ArmApproachConfig(),
-                                            setup.gains.theta_min)
+                                            setup.gains.theta_min, sensing_delay)
+        self._handoff = None            # (the approach's integral torque, first contact's t)
         if self.supervisor.phase == 'approach':
             self.contact.in_contact = False
         self.origin = 0.0               # the task's time 0: the start, or first contact
@@ -260,12 +262,30 @@ class ArmGuard:
 
     def request_restart(self) -> None:
         """
-        Restart the law by (57) at the next accepted sample (a new activation).
+        Restart the law by (57) at the next accepted sample (inputs back after a gap).
 
         Its estimates are kept; the next sample is integrated over one period, as the first.
+        The approach / retract loop holds where the tool is then; until that sample the safe
+        command is zero torque (nothing is known of where the arm is now).
         """
-        self._restart = True
+        self._restart = self.state is not None
         self.last = None
+        self.layer.last_command = tuple(0.0 for _ in range(self.n))
+        self.supervisor.reset_loop()
+        self._handoff = None
+
+    def reset_faults(self) -> None:
+        """Release the latched stop and forget the wrench evidence and refusals."""
+        self.stop.reset()
+        self.wrench.reset()
+        self._yielding = False
+        self._suspect = None
+        self._refused_run = 0
+
+    def activate(self) -> None:
+        """Start a new activation: the faults released (:meth:`reset_faults`), a restart."""
+        self.reset_faults()
+        self.request_restart()
 
     def _refused(self, reason: str) -> ArmCommand:
         """
@@ -358,6 +378,9 @@ class ArmGuard:
         sup = self.supervisor
         event = ''
         if sup.phase == 'approach':
+            if sup.retract_requested:   # an approach called off: back out, then hold
+                sup.start_retract(q)
+                return self._supervised(m, q, qd, f_n, event='retract')
             run, touched = sup.propose_contact(f_n)
             if not touched:
                 return self._supervised(m, q, qd, f_n, run)
@@ -366,6 +389,8 @@ class ArmGuard:
             sup.start_contact(m.t)
             self.contact.in_contact, self.contact.run = True, 0
             self._restart = self.state is not None
+            fade = sup.config.handoff_fade
+            self._handoff = (sup.integral_torque.copy(), m.t, fade) if fade > 0.0 else None
             event = 'contact made: the law starts by (57)'
         elif sup.phase in ('retract', 'hold'):
             return self._supervised(m, q, qd, f_n)
@@ -383,6 +408,9 @@ class ArmGuard:
                 start = law.restart(start, m.t, q, qd, f_n)
             tau, new, diag = law.step(start, m.t, q, qd, f_n, freeze=freeze,
                                       dt=None if restarted else self.integration_step(m.t))
+            tau_law = tau
+            if self._handoff is not None:   # the approach's integral, fading into the law
+                tau = tau + self._handoff_torque(m.t)
         except SingularPosture as exc:
             return self._start_stop(m, str(exc))
         except Exception as exc:  # noqa: BLE001 - any failure of the law: the safe command
@@ -408,7 +436,17 @@ class ArmGuard:
         if proposal[2]:
             event = f'contact {proposal[2]}'
         return self._command(tau_sat, 'saturated' if saturated else 'ok', '', event, diag,
-                             freeze or saturated, restarted, tau)
+                             freeze or saturated, restarted, tau_law)
+
+    def _handoff_torque(self, t: float) -> np.ndarray:
+        """Return the approach's integral torque at t, faded by a minimum-jerk ramp to 0."""
+        torque, t0, fade = self._handoff
+        s = (t - t0) / fade
+        if s >= 1.0:
+            self._handoff = None
+            return self._zero
+        s = max(s, 0.0)
+        return torque * (1.0 - s * s * s * (10.0 - 15.0 * s + 6.0 * s * s))
 
     def _supervised(self, m: Measurement, q: np.ndarray, qd: np.ndarray, f_n: float,
                     run: int | None = None, event: str = '') -> ArmCommand:
@@ -416,7 +454,7 @@ class ArmGuard:
         sup = self.supervisor
         beta = self.setup.gains.beta_hat0 if self.state is None else self.state.beta_hat
         try:
-            tau, phase = sup.command(q, qd, f_n, beta, self.integration_step(m.t))
+            tau, phase = sup.command(m.t, q, qd, f_n, beta, self.integration_step(m.t))
         except Exception as exc:  # noqa: BLE001 - any failure of the loop: the safe command
             self.counters.output_faults += 1
             return self.safe_command(f'the {sup.phase} loop failed: {type(exc).__name__}: '
@@ -426,7 +464,7 @@ class ArmGuard:
             self.counters.output_faults += 1
             return self.safe_command(fault)
         tau, clipped = self.layer.saturate(tau, checked=True)
-        sup.commit(run)
+        sup.commit(run, integrate=not clipped)
         if phase == 'hold' and sup.phase == 'retract':
             event = 'holding off the surface'
         sup.phase = phase

@@ -37,7 +37,7 @@ from .surface_path import blend_time, PathRow, SurfacePath
 from .trajectories import SetpointMove
 
 __all__ = ['ArmTaskConfig', 'ReferenceRefused', 'check_force_target', 'plan_path',
-           'surface_ik', 'force_move', 'path_rows', 'fade_of', 'ArmReferences']
+           'surface_ik', 'force_move', 'path_rows', 'fade_of', 'ArmReferences', 'PathCheck']
 
 
 class ReferenceRefused(ValueError):
@@ -67,6 +67,12 @@ class ArmTaskConfig(_Section):
                                           lo=1e-4, hi=0.1)
     reference_path_max_points: int = _p(5000, 'a path with more points is refused', lo=1,
                                         hi=1000000)
+    reference_path_max_length: float = _p(2.0, 'a longer path is refused (its check solves the '
+                                          'inverse kinematics every check step)', 'm',
+                                          lo=1e-3, hi=100.0)
+    reference_path_check_points: int = _p(2, "a node checks this many of a path's points "
+                                          'after each sample (the loop never waits for a '
+                                          'long path)', lo=1, hi=1000)
     reference_joint_margin: float = _p(0.05, 'the path must keep every joint this far inside '
                                        'its URDF limits', 'rad', lo=0.0, hi=1.0)
 
@@ -112,8 +118,10 @@ def surface_ik(setup, uv: Sequence[float], q_seed: np.ndarray, iterations: int =
     """
     Return joints putting the tool at plane point ``uv`` with orientation R_0, and the error.
 
-    Damped least squares on [position; log3(R R_0^T)] from ``q_seed``; the error is the
-    larger of the position error [m] and the orientation error [rad] at the end.
+    Damped least squares on [position; log3(R R_0^T)] from ``q_seed``, on a redundant arm
+    with a null-space pull towards ``home`` (the law's posture loop holds it there); the
+    error is the larger of the position error [m] and a tenth of the orientation error [rad]
+    at the end.
     """
     model, plane, r0 = setup.model, setup.plane, setup.task.R0
     target = plane.point_at(uv)
@@ -127,8 +135,97 @@ def surface_ik(setup, uv: Sequence[float], q_seed: np.ndarray, iterations: int =
         if err < tolerance:
             break
         jac = model.jacobian(q)
-        q = q + jac.T @ np.linalg.solve(jac @ jac.T + damping * np.eye(6), e)
+        step = jac.T @ np.linalg.solve(jac @ jac.T + damping * np.eye(6), e)
+        if len(q) > 6:   # redundant: pull towards home in the null space, as the law does
+            pinv = jac.T @ np.linalg.inv(jac @ jac.T)
+            step = step + 0.5 * (np.eye(len(q)) - pinv @ jac) @ (setup.home - q)
+        q = q + step
     return q, err
+
+
+class PathCheck:
+    """
+    The check of a path (module docstring), a few inverse-kinematics points at a time.
+
+    Built from the path's points: what needs no kinematics (the array's shape, its size and
+    length, finite values, the plane) is checked at once and refused with ReferenceRefused.
+    :meth:`advance` then solves the next ``count`` points; a node calls it after each sample's
+    command, so the loop never waits for a long path. :attr:`refusal` is the first point that
+    fails; :attr:`done` says the check is over.
+    """
+
+    def __init__(self, setup, points, t: float, start: Sequence[float], q_now: np.ndarray,
+                 position_limits: tuple, config: ArmTaskConfig, max_condition: float) -> None:
+        pts = np.asarray(points, dtype=float)
+        if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) == 0:
+            raise ReferenceRefused(f'a path needs one or more (x, y, z) points, not an array '
+                                   f'of shape {pts.shape}')
+        if len(pts) > config.reference_path_max_points:
+            raise ReferenceRefused(f'the path has {len(pts)} points, more than '
+                                   'reference_path_max_points = '
+                                   f'{config.reference_path_max_points}')
+        if not np.all(np.isfinite(pts)):
+            k = int(np.flatnonzero(~np.all(np.isfinite(pts), axis=1))[0])
+            raise ReferenceRefused(f'path point {k} is not finite: {pts[k].tolist()}')
+        off = np.abs(pts[:, 2])
+        k = int(np.argmax(off))
+        if off[k] > config.reference_path_plane_tolerance:
+            raise ReferenceRefused(f'path point {k} is {pts[k, 2]:+.4g} m off the surface (z '
+                                   "in the frame 'surface'), more than "
+                                   'reference_path_plane_tolerance = '
+                                   f'{config.reference_path_plane_tolerance:g} m')
+        speed = config.reference_path_speed
+        self.path = SurfacePath(start, pts[:, :2], t, speed,
+                                blend_time(speed, config.reference_path_acceleration))
+        if self.path.length > config.reference_path_max_length:
+            raise ReferenceRefused(f'the path is {self.path.length:.4g} m long, more than '
+                                   'reference_path_max_length = '
+                                   f'{config.reference_path_max_length:g} m')
+        self.points = pts
+        self.setup, self.config, self.limits = setup, config, position_limits
+        self._lower = np.asarray(position_limits[0], dtype=float) + config.reference_joint_margin
+        self._upper = np.asarray(position_limits[1], dtype=float) - config.reference_joint_margin
+        self._q = np.asarray(q_now, dtype=float)
+        self._cond_max = 0.5 * max_condition
+        self._todo = list(self.path.samples(config.reference_path_check_step))
+        self.checked = 0
+        self.refusal: ReferenceRefused | None = None
+
+    @property
+    def done(self) -> bool:
+        """Whether every point is checked, or one was refused."""
+        return self.refusal is not None or not self._todo
+
+    def advance(self, count: int) -> bool:
+        """Check up to ``count`` more points; return :attr:`done`."""
+        while count > 0 and not self.done:
+            count -= 1
+            uv = self._todo.pop(0)
+            why = self._point(uv)
+            self.checked += 1
+            if why:
+                self.refusal = ReferenceRefused(
+                    f'the path at ({uv[0]:.4g}, {uv[1]:.4g}) m on the surface {why}')
+        return self.done
+
+    def _point(self, uv) -> str:
+        s, c = self.setup, self.config
+        q, err = surface_ik(s, uv, self._q)
+        if not err < 1e-4:
+            return (f'is out of reach with the tool orientation held (inverse kinematics off '
+                    f'by {err:.3g})')
+        self._q = q
+        bad = np.flatnonzero((q < self._lower) | (q > self._upper))
+        if len(bad):
+            j = int(bad[0])
+            return (f'needs joint {s.model.joint_names[j]} at {q[j]:.4g} rad, within '
+                    f'{c.reference_joint_margin:g} rad of its URDF limits '
+                    f'[{self.limits[0][j]:.4g}, {self.limits[1][j]:.4g}]')
+        cond = float(np.linalg.cond(s.task.evaluate(0.0, q, np.zeros(len(q))).J, 1))
+        if not cond <= self._cond_max:
+            return (f'is too near a singularity: cond_1(J_r) = {cond:.4g} above half the '
+                    f"law's max_condition ({self._cond_max:g})")
+        return ''
 
 
 def plan_path(setup, points, t: float, start: Sequence[float], q_now: np.ndarray,
@@ -139,52 +236,15 @@ def plan_path(setup, points, t: float, start: Sequence[float], q_now: np.ndarray
 
     ``start``: the desired (t1, t2) point the path leaves at t; ``q_now``: the current joints
     (the inverse kinematics' first seed); ``position_limits``: (lower, upper) per joint.
-    ReferenceRefused names the first point that fails (module docstring).
+    ReferenceRefused names the first point that fails (module docstring). The whole check
+    at once: :class:`PathCheck`.
     """
-    pts = np.asarray(points, dtype=float)
-    if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) == 0:
-        raise ReferenceRefused(f'a path needs one or more (x, y, z) points, not an array of '
-                               f'shape {pts.shape}')
-    if len(pts) > config.reference_path_max_points:
-        raise ReferenceRefused(f'the path has {len(pts)} points, more than '
-                               f'reference_path_max_points = {config.reference_path_max_points}')
-    if not np.all(np.isfinite(pts)):
-        k = int(np.flatnonzero(~np.all(np.isfinite(pts), axis=1))[0])
-        raise ReferenceRefused(f'path point {k} is not finite: {pts[k].tolist()}')
-    off = np.abs(pts[:, 2])
-    k = int(np.argmax(off))
-    if off[k] > config.reference_path_plane_tolerance:
-        raise ReferenceRefused(f'path point {k} is {pts[k, 2]:+.4g} m off the surface (z in '
-                               "the frame 'surface'), more than reference_path_plane_tolerance"
-                               f' = {config.reference_path_plane_tolerance:g} m')
-    speed = config.reference_path_speed
-    path = SurfacePath(start, pts[:, :2], t, speed,
-                       blend_time(speed, config.reference_path_acceleration))
-    lower = np.asarray(position_limits[0], dtype=float) + config.reference_joint_margin
-    upper = np.asarray(position_limits[1], dtype=float) - config.reference_joint_margin
-    q = np.asarray(q_now, dtype=float)
-    zero = np.zeros(len(q))
-    cond_max = 0.5 * max_condition
-    for i, uv in enumerate(path.samples(config.reference_path_check_step)):
-        where = f'the path at ({uv[0]:.4g}, {uv[1]:.4g}) m on the surface'
-        q, err = surface_ik(setup, uv, q)
-        if not err < 1e-4:
-            raise ReferenceRefused(f'{where} is out of reach with the tool orientation held '
-                                   f'(inverse kinematics off by {err:.3g})')
-        bad = np.flatnonzero((q < lower) | (q > upper))
-        if len(bad):
-            j = int(bad[0])
-            raise ReferenceRefused(
-                f'{where} needs joint {setup.model.joint_names[j]} at {q[j]:.4g} rad, within '
-                f'{config.reference_joint_margin:g} rad of its URDF limits '
-                f'[{position_limits[0][j]:.4g}, {position_limits[1][j]:.4g}]')
-        jr = setup.task.evaluate(0.0, q, zero).J
-        cond = float(np.linalg.cond(jr, 1))
-        if not cond <= cond_max:
-            raise ReferenceRefused(f'{where} is too near a singularity: cond_1(J_r) = '
-                                   f"{cond:.4g} above half the law's max_condition "
-                                   f'({cond_max:g})')
-    return path
+    check = PathCheck(setup, points, t, start, q_now, position_limits, config, max_condition)
+    while not check.advance(64):
+        pass
+    if check.refusal is not None:
+        raise check.refusal
+    return check.path
 
 
 class ArmReferences:
@@ -192,10 +252,10 @@ class ArmReferences:
     Takes checked references into a running :class:`~arc_force_control.core.arm_guard.ArmGuard`.
 
     :meth:`take` checks and follows at once. A node whose loop must not wait for the path's
-    inverse kinematics checks it with :meth:`check_path` on a model of its own (another
-    thread), then follows it with :meth:`follow_path` at a sample. Only an accepted
-    reference changes the guard's law state; its desired trajectories survive a restart by
-    (57).
+    inverse kinematics begins the check with :meth:`begin_path_check`, advances it a few
+    points after each sample (:meth:`PathCheck.advance`) and follows it with
+    :meth:`follow_path` once it is done. Only an accepted reference changes the guard's law
+    state; its desired trajectories survive a restart by (57).
     """
 
     def __init__(self, guard, config: ArmTaskConfig) -> None:
@@ -240,20 +300,22 @@ class ArmReferences:
         how = 'a step' if move.duration == 0.0 else f'over {move.duration:.3g} s'
         return f'force reference taken: f_nd -> {target:g} N ({how})'
 
-    def check_path(self, points, t: float, q_now: np.ndarray, setup=None) -> np.ndarray:
-        """
-        Check a path from the desired point at t; return its points (m, 3).
-
-        ``setup``: the arm the inverse kinematics runs on (default: the law's own; another
-        thread must pass its own :class:`~arc_force_control.core.arm_setup.ArmSetup`, as
-        pinocchio's workspace serves one thread).
-        """
+    def begin_path_check(self, points, t: float, q_now: np.ndarray) -> PathCheck:
+        """Begin checking a path from the desired point at t (ReferenceRefused: at once)."""
         g = self.guard
         current = self._motion_now(t)
-        plan_path(setup or g.setup, points, t, (current[0][0], current[1][0]), q_now,
-                  (g.limits.joint_position_min, g.limits.joint_position_max), self.config,
-                  g.setup.law.gains.max_condition)
-        return np.asarray(points, dtype=float)
+        return PathCheck(g.setup, points, t, (current[0][0], current[1][0]), q_now,
+                         (g.limits.joint_position_min, g.limits.joint_position_max),
+                         self.config, g.setup.law.gains.max_condition)
+
+    def check_path(self, points, t: float, q_now: np.ndarray) -> np.ndarray:
+        """Check a path from the desired point at t at once; return its points (m, 3)."""
+        check = self.begin_path_check(points, t, q_now)
+        while not check.advance(64):
+            pass
+        if check.refusal is not None:
+            raise check.refusal
+        return check.points
 
     def follow_path(self, points: np.ndarray, t: float) -> str:
         """

@@ -276,7 +276,9 @@ class ArmSimulation:
                               abs(controller.f_nd_offset) + abs(controller.f_nd_amplitude),
                               (arm.payload_mass_min, arm.payload_mass_max,
                                arm.payload_inertia_max),
-                              controller.delta_e, approach)
+                              controller.delta_e, approach,
+                              sensing_delay=(1.0 / (2.0 * math.pi * force_lowpass)
+                                             if force_lowpass > 0.0 else 0.0))
         self.limits = np.array(self.guard.limits.torque_limits)
         self.faults: dict = {}
         self._lag = (FirstOrderLag(force_lowpass, self.T) if force_lowpass > 0.0 else None)

@@ -146,8 +146,8 @@ class SurfacePath:
         return self.waypoints[k] + self.rates[k] * (t - c[k])
 
     def samples(self, step: float) -> np.ndarray:
-        """Return p_d every ``step`` metres of the polyline (about), start and end included."""
-        count = max(2, int(math.ceil(self.length / step)) + 1)
+        """Return p_d at most ``step`` metres apart (at most v dt: p_d's speed is <= v)."""
+        count = max(2, int(math.ceil((self.end_time - self.t0) * self.speed / step)) + 1)
         ts = np.linspace(self.t0, self.end_time, count)
         return np.array([self.evaluate(float(t))[0] for t in ts])
 

@@ -46,9 +46,9 @@ class ArmRunSpec:
     robot: str = 'ur5e'
     scenario: str = 'a1'
     controller: str = 'arc'
+    duration: float = 10.0
     #: the law's tuned gains (config/arms/tuned); None: the baselines' yes, ARC's no
     tuned: bool | None = None
-    duration: float = 10.0
     realtime: bool = False
     controller_params: dict = field(default_factory=dict)
     sim_params: dict = field(default_factory=dict)

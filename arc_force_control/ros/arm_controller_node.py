@@ -38,8 +38,10 @@ Topics (relative names; remap them to the driver's):
   x = t1, y = t2, z = the outer normal, its origin the plane's point): a path on the surface
   followed at ``reference_path_speed`` while f_nd holds; the poses' orientations are ignored
   (the tool's is held). Both are checked and taken bumplessly, or refused with the reason
-  (:mod:`~arc_force_control.core.arm_references`); a path's inverse-kinematics check runs on
-  a thread and model of its own, so the loop does not wait for it.
+  (:mod:`~arc_force_control.core.arm_references`); a path's inverse-kinematics check goes
+  ``reference_path_check_points`` points after each sample's command, so the loop never
+  waits for it. References are taken while the law runs (in contact, not stopped); others
+  are refused, and none sent before an activation is taken after it.
 * ``~/tare`` (std_srvs/Trigger): average the next ``tare_samples`` wrenches into ``ft_tare``;
   refused while the law is active in contact.
 * **approach, contact, retract** (:mod:`~arc_force_control.core.arm_supervisor`): with
@@ -58,8 +60,7 @@ The task's time is the sample stamps' time since the first sample computed.
 
 from __future__ import annotations
 
-from concurrent.futures import ThreadPoolExecutor
-import queue
+import math
 import sys
 import time
 
@@ -119,7 +120,6 @@ class ArmControllerNode(EffortLifecycleNode):
         self.refs: ArmReferences | None = None
         self.pub_cmd = self.pub_internals = self.pub_status = None
         self._subs, self._task_services = [], []
-        self._pool: ThreadPoolExecutor | None = None
         self.samples = 0           # samples answered (a refused one too)
         self.computed = 0          # samples the law computed
         self.rejected = 0          # samples refused here (frame, joints, values)
@@ -145,7 +145,6 @@ class ArmControllerNode(EffortLifecycleNode):
             urdf, source = self._description()
             description = load_description(urdf, arm)
             setup = build_arm_law(arm, law, urdf)
-            planner = build_arm_law(arm, law, urdf)   # the path check's own model (a thread)
             if c.drive_gravity == 'arm' and arm.unknown != 'payload':
                 raise ConfigError("drive_gravity = arm needs unknown = payload: the law's "
                                   "gravity of the arm's links is then the URDF's, known")
@@ -157,14 +156,16 @@ class ArmControllerNode(EffortLifecycleNode):
             self.get_logger().error(f'configure failed: {exc}')
             return TransitionCallbackReturn.FAILURE
         self.node_config = c
-        self.setup, self.planner, self.tool = setup, planner, description.tool
+        self.setup, self.tool = setup, description.tool
         self.ft_frame = arm.ft_frame
         self.joints = list(setup.model.joint_names)
         self.guard = ArmGuard(setup, self.params.get(ArmSafetyConfig), law.sample_period,
                               abs(law.f_nd_offset) + abs(law.f_nd_amplitude),
                               (arm.payload_mass_min, arm.payload_mass_max,
                                arm.payload_inertia_max), law.delta_e,
-                              self.params.get(ArmApproachConfig))
+                              self.params.get(ArmApproachConfig),
+                              sensing_delay=(1.0 / (2.0 * math.pi * c.force_lowpass)
+                                             if c.force_lowpass > 0.0 else 0.0))
         self.refs = ArmReferences(self.guard, self.params.get(ArmTaskConfig))
         self.period_ns = int(round(law.sample_period * 1e9))
         self.arrivals = runtime.PeriodMeter(self.period_ns)
@@ -172,14 +173,14 @@ class ArmControllerNode(EffortLifecycleNode):
                                              else self.guard.safety.max_stamp_skew)))
         self._tare = np.array(c.ft_tare, dtype=float)
         self._zero = np.zeros(len(self.joints))
+        self._q_read = None    # the newest joints parsed (drive_gravity's fallback)
         self._sign = 1.0 if c.ft_sign == 'robot_on_tool' else -1.0
         self._taring: list | None = None
         self._lag = (FirstOrderLag(c.force_lowpass, law.sample_period)
                      if c.force_lowpass > 0.0 else None)
         self._lagged = None
-        self._pending: dict = {}                   # the loop thread's own
-        self._checked: queue.SimpleQueue = queue.SimpleQueue()   # paths checked, by the pool
-        self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix='path_check')
+        self._pending: list = []    # (kind, value) references to take, in order
+        self._checks: list = []     # paths being checked, a few points after each sample
         self.internals = cv.InternalsMessage(arm_internal_names(len(self.joints),
                                                                 setup.params.size))
         self.pub_cmd = self.create_publisher(Float64MultiArray, 'effort_controller/commands',
@@ -227,8 +228,8 @@ class ArmControllerNode(EffortLifecycleNode):
     def on_activate(self, state) -> TransitionCallbackReturn:
         """Take inputs and send torque from now on (the law restarts by (57))."""
         self._reset_inputs()
-        if self.guard.state is not None:
-            self.guard.request_restart()
+        self.guard.activate()   # the stop released, the law restarted by (57), loops reset
+        self._pending, self._checks = [], []   # references sent before are not taken
         self.active = True
         self.get_logger().info('active: sending torque')
         self._status(OK, 'active')
@@ -263,9 +264,6 @@ class ArmControllerNode(EffortLifecycleNode):
             if pub is not None:
                 self.destroy_publisher(pub)
                 setattr(self, name, None)
-        if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
-            self._pool = None
         self.guard = self.refs = None
 
     def go_safe(self, why: str) -> None:
@@ -301,11 +299,12 @@ class ArmControllerNode(EffortLifecycleNode):
         """~/tare: average the next tare_samples wrenches into ft_tare."""
         if self.guard is None:
             response.success, response.message = False, 'not configured'
-        elif self.active and self.guard.supervisor.phase in ('contact', 'lost'):
+        elif self.active and self.guard.supervisor.phase != 'hold':
             response.success = False
-            response.message = ('refused: the law is active in contact, so the wrench carries '
-                                'the contact force; tare in free air (inactive, or off the '
-                                'surface)')
+            response.message = ('refused: active and not holding off the surface (phase '
+                                f'{self.guard.supervisor.phase}), the wrench may carry contact '
+                                'force; tare in free air: inactive, or in the hold after a '
+                                'retract')
         else:
             self._taring = []
             response.success = True
@@ -318,9 +317,11 @@ class ArmControllerNode(EffortLifecycleNode):
         g = self.guard
         if g is None or not self.active:
             response.success, response.message = False, 'not active'
-        elif g.supervisor.phase not in ('contact', 'lost'):
+        elif g.stop.active:
+            response.success, response.message = False, f'stopped: {g.stop.reason}'
+        elif g.supervisor.phase not in ('contact', 'lost', 'approach'):
             response.success = False
-            response.message = f'not in contact (phase {g.supervisor.phase})'
+            response.message = f'nothing to retract from (phase {g.supervisor.phase})'
         else:
             g.supervisor.retract_requested = True
             response.success = True
@@ -351,36 +352,59 @@ class ArmControllerNode(EffortLifecycleNode):
             self._refuse_reference(f"force reference in frame '{msg.header.frame_id}', not "
                                    f"'{REFERENCE_FRAME}'")
             return
-        self._pending['force'] = float(msg.wrench.force.z)
+        if self._refuse_unless_running():
+            return
+        self._pending.append(('force', float(msg.wrench.force.z)))
 
     def _on_path_ref(self, msg: Path) -> None:
         frames = {msg.header.frame_id} | {p.header.frame_id for p in msg.poses} - {''}
         if frames != {REFERENCE_FRAME}:
             self._refuse_reference(f"path in frame(s) {sorted(frames)}, not '{REFERENCE_FRAME}'")
             return
-        if self.guard is None or self.guard.state is None or self.last_stamp is None:
-            self._refuse_reference('the law has not run yet: a path is taken from its first '
-                                   'sample on')
+        if self._refuse_unless_running():
             return
         points = np.array([(p.pose.position.x, p.pose.position.y, p.pose.position.z)
                            for p in msg.poses], dtype=float).reshape(-1, 3)
         t = (self.last_stamp - self.origin_ns) * 1e-9
         q = self.guard.last.q if self.guard.last is not None else self.setup.home
-        refs, planner = self.refs, self.planner
-        future = self._pool.submit(refs.check_path, points, t, np.array(q), planner)
-        future.add_done_callback(self._checked.put)
+        try:
+            self._checks.append(self.refs.begin_path_check(points, t, np.array(q)))
+        except ReferenceRefused as exc:
+            self._refuse_reference(str(exc))
+
+    def _refuse_unless_running(self) -> bool:
+        """Refuse a reference (True) unless the law runs: active, in contact, not stopped."""
+        g = self.guard
+        if not self.active or g is None or g.state is None or self.last_stamp is None:
+            why = 'the law is not running (inactive, or before its first sample)'
+        elif g.stop.active:
+            why = f'the arm is stopped ({g.stop.reason})'
+        elif g.supervisor.phase not in ('contact', 'lost'):
+            why = f'the law is not running: phase {g.supervisor.phase}'
+        else:
+            return False
+        self._refuse_reference(why)
+        return True
+
+    def _advance_checks(self) -> None:
+        """After a sample's command: a few more points of the oldest path being checked."""
+        check = self._checks[0]
+        if check.advance(self.refs.config.reference_path_check_points):
+            self._checks.pop(0)
+            if check.refusal is not None:
+                self._refuse_reference(str(check.refusal))
+            else:
+                self._pending.append(('path', check.points))
 
     def _apply_references(self, t: float) -> None:
         """Hand the waiting references to the law at task time t (in the loop's thread)."""
-        pending, self._pending = list(self._pending.items()), {}
-        while not self._checked.empty():   # in the order they came: each one said
-            pending.append(('path', self._checked.get()))
-        for kind, value in pending:
+        pending, self._pending = self._pending, []
+        for kind, value in pending:   # in the order they came (a path once it is checked)
             try:
                 if kind == 'force':
                     text = self.refs.follow_force(value, t)
                 else:
-                    text = self.refs.follow_path(value.result(), t)
+                    text = self.refs.follow_path(value, t)
             except ReferenceRefused as exc:
                 self._refuse_reference(str(exc))
                 continue
@@ -452,7 +476,8 @@ class ArmControllerNode(EffortLifecycleNode):
         self.stale_count += 1
         stamp = (self.last_stamp or 0) + self.period_ns
         cmd = self.guard.safe_command('watchdog')
-        self._send(stamp, cmd.tau)
+        # it answers no sample: the next real one may carry that stamp
+        self._send(stamp, cmd.tau, answer=False)
         if watch == 'trip':
             text = (f'watchdog: no new joint state and wrench for {layer.timeout_samples} '
                     f'samples ({layer.timeout_samples * self.period_ns * 1e-6:g} ms); sending '
@@ -460,16 +485,24 @@ class ArmControllerNode(EffortLifecycleNode):
             self.get_logger().warning(text)
             self._status(ERROR, text)
 
-    def _send(self, stamp: int, tau) -> None:
+    def _send(self, stamp: int, tau, answer: bool = True) -> None:
         """Publish a sample's torque (less the links' gravity when the drive adds it)."""
-        if self.node_config.drive_gravity == 'arm' and self.guard.last is not None:
-            q = np.array(self.guard.last.q)   # the last accepted joints
-            tau = np.asarray(tau) - self.setup.dynamics.regressor(q, self._zero, self._zero,
-                                                                  self._zero)[1]
+        tau = np.asarray(tau, dtype=float)
+        if self.node_config.drive_gravity == 'arm' and np.any(tau != 0.0):
+            # the drive adds g_0 itself (a zero command stays zero: the drive's own hold),
+            # at the last accepted joints, else the newest ones read
+            last = self.guard.last
+            q = np.array(last.q) if last is not None else self._q_read
+            if q is None:
+                tau = np.zeros_like(tau)
+            else:
+                tau = tau - self.setup.dynamics.regressor(q, self._zero, self._zero,
+                                                          self._zero)[1]
         msg = cv.make_effort_command(tau, stamp)
         self.pub_cmd.publish(msg)
         self.last_stamp, self.last_cmd = stamp, msg
-        self._answered = (stamp, msg)
+        if answer:
+            self._answered = (stamp, msg)
 
     def _compute(self, stamp: int, js: JointState, w: WrenchStamped) -> None:
         start = time.perf_counter()
@@ -481,6 +514,7 @@ class ArmControllerNode(EffortLifecycleNode):
         lagged = self._lagged
         try:
             q, qd = joint_arrays(js, self.joints)
+            self._q_read = q
             if w.header.frame_id != self.ft_frame:
                 raise cv.InputError(f'the wrench is in frame {w.header.frame_id!r}, not the '
                                     f"F/T sensor's {self.ft_frame!r} (ft_frame)")
@@ -499,7 +533,7 @@ class ArmControllerNode(EffortLifecycleNode):
                 y = x if lagged is None else self._lag.step(lagged[0], lagged[1], x)
                 lagged = (y, x)
                 force = np.array(y)
-            if (self._pending or not self._checked.empty()) and g.state is not None:
+            if self._pending and g.state is not None:
                 self._apply_references(t)
             cmd = g.step(t, q, qd, force)
             if g.counters.rejected_inputs == refused_before:
@@ -511,6 +545,8 @@ class ArmControllerNode(EffortLifecycleNode):
         self.pub_internals.publish(self.internals.fill(
             arm_internals(cmd, len(self.internals.names)), stamp))
         self._report(stamp, cmd)
+        if self._checks:   # after the command went out: the loop does not wait for it
+            self._advance_checks()
         self.compute_s += time.perf_counter() - start
 
     def _report(self, stamp: int, cmd) -> None:

@@ -98,7 +98,7 @@ class EffortLifecycleNode(LifecycleNode):
                 continue
             self._watchdog_expired(now)
             next_check = now + self.period_ns
-            while runtime.running() and self.last_arrival < now \
-                    and time.monotonic_ns() < next_check:
+            while runtime.running() and self.last_arrival is not None \
+                    and self.last_arrival < now and time.monotonic_ns() < next_check:
                 executor.spin_once(timeout_sec=max(0.0, (next_check - time.monotonic_ns())
                                                    * 1e-9))
