@@ -83,6 +83,7 @@ from .lifecycle import EffortLifecycleNode
 from .parameters import ParameterBridge
 from .robot_description import DescriptionTimeout, wait_for_robot_description
 from .runtime import input_qos, make_executor, peak_rss_mb, QOS
+from ..cdr import decode_wrench, JointStateDecoder, WrenchRecord
 from ..core.arm_guard import arm_internal_names, arm_internals, ArmGuard
 from ..core.arm_params import (ArmConfig, ArmControllerConfig, ArmControllerNodeConfig,
                                ArmSafetyConfig, CONTROLLER_NODE)
@@ -181,6 +182,8 @@ class ArmControllerNode(EffortLifecycleNode):
         self._lagged = None
         self._pending: list = []    # (kind, value) references to take, in order
         self._checks: list = []     # paths being checked, a few points after each sample
+        self.command = cv.EffortCommand(len(self.joints))
+        self._js_decoder = JointStateDecoder()
         self.internals = cv.InternalsMessage(arm_internal_names(len(self.joints),
                                                                 setup.params.size))
         self.pub_cmd = self.create_publisher(Float64MultiArray, 'effort_controller/commands',
@@ -190,8 +193,11 @@ class ArmControllerNode(EffortLifecycleNode):
         qos = input_qos(c.input_qos)
         ref_qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         self._subs = [
-            self.create_subscription(JointState, 'joint_states', self._on_joint_state, qos),
-            self.create_subscription(WrenchStamped, 'ft_sensor/wrench', self._on_wrench, qos),
+            # raw: the CDR bytes, decoded here (rclpy's message objects cost more)
+            self.create_subscription(JointState, 'joint_states', self._on_joint_state_data, qos,
+                                     raw=True),
+            self.create_subscription(WrenchStamped, 'ft_sensor/wrench', self._on_wrench_data,
+                                     qos, raw=True),
             self.create_subscription(WrenchStamped, '~/reference/force', self._on_force_ref,
                                      ref_qos),
             self.create_subscription(Path, '~/reference/path', self._on_path_ref, ref_qos)]
@@ -205,7 +211,7 @@ class ArmControllerNode(EffortLifecycleNode):
     def _reset_inputs(self) -> None:
         """Forget the last inputs, the sample answered and the low-pass's memory."""
         self._js = self._w = None      # (stamp_ns, message)
-        self._answered = None          # (stamp, command) of the last sample answered
+        self._answered = None          # (stamp, torque sent) of the last sample answered
         self._used_w = None            # the stamp of the wrench last computed on
         self._lagged = None
         self.last_arrival = None
@@ -329,9 +335,8 @@ class ArmControllerNode(EffortLifecycleNode):
                                 'the force is released')
         return response
 
-    def _tare_sample(self, msg: WrenchStamped) -> None:
-        f = msg.wrench.force
-        value = (f.x, f.y, f.z)
+    def _tare_sample(self, msg) -> None:
+        value = wrench_force(msg)
         if msg.header.frame_id != self.ft_frame or not np.all(np.isfinite(value)):
             return
         self._taring.append(value)
@@ -416,19 +421,38 @@ class ArmControllerNode(EffortLifecycleNode):
             self._status(OK, text)
 
     # ------------------------------------------------------------------ samples
-    def _on_joint_state(self, msg: JointState) -> None:
+    def _decoded(self, data: bytes, decode, msg_type, topic: str):
+        """Decode an input's CDR bytes (conversions.decode_raw); None if undecodable."""
+        try:
+            return cv.decode_raw(data, decode, msg_type)
+        except cv.InputError as exc:
+            self.rejected += 1
+            self.get_logger().warning(f'{topic} rejected: {exc}', throttle_duration_sec=1.0)
+            return None
+
+    def _on_joint_state_data(self, data: bytes) -> None:
+        msg = self._decoded(data, self._js_decoder, JointState, 'joint_states')
+        if msg is not None:
+            self._on_joint_state(msg)
+
+    def _on_wrench_data(self, data: bytes) -> None:
+        msg = self._decoded(data, decode_wrench, WrenchStamped, 'ft_sensor/wrench')
+        if msg is not None:
+            self._on_wrench(msg)
+
+    def _on_joint_state(self, msg) -> None:
         if not self.active:
             return
         stamp = cv.stamp_to_ns(msg.header.stamp)
         answered = self._answered
         if answered is not None and stamp == answered[0]:
-            if self.node_config.timing == 'lock_step':
-                self.pub_cmd.publish(answered[1])   # a retransmitted sample: the same answer
+            if self.node_config.timing == 'lock_step':   # a retransmitted sample: the same
+                self.pub_cmd.publish(cv.make_effort_command(answered[1], stamp))   # answer
             return
         self._js = (stamp, msg)
         self._pair()
 
-    def _on_wrench(self, msg: WrenchStamped) -> None:
+    def _on_wrench(self, msg) -> None:
         if self._taring is not None:
             self._tare_sample(msg)
         if self.active:
@@ -498,13 +522,13 @@ class ArmControllerNode(EffortLifecycleNode):
             else:
                 tau = tau - self.setup.dynamics.regressor(q, self._zero, self._zero,
                                                           self._zero)[1]
-        msg = cv.make_effort_command(tau, stamp)
+        msg = self.command.fill(tau, stamp)
         self.pub_cmd.publish(msg)
         self.last_stamp, self.last_cmd = stamp, msg
-        if answer:
-            self._answered = (stamp, msg)
+        if answer:   # the torque: the message is refilled next sample
+            self._answered = (stamp, tuple(float(v) for v in tau))
 
-    def _compute(self, stamp: int, js: JointState, w: WrenchStamped) -> None:
+    def _compute(self, stamp: int, js, w) -> None:
         start = time.perf_counter()
         g = self.guard
         if self.origin_ns is None:
@@ -518,8 +542,7 @@ class ArmControllerNode(EffortLifecycleNode):
             if w.header.frame_id != self.ft_frame:
                 raise cv.InputError(f'the wrench is in frame {w.header.frame_id!r}, not the '
                                     f"F/T sensor's {self.ft_frame!r} (ft_frame)")
-            f = w.wrench.force
-            f_ft = np.array((f.x, f.y, f.z), dtype=float)
+            f_ft = np.array(wrench_force(w), dtype=float)
             if not np.all(np.isfinite(f_ft)):
                 raise cv.InputError('a wrench force component is not finite')
         except cv.InputError as exc:
@@ -622,7 +645,15 @@ class ArmControllerNode(EffortLifecycleNode):
                 f'inputs, {self.unpaired} unpaired inputs')
 
 
-def joint_arrays(msg: JointState, joints) -> tuple[np.ndarray, np.ndarray]:
+def wrench_force(msg) -> tuple:
+    """Return (fx, fy, fz) of a WrenchStamped, or of the raw decoder's record of one."""
+    if isinstance(msg, WrenchRecord):
+        return tuple(msg.force)
+    f = msg.wrench.force
+    return (f.x, f.y, f.z)
+
+
+def joint_arrays(msg, joints) -> tuple[np.ndarray, np.ndarray]:
     """
     Return (q, qd) of ``joints`` from a JointState, by name; other joints are ignored.
 
