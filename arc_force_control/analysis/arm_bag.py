@@ -124,6 +124,9 @@ def arm_bag_columns(bag: Bag) -> dict:
     cols.update({'f_n': true['f_n'], 'phi_e': true['phi_e'],
                  'tip1': tip[:, 0], 'tip2': tip[:, 1], 'tip3': tip[:, 2],
                  'path1': uv[:, 0], 'path2': uv[:, 1], 'orientation_error': angle})
+    if 'certificate_exceeded' in law:
+        cols['certificate_exceeded'] = np.nan_to_num(law['certificate_exceeded'])
+        cols['V_bound'] = law['V_bound']
     for key in ('f_nd', 'f_nr', 'theta_hat', 'mu_hat', 'V', 'h_z', 'f_n', 'r_pd1', 'r_pd2'):
         out = 'f_n_measured' if key == 'f_n' else {'r_pd1': 'path_d1',
                                                    'r_pd2': 'path_d2'}.get(key, key)

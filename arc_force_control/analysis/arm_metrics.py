@@ -65,6 +65,10 @@ def arm_metrics(columns: Mapping[str, np.ndarray], final_span: float = FINAL_SPA
     # the run went through: contact kept, no fault, never stopped by the safety layer
     out['ran_through'] = (out['contact_kept'] and out['faults'] == 0
                           and out['stop_samples'] == 0)
+    # the online check of Theorem 1: samples where the bound (63) or (53) was exceeded
+    if 'certificate_exceeded' in columns:
+        exceeded = np.nan_to_num(np.asarray(columns['certificate_exceeded'], dtype=float))
+        out['certificate_exceeded'] = int(np.sum(exceeded > 0.0))
     theta = float(columns['theta_hat'][-1])
     out['final_theta_hat'] = theta
     out['final_k_e_hat'] = 1.0 / theta if theta > 0.0 else math.nan

@@ -43,9 +43,11 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
+from .arm_certificate import ArmCertificate
 from .arm_law import SingularPosture
 from .arm_params import ArmSafetyConfig
 from .arm_supervisor import ArmApproachConfig, ArmTaskSupervisor, PHASE_CODES
+from .certificate import CertificateSample
 from .safety import (CEILING_FACTOR, ContactMonitor, InputGuard, Measurement, RejectedInput,
                      SafetyCounters, SafetyLayer)
 from .stop import StopReaction
@@ -161,7 +163,9 @@ class ArmCommand(NamedTuple):
     or 'stop' (the latched stop: ``reason``). ``event``: 'contact lost', 'contact regained',
     the stop's start, or ''. ``diag``: the law's internals (None when it did not compute).
     ``tau_law``: the torque the law asked for (NaN when it did not compute). ``phase``: the
-    task's (:mod:`~arc_force_control.core.arm_supervisor`) after the sample.
+    task's (:mod:`~arc_force_control.core.arm_supervisor`) after the sample. ``certificate``:
+    the online check of Theorem 1 at this sample (NaN where the law did not compute or the
+    check does not apply).
     """
 
     tau: np.ndarray
@@ -174,6 +178,7 @@ class ArmCommand(NamedTuple):
     restarted: bool
     tau_law: np.ndarray
     phase: str = 'contact'
+    certificate: CertificateSample = CertificateSample(math.nan, math.nan, False)
 
 
 class ArmGuard:
@@ -190,7 +195,7 @@ class ArmGuard:
     def __init__(self, setup, safety: ArmSafetyConfig, sample_period: float,
                  largest_force: float, payload: tuple[float, float, float] = (0.0, 0.0, 0.0),
                  delta_e: float = 0.05, approach: ArmApproachConfig | None = None,
-                 sensing_delay: float = 0.0) -> None:
+                 sensing_delay: float = 0.0, certificate_window: float = 0.0) -> None:
         self.setup = setup
         self.safety = safety
         self.T = sample_period
@@ -211,6 +216,7 @@ class ArmGuard:
         self.supervisor = ArmTaskSupervisor(setup, approach or ArmApproachConfig(),
                                             setup.gains.theta_min, sensing_delay)
         self._handoff = None            # (the approach's integral torque, first contact's t)
+        self.certificate = ArmCertificate(setup, certificate_window)
         if self.supervisor.phase == 'approach':
             self.contact.in_contact = False
         self.origin = 0.0               # the task's time 0: the start, or first contact
@@ -435,8 +441,12 @@ class ArmGuard:
         sup.phase = 'contact' if proposal[0] else 'lost'
         if proposal[2]:
             event = f'contact {proposal[2]}'
+        sample = self.certificate.update(m.t, q, diag, diag.V, restarted, True)
+        if sample.exceeded:
+            self.counters.certificate_exceeded += 1
         return self._command(tau_sat, 'saturated' if saturated else 'ok', '', event, diag,
-                             freeze or saturated, restarted, tau_law)
+                             freeze or saturated, restarted, tau_law)._replace(
+                                 certificate=sample)
 
     def _handoff_torque(self, t: float) -> np.ndarray:
         """Return the approach's integral torque at t, faded by a minimum-jerk ramp to 0."""
@@ -486,12 +496,14 @@ def arm_internal_names(n: int, p: int) -> list[str]:
     arm_supervisor.PHASE_CODES`), f_n, f_nd, f_nr, e_f, xi_f, r1..rn (the
     task coordinates: r_f, t1, t2, the orientation's three, [null]), r_pd1, r_pd2 and r_pr1,
     r_pr2 (desired and filtered, the tangential rows), theta_hat, mu_hat, V, h_z,
-    tau_law1..n, beta_hat1..p.
+    tau_law1..n, beta_hat1..p, V_bound, V_slack, certificate_exceeded (the online check of
+    Theorem 1: :mod:`~arc_force_control.core.arm_certificate`).
     """
     return (['status', 'contact', 'frozen', 'phase', 'f_n', 'f_nd', 'f_nr', 'e_f', 'xi_f']
             + [f'r{i + 1}' for i in range(n)]
             + ['r_pd1', 'r_pd2', 'r_pr1', 'r_pr2', 'theta_hat', 'mu_hat', 'V', 'h_z']
-            + [f'tau_law{i + 1}' for i in range(n)] + [f'beta_hat{i + 1}' for i in range(p)])
+            + [f'tau_law{i + 1}' for i in range(n)] + [f'beta_hat{i + 1}' for i in range(p)]
+            + ['V_bound', 'V_slack', 'certificate_exceeded'])
 
 
 def arm_internals(cmd: ArmCommand, size: int) -> list[float]:
@@ -508,4 +520,6 @@ def arm_internals(cmd: ArmCommand, size: int) -> list[float]:
         return head + [math.nan] * (size - len(head))
     return head + [d.f_n, d.f_nd, d.f_nr, d.e_f, d.xi_f, *d.r.tolist(),
                    *d.r_pd[:2].tolist(), *d.r_pr[:2].tolist(), d.theta_hat, d.mu_hat, d.V,
-                   d.h_z, *cmd.tau_law.tolist(), *np.asarray(d.beta_hat, dtype=float).tolist()]
+                   d.h_z, *cmd.tau_law.tolist(), *np.asarray(d.beta_hat, dtype=float).tolist(),
+                   cmd.certificate.bound, cmd.certificate.margin,
+                   float(cmd.certificate.exceeded)]

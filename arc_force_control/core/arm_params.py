@@ -143,6 +143,10 @@ class ArmControllerConfig(_Section):
     d_p: float = _p(60.0, 'compensator D_p (29)', '1/s', lo=-1e6, hi=1e6)
     q_xi_p: float = _positive(1000.0, 'Q_xi_p = q S of (33), S the nominal M_r of the position '
                               'rows at home', '1/kg')
+    certificate_window: float = _p(0.1, 'the online check of Theorem 1 '
+                                   '(core/arm_certificate.py): the dissipation inequality (53) '
+                                   'over this window and the bound (63); 0: off (it costs n '
+                                   'inertia regressors a sample)', 's', lo=0.0, hi=100.0)
     max_condition: float = _p(500.0, 'largest 1-norm condition number of J_r the law runs '
                               'at: beyond, the sample is refused as near a singularity',
                               lo=1.0, hi=1e12)

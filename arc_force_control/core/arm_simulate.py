@@ -278,7 +278,8 @@ class ArmSimulation:
                                arm.payload_inertia_max),
                               controller.delta_e, approach,
                               sensing_delay=(1.0 / (2.0 * math.pi * force_lowpass)
-                                             if force_lowpass > 0.0 else 0.0))
+                                             if force_lowpass > 0.0 else 0.0),
+                              certificate_window=controller.certificate_window)
         self.limits = np.array(self.guard.limits.torque_limits)
         self.faults: dict = {}
         self._lag = (FirstOrderLag(force_lowpass, self.T) if force_lowpass > 0.0 else None)
@@ -331,6 +332,8 @@ class ArmSimulation:
                'orientation_error': float(np.linalg.norm(rotation_log(s.task.R0.T @ rot))),
                'theta_hat': diag.theta_hat, 'mu_hat': diag.mu_hat, 'beta_hat': diag.beta_hat,
                'V': diag.V, 'h_z': diag.h_z, 'saturated': float(cmd.status == 'saturated'),
+               'V_bound': cmd.certificate.bound,
+               'certificate_exceeded': float(cmd.certificate.exceeded),
                'r': diag.r, 'fault': 0.0, 'stop': 0.0}
         self._last_row = row
         return cmd.tau, row
@@ -364,10 +367,12 @@ class ArmSimulation:
                 'in_contact': 0.0, 'contact': nan, 'phi_e': y.phi_e, 'tip': y.p_tip,
                 'path': np.zeros(2), 'path_d': np.full(2, nan), 'orientation_error': nan,
                 'theta_hat': nan, 'mu_hat': nan, 'beta_hat': np.full(s.params.size, nan),
-                'V': nan, 'h_z': nan, 'saturated': 0.0, 'r': np.full(n, nan), 'fault': 0.0,
+                'V': nan, 'h_z': nan, 'saturated': 0.0, 'V_bound': nan,
+                'certificate_exceeded': 0.0, 'r': np.full(n, nan), 'fault': 0.0,
                 'stop': 0.0}
         rot = s.model.forward(y.q)[1]
         row = dict(self._last_row)
+        row.update(V_bound=math.nan, certificate_exceeded=0.0)
         row.update(t=t, q=y.q, qd=y.qd, tau=self._last_applied, f_n=y.f_n, f_n_measured=f_n,
                    in_contact=float(y.f_n < 0.0), phi_e=y.phi_e, tip=y.p_tip,
                    path=s.plane.tangential(y.p_tip), saturated=0.0,

@@ -166,7 +166,8 @@ class ArmControllerNode(EffortLifecycleNode):
                                arm.payload_inertia_max), law.delta_e,
                               self.params.get(ArmApproachConfig),
                               sensing_delay=(1.0 / (2.0 * math.pi * c.force_lowpass)
-                                             if c.force_lowpass > 0.0 else 0.0))
+                                             if c.force_lowpass > 0.0 else 0.0),
+                              certificate_window=law.certificate_window)
         self.refs = ArmReferences(self.guard, self.params.get(ArmTaskConfig))
         self.period_ns = int(round(law.sample_period * 1e9))
         self.arrivals = runtime.PeriodMeter(self.period_ns)
@@ -579,6 +580,12 @@ class ArmControllerNode(EffortLifecycleNode):
             text = f't = {(stamp - self.origin_ns) * 1e-9:.3f} s: {cmd.event}'
             (self.get_logger().error if level == ERROR else self.get_logger().warning)(text)
             self._status(level, text)
+        elif cmd.certificate.exceeded and self.guard.counters.certificate_exceeded in (1, 250):
+            text = ('the bound (63) of Theorem 1 is exceeded: an assumption no longer holds '
+                    '(disturbance above disturbance_bound, parameters outside their sets, '
+                    'surface faster than delta_e); the tracking guarantee is void')
+            self.get_logger().warning(text)
+            self._status(WARN, text)
         elif cmd.status == 'safe':
             self.get_logger().warning(f'safe command sent: {cmd.reason}',
                                       throttle_duration_sec=1.0)
@@ -608,6 +615,9 @@ class ArmControllerNode(EffortLifecycleNode):
                            'output_faults': c.output_faults, 'watchdog_trips': c.watchdog_trips,
                            'stale_samples': c.stale_samples, 'contact_losses': c.contact_losses,
                            'restarts': c.restarts, 'stops': c.stops,
+                           'certificate_exceeded_samples': c.certificate_exceeded,
+                           'V_bound': f'{g.certificate.bound:.6g}',
+                           'V_slack': f'{g.certificate.slack:.6g}',
                            'watchdog_tripped': g.layer.tripped})
             if g.state is not None:
                 values.update({'theta_hat': f'{g.state.theta_hat:.6g}',

@@ -10,6 +10,7 @@ arc_controller:
     f_nd_frequency: 0.5           # f_nd(t) frequency f [Hz]
     path_radius: 0.05             # [m] a circle on the plane through the start point
     path_speed: 0.05              # speed along the circle [m/s]
+    certificate_window: 0.1       # [s] online check of Theorem 1 (0: off)
     filter_omega: 10.0            # corner frequency of the filters of (57) [rad/s]
     d1: 10.0                      # integral weight D_1 (16) [1/s]
     d2: 0.01                      # force feedback gain D_2 (21) [m/(N s)]

@@ -1,0 +1,57 @@
+"""
+Theorem 1 checked online on an arm: quiet while the assumptions hold, tripping when not.
+
+The bound on the task inertia covers the whole parameter box (against sampled parameters).
+"""
+
+from arc_force_control.core.arm_certificate import ArmCertificate
+from arc_force_control.core.arm_params import load_arm_config
+from arc_force_control.core.arm_setup import build_arm_law, nominal_task_inertia
+from arc_force_control.core.arm_simulate import simulate_arm
+import numpy as np
+import pytest
+
+#: Every set the law is told shrunk so that a1's plant lies outside: a payload of at most
+#: 10 g (2 kg carried), mu <= 0.001 (0.2), k_e in [476, 526] N/m (2000), tiny disturbances.
+FALSE_SETS = {'payload_mass_max': 0.01, 'payload_inertia_max': 1e-6,
+              'payload_com_min': [-0.001, -0.001, -0.001], 'payload_com_max': [0.001, 0.001, 0.0],
+              'disturbance_bound': [0.1, 0.1, 0.01, 0.01], 'mu_max': 0.001,
+              'theta_min': 0.0019, 'theta_max': 0.0021}
+
+
+@pytest.mark.parametrize('robot', ['ur5e', 'panda'])
+def test_the_inertia_bound_covers_the_whole_parameter_box(robot, rng):
+    """k_r >= lambda_max(K_z^-1 M_r(beta)) for every sampled beta in Omega_beta, any posture."""
+    arm, law = load_arm_config(robot)
+    s = build_arm_law(arm, law)
+    cert = ArmCertificate(s, 0.1)
+    lo, hi = s.params.lower, s.params.upper
+    worst = 0.0
+    for _ in range(5):
+        q = s.home + rng.normal(0.0, 0.15, len(s.home))
+        bound = cert.task_inertia_bound(q)
+        for _ in range(60):
+            beta = lo + rng.random(len(lo)) * (hi - lo)
+            m_r = nominal_task_inertia(s.task, s.dynamics, q, beta)
+            eig = float(np.max(np.real(np.linalg.eigvals(np.linalg.solve(s.gains.k_z, m_r)))))
+            assert eig <= bound * (1.0 + 1e-9), (eig, bound)
+            worst = max(worst, eig / bound)
+    print(f'{robot}: the largest sampled generalized eigenvalue is {worst:.3f} of the bound')
+
+
+def test_quiet_when_the_assumptions_hold_tripping_when_they_do_not():
+    held = simulate_arm('ur5e', 'a1', 'arc', 2.0)
+    c = held.columns
+    ok = np.isfinite(c['V_bound'])
+    assert np.sum(c['certificate_exceeded']) == 0
+    assert ok.sum() > 900 and np.all(c['V'][ok] <= c['V_bound'][ok] * (1 + 1e-3) + 1e-9)
+    false = simulate_arm('ur5e', 'a1', 'arc', 0.5, overrides=FALSE_SETS).columns
+    tripped = false['certificate_exceeded'] > 0
+    first = float(false['t'][np.argmax(tripped)])
+    print(f'true sets: 0 of {len(c["t"])} samples exceeded, V/B at most '
+          f'{np.max(c["V"][ok] / np.maximum(c["V_bound"][ok], 1e-12)):.3f}; false sets: '
+          'the first at '
+          f'{first:.3f} s, {int(tripped.sum())} of {len(tripped)}')
+    assert tripped.any() and first <= 0.15   # the first whole window (0.1 s) and a little
+    ac = simulate_arm('ur5e', 'a1', 'ac', 0.2).columns
+    assert np.all(np.isnan(ac['V_bound'])) and np.sum(ac['certificate_exceeded']) == 0
