@@ -280,3 +280,65 @@ def test_a_drive_that_compensates_gravity_and_a_sensor_that_reads_the_reaction(
                       extra=['-p', 'unknown:=base'])   # beside ur5e.yaml's /** value
     assert bad.proc.wait(timeout=60) == 1
     assert 'drive_gravity = arm needs unknown = payload' in bad.output(), bad.output()
+
+
+def _in_process_node(**params):
+    """Return a configured, active ArmControllerNode in this process and its sent torques."""
+    from rclpy.parameter import Parameter
+
+    from arc_force_control.core.params import read_params_files
+    from arc_force_control.ros.arm_controller_node import ArmControllerNode
+    values = read_params_files([arm_config_dir() / 'law.yaml', arm_config_dir() / 'ur5e.yaml'],
+                               'arc_controller')
+    values.update(robot_description=load_urdf('ur5e'), **params)
+    node = ArmControllerNode(parameter_overrides=[
+        Parameter(k, value=list(v) if isinstance(v, tuple) else v) for k, v in values.items()])
+    node.trigger_configure()
+    node.trigger_activate()
+    sent = []
+    node.pub_cmd.publish = lambda msg: sent.append((cv.command_stamp(msg), tuple(msg.data)))
+    return node, sent
+
+
+def _sample(node, stamp, q, qd, force, frame='ft_sensor'):
+    """Feed one sample (joint state and wrench records) to the node's pairing."""
+    from arc_force_control.cdr import Header, JointStateRecord, Stamp, WrenchRecord
+    header = Header(Stamp(stamp // 1_000_000_000, stamp % 1_000_000_000), '')
+    names = list(node.joints)
+    node._on_joint_state(JointStateRecord(header, names, tuple(q), tuple(qd), (0.0,) * 6))
+    node._on_wrench(WrenchRecord(Header(header.stamp, frame), tuple(force)))
+
+
+def test_drive_gravity_on_every_command_and_the_watchdog_takes_no_sample(ros_node):
+    """
+    In this process: the node's own logic, sample by sample.
+
+    With drive_gravity: arm, a zero safe command stays zero (the drive's own hold), the held
+    command of a refused sample is the last one sent, and every computed one is the law's
+    less g_0; a watchdog command's made-up stamp does not stop the real sample of that stamp
+    from being computed.
+    """
+    node, sent = _in_process_node(drive_gravity='arm')
+    try:
+        offline = ArmSimulation(*load_arm_config('ur5e'), load_arm_plant_config('a1'))
+        y = offline.sim.output()
+        q, qd = offline.sim.measured_joints()
+        tool = ToolWrench(offline.setup.model, 'ft_sensor', load_urdf('ur5e'))
+        f_ft = tool.sensor_rotation(q).T @ (offline.setup.plane.normal * y.f_n)
+        _sample(node, 0, q, qd, f_ft, frame='base_link')   # refused before any accepted one
+        assert sent[-1] == (0, (0.0,) * 6)
+        _sample(node, 2_000_000, q, qd, f_ft)
+        first = np.array(sent[-1][1])
+        zero = np.zeros(6)
+        g0 = node.setup.dynamics.regressor(q, zero, zero, zero)[1]
+        law = node.guard.layer.last_command
+        np.testing.assert_allclose(first, np.array(law) - g0, atol=1e-12)
+        _sample(node, 4_000_000, q, qd, f_ft, frame='base_link')   # refused: held
+        np.testing.assert_allclose(sent[-1][1], first, atol=1e-12)
+        node._watchdog_expired(0)   # the safe command, stamped 6 ms: it answers no sample
+        assert sent[-1][0] == 6_000_000
+        count = len(sent)
+        _sample(node, 6_000_000, q, qd, f_ft)   # the real sample of that stamp is computed
+        assert len(sent) == count + 1 and node.computed == 2
+    finally:
+        node.destroy_node()
