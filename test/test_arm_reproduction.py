@@ -63,3 +63,40 @@ def test_analyze_reads_an_arm_bag(tmp_path):
     figures = sorted(p.name for p in (tmp_path / 'report').glob('*.png'))
     assert figures == ['arm_ur5e_a1_estimates.png', 'arm_ur5e_a1_force.png',
                        'arm_ur5e_a1_path.png', 'arm_ur5e_a1_torques.png']
+
+
+def test_an_arm_bag_replays_on_its_topics(tmp_path):
+    """arc-force-control replay: an arm run's joint states and truth, every message."""
+    import time
+
+    import rclpy
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+
+    from arc_force_control.ros.arm_bringup import ArmRunSpec, run_arm
+    bag = tmp_path / 'panda.mcap'
+    run_arm(ArmRunSpec('panda', 'a1', 'arc', duration=0.2, record=str(bag),
+                       log_dir=str(tmp_path / 'logs')))   # its own rclpy context, shut down
+    counts = {t: read_bag(bag, topics=[t]).count(t) for t in ('/joint_states', '/arm_sim/truth')}
+    got = {t: [] for t in counts}
+    rclpy.init()
+    node = rclpy.create_node('arc_arm_replay_check')
+    try:
+        qos = QoSProfile(depth=5000, reliability=ReliabilityPolicy.RELIABLE)
+        for topic in got:
+            node.create_subscription(JointState, topic, got[topic].append, qos)
+        proc = subprocess.Popen([sys.executable, '-m', 'arc_force_control.cli', 'replay',
+                                 str(bag), '--rate', '0', '--wait-for-subscribers', '2'],
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        deadline = time.monotonic() + 60
+        while proc.poll() is None and time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        end = time.monotonic() + 1.0
+        while time.monotonic() < end:
+            rclpy.spin_once(node, timeout_sec=0.05)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    assert proc.returncode == 0, proc.stdout.read()
+    assert {t: len(v) for t, v in got.items()} == counts and counts['/arm_sim/truth'] == 101
+    assert len(got['/joint_states'][0].name) == 7

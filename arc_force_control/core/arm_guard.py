@@ -217,6 +217,7 @@ class ArmGuard:
                                             setup.gains.theta_min, sensing_delay)
         self._handoff = None            # (the approach's integral torque, first contact's t)
         self.certificate = ArmCertificate(setup, certificate_window)
+        self._uncertified = None        # the last law sample, until certify() checks it
         if self.supervisor.phase == 'approach':
             self.contact.in_contact = False
         self.origin = 0.0               # the task's time 0: the start, or first contact
@@ -441,12 +442,26 @@ class ArmGuard:
         sup.phase = 'contact' if proposal[0] else 'lost'
         if proposal[2]:
             event = f'contact {proposal[2]}'
-        sample = self.certificate.update(m.t, q, diag, diag.V, restarted, True)
+        self._uncertified = (m.t, q, diag, restarted)   # for certify(), after the command
+        return self._command(tau_sat, 'saturated' if saturated else 'ok', '', event, diag,
+                             freeze or saturated, restarted, tau_law)
+
+    def certify(self, cmd: ArmCommand) -> ArmCommand:
+        """
+        Return ``cmd`` with the online check of Theorem 1 of its sample.
+
+        Called once the command is sent: the check does not change the torque, and a node
+        keeps its n inertia regressors a sample off the loop's critical path. A sample the
+        law did not compute leaves the check as it was.
+        """
+        pending, self._uncertified = self._uncertified, None
+        if pending is None or cmd.diag is None:
+            return cmd
+        t, q, diag, restarted = pending
+        sample = self.certificate.update(t, q, diag, diag.V, restarted, True)
         if sample.exceeded:
             self.counters.certificate_exceeded += 1
-        return self._command(tau_sat, 'saturated' if saturated else 'ok', '', event, diag,
-                             freeze or saturated, restarted, tau_law)._replace(
-                                 certificate=sample)
+        return cmd._replace(certificate=sample)
 
     def _handoff_torque(self, t: float) -> np.ndarray:
         """Return the approach's integral torque at t, faded by a minimum-jerk ramp to 0."""

@@ -312,7 +312,7 @@ class ArmSimulation:
             force = np.array(y_f)
         f_n = float(s.plane.normal @ force)
         refused = self.guard.counters.rejected_inputs
-        cmd = self.guard.step(t, q, qd, force)
+        cmd = self.guard.certify(self.guard.step(t, q, qd, force))
         if self.guard.counters.rejected_inputs == refused:
             self._lagged = lagged
         self._last_applied = cmd.tau

@@ -564,6 +564,7 @@ class ArmControllerNode(EffortLifecycleNode):
                 self._lagged = lagged   # the low-pass advances on accepted samples only
         self.samples += 1
         self._send(stamp, cmd.tau)
+        cmd = g.certify(cmd)   # after the command went out: it changes no torque
         if cmd.diag is not None:
             self.computed += 1
         self.pub_internals.publish(self.internals.fill(
