@@ -10,7 +10,8 @@ OUT    ?= runs/reproduce
 # DDS stays on this machine (docs/design.md); the tests pick their own private domain id.
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 
-.PHONY: install reproduce reproduce-arm test soak bench docs clean sweep tune arm-study arm-tune
+.PHONY: install reproduce reproduce-arm test soak bench docs clean sweep sweep-arm tune arm-study \
+	arm-tune
 
 $(STAMP): setup.py setup.cfg package.xml
 	$(PYTHON) -m venv $(VENV)
@@ -41,6 +42,9 @@ soak: $(STAMP)  ## the long runs: a 10-minute (simulated) lock-step soak through
 sweep: $(STAMP)  ## the two robustness sweeps (600 + 480 cases): runs/sweep*/results.csv, report.md
 	$(BIN)/arc-force-control sweep --out runs/sweep
 	$(BIN)/arc-force-control sweep config/sweeps/inside.yaml --out runs/sweep_inside
+
+sweep-arm: $(STAMP)  ## the arm's robustness sweep (160 cases on the UR5e): runs/sweep_arm/
+	$(BIN)/arc-force-control sweep config/sweeps/arm.yaml --out runs/sweep_arm
 
 tune: $(STAMP)  ## every law tuned by one procedure; writes docs/tuning.md and config/tuned/
 	$(BIN)/arc-force-control tune --out runs/tune --markdown docs/tuning.md --write-gains

@@ -178,7 +178,7 @@ def _arm_summary(m: dict, robot: str, scenario: str, mode: str, wall: float,
 
 def _simulate_arm(args: argparse.Namespace) -> int:
     """``simulate --robot ur5e|panda``: the general arm's offline run."""
-    from .analysis.arm_metrics import arm_metrics
+    from .analysis.arm_metrics import arm_metrics, FINAL_SPAN
     from .core.arm_params import split_plant_overrides
     from .core.arm_simulate import simulate_arm
     scenario = args.scenario or 'a1'
@@ -195,8 +195,9 @@ def _simulate_arm(args: argparse.Namespace) -> int:
                        tuned=True if args.tuned_gains else None, sensor=sensor, safety=safety,
                        force_lowpass=lowpass)
     wall = time.perf_counter() - t0
-    print(_arm_summary(arm_metrics(log.columns), args.robot, scenario, args.controller, wall,
-                       len(log)))
+    span = min(FINAL_SPAN, 0.5 * args.duration)   # the last 2 s, or the run's second half
+    print(_arm_summary(arm_metrics(log.columns, span), args.robot, scenario, args.controller,
+                       wall, len(log)))
     if args.trace:
         Path(args.trace).parent.mkdir(parents=True, exist_ok=True)
         names = list(log.columns)
@@ -549,6 +550,13 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         return 130
     wall = time.perf_counter() - t0
     names = [a.name for a in spec.axes]
+    if spec.robot != 'scara':   # the arm's report: failures and errors per law
+        from .analysis.arm_sweep import arm_sweep_markdown
+        report = Path(args.report) if args.report else out / 'report.md'
+        report.parent.mkdir(parents=True, exist_ok=True)
+        report.write_text(arm_sweep_markdown(rows, f'Sweep {spec.name}', spec.controllers))
+        print(f'{len(rows)} cases in {results} ({wall:.1f} s wall this time)\nreport: {report}')
+        return 0
     default_xy = spec.heatmap or tuple(names[:2])
     x_axis = args.x or (default_xy[0] if default_xy else None)
     y_axis = args.y or (default_xy[1] if len(default_xy) > 1 else None)

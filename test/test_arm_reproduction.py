@@ -100,3 +100,30 @@ def test_an_arm_bag_replays_on_its_topics(tmp_path):
     assert proc.returncode == 0, proc.stdout.read()
     assert {t: len(v) for t, v in got.items()} == counts and counts['/arm_sim/truth'] == 101
     assert len(got['/joint_states'][0].name) == 7
+
+
+def test_a_sweep_on_an_arm(tmp_path):
+    """A small arm sweep: its rows, what is inside the law's sets, resume, the rerun command."""
+    from arc_force_control.analysis.arm_sweep import arm_sweep_markdown
+    from arc_force_control.analysis.sweep import run_sweep, spec_from_dict
+    spec = spec_from_dict({'name': 'arm test', 'robot': 'ur5e', 'duration': 1.0,
+                           'controllers': ['arc', 'hybrid'], 'design': 'grid',
+                           'axes': {'k_e': [2000.0, 8000.0]}})
+    out = tmp_path / 'results.csv'
+    rows = run_sweep(spec, out, workers=1, progress=False)
+    assert [(r['controller'], r['k_e'], r['inside']) for r in rows] == [
+        ('arc', 2000.0, 1), ('hybrid', 2000.0, 1), ('arc', 8000.0, 0), ('hybrid', 8000.0, 0)]
+    assert all(r['robot'] == 'ur5e' and r['failed'] == 0 for r in rows)
+    assert rows[2]['outside_why'] == 'k_e = 8000 outside [250, 5000]'
+    assert rows[0]['certificate_held'] == 1.0 and np.isnan(rows[1]['certificate_held'])
+    again = run_sweep(spec, out, workers=1, progress=False)   # resumed: nothing run again
+    assert [(r['case_id'], r['wall']) for r in again] == [(r['case_id'], r['wall'])
+                                                          for r in rows]
+    text = arm_sweep_markdown(rows, 'arm test', spec.controllers)
+    assert '| arc | 2 | 0 | 0 of 1 | 0 of 1 |' in text
+    # the row's command reruns the case alone: the same largest path error
+    cmd = rows[2]['command'].split()
+    assert cmd[:2] == ['arc-force-control', 'simulate']
+    out = subprocess.run([sys.executable, '-m', 'arc_force_control.cli', *cmd[1:]],
+                         capture_output=True, text=True, timeout=120)
+    assert f'max {rows[2]["max_path_mm"]:8.3f} mm' in out.stdout, out.stdout + out.stderr

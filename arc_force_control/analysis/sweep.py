@@ -65,7 +65,7 @@ SPECIAL_AXES = ('beta_scale', 'force_bias', 'motion_omega', 'admittance_omega',
                 'compensator_omega', 'k_z_scale', 'k_rs_scale')
 #: Columns read back as text (a hex case id such as '1e5...' must not become a number).
 TEXT_COLUMNS = ('case_id', 'controller', 'scenario', 'overrides', 'command',
-                'velocity_source', 'infeasible_why', 'outside_why')
+                'velocity_source', 'infeasible_why', 'outside_why', 'robot', 'stop_reason')
 
 
 @dataclass(frozen=True)
@@ -94,6 +94,8 @@ class SweepSpec:
 
     name: str = 'sweep'
     scenario: str = 's1'
+    #: scara (Section IV's simulate), or ur5e / panda (:mod:`.arm_sweep`)
+    robot: str = 'scara'
     duration: float = 4.0
     controllers: tuple = ('arc', 'drc', 'ac', 'hybrid', 'admittance')
     design: str = 'grid'
@@ -122,17 +124,23 @@ def spec_from_dict(raw: dict, where: str = 'sweep spec') -> SweepSpec:
     if not isinstance(raw, dict):
         _reject(where, 'must be a mapping')
     known = {'name', 'scenario', 'duration', 'controllers', 'design', 'cases', 'seed', 'axes',
-             'fixed', 'heatmap'}
+             'fixed', 'heatmap', 'robot'}
     unknown = sorted(set(raw) - known)
     if unknown:
         _reject(where, f'unknown key(s) {", ".join(unknown)}; known: {", ".join(sorted(known))}')
     design = raw.get('design', 'grid')
     if design not in ('grid', 'lhs'):
         _reject(f'{where}: design', f'{design!r} is not grid or lhs')
+    robot = str(raw.get('robot', 'scara'))
+    from .arm_sweep import ARM_SWEEP_LAWS
+    from ..core.arm_params import ARM_ROBOTS
+    if robot not in ('scara', *ARM_ROBOTS):
+        _reject(f'{where}: robot', f'{robot!r} is not scara or one of {", ".join(ARM_ROBOTS)}')
+    laws = LAWS if robot == 'scara' else tuple(ARM_SWEEP_LAWS)
     controllers = tuple(raw.get('controllers', SweepSpec.controllers))
-    bad = [c for c in controllers if c not in LAWS]
+    bad = [c for c in controllers if c not in laws]
     if not controllers or bad:
-        _reject(f'{where}: controllers', f'{bad or "none"} not among {", ".join(LAWS)}')
+        _reject(f'{where}: controllers', f'{bad or "none"} not among {", ".join(laws)}')
     duration = raw.get('duration', SweepSpec.duration)
     if not isinstance(duration, (int, float)) or not 0.0 < duration <= 60.0:
         _reject(f'{where}: duration', f'{duration!r} must be a number in (0, 60] s')
@@ -164,11 +172,12 @@ def spec_from_dict(raw: dict, where: str = 'sweep spec') -> SweepSpec:
     if heatmap and (len(heatmap) != 2 or any(h not in names for h in heatmap)):
         _reject(f'{where}: heatmap', f'{list(heatmap)} must name two of the axes '
                 f'({", ".join(names)})')
-    spec = SweepSpec(str(raw.get('name', 'sweep')), str(raw.get('scenario', 's1')),
-                     float(duration), controllers, design, int(cases), int(raw.get('seed', 0)),
-                     tuple(axes), dict(raw.get('fixed') or {}), heatmap)
+    scenario = str(raw.get('scenario', 's1' if robot == 'scara' else 'a1'))
+    spec = SweepSpec(str(raw.get('name', 'sweep')), scenario, robot, float(duration),
+                     controllers, design, int(cases), int(raw.get('seed', 0)), tuple(axes),
+                     dict(raw.get('fixed') or {}), heatmap)
     for name in [a.name for a in spec.axes] + list(spec.fixed):
-        _check_name(name, where)
+        _check_name(name, where, robot)
     # every case must be a valid configuration: resolve the first one now
     first = next(iter(make_cases(spec)), None)
     if first is not None:
@@ -176,9 +185,17 @@ def spec_from_dict(raw: dict, where: str = 'sweep spec') -> SweepSpec:
     return spec
 
 
-def _check_name(name: str, where: str) -> None:
+def _check_name(name: str, where: str, robot: str = 'scara') -> None:
     from ..cli import _split_overrides
-    if name in SPECIAL_AXES or name == 'controller':
+    if name == 'controller':
+        return
+    if robot != 'scara':
+        from .arm_sweep import check_arm_axis
+        if not check_arm_axis(name):
+            _reject(f'{where}: axes.{name}', 'not a parameter of the arm, the law, the plant, '
+                    "the sensors, the safety layer or the controller node's force_lowpass")
+        return
+    if name in SPECIAL_AXES:
         return
     try:
         _split_overrides({name: 0})
@@ -189,6 +206,13 @@ def _check_name(name: str, where: str) -> None:
 
 def _validate(case: dict, where: str) -> None:
     from ..cli import load_run, load_safety, load_sensor
+    if case.get('robot', 'scara') != 'scara':
+        from .arm_sweep import validate_arm_case
+        try:
+            validate_arm_case(case)
+        except ConfigError as exc:
+            _reject(where, f'a case is not a valid configuration: {exc}')
+        return
     try:
         load_run(case['scenario'], case['mode'], (), case['overrides'])
         load_safety((), case['overrides'])
@@ -239,10 +263,18 @@ def make_cases(spec: SweepSpec) -> list[dict]:
         controllers = ([point.pop('controller')] if 'controller' in point
                        else list(spec.controllers))
         for ctl in controllers:
-            overrides = {**law_gains(ctl), **_resolve({**spec.fixed, **point}, spec.scenario)}
-            case = {'index': len(cases), 'controller': ctl, 'mode': law_mode(ctl),
+            if spec.robot == 'scara':
+                overrides = {**law_gains(ctl),
+                             **_resolve({**spec.fixed, **point}, spec.scenario)}
+                mode = law_mode(ctl)
+            else:
+                from .arm_sweep import arm_overrides, ARM_SWEEP_LAWS
+                overrides, mode = arm_overrides({**spec.fixed, **point}), ARM_SWEEP_LAWS[ctl][0]
+            case = {'index': len(cases), 'controller': ctl, 'mode': mode,
                     'scenario': spec.scenario, 'duration': spec.duration,
                     'values': dict(point), 'overrides': overrides}
+            if spec.robot != 'scara':
+                case['robot'] = spec.robot
             case['case_id'] = case_id(case)
             cases.append(case)
     return cases
@@ -255,8 +287,11 @@ def case_id(case: dict) -> str:
     The controller, scenario, duration and overrides, and :func:`code_fingerprint`: a
     resumed sweep reruns every case once the code or the configuration files changed.
     """
-    key = json.dumps([case['controller'], case['scenario'], case['duration'],
-                      case['overrides'], code_fingerprint()], sort_keys=True)
+    key = [case['controller'], case['scenario'], case['duration'], case['overrides'],
+           code_fingerprint()]
+    if case.get('robot', 'scara') != 'scara':   # the SCARA's ids stay what they were
+        key.append(case['robot'])
+    key = json.dumps(key, sort_keys=True)
     return hashlib.sha1(key.encode()).hexdigest()[:12]
 
 
@@ -284,6 +319,9 @@ def code_fingerprint() -> str:
 
 def case_command(case: dict) -> str:
     """Return the command that reruns ``case`` alone and prints its metrics."""
+    if case.get('robot', 'scara') != 'scara':
+        from .arm_sweep import arm_case_command
+        return arm_case_command(case)
     sets = ' '.join(f"--set {k}={json.dumps(v).replace(' ', '')}"
                     for k, v in sorted(case['overrides'].items()))
     return (f'arc-force-control simulate --scenario {case["scenario"]} --controller '
@@ -292,6 +330,9 @@ def case_command(case: dict) -> str:
 
 def run_case(case: dict) -> dict:
     """Run one case offline and return its result row (see RESULT_COLUMNS)."""
+    if case.get('robot', 'scara') != 'scara':
+        from .arm_sweep import run_arm_case
+        return run_arm_case(case)
     from ..cli import load_run, load_safety, load_sensor
     from ..core.simulate import simulate
     from .feasibility import assumptions, feasibility
@@ -375,6 +416,10 @@ def _number(v: str) -> Any:
 
 
 def _columns(spec: SweepSpec) -> list[str]:
+    if spec.robot != 'scara':
+        from .arm_sweep import ARM_RESULT_COLUMNS
+        return [a.name for a in spec.axes if a.name not in ARM_RESULT_COLUMNS] + list(
+            ARM_RESULT_COLUMNS)
     return [a.name for a in spec.axes if a.name not in RESULT_COLUMNS] + list(RESULT_COLUMNS)
 
 
