@@ -79,7 +79,7 @@ from std_srvs.srv import Trigger
 
 from . import conversions as cv
 from . import runtime
-from .lifecycle import EffortLifecycleNode
+from .lifecycle import EffortLifecycleNode, ERROR, OK, WARN
 from .parameters import ParameterBridge
 from .robot_description import DescriptionTimeout, wait_for_robot_description
 from .runtime import input_qos, make_executor, peak_rss_mb, QOS
@@ -102,8 +102,6 @@ ARM_CONTROLLER_SECTIONS = (ArmConfig, ArmControllerConfig, ArmSafetyConfig,
                            ArmControllerNodeConfig, ArmTaskConfig, ArmApproachConfig)
 #: The frame of the references: the plane's (x = t1, y = t2, z = the outer normal).
 REFERENCE_FRAME = 'surface'
-#: Diagnostic levels.
-OK, WARN, ERROR = 0, 1, 2
 #: /diagnostics carries the counters every this many samples.
 STATUS_EVERY = 250
 
@@ -480,35 +478,15 @@ class ArmControllerNode(EffortLifecycleNode):
         self._used_w = w[0]
         self.collector.idle()
 
-    def _arrived(self) -> None:
-        """Real time: a new sample came; the watchdog recovers if it had tripped."""
-        now = time.monotonic_ns()
-        self.arrivals.tick(now)
-        self.last_arrival = now
-        if self.guard.layer.input_tick(True) == 'recover':
-            self.recoveries += 1
-            self.guard.request_restart()
-            self.get_logger().info('watchdog: inputs are back; the law restarts by (57)')
-            self._status(OK, 'inputs are back; the law restarted by (57)')
+    def _restart_after_gap(self) -> None:
+        self.guard.request_restart()
 
     def _watchdog_layer(self):
         return self.guard.layer
 
-    def _watchdog_expired(self, now: int) -> None:
-        """Send the safe command for one more period without inputs."""
-        layer = self.guard.layer
-        watch = layer.expire()
-        self.stale_count += 1
-        stamp = (self.last_stamp or 0) + self.period_ns
-        cmd = self.guard.safe_command('watchdog')
+    def _send_safe(self, stamp: int) -> None:
         # it answers no sample: the next real one may carry that stamp
-        self._send(stamp, cmd.tau, answer=False)
-        if watch == 'trip':
-            text = (f'watchdog: no new joint state and wrench for {layer.timeout_samples} '
-                    f'samples ({layer.timeout_samples * self.period_ns * 1e-6:g} ms); sending '
-                    f'the safe command ({layer.safe_command})')
-            self.get_logger().warning(text)
-            self._status(ERROR, text)
+        self._send(stamp, self.guard.safe_command('watchdog').tau, answer=False)
 
     def _send(self, stamp: int, tau, answer: bool = True) -> None:
         """Publish a sample's torque (less the links' gravity when the drive adds it)."""

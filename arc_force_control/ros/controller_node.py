@@ -55,7 +55,7 @@ from std_srvs.srv import Trigger
 
 from . import conversions as cv
 from . import runtime
-from .lifecycle import EffortLifecycleNode
+from .lifecycle import EffortLifecycleNode, ERROR, OK, WARN
 from .parameters import ParameterBridge
 from .references import ReferenceInput
 from .runtime import autostart, input_qos, make_executor, peak_rss_mb, Phases, QOS, spin
@@ -71,8 +71,6 @@ __all__ = ['ControllerNode', 'main', 'INTERNAL_NAMES']
 #: Parameters fixed while the node runs: the robot, the sample period and the wiring.
 READ_ONLY = (*specs(GeometryConfig), 'sample_period', *specs(ControllerNodeConfig),
              'theta_hat0', 'beta_hat0', 'mu_hat0', 'vartheta_hat0')
-#: Diagnostic levels.
-OK, WARN, ERROR = 0, 1, 2
 #: The other input topic of a sample.
 OTHER = {'/joint_states': '/ft_sensor/wrench', '/ft_sensor/wrench': '/joint_states'}
 
@@ -528,34 +526,15 @@ class ControllerNode(EffortLifecycleNode):
             f'pair within pair_tolerance {self.node_config.pair_tolerance:g} s '
             f'({self.unpaired} so far): no sample computed', throttle_duration_sec=1.0)
 
-    def _arrived(self) -> None:
-        """Real time: a new sample came; the watchdog recovers if it had tripped."""
-        now = time.monotonic_ns()
-        self.arrivals.tick(now)
-        self.last_arrival = now
-        if self.guarded.layer.input_tick(True) == 'recover':
-            self.recoveries += 1
-            self.guarded.request_restart()
-            self.get_logger().info('watchdog: inputs are back; the law restarts by (57)')
-            self._status(OK, 'inputs are back; the law restarted by (57)')
+    def _restart_after_gap(self) -> None:
+        self.guarded.request_restart()
 
     def _watchdog_layer(self):
         """Return the safety layer whose watchdog the real-time loop runs."""
         return self.guarded.layer
 
-    def _watchdog_expired(self, now: int) -> None:
-        """Send the safe command for one more period without inputs."""
-        layer = self.guarded.layer
-        watch = layer.expire()
-        self.stale_count += 1
-        stamp = (self.last_stamp or 0) + self.period_ns
+    def _send_safe(self, stamp: int) -> None:
         self._publish(stamp, stamp, self.guarded.safe_command('watchdog'))
-        if watch == 'trip':
-            text = (f'watchdog: no new joint state and wrench for {layer.timeout_samples} '
-                    f'samples ({layer.timeout_samples * self.period_ns * 1e-6:g} ms); sending '
-                    f'the safe command ({layer.safe_command})')
-            self.get_logger().warning(text)
-            self._status(ERROR, text)
 
     def timing_report(self) -> str:
         """Real-time mode: the period between sample arrivals and the watchdog's doing."""

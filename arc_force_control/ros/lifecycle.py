@@ -20,7 +20,10 @@ from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 
 from . import runtime
 
-__all__ = ['EffortLifecycleNode']
+__all__ = ['EffortLifecycleNode', 'OK', 'WARN', 'ERROR']
+
+#: Diagnostic levels (diagnostic_msgs/DiagnosticStatus).
+OK, WARN, ERROR = 0, 1, 2
 
 
 class EffortLifecycleNode(LifecycleNode):
@@ -31,6 +34,11 @@ class EffortLifecycleNode(LifecycleNode):
     last_arrival = None
     #: the sample period [ns]
     period_ns = 0
+    #: the stamp of the last command sent [ns]
+    last_stamp = None
+    #: real time: safe commands for stale inputs, and trips the inputs came back from
+    stale_count = 0
+    recoveries = 0
 
     def go_safe(self, why: str) -> None:
         """Send the safe command and say why (the subclass's)."""
@@ -44,9 +52,41 @@ class EffortLifecycleNode(LifecycleNode):
         """Return the SafetyLayer whose ``timeout_samples`` the watchdog waits (subclass's)."""
         raise NotImplementedError
 
-    def _watchdog_expired(self, now: int) -> None:
-        """Send the safe command for one more period without inputs (the subclass's)."""
+    def _restart_after_gap(self) -> None:
+        """Restart the law by (57) at the next sample, the inputs back (the subclass's)."""
         raise NotImplementedError
+
+    def _send_safe(self, stamp: int) -> None:
+        """Send the safe command stamped ``stamp``, answering no sample (the subclass's)."""
+        raise NotImplementedError
+
+    def _status(self, level: int, message: str) -> None:
+        """Publish the state on /diagnostics (the subclass's)."""
+        raise NotImplementedError
+
+    def _arrived(self) -> None:
+        """Real time: a new sample came; the watchdog recovers if it had tripped."""
+        now = time.monotonic_ns()
+        self.arrivals.tick(now)
+        self.last_arrival = now
+        if self._watchdog_layer().input_tick(True) == 'recover':
+            self.recoveries += 1
+            self._restart_after_gap()
+            self.get_logger().info('watchdog: inputs are back; the law restarts by (57)')
+            self._status(OK, 'inputs are back; the law restarted by (57)')
+
+    def _watchdog_expired(self, now: int) -> None:
+        """Send the safe command for one more period without inputs."""
+        layer = self._watchdog_layer()
+        watch = layer.expire()
+        self.stale_count += 1
+        self._send_safe((self.last_stamp or 0) + self.period_ns)
+        if watch == 'trip':
+            text = (f'watchdog: no new joint state and wrench for {layer.timeout_samples} '
+                    f'samples ({layer.timeout_samples * self.period_ns * 1e-6:g} ms); sending '
+                    f'the safe command ({layer.safe_command})')
+            self.get_logger().warning(text)
+            self._status(ERROR, text)
 
     def on_shutdown(self, state) -> TransitionCallbackReturn:
         """From any state: the safe command if active, then destroy the topics."""
