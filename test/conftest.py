@@ -45,6 +45,11 @@ def pytest_collection_modifyitems(config, items):
 
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ['ROS_DOMAIN_ID'] = str(_domain_id())
+# the package's discovery profile (config/fastdds_profile.xml: no 3 s waits for late joiners)
+# for every ROS process a test starts and for this one, as arc-force-control run sets it
+from arc_force_control.ros.runtime import dds_profile, DDS_PROFILE_VARIABLE  # noqa: E402,I100
+if dds_profile() and not os.environ.get(DDS_PROFILE_VARIABLE):
+    os.environ[DDS_PROFILE_VARIABLE] = dds_profile()
 
 
 @pytest.fixture(autouse=True)

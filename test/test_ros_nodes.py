@@ -161,6 +161,14 @@ def parameter_client(ros_node, node_name: str = 'arc_controller'):
     from rclpy.parameter_client import AsyncParameterClient
     client = AsyncParameterClient(ros_node, node_name)
     assert client.wait_for_services(timeout_sec=20.0)
+    # a service can be ready before its reply reaches this client (its response writer not
+    # yet matched to this reader): the first request may go unanswered; ask until one is
+    deadline = time.monotonic() + 20.0
+    while True:
+        probe = client.list_parameters(depth=1)
+        rclpy.spin_until_future_complete(ros_node, probe, timeout_sec=1.0)
+        if probe.done() or time.monotonic() > deadline:
+            break
 
     def call(future):
         rclpy.spin_until_future_complete(ros_node, future, timeout_sec=10.0)

@@ -107,8 +107,9 @@ def run_arm(spec: ArmRunSpec, progress: Callable[[str], None] | None = None) -> 
 
 
 def _run(spec: ArmRunSpec, cpus, progress) -> ArmRunResult:
+    from .runtime import ROS_VARIABLES
     env = _environment(spec)
-    os.environ.update({k: env[k] for k in ('ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_DOMAIN_ID')})
+    os.environ.update({k: env[k] for k in ROS_VARIABLES if k in env})
     ctrl_files, sim_files = _files(spec)
     timing = 'realtime' if spec.realtime else 'lock_step'
     log_dir = Path(spec.log_dir or tempfile.mkdtemp(prefix='arc_arm_run_'))

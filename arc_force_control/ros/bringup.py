@@ -147,8 +147,9 @@ def run(spec: RunSpec, progress: Callable[[str], None] | None = None) -> RunResu
 
 def _run(spec: RunSpec, cpus: tuple[int, int, int] | None,
          progress: Callable[[str], None] | None) -> RunResult:
+    from .runtime import ROS_VARIABLES
     env = _environment(spec)
-    os.environ.update({k: env[k] for k in ('ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_DOMAIN_ID')})
+    os.environ.update({k: env[k] for k in ROS_VARIABLES if k in env})
     base = config_dir()
     scenario_file = base / 'scenarios' / f'{spec.scenario}.yaml'
     if not scenario_file.is_file():

@@ -17,7 +17,8 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-__all__ = ['make_executor', 'spin', 'autostart', 'ros_environment', 'QOS', 'QOS_LATEST',
+__all__ = ['make_executor', 'spin', 'autostart', 'ros_environment', 'dds_profile',
+           'DDS_PROFILE_VARIABLE', 'ROS_VARIABLES', 'QOS', 'QOS_LATEST',
            'QOS_COMMANDS', 'input_qos', 'Phases', 'peak_rss_mb', 'set_realtime_priority',
            'set_cpu_affinity', 'log_os_setting', 'wait_until',
            'Histogram',
@@ -122,15 +123,40 @@ def ros_environment(base: dict | None = None, domain_id: int | None = None) -> d
     Return an environment whose ROS processes keep DDS on this machine.
 
     ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST always; ROS_DOMAIN_ID from ``domain_id``, else the
-    one already set, else a private one derived from this process id.
+    one already set, else a private one derived from this process id; the package's discovery
+    profile (:func:`dds_profile`) in FASTRTPS_DEFAULT_PROFILES_FILE unless one is set.
     """
     env = dict(os.environ if base is None else base)
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    profile = dds_profile(env)
+    if profile and not env.get(DDS_PROFILE_VARIABLE):
+        env[DDS_PROFILE_VARIABLE] = profile
     if domain_id is not None:
         env['ROS_DOMAIN_ID'] = str(domain_id)
     elif not env.get('ROS_DOMAIN_ID'):
         env['ROS_DOMAIN_ID'] = str(1 + os.getpid() % 100)
     return env
+
+
+#: The variable Fast DDS 2 (ROS 2 Jazzy's) reads its default XML profiles from.
+DDS_PROFILE_VARIABLE = 'FASTRTPS_DEFAULT_PROFILES_FILE'
+#: The variables a process applies to itself before rclpy starts (see ros_environment).
+ROS_VARIABLES = ('ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_DOMAIN_ID', DDS_PROFILE_VARIABLE)
+
+
+def dds_profile(env=None) -> str:
+    """
+    Return the package's Fast DDS discovery profile (config/fastdds_profile.xml), or ''.
+
+    '' with ARC_DDS_PROFILE=off: Fast DDS keeps its own defaults. The file says what it
+    changes and why (start-up waits of 3 s for a late joiner).
+    """
+    env = os.environ if env is None else env
+    if env.get('ARC_DDS_PROFILE', '').lower() in ('off', '0', 'false', 'no'):
+        return ''
+    from ..core.params import config_dir
+    path = config_dir() / 'fastdds_profile.xml'
+    return str(path) if path.is_file() else ''
 
 
 class Phases:
