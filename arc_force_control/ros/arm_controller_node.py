@@ -83,7 +83,7 @@ from .lifecycle import EffortLifecycleNode, ERROR, OK, WARN
 from .parameters import ParameterBridge
 from .robot_description import DescriptionTimeout, wait_for_robot_description
 from .runtime import input_qos, make_executor, peak_rss_mb, QOS
-from ..cdr import decode_wrench, JointStateDecoder, WrenchRecord
+from ..cdr import JointStateDecoder, WrenchRecord
 from ..core.arm_guard import arm_internal_names, arm_internals, ArmGuard
 from ..core.arm_params import (ArmConfig, ArmControllerConfig, ArmControllerNodeConfig,
                                ArmSafetyConfig, CONTROLLER_NODE)
@@ -420,25 +420,6 @@ class ArmControllerNode(EffortLifecycleNode):
             self._status(OK, text)
 
     # ------------------------------------------------------------------ samples
-    def _decoded(self, data: bytes, decode, msg_type, topic: str):
-        """Decode an input's CDR bytes (conversions.decode_raw); None if undecodable."""
-        try:
-            return cv.decode_raw(data, decode, msg_type)
-        except cv.InputError as exc:
-            self.rejected += 1
-            self.get_logger().warning(f'{topic} rejected: {exc}', throttle_duration_sec=1.0)
-            return None
-
-    def _on_joint_state_data(self, data: bytes) -> None:
-        msg = self._decoded(data, self._js_decoder, JointState, 'joint_states')
-        if msg is not None:
-            self._on_joint_state(msg)
-
-    def _on_wrench_data(self, data: bytes) -> None:
-        msg = self._decoded(data, decode_wrench, WrenchStamped, 'ft_sensor/wrench')
-        if msg is not None:
-            self._on_wrench(msg)
-
     def _on_joint_state(self, msg) -> None:
         if not self.active:
             return

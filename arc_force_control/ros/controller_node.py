@@ -59,7 +59,7 @@ from .lifecycle import EffortLifecycleNode, ERROR, OK, WARN
 from .parameters import ParameterBridge
 from .references import ReferenceInput
 from .runtime import autostart, input_qos, make_executor, peak_rss_mb, Phases, QOS, spin
-from ..cdr import decode_wrench, JointStateDecoder
+from ..cdr import JointStateDecoder
 from ..core.params import (ConfigError, CONTROLLER_NODE, ControllerConfig,
                            ControllerNodeConfig, ForceSensorConfig, GeometryConfig,
                            NODE_SECTIONS, SafetyConfig, specs, TaskConfig)
@@ -282,25 +282,6 @@ class ControllerNode(EffortLifecycleNode):
         return response
 
     # ------------------------------------------------------------------ inputs
-    def _decoded(self, data: bytes, decode, msg_type, topic: str):
-        """Decode an input's CDR bytes (see conversions.decode_raw); None if undecodable."""
-        try:
-            return cv.decode_raw(data, decode, msg_type)
-        except cv.InputError as exc:
-            self.rejected += 1
-            self.get_logger().warning(f'{topic} rejected: {exc}', throttle_duration_sec=1.0)
-            return None
-
-    def _on_joint_state_data(self, data: bytes) -> None:
-        msg = self._decoded(data, self._js_decoder, JointState, '/joint_states')
-        if msg is not None:
-            self._on_joint_state(msg)
-
-    def _on_wrench_data(self, data: bytes) -> None:
-        msg = self._decoded(data, decode_wrench, WrenchStamped, '/ft_sensor/wrench')
-        if msg is not None:
-            self._on_wrench(msg)
-
     def _on_joint_state(self, msg: JointState) -> None:
         if not self.active:
             return

@@ -6,7 +6,9 @@ safe (``go_safe``) and how to drop their topics (``_destroy_topics``); shutting 
 state does both, and destroying the node destroys its lifecycle state machine too (which
 otherwise keeps the node alive).
 
-In real time (:meth:`EffortLifecycleNode.run_realtime`) the plant, or a real arm's driver,
+Both take their joint states and wrench as raw CDR (decoded here, :mod:`~arc_force_control.cdr`;
+rclpy building message objects cost more than the law). In real time
+(:meth:`EffortLifecycleNode.run_realtime`) the plant, or a real arm's driver,
 is the clock: a subclass computes on the arrival of each sample, and this loop waits for
 messages until the watchdog's deadline, calling the subclass's ``_watchdog_expired`` once a
 period while no sample comes.
@@ -16,9 +18,13 @@ from __future__ import annotations
 
 import time
 
+from geometry_msgs.msg import WrenchStamped
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
+from sensor_msgs.msg import JointState
 
+from . import conversions as cv
 from . import runtime
+from ..cdr import decode_wrench
 
 __all__ = ['EffortLifecycleNode', 'OK', 'WARN', 'ERROR']
 
@@ -51,6 +57,30 @@ class EffortLifecycleNode(LifecycleNode):
     def _watchdog_layer(self):
         """Return the SafetyLayer whose ``timeout_samples`` the watchdog waits (subclass's)."""
         raise NotImplementedError
+
+    #: inputs refused before they reached the law (undecodable, or the subclass's checks)
+    rejected = 0
+
+    def _decoded(self, data: bytes, decode, msg_type, topic: str):
+        """Decode an input's CDR bytes (see conversions.decode_raw); None if undecodable."""
+        try:
+            return cv.decode_raw(data, decode, msg_type)
+        except cv.InputError as exc:
+            self.rejected += 1
+            self.get_logger().warning(f'{topic} rejected: {exc}', throttle_duration_sec=1.0)
+            return None
+
+    def _on_joint_state_data(self, data: bytes) -> None:
+        """Take a raw joint state (the subclass's ``_js_decoder``, ``_on_joint_state``)."""
+        msg = self._decoded(data, self._js_decoder, JointState, '/joint_states')
+        if msg is not None:
+            self._on_joint_state(msg)
+
+    def _on_wrench_data(self, data: bytes) -> None:
+        """Take a raw wrench (the subclass's ``_on_wrench``)."""
+        msg = self._decoded(data, decode_wrench, WrenchStamped, '/ft_sensor/wrench')
+        if msg is not None:
+            self._on_wrench(msg)
 
     def _restart_after_gap(self) -> None:
         """Restart the law by (57) at the next sample, the inputs back (the subclass's)."""
