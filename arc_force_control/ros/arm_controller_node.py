@@ -64,7 +64,7 @@ import math
 import sys
 import time
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Path
 import numpy as np
@@ -583,19 +583,6 @@ class ArmControllerNode(EffortLifecycleNode):
                 values.update({'theta_hat': f'{g.state.theta_hat:.6g}',
                                'mu_hat': f'{g.state.mu_hat:.6g}'})
         return values
-
-    def _status(self, level: int, message: str) -> None:
-        """Publish the state on /diagnostics (what diagnostic_aggregator reads)."""
-        if self.pub_status is None:
-            return
-        status = DiagnosticStatus(level=bytes([level]), name=f'{self.get_name()}: control',
-                                  message=message, hardware_id=self.node_config.hardware_id,
-                                  values=[KeyValue(key=k, value=str(v)) for k, v in
-                                          self.counters().items()])
-        arr = DiagnosticArray(status=[status])
-        if self.last_stamp is not None:
-            arr.header.stamp = cv.ns_to_stamp(self.last_stamp)
-        self.pub_status.publish(arr)
 
     def summary(self) -> str:
         """One line of counters for the end of the run."""

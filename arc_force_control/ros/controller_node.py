@@ -42,7 +42,7 @@ from __future__ import annotations
 import sys
 import time
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 import rclpy
 from rclpy.duration import Duration
@@ -621,18 +621,6 @@ class ControllerNode(EffortLifecycleNode):
                            'in_contact': self.guarded.contact.in_contact,
                            'watchdog_tripped': self.guarded.layer.tripped})
         return values
-
-    def _status(self, level: int, message: str) -> None:
-        """Publish the state on /diagnostics (what diagnostic_aggregator reads)."""
-        status = DiagnosticStatus(level=bytes([level]), name=f'{self.get_name()}: control',
-                                  message=message,
-                                  hardware_id=self.node_config.hardware_id,
-                                  values=[KeyValue(key=k, value=str(v)) for k, v in
-                                          self.counters().items()])
-        arr = DiagnosticArray(status=[status])
-        if self.last_stamp is not None:
-            arr.header.stamp = cv.ns_to_stamp(self.last_stamp)
-        self.pub_status.publish(arr)
 
     def summary(self) -> str:
         """One line of counters for the end of the run."""

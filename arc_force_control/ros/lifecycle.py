@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import time
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 from sensor_msgs.msg import JointState
@@ -90,9 +91,25 @@ class EffortLifecycleNode(LifecycleNode):
         """Send the safe command stamped ``stamp``, answering no sample (the subclass's)."""
         raise NotImplementedError
 
-    def _status(self, level: int, message: str) -> None:
-        """Publish the state on /diagnostics (the subclass's)."""
+    #: the /diagnostics publisher (the subclass creates it at configure)
+    pub_status = None
+
+    def counters(self) -> dict:
+        """Return every counter of the node and its safety layer (the subclass's)."""
         raise NotImplementedError
+
+    def _status(self, level: int, message: str) -> None:
+        """Publish the state on /diagnostics (what diagnostic_aggregator reads)."""
+        if self.pub_status is None:
+            return
+        status = DiagnosticStatus(level=bytes([level]), name=f'{self.get_name()}: control',
+                                  message=message, hardware_id=self.node_config.hardware_id,
+                                  values=[KeyValue(key=k, value=str(v)) for k, v in
+                                          self.counters().items()])
+        arr = DiagnosticArray(status=[status])
+        if self.last_stamp is not None:
+            arr.header.stamp = cv.ns_to_stamp(self.last_stamp)
+        self.pub_status.publish(arr)
 
     def _arrived(self) -> None:
         """Real time: a new sample came; the watchdog recovers if it had tripped."""
