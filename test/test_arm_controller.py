@@ -220,6 +220,7 @@ def test_real_time_through_both_nodes_with_the_watchdog(tmp_path):
     assert ctl.stop() == 0, ctl.output()
     out = ctl.output()
     samples = int(round(duration / 0.002)) + 1
+    assert f'run complete: {samples} samples' in sim.output(), sim.output()
     answered = int(out.split(' samples answered')[0].rsplit(' ', 1)[1])
     line = [s for s in out.splitlines() if 'arrivals:' in s][0]
     print(f'{answered} of {samples} samples answered; {line}')

@@ -187,24 +187,3 @@ def test_a_wrench_in_another_frame_or_a_nan_gets_the_safe_command(tmp_path, ros_
     assert '25 consecutive samples refused' in out, out
     # (refusals are logged once a second: the NaN's goes unsaid right after the first)
     assert "the wrench is in frame 'base_link', not the F/T sensor's 'ft_sensor'" in out, out
-
-
-def test_real_time_through_both_nodes_runs_its_course(tmp_path):
-    """The arm sim in real time (the wall clock paces it) with the controller answering."""
-    duration = 0.4
-    ctl = NodeProcess('arm_controller_node', _controller_files(tmp_path, 'ur5e'),
-                      tmp_path / 'ctl.log')
-    sim = NodeProcess('arm_sim_node',
-                      [arm_config_dir() / 'ur5e.yaml', arm_config_dir() / 'scenarios' / 'a1.yaml',
-                       node_file(tmp_path, 'arm_sim', duration=duration, timing='realtime',
-                                 realtime_priority=0)],
-                      tmp_path / 'sim.log')
-    assert sim.proc.wait(timeout=120) == 0, sim.output() + ctl.output()
-    assert ctl.stop() == 0, ctl.output()
-    out = sim.output()
-    assert f'run complete: {int(round(duration / 0.002)) + 1} samples' in out, out
-    answered = int(ctl.output().split(' samples answered')[0].rsplit(' ', 1)[1])
-    print(out.splitlines()[-1], f'; the controller answered {answered}')
-    # exact-stamp pairing with keep-last-1 inputs drops samples when the controller lags
-    # (201 of 201 on an idle machine, 171 beside another test worker): most are answered
-    assert answered >= 0.5 * duration / 0.002, ctl.output()
