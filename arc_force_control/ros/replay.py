@@ -6,6 +6,9 @@ Each channel gets a publisher of its schema's type with the reliability and dura
 their log times scaled by ``rate``. A bag with a ``/clock`` channel replays it; one without
 gets ``/clock`` from the log times.
 
+Before it exits it waits (2 s at most per topic) until every reliable reader acknowledged
+what was published, so the bag's last messages are not lost on the way out.
+
 Command topics (:data:`COMMAND_TOPICS`, the joint efforts) are not republished unless named
 in ``topics``: replayed torques reaching a live robot's forward command controller would move
 it.
@@ -125,6 +128,11 @@ def replay(path: str, rate: float = 1.0, progress=None, wait_for_subscribers: in
                     progress(f'{published} messages, t = {t:.2f} s')
                 if not rclpy.ok():
                     break
+            # reliable readers get the tail too: the last messages may still be in flight
+            # when the loop ends, and destroying the node would drop them
+            from rclpy.duration import Duration
+            for pub in [*pubs.values(), *([clock_pub] if clock_pub is not None else [])]:
+                pub.wait_for_all_acked(Duration(seconds=2.0))
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
