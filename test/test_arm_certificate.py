@@ -55,3 +55,34 @@ def test_quiet_when_the_assumptions_hold_tripping_when_they_do_not():
     assert tripped.any() and first <= 0.15   # the first whole window (0.1 s) and a little
     ac = simulate_arm('ur5e', 'a1', 'ac', 0.2).columns
     assert np.all(np.isnan(ac['V_bound'])) and np.sum(ac['certificate_exceeded']) == 0
+
+
+@pytest.mark.parametrize('robot', ['ur5e', 'panda'])
+def test_the_inertia_bound_is_weyls_sum_from_the_mass_matrix(robot, rng):
+    """k_r equals Weyl's sum built from pinocchio's CRBA with the box's parameters set."""
+    import pinocchio as pin
+    arm, law = load_arm_config(robot)
+    s = build_arm_law(arm, law)
+    cert = ArmCertificate(s, 0.1)
+    params, model = s.params, s.model.model.copy()
+    data = model.createData()
+    linv = np.linalg.inv(np.linalg.cholesky(np.diag(s.gains.k_z)
+                                            if np.ndim(s.gains.k_z) == 1 else s.gains.k_z))
+
+    def task_inertia(q, beta):
+        pi = params.pi_0 + params.P @ beta
+        for j in range(1, model.njoints):
+            model.inertias[j] = pin.Inertia.FromDynamicParameters(pi[10 * (j - 1):10 * j])
+        m = pin.crba(model, data, q)
+        m = np.triu(m) + np.triu(m, 1).T
+        jinv = np.linalg.inv(s.task.evaluate(0.0, q, np.zeros(len(q))).J)
+        return linv @ jinv.T @ m @ jinv @ linv.T
+
+    centre, half = 0.5 * (params.lower + params.upper), 0.5 * (params.upper - params.lower)
+    for _ in range(3):
+        q = s.home + rng.normal(0.0, 0.15, len(s.home))
+        m_c = task_inertia(q, centre)
+        spread = sum(w * np.linalg.norm(task_inertia(q, centre + np.eye(len(centre))[i]) - m_c)
+                     for i, w in enumerate(half))
+        expected = float(np.linalg.eigvalsh(0.5 * (m_c + m_c.T))[-1]) + spread
+        assert cert.task_inertia_bound(q) == pytest.approx(expected, rel=1e-9)

@@ -343,3 +343,27 @@ def test_drive_gravity_on_every_command_and_the_watchdog_takes_no_sample(ros_nod
         assert len(sent) == count + 1 and node.computed == 2
     finally:
         node.destroy_node()
+
+
+def test_the_joint_selector_reads_by_name_and_checks_again_when_the_names_change():
+    """Extra and reordered joints are read by name; a missing or repeated one is refused."""
+    import re
+    from types import SimpleNamespace as Msg
+
+    import pytest
+
+    from arc_force_control.ros.arm_controller_node import JointSelector
+    read = JointSelector(['a', 'b'])
+    q, qd = read(Msg(name=['x', 'b', 'a'], position=[9.0, 2.0, 1.0], velocity=[0.0, 4.0, 3.0]))
+    assert q.tolist() == [1.0, 2.0] and qd.tolist() == [3.0, 4.0]
+    q, _ = read(Msg(name=['a', 'b'], position=[5.0, 6.0], velocity=[0.0, 0.0]))   # reordered
+    assert q.tolist() == [5.0, 6.0]
+    for names, why in ((['a', 'x'], "lacks joint(s) ['b']"), (['a', 'b', 'b'], "['b'] more")):
+        with pytest.raises(cv.InputError, match=re.escape(why)):
+            read(Msg(name=names, position=[0.0] * len(names), velocity=[0.0] * len(names)))
+    with pytest.raises(cv.InputError, match='do not match'):
+        read(Msg(name=['a', 'b'], position=[0.0], velocity=[0.0, 0.0]))
+    with pytest.raises(cv.InputError, match='not finite'):
+        read(Msg(name=['a', 'b'], position=[0.0, float('nan')], velocity=[0.0, 0.0]))
+    q, _ = read(Msg(name=['b', 'a'], position=[7.0, 8.0], velocity=[0.0, 0.0]))
+    assert q.tolist() == [8.0, 7.0]   # a refused message left the selector working

@@ -70,22 +70,14 @@ class ArmCertificate(Certificate):
         """k_r(q) of the module docstring [the units of M_r K_z^-1: s]."""
         s = self.setup
         q = np.asarray(q, dtype=float)
-        n = len(q)
-        jinv = np.linalg.inv(s.task.evaluate(0.0, q, np.zeros(n)).J)
-        cols, known = [], []
-        for a in jinv.T:   # M J_r^-1 column by column, per parameter
-            y, k = s.dynamics.inertia(q, a)
-            cols.append(y)
-            known.append(k)
-        per = np.stack(cols, axis=1)                    # (n, n, p): M J^-1 per parameter
-        left = self._linv @ jinv.T                      # L^-1 J^-T
-        lt = self._linv.T
-        # L^-1 B_i L^-T for every parameter at once, B_i = J^-T (M J^-1)_i
-        b = np.einsum('ak,kjp,jb->pab', left, per, lt)
-        a0 = left @ np.column_stack(known) @ lt
-        centre = a0 + np.tensordot(self._centre, b, axes=1)
+        jinv = s.law.inverse_at(q)   # the law's own at its sample: no kinematics pass here
+        # M J^-1 = sum_i beta_i (M J^-1)_i + known: (n, n, p + 1), the known part last
+        per = s.dynamics.inertia_columns(q, jinv)
+        # (p + 1, n, n): [L^-1 B_i L^-T for each parameter i, L^-1 A L^-T], B_i = J^-T (M J^-1)_i
+        b = (self._linv @ jinv.T) @ per.transpose(2, 0, 1) @ self._linv.T
+        centre = b[-1] + np.tensordot(self._centre, b[:-1], axes=1)
         centre = 0.5 * (centre + centre.T)
-        spread = float(self._half @ np.sqrt(np.einsum('pab,pab->p', b, b)))
+        spread = float(self._half @ np.sqrt(np.square(b[:-1]).sum(axis=(1, 2))))
         return float(np.linalg.eigvalsh(centre)[-1]) + spread
 
     def rate(self, q: Sequence[float]) -> float:

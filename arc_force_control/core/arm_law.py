@@ -268,6 +268,7 @@ class VectorLaw:
         if self._pos == tuple(range(self._pos[0], self._pos[-1] + 1)):
             self._pos_idx = slice(self._pos[0], self._pos[-1] + 1)
         self._bank_key, self._bank = None, None
+        self._jinv_key, self._jinv = None, None   # J_r^-1 of the last sample (inverse_at)
         self._pos_u = np.array(self._pos, dtype=int) - 1   # the position rows within u_p
         self._tan_idx = np.array(self._tan, dtype=int)
         if isinstance(self._pos_idx, slice):
@@ -491,6 +492,18 @@ class VectorLaw:
         y, known = self.dynamics.inertia(q, jinv @ v)
         return jinv.T @ y, jinv.T @ known
 
+    def inverse_at(self, q: np.ndarray) -> np.ndarray:
+        """
+        Return J_r^-1 (n, n) at the configuration q (float array (n,)).
+
+        The last sample's own when the law ran at these q (the same bits: the online
+        certificate reuses it after the command went out), else computed. It does not
+        check the posture: a singular J_r gives non-finite entries.
+        """
+        if q.tobytes() == self._jinv_key:
+            return self._jinv
+        return small_linalg.inv(self.task.evaluate(0.0, q, np.zeros(self.n)).J)
+
     # ------------------------------------------------------------------ one sample
     def _inverse(self, jac: np.ndarray) -> np.ndarray:
         """Return J_r^-1; SingularPosture if cond_1(J_r) exceeds ``max_condition``."""
@@ -548,6 +561,7 @@ class VectorLaw:
         z2 = k.rdot - u_1d
         z_v[0], z_v[1:] = y1, u_p_dot              # (42)
         jinv = self._inverse(k.J)
+        self._jinv_key, self._jinv = q.tobytes(), jinv   # for inverse_at
         yb, fb = task_regressors(self.dynamics, jinv, k, q, qd, u_1d, z_v)
         d = self._friction_direction(k.rdot)
         sgn = 1.0 if f_n > 0.0 else (-1.0 if f_n < 0.0 else 0.0)

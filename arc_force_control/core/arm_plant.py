@@ -526,7 +526,7 @@ class ArmPlant:
         if x is None:
             return np.zeros(self.n)
         x = np.asarray(x, dtype=float)
-        if x.shape != (self.n,) or not np.all(np.isfinite(x)):
+        if x.shape != (self.n,) or not np.isfinite(x).all():
             raise ValueError(f'{what}: expected {self.n} finite values, got {x!r}')
         return x
 
@@ -574,11 +574,13 @@ class ArmPlant:
 
     # -- the surface ------------------------------------------------------------------------
 
-    def _surface(self, t: float) -> tuple[float, float, np.ndarray, np.ndarray, np.ndarray]:
+    def _surface(self, t: float, readings: bool = True
+                 ) -> tuple[float, float, np.ndarray, np.ndarray, np.ndarray] | None:
         """
         Apply the forces at the current kinematics (position and velocity stages done).
 
-        Returns r_f, f_n, the force on the surface F (3,), p_tip, v_tip. Scalar arithmetic
+        Returns r_f, f_n, the force on the surface F (3,), p_tip, v_tip (None at an RK4
+        stage, ``readings`` False, which needs only the applied force). Scalar arithmetic
         on the 3-vectors: this runs at every RK4 stage, where numpy's per-call cost on
         3-vectors would dominate.
         """
@@ -605,7 +607,7 @@ class ArmPlant:
                 fx, fy, fz = fx + scale * tx, fy + scale * ty, fz + scale * tz
         ex, ey, ez = self._f_dist
         self._apply_at_tip((-fx - ex, -fy - ey, -fz - ez), (px, py, pz))
-        return r_f, f_n, np.array([fx, fy, fz]), p.copy(), v
+        return (r_f, f_n, np.array([fx, fy, fz]), p.copy(), v) if readings else None
 
     def _apply_at_tip(self, f: Sequence[float], p: Sequence[float] | None = None) -> None:
         """Apply the force f (3,) [N] at the tip point p: the tool body's xfrc_applied."""
@@ -638,7 +640,7 @@ class ArmPlant:
         d.qvel[:] = v
         mujoco.mj_fwdPosition(m, d)
         mujoco.mj_fwdVelocity(m, d)
-        self._surface(t)
+        self._surface(t, readings=False)
         mujoco.mj_forwardSkip(m, d, mujoco.mjtStage.mjSTAGE_VEL, 1)
         return d.qacc.copy()
 
@@ -669,7 +671,7 @@ class ArmPlant:
                 self._rk4(t0, h)
             self._steps += 1
             d.time = self.time
-        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+        if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
             raise FloatingPointError(f'the arm plant diverged at t = {self.time:.6f} s')
 
     def _mujoco_step(self, t0: float) -> None:

@@ -95,7 +95,7 @@ from ..core.params import ConfigError, specs
 from ..core.robot_description import load_description
 
 __all__ = ['ArmControllerNode', 'main', 'ARM_CONTROLLER_SECTIONS', 'REFERENCE_FRAME',
-           'joint_arrays']
+           'joint_arrays', 'JointSelector']
 
 #: The arm controller's parameter sections; the references' and the approach's are live.
 ARM_CONTROLLER_SECTIONS = (ArmConfig, ArmControllerConfig, ArmSafetyConfig,
@@ -129,6 +129,7 @@ class ArmControllerNode(EffortLifecycleNode):
         self.collector = runtime.RealtimeGC()
         self.arrivals = None
         self.compute_s = 0.0
+        self.phases = runtime.Phases()   # the loop's time per sample, by phase
         self.origin_ns = None      # the stamp of task time 0: the first sample computed
         self.last_stamp = None
         self.last_cmd = None
@@ -158,6 +159,7 @@ class ArmControllerNode(EffortLifecycleNode):
         self.setup, self.tool = setup, description.tool
         self.ft_frame = arm.ft_frame
         self.joints = list(setup.model.joint_names)
+        self._select_joints = JointSelector(self.joints)
         self.guard = ArmGuard(setup, self.params.get(ArmSafetyConfig), law.sample_period,
                               abs(law.f_nd_offset) + abs(law.f_nd_amplitude),
                               (arm.payload_mass_min, arm.payload_mass_max,
@@ -489,7 +491,9 @@ class ArmControllerNode(EffortLifecycleNode):
             self._answered = (stamp, tuple(float(v) for v in tau))
 
     def _compute(self, stamp: int, js, w) -> None:
-        start = time.perf_counter()
+        clock = time.perf_counter
+        start = clock()
+        self.phases.start()
         g = self.guard
         if self.origin_ns is None:
             self.origin_ns = stamp
@@ -497,7 +501,7 @@ class ArmControllerNode(EffortLifecycleNode):
         refused_before = g.counters.rejected_inputs
         lagged = self._lagged
         try:
-            q, qd = joint_arrays(js, self.joints)
+            q, qd = self._select_joints(js)
             self._q_read = q
             if w.header.frame_id != self.ft_frame:
                 raise cv.InputError(f'the wrench is in frame {w.header.frame_id!r}, not the '
@@ -522,8 +526,11 @@ class ArmControllerNode(EffortLifecycleNode):
             if g.counters.rejected_inputs == refused_before:
                 self._lagged = lagged   # the low-pass advances on accepted samples only
         self.samples += 1
+        computed = clock()
         self._send(stamp, cmd.tau)
+        sent = clock()
         cmd = g.certify(cmd)   # after the command went out: it changes no torque
+        certified = clock()
         if cmd.diag is not None:
             self.computed += 1
         self.pub_internals.publish(self.internals.fill(
@@ -531,7 +538,13 @@ class ArmControllerNode(EffortLifecycleNode):
         self._report(stamp, cmd)
         if self._checks:   # after the command went out: the loop does not wait for it
             self._advance_checks()
-        self.compute_s += time.perf_counter() - start
+        end = clock()
+        phases = self.phases
+        phases.add('compute', computed - start)
+        phases.add('send', sent - computed)
+        phases.add('certificate', certified - sent)
+        phases.add('internals', end - certified)
+        self.compute_s += end - start
 
     def _report(self, stamp: int, cmd) -> None:
         """Log and publish on /diagnostics what a sample changed."""
@@ -610,28 +623,43 @@ def wrench_force(msg) -> tuple:
     return (f.x, f.y, f.z)
 
 
-def joint_arrays(msg, joints) -> tuple[np.ndarray, np.ndarray]:
+class JointSelector:
     """
-    Return (q, qd) of ``joints`` from a JointState, by name; other joints are ignored.
+    (q, qd) of the configured joints from a JointState, by name; other joints are ignored.
 
-    InputError for a missing or repeated joint (named), arrays whose lengths differ from the
-    names, or a non-finite value.
+    The names are checked (each joint present, none twice) when they change, so a topic
+    whose names stay the same costs a comparison a sample. InputError for a missing or
+    repeated joint (named), arrays whose lengths differ from the names, or a non-finite value.
     """
-    names = list(msg.name)
-    if len(msg.position) != len(names) or len(msg.velocity) != len(names):
-        raise cv.InputError(f'JointState arrays do not match its {len(names)} names')
-    missing = [j for j in joints if j not in names]
-    if missing:
-        raise cv.InputError(f'JointState lacks joint(s) {missing} of {list(joints)}')
-    twice = sorted({j for j in joints if names.count(j) > 1})
-    if twice:
-        raise cv.InputError(f'JointState names joint(s) {twice} more than once')
-    idx = [names.index(j) for j in joints]
-    q = np.array([msg.position[i] for i in idx], dtype=float)
-    qd = np.array([msg.velocity[i] for i in idx], dtype=float)
-    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
-        raise cv.InputError('a joint position or velocity is not finite')
-    return q, qd
+
+    def __init__(self, joints) -> None:
+        self.joints = tuple(joints)
+        self._names = None
+        self._index = None
+
+    def __call__(self, msg) -> tuple[np.ndarray, np.ndarray]:
+        names = tuple(msg.name)
+        if len(msg.position) != len(names) or len(msg.velocity) != len(names):
+            raise cv.InputError(f'JointState arrays do not match its {len(names)} names')
+        if names != self._names:
+            joints = self.joints
+            missing = [j for j in joints if j not in names]
+            if missing:
+                raise cv.InputError(f'JointState lacks joint(s) {missing} of {list(joints)}')
+            twice = sorted({j for j in joints if names.count(j) > 1})
+            if twice:
+                raise cv.InputError(f'JointState names joint(s) {twice} more than once')
+            self._names, self._index = names, np.array([names.index(j) for j in joints])
+        q = np.array(msg.position, dtype=float)[self._index]
+        qd = np.array(msg.velocity, dtype=float)[self._index]
+        if not (np.isfinite(q).all() and np.isfinite(qd).all()):
+            raise cv.InputError('a joint position or velocity is not finite')
+        return q, qd
+
+
+def joint_arrays(msg, joints) -> tuple[np.ndarray, np.ndarray]:
+    """Return (q, qd) of ``joints`` from a JointState (see :class:`JointSelector`)."""
+    return JointSelector(joints)(msg)
 
 
 def main(args=None) -> int:
@@ -658,6 +686,8 @@ def main(args=None) -> int:
             if node.active:
                 node.go_safe('exit')
             print(f'[arm_controller] {node.summary()}', file=sys.stderr)
+            print(f'[arm_controller] time per sample: {node.phases.report(node.samples)}',
+                  file=sys.stderr)
             if node.node_config.timing == 'realtime':
                 print(f'[arm_controller] {node.timing_report()}', file=sys.stderr)
             node.destroy_node()

@@ -71,15 +71,22 @@ class EffortLifecycleNode(LifecycleNode):
             self.get_logger().warning(f'{topic} rejected: {exc}', throttle_duration_sec=1.0)
             return None
 
+    #: the loop's time per sample by phase (runtime.Phases; the subclass makes it)
+    phases = None
+
     def _on_joint_state_data(self, data: bytes) -> None:
         """Take a raw joint state (the subclass's ``_js_decoder``, ``_on_joint_state``)."""
+        start = time.perf_counter()
         msg = self._decoded(data, self._js_decoder, JointState, '/joint_states')
+        self.phases.add('decode', time.perf_counter() - start)
         if msg is not None:
             self._on_joint_state(msg)
 
     def _on_wrench_data(self, data: bytes) -> None:
         """Take a raw wrench (the subclass's ``_on_wrench``)."""
+        start = time.perf_counter()
         msg = self._decoded(data, decode_wrench, WrenchStamped, '/ft_sensor/wrench')
+        self.phases.add('decode', time.perf_counter() - start)
         if msg is not None:
             self._on_wrench(msg)
 
