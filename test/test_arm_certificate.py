@@ -57,25 +57,26 @@ def test_quiet_when_the_assumptions_hold_tripping_when_they_do_not():
     assert np.all(np.isnan(ac['V_bound'])) and np.sum(ac['certificate_exceeded']) == 0
 
 
-@pytest.mark.parametrize('robot', ['ur5e', 'panda'])
-def test_the_inertia_bound_is_weyls_sum_from_the_mass_matrix(robot, rng):
-    """k_r equals Weyl's sum built from pinocchio's CRBA with the box's parameters set."""
+@pytest.mark.parametrize('robot, unknown', [('ur5e', 'payload'), ('panda', 'payload'),
+                                            ('ur5e', 'base')])
+def test_the_inertia_bound_is_weyls_sum_from_the_mass_matrix(robot, unknown, rng):
+    """k_r equals Weyl's sum with M from pinocchio's joint-torque regressor (any P)."""
     import pinocchio as pin
-    arm, law = load_arm_config(robot)
+    arm, law = load_arm_config(robot, overrides={'unknown': unknown})
     s = build_arm_law(arm, law)
     cert = ArmCertificate(s, 0.1)
-    params, model = s.params, s.model.model.copy()
+    params, model = s.params, s.model.model
     data = model.createData()
     linv = np.linalg.inv(np.linalg.cholesky(np.diag(s.gains.k_z)
                                             if np.ndim(s.gains.k_z) == 1 else s.gains.k_z))
 
     def task_inertia(q, beta):
-        pi = params.pi_0 + params.P @ beta
-        for j in range(1, model.njoints):
-            model.inertias[j] = pin.Inertia.FromDynamicParameters(pi[10 * (j - 1):10 * j])
-        m = pin.crba(model, data, q)
-        m = np.triu(m) + np.triu(m, 1).T
-        jinv = np.linalg.inv(s.task.evaluate(0.0, q, np.zeros(len(q))).J)
+        # M e_j = (Y(q, 0, e_j) - Y(q, 0, 0)) pi: RNEA's regressor, not the bodies' Jacobians
+        pi, n = params.pi_0 + params.P @ beta, len(q)
+        g = pin.computeJointTorqueRegressor(model, data, q, np.zeros(n), np.zeros(n)) @ pi
+        m = np.column_stack([pin.computeJointTorqueRegressor(model, data, q, np.zeros(n), e)
+                             @ pi - g for e in np.eye(n)])
+        jinv = np.linalg.inv(s.task.evaluate(0.0, q, np.zeros(n)).J)
         return linv @ jinv.T @ m @ jinv @ linv.T
 
     centre, half = 0.5 * (params.lower + params.upper), 0.5 * (params.upper - params.lower)
@@ -86,3 +87,17 @@ def test_the_inertia_bound_is_weyls_sum_from_the_mass_matrix(robot, rng):
                      for i, w in enumerate(half))
         expected = float(np.linalg.eigvalsh(0.5 * (m_c + m_c.T))[-1]) + spread
         assert cert.task_inertia_bound(q) == pytest.approx(expected, rel=1e-9)
+
+
+def test_the_spatial_inertia_is_pinocchios():
+    """Phi of a body's 10 parameters is pinocchio's Inertia matrix; linear in them."""
+    import pinocchio as pin
+
+    from arc_force_control.core.arm_certificate import spatial_inertia
+    a = pin.Inertia(2.0, np.array([0.1, -0.2, 0.3]), np.array([[0.5, 0.01, -0.02],
+                                                              [0.01, 0.4, 0.03],
+                                                              [-0.02, 0.03, 0.3]]))
+    b = pin.Inertia(0.5, np.array([-0.05, 0.0, 0.2]), np.diag([0.01, 0.02, 0.03]))
+    pa, pb = a.toDynamicParameters(), b.toDynamicParameters()
+    assert np.allclose(spatial_inertia(pa), a.matrix(), rtol=0, atol=1e-14)
+    assert np.allclose(spatial_inertia(pa + 3.0 * pb), (a + b + b + b).matrix(), atol=1e-13)

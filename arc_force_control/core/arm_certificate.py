@@ -15,8 +15,11 @@ with the pieces of (47) the vector law has (docs/certificate.md derives the SCAR
       k_r(q) = lambda_max(L^-1 (A + sum_i c_i B_i) L^-T) + sum_i w_i ||L^-1 B_i L^-T||_F
 
   (K_z = L L^T, c_i and w_i the centre and half width of beta_i's range, the Frobenius norm
-  above the spectral one): a bound over the whole box from one eigenvalue and p norms, at
-  the cost of n inertia regressors a sample;
+  above the spectral one): a bound over the whole box from one eigenvalue and p norms. The
+  matrices come from the bodies' Jacobians: M = sum_b J_b^T Phi(pi_b) J_b (J_b the joint
+  frame's LOCAL Jacobian, Phi the 6 x 6 spatial inertia, linear in the body's 10
+  parameters pi_b), so with G_b = J_b J_r^-1 L^-T every term is sum_b G_b^T Phi G_b: one
+  kinematics pass and small products a sample, no inertia regressor;
 * eps(t) = w_f (h_f |xi_f| + xi_f u_fs) + (h_z ||z_2||_Lambda + z_2^T u_rs): the robust
   term's bound h_z holds the uncertainty in the dual norm of the metric Lambda, so
   |z_2^T d| <= h_z ||z_2||_Lambda;
@@ -31,11 +34,29 @@ from math import sqrt
 from typing import Sequence
 
 import numpy as np
+import pinocchio as pin
 
 from .arc import lyapunov_p
 from .certificate import Certificate
 
-__all__ = ['ArmCertificate']
+__all__ = ['ArmCertificate', 'spatial_inertia']
+
+
+def spatial_inertia(pi: Sequence[float]) -> np.ndarray:
+    """
+    Return Phi (6, 6): the spatial inertia of the 10 parameters pi, (v, omega) ordering.
+
+    pi = (m, m c, I_o) in pinocchio's order (m, h_x, h_y, h_z, I_xx, I_xy, I_yy, I_xz, I_yz,
+    I_zz), I_o about the frame's origin; Phi = [[m 1, -[h]x], [[h]x, I_o]], linear in pi (so
+    any vector, a body's or one parameter's direction, has one).
+    """
+    m, hx, hy, hz, ixx, ixy, iyy, ixz, iyz, izz = (float(v) for v in pi)
+    return np.array([[m, 0.0, 0.0, 0.0, hz, -hy],
+                     [0.0, m, 0.0, -hz, 0.0, hx],
+                     [0.0, 0.0, m, hy, -hx, 0.0],
+                     [0.0, -hz, hy, ixx, ixy, ixz],
+                     [hz, 0.0, -hx, ixy, iyy, iyz],
+                     [-hy, hx, 0.0, ixz, iyz, izz]])
 
 
 class ArmCertificate(Certificate):
@@ -60,6 +81,17 @@ class ArmCertificate(Certificate):
         self._centre = 0.5 * (params.lower + params.upper)
         self._half = 0.5 * (params.upper - params.lower)
         self._e = np.eye(setup.model.n)
+        # Phi of every body at the box's centre (nb, 6, 6), and per parameter of the bodies
+        # the parameters move (p, 6, 6) each: pi = pi_0 + P beta, 10 per body
+        nb = setup.model.model.njoints - 1
+        pi_c = (params.pi_0 + params.P @ self._centre).reshape(nb, 10)
+        self._phi_centre = np.stack([spatial_inertia(pi_b) for pi_b in pi_c])
+        rows = params.P.reshape(nb, 10, params.size)
+        self._moved = [(b + 1, np.stack([spatial_inertia(rows[b, :, i])
+                                         for i in range(params.size)]))
+                       for b in range(nb) if np.any(rows[b])]
+        self._pin = setup.model.model
+        self._pin_data = self._pin.createData()
         self.reset()
 
     def configure(self, config) -> None:
@@ -68,16 +100,19 @@ class ArmCertificate(Certificate):
 
     def task_inertia_bound(self, q: Sequence[float]) -> float:
         """k_r(q) of the module docstring [the units of M_r K_z^-1: s]."""
-        s = self.setup
         q = np.asarray(q, dtype=float)
-        jinv = s.law.inverse_at(q)   # the law's own at its sample: no kinematics pass here
-        # M J^-1 = sum_i beta_i (M J^-1)_i + known: (n, n, p + 1), the known part last
-        per = s.dynamics.inertia_columns(q, jinv)
-        # (p + 1, n, n): [L^-1 B_i L^-T for each parameter i, L^-1 A L^-T], B_i = J^-T (M J^-1)_i
-        b = (self._linv @ jinv.T) @ per.transpose(2, 0, 1) @ self._linv.T
-        centre = b[-1] + np.tensordot(self._centre, b[:-1], axes=1)
+        jinv = self.setup.law.inverse_at(q)   # the law's own at its sample
+        left_t = jinv @ self._linv.T          # (L^-1 J_r^-T)^T = J_r^-1 L^-T
+        model, data = self._pin, self._pin_data
+        pin.computeJointJacobians(model, data, q)
+        jac = np.stack([pin.getJointJacobian(model, data, j, pin.LOCAL)
+                        for j in range(1, model.njoints)])
+        g = jac @ left_t                                 # G_b (nb, 6, n)
+        g_t = g.transpose(0, 2, 1)
+        centre = (g_t @ self._phi_centre @ g).sum(axis=0)   # L^-1 M_r(c) L^-T
         centre = 0.5 * (centre + centre.T)
-        spread = float(self._half @ np.sqrt(np.square(b[:-1]).sum(axis=(1, 2))))
+        b = sum(g_t[j - 1] @ phi @ g[j - 1] for j, phi in self._moved)   # (p, n, n)
+        spread = float(self._half @ np.sqrt(np.square(b).sum(axis=(1, 2))))
         return float(np.linalg.eigvalsh(centre)[-1]) + spread
 
     def rate(self, q: Sequence[float]) -> float:
