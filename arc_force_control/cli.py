@@ -698,7 +698,8 @@ def build_parser() -> argparse.ArgumentParser:
                          'core; 1: one after the other)')
     rr.add_argument('--no-pin', dest='pin', action='store_false',
                     help='leave the processes wherever the scheduler puts them (default: '
-                         'each run on one CPU, the runs spread over the CPUs)')
+                         'each SCARA run on one CPU, the runs spread over the CPUs; the '
+                         "arms' runs are always left to the scheduler, measured faster)")
     rr.set_defaults(func=cmd_reproduce, duration=None)   # by robot: 10 s, or the arm's
 
     st = sub.add_parser('study', parents=[common],
