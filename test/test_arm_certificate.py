@@ -58,7 +58,7 @@ def test_quiet_when_the_assumptions_hold_tripping_when_they_do_not():
 
 
 @pytest.mark.parametrize('robot, unknown', [('ur5e', 'payload'), ('panda', 'payload'),
-                                            ('ur5e', 'base')])
+                                            ('ur5e', 'base'), ('panda', 'base')])
 def test_the_inertia_bound_is_weyls_sum_from_the_mass_matrix(robot, unknown, rng):
     """k_r equals Weyl's sum with M from pinocchio's joint-torque regressor (any P)."""
     import pinocchio as pin
@@ -101,3 +101,22 @@ def test_the_spatial_inertia_is_pinocchios():
     pa, pb = a.toDynamicParameters(), b.toDynamicParameters()
     assert np.allclose(spatial_inertia(pa), a.matrix(), rtol=0, atol=1e-14)
     assert np.allclose(spatial_inertia(pa + 3.0 * pb), (a + b + b + b).matrix(), atol=1e-13)
+
+
+def test_the_bound_after_a_law_sample_uses_that_samples_inverse():
+    """After the law's step at q, k_r(q) reuses its J_r^-1 and equals a fresh computation."""
+    arm, law = load_arm_config('ur5e')
+    s = build_arm_law(arm, law)
+    cert = ArmCertificate(s, 0.1)
+    fresh = ArmCertificate(build_arm_law(arm, law), 0.1)
+    state = s.law.initial_state(0.0, s.home, np.zeros(len(s.home)), -20.0)
+    for k, dq in enumerate((0.0, 0.02, -0.05)):
+        q = s.home + dq
+        s.law.step(state, 0.002 * k, q, np.zeros(len(q)), -20.0)
+        assert s.law.inverse_at(q) is s.law._jinv and not s.law._jinv.flags.writeable
+        expected = np.linalg.inv(s.task.evaluate(0.0, q, np.zeros(len(q))).J)
+        assert np.allclose(s.law.inverse_at(q), expected, rtol=1e-12, atol=1e-12)
+        assert np.allclose(s.law.inverse_at(q + 1e-3), np.linalg.inv(
+            s.task.evaluate(0.0, q + 1e-3, np.zeros(len(q))).J), rtol=1e-12, atol=1e-12)
+        assert cert.task_inertia_bound(q) == pytest.approx(fresh.task_inertia_bound(q),
+                                                           rel=1e-12)

@@ -359,8 +359,9 @@ def test_the_joint_selector_reads_by_name_and_checks_again_when_the_names_change
     q, _ = read(Msg(name=['a', 'b'], position=[5.0, 6.0], velocity=[0.0, 0.0]))   # reordered
     assert q.tolist() == [5.0, 6.0]
     for names, why in ((['a', 'x'], "lacks joint(s) ['b']"), (['a', 'b', 'b'], "['b'] more")):
-        with pytest.raises(cv.InputError, match=re.escape(why)):
-            read(Msg(name=names, position=[0.0] * len(names), velocity=[0.0] * len(names)))
+        for _ in range(2):   # refused again: a refused name list is not remembered as good
+            with pytest.raises(cv.InputError, match=re.escape(why)):
+                read(Msg(name=names, position=[0.0] * len(names), velocity=[0.0] * len(names)))
     with pytest.raises(cv.InputError, match='do not match'):
         read(Msg(name=['a', 'b'], position=[0.0], velocity=[0.0, 0.0]))
     with pytest.raises(cv.InputError, match='not finite'):

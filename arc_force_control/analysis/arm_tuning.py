@@ -118,8 +118,8 @@ def run_candidate(job: tuple) -> dict:
     scenario = ARM_PROFILE[j][0]
     row = {'candidate': index, 'case': j, 'scenario': scenario, **values}
     try:
-        # the online certificate is off: the score does not use it, and it costs n inertia
-        # regressors a sample (the torques, and so the score, are the same with it)
+        # the online certificate is off: the score does not use it, and it costs a kinematics
+        # pass a sample (the torques, and so the score, are the same with it)
         log = simulate_arm(robot, scenario, law, duration,
                            overrides={**arm_gains(values), 'certificate_window': 0.0},
                            tuned=False, sensor=profile_sensor(j))

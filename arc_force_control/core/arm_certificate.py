@@ -30,7 +30,7 @@ It applies to ARC and DRC (AC's estimates leave their sets; the baselines have n
 
 from __future__ import annotations
 
-from math import sqrt
+from math import inf, sqrt
 from typing import Sequence
 
 import numpy as np
@@ -87,9 +87,12 @@ class ArmCertificate(Certificate):
         pi_c = (params.pi_0 + params.P @ self._centre).reshape(nb, 10)
         self._phi_centre = np.stack([spatial_inertia(pi_b) for pi_b in pi_c])
         rows = params.P.reshape(nb, 10, params.size)
-        self._moved = [(b + 1, np.stack([spatial_inertia(rows[b, :, i])
-                                         for i in range(params.size)]))
-                       for b in range(nb) if np.any(rows[b])]
+        self._moved = []   # (body b, the parameters i that move it, Phi(P_b e_i) for those)
+        for b in range(nb):
+            idx = np.flatnonzero(np.any(rows[b] != 0.0, axis=0))
+            if idx.size:
+                self._moved.append((b, idx, np.stack([spatial_inertia(rows[b, :, i])
+                                                      for i in idx])))
         self._pin = setup.model.model
         self._pin_data = self._pin.createData()
         self.reset()
@@ -102,6 +105,8 @@ class ArmCertificate(Certificate):
         """k_r(q) of the module docstring [the units of M_r K_z^-1: s]."""
         q = np.asarray(q, dtype=float)
         jinv = self.setup.law.inverse_at(q)   # the law's own at its sample
+        if not np.isfinite(jinv).all():
+            return inf    # singular J_r: no bound, the rate is 0
         left_t = jinv @ self._linv.T          # (L^-1 J_r^-T)^T = J_r^-1 L^-T
         model, data = self._pin, self._pin_data
         pin.computeJointJacobians(model, data, q)
@@ -111,7 +116,9 @@ class ArmCertificate(Certificate):
         g_t = g.transpose(0, 2, 1)
         centre = (g_t @ self._phi_centre @ g).sum(axis=0)   # L^-1 M_r(c) L^-T
         centre = 0.5 * (centre + centre.T)
-        b = sum(g_t[j - 1] @ phi @ g[j - 1] for j, phi in self._moved)   # (p, n, n)
+        b = np.zeros((len(self._half),) + centre.shape)   # L^-1 B_i L^-T (p, n, n)
+        for j, idx, phi in self._moved:
+            b[idx] += g_t[j] @ phi @ g[j]
         spread = float(self._half @ np.sqrt(np.square(b).sum(axis=(1, 2))))
         return float(np.linalg.eigvalsh(centre)[-1]) + spread
 

@@ -451,8 +451,8 @@ class ArmGuard:
         Return ``cmd`` with the online check of Theorem 1 of its sample.
 
         Called once the command is sent: the check does not change the torque, and a node
-        keeps its n inertia regressors a sample off the loop's critical path. A sample the
-        law did not compute leaves the check as it was.
+        keeps its work (a kinematics pass and small products) off the loop's critical path.
+        A sample the law did not compute leaves the check as it was.
         """
         pending, self._uncertified = self._uncertified, None
         if pending is None or cmd.diag is None:

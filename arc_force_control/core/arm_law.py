@@ -497,8 +497,9 @@ class VectorLaw:
         Return J_r^-1 (n, n) at the configuration q (float array (n,)).
 
         The last sample's own when the law ran at these q (the same bits: the online
-        certificate reuses it after the command went out), else computed. It does not
-        check the posture: a singular J_r gives non-finite entries.
+        certificate reuses it after the command went out; the task, plane and R_0, is fixed
+        for a law), else computed. Read-only. It does not check the posture: a singular J_r
+        gives non-finite entries.
         """
         if q.tobytes() == self._jinv_key:
             return self._jinv
@@ -561,7 +562,8 @@ class VectorLaw:
         z2 = k.rdot - u_1d
         z_v[0], z_v[1:] = y1, u_p_dot              # (42)
         jinv = self._inverse(k.J)
-        self._jinv_key, self._jinv = q.tobytes(), jinv   # for inverse_at
+        jinv.setflags(write=False)   # shared with inverse_at's callers: read-only
+        self._jinv_key, self._jinv = q.tobytes(), jinv
         yb, fb = task_regressors(self.dynamics, jinv, k, q, qd, u_1d, z_v)
         d = self._friction_direction(k.rdot)
         sgn = 1.0 if f_n > 0.0 else (-1.0 if f_n < 0.0 else 0.0)

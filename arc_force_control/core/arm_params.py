@@ -145,8 +145,8 @@ class ArmControllerConfig(_Section):
                               'rows at home', '1/kg')
     certificate_window: float = _p(0.1, 'the online check of Theorem 1 '
                                    '(core/arm_certificate.py): the dissipation inequality (53) '
-                                   'over this window and the bound (63); 0: off (it costs n '
-                                   'inertia regressors a sample)', 's', lo=0.0, hi=100.0)
+                                   'over this window and the bound (63); 0: off (it costs a '
+                                   'kinematics pass a sample)', 's', lo=0.0, hi=100.0)
     max_condition: float = _p(500.0, 'largest 1-norm condition number of J_r the law runs '
                               'at: beyond, the sample is refused as near a singularity',
                               lo=1.0, hi=1e12)

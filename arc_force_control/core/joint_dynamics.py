@@ -97,19 +97,6 @@ class ArmDynamics:
         """Return Y_M P (n, p) and Y_M pi_0 (n,): M(q) a = Y_M (pi_0 + P beta)."""
         return self._split(self.model.inertia_regressor_of_arrays(q, a))
 
-    def inertia_columns(self, q: np.ndarray, a: np.ndarray) -> np.ndarray:
-        """
-        Return W (n, n, p + 1): M(q) a_j = W[:, j, :p] beta + W[:, j, p] for each column a_j.
-
-        :meth:`inertia` for the n columns of ``a`` (n, n) at once, the known part appended
-        as the last parameter; one regressor pass a column, the parameter map applied once.
-        """
-        y = np.stack([self.model.inertia_regressor_of_arrays(q, c) for c in a.T], axis=1)
-        w = np.empty(y.shape[:2] + (self.params.size + 1,))
-        w[:, :, :-1] = y[:, :, self._cols] if self._select else y[:, :, self._cols] @ self._Pc
-        w[:, :, -1] = y @ self._pi0 if self.has_known_part else 0.0
-        return w
-
     def kinetic(self, q: Sequence[float], a: Sequence[float]) -> tuple[np.ndarray, float]:
         """Return y P (p,) and y pi_0: a^T M(q) a / 2 = y (pi_0 + P beta), y its regressor."""
         y = self.model.kinetic_energy_regressor(q, a)

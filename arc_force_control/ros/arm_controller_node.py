@@ -95,7 +95,7 @@ from ..core.params import ConfigError, specs
 from ..core.robot_description import load_description
 
 __all__ = ['ArmControllerNode', 'main', 'ARM_CONTROLLER_SECTIONS', 'REFERENCE_FRAME',
-           'joint_arrays', 'JointSelector']
+           'JointSelector']
 
 #: The arm controller's parameter sections; the references' and the approach's are live.
 ARM_CONTROLLER_SECTIONS = (ArmConfig, ArmControllerConfig, ArmSafetyConfig,
@@ -655,11 +655,6 @@ class JointSelector:
         if not (np.isfinite(q).all() and np.isfinite(qd).all()):
             raise cv.InputError('a joint position or velocity is not finite')
         return q, qd
-
-
-def joint_arrays(msg, joints) -> tuple[np.ndarray, np.ndarray]:
-    """Return (q, qd) of ``joints`` from a JointState (see :class:`JointSelector`)."""
-    return JointSelector(joints)(msg)
 
 
 def main(args=None) -> int:

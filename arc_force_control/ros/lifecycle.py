@@ -71,14 +71,15 @@ class EffortLifecycleNode(LifecycleNode):
             self.get_logger().warning(f'{topic} rejected: {exc}', throttle_duration_sec=1.0)
             return None
 
-    #: the loop's time per sample by phase (runtime.Phases; the subclass makes it)
+    #: the loop's time per sample by phase (a runtime.Phases the subclass makes in __init__)
     phases = None
 
     def _on_joint_state_data(self, data: bytes) -> None:
         """Take a raw joint state (the subclass's ``_js_decoder``, ``_on_joint_state``)."""
         start = time.perf_counter()
         msg = self._decoded(data, self._js_decoder, JointState, '/joint_states')
-        self.phases.add('decode', time.perf_counter() - start)
+        if self.active:   # the loop's time: what an inactive node decodes is not in it
+            self.phases.add('decode', time.perf_counter() - start)
         if msg is not None:
             self._on_joint_state(msg)
 
@@ -86,7 +87,8 @@ class EffortLifecycleNode(LifecycleNode):
         """Take a raw wrench (the subclass's ``_on_wrench``)."""
         start = time.perf_counter()
         msg = self._decoded(data, decode_wrench, WrenchStamped, '/ft_sensor/wrench')
-        self.phases.add('decode', time.perf_counter() - start)
+        if self.active:
+            self.phases.add('decode', time.perf_counter() - start)
         if msg is not None:
             self._on_wrench(msg)
 
