@@ -28,9 +28,9 @@ from typing import Any, Sequence
 import yaml
 
 from .core.params import (config_dir, ConfigError, CONTROLLER_NODE, ControllerConfig,
-                          GeometryConfig, load_controller_config, load_plant_config, MODES,
-                          PAPER_MODES, PlantConfig, read_params_files, SafetyConfig,
-                          SensorConfig, SIM_NODE, specs)
+                          GeometryConfig, INTERNALS_EVERY, load_controller_config,
+                          load_plant_config, MODES, PAPER_MODES, PlantConfig,
+                          read_params_files, SafetyConfig, SensorConfig, SIM_NODE, specs)
 
 SCENARIOS = ('s1', 's2')
 #: The robots ``simulate --robot`` takes: Section IV's SCARA, and the general arms.
@@ -240,10 +240,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     values = _parse_set(args.set)
     ctrl_over, sim_over, safety_over = _split_overrides(values)
     sim_over.update({k: v for k, v in values.items() if k in specs(SensorConfig)})
+    # the node's default internals rate, unless a recording (analyzed later) wants them all
+    every = args.internals_every or (1 if args.record else None)
     spec = RunSpec(args.scenario, args.controller, args.duration, args.realtime,
                    args.params_file, {**ctrl_over, **safety_over}, sim_over,
                    log_dir=args.log_dir,
-                   record=args.record, pin=args.pin)
+                   record=args.record, pin=args.pin, internals_every=every)
     t0 = time.perf_counter()
     try:
         result = run(spec, progress=lambda s: print(
@@ -254,6 +256,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     label = 'realtime' if args.realtime else 'lock-step'
     print(_summary(run_metrics(result.columns), args.scenario, f'{args.controller} ({label}, '
                    'ROS)', result.wall, result.samples))
+    if every != 1:
+        print(f'  the errors are those of the samples ~/internals came with (every '
+              f'{every or INTERNALS_EVERY}th: internals_every); --internals-every 1 for all')
     if args.record:
         print(f'  recorded           {args.record}')
     if result.interrupted:
@@ -647,6 +652,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help='extra ROS parameter file for both nodes (repeatable)')
     r.add_argument('--record', metavar='FILE.mcap',
                    help='record every topic of the run to an MCAP bag (rosbag2 conventions)')
+    r.add_argument('--internals-every', type=int, metavar='N',
+                   help='the controller publishes ~/internals on every N-th sample (default: 1 '
+                        "with --record, for an exact analysis; else the node's "
+                        f'{INTERNALS_EVERY}, a 50 Hz monitor)')
     r.add_argument('--log-dir', metavar='DIR', help="keep the nodes' output in DIR")
     r.add_argument('--no-pin', dest='pin', action='store_false',
                    help='leave the processes wherever the scheduler puts them (default: a '

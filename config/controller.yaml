@@ -72,6 +72,7 @@ arc_controller:
     input_qos: reliable       # reliable | best_effort (also matches sensor-data publishers)
     pair_tolerance: 1.0e-4    # [s] a joint state and a wrench this close make one sample
     hardware_id: scara        # of the /diagnostics status
+    internals_every: 10       # ~/internals on every N-th sample (1: all, for an exact analysis)
     realtime_priority: 50     # real time: SCHED_FIFO priority (0: ordinary scheduling)
     cpu_affinity: -1          # the CPU the process runs on (-1: not pinned)
     # safety layer (arc_force_control/core/safety.py); Section IV never reaches these

@@ -47,6 +47,20 @@ def test_the_bag_of_a_node_run_equals_the_offline_log(tmp_path, robot, law):
     print(f'{robot} {law}: {n} samples through the nodes, {len(keys)} columns equal offline')
 
 
+def test_a_bag_with_internals_on_every_5th_sample_scores_those_samples(tmp_path):
+    """internals_every = 5: the bag's columns are the offline log's every 5th sample."""
+    from arc_force_control.ros.arm_bringup import ArmRunSpec, run_arm
+    bag_path = tmp_path / 'every5.mcap'
+    result = run_arm(ArmRunSpec('ur5e', 'a1', 'arc', duration=0.3, record=str(bag_path),
+                                log_dir=str(tmp_path / 'logs'), internals_every=5))
+    assert result.samples == 31, result.controller_log          # samples 0, 5, ..., 150
+    cols = arm_bag_columns(read_bag(bag_path))
+    off = simulate_arm('ur5e', 'a1', 'arc', 0.3, sensor={'force_source': 'flange_tared'},
+                       force_lowpass=30.0).columns
+    for key in ('t', 'f_n', 'e_f', 'path_error', 'theta_hat', 'q6', 'tau1'):
+        np.testing.assert_array_equal(cols[key], off[key][::5], err_msg=key)
+
+
 def test_analyze_reads_an_arm_bag(tmp_path):
     from arc_force_control.ros.arm_bringup import ArmRunSpec, run_arm
     bags = []

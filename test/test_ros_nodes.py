@@ -196,6 +196,8 @@ def _plain(value):
 
 
 def node_file(tmp_path: Path, node: str, **params) -> Path:
+    if node == 'arc_controller':   # the tests read the internals of every sample
+        params.setdefault('internals_every', 1)
     path = tmp_path / f'{node}_test.yaml'
     path.write_text(yaml.safe_dump({node: {'ros__parameters': params}}))
     return path
@@ -231,6 +233,18 @@ def test_lock_step_run_equals_offline_simulate(tmp_path, pin):
         diff = np.max(np.abs(np.asarray(result.columns[name]) - offline[name]))
         assert diff <= 1e-9, (name, diff)
     assert 'run complete: 1001 samples' in result.sim_log
+
+
+def test_internals_every_nth_sample_are_those_samples_of_the_offline_run(tmp_path):
+    """internals_every = 4: the first sample and every 4th after it, each the offline one's."""
+    result = run(RunSpec('s1', 'arc', duration=0.4, log_dir=str(tmp_path), internals_every=4))
+    geometry, plant, ctrl = load_run('s1', 'arc')
+    offline = simulate(geometry, plant, ctrl, 0.4)
+    assert 'run complete: 201 samples' in result.sim_log
+    assert result.samples == 51                       # samples 0, 4, ..., 200
+    np.testing.assert_allclose(result.columns['t'], offline['t'][::4], rtol=0, atol=1e-12)
+    for name in ('e_f', 'theta_hat', 'u_rs1', 'V'):
+        np.testing.assert_array_equal(result.columns[name], offline[name][::4])
 
 
 def test_joint_order_comes_from_joint_state_names(controller, ros_node):

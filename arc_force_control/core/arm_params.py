@@ -23,8 +23,9 @@ import math
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
-from .params import (_p, _positive, _Section, config_dir, ConfigError, read_params_files,
-                     SensorConfig, SimLoopConfig, specs)
+from .params import (_p, _positive, _Section, config_dir, ConfigError, INTERNALS_EVERY,
+                     INTERNALS_EVERY_HELP, read_params_files, SensorConfig, SimLoopConfig,
+                     specs)
 
 __all__ = ['ArmConfig', 'ArmControllerConfig', 'ArmPlantConfig', 'ARM_ROBOTS', 'UNKNOWNS',
            'load_arm_config', 'load_arm_plant_config', 'arm_config_dir', 'ARM_SCENARIOS',
@@ -410,6 +411,7 @@ class ArmControllerNodeConfig(_Section):
     hardware_id: str = _p('arm', 'hardware_id of the /diagnostics status')
     tare_samples: int = _p(100, '~/tare averages this many wrenches into ft_tare', lo=1,
                            hi=100000)
+    internals_every: int = _p(INTERNALS_EVERY, INTERNALS_EVERY_HELP, lo=1, hi=1_000_000)
     drive_gravity: str = _p('none', 'none: the drive applies the torque sent; arm: it adds '
                             "its own gravity compensation of the arm's links (a UR's "
                             "direct_torque, a Franka's torque interface), so the node sends the "

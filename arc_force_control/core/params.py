@@ -401,6 +401,14 @@ class ControllerConfig(_Section):
 TIMINGS = ('lock_step', 'realtime')
 
 
+#: ~/internals on every N-th sample by default: a monitor's 50 Hz at the 500 Hz sample.
+#: Each message costs the lock-step loop about a fifth of its time here (bench_ros.py).
+INTERNALS_EVERY = 10
+INTERNALS_EVERY_HELP = ('publish ~/internals on every N-th sample (the first included; 1: '
+                        'every sample, which an exact analysis of a recording needs, and '
+                        'reproduce sets); the command never waits for it')
+
+
 @dataclass(frozen=True)
 class ControllerNodeConfig(_Section):
     """ROS side of the controller node ``arc_controller``: wiring and timing."""
@@ -428,6 +436,7 @@ class ControllerNodeConfig(_Section):
                                'most this make one sample (clocks a few microseconds apart)',
                                's', lo=0.0, hi=0.1)
     hardware_id: str = _p('scara', 'hardware_id of the /diagnostics status')
+    internals_every: int = _p(INTERNALS_EVERY, INTERNALS_EVERY_HELP, lo=1, hi=1_000_000)
 
 
 SAFE_COMMANDS = ('zero', 'hold')

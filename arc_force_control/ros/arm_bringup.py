@@ -59,6 +59,9 @@ class ArmRunSpec:
     #: the sim and this process's monitor on ``cpus`` (the controller goes where the
     #: scheduler puts it); False: both left to the scheduler
     pin: bool = False
+    #: the controller's internals_every: 1, every sample (what an exact analysis of the run
+    #: needs); None: the node's default
+    internals_every: int | None = 1
 
 
 @dataclass
@@ -120,6 +123,8 @@ def _run(spec: ArmRunSpec, cpus, progress) -> ArmRunResult:
         CONTROLLER_NODE: {'ros__parameters': {
             'mode': spec.controller, 'timing': timing, 'autostart': False,
             'ft_tare': free_air_tare(spec), 'force_lowpass': REPRODUCTION_LOWPASS,
+            **({} if spec.internals_every is None else
+               {'internals_every': int(spec.internals_every)}),
             **spec.controller_params}},
         SIM_NODE: {'ros__parameters': {
             'duration': float(spec.duration), 'timing': timing,
@@ -200,7 +205,9 @@ def _run(spec: ArmRunSpec, cpus, progress) -> ArmRunResult:
                 progress(f'{counts["internals"]} samples')
         if not interrupted and sim.returncode != 0:
             raise RunFailed(f'arm_sim_node failed (status {sim.returncode}): {_tail(sim_log)}')
-        n_expected = int(round(spec.duration / _sample_period(spec))) + 1
+        every = int(spec.controller_params.get('internals_every', spec.internals_every
+                                               or _internals_every(spec)))
+        n_expected = -(-(int(round(spec.duration / _sample_period(spec))) + 1) // every)
         end = time.monotonic() + 2.0
         while recording and counts['internals'] < n_expected and time.monotonic() < end:
             executor.spin_once(timeout_sec=0.05)
@@ -228,6 +235,13 @@ def _run(spec: ArmRunSpec, cpus, progress) -> ArmRunResult:
 def _sample_period(spec: ArmRunSpec) -> float:
     from ..core.arm_params import load_arm_config
     return load_arm_config(spec.robot)[1].sample_period
+
+
+def _internals_every(spec: ArmRunSpec) -> int:
+    from ..core.arm_params import ArmControllerNodeConfig
+    from ..core.params import read_params_files
+    return int(read_params_files(_files(spec)[0], CONTROLLER_NODE).get(
+        'internals_every', ArmControllerNodeConfig().internals_every))
 
 
 def _urdf(spec: ArmRunSpec) -> str:

@@ -533,8 +533,9 @@ class ArmControllerNode(EffortLifecycleNode):
         certified = clock()
         if cmd.diag is not None:
             self.computed += 1
-        self.pub_internals.publish(self.internals.fill(
-            arm_internals(cmd, len(self.internals.names)), stamp))
+        if (self.samples - 1) % self.node_config.internals_every == 0:
+            self.pub_internals.publish(self.internals.fill(
+                arm_internals(cmd, len(self.internals.names)), stamp))
         self._report(stamp, cmd)
         if self._checks:   # after the command went out: the loop does not wait for it
             self._advance_checks()

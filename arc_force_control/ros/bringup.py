@@ -27,8 +27,8 @@ from typing import Callable, Sequence
 
 import yaml
 
-from ..core.params import (config_dir, CONTROLLER_NODE, PlantConfig, read_params_files,
-                           SIM_NODE)
+from ..core.params import (config_dir, CONTROLLER_NODE, INTERNALS_EVERY, PlantConfig,
+                           read_params_files, SIM_NODE)
 from ..core.simulate import log_columns
 
 __all__ = ['RunSpec', 'RunResult', 'RunFailed', 'run', 'run_many', 'node_command',
@@ -58,6 +58,9 @@ class RunSpec:
     cpus: tuple[int, int, int] | None = None
     #: False: leave the processes wherever the scheduler puts them.
     pin: bool = True
+    #: the controller's internals_every: 1, every sample (what an exact analysis of the run
+    #: needs); None: the node's default
+    internals_every: int | None = 1
 
 
 @dataclass
@@ -162,6 +165,9 @@ def _run(spec: RunSpec, cpus: tuple[int, int, int] | None,
         CONTROLLER_NODE: {'ros__parameters': {'mode': spec.controller, 'timing': timing,
                                               'use_sim_time': False, 'autostart': False,
                                               'cpu_affinity': cpus[1] if cpus else -1,
+                                              **({} if spec.internals_every is None else
+                                                 {'internals_every':
+                                                  int(spec.internals_every)}),
                                               **spec.controller_params}},
         SIM_NODE: {'ros__parameters': {'duration': float(spec.duration), 'timing': timing,
                                        'min_subscribers': 2 if spec.record else 1,
@@ -170,12 +176,15 @@ def _run(spec: RunSpec, cpus: tuple[int, int, int] | None,
                                        **spec.sim_params}},
     }))
     extra = [str(f) for f in spec.params_files]
-    ctrl_cmd = node_command('controller_node', [base / 'robot.yaml', base / 'controller.yaml',
-                                                *extra, overrides])
+    ctrl_files = [base / 'robot.yaml', base / 'controller.yaml', *extra, overrides]
+    ctrl_cmd = node_command('controller_node', ctrl_files)
     sim_files = [base / 'robot.yaml', base / 'sim.yaml', scenario_file, *extra, overrides]
     sim_cmd = node_command('sim_node', sim_files)
     period = float(read_params_files(sim_files, SIM_NODE).get(
         'sample_period', PlantConfig().sample_period))
+    every = int(read_params_files(ctrl_files, CONTROLLER_NODE).get('internals_every',
+                                                                   INTERNALS_EVERY))
+    # (the override file is the last: spec.internals_every, or controller_params, wins)
 
     import rclpy
     from rclpy.node import Node
@@ -255,7 +264,8 @@ def _run(spec: RunSpec, cpus: tuple[int, int, int] | None,
                     'ros_domain_id': env['ROS_DOMAIN_ID']}
             meta.update(recorder.record_parameters(executor, [CONTROLLER_NODE, SIM_NODE]))
             writer.metadata(METADATA_NAME, meta)
-        n_expected = int(round(spec.duration / period)) + 1
+        # ~/internals on every `every`-th sample, the first included
+        n_expected = -(-(int(round(spec.duration / period)) + 1) // every)
         last_report = time.monotonic()
         spin_once, clock = executor.spin_once, time.monotonic
         while sim.poll() is None and not interrupted:
@@ -269,7 +279,8 @@ def _run(spec: RunSpec, cpus: tuple[int, int, int] | None,
                 spin_once(timeout_sec=0.05)
             if progress and clock() - last_report > 1.0:
                 last_report = clock()
-                progress(f'{len(received)} samples, t = {len(received) * period:.2f} s')
+                done = len(received) * every   # the samples, to within internals_every
+                progress(f'{done} samples, t = {done * period:.2f} s')
         if interrupted:
             _stop(sim)
             drain()

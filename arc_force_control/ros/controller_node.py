@@ -103,6 +103,7 @@ class ControllerNode(EffortLifecycleNode):
         self.last_cmd = None
         self._taring = False
         self.phases = Phases()
+        self._internals_due = 0    # samples until the next ~/internals (internals_every)
         self._reset_inputs()
         self.get_logger().info(
             f'mode {self.params.get(ControllerConfig).mode}, timing {self.node_config.timing}, '
@@ -552,8 +553,9 @@ class ControllerNode(EffortLifecycleNode):
         msg = self.command.fill(cmd.tau, stamp_ns)
         self.pub_cmd.publish(msg)
         self.last_stamp, self.last_cmd = stamp_ns, msg
-        if cmd.status != 'safe':
+        if cmd.status != 'safe' and self._internals_due == 0:
             self.pub_internals.publish(self.internals.fill(internals_values(cmd), t_ns))
+        self._internals_due = (self._internals_due + 1) % self.node_config.internals_every
         c = self.guarded.counters
         if cmd.status == 'stop':
             if cmd.event:
