@@ -2,28 +2,36 @@
 Benchmark the ROS nodes against the floors of this machine, measured in the same run.
 
 Prints figures; asserts nothing. This VM's speed drifts by up to 2x within minutes, so every
-figure is printed beside a floor measured right next to it, as a ratio, over repeats
-(min / median / max):
+figure is printed beside a floor measured right next to it, over repeats (min / median /
+max); ``--markdown FILE`` writes them as a table (``make bench`` writes
+docs/performance.md):
 
 * lock-step: the sim's loop over a 10 s run (S1 ARC, S1 DRC, S2 AC) through
-  ``arc-force-control run`` (its monitor takes the internals, the status is published),
-  against the bare transport floor (``transport_floor.py``: the same messages, no law, no
-  plant), alternating; target <= 1.3x; the per-sample time breakdown of both nodes;
-* recording: the same run with and without recording every topic to MCAP, as pairs;
-  target <= +10 %;
-* real time at 500 Hz: p99 of |period - T| (target <= 0.5 ms), missed samples (target <=
-  0.1 %), watchdog trips mid-run (target 0), beside a bare 500 Hz deadline loop's own p99
-  and misses;
+  ``arc-force-control run`` with the controller's defaults, unpinned and on one CPU, each
+  against the transport floor measured right before it (``transport_floor.py``: the same
+  messages, no law, no plant) in its own placement and unpinned. Targets: loop <= 1.3x the
+  unpinned floor; overhead = loop - floor - work <= 0.15x the floor, work = the plant's
+  integration and the law's compute per sample (the nodes' own phase figures) times the
+  samples. The placement whose loop measured faster;
+* start-up: from the call of ``run`` to the sim's first sample, against a bare rclpy
+  process started 2 s after another until matched; target <= that + 1.0 s;
+* the cost of ~/internals on every sample against the default (every 10th), as pairs;
+* recording: the same run with and without recording every topic to MCAP (internals on
+  every sample in both), as pairs; target <= +10 %;
+* real time at 500 Hz: p99 of abs(period - T), missed samples, watchdog trips while the sim
+  runs, beside a bare 500 Hz deadline loop's own p99 and misses (targets: bare + 0.1 ms,
+  bare + 0.1 %, 0);
 * controller_node peak resident memory (target <= 80 MB);
 * the arms: a1 ARC 10 s lock-step through ``arm_sim_node`` and ``arm_controller_node`` on
-  the UR5e and the Panda, each beside S1 ARC through the SCARA's nodes in the same
-  placement (both left to the scheduler), as pairs (target: the arm's loop <= 1.3x the
-  SCARA's), and the arm controller's peak resident memory with pinocchio loaded (target
-  <= 150 MB);
-* with ``--reproduce``: ``arc-force-control reproduce`` end to end (target <= 30 s).
+  the UR5e and the Panda (unpinned, their default), against the floor and beside S1 ARC
+  through the SCARA's nodes in the same placement (target 1.3x), and the arm controller's
+  peak resident memory with pinocchio loaded (target <= 150 MB);
+* with ``--reproduce``: ``arc-force-control reproduce`` (target 30 s) and ``reproduce --robot
+  ur5e`` (target 60 s) end to end, with the CPU their processes used.
 
     python benchmarks/bench_ros.py [--repeat N] [--realtime-duration S] [--reproduce]
-                                   [--skip lockstep recording realtime arm]
+                                   [--skip lockstep internals recording realtime arm]
+                                   [--markdown FILE]
 """
 
 import argparse
@@ -69,22 +77,58 @@ def transport_floor(samples: int = SAMPLES, cpu: int | None = None) -> float:
     return float(re.search(r'samples in ([\d.]+) s', out).group(1))
 
 
-def lock_step(scenario: str, mode: str, log_dir: Path, record: str | None = None,
-              pin: bool = True) -> dict:
-    """One 10 s lock-step run through ``run``: loop time, breakdowns, memory."""
-    res = run(RunSpec(scenario, mode, 10.0, log_dir=str(log_dir), record=record, pin=pin))
+def _phase(log: str, name: str) -> float:
+    """Return a node's time per sample [us] of phase ``name`` from its 'time per sample' line."""
+    m = re.search(rf'time per sample: [^\n]*?\b{name} (\d+) us', log)
+    return float(m.group(1)) if m else float('nan')
+
+
+def _first_sample_epoch(sim_log: str) -> float:
+    """Return the wall-clock time [s] of the sim's 'controller connected: running' line."""
+    m = re.search(r'\[INFO\] \[([\d.]+)\] \[\w+\]: controller connected', sim_log)
+    return float(m.group(1)) if m else float('nan')
+
+
+def _loop_figures(res, loop_samples: int, t_call: float) -> dict:
+    """Loop, work (the plant's integration and the law's compute), start-up, breakdowns."""
     loop = float(re.search(r', ([\d.]+) s wall', res.sim_log).group(1))
+    work = (_phase(res.sim_log, 'integrate') + _phase(res.controller_log, 'compute')) \
+        * 1e-6 * loop_samples
     sim = re.search(r'time per sample: (.*?) per sample', res.sim_log)
     ctl = re.search(r'time per sample: (.*?) per sample', res.controller_log)
     mem = re.search(r'peak resident memory ([\d.]+) MB', res.controller_log)
-    cpu = [re.search(r'used the CPU (\d+) us per sample', log) for log in
-           (res.sim_log, res.controller_log)]
-    cpu = [f'{m.group(1)} us' if m else '?' for m in cpu]
-    return {'loop': loop, 'sim': sim.group(1) if sim else '?',
-            'controller': ctl.group(1) if ctl else '?',
-            'rss': float(mem.group(1)) if mem else float('nan'),
-            'cpu': f'sim {cpu[0]}, controller {cpu[1]}, monitor '
-                   f'{res.monitor_cpu / SAMPLES * 1e6:.0f} us'}
+    return {'loop': loop, 'work': work, 'startup': _first_sample_epoch(res.sim_log) - t_call,
+            'sim': sim.group(1) if sim else '?', 'controller': ctl.group(1) if ctl else '?',
+            'rss': float(mem.group(1)) if mem else float('nan')}
+
+
+def lock_step(scenario: str, mode: str, log_dir: Path, record: str | None = None,
+              pin: bool = True, internals_every: int | None = None) -> dict:
+    """
+    One 10 s lock-step run through ``run``: loop, work, start-up, breakdowns, memory.
+
+    ``internals_every`` None: the controller's default, what ``arc-force-control run`` uses.
+    """
+    t_call = time.time()
+    res = run(RunSpec(scenario, mode, 10.0, log_dir=str(log_dir), record=record, pin=pin,
+                      internals_every=internals_every))
+    return _loop_figures(res, SAMPLES - 1, t_call)
+
+
+def late_joiner_floor() -> float:
+    """Start-up floor [s]: a bare process started 2 s after another, until both matched."""
+    env = dict(os.environ)
+    answer = subprocess.Popen([sys.executable, str(HERE / 'transport_floor.py'), 'answer'],
+                              env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        time.sleep(2.0)
+        t0 = time.time()
+        out = subprocess.run([sys.executable, str(HERE / 'transport_floor.py'), 'late'],
+                             env=env, capture_output=True, text=True, timeout=60).stdout
+    finally:
+        answer.terminate()
+        answer.wait(timeout=10)
+    return float(re.search(r'matched at ([\d.]+)', out).group(1)) - t0
 
 
 def deadline_floor(seconds: float, period_ns: int = 2_000_000) -> dict:
@@ -105,7 +149,8 @@ def deadline_floor(seconds: float, period_ns: int = 2_000_000) -> dict:
 
 def realtime(seconds: float, log_dir: Path) -> dict:
     """Run S1 ARC in real time: the sim's loop, the late replies, the watchdog."""
-    res = run(RunSpec('s1', 'arc', seconds, realtime=True, log_dir=str(log_dir)))
+    res = run(RunSpec('s1', 'arc', seconds, realtime=True, log_dir=str(log_dir),
+                      internals_every=None))
     sim = re.search(r'real time: (\d+) periods, \|period - T\| median ([\d.]+) ms, p99 '
                     r'([\d.]+) ms, max ([\d.]+) ms; (\d+) samples missed; (\d+) slots skipped; '
                     r'(\d+) samples advanced without their own reply', res.sim_log)
@@ -122,69 +167,143 @@ def realtime(seconds: float, log_dir: Path) -> dict:
 PLACEMENTS = (('unpinned', False, None), ('one CPU', True, 0))
 
 
-def lock_step_figures(repeat: int, log_dir: Path, rss: list) -> None:
-    """
-    Lock-step loops beside their floors, unpinned and with each run on one CPU.
+class Table:
+    """The figures as printed lines and as a Markdown table (``--markdown``)."""
 
-    Each run gets the floor measured right before it with the same placement (the ratio sees
-    one machine speed and one placement); the one-CPU runs are also given against the
-    unpinned floor, the pattern as first measured.
+    def __init__(self) -> None:
+        self.rows: list[tuple[str, str, str]] = []
+
+    def add(self, figure: str, value: str, target: str = '') -> None:
+        """Print one figure and keep it for the table."""
+        self.rows.append((figure, value, target))
+        print(f'{figure}: {value}' + (f'   [{target}]' if target else ''), flush=True)
+
+    def markdown(self, header: str) -> str:
+        """Return the table with a header line."""
+        lines = [header, '', '| figure | min / median / max | floor or target |',
+                 '| --- | --- | --- |']
+        lines += [f'| {f} | {v} | {t} |' for f, v, t in self.rows]
+        return '\n'.join(lines) + '\n'
+
+
+def lock_step_figures(table: Table, repeat: int, log_dir: Path, rss: list) -> str:
+    """
+    Time the SCARA's lock-step loops against the transport floor, in both placements.
+
+    Each run gets the floor measured right before it in its own placement and the unpinned
+    one (the reference). Overhead = loop - floor - work, work = the sim's integration plus
+    the controller's compute per sample times the samples, all from the same run. Returns
+    the placement whose S1 ARC loop measured faster (median).
     """
     cpu = sorted(os.sched_getaffinity(0))[0]
     floors = {name: [] for name, _, _ in PLACEMENTS}
-    loops = {(name, key): [] for name, _, _ in PLACEMENTS for key in RUNS}
-    ratios = {k: [] for k in loops}
-    across = {key: [] for key in RUNS}
+    figs = {(name, key): [] for name, _, _ in PLACEMENTS for key in RUNS}
     breakdown = {}
     for _ in range(repeat):
         for key in RUNS:
             for name, pin, floor_cpu in PLACEMENTS:
-                floor = transport_floor(cpu=None if floor_cpu is None else cpu)
+                floors[name].append(transport_floor(cpu=None if floor_cpu is None else cpu))
+                if name != 'unpinned':
+                    floors['unpinned'].append(transport_floor())
                 r = lock_step(*key, log_dir / 'ls', pin=pin)
-                floors[name].append(floor)
-                loops[name, key].append(r['loop'])
-                ratios[name, key].append(r['loop'] / floor)
+                r['floor'], r['reference'] = floors[name][-1], floors['unpinned'][-1]
+                figs[name, key].append(r)
                 rss.append(r['rss'])
-                breakdown[name, key] = (r['sim'], r['controller'], r['cpu'])
-            across[key].append(loops['one CPU', key][-1] / floors['unpinned'][-1])
-    for name, _, floor_cpu in PLACEMENTS:
-        where = 'both processes unpinned' if floor_cpu is None else f'both on CPU {cpu}'
-        print(f'\ntransport floor, {SAMPLES} samples, {where}: {spread(floors[name], " s")}')
+                breakdown[name, key] = (r['sim'], r['controller'])
+    table.add(f'transport floor, {SAMPLES} samples, both processes unpinned',
+              spread(floors['unpinned'], ' s'))
+    table.add(f'transport floor, both on CPU {cpu}', spread(floors['one CPU'], ' s'))
+    for name, _, _ in PLACEMENTS:
         for key in RUNS:
-            print(f'lock-step {key[0].upper()} {key[1].upper()} 10 s, {name}, sim loop: '
-                  f'{spread(loops[name, key], " s")}; ratio to this floor '
-                  f'{spread(ratios[name, key], "x")}   [target: <= 1.3x]')
-    print('\nthe runs on one CPU against the unpinned floor (the pattern as first measured):')
-    for key in RUNS:
-        print(f'  {key[0].upper()} {key[1].upper()}: {spread(across[key], "x")}')
-    for (name, key), (sim, ctl, cpu) in breakdown.items():
+            rs = figs[name, key]
+            label = f'lock-step {key[0].upper()} {key[1].upper()} 10 s, {name}'
+            table.add(f'{label}: sim loop', spread([r['loop'] for r in rs], ' s'))
+            table.add(f'{label}: loop / unpinned floor',
+                      spread([r['loop'] / r['reference'] for r in rs], 'x'), '<= 1.3x')
+            table.add(f'{label}: overhead (loop - floor - work) / floor of this placement',
+                      spread([(r['loop'] - r['floor'] - r['work']) / r['floor'] for r in rs]),
+                      '<= 0.15')
+            table.add(f"{label}: work (plant + law, from the nodes' phases)",
+                      spread([r['work'] for r in rs], ' s'))
+    starts = [r['startup'] for rs in figs.values() for r in rs]
+    table.add('start-up, `run` called to the first sample (every run above)',
+              spread(starts, ' s'))
+    medians = {name: statistics.median(r['loop'] for r in figs[name, RUNS[0]])
+               for name, _, _ in PLACEMENTS}
+    faster = min(medians, key=medians.get)
+    print(f'S1 ARC medians: {medians}; faster here: {faster}')
+    for (name, key), (sim, ctl) in breakdown.items():
         print(f'  per sample, last {key[0].upper()} {key[1].upper()} run, {name}: sim {sim}; '
-              f'controller {ctl}; CPU used: {cpu}')
+              f'controller {ctl}')
+    return faster
 
 
-def arm_figures(repeat: int, log_dir: Path) -> None:
-    """Time the arms' lock-step loops beside the SCARA's, as pairs; the arm controller's RSS."""
-    ratios = {robot: [] for robot in ('ur5e', 'panda')}
-    loops = {robot: [] for robot in ('scara', 'ur5e', 'panda')}
+def internals_figures(table: Table, repeat: int, log_dir: Path) -> None:
+    """Time S1 ARC with ~/internals on every sample against the default, as pairs."""
+    ratios = []
+    for _ in range(repeat):
+        every = lock_step('s1', 'arc', log_dir / 'i1', internals_every=1)['loop']
+        default = lock_step('s1', 'arc', log_dir / 'i10')['loop']
+        ratios.append(every / default - 1.0)
+    table.add('~/internals on every sample against the default (every 10th), S1 ARC loop, '
+              'pairs', spread(ratios, ' %', 100))
+
+
+def startup_figures(table: Table, repeat: int) -> None:
+    """Measure the late-joiner floor the start-up is measured against."""
+    table.add('start-up floor: a bare rclpy process started 2 s after another, until '
+              'matched', spread([late_joiner_floor() for _ in range(repeat)], ' s'),
+              'start-up <= this + 1.0 s')
+
+
+def arm_figures(table: Table, repeat: int, log_dir: Path) -> None:
+    """Time the arms' loops (unpinned, their default) against the floor and the SCARA's."""
+    robots = ('ur5e', 'panda')
+    figs = {robot: [] for robot in robots}
     rss = []
     for _ in range(repeat):
+        floor = transport_floor()
         scara = lock_step('s1', 'arc', log_dir / 'as', pin=False)['loop']
-        loops['scara'].append(scara)
-        for robot in ratios:
-            res = run_arm(ArmRunSpec(robot, 'a1', 'arc', 10.0, log_dir=str(log_dir / robot)))
-            loop = float(re.search(r', ([\d.]+) s wall', res.sim_log).group(1))
-            loops[robot].append(loop)
-            ratios[robot].append(loop / scara)
-            mem = re.search(r'peak resident memory ([\d.]+) MB', res.controller_log)
-            if mem:
-                rss.append(float(mem.group(1)))
-    print(f'\nlock-step 10 s, both processes left to the scheduler, sim loop: SCARA S1 ARC '
-          f'{spread(loops["scara"], " s")}')
-    for robot, r in ratios.items():
-        print(f'  {robot} a1 ARC: {spread(loops[robot], " s")}; ratio to the SCARA run before '
-              f'it {spread(r, "x")}   [target: <= 1.3x]')
-    print(f'arm_controller_node peak resident memory (pinocchio loaded): {spread(rss, " MB")}'
-          '   [target: <= 150 MB]')
+        for robot in robots:
+            t_call = time.time()
+            res = run_arm(ArmRunSpec(robot, 'a1', 'arc', 10.0, log_dir=str(log_dir / robot),
+                                     internals_every=None))
+            r = _loop_figures(res, SAMPLES - 1, t_call)
+            r['floor'], r['scara'] = floor, scara
+            figs[robot].append(r)
+            rss.append(r['rss'])
+    for robot, rs in figs.items():
+        label = f'{robot} a1 ARC 10 s lock-step, unpinned'
+        table.add(f'{label}: sim loop', spread([r['loop'] for r in rs], ' s'))
+        table.add(f'{label}: loop / the SCARA S1 ARC run before it',
+                  spread([r['loop'] / r['scara'] for r in rs], 'x'), '<= 1.3x')
+        table.add(f'{label}: overhead / unpinned floor',
+                  spread([(r['loop'] - r['floor'] - r['work']) / r['floor'] for r in rs]),
+                  '<= 0.15')
+        table.add(f'{label}: work (plant + law)', spread([r['work'] for r in rs], ' s'))
+    table.add('arm_controller_node peak resident memory (pinocchio loaded)',
+              spread(rss, ' MB'), '<= 150 MB')
+
+
+def reproduce_figures(table: Table, robot: str, log_dir: Path) -> None:
+    """Time ``reproduce`` end to end, with the CPU its processes used and a calibration."""
+    sys.path.insert(0, str(HERE))
+    from bench_core import calibration_ms
+    before = calibration_ms()
+    extra = [] if robot == 'scara' else ['--robot', robot]
+    cmd = [sys.executable, '-m', 'arc_force_control.cli', 'reproduce', '--out',
+           str(log_dir / f'reproduce_{robot}'), *extra]
+    t0 = time.monotonic()
+    ru0 = os.times()
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    wall = time.monotonic() - t0
+    ru1 = os.times()
+    cpu = (ru1.children_user - ru0.children_user) + (ru1.children_system - ru0.children_system)
+    after = calibration_ms()
+    table.add(f'`reproduce{"" if robot == "scara" else " --robot " + robot}` end to end',
+              f'{wall:.1f} s (exit status {p.returncode}; its processes used {cpu:.0f} s of '
+              f'CPU on {os.cpu_count()} cores; calibration loop {before:.1f} / {after:.1f} ms)',
+              '<= 30 s' if robot == 'scara' else '<= 60 s')
 
 
 def main() -> None:
@@ -193,61 +312,71 @@ def main() -> None:
     ap.add_argument('--repeat', type=int, default=3)
     ap.add_argument('--realtime-duration', type=float, default=60.0)
     ap.add_argument('--reproduce', action='store_true',
-                    help='also time arc-force-control reproduce (about a minute)')
+                    help='also time arc-force-control reproduce, the SCARA and the UR5e')
     ap.add_argument('--skip', nargs='*', default=[],
-                    choices=['lockstep', 'recording', 'realtime', 'arm'])
+                    choices=['lockstep', 'internals', 'recording', 'realtime', 'arm'])
+    ap.add_argument('--markdown', metavar='FILE',
+                    help='also write the figures as a Markdown table (docs/performance.md)')
     args = ap.parse_args()
     os.environ.update(ros_environment())
     log_dir = Path(tempfile.mkdtemp(prefix='arc_bench_'))
-    print(f'{time.strftime("%Y-%m-%d %H:%M")}, {os.cpu_count()} cores, ROS_DOMAIN_ID '
-          f'{os.environ["ROS_DOMAIN_ID"]}; figures: min / median / max of {args.repeat}')
+    header = (f'{time.strftime("%Y-%m-%d %H:%M")}, {os.cpu_count()} cores, ROS_DOMAIN_ID '
+              f'{os.environ["ROS_DOMAIN_ID"]}; figures: min / median / max of {args.repeat}')
+    print(header)
+    table = Table()
 
     rss = []
     if 'lockstep' not in args.skip:
-        lock_step_figures(args.repeat, log_dir, rss)
+        startup_figures(table, args.repeat)
+        faster = lock_step_figures(table, args.repeat, log_dir, rss)
+        table.add('placement of a SCARA lock-step run measured faster here (S1 ARC median)',
+                  faster, 'the default: one CPU (`run`, `reproduce`)')
+
+    if 'internals' not in args.skip:
+        internals_figures(table, args.repeat, log_dir)
 
     if 'recording' not in args.skip:
-        overhead, pairs = [], []
+        overhead = []
         for i in range(args.repeat):  # pairs: the machine's drift hits both alike
-            plain = lock_step('s1', 'arc', log_dir / 'rp')['loop']
-            recorded = lock_step('s1', 'arc', log_dir / 'rr',
+            plain = lock_step('s1', 'arc', log_dir / 'rp', internals_every=1)['loop']
+            recorded = lock_step('s1', 'arc', log_dir / 'rr', internals_every=1,
                                  record=str(log_dir / f'bench_{i}.mcap'))['loop']
             overhead.append(recorded / plain - 1)
-            pairs.append(f'{plain:.2f}/{recorded:.2f}')
-        print(f'\nrecording every topic to MCAP, S1 ARC 10 s: overhead '
-              f'{spread(overhead, " %", 100)} (loops without/with: {", ".join(pairs)} s)'
-              '   [target: <= +10 %]')
+        table.add('recording every topic to MCAP, S1 ARC 10 s, internals on every sample in '
+                  'both, pairs', spread(overhead, ' %', 100), '<= +10 %')
 
     if 'realtime' not in args.skip:
-        print(f'\nreal time, S1 ARC {args.realtime_duration:g} s at 500 Hz, each beside a bare '
-              f'500 Hz deadline loop of {min(args.realtime_duration, 20.0):g} s:')
+        p99, missed, trips, bare_p99, bare_missed = [], [], [], [], []
         for _ in range(args.repeat):
             bare = deadline_floor(min(args.realtime_duration, 20.0))
             r = realtime(args.realtime_duration, log_dir / 'rt')
-            missed = r['missed'] + r['late']
-            print(f'  nodes: p99 |period - T| {r["p99"] * 1e3:.3f} ms (max {r["max"] * 1e3:.2f}),'
-                  f' missed {missed} of {r["periods"]} ({missed / r["periods"]:.2%}: '
-                  f'{r["missed"]} loop slots, {r["late"]} replies late), watchdog trips mid-run '
-                  f'{r["trips_mid_run"]}, largest gap between samples '
-                  f'{r["max_gap"] * 1e3:.1f} ms | bare loop: p99 {bare["p99"] * 1e3:.3f} ms '
-                  f'(max {bare["max"] * 1e3:.2f}), missed {bare["missed"]} of {bare["periods"]} '
-                  f'({bare["missed"] / bare["periods"]:.2%})')
-        print('  [targets: p99 <= 0.5 ms, missed <= 0.1 %, no watchdog trip mid-run]')
+            p99.append(r['p99'] * 1e3)
+            missed.append((r['missed'] + r['late']) / r['periods'] * 100)
+            trips.append(r['trips_mid_run'])
+            bare_p99.append(bare['p99'] * 1e3)
+            bare_missed.append(bare['missed'] / bare['periods'] * 100)
+        label = f'real time S1 ARC {args.realtime_duration:g} s at 500 Hz'
+        table.add(f'{label}: p99 of abs(period - T)', spread(p99, ' ms'),
+                  'bare p99 + 0.1 ms')
+        table.add('bare 500 Hz deadline loop beside it: p99', spread(bare_p99, ' ms'))
+        table.add(f'{label}: samples missed or answered late', spread(missed, ' %'),
+                  'bare + 0.1 %')
+        table.add('bare loop: slots missed', spread(bare_missed, ' %'))
+        table.add(f'{label}: watchdog trips while the sim runs', spread(trips), '0')
 
     if 'arm' not in args.skip:
-        arm_figures(args.repeat, log_dir)
+        arm_figures(table, args.repeat, log_dir)
 
     if rss:
-        print(f'\ncontroller_node peak resident memory: {spread(rss, " MB")}   '
-              '[target: <= 80 MB]')
+        table.add('controller_node peak resident memory', spread(rss, ' MB'), '<= 80 MB')
 
     if args.reproduce:
-        t0 = time.monotonic()
-        p = subprocess.run([sys.executable, '-m', 'arc_force_control.cli', 'reproduce',
-                            '--out', str(log_dir / 'reproduce')], capture_output=True,
-                           text=True)
-        print(f'\narc-force-control reproduce: {time.monotonic() - t0:.1f} s, exit status '
-              f'{p.returncode}   [target: <= 30 s]')
+        for robot in ('scara', 'ur5e'):
+            reproduce_figures(table, robot, log_dir)
+
+    if args.markdown:
+        Path(args.markdown).write_text(table.markdown(f'Measured {header}.'))
+        print(f'written: {args.markdown}')
 
 
 if __name__ == '__main__':

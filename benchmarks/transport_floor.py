@@ -8,6 +8,11 @@ once it holds a joint state and a wrench of the same stamp. EventsExecutor drive
 
     python benchmarks/transport_floor.py plant SAMPLES   # prints 'floor: N samples in S s'
     python benchmarks/transport_floor.py answer
+    python benchmarks/transport_floor.py late   # prints 'matched at EPOCH' (the late joiner)
+
+``late`` is the start-up floor: started while ``answer`` already runs, it subscribes to the
+answers and publishes a joint state, and prints the wall-clock time when both directions
+are matched: what a node that joins a running graph waits for before its first sample.
 
 Run both with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and one private ROS_DOMAIN_ID;
 bench_ros.py starts them.
@@ -91,12 +96,27 @@ def answer() -> None:
         executor.spin_once(timeout_sec=0.1)
 
 
+def late() -> None:
+    """Join the running ``answer``: print when both directions are matched (epoch seconds)."""
+    node = rclpy.create_node('floor_late')
+    pub_js = node.create_publisher(JointState, 'joint_states', QOS)
+    sub = node.create_subscription(Float64MultiArray, 'effort_controller/commands',
+                                   lambda m: None, LATEST)
+    executor = EventsExecutor()
+    executor.add_node(node)
+    while pub_js.get_subscription_count() == 0 or sub.get_publisher_count() == 0:
+        executor.spin_once(timeout_sec=0.005)
+    print(f'matched at {time.time():.6f}', flush=True)
+
+
 def main() -> None:
     """Run the role named on the command line."""
     rclpy.init()
     try:
         if sys.argv[1] == 'plant':
             plant(int(sys.argv[2]))
+        elif sys.argv[1] == 'late':
+            late()
         else:
             answer()
     except KeyboardInterrupt:
