@@ -56,11 +56,12 @@ arm-tune: $(STAMP)  ## ARC and the baselines tuned on each arm; docs/arm_tuning.
 	$(BIN)/arc-force-control arm-tune --out runs/arm_tune --markdown docs/arm_tuning.md \
 		--write-gains
 
-bench: $(STAMP)  ## performance figures and the plant-step convergence study
+bench: $(STAMP)  ## performance figures (docs/performance_ros.md, README's) and the step study
 	$(BIN)/python benchmarks/bench_core.py
 	$(BIN)/python benchmarks/bench_arm.py
 	$(BIN)/python benchmarks/convergence.py
-	$(BIN)/python benchmarks/bench_ros.py
+	$(BIN)/python benchmarks/bench_ros.py --reproduce --markdown docs/performance_ros.md
+	$(BIN)/python docs/update_readme.py
 	$(BIN)/python benchmarks/bench_sweep.py --cases 100
 
 docs: $(STAMP)  ## regenerate docs/figures (from the ROS reproduction) and README's results

@@ -17,7 +17,8 @@ BLOCKS = {'study': ('docs/study.md', None), 'demos': ('docs/demos.md', None),
           'sweep_inside_paired': ('docs/sweep_inside.md',
                                   '## Each law against arc, point by point'),
           'certificate_power': ('docs/sweep.md', "## The online check's power"),
-          'arm_claims': ('docs/arm_study.md', '### Claims')}
+          'arm_claims': ('docs/arm_study.md', '### Claims'),
+          'bench_ros': ('docs/performance_ros.md', None)}
 
 
 def block_text(source: str, section: str | None) -> str:
