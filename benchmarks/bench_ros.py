@@ -186,6 +186,18 @@ class Table:
         return '\n'.join(lines) + '\n'
 
 
+def loop_rows(table: Table, label: str, rs: list, against: str, what: str) -> None:
+    """Add a run's loop, its ratio to ``r[against]``, its overhead and its work."""
+    table.add(f'{label}: sim loop', spread([r['loop'] for r in rs], ' s'))
+    table.add(f'{label}: loop / {what}', spread([r['loop'] / r[against] for r in rs], 'x'),
+              '<= 1.3x')
+    table.add(f'{label}: overhead (loop - floor - work) / floor of this placement',
+              spread([(r['loop'] - r['floor'] - r['work']) / r['floor'] for r in rs]),
+              '<= 0.15')
+    table.add(f"{label}: work (plant + law, from the nodes' phases)",
+              spread([r['work'] for r in rs], ' s'))
+
+
 def lock_step_figures(table: Table, repeat: int, log_dir: Path, rss: list) -> str:
     """
     Time the SCARA's lock-step loops against the transport floor, in both placements.
@@ -215,16 +227,8 @@ def lock_step_figures(table: Table, repeat: int, log_dir: Path, rss: list) -> st
     table.add(f'transport floor, both on CPU {cpu}', spread(floors['one CPU'], ' s'))
     for name, _, _ in PLACEMENTS:
         for key in RUNS:
-            rs = figs[name, key]
-            label = f'lock-step {key[0].upper()} {key[1].upper()} 10 s, {name}'
-            table.add(f'{label}: sim loop', spread([r['loop'] for r in rs], ' s'))
-            table.add(f'{label}: loop / unpinned floor',
-                      spread([r['loop'] / r['reference'] for r in rs], 'x'), '<= 1.3x')
-            table.add(f'{label}: overhead (loop - floor - work) / floor of this placement',
-                      spread([(r['loop'] - r['floor'] - r['work']) / r['floor'] for r in rs]),
-                      '<= 0.15')
-            table.add(f"{label}: work (plant + law, from the nodes' phases)",
-                      spread([r['work'] for r in rs], ' s'))
+            loop_rows(table, f'lock-step {key[0].upper()} {key[1].upper()} 10 s, {name}',
+                      figs[name, key], 'reference', 'unpinned floor')
     starts = [r['startup'] for rs in figs.values() for r in rs]
     table.add('start-up, `run` called to the first sample (every run above)',
               spread(starts, ' s'))
@@ -273,14 +277,8 @@ def arm_figures(table: Table, repeat: int, log_dir: Path) -> None:
             figs[robot].append(r)
             rss.append(r['rss'])
     for robot, rs in figs.items():
-        label = f'{robot} a1 ARC 10 s lock-step, unpinned'
-        table.add(f'{label}: sim loop', spread([r['loop'] for r in rs], ' s'))
-        table.add(f'{label}: loop / the SCARA S1 ARC run before it',
-                  spread([r['loop'] / r['scara'] for r in rs], 'x'), '<= 1.3x')
-        table.add(f'{label}: overhead / unpinned floor',
-                  spread([(r['loop'] - r['floor'] - r['work']) / r['floor'] for r in rs]),
-                  '<= 0.15')
-        table.add(f'{label}: work (plant + law)', spread([r['work'] for r in rs], ' s'))
+        loop_rows(table, f'{robot} a1 ARC 10 s lock-step, unpinned', rs, 'scara',
+                  'the SCARA S1 ARC run before it')
     table.add('arm_controller_node peak resident memory (pinocchio loaded)',
               spread(rss, ' MB'), '<= 150 MB')
 
