@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import os
 from pathlib import Path
+import re
 import sys
 import time
 from typing import Any, Sequence
@@ -234,6 +235,17 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _positive_int(text: str) -> int:
+    """Parse an integer >= 1 (argparse type)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'{text!r} is not an integer') from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f'{value} is below 1')
+    return value
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from .analysis.metrics import run_metrics
     from .ros.bringup import run, RunFailed, RunSpec
@@ -241,7 +253,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     ctrl_over, sim_over, safety_over = _split_overrides(values)
     sim_over.update({k: v for k, v in values.items() if k in specs(SensorConfig)})
     # the node's default internals rate, unless a recording (analyzed later) wants them all
-    every = args.internals_every or (1 if args.record else None)
+    every = args.internals_every if args.internals_every else (1 if args.record else None)
     spec = RunSpec(args.scenario, args.controller, args.duration, args.realtime,
                    args.params_file, {**ctrl_over, **safety_over}, sim_over,
                    log_dir=args.log_dir,
@@ -254,15 +266,19 @@ def cmd_run(args: argparse.Namespace) -> int:
         print(f'arc-force-control run: {exc}', file=sys.stderr)
         return 1
     label = 'realtime' if args.realtime else 'lock-step'
+    done = re.search(r'run complete: (\d+) samples', result.sim_log)
     print(_summary(run_metrics(result.columns), args.scenario, f'{args.controller} ({label}, '
-                   'ROS)', result.wall, result.samples))
-    if every != 1:
-        print(f'  the errors are those of the samples ~/internals came with (every '
-              f'{every or INTERNALS_EVERY}th: internals_every); --internals-every 1 for all')
+                   'ROS)', result.wall, int(done.group(1)) if done else result.samples))
+    if result.internals_every != 1:
+        print(f'  the metrics are those of the {result.samples} samples ~/internals came with '
+              f'(one in {result.internals_every}: internals_every; chattering needs more); '
+              '--internals-every 1 for all')
     if args.record:
         print(f'  recorded           {args.record}')
     if result.interrupted:
-        print(f'  interrupted after {result.samples} samples; the bag is complete up to there')
+        about = '' if result.internals_every == 1 else 'about '
+        print(f'  interrupted after {about}{result.samples * result.internals_every} samples; '
+              'the bag is complete up to there')
     return 0
 
 
@@ -652,7 +668,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help='extra ROS parameter file for both nodes (repeatable)')
     r.add_argument('--record', metavar='FILE.mcap',
                    help='record every topic of the run to an MCAP bag (rosbag2 conventions)')
-    r.add_argument('--internals-every', type=int, metavar='N',
+    r.add_argument('--internals-every', type=_positive_int, metavar='N',
                    help='the controller publishes ~/internals on every N-th sample (default: 1 '
                         "with --record, for an exact analysis; else the node's "
                         f'{INTERNALS_EVERY}, a 50 Hz monitor)')

@@ -4,7 +4,7 @@ Benchmark the ROS nodes against the floors of this machine, measured in the same
 Prints figures; asserts nothing. This VM's speed drifts by up to 2x within minutes, so every
 figure is printed beside a floor measured right next to it, over repeats (min / median /
 max); ``--markdown FILE`` writes them as a table (``make bench`` writes
-docs/performance.md):
+docs/performance_ros.md):
 
 * lock-step: the sim's loop over a 10 s run (S1 ARC, S1 DRC, S2 AC) through
   ``arc-force-control run`` with the controller's defaults, unpinned and on one CPU, each
@@ -314,7 +314,7 @@ def main() -> None:
     ap.add_argument('--skip', nargs='*', default=[],
                     choices=['lockstep', 'internals', 'recording', 'realtime', 'arm'])
     ap.add_argument('--markdown', metavar='FILE',
-                    help='also write the figures as a Markdown table (docs/performance.md)')
+                    help='also write the figures as a Markdown table (docs/performance_ros.md)')
     args = ap.parse_args()
     os.environ.update(ros_environment())
     log_dir = Path(tempfile.mkdtemp(prefix='arc_bench_'))

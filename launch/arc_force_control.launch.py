@@ -82,6 +82,8 @@ def node_specs(arg, config: str) -> list:
     if arg('sim') == 'true':
         nodes.append(sim)
     if record:
+        # a recording is for analysis: every sample's internals (the node's default is 10)
+        controller[2][-1]['internals_every'] = 1
         nodes.append(('recorder_node', 'arc_recorder', [{'output': record}]))
     return nodes
 

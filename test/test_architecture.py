@@ -152,6 +152,8 @@ def test_the_launch_file_compiles_names_installed_executables_and_existing_files
                             assert isinstance(p, dict) or Path(p).is_file(), p
                     own = nodes[0][2][-1]
                     assert own['mode'] == law
+                    # a recording gets every sample's internals, for an exact analysis
+                    assert own.get('internals_every') == (1 if record else None)
                     if arm and sim == 'true':
                         assert len(own['ft_tare']) == 3 and own['force_lowpass'] == 30.0
                     if arm and law == 'hybrid':

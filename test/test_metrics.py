@@ -49,3 +49,12 @@ def test_run_metrics_on_a_built_log():
     assert m['max_u_r2'] == 50 and m['max_f_n'] == -20 and m['contact_kept'] == 1.0
     assert m['final_mu_hat'] == 1.0
     assert m['chatter_u_r1'] < 1e-3
+
+
+def test_chattering_is_not_measured_on_internals_too_sparse_to_show_it():
+    """At 20 ms (internals on every 10th sample) 50 Hz is above Nyquist: NaN, not 0."""
+    t = np.arange(0.0, 2.0, 0.002)
+    u = np.sin(2 * np.pi * 2 * t) + 0.2 * np.sin(2 * np.pi * 120 * t)
+    assert chattering_ratio(u, 0.002) > 0.1
+    assert np.isnan(chattering_ratio(u[::10], 0.02))
+    assert np.isnan(chattering_ratio(u[::5], 0.01))   # Nyquist exactly at the cutoff

@@ -14,6 +14,7 @@ says what it rests on (:data:`BASES`):
 from __future__ import annotations
 
 from dataclasses import dataclass
+from math import isnan
 from typing import Mapping
 
 __all__ = ['Claim', 'check_claims', 'true_estimates', 'estimate_bounds', 'CHATTER_LIMIT',
@@ -59,6 +60,20 @@ def estimate_bounds(config) -> dict[str, tuple[float, float]]:
         out[f'beta_hat{i + 1}'] = (config.beta_min[i], config.beta_max[i])
         out[f'vartheta_hat{i + 1}'] = (config.vartheta_min[i], config.vartheta_max[i])
     return out
+
+
+def _worst(ratios) -> float:
+    """Return the largest ratio, NaN if any is NaN (not measured)."""
+    ratios = list(ratios)
+    return float('nan') if any(isnan(x) for x in ratios) else max(ratios)
+
+
+def _chatter_evidence(worst: float, what: str = 'worst ratio') -> str:
+    """Say the worst chattering ratio, or that the internals were too sparse to tell."""
+    if isnan(worst):
+        return ('not measured: the internals were recorded too sparsely to see above 50 Hz '
+                '(internals_every > 1); the claim is not confirmed')
+    return f'{what} {worst:.2%}'
 
 
 def _fmt_mm(x: float) -> str:
@@ -119,9 +134,9 @@ def check_claims(results: Mapping[tuple[str, str], Mapping[str, float]],
         f'IAE e_p ARC {a["iae_e_p_first"] * 1e3:.3g} vs AC {c["iae_e_p_first"] * 1e3:.3g} '
         f'mm s; IAE e_f ARC {a["iae_e_f_first"]:.3g} vs AC {c["iae_e_f_first"]:.3g} N s '
         f'(peak e_p ARC {_fmt_mm(a["max_e_p_first"])} vs AC {_fmt_mm(c["max_e_p_first"])})')
-    worst = max(r['s1', m][f'chatter_{u}'] for m in MODES for u in ('u_r1', 'u_r2'))
+    worst = _worst(r['s1', m][f'chatter_{u}'] for m in MODES for u in ('u_r1', 'u_r2'))
     add('s1', f'No chattering: RMS of u_r above 50 Hz < {CHATTER_LIMIT:.0%} of its peak, every '
-        'law.', worst < CHATTER_LIMIT, f'worst ratio {worst:.2%}', PAPER_THRESHOLD)
+        'law.', worst < CHATTER_LIMIT, _chatter_evidence(worst), PAPER_THRESHOLD)
 
     # ---- S2: time-varying Phi_e and large disturbances
     margins = {m: r['s2', m]['max_f_n'] for m in MODES}
@@ -172,7 +187,7 @@ def check_claims(results: Mapping[tuple[str, str], Mapping[str, float]],
             for u in ('u_r1', 'u_r2')),
         ', '.join(f'{m.upper()} {peaks1[m]:.4g} / {r["s2", m]["max_u_r2"]:.4g} N'
                   for m in MODES))
-    worst = max(r['s2', 'arc'][f'chatter_{u}'] for u in ('u_r1', 'u_r2'))
+    worst = _worst(r['s2', 'arc'][f'chatter_{u}'] for u in ('u_r1', 'u_r2'))
     add('s2', f'ARC does not chatter: RMS of u_r above 50 Hz < {CHATTER_LIMIT:.0%} of its peak.',
-        worst < CHATTER_LIMIT, f'worst ARC ratio {worst:.2%}', PAPER_THRESHOLD)
+        worst < CHATTER_LIMIT, _chatter_evidence(worst, 'worst ARC ratio'), PAPER_THRESHOLD)
     return claims

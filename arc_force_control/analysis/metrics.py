@@ -84,10 +84,14 @@ def high_frequency_rms(x: np.ndarray, sample_period: float, cutoff_hz: float) ->
 
 def chattering_ratio(x: np.ndarray, sample_period: float, cutoff_hz: float = 50.0) -> float:
     """
-    RMS of x above ``cutoff_hz`` divided by its peak |x|.
+    RMS of x above ``cutoff_hz`` divided by its peak |x|; NaN when x is sampled too slowly.
 
-    The claims read a ratio below 0.02 as no chattering (a threshold of this project).
+    The claims read a ratio below 0.02 as no chattering (a threshold of this project). A
+    series whose Nyquist frequency is not above the cutoff (internals recorded on every 10th
+    2 ms sample: 25 Hz) cannot show what lies above it (it folds below): not measured.
     """
+    if 0.5 / sample_period <= cutoff_hz:
+        return float('nan')
     p = peak(x)
     return high_frequency_rms(x, sample_period, cutoff_hz) / p if p > 0 else 0.0
 

@@ -34,7 +34,8 @@ def errors_table(results: Mapping[tuple[str, str], Mapping[str, float]]) -> str:
                 cells += [f'{m[f"rms_{err}_{win}"] * scale:.3g}',
                           f'{m[f"max_{err}_{win}"] * scale:.3g}']
         cells += [f'{m["max_u_r1"]:.4g}', f'{m["max_u_r2"]:.4g}', f'{m["max_f_n"]:.3g}',
-                  f'{m["chatter_u_r1"]:.2%}, {m["chatter_u_r2"]:.2%}']
+                  ', '.join('not measured' if m[f'chatter_{u}'] != m[f'chatter_{u}'] else
+                            f'{m[f"chatter_{u}"]:.2%}' for u in ('u_r1', 'u_r2'))]
         rows.append('| ' + ' | '.join(cells) + ' |')
     return '\n'.join(rows)
 

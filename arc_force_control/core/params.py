@@ -402,7 +402,7 @@ TIMINGS = ('lock_step', 'realtime')
 
 
 #: ~/internals on every N-th sample by default: a monitor's 50 Hz at the 500 Hz sample.
-#: Each message costs the lock-step loop about a fifth of its time here (bench_ros.py).
+#: Each message costs the lock-step loop measurably: bench_ros.py prints by how much.
 INTERNALS_EVERY = 10
 INTERNALS_EVERY_HELP = ('publish ~/internals on every N-th sample (the first included; 1: '
                         'every sample, which an exact analysis of a recording needs, and '

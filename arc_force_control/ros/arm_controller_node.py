@@ -120,6 +120,7 @@ class ArmControllerNode(EffortLifecycleNode):
         self.pub_cmd = self.pub_internals = self.pub_status = None
         self._subs, self._task_services = [], []
         self.samples = 0           # samples answered (a refused one too)
+        self._internals_due = 0    # samples since the last ~/internals, mod internals_every
         self.computed = 0          # samples the law computed
         self.rejected = 0          # samples refused here (frame, joints, values)
         self.unpaired = 0          # real time: a joint state and a wrench too far apart
@@ -235,6 +236,7 @@ class ArmControllerNode(EffortLifecycleNode):
     def on_activate(self, state) -> TransitionCallbackReturn:
         """Take inputs and send torque from now on (the law restarts by (57))."""
         self._reset_inputs()
+        self._internals_due = 0   # samples since the last ~/internals, mod internals_every
         self.guard.activate()   # the stop released, the law restarted by (57), loops reset
         self._pending, self._checks = [], []   # references sent before are not taken
         self.active = True
@@ -533,9 +535,10 @@ class ArmControllerNode(EffortLifecycleNode):
         certified = clock()
         if cmd.diag is not None:
             self.computed += 1
-        if (self.samples - 1) % self.node_config.internals_every == 0:
+        if self._internals_due == 0:   # the first sample of an activation, then every N-th
             self.pub_internals.publish(self.internals.fill(
                 arm_internals(cmd, len(self.internals.names)), stamp))
+        self._internals_due = (self._internals_due + 1) % self.node_config.internals_every
         self._report(stamp, cmd)
         if self._checks:   # after the command went out: the loop does not wait for it
             self._advance_checks()

@@ -76,6 +76,8 @@ class RunResult:
     interrupted: bool = False
     #: CPU time [s] this process (the monitor or recorder) used from the sim's start on
     monitor_cpu: float = float('nan')
+    #: the controller published its internals on every this-many samples
+    internals_every: int = 1
 
 
 def node_command(executable: str, files: Sequence[Path | str],
@@ -184,6 +186,8 @@ def _run(spec: RunSpec, cpus: tuple[int, int, int] | None,
         'sample_period', PlantConfig().sample_period))
     every = int(read_params_files(ctrl_files, CONTROLLER_NODE).get('internals_every',
                                                                    INTERNALS_EVERY))
+    if every < 1:
+        raise RunFailed(f'internals_every must be at least 1, got {every}')
     # (the override file is the last: spec.internals_every, or controller_params, wins)
 
     import rclpy
@@ -316,7 +320,7 @@ def _run(spec: RunSpec, cpus: tuple[int, int, int] | None,
         cols = {k: [v[i] for i in keep] for k, v in cols.items()}
     out = log_columns(cols)
     return RunResult(out, len(cols['t']), wall, sim_log.read_text(), ctrl_log.read_text(),
-                     env, bool(interrupted), monitor_cpu)
+                     env, bool(interrupted), monitor_cpu, every)
 
 
 def _run_in_worker(spec: RunSpec) -> RunResult:

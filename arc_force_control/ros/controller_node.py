@@ -103,7 +103,7 @@ class ControllerNode(EffortLifecycleNode):
         self.last_cmd = None
         self._taring = False
         self.phases = Phases()
-        self._internals_due = 0    # samples until the next ~/internals (internals_every)
+        self._internals_due = 0    # samples since the last ~/internals, mod internals_every
         self._reset_inputs()
         self.get_logger().info(
             f'mode {self.params.get(ControllerConfig).mode}, timing {self.node_config.timing}, '
@@ -171,6 +171,7 @@ class ControllerNode(EffortLifecycleNode):
     def on_activate(self, state) -> TransitionCallbackReturn:
         """Take inputs and send torque from now on (the law restarts by (57))."""
         self._reset_inputs()
+        self._internals_due = 0   # the first sample of an activation has its internals
         self.guarded.reset_faults()
         if self.guarded.controller.state is not None:
             self.guarded.request_restart()
@@ -553,9 +554,10 @@ class ControllerNode(EffortLifecycleNode):
         msg = self.command.fill(cmd.tau, stamp_ns)
         self.pub_cmd.publish(msg)
         self.last_stamp, self.last_cmd = stamp_ns, msg
-        if cmd.status != 'safe' and self._internals_due == 0:
-            self.pub_internals.publish(self.internals.fill(internals_values(cmd), t_ns))
-        self._internals_due = (self._internals_due + 1) % self.node_config.internals_every
+        if cmd.status != 'safe':   # a safe command (a refusal, the watchdog) has none: the
+            if self._internals_due == 0:   # next computed sample takes the slot
+                self.pub_internals.publish(self.internals.fill(internals_values(cmd), t_ns))
+            self._internals_due = (self._internals_due + 1) % self.node_config.internals_every
         c = self.guarded.counters
         if cmd.status == 'stop':
             if cmd.event:
