@@ -80,13 +80,17 @@ def transport_floor(samples: int = SAMPLES, cpu: int | None = None) -> float:
 def _phase(log: str, name: str) -> float:
     """Return a node's time per sample [us] of phase ``name`` from its 'time per sample' line."""
     m = re.search(rf'time per sample: [^\n]*?\b{name} (\d+) us', log)
-    return float(m.group(1)) if m else float('nan')
+    if m is None:
+        raise RuntimeError(f"no {name!r} phase in the node's time per sample: {log[-500:]}")
+    return float(m.group(1))
 
 
 def _first_sample_epoch(sim_log: str) -> float:
     """Return the wall-clock time [s] of the sim's 'controller connected: running' line."""
     m = re.search(r'\[INFO\] \[([\d.]+)\] \[\w+\]: controller connected', sim_log)
-    return float(m.group(1)) if m else float('nan')
+    if m is None:   # the default rcutils console format carries the epoch stamp
+        raise RuntimeError(f"no stamped 'controller connected' line: {sim_log[-500:]}")
+    return float(m.group(1))
 
 
 def _loop_figures(res, loop_samples: int, t_call: float) -> dict:
@@ -245,10 +249,11 @@ def lock_step_figures(table: Table, repeat: int, log_dir: Path, rss: list) -> st
 def internals_figures(table: Table, repeat: int, log_dir: Path) -> None:
     """Time S1 ARC with ~/internals on every sample against the default, as pairs."""
     ratios = []
-    for _ in range(repeat):
-        every = lock_step('s1', 'arc', log_dir / 'i1', internals_every=1)['loop']
-        default = lock_step('s1', 'arc', log_dir / 'i10')['loop']
-        ratios.append(every / default - 1.0)
+    for i in range(repeat):   # pairs, their order alternating: a drift hits both sides
+        order = (1, None) if i % 2 == 0 else (None, 1)
+        loops = {n: lock_step('s1', 'arc', log_dir / f'i{n}', internals_every=n)['loop']
+                 for n in order}
+        ratios.append(loops[1] / loops[None] - 1.0)
     table.add('~/internals on every sample against the default (every 10th), S1 ARC loop, '
               'pairs', spread(ratios, ' %', 100))
 
