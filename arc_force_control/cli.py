@@ -673,10 +673,10 @@ def build_parser() -> argparse.ArgumentParser:
                         "with --record, for an exact analysis; else the node's "
                         f'{INTERNALS_EVERY}, a 50 Hz monitor)')
     r.add_argument('--log-dir', metavar='DIR', help="keep the nodes' output in DIR")
-    r.add_argument('--no-pin', dest='pin', action='store_false',
-                   help='leave the processes wherever the scheduler puts them (default: a '
-                        'lock-step run on one CPU, which saves a cross-CPU wake-up per '
-                        'message)')
+    r.add_argument('--pin', action=argparse.BooleanOptionalAction, default=False,
+                   help="put a lock-step run's nodes on one CPU (a recorder on the next); "
+                        'default: wherever the scheduler puts them. Which is faster depends '
+                        'on the machine: benchmarks/bench_ros.py measures both')
     r.set_defaults(func=cmd_run)
 
     a = sub.add_parser('analyze', help='metrics, a report and figures from recorded bags',
@@ -721,10 +721,10 @@ def build_parser() -> argparse.ArgumentParser:
     rr.add_argument('--jobs', type=int, default=0, metavar='N',
                     help='runs at a time, each on its own ROS_DOMAIN_ID (default: two per '
                          'core; 1: one after the other)')
-    rr.add_argument('--no-pin', dest='pin', action='store_false',
-                    help='leave the processes wherever the scheduler puts them (default: '
-                         'each SCARA run on one CPU, the runs spread over the CPUs; the '
-                         "arms' runs are always left to the scheduler, measured faster)")
+    rr.add_argument('--pin', action=argparse.BooleanOptionalAction, default=False,
+                    help='put each SCARA run on one CPU, the runs spread over the CPUs; '
+                         "default: wherever the scheduler puts them (the arms' runs always "
+                         'are)')
     rr.set_defaults(func=cmd_reproduce, duration=None)   # by robot: 10 s, or the arm's
 
     st = sub.add_parser('study', parents=[common],

@@ -13,9 +13,11 @@ docs/performance_ros.md):
   unpinned floor; overhead = loop - floor - work <= 0.15x the floor, work = the plant's
   integration and the law's compute per sample (the nodes' own phase figures) times the
   samples. The placement whose loop measured faster;
-* start-up: from the call of ``run`` to the sim's first sample, against a bare rclpy
-  process started 2 s after another until matched; target <= that + 1.0 s;
-* the cost of ~/internals on every sample against the default (every 10th), as pairs;
+* start-up: from the call of ``run`` to the sim's first sample of each run above, against
+  a bare rclpy process started 2 s after another until matched, measured right before it;
+  target <= that + 1.0 s;
+* the cost of ~/internals on every sample against the default (every 10th), as pairs, with
+  the monitor that takes them on the nodes' CPU and on the other one;
 * recording: the same run with and without recording every topic to MCAP (internals on
   every sample in both), as pairs; target <= +10 %;
 * real time at 500 Hz: p99 of abs(period - T), missed samples, watchdog trips while the sim
@@ -23,7 +25,8 @@ docs/performance_ros.md):
   bare + 0.1 %, 0);
 * controller_node peak resident memory (target <= 80 MB);
 * the arms: a1 ARC 10 s lock-step through ``arm_sim_node`` and ``arm_controller_node`` on
-  the UR5e and the Panda (unpinned, their default), against the floor and beside S1 ARC
+  the UR5e and the Panda (unpinned, their default), against the floor with their number of
+  joints and beside S1 ARC
   through the SCARA's nodes in the same placement (target 1.3x), and the arm controller's
   peak resident memory with pinocchio loaded (target <= 150 MB);
 * with ``--reproduce``: ``arc-force-control reproduce`` (target 30 s) and ``reproduce --robot
@@ -60,21 +63,46 @@ def spread(values, unit='', scale=1.0, digits=3) -> str:
             f'{unit}')
 
 
-def transport_floor(samples: int = SAMPLES, cpu: int | None = None) -> float:
-    """Time the bare lock-step pattern for ``samples`` samples [s], both on ``cpu`` if given."""
-    env = dict(os.environ)
+def _role(role: str, cpu: int | None = None) -> subprocess.Popen:
+    """Start ``transport_floor.py role`` in the background, on ``cpu`` if given."""
     pin = None if cpu is None else (lambda: os.sched_setaffinity(0, {cpu}))
-    answer = subprocess.Popen([sys.executable, str(HERE / 'transport_floor.py'), 'answer'],
-                              env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                              preexec_fn=pin)
+    return subprocess.Popen([sys.executable, str(HERE / 'transport_floor.py'), role],
+                            env=dict(os.environ), stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, preexec_fn=pin)
+
+
+def transport_floor(samples: int = SAMPLES, cpu: int | None = None, joints: int = 2,
+                    listener: bool = False, listener_cpu: int | None = None) -> float:
+    """
+    Time the bare lock-step pattern for ``samples`` samples [s], both on ``cpu`` if given.
+
+    ``listener``: with one more raw reader of every topic (on ``listener_cpu`` if given).
+    """
+    pin = None if cpu is None else (lambda: os.sched_setaffinity(0, {cpu}))
+    background = [_role('answer', cpu)] + ([_role('listen', listener_cpu)] if listener else [])
     try:
         out = subprocess.run([sys.executable, str(HERE / 'transport_floor.py'), 'plant',
-                              str(samples)], env=env, capture_output=True, text=True,
+                              str(samples), str(joints), str(1 + listener)],
+                             env=dict(os.environ), capture_output=True, text=True,
                              timeout=300, preexec_fn=pin).stdout
+    finally:
+        for p in background:
+            p.terminate()
+            p.wait(timeout=10)
+    return float(re.search(r'samples in ([\d.]+) s', out).group(1))
+
+
+def bare_node_rss(joints: int = 2) -> float:
+    """Peak resident memory [MB] of the floor's plant: a bare rclpy node with these messages."""
+    answer = _role('answer')
+    try:
+        out = subprocess.run([sys.executable, str(HERE / 'transport_floor.py'), 'plant', '500',
+                              str(joints)], env=dict(os.environ), capture_output=True,
+                             text=True, timeout=120).stdout
     finally:
         answer.terminate()
         answer.wait(timeout=10)
-    return float(re.search(r'samples in ([\d.]+) s', out).group(1))
+    return float(re.search(r'peak resident memory ([\d.]+) MB', out).group(1))
 
 
 def _phase(log: str, name: str) -> float:
@@ -107,28 +135,29 @@ def _loop_figures(res, loop_samples: int, t_call: float) -> dict:
 
 
 def lock_step(scenario: str, mode: str, log_dir: Path, record: str | None = None,
-              pin: bool = True, internals_every: int | None = None) -> dict:
+              pin: bool = False, internals_every: int | None = None,
+              cpus: tuple[int, int, int] | None = None) -> dict:
     """
     One 10 s lock-step run through ``run``: loop, work, start-up, breakdowns, memory.
 
     ``internals_every`` None: the controller's default, what ``arc-force-control run`` uses.
+    ``cpus``: (sim, controller, monitor) CPUs; None: ``run``'s own placement.
     """
     t_call = time.time()
     res = run(RunSpec(scenario, mode, 10.0, log_dir=str(log_dir), record=record, pin=pin,
-                      internals_every=internals_every))
+                      internals_every=internals_every, cpus=cpus))
     return _loop_figures(res, SAMPLES - 1, t_call)
 
 
 def late_joiner_floor() -> float:
     """Start-up floor [s]: a bare process started 2 s after another, until both matched."""
-    env = dict(os.environ)
-    answer = subprocess.Popen([sys.executable, str(HERE / 'transport_floor.py'), 'answer'],
-                              env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    answer = _role('answer')
     try:
         time.sleep(2.0)
         t0 = time.time()
         out = subprocess.run([sys.executable, str(HERE / 'transport_floor.py'), 'late'],
-                             env=env, capture_output=True, text=True, timeout=60).stdout
+                             env=dict(os.environ), capture_output=True, text=True,
+                             timeout=60).stdout
     finally:
         answer.terminate()
         answer.wait(timeout=10)
@@ -218,11 +247,13 @@ def lock_step_figures(table: Table, repeat: int, log_dir: Path, rss: list) -> st
     for _ in range(repeat):
         for key in RUNS:
             for name, pin, floor_cpu in PLACEMENTS:
+                late = late_joiner_floor()
                 floors[name].append(transport_floor(cpu=None if floor_cpu is None else cpu))
                 if name != 'unpinned':
                     floors['unpinned'].append(transport_floor())
                 r = lock_step(*key, log_dir / 'ls', pin=pin)
                 r['floor'], r['reference'] = floors[name][-1], floors['unpinned'][-1]
+                r['startup_floor'] = late
                 figs[name, key].append(r)
                 rss.append(r['rss'])
                 breakdown[name, key] = (r['sim'], r['controller'])
@@ -233,9 +264,14 @@ def lock_step_figures(table: Table, repeat: int, log_dir: Path, rss: list) -> st
         for key in RUNS:
             loop_rows(table, f'lock-step {key[0].upper()} {key[1].upper()} 10 s, {name}',
                       figs[name, key], 'reference', 'unpinned floor')
-    starts = [r['startup'] for rs in figs.values() for r in rs]
+    every = [r for rs in figs.values() for r in rs]
     table.add('start-up, `run` called to the first sample (every run above)',
-              spread(starts, ' s'))
+              spread([r['startup'] for r in every], ' s'))
+    late_floors = [r['startup_floor'] for r in every]
+    table.add('start-up floor measured right before each run: a bare rclpy process started '
+              '2 s after another, until matched', spread(late_floors, ' s'))
+    table.add('start-up - the floor before it', spread([r['startup'] - r['startup_floor']
+                                                        for r in every], ' s'), '<= 1.0 s')
     medians = {name: statistics.median(r['loop'] for r in figs[name, RUNS[0]])
                for name, _, _ in PLACEMENTS}
     faster = min(medians, key=medians.get)
@@ -247,33 +283,70 @@ def lock_step_figures(table: Table, repeat: int, log_dir: Path, rss: list) -> st
 
 
 def internals_figures(table: Table, repeat: int, log_dir: Path) -> None:
-    """Time S1 ARC with ~/internals on every sample against the default, as pairs."""
-    ratios = []
+    """
+    Time S1 ARC with ~/internals on every sample against the default, as pairs.
+
+    Twice: unpinned (the default), and with the nodes on one CPU and the monitor that takes
+    the internals on the other, where what is left is the controller's own cost of
+    publishing them, not the monitor's of taking them.
+    """
+    cpus = sorted(os.sched_getaffinity(0))
+    cpu, other = cpus[0], cpus[1 % len(cpus)]
+    for where, placed in (('unpinned', None),
+                          (f'the nodes on CPU {cpu}, the monitor on CPU {other}',
+                           (cpu, cpu, other))):
+        ratios = []
+        for i in range(repeat):   # pairs, their order alternating: a drift hits both sides
+            order = (1, None) if i % 2 == 0 else (None, 1)
+            loops = {n: lock_step('s1', 'arc', log_dir / f'i{n}', internals_every=n,
+                                  cpus=placed)['loop'] for n in order}
+            ratios.append(loops[1] / loops[None] - 1.0)
+        table.add(f'~/internals on every sample against the default (every 10th), S1 ARC loop, '
+                  f'{where}, pairs', spread(ratios, ' %', 100))
+
+
+def recording_figures(table: Table, repeat: int, log_dir: Path) -> None:
+    """
+    Time recording every topic to MCAP against the same run without, as pairs.
+
+    Beside it, what one more reader of every topic costs the bare pattern (the floor with
+    ``transport_floor.py listen``, placed as the recorder is): the part of recording's cost
+    that lies in the middleware's delivery to one more reader, before any writing.
+    """
+    pin = RunSpec().pin
+    cpus = sorted(os.sched_getaffinity(0))
+    cpu, other = (cpus[0], cpus[1 % len(cpus)]) if pin else (None, None)
+    runs, floors = [], []
     for i in range(repeat):   # pairs, their order alternating: a drift hits both sides
-        order = (1, None) if i % 2 == 0 else (None, 1)
-        loops = {n: lock_step('s1', 'arc', log_dir / f'i{n}', internals_every=n)['loop']
-                 for n in order}
-        ratios.append(loops[1] / loops[None] - 1.0)
-    table.add('~/internals on every sample against the default (every 10th), S1 ARC loop, '
-              'pairs', spread(ratios, ' %', 100))
-
-
-def startup_figures(table: Table, repeat: int) -> None:
-    """Measure the late-joiner floor the start-up is measured against."""
-    table.add('start-up floor: a bare rclpy process started 2 s after another, until '
-              'matched', spread([late_joiner_floor() for _ in range(repeat)], ' s'),
-              'start-up <= this + 1.0 s')
+        loops = {}
+        for recorded in ((False, True) if i % 2 == 0 else (True, False)):
+            loops[recorded] = lock_step(
+                's1', 'arc', log_dir / f'r{int(recorded)}', internals_every=1, pin=pin,
+                record=str(log_dir / f'bench_{i}.mcap') if recorded else None)['loop']
+        runs.append(loops[True] / loops[False] - 1.0)
+        bare = {listener: transport_floor(cpu=cpu, listener=listener, listener_cpu=other)
+                for listener in ((False, True) if i % 2 == 0 else (True, False))}
+        floors.append(bare[True] / bare[False] - 1.0)
+    where = 'the recorder on the next CPU' if pin else 'unpinned'
+    table.add(f'recording every topic to MCAP, S1 ARC 10 s, internals on every sample in both, '
+              f'{where}, pairs', spread(runs, ' %', 100), '<= +10 %')
+    table.add('the transport floor with one more raw reader of every topic (no writing), '
+              'placed alike, pairs', spread(floors, ' %', 100))
 
 
 def arm_figures(table: Table, repeat: int, log_dir: Path) -> None:
-    """Time the arms' loops (unpinned, their default) against the floor and the SCARA's."""
-    robots = ('ur5e', 'panda')
+    """
+    Time the arms' loops (unpinned, their default) against the floor and the SCARA's.
+
+    Each arm's floor is the bare pattern with its number of joints, measured right before it.
+    """
+    robots = {'ur5e': 6, 'panda': 7}
     figs = {robot: [] for robot in robots}
     rss = []
     for _ in range(repeat):
-        floor = transport_floor()
         scara = lock_step('s1', 'arc', log_dir / 'as', pin=False)['loop']
-        for robot in robots:
+        for robot, joints in robots.items():
+            floor = transport_floor(joints=joints)
             t_call = time.time()
             res = run_arm(ArmRunSpec(robot, 'a1', 'arc', 10.0, log_dir=str(log_dir / robot),
                                      internals_every=None))
@@ -282,10 +355,14 @@ def arm_figures(table: Table, repeat: int, log_dir: Path) -> None:
             figs[robot].append(r)
             rss.append(r['rss'])
     for robot, rs in figs.items():
+        table.add(f'transport floor with {robots[robot]} joints, unpinned',
+                  spread([r['floor'] for r in rs], ' s'))
         loop_rows(table, f'{robot} a1 ARC 10 s lock-step, unpinned', rs, 'scara',
                   'the SCARA S1 ARC run before it')
     table.add('arm_controller_node peak resident memory (pinocchio loaded)',
               spread(rss, ' MB'), '<= 150 MB')
+    table.add('a bare rclpy node with the same messages (the floor, 7 joints): peak resident '
+              'memory', spread([bare_node_rss(7) for _ in range(repeat)], ' MB'))
 
 
 def reproduce_figures(table: Table, robot: str, log_dir: Path) -> None:
@@ -330,23 +407,16 @@ def main() -> None:
 
     rss = []
     if 'lockstep' not in args.skip:
-        startup_figures(table, args.repeat)
         faster = lock_step_figures(table, args.repeat, log_dir, rss)
         table.add('placement of a SCARA lock-step run measured faster here (S1 ARC median)',
-                  faster, 'the default: one CPU (`run`, `reproduce`)')
+                  faster, 'the default of `run` and `reproduce`: '
+                  + ('one CPU' if RunSpec().pin else "unpinned (the scheduler's)"))
 
     if 'internals' not in args.skip:
         internals_figures(table, args.repeat, log_dir)
 
     if 'recording' not in args.skip:
-        overhead = []
-        for i in range(args.repeat):  # pairs: the machine's drift hits both alike
-            plain = lock_step('s1', 'arc', log_dir / 'rp', internals_every=1)['loop']
-            recorded = lock_step('s1', 'arc', log_dir / 'rr', internals_every=1,
-                                 record=str(log_dir / f'bench_{i}.mcap'))['loop']
-            overhead.append(recorded / plain - 1)
-        table.add('recording every topic to MCAP, S1 ARC 10 s, internals on every sample in '
-                  'both, pairs', spread(overhead, ' %', 100), '<= +10 %')
+        recording_figures(table, args.repeat, log_dir)
 
     if 'realtime' not in args.skip:
         p99, missed, trips, bare_p99, bare_missed = [], [], [], [], []
@@ -372,6 +442,8 @@ def main() -> None:
 
     if rss:
         table.add('controller_node peak resident memory', spread(rss, ' MB'), '<= 80 MB')
+        table.add('a bare rclpy node with the same messages (the floor): peak resident memory',
+                  spread([bare_node_rss() for _ in range(args.repeat)], ' MB'))
 
     if args.reproduce:
         for robot in ('scara', 'ur5e'):

@@ -6,18 +6,26 @@ stamp) and waits for a Float64MultiArray reply before the next sample; ``answer`
 once it holds a joint state and a wrench of the same stamp. EventsExecutor driven by
 ``spin_once``, reliable QoS: what the real nodes do, minus everything else.
 
-    python benchmarks/transport_floor.py plant SAMPLES   # prints 'floor: N samples in S s'
+    python benchmarks/transport_floor.py plant SAMPLES [JOINTS [READERS]]   # 'floor: ... s'
+                                        # and the peak resident memory of a bare rclpy node
     python benchmarks/transport_floor.py answer
     python benchmarks/transport_floor.py late   # prints 'matched at EPOCH' (the late joiner)
+    python benchmarks/transport_floor.py listen   # one more reader of every topic
 
-``late`` is the start-up floor: started while ``answer`` already runs, it subscribes to the
-answers and publishes a joint state, and prints the wall-clock time when both directions
-are matched: what a node that joins a running graph waits for before its first sample.
+``JOINTS`` (default 2, the SCARA) sizes the joint state and the reply as an arm's nodes do
+(6 for the UR5e, 7 for the Panda); ``READERS`` (default 1) is how many readers of the
+joint states and the wrench to wait for. ``late`` is the start-up floor: started while ``answer``
+already runs, it subscribes to the answers and publishes a joint state, and prints the
+wall-clock time when both directions are matched: what a node that joins a running graph
+waits for before its first sample. ``listen`` takes every message of the four topics as
+bytes (``raw=True``) and keeps nothing: what recording costs the loop before any writing (a
+recorder's subscriptions are such readers); ``plant`` then waits for it to be matched too.
 
 Run both with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and one private ROS_DOMAIN_ID;
 bench_ros.py starts them.
 """
 
+import resource
 import sys
 import time
 
@@ -33,8 +41,8 @@ QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 LATEST = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 
 
-def plant(samples: int) -> None:
-    """Publish a sample, wait for its reply, repeat; print the loop's wall time."""
+def plant(samples: int, joints: int = 2, readers: int = 1) -> None:
+    """Publish a sample of ``joints`` joints, wait for its reply, repeat; print the wall time."""
     node = rclpy.create_node('floor_plant')
     pub_js = node.create_publisher(JointState, 'joint_states', QOS)
     pub_w = node.create_publisher(WrenchStamped, 'ft_sensor/wrench', QOS)
@@ -45,8 +53,11 @@ def plant(samples: int) -> None:
     executor = EventsExecutor()
     executor.add_node(node)
     js, w, clock = JointState(), WrenchStamped(), Clock()
-    js.name = ['joint1', 'joint2']
-    while pub_js.get_subscription_count() == 0 or pub_w.get_subscription_count() == 0 \
+    js.name = [f'joint{i + 1}' for i in range(joints)]
+    # plausible values: Section IV's start, at rest, pressing 5 N, so the real SCARA
+    # controller can stand in for the answer and accept them (an arm's are zeros)
+    start_q = [-0.6873491930542706, 1.9584236108728583] if joints == 2 else [0.0] * joints
+    while min(pub_js.get_subscription_count(), pub_w.get_subscription_count()) < readers \
             or sub.get_publisher_count() == 0:
         executor.spin_once(timeout_sec=0.02)
     start, publish = time.perf_counter(), 0.0
@@ -55,11 +66,9 @@ def plant(samples: int) -> None:
         sec, nsec = ns // 1_000_000_000, ns % 1_000_000_000
         js.header.stamp.sec = w.header.stamp.sec = clock.clock.sec = sec
         js.header.stamp.nanosec = w.header.stamp.nanosec = clock.clock.nanosec = nsec
-        # plausible values (Section IV's start, at rest, pressing 5 N), so the real
-        # controller can stand in for the answer and accept them
-        js.position = [-0.6873491930542706, 1.9584236108728583]
-        js.velocity = [0.0, 0.0]
-        js.effort = [0.0, 0.0]
+        js.position = list(start_q)
+        js.velocity = [0.0] * joints
+        js.effort = [0.0] * joints
         w.wrench.force.x, w.wrench.force.y = 1.9134171618254488, -4.619397662556434
         t0 = time.perf_counter()
         pub_w.publish(w)
@@ -70,26 +79,42 @@ def plant(samples: int) -> None:
         while not got:
             executor.spin_once(timeout_sec=1.0)
     wall = time.perf_counter() - start
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024   # Linux: kB
     print(f'floor: {samples} samples in {wall:.4f} s; publish {publish / samples * 1e6:.0f} us, '
-          f'other {(wall - publish) / samples * 1e6:.0f} us per sample', flush=True)
+          f'other {(wall - publish) / samples * 1e6:.0f} us per sample; peak resident memory '
+          f'{rss:.1f} MB', flush=True)
 
 
 def answer() -> None:
-    """Reply to each sample once both of its inputs are in, until killed."""
+    """Reply to each sample once both of its inputs are in (one effort a joint), until killed."""
     node = rclpy.create_node('floor_answer')
     pub = node.create_publisher(Float64MultiArray, 'effort_controller/commands', QOS)
-    state = {'js': None, 'w': None}
+    state = {'js': None, 'w': None, 'n': 2}
     reply = Float64MultiArray()
 
     def on(key):
         def callback(msg):
             state[key] = (msg.header.stamp.sec, msg.header.stamp.nanosec)
+            if key == 'js':
+                state['n'] = len(msg.position)
             if state['js'] == state['w']:
-                reply.data = [1.0, 2.0]
+                reply.data = [1.0] * state['n']
                 pub.publish(reply)
         return callback
     node.create_subscription(JointState, 'joint_states', on('js'), LATEST)
     node.create_subscription(WrenchStamped, 'ft_sensor/wrench', on('w'), LATEST)
+    executor = EventsExecutor()
+    executor.add_node(node)
+    while rclpy.ok():
+        executor.spin_once(timeout_sec=0.1)
+
+
+def listen() -> None:
+    """Take every message of the lock-step topics as bytes, until killed."""
+    node = rclpy.create_node('floor_listen')
+    for cls, topic in ((JointState, 'joint_states'), (WrenchStamped, 'ft_sensor/wrench'),
+                       (Clock, '/clock'), (Float64MultiArray, 'effort_controller/commands')):
+        node.create_subscription(cls, topic, lambda data: None, QOS, raw=True)
     executor = EventsExecutor()
     executor.add_node(node)
     while rclpy.ok():
@@ -114,9 +139,12 @@ def main() -> None:
     rclpy.init()
     try:
         if sys.argv[1] == 'plant':
-            plant(int(sys.argv[2]))
+            args = [int(a) for a in sys.argv[2:5]]
+            plant(*args)
         elif sys.argv[1] == 'late':
             late()
+        elif sys.argv[1] == 'listen':
+            listen()
         else:
             answer()
     except KeyboardInterrupt:

@@ -10,25 +10,30 @@ import pytest
 CPUS = sorted(os.sched_getaffinity(0))
 
 
-def test_a_lock_step_run_goes_on_one_cpu_and_runs_side_by_side_spread():
-    assert placement(RunSpec()) == (CPUS[0],) * 3
-    spread = [placement(RunSpec(), i)[0] for i in range(len(CPUS))]
+def test_the_default_is_the_scheduler_s():
+    assert RunSpec().pin is False
+    assert all(placement(RunSpec(), i) is None for i in range(3))
+    assert placement(RunSpec(record='x.mcap')) is None
+
+
+def test_a_pinned_lock_step_run_goes_on_one_cpu_and_runs_side_by_side_spread():
+    assert placement(RunSpec(pin=True)) == (CPUS[0],) * 3
+    spread = [placement(RunSpec(pin=True), i)[0] for i in range(len(CPUS))]
     assert sorted(spread) == CPUS  # as many runs as CPUs: one each
-    assert placement(RunSpec(), len(CPUS)) == placement(RunSpec(), 0)
+    assert placement(RunSpec(pin=True), len(CPUS)) == placement(RunSpec(pin=True), 0)
 
 
 def test_a_recorder_gets_the_next_cpu():
     for i in range(len(CPUS)):
-        sim, ctl, monitor = placement(RunSpec(record='x.mcap'), i)
+        sim, ctl, monitor = placement(RunSpec(record='x.mcap', pin=True), i)
         assert sim == ctl == CPUS[i] and monitor == CPUS[(i + 1) % len(CPUS)]
 
 
-def test_unpinned_real_time_and_explicit_placements():
-    assert placement(RunSpec(pin=False)) is None
-    assert placement(RunSpec(pin=False, cpus=(0, 0, 0))) is None
-    assert placement(RunSpec(realtime=True)) is None  # both nodes busy at once there
+def test_real_time_stays_unpinned_and_explicit_cpus_are_the_placement():
+    assert placement(RunSpec(realtime=True, pin=True)) is None  # both nodes busy at once
     assert placement(RunSpec(realtime=True, cpus=(1, 0, 1))) == (1, 0, 1)
     assert placement(RunSpec(cpus=(0, 1, 0)), index=5) == (0, 1, 0)
+    assert placement(RunSpec(pin=False, cpus=(0, 0, 1))) == (0, 0, 1)
 
 
 PROBE = """

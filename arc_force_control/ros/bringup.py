@@ -56,8 +56,9 @@ class RunSpec:
     #: CPUs of the sim, the controller and this process's monitor (the recorder, if any);
     #: None: see :func:`placement`.
     cpus: tuple[int, int, int] | None = None
-    #: False: leave the processes wherever the scheduler puts them.
-    pin: bool = True
+    #: True: pin a lock-step run's processes (see :func:`placement`); False, the default:
+    #: leave them wherever the scheduler puts them
+    pin: bool = False
     #: the controller's internals_every: 1, every sample (what an exact analysis of the run
     #: needs); None: the node's default
     internals_every: int | None = 1
@@ -99,21 +100,19 @@ def placement(spec: RunSpec, index: int = 0) -> tuple[int, int, int] | None:
     """
     Return the CPUs (sim, controller, monitor) of a run, or None to leave them unpinned.
 
-    By default one CPU holds the sim and the controller: in lock-step only one of them works
-    at a time, and a message that wakes a process on another CPU costs a cross-CPU wake-up
-    (on a VM an interrupt through the hypervisor: about 0.15 ms each way on the 2-core VM
-    this was measured on, more than the law and the plant together). The monitor joins
-    them, except that a recorder, which takes every message of the run while the nodes
-    work, gets the next CPU. ``index`` spreads runs that go side by side over the CPUs this
-    process may use. A real-time run is left unpinned unless ``spec.cpus`` says otherwise:
-    there the two nodes run against the wall clock at once, and one CPU would queue the
-    sim's deadline behind the controller's work.
+    Unpinned unless ``spec.pin``: which placement is faster depends on the machine, and
+    ``benchmarks/bench_ros.py`` measures both. Pinned, one CPU holds the sim and the controller: in
+    lock-step only one of them works at a time, and a message that wakes a process on
+    another CPU costs a cross-CPU wake-up (on a VM an interrupt through the hypervisor).
+    The monitor joins them, except that a recorder, which takes every message of the run
+    while the nodes work, gets the next CPU. ``index`` spreads runs that go side by side
+    over the CPUs this process may use. A real-time run is left unpinned: there the two
+    nodes run against the wall clock at once, and one CPU would queue the sim's deadline
+    behind the controller's work. ``spec.cpus``, if given, is the placement, whatever else.
     """
-    if not spec.pin:
-        return None
     if spec.cpus is not None:
         return tuple(int(c) for c in spec.cpus)
-    if spec.realtime:
+    if not spec.pin or spec.realtime:
         return None
     try:
         cpus = sorted(os.sched_getaffinity(0))
