@@ -7,28 +7,29 @@ max); ``--markdown FILE`` writes them as a table (``make bench`` writes
 docs/performance_ros.md):
 
 * lock-step: the sim's loop over a 10 s run (S1 ARC, S1 DRC, S2 AC) through
-  ``arc-force-control run`` with the controller's defaults, unpinned and on one CPU, each
-  against the transport floor measured right before it (``transport_floor.py``: the same
-  messages, no law, no plant) in its own placement and unpinned. Targets: loop <= 1.3x the
-  unpinned floor; overhead = loop - floor - work <= 0.15x the floor, work = the plant's
-  integration and the law's compute per sample (the nodes' own phase figures) times the
-  samples. The placement whose loop measured faster;
+  ``arc-force-control run`` with the controller's defaults, unpinned (the default) and on
+  one CPU, each against the transport floor measured right before it (``transport_floor.py``:
+  the same messages, no law, no plant) in its own placement and unpinned. Targets: loop <=
+  1.3x the unpinned floor; overhead = loop - floor - work <= 0.15x the floor, work = the
+  plant's integration and the law's compute per sample (the nodes' own phase figures) times
+  the samples. Which placement's S1 ARC loop measured faster;
+* the sim's share of the overhead: sim_node against the floor's answer;
 * start-up: from the call of ``run`` to the sim's first sample of each run above, against
   a bare rclpy process started 2 s after another until matched, measured right before it;
   target <= that + 1.0 s;
-* the cost of ~/internals on every sample against the default (every 10th), as pairs, with
-  the monitor that takes them on the nodes' CPU and on the other one;
+* the cost of ~/internals on every sample against the default (every 10th), as pairs,
+  unpinned and with the monitor that takes them off the nodes' CPU;
 * recording: the same run with and without recording every topic to MCAP (internals on
-  every sample in both), as pairs; target <= +10 %;
+  every sample in both), as pairs, beside what one more raw reader of every topic costs the
+  floor; target <= +10 %;
 * real time at 500 Hz: p99 of abs(period - T), missed samples, watchdog trips while the sim
   runs, beside a bare 500 Hz deadline loop's own p99 and misses (targets: bare + 0.1 ms,
   bare + 0.1 %, 0);
-* controller_node peak resident memory (target <= 80 MB);
+* controller_node peak resident memory (target <= 80 MB) beside a bare rclpy node's;
 * the arms: a1 ARC 10 s lock-step through ``arm_sim_node`` and ``arm_controller_node`` on
-  the UR5e and the Panda (unpinned, their default), against the floor with their number of
-  joints and beside S1 ARC
-  through the SCARA's nodes in the same placement (target 1.3x), and the arm controller's
-  peak resident memory with pinocchio loaded (target <= 150 MB);
+  the UR5e and the Panda (unpinned), each against the floor with its number of joints and
+  beside S1 ARC through the SCARA's nodes (target 1.3x), and the arm controller's peak
+  resident memory with pinocchio loaded (target <= 150 MB);
 * with ``--reproduce``: ``arc-force-control reproduce`` (target 30 s) and ``reproduce --robot
   ur5e`` (target 60 s) end to end, with the CPU their processes used.
 
@@ -103,6 +104,47 @@ def bare_node_rss(joints: int = 2) -> float:
         answer.terminate()
         answer.wait(timeout=10)
     return float(re.search(r'peak resident memory ([\d.]+) MB', out).group(1))
+
+
+def _config(*names: str) -> list[str]:
+    """Return the package's parameter files of these names."""
+    from arc_force_control.core.params import config_dir
+    return [str(config_dir() / n) for n in names]
+
+
+def sim_against_floor() -> dict:
+    """Run sim_node's 10 s S1 against the floor's answer: its loop and its integration."""
+    from arc_force_control.ros.bringup import node_command
+    answer = _role('answer')
+    try:
+        cmd = node_command('sim_node', _config('robot.yaml', 'sim.yaml', 'scenarios/s1.yaml'),
+                           ['-p', 'duration:=10.0'])
+        log = subprocess.run(cmd, env=dict(os.environ), capture_output=True, text=True,
+                             timeout=300).stderr
+    finally:
+        answer.terminate()
+        answer.wait(timeout=10)
+    loop = float(re.search(r', ([\d.]+) s wall', log).group(1))
+    return {'loop': loop, 'work': _phase(log, 'integrate') * 1e-6 * (SAMPLES - 1)}
+
+
+def sim_overhead_figures(table: 'Table', repeat: int) -> None:
+    """
+    Measure the sim's share of the overhead: sim_node against the floor's answer.
+
+    The other half cannot be had the same way: against the floor's plant, which does not
+    move, the law saturates and faults, and the controller takes another path than in a run.
+    """
+    rs = []
+    for _ in range(repeat):
+        floor = transport_floor()
+        r = sim_against_floor()
+        r['floor'] = floor
+        rs.append(r)
+    table.add("sim_node against the floor's answer, S1 10 s unpinned: (loop - floor - its "
+              'integration) / floor', spread([(r['loop'] - r['floor'] - r['work']) / r['floor']
+                                              for r in rs]),
+              "the sim's share of a run's overhead")
 
 
 def _phase(log: str, name: str) -> float:
@@ -411,6 +453,9 @@ def main() -> None:
         table.add('placement of a SCARA lock-step run measured faster here (S1 ARC median)',
                   faster, 'the default of `run` and `reproduce`: '
                   + ('one CPU' if RunSpec().pin else "unpinned (the scheduler's)"))
+
+    if 'lockstep' not in args.skip:
+        sim_overhead_figures(table, args.repeat)
 
     if 'internals' not in args.skip:
         internals_figures(table, args.repeat, log_dir)

@@ -3,8 +3,11 @@ The lock-step transport's own cost: the run's message pattern with no law and no
 
 Two processes. ``plant`` publishes a JointState, a WrenchStamped and a Clock per sample (one
 stamp) and waits for a Float64MultiArray reply before the next sample; ``answer`` replies
-once it holds a joint state and a wrench of the same stamp. EventsExecutor driven by
-``spin_once``, reliable QoS: what the real nodes do, minus everything else.
+once it holds a joint state and a wrench of the same stamp, with the sample's stamp in its
+layout as the controller's commands carry it. EventsExecutor driven by ``spin_once``,
+reliable QoS: what the real nodes do, minus everything else. ``answer`` stands in for the
+controller: ``bench_ros.py`` runs ``sim_node`` against it for the sim's share of the
+overhead.
 
     python benchmarks/transport_floor.py plant SAMPLES [JOINTS [READERS]]   # 'floor: ... s'
                                         # and the peak resident memory of a bare rclpy node
@@ -35,7 +38,7 @@ from rclpy.experimental import EventsExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 LATEST = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
@@ -54,6 +57,7 @@ def plant(samples: int, joints: int = 2, readers: int = 1) -> None:
     executor.add_node(node)
     js, w, clock = JointState(), WrenchStamped(), Clock()
     js.name = [f'joint{i + 1}' for i in range(joints)]
+    w.header.frame_id = 'base_link'   # the sim's and the controller's default frame
     # plausible values: Section IV's start, at rest, pressing 5 N, so the real SCARA
     # controller can stand in for the answer and accept them (an arm's are zeros)
     start_q = [-0.6873491930542706, 1.9584236108728583] if joints == 2 else [0.0] * joints
@@ -86,11 +90,14 @@ def plant(samples: int, joints: int = 2, readers: int = 1) -> None:
 
 
 def answer() -> None:
-    """Reply to each sample once both of its inputs are in (one effort a joint), until killed."""
+    """Reply to each sample once both of its inputs are in (zero effort, stamped), until killed."""
     node = rclpy.create_node('floor_answer')
     pub = node.create_publisher(Float64MultiArray, 'effort_controller/commands', QOS)
     state = {'js': None, 'w': None, 'n': 2}
     reply = Float64MultiArray()
+    # stamped as the controller's commands are, so that sim_node takes it for a reply
+    dim = MultiArrayDimension(label='', size=2, stride=2)
+    reply.layout.dim = [dim]
 
     def on(key):
         def callback(msg):
@@ -98,7 +105,9 @@ def answer() -> None:
             if key == 'js':
                 state['n'] = len(msg.position)
             if state['js'] == state['w']:
-                reply.data = [1.0] * state['n']
+                sec, nsec = state['js']
+                reply.data = [0.0] * state['n']
+                dim.label = f'stamp_ns={sec * 1_000_000_000 + nsec}'
                 pub.publish(reply)
         return callback
     node.create_subscription(JointState, 'joint_states', on('js'), LATEST)
