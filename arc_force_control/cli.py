@@ -28,12 +28,11 @@ from typing import Any, Sequence
 
 import yaml
 
-from .core.params import (config_dir, ConfigError, CONTROLLER_NODE, ControllerConfig,
-                          GeometryConfig, INTERNALS_EVERY, load_controller_config,
-                          load_plant_config, MODES, PAPER_MODES, PlantConfig,
-                          read_params_files, SafetyConfig, SensorConfig, SIM_NODE, specs)
+from .core.loading import load_run, load_safety, load_sensor, split_overrides
+from .core.params import (config_dir, ConfigError, INTERNALS_EVERY, MODES, PAPER_MODES,
+                          SensorConfig, specs)
 
-SCENARIOS = ('s1', 's2')
+SCENARIOS = ('s1', 's2')   # Section IV's (analysis.study runs both)
 #: The robots ``simulate --robot`` takes: Section IV's SCARA, and the general arms.
 ROBOTS = ('scara', 'ur5e', 'panda')
 ARM_SCENARIOS = ('a1', 'a2')
@@ -67,61 +66,6 @@ def _number_or_text(value: Any) -> Any:
         except ValueError:
             return value
     return value
-
-
-def _split_overrides(values: dict[str, Any]) -> tuple[dict, dict, dict]:
-    """Route ``--set`` values to the controller, the plant and the safety layer."""
-    ctrl_names = set(specs(ControllerConfig)) | set(specs(GeometryConfig))
-    plant_names = set(specs(PlantConfig)) | set(specs(GeometryConfig))
-    safety_names = set(specs(SafetyConfig))
-    sensor_names = set(specs(SensorConfig))  # the sim's sensors: see load_sensor
-    unknown = sorted(set(values) - ctrl_names - plant_names - safety_names - sensor_names)
-    if unknown:
-        raise ConfigError(f'--set: unknown parameter(s) {", ".join(unknown)}')
-    return ({k: v for k, v in values.items() if k in ctrl_names},
-            {k: v for k, v in values.items() if k in plant_names},
-            {k: v for k, v in values.items() if k in safety_names})
-
-
-def load_run(scenario: str, controller: str, params_files: Sequence[str] = (),
-             overrides: dict[str, Any] | None = None):
-    """
-    Geometry, plant and controller configs of one run from the package YAML files.
-
-    ``params_files`` are read after the package's own files (later values win), as with
-    ``--ros-args --params-file``; ``overrides`` come last (safety values among them are for
-    :func:`load_safety`).
-    """
-    ctrl_over, plant_over, _ = _split_overrides(dict(overrides or {}))
-    ctrl_over.setdefault('mode', controller)
-    base = config_dir()
-    plant_files = [base / 'robot.yaml', base / 'sim.yaml',
-                   base / 'scenarios' / f'{scenario}.yaml', *params_files]
-    geometry, plant = load_plant_config(None, plant_files, plant_over)
-    ctrl_files = [base / 'robot.yaml', base / 'controller.yaml', *params_files]
-    geometry_c, ctrl = load_controller_config(ctrl_files, ctrl_over)
-    if geometry_c != geometry:
-        raise ConfigError('the controller and the plant were given different geometry')
-    return geometry, plant, ctrl
-
-
-def load_sensor(params_files: Sequence[str] = (), overrides: dict[str, Any] | None = None
-                ) -> SensorConfig:
-    """Load the sim's sensor model: sim.yaml, ``params_files``, then ``overrides``."""
-    params = read_params_files([config_dir() / 'sim.yaml', *params_files], SIM_NODE)
-    names = specs(SensorConfig)
-    params.update({k: v for k, v in (overrides or {}).items() if k in names})
-    return SensorConfig.from_params({k: v for k, v in params.items() if k in names})
-
-
-def load_safety(params_files: Sequence[str] = (), overrides: dict[str, Any] | None = None
-                ) -> SafetyConfig:
-    """Load the safety layer's config: controller.yaml, ``params_files``, ``overrides``."""
-    params = read_params_files([config_dir() / 'controller.yaml', *params_files],
-                               CONTROLLER_NODE)
-    params.update(_split_overrides(dict(overrides or {}))[2])
-    names = specs(SafetyConfig)
-    return SafetyConfig.from_params({k: v for k, v in params.items() if k in names})
 
 
 def _summary(metrics: dict, scenario: str, mode: str, wall: float, samples: int) -> str:
@@ -250,7 +194,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .analysis.metrics import run_metrics
     from .ros.bringup import run, RunFailed, RunSpec
     values = _parse_set(args.set)
-    ctrl_over, sim_over, safety_over = _split_overrides(values)
+    ctrl_over, sim_over, safety_over = split_overrides(values)
     sim_over.update({k: v for k, v in values.items() if k in specs(SensorConfig)})
     # the node's default internals rate, unless a recording (analyzed later) wants them all
     every = args.internals_every if args.internals_every else (1 if args.record else None)
@@ -405,73 +349,6 @@ def _report_verdict(report: dict, out: Path, n_bags: int, t0: float) -> int:
     return 0 if n_ok == len(claims) else 1
 
 
-def run_study(duration: float, overrides: dict | None = None, progress=None):
-    """Run the six offline runs: ({(scenario, mode): metrics}, truth, bounds, logs)."""
-    from .analysis.claims import estimate_bounds, true_estimates
-    from .analysis.metrics import run_metrics
-    from .core.simulate import simulate
-    results, logs = {}, {}
-    truth = bounds = None
-    for scenario in SCENARIOS:
-        for mode in PAPER_MODES:
-            geometry, plant, ctrl = load_run(scenario, mode, (), overrides)
-            log = simulate(geometry, plant, ctrl, duration)
-            logs[scenario, mode] = log
-            truth = true_estimates(plant.beta, plant.k_e, plant.mu)
-            bounds = estimate_bounds(ctrl)
-            results[scenario, mode] = run_metrics(log.columns, bounds=bounds)
-            if progress:
-                progress(f'{scenario.upper()} {mode.upper()} done')
-    return results, truth, bounds, logs
-
-
-def study_markdown(results, truth, bounds, duration: float) -> tuple[str, bool]:
-    """Return the study's markdown (tables, claims) and whether every claim was confirmed."""
-    from .analysis.claims import check_claims, EXPECTED_CLAIMS
-    from .analysis.report import BASIS_TEXT, claims_list, errors_table, estimates_table
-    claims = check_claims(results, truth, bounds)
-    text = '\n\n'.join([
-        f'Errors and inputs ({duration:g} s runs; e_p = r_p - r_pd, e_f = f_n - f_nd):',
-        errors_table(results),
-        'Final estimates (theta = 1/k_e; vartheta = k_e beta):',
-        estimates_table(results, truth),
-        "The paper's claims and this project's acceptance numbers:",
-        BASIS_TEXT,
-        claims_list(claims),
-        readings(results),
-    ])
-    return text, len(claims) == EXPECTED_CLAIMS and all(c.confirmed for c in claims)
-
-
-def readings(results) -> str:
-    """Say what the numbers say against the paper, in prose computed from the results."""
-    r = results
-    a1, d1, c1 = r['s1', 'arc'], r['s1', 'drc'], r['s1', 'ac']
-    a2, d2, c2 = r['s2', 'arc'], r['s2', 'drc'], r['s2', 'ac']
-    ratio = min(d1['rms_e_p_final'] / a1['rms_e_p_final'],
-                d1['rms_e_f_final'] / a1['rms_e_f_final'])
-    mm = 1e3
-    return '\n\n'.join([
-        f'Readings. In S1 ARC ends {ratio:.3g} times or more as accurate as DRC (final RMS '
-        f'e_p {a1["rms_e_p_final"] * mm:.3g} against {d1["rms_e_p_final"] * mm:.3g} mm) and '
-        f'better than AC ({c1["rms_e_p_final"] * mm:.3g} mm). The first-second peak force '
-        f'error is the initial one, {a1["max_e_f_first"]:.3g} N for every law; the transient '
-        f'differs after it: the integral of |e_f| over the first second is '
-        f'{a1["iae_e_f_first"]:.3g} N s for ARC against {c1["iae_e_f_first"]:.3g} for AC, the '
-        f'motion peak {a1["max_e_p_first"] * mm:.3g} against {c1["max_e_p_first"] * mm:.3g} '
-        'mm.',
-        f'In S2 AC tracks force worst ({c2["rms_e_f_all"]:.3g} N RMS against DRC\'s '
-        f'{d2["rms_e_f_all"]:.3g}) but not motion: its RMS e_p, '
-        f'{c2["rms_e_p_all"] * mm:.3g} mm, lies between ARC\'s {a2["rms_e_p_all"] * mm:.3g} '
-        f'and DRC\'s {d2["rms_e_p_all"] * mm:.3g}, where the paper calls AC\'s tracking the '
-        f'worst. AC\'s estimates spend {c2["excursion"] / max(c1["excursion"], 1e-300):.3g} '
-        'times as much excursion outside their sets in S2 as in S1.',
-        'The estimates do not converge to the true values, in ARC or AC: the trajectories '
-        'are not persistently exciting for all eight parameters; the paper only says "some '
-        'of the estimated parameters approach their true values".',
-    ])
-
-
 def _write_report(text: str, out: str | None) -> None:
     """Write a study's markdown to ``out`` (if given), saying so on stderr."""
     if out:
@@ -481,6 +358,7 @@ def _write_report(text: str, out: str | None) -> None:
 
 
 def cmd_study(args: argparse.Namespace) -> int:
+    from .analysis.study import run_study, study_markdown
     t0 = time.perf_counter()
     results, truth, bounds, logs = run_study(
         args.duration, _parse_set(args.set),

@@ -9,8 +9,8 @@ import argparse
 import statistics
 import time
 
-from arc_force_control.cli import load_run
 from arc_force_control.core.arc import ArcLaw
+from arc_force_control.core.loading import load_run
 from arc_force_control.core.simulate import simulate
 
 

@@ -67,7 +67,7 @@ def no_process_left_behind():
 @pytest.fixture(scope='session')
 def study():
     """Run the six 10 s offline runs of Section IV once: (results, truth, bounds, logs)."""
-    from arc_force_control.cli import run_study
+    from arc_force_control.analysis.study import run_study
     return run_study(10.0)
 
 

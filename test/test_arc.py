@@ -1,7 +1,8 @@
 """The ARC law: partials of u_f (40), the decomposition (39), (33), Lemma 4, modes, purity."""
 
 from arc_force_control.core import scara
-from arc_force_control.core.arc import ArcController, ArcLaw, lyapunov_p
+from arc_force_control.core.arc import ArcLaw, lyapunov_p
+from arc_force_control.core.controller import ArcController
 from arc_force_control.core.plant import Plant
 import numpy as np
 import pytest

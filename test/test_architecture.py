@@ -1,4 +1,4 @@
-"""Three rooms: the core and the analysis never import ROS; a real ament_python package."""
+"""Three rooms: the core and the analysis never import ROS; no import circle; ament_python."""
 
 import ast
 import configparser
@@ -47,6 +47,106 @@ def test_the_walk_catches_a_ros_import(tmp_path):
     bad.write_text('from rclpy.node import Node\nfrom ..ros import controller_node\n')
     found = list(imported_modules(bad, tmp_path))
     assert 'rclpy.node' in found and 'arc_force_control.ros' in found
+
+
+def module_graph(root: Path = ROOT, package: str = 'arc_force_control') -> dict:
+    """
+    Every module of ``package`` under ``root`` -> the package's modules it imports.
+
+    Every import counts, those inside functions too: a lazy import hides a circle from the
+    interpreter, not from a reader. ``from x import name`` counts ``x.name`` when that is a
+    module, else ``x``.
+    """
+    paths = {}
+    for path in (root / package).rglob('*.py'):
+        parts = path.relative_to(root).with_suffix('').parts
+        paths['.'.join(parts[:-1] if parts[-1] == '__init__' else parts)] = path
+    graph = {}
+    for name, path in paths.items():
+        here = name.split('.') if path.name == '__init__.py' else name.split('.')[:-1]
+        found = set()
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, ast.Import):
+                found.update(a.name for a in node.names)
+            elif isinstance(node, ast.ImportFrom):
+                base = here[:len(here) - node.level + 1] if node.level else []
+                module = '.'.join(base + ([node.module] if node.module else []))
+                found.update(f'{module}.{a.name}' for a in node.names)
+                found.add(module)
+        targets = set()
+        for mod in found:
+            while mod and mod not in paths:   # a name imported from a module: the module
+                mod = mod.rpartition('.')[0]
+            if mod and mod != name:
+                targets.add(mod)
+        graph[name] = targets
+    return graph
+
+
+def circles(graph: dict) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan's algorithm)."""
+    index, low, stack, on_stack, found = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def test_no_import_circle():
+    graph = module_graph()
+    assert len(graph) > 50 and 'arc_force_control.core.arc' in graph
+    assert circles(graph) == []
+
+
+def test_the_walk_finds_a_circle_hidden_in_a_function(tmp_path):
+    """A copy of a package layout in tmp_path: a lazy import closing a circle of three."""
+    core = tmp_path / 'pkg' / 'core'
+    core.mkdir(parents=True)
+    (tmp_path / 'pkg' / '__init__.py').write_text('')
+    (core / '__init__.py').write_text('')
+    (core / 'a.py').write_text('from .b import thing\n')
+    (core / 'b.py').write_text('from . import c\n')
+    (core / 'c.py').write_text('def f():\n    from ..core.a import g\n')
+    (core / 'd.py').write_text('from .a import thing\n')   # outside the circle
+    graph = module_graph(tmp_path, 'pkg')
+    assert circles(graph) == [['pkg.core.a', 'pkg.core.b', 'pkg.core.c']]
+    (core / 'c.py').write_text('def f():\n    pass\n')
+    assert circles(module_graph(tmp_path, 'pkg')) == []
+
+
+def test_the_rooms_import_downwards_only():
+    """The core imports no other room; the analysis neither ROS nor the command line."""
+    graph = module_graph()
+    above = {'core': ('arc_force_control.analysis', 'arc_force_control.ros',
+                      'arc_force_control.cli'),
+             'analysis': ('arc_force_control.ros', 'arc_force_control.cli')}
+    wrong = [f'{m} imports {t}' for m, targets in graph.items() for t in targets
+             for room, banned in above.items()
+             if m.startswith(f'arc_force_control.{room}.')
+             and any(t == b or t.startswith(b + '.') for b in banned)]
+    assert wrong == []
 
 
 def test_importing_the_core_loads_no_ros_module():

@@ -11,9 +11,9 @@ The vector-form law against the closed-form SCARA law and against independent dy
 """
 
 from arc_force_control.core import scara
-from arc_force_control.core.arc import ArcController
 from arc_force_control.core.arm_law import task_regressors, VectorGains, VectorLaw
 from arc_force_control.core.arm_model import ArmModel
+from arc_force_control.core.controller import ArcController
 from arc_force_control.core.joint_dynamics import ArmDynamics, ScaraDynamics
 from arc_force_control.core.parameter_sets import (base_parameters, base_set, fitted_set,
                                                    payload_set)

@@ -6,8 +6,8 @@ their analytic expectations (exact model: no motion error; integral force action
 error goes to zero); the same laws through the ROS node.
 """
 
-from arc_force_control.cli import load_run
-from arc_force_control.core.arc import ArcController
+from arc_force_control.core.controller import ArcController
+from arc_force_control.core.loading import load_run
 from arc_force_control.core.scara import coriolis_matrix, mass_matrix
 from arc_force_control.core.simulate import simulate
 from arc_force_control.core.surface import task_map

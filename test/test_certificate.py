@@ -10,10 +10,10 @@ import math
 from types import SimpleNamespace
 
 from arc_force_control.analysis.demos import known_robot
-from arc_force_control.cli import load_run
 from arc_force_control.core.arc import ArcLaw, lyapunov_p
 from arc_force_control.core.certificate import (a_priori_bound, Certificate, check_log,
                                                 mass_bound, rates)
+from arc_force_control.core.loading import load_run
 from arc_force_control.core.scara import mass_matrix
 from arc_force_control.core.simulate import simulate
 from arc_force_control.core.surface import task_map
@@ -184,7 +184,7 @@ def test_gaps_and_saturated_samples_do_not_reset_the_check(geometry, controller_
     late = 65 * T + controller_config.certificate_window + T
     assert not cert.update(late, q, _sample(), 5.0, False, True).exceeded
     # in a closed loop, saturated samples are checked (the theorem assumes no saturation)
-    from arc_force_control.cli import load_safety
+    from arc_force_control.core.loading import load_safety
     over = {'torque_limits': [100.0, 20.0]}
     geometry, plant, ctrl = load_run('s1', 'arc', overrides=over)
     log = simulate(geometry, plant, ctrl, 2.0, load_safety((), over))
@@ -249,7 +249,7 @@ def test_no_trip_under_sensor_noise_alone(scenario):
     the tuned gains): 20 seeds over the first second, both gains, and one seed over 10 s.
     """
     from arc_force_control.analysis.laws import law_gains
-    from arc_force_control.cli import load_sensor
+    from arc_force_control.core.loading import load_sensor
     for gains in ({}, law_gains('arc')):
         for seed in range(20, 40):
             over = {**gains, 'force_noise': 3.0, 'seed': seed}
@@ -274,7 +274,7 @@ def test_the_check_answers_at_the_elbow_singularity_without_raising(geometry, co
 
 def test_the_offline_check_finds_every_restart_of_the_law():
     """The law's V at a (57) start is 0 up to rounding, not exactly: check_log must see it."""
-    from arc_force_control.cli import load_safety
+    from arc_force_control.core.loading import load_safety
     from arc_force_control.core.certificate import RESTART_V
     over = {'f_nd_offset': -8.0, 'f_nd_amplitude': 15.0, 'max_contact_force': 200.0}
     geometry, plant, ctrl = load_run('s1', 'arc', overrides=over)

@@ -5,7 +5,8 @@ from pathlib import Path
 
 from arc_force_control.analysis.claims import BASES, check_claims, EXPECTED_CLAIMS
 from arc_force_control.analysis.report import interpretation
-from arc_force_control.cli import _report_verdict, load_run
+from arc_force_control.cli import _report_verdict
+from arc_force_control.core.loading import load_run
 import pytest
 
 

@@ -1,7 +1,7 @@
 """The closed loop against the paper's claims and the acceptance numbers, 10 s runs offline."""
 
 from arc_force_control.analysis.claims import check_claims, EXPECTED_CLAIMS
-from arc_force_control.cli import load_run
+from arc_force_control.core.loading import load_run
 from arc_force_control.core.simulate import CERTIFICATE_COLUMNS, TRACE_COLUMNS
 import numpy as np
 import pytest

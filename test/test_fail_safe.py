@@ -17,7 +17,7 @@ import subprocess
 import sys
 import time
 
-from arc_force_control.cli import load_run
+from arc_force_control.core.loading import load_run
 from arc_force_control.core.params import SafetyConfig
 from arc_force_control.core.safety import GuardedController
 from arc_force_control.core.simulate import simulate, Simulator

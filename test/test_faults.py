@@ -5,7 +5,7 @@ import re
 import signal
 import time
 
-from arc_force_control.cli import load_run
+from arc_force_control.core.loading import load_run
 from arc_force_control.core.params import (ControllerConfig, GeometryConfig, SafetyConfig,
                                            specs)
 from arc_force_control.core.simulate import Simulator

@@ -2,7 +2,7 @@
 
 from arc_force_control.analysis.plots import (errors_figure, ESTIMATE_PANELS, estimates_figure,
                                               inputs_figure, STYLE, write_study_figures)
-from arc_force_control.cli import run_study
+from arc_force_control.analysis.study import run_study
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest

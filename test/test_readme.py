@@ -2,7 +2,7 @@
 
 from pathlib import Path
 
-from arc_force_control.cli import study_markdown
+from arc_force_control.analysis.study import study_markdown
 
 ROOT = Path(__file__).resolve().parents[1]
 SWEEP_FIGURES = ('heatmap_failed.png', 'heatmap_error.png')

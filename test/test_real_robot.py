@@ -8,8 +8,8 @@ caught, approach and retract, live references.
 import time
 
 from arc_force_control.analysis.demos import run_with_twin
-from arc_force_control.cli import load_run
 from arc_force_control.core.ft_sensor import ForceFrontEnd, SensorModel
+from arc_force_control.core.loading import load_run
 from arc_force_control.core.params import (ForceSensorConfig, SafetyConfig, SensorConfig,
                                            TaskConfig)
 from arc_force_control.core.simulate import simulate

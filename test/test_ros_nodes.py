@@ -12,8 +12,8 @@ import signal
 import subprocess
 import time
 
-from arc_force_control.cli import load_run
 from arc_force_control.core.arc import ArcDiagnostics
+from arc_force_control.core.loading import load_run
 from arc_force_control.core.params import config_dir
 from arc_force_control.core.simulate import simulate, Simulator
 from arc_force_control.ros.bringup import node_command, run, RunSpec

@@ -6,7 +6,8 @@ Each test drives the pure core: what the controller node and the offline simulat
 
 import math
 
-from arc_force_control.core.arc import ArcController, ArcLaw
+from arc_force_control.core.arc import ArcLaw
+from arc_force_control.core.controller import ArcController
 from arc_force_control.core.params import SafetyConfig
 from arc_force_control.core.projection import outer_bounds
 from arc_force_control.core.safety import (ContactMonitor, GuardedController, InputGuard,
@@ -328,7 +329,7 @@ def test_the_law_integrates_over_the_time_between_accepted_samples(geometry, pla
 
 
 def test_the_admittance_state_integrates_over_the_stamps_dt(geometry, plant_s1):
-    from arc_force_control.cli import load_run
+    from arc_force_control.core.loading import load_run
     _, _, ctrl = load_run('s1', 'admittance')
     ctl, sim = _guarded(geometry, plant_s1, ctrl, n=50)
     law, state, y = ctl.controller.law, ctl.controller.state, sim.output()

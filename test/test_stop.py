@@ -4,7 +4,7 @@ A plausible but dangerous state gets a stop, not a coast; a glitch is refused al
 Scored from the plant's truth: its joint positions and velocities, and the torque sent.
 """
 
-from arc_force_control.cli import load_run, load_safety, load_sensor
+from arc_force_control.core.loading import load_run, load_safety, load_sensor
 from arc_force_control.core.params import SafetyConfig
 from arc_force_control.core.safety import GuardedController
 from arc_force_control.core.simulate import simulate, Simulator

@@ -15,7 +15,7 @@ from arc_force_control.analysis.tuning import (candidates, choose, evaluate, gai
                                                incumbent, LOCAL, LOCAL_SPAN, PROFILE,
                                                profile_cases, refine, SPACES, tune,
                                                write_gains)
-from arc_force_control.cli import load_run
+from arc_force_control.core.loading import load_run
 from arc_force_control.core.params import ConfigError, load_controller_config
 import pytest
 

@@ -8,7 +8,7 @@ stop must latch before the true push exceeds twice that.
 
 import math
 
-from arc_force_control.cli import load_run, load_safety, load_sensor
+from arc_force_control.core.loading import load_run, load_safety, load_sensor
 from arc_force_control.core.params import (ControllerConfig, ForceSensorConfig, SafetyConfig,
                                            SensorConfig, TaskConfig)
 from arc_force_control.core.simulate import simulate

@@ -64,7 +64,7 @@ def _normal_force(log, geometry):
 
 def approach_retract(out: Path) -> dict:
     """Start 1 cm off the surface, approach, track for 4 s, retract, hold."""
-    from ..cli import load_run
+    from ..core.loading import load_run
     from ..core.params import TaskConfig
     from ..core.simulate import simulate
     from ..core.supervisor import PHASES
@@ -106,7 +106,7 @@ def approach_retract(out: Path) -> dict:
 
 def reference_change(out: Path) -> dict:
     """At 3 s a force reference of -30 N and a motion reference r_pd = 0.05 m come in."""
-    from ..cli import load_run
+    from ..core.loading import load_run
     from ..core.simulate import simulate
     geometry, plant, ctrl = load_run('s1', 'arc')
 
@@ -146,7 +146,7 @@ def run_with_twin(scenario: str, t_change: float, change, duration: float):
     own effect on the command is told apart from the run's sample-to-sample change.
     """
     import copy
-    from ..cli import load_run
+    from ..core.loading import load_run
     from ..core.simulate import simulate
     geometry, plant, ctrl = load_run(scenario, 'arc')
     seen = {}
@@ -177,7 +177,7 @@ def gain_change(out: Path) -> dict:
     The change's own effect on the command at that sample is J^T (-(dK_z + dK_rs) z_2), the
     rest of the step is the run's own change over one sample.
     """
-    from ..cli import load_run
+    from ..core.loading import load_run
     _, _, ctrl = load_run('s2', 'arc')
     stiffer = ctrl.replace(k_z=tuple(2 * v for v in ctrl.k_z),
                            k_rs=tuple(2 * v for v in ctrl.k_rs))
@@ -215,7 +215,7 @@ def force_filter(out: Path) -> dict:
     The error shown is the true one, f_n - f_nd from the plant's contact force, not the
     law's e_f (which is measured on the filtered force and so flatters the filter).
     """
-    from ..cli import load_run
+    from ..core.loading import load_run
     from ..core.params import ForceSensorConfig, SensorConfig
     from ..core.simulate import simulate
     geometry, plant, ctrl = load_run('s1', 'arc')
@@ -249,7 +249,7 @@ def certificate(out: Path) -> dict:
     The third run is ARC told the robot within 2 % and |f~| <= 5 N, with S2's disturbance
     at 60 N: the assumption no longer holds and the check trips.
     """
-    from ..cli import load_run
+    from ..core.loading import load_run
     from ..core.certificate import check_log, rates
     from ..core.simulate import simulate
     runs = [('S1', 's1', {}), ('S2', 's2', {}),
@@ -310,7 +310,7 @@ def impact_sweep(stiffness=(500.0, 1500.0, 5000.0, 15000.0, 50000.0)) -> dict:
     stiffest surface the law allows, 1 / theta_min) sets it. The peak is the largest push
     from the first touch until the law has acted for 10 ms.
     """
-    from ..cli import load_run
+    from ..core.loading import load_run
     from ..core.params import TaskConfig
     from ..core.simulate import simulate
     from ..core.supervisor import PHASES

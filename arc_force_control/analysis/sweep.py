@@ -186,7 +186,7 @@ def spec_from_dict(raw: dict, where: str = 'sweep spec') -> SweepSpec:
 
 
 def _check_name(name: str, where: str, robot: str = 'scara') -> None:
-    from ..cli import _split_overrides
+    from ..core.loading import split_overrides
     if name == 'controller':
         return
     if robot != 'scara':
@@ -198,14 +198,14 @@ def _check_name(name: str, where: str, robot: str = 'scara') -> None:
     if name in SPECIAL_AXES:
         return
     try:
-        _split_overrides({name: 0})
+        split_overrides({name: 0})
     except ConfigError:
         _reject(f'{where}: axes.{name}', 'not a parameter of the plant, the sensors, the '
                 'controller or the safety layer')
 
 
 def _validate(case: dict, where: str) -> None:
-    from ..cli import load_run, load_safety, load_sensor
+    from ..core.loading import load_run, load_safety, load_sensor
     if case.get('robot', 'scara') != 'scara':
         from .arm_sweep import validate_arm_case
         try:
@@ -333,7 +333,7 @@ def run_case(case: dict) -> dict:
     if case.get('robot', 'scara') != 'scara':
         from .arm_sweep import run_arm_case
         return run_arm_case(case)
-    from ..cli import load_run, load_safety, load_sensor
+    from ..core.loading import load_run, load_safety, load_sensor
     from ..core.simulate import simulate
     from .feasibility import assumptions, feasibility
     from .metrics import chattering_ratio, peak, rms

@@ -47,7 +47,7 @@ from .arc import ArcDiagnostics, ArcLaw, ArcState
 from .surface import task_map
 from .task_space import task_model, y_beta, y_mu
 
-__all__ = ['BaselineLaw', 'make_law', 'BASELINE_MODES']
+__all__ = ['BaselineLaw', 'BASELINE_MODES']
 
 BASELINE_MODES = ('hybrid', 'admittance')
 
@@ -116,8 +116,3 @@ class BaselineLaw(ArcLaw):
             u_r[0], u_r[1], tau[0], tau[1], c.theta_hat0, b[0], b[1], b[2], c.mu_hat0,
             v[0], v[1], v[2], nan)
         return tau, new_state, diag
-
-
-def make_law(geometry, config) -> ArcLaw:
-    """Return the law of ``config.mode``: ArcLaw for arc / drc / ac, else a BaselineLaw."""
-    return (BaselineLaw if config.mode in BASELINE_MODES else ArcLaw)(geometry, config)

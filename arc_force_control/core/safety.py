@@ -35,8 +35,9 @@ import math
 from math import sin
 from typing import NamedTuple, Sequence
 
-from .arc import ArcController, ArcDiagnostics
+from .arc import ArcDiagnostics
 from .certificate import Certificate, CertificateSample
+from .controller import ArcController
 from .ft_sensor import ForceFrontEnd
 from .params import ControllerConfig, ForceSensorConfig, GeometryConfig, SafetyConfig, TaskConfig
 from .references import (check_force_target, check_motion_target, ReferenceRefused,
