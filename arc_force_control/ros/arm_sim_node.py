@@ -86,6 +86,18 @@ class ArmSimNode(SimNode):
         """Return the sample period [s]."""
         return self.node_config.sample_period
 
+    def _controller_connected(self) -> bool:
+        """
+        Return whether the run may start: the SCARA sim's condition, and the truth's readers.
+
+        A recorder reads ``/clock`` and the truth alike: the truth waits for as many readers
+        as ``clock_subscribers`` asks of ``/clock``, since a sample published before its
+        reader is matched never reaches the bag.
+        """
+        return super()._controller_connected() and (
+            self.pub_truth is None
+            or self.pub_truth.get_subscription_count() >= self.node_config.clock_subscribers)
+
     def publish_sample(self) -> None:
         """Publish the wrench, /joint_states and /clock of the current sample (that order)."""
         q, qd = self.sim.measured_joints()
