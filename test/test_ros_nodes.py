@@ -364,10 +364,14 @@ def test_namespace_and_command_line_overrides(tmp_path):
 
 
 def test_runs_side_by_side_equal_runs_one_after_the_other(tmp_path):
-    """run_many on separate domain ids, two at a time: every internal as in sequential runs."""
+    """
+    run_many on separate domain ids, two at a time: every internal as in sequential runs.
+
+    Pinned (``--pin``), so the runs side by side are spread over the CPUs, one each.
+    """
     from arc_force_control.ros.bringup import run_many
-    specs = [RunSpec('s1', 'arc', 1.0, log_dir=str(tmp_path / 'a')),
-             RunSpec('s2', 'ac', 1.0, log_dir=str(tmp_path / 'b'))]
+    specs = [RunSpec('s1', 'arc', 1.0, log_dir=str(tmp_path / 'a'), pin=True),
+             RunSpec('s2', 'ac', 1.0, log_dir=str(tmp_path / 'b'), pin=True)]
     together = run_many(specs, jobs=2)
     alone = run_many(specs, jobs=1)
     for a, b in zip(together, alone):
