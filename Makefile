@@ -56,15 +56,15 @@ arm-tune: $(STAMP)  ## ARC and the baselines tuned on each arm; docs/arm_tuning.
 	$(BIN)/arc-force-control arm-tune --out runs/arm_tune --markdown docs/arm_tuning.md \
 		--write-gains
 
-bench: $(STAMP)  ## performance figures (docs/performance_ros.md, README's) and the step study
-	$(BIN)/python benchmarks/bench_core.py
-	$(BIN)/python benchmarks/bench_arm.py
-	$(BIN)/python benchmarks/convergence.py
-	$(BIN)/python benchmarks/bench_ros.py --reproduce --markdown docs/performance_ros.md
-	$(BIN)/python docs/update_readme.py
-	$(BIN)/python benchmarks/bench_sweep.py --cases 100
+bench: $(STAMP)  ## performance figures into docs/bench/ and docs/performance.md (about 25 min)
+	$(BIN)/python benchmarks/bench_core.py --markdown docs/bench/core.md
+	$(BIN)/python benchmarks/bench_arm.py --markdown docs/bench/arm.md
+	$(BIN)/python benchmarks/convergence.py --markdown docs/bench/convergence.md
+	$(BIN)/python benchmarks/bench_ros.py --reproduce --markdown docs/bench/ros.md
+	$(BIN)/python benchmarks/bench_sweep.py --cases 100 --markdown docs/bench/sweep.md
+	$(BIN)/python docs/update_blocks.py
 
-docs: $(STAMP)  ## regenerate docs/figures (from the ROS reproduction) and README's results
+docs: $(STAMP)  ## regenerate docs/figures, the studies and sweeps, and the blocks of README and docs/
 	$(BIN)/arc-force-control reproduce --out runs/docs
 	cp runs/docs/*.png docs/figures/
 	$(BIN)/arc-force-control study --out docs/study.md
@@ -77,7 +77,7 @@ docs: $(STAMP)  ## regenerate docs/figures (from the ROS reproduction) and READM
 		--out runs/docs_sweep_exact --fresh --quiet --report docs/sweep_exact_gains.md \
 		--figures docs/figures/exact_gains
 	$(BIN)/arc-force-control arm-study --out docs/arm_study.md --figures docs/figures/arm
-	$(BIN)/python docs/update_readme.py
+	$(BIN)/python docs/update_blocks.py
 
 clean:
 	rm -rf runs build install log

@@ -25,6 +25,7 @@ from arc_force_control.core.arm_setup import build_arm_law  # noqa: E402
 from arc_force_control.core.arm_simulate import simulate_arm  # noqa: E402
 from bench_core import calibration_ms  # noqa: E402  (the same floor as the SCARA's)
 import numpy as np  # noqa: E402
+from printed import printed_as_markdown  # noqa: E402
 
 
 def law_step_us(robot: str, log) -> float:
@@ -57,22 +58,25 @@ def main() -> None:
     parser.add_argument('--repeat', type=int, default=3, help='repeats of each figure')
     parser.add_argument('--robots', nargs='+', default=['ur5e', 'panda'],
                         choices=['ur5e', 'panda'])
+    parser.add_argument('--markdown', metavar='FILE',
+                        help='also write what is printed to FILE (make bench: docs/bench/)')
     args = parser.parse_args()
-    print(f'python {sys.version.split()[0]}, OPENBLAS_NUM_THREADS={BLAS_THREADS}')
-    for robot in args.robots:
-        target = {'ur5e': 150.0, 'panda': 200.0}[robot]
-        steps, walls, floors = [], [], []
-        log = None
-        for _ in range(args.repeat):
-            floors.append(calibration_ms())
-            t0 = time.perf_counter()
-            log = simulate_arm(robot, 'a1', 'arc', 10.0)
-            walls.append(time.perf_counter() - t0)
-            steps.append(law_step_us(robot, log))
-            floors.append(calibration_ms())
-        print(f'{robot}: law step median [us]        {spread(steps)}   (target <= {target:g})')
-        print(f'{robot}: 10 s of a1 offline, wall [s] {spread(walls)}   (target <= 5)')
-        print(f'{robot}: floor, calibration loop [ms] {spread(floors)}')
+    with printed_as_markdown(args.markdown):
+        print(f'python {sys.version.split()[0]}, OPENBLAS_NUM_THREADS={BLAS_THREADS}')
+        for robot in args.robots:
+            target = {'ur5e': 150.0, 'panda': 200.0}[robot]
+            steps, walls, floors = [], [], []
+            log = None
+            for _ in range(args.repeat):
+                floors.append(calibration_ms())
+                t0 = time.perf_counter()
+                log = simulate_arm(robot, 'a1', 'arc', 10.0)
+                walls.append(time.perf_counter() - t0)
+                steps.append(law_step_us(robot, log))
+                floors.append(calibration_ms())
+            print(f'{robot}: law step median [us]        {spread(steps)}   (target <= {target:g})')
+            print(f'{robot}: 10 s of a1 offline, wall [s] {spread(walls)}   (target <= 5)')
+            print(f'{robot}: floor, calibration loop [ms] {spread(floors)}')
 
 
 if __name__ == '__main__':

@@ -12,6 +12,7 @@ import time
 from arc_force_control.core.arc import ArcLaw
 from arc_force_control.core.loading import load_run
 from arc_force_control.core.simulate import simulate
+from printed import printed_as_markdown
 
 
 def calibration_ms() -> float:
@@ -60,25 +61,28 @@ def main() -> None:
     """Run both benchmarks and print their figures."""
     ap = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
     ap.add_argument('--repeat', type=int, default=5)
+    ap.add_argument('--markdown', metavar='FILE',
+                    help='also write what is printed to FILE (make bench: docs/bench/)')
     args = ap.parse_args()
-    cal = [calibration_ms()]
-    runs = bench_law_step(args.repeat)
-    cal.append(calibration_ms())
-    steps = sorted(x for r in runs for x in r)
-    n = len(steps)
-    print(f'law step (ARC, adaptation included), {n} samples: median {steps[n // 2]:.1f} us, '
-          f'p90 {steps[int(0.9 * n)]:.1f} us, p99 {steps[int(0.99 * n)]:.1f} us, '
-          f'max {steps[-1]:.1f} us   [target: median <= 50 us]')
-    print('  median of each repeat: ' + ', '.join(f'{r[len(r) // 2]:.1f}' for r in runs)
-          + ' us')
-    walls = bench_run(args.repeat)
-    cal.append(calibration_ms())
-    print(f'10 s S1 ARC offline (plant step 2 ms, 5001 samples), {len(walls)} runs: best '
-          f'{min(walls):.3f} s, median {statistics.median(walls):.3f} s wall   '
-          f'[target: <= 0.5 s]')
-    print('  each run: ' + ', '.join(f'{w:.3f}' for w in walls) + ' s')
-    print('calibration (fixed pure-Python loop; lower is a faster machine): '
-          + ', '.join(f'{c:.1f}' for c in cal) + ' ms')
+    with printed_as_markdown(args.markdown):
+        cal = [calibration_ms()]
+        runs = bench_law_step(args.repeat)
+        cal.append(calibration_ms())
+        steps = sorted(x for r in runs for x in r)
+        n = len(steps)
+        print(f'law step (ARC, adaptation included), {n} samples: median {steps[n // 2]:.1f} us, '
+              f'p90 {steps[int(0.9 * n)]:.1f} us, p99 {steps[int(0.99 * n)]:.1f} us, '
+              f'max {steps[-1]:.1f} us   [target: median <= 50 us]')
+        print('  median of each repeat: ' + ', '.join(f'{r[len(r) // 2]:.1f}' for r in runs)
+              + ' us')
+        walls = bench_run(args.repeat)
+        cal.append(calibration_ms())
+        print(f'10 s S1 ARC offline (plant step 2 ms, 5001 samples), {len(walls)} runs: best '
+              f'{min(walls):.3f} s, median {statistics.median(walls):.3f} s wall   '
+              f'[target: <= 0.5 s]')
+        print('  each run: ' + ', '.join(f'{w:.3f}' for w in walls) + ' s')
+        print('calibration (fixed pure-Python loop; lower is a faster machine): '
+              + ', '.join(f'{c:.1f}' for c in cal) + ' ms')
 
 
 if __name__ == '__main__':

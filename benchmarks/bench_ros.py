@@ -271,6 +271,8 @@ def loop_rows(table: Table, label: str, rs: list, against: str, what: str) -> No
               '<= 0.15')
     table.add(f"{label}: work (plant + law, from the nodes' phases)",
               spread([r['work'] for r in rs], ' s'))
+    table.add(f'{label}: (floor + work) / {what}, the least the loop can be with no overhead',
+              spread([(r['floor'] + r['work']) / r[against] for r in rs], 'x'))
 
 
 def lock_step_figures(table: Table, repeat: int, log_dir: Path, rss: list) -> str:

@@ -18,6 +18,7 @@ import time
 
 from arc_force_control.analysis.sweep import load_spec, run_sweep, spec_from_dict
 from arc_force_control.core.params import config_dir
+from printed import printed_as_markdown
 import yaml
 
 
@@ -46,27 +47,31 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--repeat', type=int, default=3)
     ap.add_argument('--cases', type=int, default=30, help='points (x2 controllers)')
+    ap.add_argument('--markdown', metavar='FILE',
+                    help='also write what is printed to FILE (make bench: docs/bench/)')
     args = ap.parse_args()
-    spec = bench_spec(args.cases)
-    print(f'sweep throughput: {2 * args.cases} cases of 4 s S1, {os.cpu_count()} cores, '
-          f'{args.repeat} repeats (min / median / max)')
-    rate = {1: [], 2: []}
-    overhead = {1: [], 2: []}
-    ratios = []
-    with tempfile.TemporaryDirectory() as tmp:
-        for _ in range(args.repeat):
-            pair = {}
-            for workers in (1, 2):
-                wall, inside, n = one(spec, workers, Path(tmp))
-                rate[workers].append(n / wall)
-                overhead[workers].append(100.0 * (wall * workers - inside) / inside)
-                pair[workers] = n / wall
-            ratios.append(pair[2] / pair[1])
-    for workers in (1, 2):
-        print(f'  {workers} worker{"s" if workers > 1 else " "}   cases/s   {stats(rate[workers])}'
-              f'    overhead per case [% of its run] {stats(overhead[workers])}')
-    print(f'  speed-up 2 / 1 workers  {stats(ratios)}   (target >= 1.8)')
-    print('  overhead target < 5 % (2 workers: pool, pickling, writing)')
+    with printed_as_markdown(args.markdown):
+        spec = bench_spec(args.cases)
+        print(f'sweep throughput: {2 * args.cases} cases of 4 s S1, {os.cpu_count()} cores, '
+              f'{args.repeat} repeats (min / median / max)')
+        rate = {1: [], 2: []}
+        overhead = {1: [], 2: []}
+        ratios = []
+        with tempfile.TemporaryDirectory() as tmp:
+            for _ in range(args.repeat):
+                pair = {}
+                for workers in (1, 2):
+                    wall, inside, n = one(spec, workers, Path(tmp))
+                    rate[workers].append(n / wall)
+                    overhead[workers].append(100.0 * (wall * workers - inside) / inside)
+                    pair[workers] = n / wall
+                ratios.append(pair[2] / pair[1])
+        for workers in (1, 2):
+            label = f'{workers} worker{"s" if workers > 1 else " "}'
+            print(f'  {label}   cases/s   {stats(rate[workers])}'
+                  f'    overhead per case [% of its run] {stats(overhead[workers])}')
+        print(f'  speed-up 2 / 1 workers  {stats(ratios)}   (target >= 1.8)')
+        print('  overhead target < 5 % (2 workers: pool, pickling, writing)')
 
 
 if __name__ == '__main__':

@@ -17,6 +17,7 @@ from arc_force_control.analysis.metrics import run_metrics
 from arc_force_control.core.params import (ConfigError, load_controller_config,
                                            load_plant_config)
 from arc_force_control.core.simulate import simulate
+from printed import printed_as_markdown
 
 TABLE = ('rms_e_p_all', 'max_e_p_all', 'rms_e_f_all', 'max_e_f_all', 'rms_e_p_final',
          'max_e_p_final', 'rms_e_f_final', 'max_e_f_final', 'max_u_r1', 'max_u_r2',
@@ -44,25 +45,28 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument('--steps', type=float, nargs='+', default=[0.002, 0.001, 0.0005])
     ap.add_argument('--duration', type=float, default=10.0)
+    ap.add_argument('--markdown', metavar='FILE',
+                    help='also write what is printed to FILE (make bench: docs/bench/)')
     args = ap.parse_args()
-    for step in args.steps:
-        t0 = time.perf_counter()
-        bad = []
-        worst = 0.0
-        for scenario in ('s1', 's2'):
-            for mode in ('arc', 'drc', 'ac'):
-                a = metrics(scenario, mode, step, args.duration)
-                b = metrics(scenario, mode, step / 4, args.duration)
-                for k in TABLE:
-                    rel = abs(a[k] - b[k]) / max(abs(b[k]), 1e-300)
-                    worst = max(worst, rel)
-                    if not same_3_digits(a[k], b[k]):
-                        bad.append(f'{scenario}/{mode}/{k}: {a[k]:.5g} vs {b[k]:.5g}')
-        print(f'step {step * 1e3:g} ms vs {step * 250:g} ms: worst relative difference '
-              f'{worst:.2e}, {len(bad)} of {6 * len(TABLE)} metrics differ in 3 digits '
-              f'({time.perf_counter() - t0:.0f} s)', flush=True)
-        for line in bad:
-            print('   ', line, flush=True)
+    with printed_as_markdown(args.markdown):
+        for step in args.steps:
+            t0 = time.perf_counter()
+            bad = []
+            worst = 0.0
+            for scenario in ('s1', 's2'):
+                for mode in ('arc', 'drc', 'ac'):
+                    a = metrics(scenario, mode, step, args.duration)
+                    b = metrics(scenario, mode, step / 4, args.duration)
+                    for k in TABLE:
+                        rel = abs(a[k] - b[k]) / max(abs(b[k]), 1e-300)
+                        worst = max(worst, rel)
+                        if not same_3_digits(a[k], b[k]):
+                            bad.append(f'{scenario}/{mode}/{k}: {a[k]:.5g} vs {b[k]:.5g}')
+            print(f'step {step * 1e3:g} ms vs {step * 250:g} ms: worst relative difference '
+                  f'{worst:.2e}, {len(bad)} of {6 * len(TABLE)} metrics differ in 3 digits '
+                  f'({time.perf_counter() - t0:.0f} s)', flush=True)
+            for line in bad:
+                print('   ', line, flush=True)
 
 
 if __name__ == '__main__':

@@ -28,7 +28,6 @@ Run both with ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST and one private ROS_DOMAIN
 bench_ros.py starts them.
 """
 
-import resource
 import sys
 import time
 
@@ -83,7 +82,9 @@ def plant(samples: int, joints: int = 2, readers: int = 1) -> None:
         while not got:
             executor.spin_once(timeout_sec=1.0)
     wall = time.perf_counter() - start
-    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024   # Linux: kB
+    # VmHWM, this process's own peak: ru_maxrss would keep the parent's across exec
+    with open('/proc/self/status') as f:
+        rss = next(int(line.split()[1]) for line in f if line.startswith('VmHWM:')) / 1024
     print(f'floor: {samples} samples in {wall:.4f} s; publish {publish / samples * 1e6:.0f} us, '
           f'other {(wall - publish) / samples * 1e6:.0f} us per sample; peak resident memory '
           f'{rss:.1f} MB', flush=True)

@@ -84,7 +84,7 @@ def module_graph(root: Path = ROOT, package: str = 'arc_force_control') -> dict:
 
 
 def circles(graph: dict) -> list[list[str]]:
-    """The strongly connected components of more than one module (Tarjan's algorithm)."""
+    """Return the strongly connected components of more than one module (Tarjan)."""
     index, low, stack, on_stack, found = {}, {}, [], set(), []
 
     def visit(v):
@@ -137,16 +137,30 @@ def test_the_walk_finds_a_circle_hidden_in_a_function(tmp_path):
 
 
 def test_the_rooms_import_downwards_only():
-    """The core imports no other room; the analysis neither ROS nor the command line."""
+    """The core imports no room above it, the analysis neither ROS nor the CLI, ROS not the CLI."""
     graph = module_graph()
     above = {'core': ('arc_force_control.analysis', 'arc_force_control.ros',
                       'arc_force_control.cli'),
-             'analysis': ('arc_force_control.ros', 'arc_force_control.cli')}
+             'analysis': ('arc_force_control.ros', 'arc_force_control.cli'),
+             'ros': ('arc_force_control.cli',)}
     wrong = [f'{m} imports {t}' for m, targets in graph.items() for t in targets
              for room, banned in above.items()
              if m.startswith(f'arc_force_control.{room}.')
              and any(t == b or t.startswith(b + '.') for b in banned)]
     assert wrong == []
+
+
+def test_the_architecture_page_lists_every_module_and_no_other():
+    """docs/architecture.md: one row per module of each room, none that does not exist."""
+    import re
+    text = (ROOT / 'docs' / 'architecture.md').read_text()
+    for room in ('core', 'analysis', 'ros', ''):
+        folder = PKG / room if room else PKG
+        title = f'(`arc_force_control/{room + "/" if room else ""}`)'
+        section = text.split(title, 1)[1].split('\n## ', 1)[0]
+        listed = re.findall(r'^\| `(\w+)` \|', section, flags=re.M)
+        present = sorted(p.stem for p in folder.glob('*.py') if p.name != '__init__.py')
+        assert sorted(listed) == present, (room, set(listed) ^ set(present))
 
 
 def test_importing_the_core_loads_no_ros_module():
@@ -229,9 +243,9 @@ def test_the_launch_file_compiles_names_installed_executables_and_existing_files
     names = set(module.ARGUMENTS)
     assert names == {'robot', 'scenario', 'controller', 'timing', 'duration', 'params_file',
                      'sim', 'record', 'autostart'}
-    readme = (ROOT / 'README.md').read_text()
+    guide = (ROOT / 'docs' / 'nodes.md').read_text()
     for name in names:
-        assert f'`{name}`' in readme.split('launch/arc_force_control.launch.py', 1)[1], name
+        assert f'`{name}`' in guide.split('launch/arc_force_control.launch.py', 1)[1], name
     assert "('share/' + package_name + '/launch', glob('launch/*.launch.py'))" in setup
     # every robot, scenario and law: installed executables and parameter files that exist
     for robot, scenarios in (('scara', ('', 's2')), ('ur5e', ('', 'a2')), ('panda', ('a1',))):

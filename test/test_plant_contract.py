@@ -1,5 +1,5 @@
 """
-A plant written from the README's "plant contract" alone drives the controller node.
+A plant written from docs/plant_contract.md alone drives the controller node.
 
 The stand-in below uses rclpy and the message types only (not the package's sim, its
 conversions or its QoS): it stamps like a real driver (wall-clock epoch, the wrench 3 us
@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 from test_ros_nodes import CONTROLLER_FILES, NodeProcess
 
-README = Path(__file__).resolve().parents[1] / 'README.md'
+CONTRACT = Path(__file__).resolve().parents[1] / 'docs' / 'plant_contract.md'
 
 # contract point 7: Section IV's start, and point 1: the sample period
 Q0 = (-0.687349, 1.958424)
@@ -139,10 +139,9 @@ def reference_law() -> GuardedController:
                              sections['TaskConfig'])
 
 
-def test_the_readme_contract_states_the_start_this_plant_uses():
-    text = README.read_text()
-    contract = text[text.index('## The plant contract'):]
-    contract = contract[:contract.index('\n## ', 1)]
+def test_the_contract_states_the_start_this_plant_uses():
+    contract = CONTRACT.read_text()
+    assert contract.startswith('# The plant contract')
     assert 'q0 = (-0.687349, 1.958424) rad' in contract
     assert 'F = (3.535534, -3.535534) N in the base frame' in contract
     assert 'stamp_ns=' in contract and 'pair_tolerance' in contract

@@ -1,10 +1,10 @@
 """
-The demonstrations the README shows: what the package adds for a real arm, run offline.
+The demonstrations docs/real_robot.md shows: what the package adds for a real arm, run offline.
 
 Each is the offline ``simulate`` of a run the nodes give bit for bit (the tests compare
 them): the approach to the surface, tracking and the retract; a reference change from a
 topic; a gain change mid-run; the force low-pass on a noisy sensor. :func:`write_demos`
-computes the figures and the numbers the README quotes.
+computes the figures and the numbers docs/real_robot.md quotes.
 """
 
 from __future__ import annotations
@@ -327,7 +327,7 @@ def impact_sweep(stiffness=(500.0, 1500.0, 5000.0, 15000.0, 50000.0)) -> dict:
 
 
 def demos_markdown(numbers: dict) -> str:
-    """Write the README's block of demonstration numbers (what :func:`write_demos` measured)."""
+    """Write the guide's block of demonstration numbers (what :func:`write_demos` measured)."""
     a, r = numbers['approach_retract'], numbers['reference_change']
     g, f, i = numbers['gain_change'], numbers['force_filter'], numbers['impact_sweep']
     peaks = ', '.join(f'{k:g} N/m: {v:.2f} N' for k, v in i['peaks'].items())

@@ -2,7 +2,7 @@
 The offline study of Section IV: the six runs, their tables, claims and readings.
 
 S1, S2 x ARC, DRC, AC, as Markdown: what ``arc-force-control study`` prints and the
-README's results block holds.
+results block of docs/results.md (and the README's table) holds.
 """
 
 from __future__ import annotations

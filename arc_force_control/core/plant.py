@@ -130,7 +130,7 @@ class Plant:
         (:func:`~arc_force_control.core.integrators.locate_switch`) and the rest of the step
         is integrated with the new sign. From rest (rdot_p = 0) or when the new sign does not
         hold (sticking) the step keeps the true sign() at every stage. This keeps RK4's order
-        (see the convergence study in the README). ``rdot_p`` is the switching function at
+        (see the convergence study in docs/performance.md). ``rdot_p`` is the switching function at
         (t, x) when the caller already has it (:meth:`output` computes it).
         """
         f = self.derivatives
