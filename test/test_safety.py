@@ -8,10 +8,10 @@ import math
 
 from arc_force_control.core.arc import ArcLaw
 from arc_force_control.core.controller import ArcController
+from arc_force_control.core.input_guard import InputGuard, Measurement, RejectedInput
 from arc_force_control.core.params import SafetyConfig
 from arc_force_control.core.projection import outer_bounds
-from arc_force_control.core.safety import (ContactMonitor, GuardedController, InputGuard,
-                                           Measurement, RejectedInput, SafetyCounters,
+from arc_force_control.core.safety import (ContactMonitor, GuardedController, SafetyCounters,
                                            SafetyLayer)
 from arc_force_control.core.simulate import Simulator
 import numpy as np

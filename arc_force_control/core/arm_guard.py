@@ -48,8 +48,8 @@ from .arm_law import SingularPosture
 from .arm_params import ArmSafetyConfig
 from .arm_supervisor import ArmApproachConfig, ArmTaskSupervisor, PHASE_CODES
 from .certificate import CertificateSample
-from .safety import (CEILING_FACTOR, ContactMonitor, InputGuard, Measurement, RejectedInput,
-                     SafetyCounters, SafetyLayer)
+from .input_guard import InputGuard, Measurement, RejectedInput
+from .safety import CEILING_FACTOR, ContactMonitor, SafetyCounters, SafetyLayer
 from .stop import StopReaction
 from .wrench_check import WrenchCheck
 

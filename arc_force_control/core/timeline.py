@@ -15,7 +15,7 @@ the stamps [ns] of its inputs.
 
 from __future__ import annotations
 
-from .safety import RejectedInput
+from .input_guard import RejectedInput
 
 __all__ = ['StampTimeline']
 

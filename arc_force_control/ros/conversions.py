@@ -27,7 +27,7 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from ..cdr import (CdrError, CommandRecord, decode_command, label_stamp, STAMP_LABEL,
                    WrenchRecord)
-from ..core.safety import RejectedInput
+from ..core.input_guard import RejectedInput
 
 __all__ = ['InputError', 'decode_raw', 'stamp_to_ns', 'ns_to_stamp', 'joint_state_to_arrays',
            'wrench_to_force_xy', 'make_joint_state', 'make_wrench', 'make_effort_command',
