@@ -22,6 +22,7 @@
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>lifecycle_msgs</exec_depend>
   <exec_depend>trajectory_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <!-- the launch file; the nodes run without it -->
   <exec_depend>launch</exec_depend>

@@ -27,7 +27,7 @@ import os
 
 PACKAGE = 'arc_force_control'
 
-#: The launch arguments and their defaults (the README lists the same).
+#: The launch arguments and their defaults (docs/nodes.md lists the same).
 ARGUMENTS = {
     'robot': 'scara',
     'scenario': '',
@@ -60,10 +60,10 @@ def node_specs(arg, config: str) -> list:
         scenario = arg('scenario') or 's1'
         controller = ('controller_node', 'arc_controller', [
             os.path.join(config, 'robot.yaml'), os.path.join(config, 'controller.yaml'),
-            *extra, {'mode': law, 'timing': timing, 'autostart': arg('autostart') == 'true'}])
+            {'mode': law, 'timing': timing, 'autostart': arg('autostart') == 'true'}, *extra])
         sim = ('sim_node', 'scara_sim', [
             os.path.join(config, 'robot.yaml'), os.path.join(config, 'sim.yaml'),
-            os.path.join(config, 'scenarios', scenario + '.yaml'), *extra, sim_common])
+            os.path.join(config, 'scenarios', scenario + '.yaml'), sim_common, *extra])
     else:
         arms = os.path.join(config, 'arms')
         scenario = arg('scenario') or 'a1'
@@ -74,16 +74,16 @@ def node_specs(arg, config: str) -> list:
         own = {'mode': law, 'timing': timing, 'autostart': arg('autostart') == 'true'}
         if arg('sim') == 'true':
             own.update(ft_tare=_free_air(robot, scenario), force_lowpass=30.0)
-        controller = ('arm_controller_node', 'arc_controller', [*files, *extra, own])
+        controller = ('arm_controller_node', 'arc_controller', [*files, own, *extra])
         sim = ('arm_sim_node', 'arm_sim', [
             os.path.join(arms, f'{robot}.yaml'),
-            os.path.join(arms, 'scenarios', scenario + '.yaml'), *extra, sim_common])
+            os.path.join(arms, 'scenarios', scenario + '.yaml'), sim_common, *extra])
     nodes = [controller]
     if arg('sim') == 'true':
         nodes.append(sim)
     if record:
         # a recording is for analysis: every sample's internals (the node's default is 10)
-        controller[2][-1]['internals_every'] = 1
+        next(p for p in controller[2] if isinstance(p, dict))['internals_every'] = 1
         nodes.append(('recorder_node', 'arc_recorder', [{'output': record}]))
     return nodes
 

@@ -11,8 +11,16 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PKG = ROOT / 'arc_force_control'
-ROS_MODULES = ('rclpy', 'std_msgs', 'sensor_msgs', 'geometry_msgs', 'rosgraph_msgs',
-               'builtin_interfaces', 'rcl_interfaces', 'arc_force_control.ros')
+#: Every ROS package the code may import (package.xml names each it does), and the ROS room.
+ROS_PACKAGES = ('rclpy', 'std_msgs', 'sensor_msgs', 'geometry_msgs', 'rosgraph_msgs',
+                'builtin_interfaces', 'rcl_interfaces', 'diagnostic_msgs', 'std_srvs',
+                'lifecycle_msgs', 'trajectory_msgs', 'nav_msgs', 'ament_index_python',
+                'launch', 'launch_ros')
+#: What the core and the analysis never import: the client library, the message packages,
+#: launch and the ROS room. ament_index_python, a plain lookup of installed share folders,
+#: is allowed (core/params.py finds an installed config/ with it).
+ROS_MODULES = tuple(p for p in ROS_PACKAGES if p != 'ament_index_python') + (
+    'arc_force_control.ros',)
 
 
 def imported_modules(path: Path, root: Path = ROOT):
@@ -24,9 +32,12 @@ def imported_modules(path: Path, root: Path = ROOT):
         elif isinstance(node, ast.ImportFrom):
             if node.level:  # relative: resolve against the package path
                 parts = path.relative_to(root).with_suffix('').parts[:-node.level]
-                yield '.'.join(parts + ((node.module,) if node.module else ()))
+                module = '.'.join(parts + ((node.module,) if node.module else ()))
             else:
-                yield node.module
+                module = node.module
+            yield module
+            # ``from arc_force_control import ros``: the name may be a module itself
+            yield from (f'{module}.{a.name}' for a in node.names)
 
 
 def test_core_and_analysis_never_import_ros():
@@ -44,9 +55,12 @@ def test_the_walk_catches_a_ros_import(tmp_path):
     core = tmp_path / 'arc_force_control' / 'core'
     core.mkdir(parents=True)
     bad = core / 'probe.py'
-    bad.write_text('from rclpy.node import Node\nfrom ..ros import controller_node\n')
+    bad.write_text('from rclpy.node import Node\nfrom ..ros import controller_node\n'
+                   'from .. import ros\nimport nav_msgs.msg\n')
     found = list(imported_modules(bad, tmp_path))
     assert 'rclpy.node' in found and 'arc_force_control.ros' in found
+    assert 'arc_force_control.ros' in found and 'nav_msgs.msg' in found
+    assert found.count('arc_force_control.ros') == 2   # ..ros, and .. import ros
 
 
 def module_graph(root: Path = ROOT, package: str = 'arc_force_control') -> dict:
@@ -55,7 +69,7 @@ def module_graph(root: Path = ROOT, package: str = 'arc_force_control') -> dict:
 
     Every import counts, those inside functions too: a lazy import hides a circle from the
     interpreter, not from a reader. ``from x import name`` counts ``x.name`` when that is a
-    module, else ``x``.
+    module, else ``x`` (so ``from . import sibling`` is no edge to the package's __init__).
     """
     paths = {}
     for path in (root / package).rglob('*.py'):
@@ -71,8 +85,10 @@ def module_graph(root: Path = ROOT, package: str = 'arc_force_control') -> dict:
             elif isinstance(node, ast.ImportFrom):
                 base = here[:len(here) - node.level + 1] if node.level else []
                 module = '.'.join(base + ([node.module] if node.module else []))
-                found.update(f'{module}.{a.name}' for a in node.names)
-                found.add(module)
+                names = [f'{module}.{a.name}' for a in node.names]
+                found.update(names)
+                if not all(n in paths for n in names):   # a name from a module, not a module
+                    found.add(module)
         targets = set()
         for mod in found:
             while mod and mod not in paths:   # a name imported from a module: the module
@@ -130,7 +146,11 @@ def test_the_walk_finds_a_circle_hidden_in_a_function(tmp_path):
     (core / 'b.py').write_text('from . import c\n')
     (core / 'c.py').write_text('def f():\n    from ..core.a import g\n')
     (core / 'd.py').write_text('from .a import thing\n')   # outside the circle
+    # a package that re-exports its modules: no circle with them
+    (core / '__init__.py').write_text('from .d import thing\n')
+    (core / 'e.py').write_text('from . import d\n')
     graph = module_graph(tmp_path, 'pkg')
+    assert graph['pkg.core.e'] == {'pkg.core.d'}
     assert circles(graph) == [['pkg.core.a', 'pkg.core.b', 'pkg.core.c']]
     (core / 'c.py').write_text('def f():\n    pass\n')
     assert circles(module_graph(tmp_path, 'pkg')) == []
@@ -139,15 +159,28 @@ def test_the_walk_finds_a_circle_hidden_in_a_function(tmp_path):
 def test_the_rooms_import_downwards_only():
     """The core imports no room above it, the analysis neither ROS nor the CLI, ROS not the CLI."""
     graph = module_graph()
-    above = {'core': ('arc_force_control.analysis', 'arc_force_control.ros',
-                      'arc_force_control.cli'),
-             'analysis': ('arc_force_control.ros', 'arc_force_control.cli'),
-             'ros': ('arc_force_control.cli',)}
-    wrong = [f'{m} imports {t}' for m, targets in graph.items() for t in targets
-             for room, banned in above.items()
-             if m.startswith(f'arc_force_control.{room}.')
-             and any(t == b or t.startswith(b + '.') for b in banned)]
-    assert wrong == []
+    rooms = ('core', 'analysis', 'ros', 'cli')
+    above = {'core': rooms[1:], 'analysis': rooms[2:], 'ros': rooms[3:],
+             'cdr': rooms, 'robots': rooms}   # cdr and the URDFs stand below every room
+    assert wrong_imports(graph, above) == []
+
+
+def wrong_imports(graph: dict, above: dict) -> list[str]:
+    """Return the imports of a room (its __init__ included) of a room it must not import."""
+    def room(module):
+        parts = module.split('.')
+        return parts[1] if len(parts) > 1 else ''
+    return sorted(f'{m} imports {t}' for m, targets in graph.items() for t in targets
+                  if room(t) in above.get(room(m), ()))
+
+
+def test_the_rooms_check_sees_an_upward_import():
+    graph = {'arc_force_control.core': {'arc_force_control.ros.runtime'},
+             'arc_force_control.ros.x': {'arc_force_control.core.arc'},
+             'arc_force_control.cdr': {'arc_force_control.analysis.bag'}}
+    assert wrong_imports(graph, {'core': ('ros',), 'cdr': ('analysis',)}) == [
+        'arc_force_control.cdr imports arc_force_control.analysis.bag',
+        'arc_force_control.core imports arc_force_control.ros.runtime']
 
 
 def test_the_architecture_page_lists_every_module_and_no_other():
@@ -158,9 +191,12 @@ def test_the_architecture_page_lists_every_module_and_no_other():
         folder = PKG / room if room else PKG
         title = f'(`arc_force_control/{room + "/" if room else ""}`)'
         section = text.split(title, 1)[1].split('\n## ', 1)[0]
-        listed = re.findall(r'^\| `(\w+)` \|', section, flags=re.M)
+        rows = dict(re.findall(r'^\| `(\w+)` \| (.*) \|$', section, flags=re.M))
         present = sorted(p.stem for p in folder.glob('*.py') if p.name != '__init__.py')
-        assert sorted(listed) == present, (room, set(listed) ^ set(present))
+        assert sorted(rows) == present, (room, set(rows) ^ set(present))
+        for name, what in rows.items():   # the module's own summary line
+            doc = ast.get_docstring(ast.parse((folder / f'{name}.py').read_text()))
+            assert what == doc.strip().splitlines()[0].replace('|', '/'), name
 
 
 def test_importing_the_core_loads_no_ros_module():
@@ -209,9 +245,7 @@ def test_package_xml_names_every_ros_package_the_code_imports():
     """Each message, service and ROS Python package imported anywhere has an exec_depend."""
     pkg = ET.parse(ROOT / 'package.xml').getroot()
     deps = {e.text for e in pkg.findall('exec_depend')}
-    ros = {'rclpy', 'std_msgs', 'sensor_msgs', 'geometry_msgs', 'rosgraph_msgs',
-           'builtin_interfaces', 'rcl_interfaces', 'diagnostic_msgs', 'std_srvs',
-           'lifecycle_msgs', 'trajectory_msgs', 'ament_index_python', 'launch', 'launch_ros'}
+    ros = set(ROS_PACKAGES)
     used = set()
     for path in [*PKG.rglob('*.py'), *(ROOT / 'launch').glob('*.py')]:
         for mod in imported_modules(path):
@@ -265,7 +299,7 @@ def test_the_launch_file_compiles_names_installed_executables_and_existing_files
                         for p in params:
                             assert isinstance(p, dict) or Path(p).is_file(), p
                     own = nodes[0][2][-1]
-                    assert own['mode'] == law
+                    assert isinstance(own, dict) and own['mode'] == law
                     # a recording gets every sample's internals, for an exact analysis
                     assert own.get('internals_every') == (1 if record else None)
                     if arm and sim == 'true':
@@ -273,6 +307,17 @@ def test_the_launch_file_compiles_names_installed_executables_and_existing_files
                     if arm and law == 'hybrid':
                         assert any(str(p).endswith(f'tuned/{robot}_hybrid.yaml')
                                    for p in nodes[0][2])
+    # a params_file is read last by every node: its values win over the arguments' (a real
+    # arm's timing: realtime and autostart: false in the cell's file stay)
+    for robot in ('scara', 'ur5e'):
+        values = {**module.ARGUMENTS, 'robot': robot, 'sim': 'true', 'record': 'r.mcap',
+                  'params_file': 'cell.yaml'}
+        nodes = module.node_specs(values.__getitem__, str(ROOT / 'config'))
+        assert [n[2][-1] for n in nodes[:2]] == ['cell.yaml', 'cell.yaml']
+        assert next(p for p in nodes[0][2] if isinstance(p, dict))['internals_every'] == 1
+        # recorder_node records no ~/truth: the sim must not wait for a reader of it
+        assert next(p for p in nodes[1][2] if isinstance(p, dict)).get(
+            'truth_subscribers', 0) == 0
     with pytest.raises(ValueError, match='robot:=kuka'):
         module.node_specs({**module.ARGUMENTS, 'robot': 'kuka'}.__getitem__, 'config')
     assert re.search(r'executable=exe', text)

@@ -388,6 +388,10 @@ class ArmSimNodeConfig(SimLoopConfig):
     publish_truth: bool = _p(True, "publish the plant's truth on ~/truth each sample (joints, "
                              'contact force, tool tip, surface rest position), to score a run '
                              'by it; a real arm has none')
+    truth_subscribers: int = _p(0, 'subscribers ~/truth must have before the run starts (the '
+                                'recorder of arc-force-control reproduce --robot: a sample '
+                                'published before its reader is matched never reaches it)',
+                                lo=0, hi=100)
 
 
 @dataclass(frozen=True)

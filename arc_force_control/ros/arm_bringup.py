@@ -131,6 +131,7 @@ def _run(spec: ArmRunSpec, cpus, progress) -> ArmRunResult:
             'min_subscribers': 2 if recording else 1,
             'clock_subscribers': 1 if recording else 0,
             'cpu_affinity': cpus[0] if cpus else -1, 'publish_truth': recording,
+            'truth_subscribers': 1 if recording else 0,
             **spec.sim_params}},
     }))
     ctrl_cmd = node_command('arm_controller_node', [*ctrl_files, overrides])

@@ -87,16 +87,10 @@ class ArmSimNode(SimNode):
         return self.node_config.sample_period
 
     def _controller_connected(self) -> bool:
-        """
-        Return whether the run may start: the SCARA sim's condition, and the truth's readers.
-
-        A recorder reads ``/clock`` and the truth alike: the truth waits for as many readers
-        as ``clock_subscribers`` asks of ``/clock``, since a sample published before its
-        reader is matched never reaches the bag.
-        """
+        """Return whether the run may start: the SCARA sim's condition, and the truth's readers."""
         return super()._controller_connected() and (
             self.pub_truth is None
-            or self.pub_truth.get_subscription_count() >= self.node_config.clock_subscribers)
+            or self.pub_truth.get_subscription_count() >= self.node_config.truth_subscribers)
 
     def publish_sample(self) -> None:
         """Publish the wrench, /joint_states and /clock of the current sample (that order)."""
