@@ -28,11 +28,11 @@ from typing import Any, Sequence
 
 import yaml
 
+from .analysis.study import SCENARIOS
 from .core.loading import load_run, load_safety, load_sensor, split_overrides
 from .core.params import (config_dir, ConfigError, INTERNALS_EVERY, MODES, PAPER_MODES,
                           SensorConfig, specs)
 
-SCENARIOS = ('s1', 's2')   # Section IV's (analysis.study runs both)
 #: The robots ``simulate --robot`` takes: Section IV's SCARA, and the general arms.
 ROBOTS = ('scara', 'ur5e', 'panda')
 ARM_SCENARIOS = ('a1', 'a2')
@@ -190,16 +190,22 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _node_overrides(items) -> tuple[dict, dict]:
+    """Route ``--set`` values to the controller's and the sim's ROS parameters."""
+    values = _parse_set(items)
+    ctrl_over, sim_over, safety_over = split_overrides(values)
+    sim_over.update({k: v for k, v in values.items() if k in specs(SensorConfig)})
+    return {**ctrl_over, **safety_over}, sim_over
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from .analysis.metrics import run_metrics
     from .ros.bringup import run, RunFailed, RunSpec
-    values = _parse_set(args.set)
-    ctrl_over, sim_over, safety_over = split_overrides(values)
-    sim_over.update({k: v for k, v in values.items() if k in specs(SensorConfig)})
+    ctrl_over, sim_over = _node_overrides(args.set)
     # the node's default internals rate, unless a recording (analyzed later) wants them all
     every = args.internals_every if args.internals_every else (1 if args.record else None)
     spec = RunSpec(args.scenario, args.controller, args.duration, args.realtime,
-                   args.params_file, {**ctrl_over, **safety_over}, sim_over,
+                   args.params_file, ctrl_over, sim_over,
                    log_dir=args.log_dir,
                    record=args.record, pin=args.pin, internals_every=every)
     t0 = time.perf_counter()
@@ -301,7 +307,11 @@ def cmd_reproduce_arm(args: argparse.Namespace) -> int:
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     if args.robot != 'scara':
+        if args.set:
+            raise ConfigError('reproduce --robot takes no --set: give the arm nodes a '
+                              'parameter file (run the nodes by hand, docs/real_arm.md)')
         return cmd_reproduce_arm(args)
+    ctrl_over, sim_over = _node_overrides(args.set)
     if args.duration is None:
         args.duration = 10.0
     if args.out is None:
@@ -313,7 +323,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     runs = [(s, m) for s in SCENARIOS for m in PAPER_MODES]
     bags = [out / f'{scenario}_{mode}.mcap' for scenario, mode in runs]
-    specs = [RunSpec(scenario, mode, args.duration, record=str(bag),
+    specs = [RunSpec(scenario, mode, args.duration, controller_params=ctrl_over,
+                     sim_params=sim_over, record=str(bag),
                      log_dir=str(out / 'logs' / f'{scenario}_{mode}'), pin=args.pin)
              for (scenario, mode), bag in zip(runs, bags)]
     # lock-step loops are latency-bound and discovery waits idle: two runs per core
@@ -554,7 +565,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument('--pin', action=argparse.BooleanOptionalAction, default=False,
                    help="put a lock-step run's nodes on one CPU (a recorder on the next); "
                         'default: wherever the scheduler puts them. Which is faster depends '
-                        'on the machine: benchmarks/bench_ros.py measures both')
+                        'on the machine: benchmarks/bench_ros.py measures both. A real-time '
+                        'run stays unpinned (both nodes work at once)')
     r.set_defaults(func=cmd_run)
 
     a = sub.add_parser('analyze', help='metrics, a report and figures from recorded bags',

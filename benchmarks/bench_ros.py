@@ -1,37 +1,41 @@
 """
 Benchmark the ROS nodes against the floors of this machine, measured in the same run.
 
-Prints figures; asserts nothing. This VM's speed drifts by up to 2x within minutes, so every
-figure is printed beside a floor measured right next to it, over repeats (min / median /
-max); ``--markdown FILE`` writes them as a table (``make bench`` writes
-docs/performance_ros.md):
+Prints figures; asserts nothing. A small VM's speed drifts by up to 2x within minutes, so
+every figure is printed beside a floor measured right next to it, over repeats (min / median
+/ max, and the count where a row spans more or fewer values); ``--markdown FILE`` writes
+them as a table (``make bench`` writes docs/bench/ros.md):
 
-* lock-step: the sim's loop over a 10 s run (S1 ARC, S1 DRC, S2 AC) through
-  ``arc-force-control run`` with the controller's defaults, unpinned (the default) and on
-  one CPU, each against the transport floor measured right before it (``transport_floor.py``:
-  the same messages, no law, no plant) in its own placement and unpinned. Targets: loop <=
-  1.3x the unpinned floor; overhead = loop - floor - work <= 0.15x the floor, work = the
-  plant's integration and the law's compute per sample (the nodes' own phase figures) times
-  the samples. Which placement's S1 ARC loop measured faster;
+* start-up: the command ``arc-force-control run`` (a new process, as a user starts it) to
+  the sim's first sample, against a bare rclpy process that joins a running one, measured
+  right before it; target <= that + 1.0 s;
+* lock-step: the sim's loop over a 10 s run (S1 ARC, S1 DRC, S2 AC) through ``run`` with
+  the controller's defaults, unpinned (the default) and on one CPU as pairs in alternating
+  order, each against the transport floor measured right before it (``transport_floor.py``:
+  the same messages on the cheapest paths rclpy has, no law, no plant) in its own
+  placement and unpinned. Targets: loop <= 1.3x the unpinned floor; overhead = loop - floor
+  - work <= 0.15x the floor, work = the plant's integration and the law's compute per
+  sample (the nodes' own phase figures) times the samples; and the least the loop can be,
+  (floor + work) / floor. Which placement measured faster, and each node's per-sample
+  breakdown;
 * the sim's share of the overhead: sim_node against the floor's answer;
-* start-up: from the call of ``run`` to the sim's first sample of each run above, against
-  a bare rclpy process started 2 s after another until matched, measured right before it;
-  target <= that + 1.0 s;
 * the cost of ~/internals on every sample against the default (every 10th), as pairs,
   unpinned and with the monitor that takes them off the nodes' CPU;
 * recording: the same run with and without recording every topic to MCAP (internals on
-  every sample in both), as pairs, beside what one more raw reader of every topic costs the
-  floor; target <= +10 %;
+  every sample in both), as pairs, beside the same pair on the bare pattern (a third
+  process reading every topic against one reading the commands); target <= +10 %;
 * real time at 500 Hz: p99 of abs(period - T), missed samples, watchdog trips while the sim
-  runs, beside a bare 500 Hz deadline loop's own p99 and misses (targets: bare + 0.1 ms,
-  bare + 0.1 %, 0);
-* controller_node peak resident memory (target <= 80 MB) beside a bare rclpy node's;
+  runs, beside a bare 500 Hz deadline loop of the same length that sleeps to its deadlines
+  as the sim does (skipping whole late periods, GC off, SCHED_FIFO where allowed); targets:
+  bare + 0.1 ms, bare + 0.1 %, 0;
 * the arms: a1 ARC 10 s lock-step through ``arm_sim_node`` and ``arm_controller_node`` on
   the UR5e and the Panda (unpinned), each against the floor with its number of joints and
-  beside S1 ARC through the SCARA's nodes (target 1.3x), and the arm controller's peak
-  resident memory with pinocchio loaded (target <= 150 MB);
-* with ``--reproduce``: ``arc-force-control reproduce`` (target 30 s) and ``reproduce --robot
-  ur5e`` (target 60 s) end to end, with the CPU their processes used.
+  an S1 ARC run through the SCARA's nodes right before it (target 1.3x);
+* memory: each controller's peak resident memory (targets 80 MB, 150 MB with pinocchio)
+  beside the floor's answer, a bare rclpy node taking the same messages;
+* with ``--reproduce``: ``arc-force-control reproduce`` unpinned and with ``--pin``
+  (target 30 s) and ``reproduce --robot ur5e`` (target 60 s) end to end, with the CPU their
+  processes used.
 
     python benchmarks/bench_ros.py [--repeat N] [--realtime-duration S] [--reproduce]
                                    [--skip lockstep internals recording realtime arm]
@@ -57,53 +61,59 @@ SAMPLES = 5001
 RUNS = (('s1', 'arc'), ('s1', 'drc'), ('s2', 'ac'))
 
 
+#: How many repeats a figure has when it has one per repeat (main sets it); a row with
+#: another count says how many values it spans.
+REPEATS = [3]
+
+
 def spread(values, unit='', scale=1.0, digits=3) -> str:
-    """Format min / median / max of values."""
+    """Format min / median / max of values, and their count if it is not one per repeat."""
     v = [x * scale for x in values]
+    n = '' if len(v) == REPEATS[0] else f' (n = {len(v)})'
     return (f'{min(v):.{digits}g} / {statistics.median(v):.{digits}g} / {max(v):.{digits}g}'
-            f'{unit}')
+            f'{unit}{n}')
 
 
-def _role(role: str, cpu: int | None = None) -> subprocess.Popen:
-    """Start ``transport_floor.py role`` in the background, on ``cpu`` if given."""
+def _role(role: str, cpu: int | None = None, *args: str) -> subprocess.Popen:
+    """Start ``transport_floor.py role args`` in the background, on ``cpu`` if given."""
     pin = None if cpu is None else (lambda: os.sched_setaffinity(0, {cpu}))
-    return subprocess.Popen([sys.executable, str(HERE / 'transport_floor.py'), role],
+    return subprocess.Popen([sys.executable, str(HERE / 'transport_floor.py'), role, *args],
                             env=dict(os.environ), stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL, preexec_fn=pin)
 
 
+def _vm_hwm_mb(pid: int) -> float:
+    """Return a live process's own peak resident memory (VmHWM) [MB]."""
+    with open(f'/proc/{pid}/status') as f:
+        return next(int(line.split()[1]) for line in f if line.startswith('VmHWM:')) / 1024
+
+
 def transport_floor(samples: int = SAMPLES, cpu: int | None = None, joints: int = 2,
-                    listener: bool = False, listener_cpu: int | None = None) -> float:
+                    listener: str | None = None, listener_cpu: int | None = None,
+                    memory: list | None = None) -> float:
     """
     Time the bare lock-step pattern for ``samples`` samples [s], both on ``cpu`` if given.
 
-    ``listener``: with one more raw reader of every topic (on ``listener_cpu`` if given).
+    ``listener``: a third process reading the topics (``'all'``, or ``'none'``: only the
+    commands), on ``listener_cpu`` if given. ``memory``: append the answer's peak resident
+    memory (the controller's counterpart) after the run.
     """
     pin = None if cpu is None else (lambda: os.sched_setaffinity(0, {cpu}))
-    background = [_role('answer', cpu)] + ([_role('listen', listener_cpu)] if listener else [])
+    answer = _role('answer', cpu)
+    background = [answer] + ([_role('listen', listener_cpu, listener)] if listener else [])
+    readers = 2 if listener == 'all' else 1
     try:
         out = subprocess.run([sys.executable, str(HERE / 'transport_floor.py'), 'plant',
-                              str(samples), str(joints), str(1 + listener)],
+                              str(samples), str(joints), str(readers)],
                              env=dict(os.environ), capture_output=True, text=True,
                              timeout=300, preexec_fn=pin).stdout
+        if memory is not None:
+            memory.append(_vm_hwm_mb(answer.pid))
     finally:
         for p in background:
             p.terminate()
             p.wait(timeout=10)
     return float(re.search(r'samples in ([\d.]+) s', out).group(1))
-
-
-def bare_node_rss(joints: int = 2) -> float:
-    """Peak resident memory [MB] of the floor's plant: a bare rclpy node with these messages."""
-    answer = _role('answer')
-    try:
-        out = subprocess.run([sys.executable, str(HERE / 'transport_floor.py'), 'plant', '500',
-                              str(joints)], env=dict(os.environ), capture_output=True,
-                             text=True, timeout=120).stdout
-    finally:
-        answer.terminate()
-        answer.wait(timeout=10)
-    return float(re.search(r'peak resident memory ([\d.]+) MB', out).group(1))
 
 
 def _config(*names: str) -> list[str]:
@@ -149,7 +159,7 @@ def sim_overhead_figures(table: 'Table', repeat: int) -> None:
 
 def _phase(log: str, name: str) -> float:
     """Return a node's time per sample [us] of phase ``name`` from its 'time per sample' line."""
-    m = re.search(rf'time per sample: [^\n]*?\b{name} (\d+) us', log)
+    m = re.search(rf'time per sample: [^\n]*?\b{name} ([\d.]+) us', log)
     if m is None:
         raise RuntimeError(f"no {name!r} phase in the node's time per sample: {log[-500:]}")
     return float(m.group(1))
@@ -163,16 +173,16 @@ def _first_sample_epoch(sim_log: str) -> float:
     return float(m.group(1))
 
 
-def _loop_figures(res, loop_samples: int, t_call: float) -> dict:
-    """Loop, work (the plant's integration and the law's compute), start-up, breakdowns."""
+def _loop_figures(res, loop_samples: int) -> dict:
+    """Loop, work (the plant's integration and the law's compute), breakdowns, memory."""
     loop = float(re.search(r', ([\d.]+) s wall', res.sim_log).group(1))
     work = (_phase(res.sim_log, 'integrate') + _phase(res.controller_log, 'compute')) \
         * 1e-6 * loop_samples
     sim = re.search(r'time per sample: (.*?) per sample', res.sim_log)
     ctl = re.search(r'time per sample: (.*?) per sample', res.controller_log)
     mem = re.search(r'peak resident memory ([\d.]+) MB', res.controller_log)
-    return {'loop': loop, 'work': work, 'startup': _first_sample_epoch(res.sim_log) - t_call,
-            'sim': sim.group(1) if sim else '?', 'controller': ctl.group(1) if ctl else '?',
+    return {'loop': loop, 'work': work, 'sim': sim.group(1) if sim else '?',
+            'controller': ctl.group(1) if ctl else '?',
             'rss': float(mem.group(1)) if mem else float('nan')}
 
 
@@ -180,15 +190,14 @@ def lock_step(scenario: str, mode: str, log_dir: Path, record: str | None = None
               pin: bool = False, internals_every: int | None = None,
               cpus: tuple[int, int, int] | None = None) -> dict:
     """
-    One 10 s lock-step run through ``run``: loop, work, start-up, breakdowns, memory.
+    One 10 s lock-step run through ``run``: loop, work, breakdowns, memory.
 
     ``internals_every`` None: the controller's default, what ``arc-force-control run`` uses.
     ``cpus``: (sim, controller, monitor) CPUs; None: ``run``'s own placement.
     """
-    t_call = time.time()
     res = run(RunSpec(scenario, mode, 10.0, log_dir=str(log_dir), record=record, pin=pin,
                       internals_every=internals_every, cpus=cpus))
-    return _loop_figures(res, SAMPLES - 1, t_call)
+    return _loop_figures(res, SAMPLES - 1)
 
 
 def late_joiner_floor() -> float:
@@ -206,20 +215,44 @@ def late_joiner_floor() -> float:
     return float(re.search(r'matched at ([\d.]+)', out).group(1)) - t0
 
 
-def deadline_floor(seconds: float, period_ns: int = 2_000_000) -> dict:
-    """Measure a bare 500 Hz deadline loop (sleep to each deadline, nothing else)."""
+def deadline_floor(seconds: float, period_ns: int = 2_000_000, priority: int = 50) -> dict:
+    """
+    Measure a bare 500 Hz deadline loop: sleep to each deadline, nothing else.
+
+    As the sim's real-time loop does: absolute deadlines, whole periods late skipped (no
+    burst), the cyclic garbage collector off, and SCHED_FIFO at ``priority`` where this
+    process may have it (the nodes' ``realtime_priority``); ``fifo`` says whether it got it.
+    """
+    import gc
     from arc_force_control.ros.runtime import PeriodMeter
     meter = PeriodMeter(period_ns)
     n = int(seconds * 1e9 / period_ns)
-    deadline = time.monotonic_ns() + period_ns
-    for _ in range(n):
-        left = deadline - time.monotonic_ns()
-        if left > 0:
-            time.sleep(left * 1e-9)
-        meter.tick(time.monotonic_ns())
-        deadline += period_ns
+    try:
+        saved = os.sched_getscheduler(0), os.sched_getparam(0)
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        fifo = True
+    except (AttributeError, OSError):
+        saved, fifo = None, False
+    gc_was = gc.isenabled()
+    gc.disable()
+    try:
+        deadline = time.monotonic_ns() + period_ns
+        for _ in range(n):
+            left = deadline - time.monotonic_ns()
+            if left > 0:
+                time.sleep(left * 1e-9)
+            now = time.monotonic_ns()
+            meter.tick(now)
+            if now - deadline >= period_ns:   # a whole period late: skip the slots
+                deadline += (now - deadline) // period_ns * period_ns
+            deadline += period_ns
+    finally:
+        if gc_was:
+            gc.enable()
+        if saved is not None:
+            os.sched_setscheduler(0, saved[0], saved[1])
     return {'p99': meter.errors.percentile(99), 'max': meter.errors.max_ns * 1e-9,
-            'missed': meter.missed, 'periods': meter.errors.n}
+            'missed': meter.missed, 'periods': meter.errors.n, 'fifo': fifo}
 
 
 def realtime(seconds: float, log_dir: Path) -> dict:
@@ -281,23 +314,22 @@ def lock_step_figures(table: Table, repeat: int, log_dir: Path, rss: list) -> st
 
     Each run gets the floor measured right before it in its own placement and the unpinned
     one (the reference). Overhead = loop - floor - work, work = the sim's integration plus
-    the controller's compute per sample times the samples, all from the same run. Returns
-    the placement whose S1 ARC loop measured faster (median).
+    the controller's compute per sample times the samples, all from the same run. The two
+    placements of a run go as a pair, their order alternating. Returns the placement whose
+    S1 ARC loop measured faster (the median of the pairs' ratios).
     """
     cpu = sorted(os.sched_getaffinity(0))[0]
     floors = {name: [] for name, _, _ in PLACEMENTS}
     figs = {(name, key): [] for name, _, _ in PLACEMENTS for key in RUNS}
     breakdown = {}
-    for _ in range(repeat):
+    for i in range(repeat):
         for key in RUNS:
-            for name, pin, floor_cpu in PLACEMENTS:
-                late = late_joiner_floor()
+            for name, pin, floor_cpu in (PLACEMENTS if i % 2 == 0 else PLACEMENTS[::-1]):
                 floors[name].append(transport_floor(cpu=None if floor_cpu is None else cpu))
                 if name != 'unpinned':
                     floors['unpinned'].append(transport_floor())
                 r = lock_step(*key, log_dir / 'ls', pin=pin)
                 r['floor'], r['reference'] = floors[name][-1], floors['unpinned'][-1]
-                r['startup_floor'] = late
                 figs[name, key].append(r)
                 rss.append(r['rss'])
                 breakdown[name, key] = (r['sim'], r['controller'])
@@ -308,22 +340,43 @@ def lock_step_figures(table: Table, repeat: int, log_dir: Path, rss: list) -> st
         for key in RUNS:
             loop_rows(table, f'lock-step {key[0].upper()} {key[1].upper()} 10 s, {name}',
                       figs[name, key], 'reference', 'unpinned floor')
-    every = [r for rs in figs.values() for r in rs]
-    table.add('start-up, `run` called to the first sample (every run above)',
-              spread([r['startup'] for r in every], ' s'))
-    late_floors = [r['startup_floor'] for r in every]
-    table.add('start-up floor measured right before each run: a bare rclpy process started '
-              '2 s after another, until matched', spread(late_floors, ' s'))
-    table.add('start-up - the floor before it', spread([r['startup'] - r['startup_floor']
-                                                        for r in every], ' s'), '<= 1.0 s')
-    medians = {name: statistics.median(r['loop'] for r in figs[name, RUNS[0]])
-               for name, _, _ in PLACEMENTS}
-    faster = min(medians, key=medians.get)
-    print(f'S1 ARC medians: {medians}; faster here: {faster}')
+    pairs = zip(figs['unpinned', RUNS[0]], figs['one CPU', RUNS[0]])
+    ratios = [pinned['loop'] / free['loop'] for free, pinned in pairs]
+    table.add('S1 ARC loop, one CPU / unpinned, pairs in alternating order', spread(ratios, 'x'))
+    # the scheduler's unless one CPU was faster in every pair: a fixed pinning must earn it
+    faster = 'one CPU' if max(ratios) < 1.0 else 'unpinned'
     for (name, key), (sim, ctl) in breakdown.items():
-        print(f'  per sample, last {key[0].upper()} {key[1].upper()} run, {name}: sim {sim}; '
-              f'controller {ctl}')
+        table.add(f'per sample, the last {key[0].upper()} {key[1].upper()} run, {name}',
+                  f'sim: {sim}; controller: {ctl}')
     return faster
+
+
+def startup_figures(table: Table, repeat: int, log_dir: Path) -> None:
+    """
+    Time ``arc-force-control run`` from its command to the sim's first sample.
+
+    The command is started as a user starts it (a new process: the interpreter, the imports,
+    the CLI), right after the late-joiner floor is measured; the first sample is the sim's
+    stamped "controller connected" line in the run's log. A 1 s run each.
+    """
+    starts, floors = [], []
+    for i in range(max(repeat, 3)):
+        floors.append(late_joiner_floor())
+        out = log_dir / f'startup_{i}'
+        t0 = time.time()
+        p = subprocess.run([sys.executable, '-m', 'arc_force_control.cli', 'run',
+                            '--scenario', 's1', '--controller', 'arc', '--duration', '1',
+                            '--log-dir', str(out)], env=dict(os.environ), capture_output=True,
+                           text=True, timeout=120)
+        if p.returncode != 0:
+            raise RuntimeError(f'run failed: {p.stdout[-500:]} {p.stderr[-500:]}')
+        starts.append(_first_sample_epoch((out / 'sim.log').read_text()) - t0)
+    table.add('start-up, the command `arc-force-control run` to the first sample',
+              spread(starts, ' s'))
+    table.add('start-up floor measured right before each: a bare rclpy process started 2 s '
+              'after another, until matched', spread(floors, ' s'))
+    table.add('start-up - the floor before it', spread([a - b for a, b in zip(starts, floors)],
+                                                       ' s'), '<= 1.0 s')
 
 
 def internals_figures(table: Table, repeat: int, log_dir: Path) -> None:
@@ -353,48 +406,72 @@ def recording_figures(table: Table, repeat: int, log_dir: Path) -> None:
     """
     Time recording every topic to MCAP against the same run without, as pairs.
 
-    Beside it, what one more reader of every topic costs the bare pattern (the floor with
-    ``transport_floor.py listen``, placed as the recorder is): the part of recording's cost
-    that lies in the middleware's delivery to one more reader, before any writing.
+    Beside it, the same pair on the bare pattern: a third process that reads only the
+    commands (as the run's monitor does) against one that reads every topic as bytes (as a
+    recorder's subscriptions do), placed as the recorder is: what delivering the sample's
+    messages to one more reader costs, before any writing.
     """
     pin = RunSpec().pin
     cpus = sorted(os.sched_getaffinity(0))
     cpu, other = (cpus[0], cpus[1 % len(cpus)]) if pin else (None, None)
     runs, floors = [], []
     for i in range(repeat):   # pairs, their order alternating: a drift hits both sides
-        loops = {}
-        for recorded in ((False, True) if i % 2 == 0 else (True, False)):
-            loops[recorded] = lock_step(
-                's1', 'arc', log_dir / f'r{int(recorded)}', internals_every=1, pin=pin,
-                record=str(log_dir / f'bench_{i}.mcap') if recorded else None)['loop']
+        order = (False, True) if i % 2 == 0 else (True, False)
+        loops = {recorded: lock_step(
+            's1', 'arc', log_dir / f'r{int(recorded)}', internals_every=1, pin=pin,
+            record=str(log_dir / f'bench_{i}.mcap') if recorded else None)['loop']
+            for recorded in order}
         runs.append(loops[True] / loops[False] - 1.0)
-        bare = {listener: transport_floor(cpu=cpu, listener=listener, listener_cpu=other)
-                for listener in ((False, True) if i % 2 == 0 else (True, False))}
+        bare = {every: transport_floor(cpu=cpu, listener='all' if every else 'none',
+                                       listener_cpu=other) for every in order}
         floors.append(bare[True] / bare[False] - 1.0)
     where = 'the recorder on the next CPU' if pin else 'unpinned'
     table.add(f'recording every topic to MCAP, S1 ARC 10 s, internals on every sample in both, '
               f'{where}, pairs', spread(runs, ' %', 100), '<= +10 %')
-    table.add('the transport floor with one more raw reader of every topic (no writing), '
-              'placed alike, pairs', spread(floors, ' %', 100))
+    table.add('the transport floor with a third process reading every topic against one '
+              'reading the commands only (no writing), placed alike, pairs',
+              spread(floors, ' %', 100), 'what one more reader costs the bare pattern')
+
+
+def realtime_figures(table: Table, repeat: int, seconds: float, log_dir: Path) -> None:
+    """Time S1 ARC in real time beside a bare deadline loop of the same length, in pairs."""
+    p99, missed, trips, bare_p99, bare_missed, fifo = [], [], [], [], [], []
+    for _ in range(repeat):
+        bare = deadline_floor(seconds)
+        r = realtime(seconds, log_dir / 'rt')
+        p99.append(r['p99'] * 1e3)
+        missed.append((r['missed'] + r['late']) / r['periods'] * 100)
+        trips.append(r['trips_mid_run'])
+        bare_p99.append(bare['p99'] * 1e3)
+        bare_missed.append(bare['missed'] / bare['periods'] * 100)
+        fifo.append(bare['fifo'])
+    label = f'real time S1 ARC {seconds:g} s at 500 Hz'
+    table.add(f'{label}: p99 of abs(period - T)', spread(p99, ' ms'), 'bare p99 + 0.1 ms')
+    table.add(f'bare 500 Hz deadline loop beside it, {seconds:g} s'
+              + (', SCHED_FIFO 50 as the nodes' if all(fifo) else ', without SCHED_FIFO')
+              + ': p99', spread(bare_p99, ' ms'))
+    table.add(f'{label}: samples missed or answered late', spread(missed, ' %'), 'bare + 0.1 %')
+    table.add('bare loop: slots missed', spread(bare_missed, ' %'))
+    table.add(f'{label}: watchdog trips while the sim runs', spread(trips), '0')
 
 
 def arm_figures(table: Table, repeat: int, log_dir: Path) -> None:
     """
     Time the arms' loops (unpinned, their default) against the floor and the SCARA's.
 
-    Each arm's floor is the bare pattern with its number of joints, measured right before it.
+    Each arm's run has its floor (the bare pattern with its number of joints) and an S1 ARC
+    run through the SCARA's nodes right before it; the arms' order alternates.
     """
     robots = {'ur5e': 6, 'panda': 7}
     figs = {robot: [] for robot in robots}
-    rss = []
-    for _ in range(repeat):
-        scara = lock_step('s1', 'arc', log_dir / 'as', pin=False)['loop']
-        for robot, joints in robots.items():
-            floor = transport_floor(joints=joints)
-            t_call = time.time()
+    rss, memory = [], []
+    for i in range(repeat):
+        for robot in (list(robots) if i % 2 == 0 else list(robots)[::-1]):
+            scara = lock_step('s1', 'arc', log_dir / 'as')['loop']
+            floor = transport_floor(joints=robots[robot], memory=memory)
             res = run_arm(ArmRunSpec(robot, 'a1', 'arc', 10.0, log_dir=str(log_dir / robot),
                                      internals_every=None))
-            r = _loop_figures(res, SAMPLES - 1, t_call)
+            r = _loop_figures(res, SAMPLES - 1)
             r['floor'], r['scara'] = floor, scara
             figs[robot].append(r)
             rss.append(r['rss'])
@@ -402,21 +479,21 @@ def arm_figures(table: Table, repeat: int, log_dir: Path) -> None:
         table.add(f'transport floor with {robots[robot]} joints, unpinned',
                   spread([r['floor'] for r in rs], ' s'))
         loop_rows(table, f'{robot} a1 ARC 10 s lock-step, unpinned', rs, 'scara',
-                  'the SCARA S1 ARC run before it')
+                  'the SCARA S1 ARC run right before it')
     table.add('arm_controller_node peak resident memory (pinocchio loaded)',
               spread(rss, ' MB'), '<= 150 MB')
-    table.add('a bare rclpy node with the same messages (the floor, 7 joints): peak resident '
-              'memory', spread([bare_node_rss(7) for _ in range(repeat)], ' MB'))
+    table.add("the floor's answer with 6 and 7 joints (a bare rclpy node taking the same "
+              'messages): peak resident memory', spread(memory, ' MB'))
 
 
-def reproduce_figures(table: Table, robot: str, log_dir: Path) -> None:
+def reproduce_figures(table: Table, robot: str, log_dir: Path, pin: bool = False) -> None:
     """Time ``reproduce`` end to end, with the CPU its processes used and a calibration."""
     sys.path.insert(0, str(HERE))
     from bench_core import calibration_ms
     before = calibration_ms()
-    extra = [] if robot == 'scara' else ['--robot', robot]
+    extra = ([] if robot == 'scara' else ['--robot', robot]) + (['--pin'] if pin else [])
     cmd = [sys.executable, '-m', 'arc_force_control.cli', 'reproduce', '--out',
-           str(log_dir / f'reproduce_{robot}'), *extra]
+           str(log_dir / f'reproduce_{robot}_{pin}'), *extra]
     t0 = time.monotonic()
     ru0 = os.times()
     p = subprocess.run(cmd, capture_output=True, text=True)
@@ -424,7 +501,7 @@ def reproduce_figures(table: Table, robot: str, log_dir: Path) -> None:
     ru1 = os.times()
     cpu = (ru1.children_user - ru0.children_user) + (ru1.children_system - ru0.children_system)
     after = calibration_ms()
-    table.add(f'`reproduce{"" if robot == "scara" else " --robot " + robot}` end to end',
+    table.add(f'`reproduce{"".join(" " + e for e in extra)}` end to end',
               f'{wall:.1f} s (exit status {p.returncode}; its processes used {cpu:.0f} s of '
               f'CPU on {os.cpu_count()} cores; calibration loop {before:.1f} / {after:.1f} ms)',
               '<= 30 s' if robot == 'scara' else '<= 60 s')
@@ -440,7 +517,8 @@ def main() -> None:
     ap.add_argument('--skip', nargs='*', default=[],
                     choices=['lockstep', 'internals', 'recording', 'realtime', 'arm'])
     ap.add_argument('--markdown', metavar='FILE',
-                    help='also write the figures as a Markdown table (docs/performance_ros.md)')
+                    help='also write the figures as a Markdown table (make bench: '
+                         'docs/bench/ros.md)')
     args = ap.parse_args()
     os.environ.update(ros_environment())
     log_dir = Path(tempfile.mkdtemp(prefix='arc_bench_'))
@@ -449,10 +527,13 @@ def main() -> None:
     print(header)
     table = Table()
 
+    REPEATS[0] = args.repeat
     rss = []
     if 'lockstep' not in args.skip:
+        startup_figures(table, args.repeat, log_dir)
         faster = lock_step_figures(table, args.repeat, log_dir, rss)
-        table.add('placement of a SCARA lock-step run measured faster here (S1 ARC median)',
+        table.add('placement of a SCARA lock-step run measured faster here (one CPU only if '
+                  'faster in every S1 ARC pair)',
                   faster, 'the default of `run` and `reproduce`: '
                   + ('one CPU' if RunSpec().pin else "unpinned (the scheduler's)"))
 
@@ -466,35 +547,23 @@ def main() -> None:
         recording_figures(table, args.repeat, log_dir)
 
     if 'realtime' not in args.skip:
-        p99, missed, trips, bare_p99, bare_missed = [], [], [], [], []
-        for _ in range(args.repeat):
-            bare = deadline_floor(min(args.realtime_duration, 20.0))
-            r = realtime(args.realtime_duration, log_dir / 'rt')
-            p99.append(r['p99'] * 1e3)
-            missed.append((r['missed'] + r['late']) / r['periods'] * 100)
-            trips.append(r['trips_mid_run'])
-            bare_p99.append(bare['p99'] * 1e3)
-            bare_missed.append(bare['missed'] / bare['periods'] * 100)
-        label = f'real time S1 ARC {args.realtime_duration:g} s at 500 Hz'
-        table.add(f'{label}: p99 of abs(period - T)', spread(p99, ' ms'),
-                  'bare p99 + 0.1 ms')
-        table.add('bare 500 Hz deadline loop beside it: p99', spread(bare_p99, ' ms'))
-        table.add(f'{label}: samples missed or answered late', spread(missed, ' %'),
-                  'bare + 0.1 %')
-        table.add('bare loop: slots missed', spread(bare_missed, ' %'))
-        table.add(f'{label}: watchdog trips while the sim runs', spread(trips), '0')
+        realtime_figures(table, args.repeat, args.realtime_duration, log_dir)
 
     if 'arm' not in args.skip:
         arm_figures(table, args.repeat, log_dir)
 
     if rss:
+        memory = []
+        for _ in range(args.repeat):
+            transport_floor(memory=memory)
         table.add('controller_node peak resident memory', spread(rss, ' MB'), '<= 80 MB')
-        table.add('a bare rclpy node with the same messages (the floor): peak resident memory',
-                  spread([bare_node_rss() for _ in range(args.repeat)], ' MB'))
+        table.add("the floor's answer (a bare rclpy node taking the same messages): peak "
+                  'resident memory', spread(memory, ' MB'))
 
     if args.reproduce:
-        for robot in ('scara', 'ur5e'):
-            reproduce_figures(table, robot, log_dir)
+        reproduce_figures(table, 'scara', log_dir)
+        reproduce_figures(table, 'scara', log_dir, pin=True)
+        reproduce_figures(table, 'ur5e', log_dir)
 
     if args.markdown:
         Path(args.markdown).write_text(table.markdown(f'Measured {header}.'))

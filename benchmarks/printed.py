@@ -3,7 +3,7 @@ What a benchmark prints, also written as a Markdown page (its ``--markdown FILE`
 
 The page says when, on how many cores and with which command the figures were measured, and
 holds the printed lines as they were: ``make bench`` writes ``docs/bench/*.md`` this way and
-``docs/update_readme.py`` copies them into the performance guide, so no figure there is
+``docs/update_blocks.py`` copies them into the performance guide, so no figure there is
 typed by hand.
 """
 

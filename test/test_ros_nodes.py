@@ -363,15 +363,17 @@ def test_namespace_and_command_line_overrides(tmp_path):
     assert '101 samples computed' in ctl.output()
 
 
-def test_runs_side_by_side_equal_runs_one_after_the_other(tmp_path):
+@pytest.mark.parametrize('pin', [False, True], ids=['unpinned', 'pinned'])
+def test_runs_side_by_side_equal_runs_one_after_the_other(tmp_path, pin):
     """
     run_many on separate domain ids, two at a time: every internal as in sequential runs.
 
-    Pinned (``--pin``), so the runs side by side are spread over the CPUs, one each.
+    Unpinned (the default, what ``reproduce`` does) and pinned (``--pin``), where the runs
+    side by side are spread over the CPUs, one each.
     """
     from arc_force_control.ros.bringup import run_many
-    specs = [RunSpec('s1', 'arc', 1.0, log_dir=str(tmp_path / 'a'), pin=True),
-             RunSpec('s2', 'ac', 1.0, log_dir=str(tmp_path / 'b'), pin=True)]
+    specs = [RunSpec('s1', 'arc', 1.0, log_dir=str(tmp_path / 'a'), pin=pin),
+             RunSpec('s2', 'ac', 1.0, log_dir=str(tmp_path / 'b'), pin=pin)]
     together = run_many(specs, jobs=2)
     alone = run_many(specs, jobs=1)
     for a, b in zip(together, alone):
@@ -379,7 +381,9 @@ def test_runs_side_by_side_equal_runs_one_after_the_other(tmp_path):
         for name in ArcDiagnostics._fields[1:]:
             np.testing.assert_array_equal(a.columns[name], b.columns[name], err_msg=name)
     assert together[0].env['ROS_DOMAIN_ID'] != together[1].env['ROS_DOMAIN_ID']
-    if len(os.sched_getaffinity(0)) > 1:  # side by side, each run on a CPU of its own
+    if not pin:
+        assert not any('pinned to CPU' in r.sim_log for r in together)
+    elif len(os.sched_getaffinity(0)) > 1:  # side by side, each run on a CPU of its own
         cpus = [re.search(r'pinned to CPU (\d+)', r.sim_log).group(1) for r in together]
         assert cpus[0] != cpus[1]
         assert all(re.search(r'pinned to CPU (\d+)', r.controller_log).group(1) == c

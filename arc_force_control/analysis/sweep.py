@@ -307,7 +307,7 @@ def code_fingerprint() -> str:
     from ..core.params import config_dir
     package = Path(__file__).resolve().parents[1]
     analysis = package / 'analysis'
-    files = sorted([*package.glob('core/*.py'), package / 'cli.py', analysis / 'sweep.py',
+    files = sorted([*package.glob('core/*.py'), analysis / 'sweep.py',
                     analysis / 'metrics.py', analysis / 'feasibility.py', analysis / 'laws.py',
                     *config_dir().glob('*.yaml'), *config_dir().glob('scenarios/*.yaml')])
     digest = hashlib.sha1()

@@ -190,7 +190,7 @@ class Phases:
         parts = dict(self.total)
         parts['other'] = wall - sum(self.total.values())
         cpu = time.process_time() - self.cpu0
-        return ', '.join(f'{k} {v / samples * 1e6:.0f} us' for k, v in parts.items()) + \
+        return ', '.join(f'{k} {v / samples * 1e6:.1f} us' for k, v in parts.items()) + \
             f' per sample ({samples} samples, {wall:.3f} s); the process (all its threads) ' \
             f'used the CPU {cpu / samples * 1e6:.0f} us per sample'
 
