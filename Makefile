@@ -79,5 +79,5 @@ docs: $(STAMP)  ## regenerate docs/figures, the studies and sweeps, and the bloc
 	$(BIN)/arc-force-control arm-study --out docs/arm_study.md --figures docs/figures/arm
 	$(BIN)/python docs/update_blocks.py
 
-clean:
+clean:  ## remove run output and colcon's build, install and log folders
 	rm -rf runs build install log

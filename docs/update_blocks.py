@@ -76,9 +76,10 @@ def _sweep_headline(body: str) -> str:
 
 
 def _study_headline(body: str) -> str:
+    sys.path.insert(0, str(ROOT))
+    from arc_force_control.analysis.claims import EXPECTED_CLAIMS
     confirmed = body.count('**confirmed**')
-    decided = confirmed + body.count('**NOT confirmed**')
-    return (f"{confirmed} of the {decided} claims, the paper's and this project's "
+    return (f"{confirmed} of the {EXPECTED_CLAIMS} claims, the paper's and this project's "
             'acceptance numbers, confirmed.')
 
 
@@ -112,6 +113,9 @@ def main() -> int:
     texts = {page: page.read_text() for page in pages()}
     for page, text in texts.items():
         for name in find_blocks(text):
+            if f'<!-- {name}:end -->' not in text.split(f'<!-- {name}:begin -->', 1)[1]:
+                print(f'{page.name}: block {name!r} has no end marker', file=sys.stderr)
+                return 1
             if name not in BLOCKS:
                 print(f'{page.name}: unknown block {name!r}', file=sys.stderr)
                 return 1

@@ -130,14 +130,28 @@ def test_the_comparison_sees_a_missing_and_an_extra_option():
         'run': (['--record'], ['--bogus']), 'study': (['--out'], [])}
 
 
-def test_the_readme_s_example_of_the_last_line_is_what_reproduce_prints():
-    """The claims, figures and bags it counts: EXPECTED_CLAIMS, the study's figures, 6 runs."""
+def test_the_readme_s_example_of_the_last_line_is_what_reproduce_prints(capsys):
+    """The line reproduce ends with, for the study's claims, figures and six bags."""
+    import time
     from arc_force_control.analysis.claims import EXPECTED_CLAIMS
+    from arc_force_control.cli import _report_verdict
     from test_plots import NAMES
+
+    class Claim:
+        confirmed = True
+    report = {'claims': [Claim()] * EXPECTED_CLAIMS, 'report': 'the tables',
+              'figures': sorted(NAMES)}
+    assert _report_verdict(report, Path('runs/reproduce'), 6, time.perf_counter()) == 0
+    printed = capsys.readouterr().err.strip().splitlines()[-1]
+    line = printed.split('] ', 1)[1]
     text = (ROOT / 'README.md').read_text()
-    n = EXPECTED_CLAIMS
-    assert (f'`{n} of {n} claims confirmed; runs/reproduce/report.md, metrics.json, '
-            f'{len(NAMES)} figures, 6 bags`') in text.replace('\n', ' ')
-    cli = (ROOT / 'arc_force_control' / 'cli.py').read_text()
-    assert "claims confirmed; '\n          f'{out}/report.md, metrics.json, " \
-        '{len(report["figures"])} figures, {n_bags} bags' in cli
+    assert f'`{line}`' in text.replace('\n', ' '), line
+
+
+def test_the_commands_page_has_every_make_target_and_no_other():
+    """Each target the Makefile documents (``name: ... ## what``) has its row, and only those."""
+    makefile = (ROOT / 'Makefile').read_text()
+    targets = set(re.findall(r'^([\w-]+):[^\n]*##', makefile, flags=re.M))
+    assert {'reproduce', 'test', 'bench', 'docs'} <= targets
+    rows = set(re.findall(r'^\| `make ([\w-]+)', COMMANDS, flags=re.M))
+    assert rows == targets, rows ^ targets

@@ -111,7 +111,7 @@ def test_every_block_is_the_committed_reports_and_the_reports_the_specs():
             assert (ROOT / 'docs' / figures / name).is_file()
 
 
-def test_the_section_iv_maxima_the_readme_quotes_are_the_study_s(study):
+def test_the_section_iv_maxima_the_faults_page_quotes_are_the_study_s(study):
     """docs/faults.md quotes Section IV's largest values: they must be the study's."""
     import re
     import numpy as np

@@ -346,7 +346,7 @@ def test_a_small_reference_step_jumps_the_filtered_acceleration_by_omega_squared
     """
     Within reference_force_step, a change from rest is a step.
 
-    x_r and x_r' stay, f_nr'' jumps by omega^2 times the step (the bound the README
+    x_r and x_r' stay, f_nr'' jumps by omega^2 times the step (the bound docs/real_robot.md
     states), and nothing else jumps.
     """
     geometry, plant, ctrl = load_run('s1', 'arc')
@@ -374,7 +374,7 @@ def test_a_gain_change_moves_the_torque_by_exactly_the_gain_times_z2():
     """
     Doubling K_z and K_rs at run time changes u_r at that sample by -(dK_z + dK_rs) z_2 only.
 
-    So |d tau| = |J^T (dK_z + dK_rs) z_2| at the change, the bound the README states.
+    So |d tau| = |J^T (dK_z + dK_rs) z_2| at the change, the bound docs/nodes.md states.
     """
     geometry, plant, ctrl = load_run('s2', 'arc')
     stiffer = ctrl.replace(k_z=tuple(2 * v for v in ctrl.k_z),
