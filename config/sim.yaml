@@ -14,7 +14,7 @@ scara_sim:
     initial_f_n: -5.0         # [N] preload, negative = pushing on the surface
     initial_gap: 0.0          # [m] > 0: start this far off the surface instead
     sample_period: 0.002      # [s] torque held over each sample
-    plant_step: 0.002         # [s] RK4 step (convergence study in README)
+    plant_step: 0.002         # [s] RK4 step (convergence: docs/performance.md)
     # ROS side
     joints: [joint1, joint2]
     frame_id: base_link       # frame of /ft_sensor/wrench (the robot base)

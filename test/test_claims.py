@@ -85,3 +85,21 @@ def test_the_interpretation_comes_from_the_run_parameters(change, text):
     _, plant1, _ = load_run('s1', 'arc')
     assert '(S1 0 N, S2 30 N)' in interpretation(ctrl, {'s1': plant1, 's2': plant})
     assert '4 ms sample' in interpretation(ctrl.replace(sample_period=0.004), plant)
+
+
+def test_a_bag_without_a_node_s_parameters_decides_no_claim():
+    """The recorder's 'node.error' (a service that never answered) is not filled by defaults."""
+    import json
+    from arc_force_control.analysis.report import configs_from_metadata, MissingParameters
+    from arc_force_control.core.params import ControllerConfig, PlantConfig, specs
+    meta = {f'arc_controller.{k}': json.dumps(list(v) if isinstance(v, tuple) else v)
+            for k, v in vars(ControllerConfig()).items() if k in specs(ControllerConfig)}
+    meta.update({f'scara_sim.{k}': json.dumps(list(v) if isinstance(v, tuple) else v)
+                 for k, v in vars(PlantConfig()).items() if k in specs(PlantConfig)})
+    ctrl, plant = configs_from_metadata(meta)
+    assert ctrl == ControllerConfig() and plant == PlantConfig()
+    sim_lost = {k: v for k, v in meta.items() if not k.startswith('scara_sim.')}
+    with pytest.raises(MissingParameters, match='no parameters of scara_sim recorded'):
+        configs_from_metadata({**sim_lost, 'scara_sim.error': 'get_parameters did not answer'})
+    with pytest.raises(MissingParameters, match='none in the bag'):
+        configs_from_metadata(sim_lost)

@@ -119,12 +119,25 @@ def interpretation(ctrl, plants, final_span: float | None = None) -> str:
     ])
 
 
+class MissingParameters(ValueError):
+    """A bag whose metadata lacks a node's parameters: its truth and sets are unknown."""
+
+
 def configs_from_metadata(run_meta: dict):
-    """Return the ControllerConfig and PlantConfig of a run from its bag's parameters."""
+    """
+    Return the ControllerConfig and PlantConfig of a run from its bag's parameters.
+
+    Raises MissingParameters if a node's parameters were not recorded (the recorder could
+    not read them: ``node.error``), rather than filling them with defaults.
+    """
     import json
     from ..core.params import ControllerConfig, PlantConfig, specs
 
     def node(prefix, cls):
+        recorded = any(k.startswith(prefix + '.') for k in run_meta)
+        if f'{prefix}.error' in run_meta or not recorded:
+            why = run_meta.get(prefix + '.error', 'none in the bag')
+            raise MissingParameters(f'no parameters of {prefix} recorded ({why})')
         values = {k.split('.', 1)[1]: json.loads(v) for k, v in run_meta.items()
                   if k.startswith(prefix + '.')}
         fields = specs(cls)
@@ -158,18 +171,23 @@ def analyze_bags(paths, out_dir, title: str = 'Runs') -> dict:
     out.mkdir(parents=True, exist_ok=True)
     results, runs, notes, per_bag = {}, {}, [], {}
     truth = bounds = None
-    configs, plants = None, {}
+    configs, plants, unverified = None, {}, []
     for path in paths:
         bag = read_bag(path, topics=['/arc_controller/internals', '/joint_states'])
         meta = bag.run
         key = (meta.get('scenario', Path(path).stem), meta.get('controller', '?'))
         cols = run_columns(bag)
         if meta:
-            ctrl, plant = configs_from_metadata(meta)
-            plants[plant.scenario] = plant
-            if truth is None:
-                truth, bounds = _truth_and_bounds(meta)
-                configs = ctrl
+            try:
+                ctrl, plant = configs_from_metadata(meta)
+            except MissingParameters as exc:   # what it ran with is unknown: no claims
+                notes.append(f'- {Path(path).name}: {exc}.')
+                unverified.append(Path(path).name)
+            else:
+                plants[plant.scenario] = plant
+                if truth is None:
+                    truth, bounds = _truth_and_bounds(meta)
+                    configs = ctrl
         m = run_metrics(cols, bounds=bounds)
         results[key], runs[key] = m, cols
         per_bag[Path(path).name] = {'scenario': key[0], 'controller': key[1],
@@ -185,8 +203,8 @@ def analyze_bags(paths, out_dir, title: str = 'Runs') -> dict:
     if truth is not None:
         parts += ['', '## Final estimates', '', estimates_table(results, truth)]
     claims = []
-    if truth is not None and all((s, m) in results for s in ('s1', 's2')
-                                 for m in ('arc', 'drc', 'ac')):
+    if truth is not None and not unverified and all(
+            (s, m) in results for s in ('s1', 's2') for m in ('arc', 'drc', 'ac')):
         claims = check_claims(results, truth, bounds)
         n_ok = sum(c.confirmed for c in claims)
         parts += ['', f"## The paper's claims and the acceptance numbers: {n_ok} of "

@@ -205,30 +205,44 @@ class Recorder:
             self.on_message(topic, data, stamp)
 
     def record_parameters(self, executor, node_names: Iterable[str],
-                          timeout: float = 10.0) -> dict:
+                          timeout: float = 10.0, attempts: int = 3) -> dict:
         """
         Read every parameter of ``node_names`` through their services.
 
         Returns {'node.param': value as JSON text}; ``executor`` is the one spinning the node.
+        A call without an answer is made again, up to ``attempts`` times: a node whose
+        service has not matched this client's reader yet drops its response ("failed to
+        send response"), which happens on a loaded machine while the run starts. A node
+        that never answers gets ``node.error`` instead of its parameters.
         """
         import json
         from rclpy.parameter import parameter_value_to_python
         from rclpy.parameter_client import AsyncParameterClient
+
+        def call(make):
+            for _ in range(attempts):
+                future = make()
+                executor.spin_until_future_complete(future, timeout_sec=timeout / attempts)
+                if future.result() is not None:
+                    return future.result()
+                future.cancel()
+            return None
         values = {}
         for name in node_names:
             client = AsyncParameterClient(self.node, name)
             if not client.wait_for_services(timeout_sec=timeout):
                 values[f'{name}.error'] = 'parameter services did not answer'
                 continue
-            future = client.list_parameters()
-            executor.spin_until_future_complete(future, timeout_sec=timeout)
-            names = sorted(future.result().result.names) if future.result() else []
-            future = client.get_parameters(names)
-            executor.spin_until_future_complete(future, timeout_sec=timeout)
-            if future.result() is None:
+            listed = call(client.list_parameters)
+            if listed is None:
+                values[f'{name}.error'] = 'list_parameters did not answer'
+                continue
+            names = sorted(listed.result.names)
+            got = call(lambda: client.get_parameters(names))
+            if got is None:
                 values[f'{name}.error'] = 'get_parameters did not answer'
                 continue
-            for pname, v in zip(names, future.result().values):
+            for pname, v in zip(names, got.values):
                 value = parameter_value_to_python(v)
                 if not isinstance(value, (str, bool, int, float)):
                     value = list(value)
