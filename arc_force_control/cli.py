@@ -312,6 +312,10 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
                               'parameter file (run the nodes by hand, docs/real_arm.md)')
         return cmd_reproduce_arm(args)
     ctrl_over, sim_over = _node_overrides(args.set)
+    fixed = sorted({'mode', 'scenario'} & {*ctrl_over, *sim_over})
+    if fixed:   # the six runs are S1, S2 x ARC, DRC, AC: their bags are labelled so
+        raise ConfigError(f'reproduce --set cannot change {", ".join(fixed)}: the six runs '
+                          'are S1, S2 x ARC, DRC, AC (use run --set for one run)')
     if args.duration is None:
         args.duration = 10.0
     if args.out is None:

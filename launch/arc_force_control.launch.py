@@ -13,10 +13,16 @@ Arguments: ``robot`` (scara: the paper's 2-DOF arm; ur5e, panda: the law on n jo
 URDF from /robot_description), ``scenario`` (s1, s2 on the SCARA, a1, a2 on an arm; default
 the first), ``controller`` (arc, drc, ac, hybrid, admittance; the baselines with their
 tuned gains), ``timing`` (lock_step, realtime), ``duration`` [s], ``params_file`` (an extra
-ROS parameter file for both nodes, read last), ``sim`` (true: start the simulated robot;
-false: a real arm's drivers publish the inputs and robot_state_publisher the URDF),
-``record`` (an .mcap path: start the recorder), ``autostart`` (true: the controller
-configures and activates itself; false: drive its lifecycle services).
+ROS parameter file for both nodes, read after the package's), ``sim`` (true: start the
+simulated robot; false: a real arm's drivers publish the inputs and robot_state_publisher
+the URDF), ``record`` (an .mcap path: start the recorder), ``autostart`` (true: the
+controller configures and activates itself; false: drive its lifecycle services).
+
+Precedence, lowest first: the package's parameter files, ``params_file`` (whether its
+sections are keyed by node name or ``/**``), the arguments given on the command line
+(``controller``, ``timing``, ``autostart`` count only when given), and what the run itself
+needs (the recorder's subscribers, every sample's internals when recording). Each node gets
+one file with its parameters merged in that order (:func:`node_parameter_file`).
 
 With ``robot:=ur5e|panda sim:=true`` the controller gets the sim's F/T reading in free air
 at the start posture as ``ft_tare`` and a 30 Hz force low-pass, as ``reproduce --robot``
@@ -28,16 +34,18 @@ import os
 PACKAGE = 'arc_force_control'
 
 #: The launch arguments and their defaults (docs/nodes.md lists the same).
+#: ``controller``, ``timing`` and ``autostart`` default to '' (not given): the parameter files'
+#: value stands (the package's: arc, lock_step, true; a ``params_file``'s, if it sets one).
 ARGUMENTS = {
     'robot': 'scara',
     'scenario': '',
-    'controller': 'arc',
-    'timing': 'lock_step',
+    'controller': '',
+    'timing': '',
     'duration': '10.0',
     'params_file': '',
     'sim': 'true',
     'record': '',
-    'autostart': 'true',
+    'autostart': '',
 }
 ARMS = ('ur5e', 'panda')
 
@@ -49,21 +57,29 @@ def node_specs(arg, config: str) -> list:
     ``arg(name)`` gives an argument's value; ``config`` is the package's config folder.
     Pure, so a test can check it without the launch package.
     """
-    robot, timing, law = arg('robot'), arg('timing'), arg('controller')
+    robot, timing = arg('robot'), arg('timing')
+    law = arg('controller') or 'arc'   # the tuned gains' file, when a baseline is named
     if robot not in ('scara', *ARMS):
         raise ValueError(f'robot:={robot} is not one of scara, {", ".join(ARMS)}')
     extra = [arg('params_file')] if arg('params_file') else []
     record = arg('record')
-    sim_common = {'timing': timing, 'duration': float(arg('duration')),
-                  'min_subscribers': 2 if record else 1, 'clock_subscribers': 1 if record else 0}
+    # explicit arguments win over the files, params_file included; what the run itself
+    # needs (the recorder's subscribers, every sample's internals) comes last of all
+    given = {k: v for k, v in (('mode', arg('controller')), ('timing', timing)) if v}
+    if arg('autostart'):
+        given['autostart'] = arg('autostart') == 'true'
+    sim_given = {'timing': timing} if timing else {}
+    sim_run = {'duration': float(arg('duration')), 'min_subscribers': 2 if record else 1,
+               'clock_subscribers': 1 if record else 0}
+    ctrl_run = {'internals_every': 1} if record else {}   # a recording is for analysis
     if robot == 'scara':
         scenario = arg('scenario') or 's1'
         controller = ('controller_node', 'arc_controller', [
             os.path.join(config, 'robot.yaml'), os.path.join(config, 'controller.yaml'),
-            {'mode': law, 'timing': timing, 'autostart': arg('autostart') == 'true'}, *extra])
+            *extra, given, ctrl_run])
         sim = ('sim_node', 'scara_sim', [
             os.path.join(config, 'robot.yaml'), os.path.join(config, 'sim.yaml'),
-            os.path.join(config, 'scenarios', scenario + '.yaml'), sim_common, *extra])
+            os.path.join(config, 'scenarios', scenario + '.yaml'), *extra, sim_given, sim_run])
     else:
         arms = os.path.join(config, 'arms')
         scenario = arg('scenario') or 'a1'
@@ -71,21 +87,37 @@ def node_specs(arg, config: str) -> list:
         files = [os.path.join(arms, 'law.yaml'), os.path.join(arms, f'{robot}.yaml')]
         if law in ('hybrid', 'admittance') and os.path.isfile(tuned):
             files.append(tuned)
-        own = {'mode': law, 'timing': timing, 'autostart': arg('autostart') == 'true'}
-        if arg('sim') == 'true':
-            own.update(ft_tare=_free_air(robot, scenario), force_lowpass=30.0)
-        controller = ('arm_controller_node', 'arc_controller', [*files, own, *extra])
+        if arg('sim') == 'true':   # the simulated arm's own F/T reading in free air
+            ctrl_run.update(ft_tare=_free_air(robot, scenario), force_lowpass=30.0)
+        controller = ('arm_controller_node', 'arc_controller', [*files, *extra, given, ctrl_run])
         sim = ('arm_sim_node', 'arm_sim', [
             os.path.join(arms, f'{robot}.yaml'),
-            os.path.join(arms, 'scenarios', scenario + '.yaml'), sim_common, *extra])
+            os.path.join(arms, 'scenarios', scenario + '.yaml'), *extra, sim_given, sim_run])
     nodes = [controller]
     if arg('sim') == 'true':
         nodes.append(sim)
     if record:
-        # a recording is for analysis: every sample's internals (the node's default is 10)
-        next(p for p in controller[2] if isinstance(p, dict))['internals_every'] = 1
         nodes.append(('recorder_node', 'arc_recorder', [{'output': record}]))
     return nodes
+
+
+def node_parameter_file(name: str, parameters: list) -> str:
+    """
+    Write one node's parameters, merged in the list's order, to a file keyed by its name.
+
+    rcl would apply a ``/**`` section after every node-keyed one, wherever its file stands;
+    merged here, the list's order is the precedence the launch arguments promise.
+    """
+    import tempfile
+
+    import yaml
+
+    from arc_force_control.core.params import merged_parameters
+    merged = merged_parameters(parameters, name)
+    with tempfile.NamedTemporaryFile('w', prefix=f'{name}_', suffix='.yaml',
+                                     delete=False) as f:
+        yaml.safe_dump({name: {'ros__parameters': merged}}, f)
+    return f.name
 
 
 def _free_air(robot: str, scenario: str) -> list:
@@ -103,7 +135,7 @@ def _nodes(context):
     def arg(name):
         return LaunchConfiguration(name).perform(context)
     return [Node(package=PACKAGE, executable=exe, name=name, output='screen',
-                 parameters=parameters)
+                 parameters=[node_parameter_file(name, parameters)])
             for exe, name, parameters in node_specs(arg, config)]
 
 

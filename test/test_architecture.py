@@ -265,9 +265,13 @@ def _launch_module():
     return module
 
 
-def test_the_launch_file_compiles_names_installed_executables_and_existing_files():
+def test_the_launch_file_compiles_names_installed_executables_and_existing_files(tmp_path):
     """The launch package is not on the index here: check what can be checked without it."""
     import re
+
+    import yaml
+
+    from arc_force_control.core.params import merged_parameters
     launch = ROOT / 'launch' / 'arc_force_control.launch.py'
     text = launch.read_text()
     tree = ast.parse(text, str(launch))
@@ -298,26 +302,46 @@ def test_the_launch_file_compiles_names_installed_executables_and_existing_files
                         assert f"'{exe} = " in setup, exe
                         for p in params:
                             assert isinstance(p, dict) or Path(p).is_file(), p
-                    own = nodes[0][2][-1]
-                    assert isinstance(own, dict) and own['mode'] == law
+                    own = merged_parameters(nodes[0][2], 'arc_controller')
+                    assert own['mode'] == law
                     # a recording gets every sample's internals, for an exact analysis
-                    assert own.get('internals_every') == (1 if record else None)
+                    assert own.get('internals_every', 10) == (1 if record else 10)
                     if arm and sim == 'true':
                         assert len(own['ft_tare']) == 3 and own['force_lowpass'] == 30.0
                     if arm and law == 'hybrid':
                         assert any(str(p).endswith(f'tuned/{robot}_hybrid.yaml')
                                    for p in nodes[0][2])
-    # a params_file is read last by every node: its values win over the arguments' (a real
-    # arm's timing: realtime and autostart: false in the cell's file stay)
-    for robot in ('scara', 'ur5e'):
-        values = {**module.ARGUMENTS, 'robot': robot, 'sim': 'true', 'record': 'r.mcap',
-                  'params_file': 'cell.yaml'}
-        nodes = module.node_specs(values.__getitem__, str(ROOT / 'config'))
-        assert [n[2][-1] for n in nodes[:2]] == ['cell.yaml', 'cell.yaml']
-        assert next(p for p in nodes[0][2] if isinstance(p, dict))['internals_every'] == 1
-        # recorder_node records no ~/truth: the sim must not wait for a reader of it
-        assert next(p for p in nodes[1][2] if isinstance(p, dict)).get(
-            'truth_subscribers', 0) == 0
+    # a real cell's file, keyed by node name or by /**: its values win over the package's;
+    # arguments given on the command line win over it; the run's own needs win over all
+    for key in ('arc_controller', '/**'):
+        cell = tmp_path / f'cell_{len(key)}.yaml'
+        cell.write_text(yaml.safe_dump({key: {'ros__parameters': {
+            'timing': 'realtime', 'autostart': False, 'internals_every': 5,
+            'mode': 'drc'}}}))
+        for robot in ('scara', 'ur5e'):
+            base = {**module.ARGUMENTS, 'robot': robot, 'sim': 'false',
+                    'params_file': str(cell)}
+            nodes = module.node_specs(base.__getitem__, str(ROOT / 'config'))
+            own = merged_parameters(nodes[0][2], 'arc_controller')
+            assert (own['timing'], own['autostart'], own['mode'], own['internals_every']) \
+                == ('realtime', False, 'drc', 5), (key, robot)
+            given = {**base, 'timing': 'lock_step', 'controller': 'arc', 'record': 'r.mcap'}
+            own = merged_parameters(module.node_specs(given.__getitem__,
+                                                      str(ROOT / 'config'))[0][2],
+                                    'arc_controller')
+            assert (own['timing'], own['autostart'], own['mode'], own['internals_every']) \
+                == ('lock_step', False, 'arc', 1), (key, robot)
+        # and the file each node gets says so, keyed by its name
+        written = module.node_parameter_file('arc_controller', nodes[0][2])
+        doc = yaml.safe_load(Path(written).read_text())
+        Path(written).unlink()
+        assert list(doc) == ['arc_controller']
+        assert doc['arc_controller']['ros__parameters']['timing'] == 'realtime'
+    # recorder_node records no ~/truth: the arm sim must not wait for a reader of it
+    rec = {**module.ARGUMENTS, 'robot': 'ur5e', 'sim': 'true', 'record': 'r.mcap'}
+    sim_params = merged_parameters(module.node_specs(rec.__getitem__,
+                                                     str(ROOT / 'config'))[1][2], 'arm_sim')
+    assert sim_params.get('truth_subscribers', 0) == 0 and sim_params['clock_subscribers'] == 1
     with pytest.raises(ValueError, match='robot:=kuka'):
         module.node_specs({**module.ARGUMENTS, 'robot': 'kuka'}.__getitem__, 'config')
     assert re.search(r'executable=exe', text)

@@ -42,3 +42,12 @@ def test_help_lists_the_commands():
         assert command in p.stdout
     p = run('simulate', '--help')
     assert '--trace' in p.stdout and '--scenario' in p.stdout
+
+
+def test_reproduce_refuses_set_values_that_would_relabel_its_runs(capsys):
+    """--set mode or scenario would run other laws or plants under Section IV's bag names."""
+    from arc_force_control.cli import main
+    assert main(['reproduce', '--set', 'mode=ac', '--out', 'unused']) == 2
+    assert 'cannot change mode' in capsys.readouterr().err
+    assert main(['reproduce', '--robot', 'ur5e', '--set', 'k_z=1', '--out', 'unused']) == 2
+    assert 'takes no --set' in capsys.readouterr().err

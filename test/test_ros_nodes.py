@@ -247,6 +247,24 @@ def test_internals_every_nth_sample_are_those_samples_of_the_offline_run(tmp_pat
         np.testing.assert_array_equal(result.columns[name], offline[name][::4])
 
 
+def test_a_params_file_keyed_by_wildcard_loses_to_the_run_s_own_values(tmp_path):
+    """A run's --params-file with a /** section: its values apply, but the run's (--set) win."""
+    cell = tmp_path / 'cell.yaml'
+    cell.write_text(yaml.safe_dump({'/**': {'ros__parameters': {
+        'timing': 'realtime', 'autostart': True, 'internals_every': 3, 'k_z': [300.0, 500.0],
+        'duration': 99.0}}}))
+    result = run(RunSpec('s1', 'arc', duration=0.2, params_files=[str(cell)],
+                         controller_params={'k_z': [250.0, 450.0]}, log_dir=str(tmp_path),
+                         internals_every=None))
+    assert 'run complete: 101 samples' in result.sim_log   # the run's duration, lock-step
+    assert result.internals_every == 3                      # the file's, the run set none
+    merged = yaml.safe_load((tmp_path / 'run_overrides.yaml').read_text())
+    ctrl = merged['arc_controller']['ros__parameters']
+    assert (ctrl['timing'], ctrl['autostart']) == ('lock_step', False)
+    assert ctrl['k_z'] == [250.0, 450.0]
+    assert merged['scara_sim']['ros__parameters']['duration'] == 0.2
+
+
 def test_joint_order_comes_from_joint_state_names(controller, ros_node):
     """Reversed names and arrays must give the command of the correctly ordered sample."""
     from arc_force_control.ros import conversions as cv

@@ -47,7 +47,7 @@ __all__ = [
     'ForceSensorConfig', 'TaskConfig', 'SensorConfig', 'WRENCH_FRAMES', 'WRENCH_SIGNS',
     'FORCE_FILTERS', 'START_PHASES',
     'CONTROLLER_NODE', 'SIM_NODE',
-    'config_dir', 'read_params_files', 'load_node_config', 'NODE_SECTIONS',
+    'config_dir', 'read_params_files', 'merged_parameters', 'load_node_config', 'NODE_SECTIONS',
     'load_controller_config', 'load_plant_config', 'specs', 'to_params',
 ]
 
@@ -773,6 +773,45 @@ def read_params_files(paths: Iterable[str | Path], node_name: str) -> dict[str, 
             if not isinstance(params, dict):
                 raise ConfigError(f'{path}: section {key!r} has no ros__parameters mapping')
             merged.update(params)
+    return merged
+
+
+def merged_parameters(entries: Iterable[str | Path | dict], node_name: str) -> dict[str, Any]:
+    """
+    One node's ``ros__parameters`` from parameter files and dicts, the list's order deciding.
+
+    Each entry is a parameter file (its ``/**`` section, then ``node_name``'s or
+    ``/node_name``'s) or a dict of parameters; later entries win, leaf by leaf in nested
+    sections. rcl itself would apply a file's ``/**`` section after every node-keyed section,
+    wherever the file stands in the list; a launch file or a run that wants its own values
+    to win in a stated order merges with this into one node-keyed file.
+    """
+    def update(into: dict, values: dict) -> None:
+        for key, value in values.items():
+            if isinstance(value, dict) and isinstance(into.get(key), dict):
+                update(into[key], value)
+            else:
+                into[key] = copy.deepcopy(value)
+    merged: dict[str, Any] = {}
+    for entry in entries:
+        if isinstance(entry, dict):
+            update(merged, entry)
+            continue
+        path = Path(entry)
+        try:
+            doc = yaml.safe_load(path.read_text())
+        except (OSError, yaml.YAMLError) as exc:
+            raise ConfigError(f'{path}: cannot read parameter file: {exc}') from exc
+        if not isinstance(doc, dict):
+            raise ConfigError(f'{path}: a parameter file must map node names to sections')
+        for key in ('/**', node_name, '/' + node_name):
+            section = doc.get(key)
+            if section is None:
+                continue
+            params = section.get('ros__parameters') if isinstance(section, dict) else None
+            if not isinstance(params, dict):
+                raise ConfigError(f'{path}: section {key!r} has no ros__parameters mapping')
+            update(merged, params)
     return merged
 
 

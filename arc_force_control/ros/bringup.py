@@ -27,8 +27,8 @@ from typing import Callable, Sequence
 
 import yaml
 
-from ..core.params import (config_dir, CONTROLLER_NODE, INTERNALS_EVERY, PlantConfig,
-                           read_params_files, SIM_NODE)
+from ..core.params import (config_dir, CONTROLLER_NODE, INTERNALS_EVERY, merged_parameters,
+                           PlantConfig, read_params_files, SIM_NODE)
 from ..core.simulate import log_columns
 
 __all__ = ['RunSpec', 'RunResult', 'RunFailed', 'run', 'run_many', 'node_command',
@@ -162,24 +162,25 @@ def _run(spec: RunSpec, cpus: tuple[int, int, int] | None,
     log_dir = Path(spec.log_dir or tempfile.mkdtemp(prefix='arc_run_'))
     log_dir.mkdir(parents=True, exist_ok=True)
     overrides = log_dir / 'run_overrides.yaml'
-    overrides.write_text(yaml.safe_dump({
-        CONTROLLER_NODE: {'ros__parameters': {'mode': spec.controller, 'timing': timing,
-                                              'use_sim_time': False, 'autostart': False,
-                                              'cpu_affinity': cpus[1] if cpus else -1,
-                                              **({} if spec.internals_every is None else
-                                                 {'internals_every':
-                                                  int(spec.internals_every)}),
-                                              **spec.controller_params}},
-        SIM_NODE: {'ros__parameters': {'duration': float(spec.duration), 'timing': timing,
-                                       'min_subscribers': 2 if spec.record else 1,
-                                       'clock_subscribers': 1 if spec.record else 0,
-                                       'cpu_affinity': cpus[0] if cpus else -1,
-                                       **spec.sim_params}},
-    }))
+    # the caller's parameter files, then what this run sets, merged into one section per
+    # node: a /** section would otherwise outrank the run's own values in rcl
     extra = [str(f) for f in spec.params_files]
-    ctrl_files = [base / 'robot.yaml', base / 'controller.yaml', *extra, overrides]
+    overrides.write_text(yaml.safe_dump({
+        CONTROLLER_NODE: {'ros__parameters': merged_parameters([*extra, {
+            'mode': spec.controller, 'timing': timing, 'use_sim_time': False,
+            'autostart': False, 'cpu_affinity': cpus[1] if cpus else -1,
+            **({} if spec.internals_every is None else
+               {'internals_every': int(spec.internals_every)}),
+            **spec.controller_params}], CONTROLLER_NODE)},
+        SIM_NODE: {'ros__parameters': merged_parameters([*extra, {
+            'duration': float(spec.duration), 'timing': timing,
+            'min_subscribers': 2 if spec.record else 1,
+            'clock_subscribers': 1 if spec.record else 0,
+            'cpu_affinity': cpus[0] if cpus else -1, **spec.sim_params}], SIM_NODE)},
+    }))
+    ctrl_files = [base / 'robot.yaml', base / 'controller.yaml', overrides]
     ctrl_cmd = node_command('controller_node', ctrl_files)
-    sim_files = [base / 'robot.yaml', base / 'sim.yaml', scenario_file, *extra, overrides]
+    sim_files = [base / 'robot.yaml', base / 'sim.yaml', scenario_file, overrides]
     sim_cmd = node_command('sim_node', sim_files)
     period = float(read_params_files(sim_files, SIM_NODE).get(
         'sample_period', PlantConfig().sample_period))

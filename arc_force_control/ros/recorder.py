@@ -222,7 +222,8 @@ class Recorder:
         def call(make):
             for _ in range(attempts):
                 future = make()
-                executor.spin_until_future_complete(future, timeout_sec=timeout / attempts)
+                executor.spin_until_future_complete(future,
+                                                    timeout_sec=max(timeout / attempts, 2.0))
                 if future.result() is not None:
                     return future.result()
                 future.cancel()
