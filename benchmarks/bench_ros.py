@@ -315,8 +315,8 @@ def lock_step_figures(table: Table, repeat: int, log_dir: Path, rss: list) -> st
     Each run gets the floor measured right before it in its own placement and the unpinned
     one (the reference). Overhead = loop - floor - work, work = the sim's integration plus
     the controller's compute per sample times the samples, all from the same run. The two
-    placements of a run go as a pair, their order alternating. Returns the placement whose
-    S1 ARC loop measured faster (the median of the pairs' ratios).
+    placements of a run go as a pair, their order alternating. Returns 'one CPU' only if its
+    S1 ARC loop was faster in every pair, else 'unpinned' (the scheduler's).
     """
     cpu = sorted(os.sched_getaffinity(0))[0]
     floors = {name: [] for name, _, _ in PLACEMENTS}
@@ -448,7 +448,8 @@ def realtime_figures(table: Table, repeat: int, seconds: float, log_dir: Path) -
     label = f'real time S1 ARC {seconds:g} s at 500 Hz'
     table.add(f'{label}: p99 of abs(period - T)', spread(p99, ' ms'), 'bare p99 + 0.1 ms')
     table.add(f'bare 500 Hz deadline loop beside it, {seconds:g} s'
-              + (', SCHED_FIFO 50 as the nodes' if all(fifo) else ', without SCHED_FIFO')
+              + (', at SCHED_FIFO 50 (what the nodes ask for)' if all(fifo)
+                 else ', without SCHED_FIFO')
               + ': p99', spread(bare_p99, ' ms'))
     table.add(f'{label}: samples missed or answered late', spread(missed, ' %'), 'bare + 0.1 %')
     table.add('bare loop: slots missed', spread(bare_missed, ' %'))
