@@ -749,6 +749,27 @@ def config_dir() -> Path:
         return Path(sys.prefix) / 'share' / 'arc_force_control' / 'config'
 
 
+def _node_sections(path: str | Path, node_name: str) -> list[dict[str, Any]]:
+    """Return the ``ros__parameters`` of a file that apply to ``node_name``, in ROS order."""
+    path = Path(path)
+    try:
+        doc = copy.deepcopy(_parse_yaml(path, path.stat().st_mtime_ns))
+    except (OSError, yaml.YAMLError) as exc:
+        raise ConfigError(f'{path}: cannot read parameter file: {exc}') from exc
+    if not isinstance(doc, dict):
+        raise ConfigError(f'{path}: a parameter file must map node names to sections')
+    sections = []
+    for key in ('/**', node_name, '/' + node_name):
+        section = doc.get(key)
+        if section is None:
+            continue
+        params = section.get('ros__parameters') if isinstance(section, dict) else None
+        if not isinstance(params, dict):
+            raise ConfigError(f'{path}: section {key!r} has no ros__parameters mapping')
+        sections.append(params)
+    return sections
+
+
 def read_params_files(paths: Iterable[str | Path], node_name: str) -> dict[str, Any]:
     """
     Merge the ``ros__parameters`` that apply to ``node_name`` from ROS parameter files.
@@ -758,20 +779,7 @@ def read_params_files(paths: Iterable[str | Path], node_name: str) -> dict[str, 
     """
     merged: dict[str, Any] = {}
     for path in paths:
-        path = Path(path)
-        try:
-            doc = copy.deepcopy(_parse_yaml(path, path.stat().st_mtime_ns))
-        except (OSError, yaml.YAMLError) as exc:
-            raise ConfigError(f'{path}: cannot read parameter file: {exc}') from exc
-        if not isinstance(doc, dict):
-            raise ConfigError(f'{path}: a parameter file must map node names to sections')
-        for key in ('/**', node_name, '/' + node_name):
-            section = doc.get(key)
-            if section is None:
-                continue
-            params = section.get('ros__parameters') if isinstance(section, dict) else None
-            if not isinstance(params, dict):
-                raise ConfigError(f'{path}: section {key!r} has no ros__parameters mapping')
+        for params in _node_sections(path, node_name):
             merged.update(params)
     return merged
 
@@ -797,20 +805,7 @@ def merged_parameters(entries: Iterable[str | Path | dict], node_name: str) -> d
         if isinstance(entry, dict):
             update(merged, entry)
             continue
-        path = Path(entry)
-        try:
-            doc = yaml.safe_load(path.read_text())
-        except (OSError, yaml.YAMLError) as exc:
-            raise ConfigError(f'{path}: cannot read parameter file: {exc}') from exc
-        if not isinstance(doc, dict):
-            raise ConfigError(f'{path}: a parameter file must map node names to sections')
-        for key in ('/**', node_name, '/' + node_name):
-            section = doc.get(key)
-            if section is None:
-                continue
-            params = section.get('ros__parameters') if isinstance(section, dict) else None
-            if not isinstance(params, dict):
-                raise ConfigError(f'{path}: section {key!r} has no ros__parameters mapping')
+        for params in _node_sections(entry, node_name):
             update(merged, params)
     return merged
 
