@@ -255,6 +255,29 @@ def test_package_xml_names_every_ros_package_the_code_imports():
     assert {'python3-numpy', 'python3-yaml', 'python3-zstandard'} <= deps
 
 
+#: The import names of the package's pip dependencies (setup.py), by distribution name.
+PIP_IMPORTS = {'numpy': 'numpy', 'yaml': 'pyyaml', 'matplotlib': 'matplotlib', 'mcap': 'mcap',
+               'mcap_ros2': 'mcap-ros2-support', 'tqdm': 'tqdm', 'dask': 'dask[distributed]',
+               'pinocchio': 'pin', 'mujoco': 'mujoco'}
+
+
+def test_every_import_is_declared():
+    """Each top-level import is stdlib, the package, a ROS package in package.xml or a pip one."""
+    pkg = ET.parse(ROOT / 'package.xml').getroot()
+    deps = {e.text for e in pkg.findall('exec_depend')}
+    setup = (ROOT / 'setup.py').read_text()
+    undeclared = []
+    for path in [*PKG.rglob('*.py'), *(ROOT / 'launch').glob('*.py')]:
+        for mod in imported_modules(path):
+            top = (mod or '').split('.')[0]
+            if not top or top in sys.stdlib_module_names or top == 'arc_force_control':
+                continue
+            if top in deps or (top in PIP_IMPORTS and f"'{PIP_IMPORTS[top]}'" in setup):
+                continue
+            undeclared.append(f'{path.relative_to(ROOT)}: {top}')
+    assert undeclared == [], sorted(set(undeclared))
+
+
 def _launch_module():
     """Import the launch file as a module (it imports launch only inside its functions)."""
     import importlib.util

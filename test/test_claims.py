@@ -103,3 +103,11 @@ def test_a_bag_without_a_node_s_parameters_decides_no_claim():
         configs_from_metadata({**sim_lost, 'scara_sim.error': 'get_parameters did not answer'})
     with pytest.raises(MissingParameters, match='none in the bag'):
         configs_from_metadata(sim_lost)
+    # and analyze_bags decides no claim while one bag is such
+    from arc_force_control.analysis.report import claims_decidable
+    six = {(s, m): {} for s in ('s1', 's2') for m in ('arc', 'drc', 'ac')}
+    assert claims_decidable(six, {'theta': 0.25}, [])
+    assert not claims_decidable(six, {'theta': 0.25}, ['s1_ac.mcap'])
+    assert not claims_decidable({k: v for k, v in six.items() if k != ('s2', 'ac')},
+                                {'theta': 0.25}, [])
+    assert not claims_decidable(six, None, [])

@@ -153,6 +153,17 @@ def _truth_and_bounds(run_meta: dict):
     return true_estimates(plant.beta, plant.k_e, plant.mu), estimate_bounds(ctrl)
 
 
+def claims_decidable(results: dict, truth, unverified: list) -> bool:
+    """
+    Return whether a set of bags can decide the claims of Section IV.
+
+    All six runs (S1, S2 x ARC, DRC, AC), the truth from their recorded parameters, and no
+    bag whose parameters are missing (``unverified``): what it ran with is unknown.
+    """
+    return truth is not None and not unverified and all(
+        (s, m) in results for s in ('s1', 's2') for m in ('arc', 'drc', 'ac'))
+
+
 def analyze_bags(paths, out_dir, title: str = 'Runs') -> dict:
     """
     Read bags, compute each run's metrics, write metrics.json, a markdown report and figures.
@@ -203,8 +214,7 @@ def analyze_bags(paths, out_dir, title: str = 'Runs') -> dict:
     if truth is not None:
         parts += ['', '## Final estimates', '', estimates_table(results, truth)]
     claims = []
-    if truth is not None and not unverified and all(
-            (s, m) in results for s in ('s1', 's2') for m in ('arc', 'drc', 'ac')):
+    if claims_decidable(results, truth, unverified):
         claims = check_claims(results, truth, bounds)
         n_ok = sum(c.confirmed for c in claims)
         parts += ['', f"## The paper's claims and the acceptance numbers: {n_ok} of "
