@@ -254,28 +254,31 @@ def _urdf(spec: ArmRunSpec) -> str:
 
 
 def _run_in_worker(spec: ArmRunSpec) -> ArmRunResult:
+    import dataclasses
+
+    from . import runtime
+    if spec.domain_id is None:
+        spec = dataclasses.replace(spec, domain_id=runtime.WORKER_DOMAIN)
     return run_arm(spec)
 
 
 def run_arm_many(specs: Sequence[ArmRunSpec], jobs: int = 1,
                  progress: Callable[[str], None] | None = None) -> list[ArmRunResult]:
-    """Run independent arm runs, ``jobs`` at a time, each on its own ROS_DOMAIN_ID."""
+    """
+    Run independent arm runs, ``jobs`` at a time, each on its own ROS_DOMAIN_ID.
+
+    One at a time they run on this process's domain; side by side each on its pool worker's
+    (:func:`.runtime.side_by_side_pool`).
+    """
     import dataclasses
 
-    from .runtime import ros_environment
-    base = int(ros_environment()['ROS_DOMAIN_ID'])
-    specs = [s if s.domain_id is not None
-             else dataclasses.replace(s, domain_id=1 + (base + i) % 100,
-                                      cpus=s.cpus if s.cpus else placement(s, i % max(jobs, 1)))
-             for i, s in enumerate(specs)]
+    from .runtime import side_by_side_pool
     if jobs <= 1:
         return [run_arm(s, progress) for s in specs]
-    import concurrent.futures
-    import multiprocessing
-    pool = concurrent.futures.ProcessPoolExecutor(
-        max_workers=jobs, mp_context=multiprocessing.get_context('spawn'))
+    specs = [s if s.cpus else dataclasses.replace(s, cpus=placement(s, i % jobs))
+             for i, s in enumerate(specs)]
     results = []
-    with pool:
+    with side_by_side_pool(jobs) as pool:
         futures = [pool.submit(_run_in_worker, s) for s in specs]
         for s, future in zip(specs, futures):
             results.append(future.result())

@@ -332,6 +332,9 @@ def _run(spec: RunSpec, cpus: tuple[int, int, int] | None,
 
 def _run_in_worker(spec: RunSpec) -> RunResult:
     """Run one spec in a pool worker; progress lines go to stderr with the run's name."""
+    from . import runtime
+    if spec.domain_id is None:
+        spec = dataclasses.replace(spec, domain_id=runtime.WORKER_DOMAIN)
     name = f'{spec.scenario.upper()} {spec.controller.upper()}'
     t0 = time.monotonic()
     return run(spec, progress=lambda s: print(f'  [{time.monotonic() - t0:5.1f} s] {name}: {s}',
@@ -343,28 +346,24 @@ def run_many(specs: Sequence[RunSpec], jobs: int = 1,
     """
     Run independent runs, ``jobs`` at a time, each on its own ROS_DOMAIN_ID.
 
+    One at a time they run on this process's domain; side by side each on its pool worker's
+    (:func:`.runtime.side_by_side_pool`).
+
     With jobs > 1 every run goes to a worker process (rclpy has one context per process):
     the lock-step loops are latency-bound, so on two cores two runs at once take little
     longer than one, and their discovery waits overlap. A lock-step run is deterministic,
     so its results are the same run alone or beside others (a test compares them).
     Results come back in the order of ``specs``; the first failure raises RunFailed.
     """
-    from .runtime import ros_environment
-    base = int(ros_environment()['ROS_DOMAIN_ID'])
-    specs = [s if s.domain_id is not None or jobs <= 1
-             else dataclasses.replace(s, domain_id=1 + (base + i) % 100,
-                                      cpus=s.cpus if s.cpus else placement(s, i % jobs))
-             for i, s in enumerate(specs)]
+    from .runtime import side_by_side_pool
     if jobs <= 1:
         results = []
         for spec in specs:
             results.append(run(spec, progress=progress))
         return results
-    import concurrent.futures
-    import multiprocessing
-    pool = concurrent.futures.ProcessPoolExecutor(
-        max_workers=jobs, mp_context=multiprocessing.get_context('spawn'))
-    with pool:
+    specs = [s if s.cpus else dataclasses.replace(s, cpus=placement(s, i % jobs))
+             for i, s in enumerate(specs)]
+    with side_by_side_pool(jobs) as pool:
         futures = [pool.submit(_run_in_worker, spec) for spec in specs]
         results = []
         for spec, future in zip(specs, futures):

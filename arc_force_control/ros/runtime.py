@@ -138,6 +138,38 @@ def ros_environment(base: dict | None = None, domain_id: int | None = None) -> d
     return env
 
 
+#: The ROS_DOMAIN_ID this pool worker holds for every run it makes (see side_by_side_pool).
+WORKER_DOMAIN: int | None = None
+
+
+def _hold_domain(counter, base: int) -> None:
+    """Pool initializer: take the next free domain id, and keep it for the worker's life."""
+    global WORKER_DOMAIN
+    with counter.get_lock():
+        k = counter.value
+        counter.value += 1
+    WORKER_DOMAIN = 1 + (base + k) % 100
+
+
+def side_by_side_pool(jobs: int):
+    """
+    Return a pool of ``jobs`` processes for runs side by side, each on its own ROS_DOMAIN_ID.
+
+    Worker k holds domain ``base + 1 + k`` (base: this process's) for all the runs it makes,
+    one after another, so a batch of any length takes ``jobs`` ids next to this process's
+    and no more: a batch of 40 runs does not walk into the domains of other processes on
+    the machine (another test worker's, say) while runs go on there. A run's spec that
+    names a domain keeps it. Spawned, not forked: rclpy has one context per process.
+    """
+    import concurrent.futures
+    import multiprocessing
+    ctx = multiprocessing.get_context('spawn')
+    base = int(ros_environment()['ROS_DOMAIN_ID'])
+    return concurrent.futures.ProcessPoolExecutor(
+        max_workers=jobs, mp_context=ctx, initializer=_hold_domain,
+        initargs=(ctx.Value('i', 0), base))
+
+
 #: The variable Fast DDS 2 (ROS 2 Jazzy's) reads its default XML profiles from.
 DDS_PROFILE_VARIABLE = 'FASTRTPS_DEFAULT_PROFILES_FILE'
 #: The variables a process applies to itself before rclpy starts (see ros_environment).
