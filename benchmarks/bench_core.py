@@ -9,7 +9,7 @@ import argparse
 import statistics
 import time
 
-from arc_force_control.core.arc import ArcLaw
+from arc_force_control.core.controller import make_law
 from arc_force_control.core.loading import load_run
 from arc_force_control.core.simulate import simulate
 from printed import printed_as_markdown
@@ -25,10 +25,10 @@ def calibration_ms() -> float:
 
 
 def bench_law_step(repeat: int) -> list[list[float]]:
-    """Time ArcLaw.step on the measurements of a real S1 ARC run (adaptation included)."""
+    """Time the SCARA's law step on the measurements of a real S1 ARC run (adaptation included)."""
     geometry, plant, ctrl = load_run('s1', 'arc')
     log = simulate(geometry, plant, ctrl, 10.0)
-    law = ArcLaw(geometry, ctrl)
+    law = make_law(geometry, ctrl)
     cols = ('t', 'q1', 'q2', 'qd1', 'qd2', 'f_n')
     samples = list(zip(*(log[c].tolist() for c in cols)))
     runs = []

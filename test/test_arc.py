@@ -1,9 +1,18 @@
-"""The ARC law: partials of u_f (40), the decomposition (39), (33), Lemma 4, modes, purity."""
+"""
+The ARC law on the SCARA: its force loop, Lemma 4, modes, purity and the identity (53).
+
+The partials of u_f (40), (22), the decomposition (39), (33), Lemma 4, the modes, purity, and
+the Lyapunov identity (53) of the law the package runs.
+
+The force-loop checks run through the closed-form oracle (``closed_form_law.py``), whose force
+loop is the package's own (``core/force_loop.py``).
+"""
 
 from arc_force_control.core import scara
-from arc_force_control.core.arc import ArcLaw, lyapunov_p
-from arc_force_control.core.controller import ArcController
+from arc_force_control.core.controller import ArcController, flat_diagnostics, make_law
+from arc_force_control.core.force_loop import lyapunov_p
 from arc_force_control.core.plant import Plant
+from closed_form_law import ArcLaw
 import numpy as np
 import pytest
 
@@ -126,7 +135,7 @@ def test_step_is_pure_and_deterministic(geometry, plant_s1, controller_config):
     out1 = ctl.law.step(state, 0.0, y.q, y.qd, y.f_n + 1.0)
     out2 = ctl.law.step(state, 0.0, y.q, y.qd, y.f_n + 1.0)
     assert repr(state) == before
-    assert out1 == out2
+    assert repr(out1) == repr(out2)
 
 
 def test_modes(geometry, plant_s1, controller_config):
@@ -175,7 +184,7 @@ def test_lyapunov_derivative_identity_53_with_exact_estimates(geometry, plant_s1
     cfg = load_controller_config()[1].replace(
         mode='drc', theta_hat0=1 / k_e, beta_hat0=beta, mu_hat0=plant_cfg.mu,
         vartheta_hat0=tuple(k_e * b for b in beta))
-    law = ArcLaw(geometry, cfg)
+    law = make_law(geometry, cfg)
     plant = Plant(geometry, plant_cfg)
     q_xi = cfg.q_xi_p
     checked = 0
@@ -189,17 +198,18 @@ def test_lyapunov_derivative_identity_53_with_exact_estimates(geometry, plant_s1
         x = (*q, *qd)
         state0 = law.initial_state(t - rng.uniform(0.0, 0.3), q, qd, -20.0)
         state0 = state0._replace(
-            I_f=rng.normal(scale=0.2), z_p=rng.normal(scale=1e-4),
+            I_f=rng.normal(scale=0.2), z_p=rng.normal(scale=1e-4, size=1),
             force_filter=FilteredTrajectory.start(state0.force_filter.desired, 10.0, state0.t,
                                                   rng.uniform(-40, -10), rng.normal(scale=50)),
-            motion_filter=FilteredTrajectory.start(state0.motion_filter.desired, 10.0,
-                                                   state0.t, rng.normal(scale=0.05),
-                                                   rng.normal(scale=0.1)))
+            motion_filters=(FilteredTrajectory.start(state0.motion_filters[0].desired, 10.0,
+                                                     state0.t, rng.normal(scale=0.05),
+                                                     rng.normal(scale=0.1)),))
 
         def v_at(s, xs, i_f, z_p):
             ys = plant.output(s, xs)
             st = state0._replace(I_f=i_f, z_p=z_p)
-            return law.step(st, s, xs[:2], xs[2:], ys.f_n)
+            tau, new, diag = law.step(st, s, np.array(xs[:2]), np.array(xs[2:]), ys.f_n)
+            return tau, new, flat_diagnostics(diag)
 
         y = plant.output(t, x)
         if y.f_n >= -1.0:

@@ -132,7 +132,7 @@ def circles(graph: dict) -> list[list[str]]:
 
 def test_no_import_circle():
     graph = module_graph()
-    assert len(graph) > 50 and 'arc_force_control.core.arc' in graph
+    assert len(graph) > 50 and 'arc_force_control.core.arm_law' in graph
     assert circles(graph) == []
 
 

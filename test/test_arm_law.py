@@ -1,9 +1,10 @@
 """
 The vector-form law against the closed-form SCARA law and against independent dynamics.
 
-* On Section IV's SCARA, fed the very measurements the closed-form law sees in closed loop,
-  the vector law gives its torque on every sample of S1 and S2, in every mode: with the
-  closed-form model, and with a URDF of the SCARA through pinocchio.
+* On Section IV's SCARA, fed the very measurements the closed-form law (the oracle of
+  ``closed_form_law.py``) sees in closed loop, the vector law gives its torque and its
+  internals on every sample of S1 and S2, in every mode: with the closed-form model, and
+  with a URDF of the SCARA through pinocchio.
 * Its task-space regressor (7) against J_r^-T (M qr_dd + C qr_d + g) formed from pinocchio's
   own M (crba), C (computeCoriolisMatrix) and g, for the payload and the base parameters.
 * The parameter sets: the base parameters reproduce Y pi; a random physical payload lies in
@@ -13,14 +14,16 @@ The vector-form law against the closed-form SCARA law and against independent dy
 from arc_force_control.core import scara
 from arc_force_control.core.arm_law import task_regressors, VectorGains, VectorLaw
 from arc_force_control.core.arm_model import ArmModel
-from arc_force_control.core.controller import ArcController
+from arc_force_control.core.controller import ArcDiagnostics, flat_diagnostics
 from arc_force_control.core.joint_dynamics import ArmDynamics, ScaraDynamics
 from arc_force_control.core.parameter_sets import (base_parameters, base_set, fitted_set,
                                                    payload_set)
 from arc_force_control.core.params import load_controller_config, load_plant_config
 from arc_force_control.core.simulate import Simulator
+from arc_force_control.core.surface import normal_force, SurfaceAngle
 from arc_force_control.core.task_coordinates import Plane, PlaneTask, ScaraTask
 from arc_force_control.core.trajectories import desired_force, desired_motion
+from closed_form_law import ArcLaw, BASELINE_MODES, BaselineLaw
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -55,26 +58,37 @@ def _worst(scenario: str, mode: str, duration: float, urdf: bool) -> float:
 
 
 def _run_side_by_side(scenario: str, mode: str, duration: float, urdf: bool) -> float:
-    """Largest |tau_vector - tau_closed| / max(1, |tau_closed|) over a closed-loop run."""
+    """
+    Largest relative difference of the vector law from the oracle over a closed-loop run.
+
+    The torque |tau_vector - tau_closed| / max(1, |tau_closed|), and every internal of
+    ArcDiagnostics the same way (NaN where the oracle has NaN), the worst of them.
+    """
     geometry, plant = load_plant_config(scenario)
     _, config = load_controller_config(overrides={'mode': mode})
     sim = Simulator(geometry, plant)
-    closed = ArcController(geometry, config)
+    closed = (BaselineLaw if mode in BASELINE_MODES else ArcLaw)(geometry, config)
     dynamics = _scara_urdf_dynamics(config) if urdf else ScaraDynamics()
     law = VectorLaw(ScaraTask(geometry), dynamics, VectorGains.from_controller(config),
                     desired_force(config), (desired_motion(config),))
-    state, worst = None, 0.0
+    state = closed_state = None
+    worst = 0.0
     for _ in range(int(round(duration / config.sample_period)) + 1):
         y, t = sim.output(), sim.t
-        tau, _ = closed.step(t, y.q, y.qd, y.force_xy)
-        f_n = closed.normal_force(t, y.force_xy)
+        f_n = normal_force(y.force_xy, SurfaceAngle.at(t, geometry).phi)
         if state is None:
             state = law.initial_state(t, y.q, y.qd, f_n)
-        tau_v, state, _ = law.step(state, t, y.q, y.qd, f_n)
+            closed_state = closed.initial_state(t, y.q, y.qd, f_n)
+        tau, closed_state, closed_diag = closed.step(closed_state, t, y.q, y.qd, f_n)
+        tau_v, state, diag = law.step(state, t, y.q, y.qd, f_n)
         worst = max(worst, float(np.abs(np.array(tau) - tau_v).max()
                                  / max(1.0, np.abs(tau).max())))
+        for name, a, b in zip(ArcDiagnostics._fields, closed_diag, flat_diagnostics(diag)):
+            assert np.isnan(a) == np.isnan(b), (name, a, b)
+            if not np.isnan(a):
+                worst = max(worst, abs(a - b) / max(1.0, abs(a)))
         sim.advance(tau)
-    assert np.allclose(state.beta_hat, closed.state.beta_hat, rtol=1e-9, atol=1e-12)
+    assert np.allclose(state.beta_hat, closed_state.beta_hat, rtol=1e-9, atol=1e-12)
     return worst
 
 

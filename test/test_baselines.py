@@ -37,7 +37,7 @@ def test_the_torque_inverts_the_nominal_joint_dynamics(mode, rng, geometry, cont
         tau, d = ctl.step(t2, q2, qd2, (-40.0, 10.0))
         task = task_map(t2, q2, qd2, geometry)
         (r_f, r_p), (rdot_f, rdot_p) = task.r, task.rdot
-        r_pr, r_pr_d, r_pr_dd = s.motion_filter.evaluate(t2)
+        r_pr, r_pr_d, r_pr_dd = s.motion_filters[0].evaluate(t2)
         kp, kd = ((c.motion_kp, c.motion_kd) if mode == 'hybrid'
                   else (c.admittance_kp, c.admittance_kd))   # each law's own PD loop
         a_p = r_pr_dd + kd * (r_pr_d - rdot_p) + kp * (r_pr - r_p)

@@ -12,7 +12,7 @@ import signal
 import subprocess
 import time
 
-from arc_force_control.core.arc import ArcDiagnostics
+from arc_force_control.core.controller import ArcDiagnostics
 from arc_force_control.core.loading import load_run
 from arc_force_control.core.params import config_dir
 from arc_force_control.core.simulate import simulate, Simulator

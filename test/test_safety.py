@@ -6,7 +6,7 @@ Each test drives the pure core: what the controller node and the offline simulat
 
 import math
 
-from arc_force_control.core.arc import ArcLaw
+from arc_force_control.core.arm_law import VectorLaw
 from arc_force_control.core.controller import ArcController
 from arc_force_control.core.input_guard import InputGuard, Measurement, RejectedInput
 from arc_force_control.core.params import SafetyConfig
@@ -21,8 +21,13 @@ ESTIMATES = ('theta_hat', 'beta_hat', 'mu_hat', 'vartheta_hat')
 
 
 def _state_key(state):
-    """Everything the law carries, comparable with ==."""
-    return tuple(state)
+    """Everything the law carries, comparable with == (arrays as tuples)."""
+    return tuple(tuple(v.tolist()) if isinstance(v, np.ndarray) else v for v in state)
+
+
+def _same(after, before, names) -> bool:
+    """Whether the states agree on every field in ``names`` (arrays entry by entry)."""
+    return all(np.array_equal(getattr(after, n), getattr(before, n)) for n in names)
 
 
 def _run(geometry, plant, ctl, n):
@@ -185,7 +190,7 @@ def test_any_exception_in_the_law_gives_the_safe_command_and_keeps_the_state(
 
     def boom(*args, **kwargs):
         raise error
-    monkeypatch.setattr(ArcLaw, 'step', boom)
+    monkeypatch.setattr(VectorLaw, 'step', boom)
     y = sim.output()
     cmd = ctl.step(sim.t, y.q, y.qd, y.force_xy)
     assert cmd.status == 'safe' and cmd.tau == held and type(error).__name__ in cmd.reason
@@ -240,8 +245,7 @@ def test_freeze_holds_the_estimates_and_the_integrators(geometry, plant_s1, cont
     _, diag = ctl.step(sim.t, y.q, y.qd, y.force_xy, freeze=True)
     after = ctl.state
     assert diag.P_theta == 0.0
-    for name in ESTIMATES + ('I_f', 'z_p'):
-        assert getattr(after, name) == getattr(before, name), name
+    assert _same(after, before, ESTIMATES + ('I_f', 'z_p'))
     ctl.step(sim.t + 0.002, y.q, y.qd, y.force_xy)
     assert ctl.state.I_f != after.I_f  # and not frozen otherwise
 
@@ -262,8 +266,7 @@ def test_saturated_samples_freeze_adaptation_and_integrators(geometry, plant_s1,
             saturated += 1
             assert cmd.frozen
             assert all(abs(v) <= lim for v, lim in zip(cmd.tau, (100.0, 12.0)))
-            for name in ESTIMATES + ('I_f', 'z_p'):
-                assert getattr(after, name) == getattr(before, name), name
+            assert _same(after, before, ESTIMATES + ('I_f', 'z_p'))
         elif before is not None and cmd.status == 'ok' and cmd.contact:
             free += after.I_f != before.I_f
         sim.advance(cmd.tau)
@@ -285,8 +288,7 @@ def test_contact_loss_freezes_and_regain_restarts(geometry, plant_s1, controller
             events.append(cmd.event)
         if before is not None and not cmd.contact and cmd.status != 'safe':
             after = ctl.controller.state
-            frozen_ok &= all(getattr(after, n) == getattr(before, n)
-                             for n in ESTIMATES + ('I_f', 'z_p'))
+            frozen_ok &= _same(after, before, ESTIMATES + ('I_f', 'z_p'))
         sim.advance(cmd.tau)
     assert 'contact lost' in events and 'contact regained' in events, events
     assert frozen_ok and ctl.counters.contact_losses >= 1

@@ -36,8 +36,8 @@ from typing import Sequence
 import numpy as np
 import pinocchio as pin
 
-from .arc import lyapunov_p
 from .certificate import Certificate
+from .force_loop import lyapunov_p
 
 __all__ = ['ArmCertificate', 'spatial_inertia']
 

@@ -1,14 +1,20 @@
 """
-The ARC law of Section III in vector form, for any arm: n task coordinates, m = 1 surface.
+The ARC law of Section III in vector form, for every robot: n task coordinates, m = 1 surface.
 
-The same equations as :mod:`~arc_force_control.core.arc` (which is Section IV's SCARA written
-out in scalars, and stays as it is); here every motion quantity is a vector and the model
-comes through two interfaces, so the law runs on any arm:
+Every motion quantity is a vector and the model comes through two interfaces, so the one law
+runs on any arm and on Section IV's SCARA alike:
 
 * the task coordinates (:mod:`~arc_force_control.core.task_coordinates`): r, rdot = J_r qd +
   h_t, dJ_r/dt, dh_t/dt, and which rows are velocities only (a 7-joint arm's null-space row);
 * the joint dynamics (:mod:`~arc_force_control.core.joint_dynamics`): the Slotine-Li
   regressor Y and the known part k, M qr_dd + C qr_d + g = Y beta + k.
+
+Symbols (Section III): e_f = f_n - f_nr, I_f = int e_f, xi_f = e_f + D_1 I_f (16),
+epsilon = df_nr/dt - D_1 e_f (18), u_f = u_fa + u_fs (20)-(21) the force control function for
+rdot_f (:mod:`~arc_force_control.core.force_loop`); e_p = r_p - r_pr, z_p the compensator
+state (29), u_p = dr_pr/dt - y_p (34); u_1d = [u_f, u_p], z_2 = rdot - u_1d; u_r = u_ra +
+u_rs (44) the task-space input; tau = J_r^T u_r the joint torque. theta = K_f = 1/K_e, beta
+the robot parameters, mu the surface friction, vartheta = K_e beta (43).
 
 The task-space terms of (44) are never formed as M_r, C_r: with the joint references::
 
@@ -29,9 +35,36 @@ B_p, C_p, D_p on every position row); a velocity-only row has no compensator and
 u_p = -k_null nu-error: the null-space row pulls the arm toward its posture at the start,
 u_n = -k_null z^T (q - q_0), with du_n/dt = -k_null (dz/dt^T (q - q_0) + z^T qd).
 
-Modes as for the SCARA: ``arc``, ``drc`` (estimates frozen), ``ac`` (no robust terms, no
-projection), and the baselines ``hybrid`` and ``admittance`` on the nominal model
-(:mod:`~arc_force_control.core.baselines`' equations, in vector form).
+Modes (Section IV): ``arc``, the full law, discontinuous projection for beta, mu, vartheta
+and the continuous projection (61) for theta; ``drc``, the same law with every estimate
+frozen at its initial value (P_theta = 0); ``ac``, u_fs = u_rs = 0, no projection and no
+modification (P_theta = -Gamma_theta tau_f). And two classic baselines a user would
+otherwise pick, on the *nominal* model (beta_hat0, mu_hat0 held fixed: computed torque), with
+the same filtered trajectories, (57) start, limits and safety layer as ARC, a an acceleration
+command in task coordinates::
+
+    u_r = J_r^-T (Y(q, qd, rdot, a) beta_hat0 + k) + [w_f, Y_mu mu_hat0]
+    a_p = r_pr'' + k_d (r_pr' - r_p') + k_p (r_pr - r_p)    (each law its own k_p, k_d)
+
+``hybrid``: explicit PI force control along the normal with feedforward of the desired
+force, and velocity damping (the directions split as in Raibert and Craig's hybrid
+position/force control, whose scheme had no inverse dynamics)::
+
+    w_f = f_nr - k_pf e_f - k_if I_f,   a_f = -k_vf r_f'
+
+``admittance``: the admittance rule of ros2_controllers' admittance_controller along the
+normal, a virtual mass-damper-spring driven by the force error that moves a normal position
+reference x_a, tracked by the computed-torque PD loop (ros2_controllers hands it to a joint
+position loop instead; the wrench felt by the robot is -f_n, its reference -f_nr)::
+
+    m_a x_a'' + d_a x_a' + k_a (x_a - x_a0) = -(f_n - f_nr)
+    a_f = x_a'' + k_d (x_a' - r_f') + k_p (x_a - r_f),   w_f = 0
+
+x_a, x_a' start at the measured r_f, r_f' (the analogue of (57)), integrated by semi-implicit
+Euler. Contact lost: the hybrid law holds I_f (no wind-up), the admittance keeps moving
+toward the surface, which is how it finds it again. No estimate adapts; the diagnostics
+report the nominal values, no robust term, and NaN for the ARC internals these laws do not
+have (xi_f, z_p, V, ...).
 """
 
 from __future__ import annotations
@@ -44,7 +77,7 @@ from typing import NamedTuple
 import numpy as np
 
 from . import small_linalg
-from .arc import force_control, force_loop, lyapunov_p
+from .force_loop import force_control, force_loop, lyapunov_p
 from .projection import clip, outer_bounds
 from .trajectories import desired_force, desired_motion, FilteredTrajectory, Harmonic
 
@@ -180,7 +213,14 @@ class VectorGains:
 
 
 class VectorState(NamedTuple):
-    """What the law carries between samples (see :class:`~arc_force_control.core.arc.ArcState`)."""
+    """
+    What the law carries from one sample to the next.
+
+    The filtered trajectories f_nr and r_pr (one per position row), started by (57); I_f [N s]
+    of (15); z_p the compensator states (29); the estimates; the time of the last sample the
+    law computed; q0 the posture at the start (the null-space row's); the admittance
+    baseline's normal reference x_a, its rate and its start (0 for the other laws).
+    """
 
     force_filter: FilteredTrajectory
     motion_filters: tuple

@@ -78,7 +78,7 @@ def _lambda_max_2x2(a: float, b: float, d: float) -> float:
 
 def rates(config: ControllerConfig) -> tuple[float, float]:
     """(lambda_Vf, lambda_Vp) [1/s] of Lemmas 1 and 2 for ``config``."""
-    from .arc import lyapunov_p
+    from .force_loop import lyapunov_p
     p = lyapunov_p(config)
     lam_vf = 2.0 * config.d2 / config.theta_max
     lam_vp = config.q_xi_p / _lambda_max_2x2(p[0, 0], p[0, 1], p[1, 1])
@@ -214,7 +214,7 @@ def true_lyapunov(t: float, q: Sequence[float], qd: Sequence[float], d, geometry
 
     ``d`` has the law's xi_f, z_p, e_p (= r_p - r_pr), z2_f, z2_p of the sample.
     """
-    from .arc import lyapunov_p
+    from .force_loop import lyapunov_p
     from .surface import task_map
     from .task_space import task_model
     p = lyapunov_p(config)

@@ -1,11 +1,14 @@
 """
-The controller: the law a mode names, driven sample by sample from the robot's sensors.
+The SCARA's controller: the one law on Section IV's robot, driven from its sensors.
 
-:func:`make_law` picks the law of ``config.mode`` (:class:`~.arc.ArcLaw` for ARC, DRC and
-AC; :class:`~.baselines.BaselineLaw` for the hybrid and admittance baselines), and
-:class:`ArcController` holds its state: it starts the law by (57) at the first sample,
-switches law on a change of mode, and takes new desired trajectories bumplessly. Both laws'
-modules stand below this one, so neither imports the other's factory.
+:func:`make_law` builds :class:`~.arm_law.VectorLaw`, the law every robot runs, for the
+SCARA: its task coordinates (:class:`~.task_coordinates.ScaraTask`, the rotating line of
+Eq. (69)) and joint dynamics (:class:`~.joint_dynamics.ScaraDynamics`) in closed form, the
+gains of a :class:`~.params.ControllerConfig`, for every mode (ARC, DRC, AC and the hybrid and
+admittance baselines). :class:`ArcController` holds its state: it starts the law by (57) at
+the first sample, restarts it on a change of mode between the ARC family and a baseline, and
+takes new desired trajectories bumplessly. Its internals come out flat, under the paper's
+scalar names (:class:`ArcDiagnostics`), for the SCARA's logs, topics and certificate.
 """
 
 from __future__ import annotations
@@ -13,22 +16,94 @@ from __future__ import annotations
 import math
 from typing import NamedTuple, Sequence
 
-from .arc import ArcDiagnostics, ArcLaw, ArcState
-from .baselines import BASELINE_MODES, BaselineLaw
+from .arm_law import VectorGains, VectorLaw, VectorState
+from .joint_dynamics import ScaraDynamics
 from .params import ControllerConfig, GeometryConfig
 from .surface import normal_force, SurfaceAngle
+from .task_coordinates import ScaraTask
+from .trajectories import desired_force, desired_motion
 
-__all__ = ['make_law', 'ArcController', 'LawStep']
+__all__ = ['make_law', 'ArcController', 'ArcDiagnostics', 'LawStep', 'BASELINE_MODES']
+
+#: The modes that are classic baselines on the nominal model, not the ARC family.
+BASELINE_MODES = ('hybrid', 'admittance')
 
 
-def make_law(geometry: GeometryConfig, config: ControllerConfig) -> ArcLaw:
-    """Return the law of ``config.mode``: ArcLaw for arc / drc / ac, else a BaselineLaw."""
-    return (BaselineLaw if config.mode in BASELINE_MODES else ArcLaw)(geometry, config)
+class ArcDiagnostics(NamedTuple):
+    """
+    The vector law's internals of one SCARA sample, flat (SI units): logs, topics and tests.
+
+    The paper's scalar names for n = 2: r = [r_f, r_p], z_2 = [z2_f, z2_p], u_rs, u_r and tau
+    per row or joint, beta_hat (3) and vartheta_hat (3) per parameter; V of (38).
+    """
+
+    t: float
+    r_f: float
+    r_p: float
+    rdot_f: float
+    rdot_p: float
+    f_n: float
+    r_pd: float
+    r_pr: float
+    f_nd: float
+    f_nr: float
+    e_p: float
+    e_f: float
+    xi_f: float
+    epsilon: float
+    I_f: float
+    z_p: float
+    u_f: float
+    u_fs: float
+    u_p: float
+    z2_f: float
+    z2_p: float
+    Y1: float
+    Y2: float
+    P_theta: float
+    h_f: float
+    h_z: float
+    u_rs1: float
+    u_rs2: float
+    u_r1: float
+    u_r2: float
+    tau1: float
+    tau2: float
+    theta_hat: float
+    beta_hat1: float
+    beta_hat2: float
+    beta_hat3: float
+    mu_hat: float
+    vartheta_hat1: float
+    vartheta_hat2: float
+    vartheta_hat3: float
+    V: float
+
+
+def flat_diagnostics(d) -> ArcDiagnostics:
+    """Return the vector law's internals ``d`` (VectorDiagnostics, n = 2) flat."""
+    r, rdot, z2 = d.r.tolist(), d.rdot.tolist(), d.z2.tolist()
+    u_rs, u_r, tau = d.u_rs.tolist(), d.u_r.tolist(), d.tau.tolist()
+    b, v = d.beta_hat.tolist(), d.vartheta_hat.tolist()
+    return ArcDiagnostics(
+        d.t, r[0], r[1], rdot[0], rdot[1], d.f_n, float(d.r_pd[0]), float(d.r_pr[0]),
+        d.f_nd, d.f_nr, float(d.e_p[0]), d.e_f, d.xi_f, d.epsilon, d.I_f, float(d.z_p[0]),
+        d.u_f, d.u_fs, float(d.u_p[0]), z2[0], z2[1], d.Y1, d.Y2, d.P_theta, d.h_f, d.h_z,
+        u_rs[0], u_rs[1], u_r[0], u_r[1], tau[0], tau[1], d.theta_hat, b[0], b[1], b[2],
+        d.mu_hat, v[0], v[1], v[2], d.V)
+
+
+def make_law(geometry: GeometryConfig, config: ControllerConfig, task: ScaraTask | None = None,
+             dynamics: ScaraDynamics | None = None) -> VectorLaw:
+    """Return the law of ``config.mode`` on the SCARA of ``geometry``."""
+    return VectorLaw(task or ScaraTask(geometry), dynamics or ScaraDynamics(),
+                     VectorGains.from_controller(config), desired_force(config),
+                     (desired_motion(config),))
 
 
 class ArcController:
     """
-    Stateful wrapper of :class:`ArcLaw` around the sensor interface of the robot.
+    The law around the sensor interface of the SCARA.
 
     Takes what a robot's sensors give: joint positions and velocities, and the base-frame
     force the end effector exerts on the surface. Initializes itself by (57) at the first
@@ -40,12 +115,15 @@ class ArcController:
                       'f_nd_frequency', 'filter_omega')
 
     def __init__(self, geometry: GeometryConfig, config: ControllerConfig) -> None:
-        self.law = make_law(geometry, config)
-        self.state: ArcState | None = None
+        self.geometry = geometry
+        self._task, self._dynamics = ScaraTask(geometry), ScaraDynamics()
+        self.config = config
+        self.law = make_law(geometry, config, self._task, self._dynamics)
+        self.state: VectorState | None = None
         self._restart = False
         self.origin = 0.0          # when the task began: the desired trajectories start there
-        self._desired = None       # desired trajectories (force, motion) for the next restart
-        self._retarget = None      # desired trajectories to follow from the next sample
+        self._desired = None       # desired trajectories (force, motions) for the next restart
+        self._retarget = None      # desired trajectories (force, motion) from the next sample
 
     def reconfigure(self, config: ControllerConfig) -> None:
         """
@@ -56,12 +134,13 @@ class ArcController:
         them, I_f and z_p by (57) at the next sample. A change of ``mode`` keeps the
         estimates: DRC freezes them where they are, AC continues from them unprojected, ARC
         projects them back into their sets at its next adaptation step. A change to or from
-        a baseline law (:mod:`~arc_force_control.core.baselines`) restarts by (57).
+        a baseline law, or between the two, restarts by (57).
         """
-        old = self.law.config
+        old = self.config
         if config.sample_period != old.sample_period:
             raise ValueError('sample_period cannot change while the controller runs')
-        self.law = make_law(self.law.geometry, config)
+        self.law = make_law(self.geometry, config, self._task, self._dynamics)
+        self.config = config
         if self.state is None:
             return
         switched = (config.mode in BASELINE_MODES) != (old.mode in BASELINE_MODES) or (
@@ -73,14 +152,14 @@ class ArcController:
             self._desired = self.law.desired(self.origin)
         elif any(getattr(old, f) != getattr(config, f) for f in self.RESTART_FIELDS):
             force, motion = self.law.desired(self.origin)
-            self.set_desired(force, motion)
+            self.set_desired(force, motion[0])
 
     def set_desired(self, force=None, motion=None) -> None:
         """
         Follow new desired trajectories from the next sample on (a live reference).
 
         The filtered trajectories take them with x_r and its rate kept, and I_f, z_p kept
-        (:meth:`ArcLaw.retarget`), so the change makes no jump.
+        (:meth:`VectorLaw.retarget`), so the change makes no jump.
         """
         if self.state is None:
             return
@@ -93,14 +172,14 @@ class ArcController:
             return None
         return self._retarget[0 if kind == 'force' else 1]
 
-    @property
-    def config(self) -> ControllerConfig:
-        """Return the law's configuration."""
-        return self.law.config
+    def desired(self, kind: str):
+        """Return the desired trajectory ('force' or 'motion') the law follows now."""
+        state = self.state
+        return (state.force_filter if kind == 'force' else state.motion_filters[0]).desired
 
     def normal_force(self, t: float, force_xy: Sequence[float]) -> float:
         """f_n from the measured base-frame force: its component on the outer normal n(phi(t))."""
-        return normal_force(force_xy, SurfaceAngle.at(t, self.law.geometry).phi)
+        return normal_force(force_xy, SurfaceAngle.at(t, self.geometry).phi)
 
     def request_restart(self) -> None:
         """Re-initialize by (57) at the next sample (after stale inputs or regained contact)."""
@@ -116,7 +195,7 @@ class ArcController:
         (keeping the estimates) when ``restart`` is set or a restart was requested.
         ``freeze`` holds the estimates and integrators this sample. ``dt`` [s]: the time
         since the previous sample, which the states integrate over (see
-        :meth:`ArcLaw.step`); a sample that starts or restarts the law integrates over T.
+        :meth:`VectorLaw.step`); a sample that starts or restarts the law integrates over T.
         """
         f_n = self.normal_force(t, force_xy)
         start = self.state
@@ -126,12 +205,14 @@ class ArcController:
         elif restarted:
             start = self.law.restart(start, t, q, qd, f_n, self._desired)
         if self._retarget is not None and not (restarted and self._desired is not None):
-            start = self.law.retarget(start, t, *self._retarget)
+            force, motion = self._retarget
+            start = self.law.retarget(start, t, force, {0: motion} if motion else None)
         tau, state, diag = self.law.step(start, t, q, qd, f_n, freeze,
                                          None if restarted else dt)
-        return LawStep(tau, start, state, diag, restarted)
+        tau = tau.tolist()
+        return LawStep((tau[0], tau[1]), start, state, flat_diagnostics(diag), restarted)
 
-    def commit(self, state: ArcState) -> None:
+    def commit(self, state: VectorState) -> None:
         """Make ``state`` (from :meth:`compute`) the law's state; a pending restart is done."""
         self.state = state
         self._restart = False
@@ -165,7 +246,7 @@ class LawStep(NamedTuple):
     """
 
     tau: tuple
-    start: ArcState
-    state: ArcState
+    start: VectorState
+    state: VectorState
     diag: ArcDiagnostics
     restarted: bool

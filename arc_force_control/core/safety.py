@@ -31,9 +31,8 @@ from dataclasses import dataclass, field
 import math
 from typing import NamedTuple, Sequence
 
-from .arc import ArcDiagnostics
 from .certificate import Certificate, CertificateSample
-from .controller import ArcController
+from .controller import ArcController, ArcDiagnostics
 from .ft_sensor import ForceFrontEnd
 from .input_guard import InputGuard, Measurement, RejectedInput
 from .params import ControllerConfig, ForceSensorConfig, GeometryConfig, SafetyConfig, TaskConfig
@@ -338,8 +337,7 @@ class GuardedController:
         """Start the move to ``target``; False if the reference already goes there."""
         ctl = self.controller
         pending = ctl.pending_desired(kind)
-        desired = pending or (ctl.state.force_filter if kind == 'force'
-                              else ctl.state.motion_filter).desired
+        desired = pending or ctl.desired(kind)
         if isinstance(desired, SetpointMove) and desired.target == target:
             return False  # a reference published again (a latched or periodic publisher)
         move = setpoint_move(kind, desired.evaluate(t), target, t, self.supervisor.task,

@@ -285,7 +285,7 @@ class InternalsMessage:
     The law's internals as a self-describing message on ``/arc_controller/internals``.
 
     A sensor_msgs/JointState whose ``name[i]`` is the name of an internal (the fields of
-    :class:`~arc_force_control.core.arc.ArcDiagnostics`: r_pr, f_nr, e_f, z2_f, theta_hat,
+    :class:`~arc_force_control.core.controller.ArcDiagnostics`: r_pr, f_nr, e_f, z2_f, theta_hat,
     ...) and ``position[i]`` its value in SI units, stamped with the sample's time; velocity
     and effort are empty. A standard type every ROS tool and bag reader decodes, with the
     names carried in each message, so no reader needs this package's source.

@@ -1,43 +1,39 @@
 """
-The ARC motion and force tracking law, Eqs. (15)-(61), with DRC and AC as configurations.
+Section IV's law written out in scalars for the 2-DOF SCARA: the test oracle of the vector law.
 
-One sample of the law, :meth:`ArcLaw.step`, is a pure function of the law's state and the
-measurements (t, q, qd, f_n): it returns the joint torque, the next state and diagnostics, and
-never changes its arguments, so a rejected sample leaves the state as it was.
+The package runs one law for every robot, :class:`~arc_force_control.core.arm_law.VectorLaw`;
+on the SCARA it takes the task coordinates and the joint dynamics in closed form
+(``ScaraTask``, ``ScaraDynamics``). This module is the same law of Eqs. (15)-(61) computed
+another way: every term of (44) from the closed-form task-space model M_r, C_r, G_r of (4),
+Eqs. (6), (7), (43) (``core/task_space.py``), the baselines from the same model. The tests
+check it against the paper (the partials, (22), (33), (39), (53), Lemma 4) and the vector law
+against it on every sample of Section IV's runs.
 
-Symbols (Section III): e_f = f_n - f_nr, I_f = int e_f, xi_f = e_f + D_1 I_f (16),
-epsilon = df_nr/dt - D_1 e_f (18), u_f = u_fa + u_fs (20)-(21) the force control function for
-rdot_f; e_p = r_p - r_pr, z_p the compensator state (29), u_p = dr_pr/dt - y_p (34);
-u_1d = [u_f, u_p], z_2 = rdot - u_1d; u_r = u_ra + u_rs (44) the task-space input;
-tau = J^T u_r the joint torque. theta = K_f = 1/K_e, beta the robot parameters, mu the surface
-friction, vartheta = K_e beta (43).
-
-Modes (Section IV):
-* ``arc``: the full law, discontinuous projection for beta, mu, vartheta and the continuous
-  projection (61) for theta.
-* ``drc``: the same law with every estimate frozen at its initial value (P_theta = 0).
-* ``ac``: u_fs = u_rs = 0, no projection and no modification (P_theta = -Gamma_theta tau_f).
+Modes (Section IV): ``arc``; ``drc`` (every estimate frozen, P_theta = 0); ``ac`` (u_fs = u_rs
+= 0, no projection, P_theta = -Gamma_theta tau_f); the baselines ``hybrid`` and ``admittance``
+(:class:`BaselineLaw`: the nominal model beta_hat0, mu_hat0 held fixed, a PD loop along the
+surface; hybrid PI force control along the normal, admittance a mass-damper-spring moving a
+normal position reference).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from math import sqrt, tanh
+import math
+from math import sqrt
 from typing import NamedTuple, Sequence
 
-import numpy as np
+from arc_force_control.core.controller import ArcDiagnostics
+from arc_force_control.core.force_loop import (force_control, force_loop, ForceControl,
+                                               lyapunov_p, y1_y2)
+from arc_force_control.core.params import ControllerConfig, GeometryConfig
+from arc_force_control.core.projection import clip, clip_vector, outer_bounds
+from arc_force_control.core.surface import task_map
+from arc_force_control.core.task_space import f_mu, task_model, y_beta, y_mu, y_vartheta
+from arc_force_control.core.trajectories import (desired_force, desired_motion,
+                                                 FilteredTrajectory)
 
-from .params import ControllerConfig, GeometryConfig
-from .projection import clip, clip_vector, continuous_projection, outer_bounds
-from .surface import task_map
-from .task_space import f_mu, task_model, y_beta, y_mu, y_vartheta
-from .trajectories import desired_force, desired_motion, FilteredTrajectory
-
-__all__ = ['ArcState', 'ArcDiagnostics', 'ArcLaw', 'ForceControl', 'lyapunov_p', 'TANH_GAIN',
-           'ForceLoop', 'force_loop', 'force_control', 'y1_y2']
-
-#: The factor of the smooth approximation of [14]: u_fs = -h_f tanh(0.2785 h_f xi_f / eps_f).
-TANH_GAIN = 0.2785
+__all__ = ['ArcState', 'ArcLaw', 'BaselineLaw', 'BASELINE_MODES']
 
 
 class ArcState(NamedTuple):
@@ -75,170 +71,6 @@ class ArcState(NamedTuple):
     x_a: float = 0.0
     v_a: float = 0.0
     x_a0: float = 0.0
-
-
-class ArcDiagnostics(NamedTuple):
-    """Internals of one sample (SI units), for logs, topics and tests."""
-
-    t: float
-    r_f: float
-    r_p: float
-    rdot_f: float
-    rdot_p: float
-    f_n: float
-    r_pd: float
-    r_pr: float
-    f_nd: float
-    f_nr: float
-    e_p: float
-    e_f: float
-    xi_f: float
-    epsilon: float
-    I_f: float
-    z_p: float
-    u_f: float
-    u_fs: float
-    u_p: float
-    z2_f: float
-    z2_p: float
-    Y1: float
-    Y2: float
-    P_theta: float
-    h_f: float
-    h_z: float
-    u_rs1: float
-    u_rs2: float
-    u_r1: float
-    u_r2: float
-    tau1: float
-    tau2: float
-    theta_hat: float
-    beta_hat1: float
-    beta_hat2: float
-    beta_hat3: float
-    mu_hat: float
-    vartheta_hat1: float
-    vartheta_hat2: float
-    vartheta_hat3: float
-    V: float
-
-
-class ForceControl(NamedTuple):
-    """
-    The force control function u_f of (20) and what (40) needs of it.
-
-    u_f [m/s], its robust part u_fs [m/s], h_f of (56) [m/s], du_f/depsilon [m/N] and
-    du_f/dxi_f [m/(N s)].
-    """
-
-    u_f: float
-    u_fs: float
-    h_f: float
-    du_deps: float
-    du_dxi: float
-
-
-class ForceLoop(NamedTuple):
-    """One sample of the force loop, Section 3.3: what the rest of the law takes from it."""
-
-    e_f: float
-    xi_f: float
-    eps: float
-    p_theta: float
-    u_f: float
-    u_fs: float
-    h_f: float
-    y1: float
-    y2: float
-
-
-def force_control(c, theta_tilde_max: float, eps: float, xi_f: float,
-                  theta: float) -> ForceControl:
-    """
-    u_f of Eqs. (20)-(21) with u_fs of Section IV, and its partial derivatives.
-
-    u_fa = theta_hat epsilon - D_2 xi_f; u_fs = -h_f tanh(0.2785 h_f xi_f / eps_f) with
-    h_f = theta_tilde_max sqrt(epsilon^2 + eps0^2) + delta_e satisfying (56); AC has
-    u_fs = 0. The partials are those (40) needs (du_f/dtheta_hat = epsilon, du_f/dt = 0).
-    ``c``: the law's configuration (any object with the gains' names).
-    """
-    u_fa = theta * eps - c.d2 * xi_f
-    if c.mode == 'ac':
-        return ForceControl(u_fa, 0.0, 0.0, theta, -c.d2)
-    root = sqrt(eps * eps + c.h_f_eps0 * c.h_f_eps0)
-    h_f = theta_tilde_max * root + c.delta_e
-    dh_f = theta_tilde_max * eps / root
-    a = TANH_GAIN * h_f * xi_f / c.eps_f
-    th = tanh(a)
-    sech2 = 1.0 - th * th
-    u_fs = -h_f * th
-    return ForceControl(u_fa + u_fs, u_fs, h_f, theta - dh_f * (th + a * sech2),
-                        -c.d2 - TANH_GAIN * h_f * h_f / c.eps_f * sech2)
-
-
-def force_loop(c, theta_tilde_max: float, f_n: float, force_reference: tuple, I_f: float,
-               theta: float, robust: bool, adapt: bool) -> ForceLoop:
-    """
-    Run the force loop of Section 3.3 for one sample: Eqs. (15)-(25), (40), (58), (61).
-
-    ``force_reference``: f_nr, df_nr/dt, d2f_nr/dt2 [N, N/s, N/s^2]; ``c``: the law's
-    configuration. The same arithmetic for the SCARA's law and the vector law.
-    """
-    f_nr, f_nr_d, f_nr_dd = force_reference
-    # (15) e_f = f_n - f_nr, dI_f/dt = e_f
-    e_f = f_n - f_nr
-    # (16) xi_f = e_f + D_1 I_f
-    xi_f = e_f + c.d1 * I_f
-    # (18) epsilon = df_nr/dt - D_1 e_f
-    eps = f_nr_d - c.d1 * e_f
-    # (25) tau_f = w_f Y_theta xi_f, Y_theta = epsilon (Section IV)
-    tau_f = c.w_f * eps * xi_f
-    # (58), (61): P_theta, the theta_hat law in use
-    if not adapt:
-        p_theta = 0.0
-    elif robust:
-        p_theta = c.gamma_theta * continuous_projection(theta, -tau_f, c.theta_n, c.w_theta,
-                                                        c.eps_theta)
-    else:
-        p_theta = -c.gamma_theta * tau_f
-    # (20)-(21) u_f = u_fa + u_fs, u_fa = theta_hat epsilon - D_2 xi_f, u_fs per (56)
-    u_f, u_fs, h_f, du_deps, du_dxi = force_control(c, theta_tilde_max, eps, xi_f, theta)
-    y1, y2 = y1_y2(c.d1, du_deps, du_dxi, eps, f_nr_d, f_nr_dd, p_theta)
-    return ForceLoop(e_f, xi_f, eps, p_theta, u_f, u_fs, h_f, y1, y2)
-
-
-def y1_y2(d1: float, du_deps: float, du_dxi: float, eps: float, f_nr_d: float,
-          f_nr_dd: float, p_theta: float) -> tuple[float, float]:
-    """
-    Return Y_1 and Y_2 of Eq. (40), the calculable parts of du_f/dt in (39).
-
-    du_f/dt = Y_1 + Y_2 df_n/dt + du_f/dtheta_hat (dtheta_hat/dt - P_theta), with
-    du_f/dtheta_hat = epsilon and du_f/dt = 0 (h_f has no explicit time dependence).
-    """
-    # (40) Y_1 = du_f/deps (f_nr'' + D_1 f_nr') - du_f/dxi eps + du_f/dtheta P_theta
-    #      Y_2 = -du_f/deps D_1 + du_f/dxi
-    return (du_deps * (f_nr_dd + d1 * f_nr_d) - du_dxi * eps + eps * p_theta,
-            -du_deps * d1 + du_dxi)
-
-
-def lyapunov_p(config: ControllerConfig) -> np.ndarray:
-    """
-    P_xi_p solving A_xi_p^T P + P A_xi_p = -Q_xi_p, Eqs. (32)-(33), (2, 2).
-
-    With A_xi_p = [[a, b], [c, d]] = [[A_p, B_p], [-C_p, -D_p]] (scalar compensator) and
-    Q_xi_p = q I, the symmetric P = [[p11, p12], [p12, p22]] solves three linear equations::
-
-        2 a p11 + 2 c p12             = -q      (entry 1, 1)
-        b p11 + (a + d) p12 + c p22   = 0       (entry 1, 2)
-                  2 b p12 + 2 d p22   = -q      (entry 2, 2)
-
-    solved directly (no scipy in the controller's process: it costs 25 MB there).
-    """
-    a, b, c, d = config.a_p, config.b_p, -config.c_p, -config.d_p
-    q = config.q_xi_p
-    m = np.array([[2.0 * a, 2.0 * c, 0.0], [b, a + d, c], [0.0, 2.0 * b, 2.0 * d]])
-    p11, p12, p22 = np.linalg.solve(m, [-q, 0.0, -q])
-    return np.array([[p11, p12], [p12, p22]])
 
 
 @dataclass(frozen=True)
@@ -534,3 +366,72 @@ class ArcLaw:
             g = h_z * (1.0 - delta_b / norm) / norm
             u = (u[0] - g * z2[0], u[1] - g * z2[1])
         return u
+
+
+BASELINE_MODES = ('hybrid', 'admittance')
+
+
+@dataclass(frozen=True)
+class BaselineLaw(ArcLaw):
+    """The hybrid or admittance law (``config.mode``); see the module docstring."""
+
+    def restart(self, state: ArcState, t: float, q: Sequence[float], qd: Sequence[float],
+                f_n: float, desired: tuple | None = None) -> ArcState:
+        """Start the filters by (57), I_f = 0, and the admittance at the measured r_f, r_f'."""
+        out = super().restart(state, t, q, qd, f_n, desired)
+        task = task_map(t, q, qd, self.geometry, full=False)
+        return out._replace(x_a=task.r[0], v_a=task.rdot[0], x_a0=task.r[0])
+
+    @staticmethod
+    def hold(start: ArcState, new: ArcState) -> ArcState:
+        """Keep I_f and the admittance state of ``start`` for a saturated sample (anti-windup)."""
+        return new._replace(I_f=start.I_f, z_p=start.z_p, x_a=start.x_a, v_a=start.v_a)
+
+    def step(self, state: ArcState, t: float, q: Sequence[float], qd: Sequence[float],
+             f_n: float, freeze: bool = False, dt: float | None = None
+             ) -> tuple[tuple[float, float], ArcState, ArcDiagnostics]:
+        """Compute the joint torque at time t and advance the state (as :meth:`ArcLaw.step`)."""
+        t, f_n = float(t), float(f_n)
+        q, qd = (float(q[0]), float(q[1])), (float(qd[0]), float(qd[1]))
+        c = self.config
+        dt = c.sample_period if dt is None else dt
+        task = task_map(t, q, qd, self.geometry)
+        model = task_model(task, q, qd)
+        (r_f, r_p), (rdot_f, rdot_p) = task.r, task.rdot
+        f_nr, f_nr_d, _, f_nd = state.force_filter.evaluate_with_desired(t)
+        r_pr, r_pr_d, r_pr_dd, r_pd = state.motion_filter.evaluate_with_desired(t)
+        e_f, e_p = f_n - f_nr, r_p - r_pr
+        kp, kd = ((c.motion_kp, c.motion_kd) if c.mode == 'hybrid'
+                  else (c.admittance_kp, c.admittance_kd))
+        a_p = r_pr_dd + kd * (r_pr_d - rdot_p) + kp * (r_pr - r_p)
+        x_a, v_a, i_f = state.x_a, state.v_a, state.I_f
+        if c.mode == 'hybrid':
+            w_f = f_nr - c.hybrid_force_kp * e_f - c.hybrid_force_ki * i_f
+            a_f = -c.hybrid_normal_damping * rdot_f
+            acc_a = 0.0
+            i_next = i_f if freeze else i_f + dt * e_f
+            x_next, v_next = x_a, v_a
+        else:
+            acc_a = (-e_f - c.admittance_damping * v_a
+                     - c.admittance_stiffness * (x_a - state.x_a0)) / c.admittance_mass
+            w_f = 0.0
+            a_f = acc_a + kd * (v_a - rdot_f) + kp * (x_a - r_f)
+            v_next = v_a + dt * acc_a
+            x_next = x_a + dt * v_next
+            i_next = i_f if freeze else i_f + dt * e_f
+        b = tuple(c.beta_hat0)
+        yb = y_beta(model, (a_f, a_p), task.rdot)
+        ym = y_mu(f_n, rdot_p)
+        u_r = tuple(yb[i][0] * b[0] + yb[i][1] * b[1] + yb[i][2] * b[2] + ym[i] * c.mu_hat0
+                    + (w_f if i == 0 else 0.0) for i in (0, 1))
+        (j11, j12), (j21, j22) = task.J
+        tau = (j11 * u_r[0] + j21 * u_r[1], j12 * u_r[0] + j22 * u_r[1])
+        new_state = state._replace(I_f=i_next, x_a=x_next, v_a=v_next, t=t)
+        v = tuple(c.vartheta_hat0)
+        nan = math.nan  # the ARC law's internals that these laws do not have
+        diag = ArcDiagnostics(
+            t, r_f, r_p, rdot_f, rdot_p, f_n, r_pd, r_pr, f_nd, f_nr, e_p, e_f,
+            nan, nan, i_f, nan, nan, 0.0, nan, nan, nan, nan, nan, 0.0, nan, nan, 0.0, 0.0,
+            u_r[0], u_r[1], tau[0], tau[1], c.theta_hat0, b[0], b[1], b[2], c.mu_hat0,
+            v[0], v[1], v[2], nan)
+        return tau, new_state, diag
