@@ -10,7 +10,7 @@ OUT    ?= runs/reproduce
 # DDS stays on this machine (docs/design.md); the tests pick their own private domain id.
 export ROS_AUTOMATIC_DISCOVERY_RANGE := LOCALHOST
 
-.PHONY: install reproduce reproduce-arm test soak faults bench docs clean sweep sweep-arm tune \
+.PHONY: install reproduce reproduce-arm test test-verbs soak faults bench docs clean sweep sweep-arm tune \
 	arm-study arm-tune
 
 $(STAMP): setup.py setup.cfg package.xml
@@ -35,6 +35,9 @@ TEST_WORKERS ?= 2
 
 test: $(STAMP)  ## the test suite (what .ci/run calls)
 	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadgroup
+
+test-verbs: $(STAMP)  ## every command for every robot (scara, ur5e, panda), as a user types it
+	$(BIN)/python -m pytest test/test_cli_verbs.py -m "verbs or not verbs" -n $(TEST_WORKERS)
 
 soak: $(STAMP)  ## the long runs: a 10-minute (simulated) lock-step soak through the nodes
 	$(BIN)/python -m pytest -m soak -s

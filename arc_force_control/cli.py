@@ -11,8 +11,10 @@ study
     The six offline runs of Section IV (S1, S2 x ARC, DRC, AC): the metrics tables and each of
     the paper's claims, confirmed or not, as markdown.
 arm-study, arm-tune
-    The same law on a UR5e and a Panda (``simulate --robot``): the study of a1 and a2, and the
-    tuning procedure on the arms.
+    ``study --robot`` and ``tune --robot`` on the arms, by their older names.
+
+Every verb takes ``--robot scara|ur5e|panda`` (``analyze`` and ``replay`` read it from the
+bag) and ``--set`` where it runs a law.
 
 """
 
@@ -214,13 +216,106 @@ def _positive_int(text: str) -> int:
 
 def _node_overrides(items) -> tuple[dict, dict]:
     """Route ``--set`` values to the controller's and the sim's ROS parameters."""
+    from .core.params import (coerce_param, ControllerConfig, GeometryConfig, PlantConfig,
+                              SafetyConfig)
     values = _parse_set(items)
     ctrl_over, sim_over, safety_over = split_overrides(values)
     sim_over.update({k: v for k, v in values.items() if k in specs(SensorConfig)})
-    return {**ctrl_over, **safety_over}, sim_over
+    # each value as its node declares it (--set k_z=[300,500] is a double array there)
+    owner = {name: cls for cls in (SensorConfig, SafetyConfig, PlantConfig, ControllerConfig,
+                                   GeometryConfig) for name in specs(cls)}
+    return ({k: coerce_param(owner[k], k, v) for k, v in {**ctrl_over, **safety_over}.items()},
+            {k: coerce_param(owner[k], k, v) for k, v in sim_over.items()})
+
+
+def _arm_node_overrides(items) -> tuple[dict, dict]:
+    """Route ``--set`` values to the arm controller's and the arm sim's ROS parameters."""
+    from .core.arm_params import (ArmConfig, ArmControllerConfig, ArmControllerNodeConfig,
+                                  ArmDrillConfig, ArmPlantConfig, ArmSafetyConfig,
+                                  ArmSensorConfig, ArmSimNodeConfig)
+    from .core.arm_references import ArmTaskConfig
+    from .core.arm_supervisor import ArmApproachConfig
+    from .core.params import coerce_param
+    controller = {name: cls for cls in (ArmConfig, ArmControllerConfig, ArmSafetyConfig,
+                                        ArmControllerNodeConfig, ArmTaskConfig,
+                                        ArmApproachConfig, ArmDrillConfig) for name in specs(cls)}
+    sim = {name: cls for cls in (ArmConfig, ArmPlantConfig, ArmSensorConfig, ArmSimNodeConfig)
+           for name in specs(cls)}
+    values = _parse_set(items)
+    unknown = sorted(set(values) - set(controller) - set(sim))
+    if unknown:
+        raise ConfigError(f'--set {", ".join(unknown)}: no parameter of the arm controller or '
+                          'the arm sim has this name (docs/nodes.md lists them)')
+    # each value as its node declares it (a double stays a double: --set k_e=2500)
+    return ({k: coerce_param(controller[k], k, v) for k, v in values.items() if k in controller},
+            {k: coerce_param(sim[k], k, v) for k, v in values.items() if k in sim})
+
+
+def _scenario_of(robot: str, scenario: str | None) -> str:
+    """Return the robot's scenario (its first by default); ConfigError for another robot's."""
+    own = SCENARIOS if robot == 'scara' else ARM_SCENARIOS
+    if scenario is None:
+        return own[0]
+    if scenario not in own:
+        raise ConfigError(f"scenario {scenario!r} is not the {robot}'s: it runs "
+                          f'{", ".join(own)}')
+    return scenario
+
+
+def _run_arm(args: argparse.Namespace) -> int:
+    """``run --robot ur5e|panda``: the arm's nodes as processes, metrics from their bag."""
+    import tempfile
+
+    from .analysis.arm_bag import arm_bag_columns
+    from .analysis.arm_metrics import arm_metrics, FINAL_SPAN
+    from .analysis.arm_report import stop_reason
+    from .analysis.bag import read_bag
+    from .ros.arm_bringup import ArmRunSpec, run_arm
+    from .ros.bringup import RunFailed
+    scenario = _scenario_of(args.robot, args.scenario)
+    ctrl_over, sim_over = _arm_node_overrides(args.set)
+    if 'mode' in ctrl_over:
+        raise ConfigError('run: the law is --controller, not --set mode')
+    scratch = None
+    record = args.record
+    if record is None:   # the metrics come from the plant's truth in the run's bag
+        scratch = tempfile.TemporaryDirectory(prefix='arc_run_')
+        record = str(Path(scratch.name) / 'run.mcap')
+    every = args.internals_every or 1
+    spec = ArmRunSpec(args.robot, scenario, args.controller, args.duration,
+                      realtime=args.realtime, controller_params=ctrl_over, sim_params=sim_over,
+                      log_dir=args.log_dir, record=record, pin=args.pin, internals_every=every,
+                      params_files=tuple(args.params_file))
+    t0 = time.perf_counter()
+    try:
+        try:
+            result = run_arm(spec, progress=lambda s: print(
+                f'[{time.perf_counter() - t0:5.1f} s] {s}', file=sys.stderr))
+        except RunFailed as exc:
+            print(f'arc-force-control run: {exc}', file=sys.stderr)
+            return 1
+        bag = read_bag(record)
+        columns = arm_bag_columns(bag)
+        span = min(FINAL_SPAN, 0.5 * args.duration)
+        label = 'realtime' if args.realtime else 'lock-step'
+        print(_arm_summary(arm_metrics(columns, span), args.robot, scenario,
+                           f'{args.controller} ({label}, ROS)', result.wall, result.samples,
+                           _stop_line(columns, stop_reason(bag))))
+        if every != 1:
+            print(f'  the metrics are those of the samples ~/internals came with (one in '
+                  f'{every}: internals_every)')
+        if args.record:
+            print(f'  recorded           {args.record}')
+    finally:
+        if scratch is not None:
+            scratch.cleanup()
+    return 0
 
 
 def cmd_run(args: argparse.Namespace) -> int:
+    if args.robot != 'scara':
+        return _run_arm(args)
+    args.scenario = _scenario_of('scara', args.scenario)
     from .analysis.metrics import run_metrics
     from .ros.bringup import run, RunFailed, RunSpec
     ctrl_over, sim_over = _node_overrides(args.set)
@@ -308,6 +403,10 @@ def cmd_reproduce_arm(args: argparse.Namespace) -> int:
     """Run reproduce --robot: the arm's study through the ROS nodes (ros/arm_bringup)."""
     from .ros.arm_bringup import reproduce_arm
     from .ros.bringup import RunFailed
+    ctrl_over, sim_over = _arm_node_overrides(args.set)
+    if 'mode' in ctrl_over:   # the ten runs are a1, a2 x the five laws: their bags say so
+        raise ConfigError('reproduce --set cannot change mode: the ten runs are a1, a2 x '
+                          'ARC, DRC, AC, hybrid, admittance (use run --set for one run)')
     t0 = time.perf_counter()
     duration = args.duration if args.duration is not None else ARM_REPRODUCTION_DURATION
     out = Path(args.out if args.out is not None else f'runs/reproduce_{args.robot}')
@@ -316,7 +415,8 @@ def cmd_reproduce_arm(args: argparse.Namespace) -> int:
           f'{jobs} at a time', file=sys.stderr)
     try:
         report = reproduce_arm(args.robot, out, duration, jobs, progress=lambda s: print(
-            f'[{time.perf_counter() - t0:5.1f} s] {s}', file=sys.stderr))
+            f'[{time.perf_counter() - t0:5.1f} s] {s}', file=sys.stderr),
+            controller_params=ctrl_over, sim_params=sim_over)
     except RunFailed as exc:
         print(f'arc-force-control reproduce: {exc}', file=sys.stderr)
         return 1
@@ -330,9 +430,6 @@ def cmd_reproduce_arm(args: argparse.Namespace) -> int:
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     if args.robot != 'scara':
-        if args.set:
-            raise ConfigError('reproduce --robot takes no --set: give the arm nodes a '
-                              'parameter file (run the nodes by hand, docs/real_arm.md)')
         return cmd_reproduce_arm(args)
     ctrl_over, sim_over = _node_overrides(args.set)
     fixed = sorted({'mode', 'scenario'} & {*ctrl_over, *sim_over})
@@ -395,7 +492,22 @@ def _write_report(text: str, out: str | None) -> None:
         print(f'\nwritten to {out}', file=sys.stderr)
 
 
+def _one_family(robots: Sequence[str], verb: str) -> bool:
+    """Return whether ``robots`` are the arms (False: the SCARA); ConfigError for a mix."""
+    arms = [r != 'scara' for r in robots]
+    if any(arms) and not all(arms):
+        raise ConfigError(f'{verb} --robot: the SCARA and the arms are studied apart (their '
+                          'scenarios and claims differ): give scara, or one or both arms')
+    return all(arms)
+
+
 def cmd_study(args: argparse.Namespace) -> int:
+    if _one_family(args.robot, 'study'):
+        if args.set:
+            raise ConfigError('study --robot ur5e|panda takes no --set: the study runs each '
+                              'law on its reference or tuned gains (config/arms/); use '
+                              'simulate --robot ... --set for one run')
+        return cmd_arm_study(args)
     from .analysis.study import run_study, study_markdown
     t0 = time.perf_counter()
     results, truth, bounds, logs = run_study(
@@ -472,7 +584,19 @@ def cmd_demos(args: argparse.Namespace) -> int:
 def cmd_sweep(args: argparse.Namespace) -> int:
     from .analysis.sweep import load_spec, run_sweep
     from .analysis.sweep_report import write_report
-    spec = load_spec(args.spec)
+    path = args.spec
+    if path is None:   # the robot's default spec
+        name = 'default.yaml' if args.robot in (None, 'scara') else 'arm.yaml'
+        path = str(config_dir() / 'sweeps' / name)
+    spec = load_spec(path)
+    if args.robot is not None and args.robot != spec.robot:
+        if (args.robot == 'scara') != (spec.robot == 'scara'):
+            raise ConfigError(f'sweep --robot {args.robot}: {path} is a sweep of the '
+                              f"{spec.robot}'s parameters; give a spec of the "
+                              f"{'SCARA' if args.robot == 'scara' else 'arms'} (config/sweeps/)")
+        import dataclasses
+        spec = dataclasses.replace(spec, robot=args.robot)
+    args.spec = path
     out = Path(args.out)
     results = out / 'results.csv'
     if args.fresh and results.exists():
@@ -512,6 +636,19 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def cmd_tune(args: argparse.Namespace) -> int:
+    if _one_family(args.robot, 'tune'):
+        from .analysis.arm_tuning import TUNED_LAWS
+        wrong = sorted(set(args.controller or ()) - set(TUNED_LAWS))
+        if wrong:
+            raise ConfigError(f'tune --robot {" ".join(args.robot)}: the arms tune '
+                              f'{", ".join(TUNED_LAWS)} (DRC and AC run ARC\'s gains), not '
+                              f'{", ".join(wrong)}')
+        args.law = args.controller
+        args.out = args.out or 'runs/arm_tune'
+        args.workers = args.workers or 2
+        args.verbose = False   # a line per law and arm; --quiet changes nothing here
+        return cmd_arm_tune(args)
+    args.out = args.out or 'runs/tune'
     from .analysis.tuning import SPACES, tune, tuning_markdown, write_gains
     results = {}
     for mode in [m for m in SPACES if m in (args.controller or SPACES)]:
@@ -575,7 +712,12 @@ def build_parser() -> argparse.ArgumentParser:
                                    'processes on loopback-only DDS (a private ROS_DOMAIN_ID '
                                    'unless one is set), wait for the run to end and print its '
                                    'metrics.')
-    r.add_argument('--scenario', choices=SCENARIOS, default='s1')
+    r.add_argument('--robot', choices=ROBOTS, default='scara',
+                   help='scara (default): Section IV through sim_node and controller_node; '
+                        'ur5e or panda: through arm_sim_node and arm_controller_node, the '
+                        "metrics scored from the plant's truth in the run's bag")
+    r.add_argument('--scenario', choices=SCENARIOS + ARM_SCENARIOS,
+                   help='s1 or s2 on the SCARA (default s1), a1 or a2 on an arm (default a1)')
     r.add_argument('--controller', choices=MODES, default='arc')
     r.add_argument('--realtime', action='store_true',
                    help='advance with the wall clock (controller on a 500 Hz timer) instead '
@@ -648,6 +790,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help='the six offline runs of Section IV: tables and claims',
                         description='Run S1 and S2 with ARC, DRC and AC offline and print the '
                                     'metrics tables and each claim of the paper as markdown.')
+    st.add_argument('--robot', nargs='+', choices=ROBOTS, default=['scara'],
+                    help='scara (default): Section IV; ur5e and/or panda: a1 and a2 with every '
+                         'law on each arm (what arm-study runs)')
     st.add_argument('--out', metavar='FILE.md', help='also write the markdown to FILE.md')
     st.add_argument('--figures', metavar='DIR',
                     help='write the paper-like figures (PNG) into DIR')
@@ -656,8 +801,8 @@ def build_parser() -> argparse.ArgumentParser:
     st.set_defaults(func=cmd_study)
 
     asd = sub.add_parser('arm-study',
-                         help='the law on the UR5e and the Panda: a1 and a2 with every law, '
-                              'tables, claims and figures (needs the arm extra)',
+                         help='study --robot ur5e panda, by its older name: a1 and a2 with '
+                              'every law on the arms (needs the arm extra)',
                          description='Run a1 and a2 offline on each arm: ARC, DRC and AC on '
                                      'the reference gains (config/arms/law.yaml), ARC tuned '
                                      'and the hybrid and admittance baselines on their tuned '
@@ -674,8 +819,8 @@ def build_parser() -> argparse.ArgumentParser:
     asd.set_defaults(func=cmd_arm_study)
 
     at = sub.add_parser('arm-tune',
-                        help='tune ARC and the baselines on the arms by the one procedure '
-                             '(needs the arm extra)',
+                        help='tune --robot ur5e panda, by its older name: ARC and the '
+                             'baselines tuned on the arms (needs the arm extra)',
                         description='The tuning procedure of `tune` on the UR5e and the Panda: '
                                     'incumbent, Latin hypercube, local search; profile a1 and '
                                     'a2; report as markdown.')
@@ -719,8 +864,12 @@ def build_parser() -> argparse.ArgumentParser:
                                     'is appended to OUT/results.csv with the command that '
                                     'reruns it; running again resumes. Writes OUT/report.md '
                                     'with heat maps.')
-    sw.add_argument('spec', nargs='?', default=str(config_dir() / 'sweeps' / 'default.yaml'),
-                    metavar='SPEC.yaml', help='sweep spec (default config/sweeps/default.yaml)')
+    sw.add_argument('spec', nargs='?', metavar='SPEC.yaml',
+                    help="sweep spec (default config/sweeps/default.yaml, or an arm's "
+                         'config/sweeps/arm.yaml with --robot ur5e|panda)')
+    sw.add_argument('--robot', choices=ROBOTS,
+                    help="run the spec on this robot (default: the spec's own); an arm's "
+                         "spec runs on either arm, the SCARA's on the SCARA")
     sw.add_argument('--out', default='runs/sweep', metavar='DIR',
                     help='results and report folder (default runs/sweep)')
     sw.add_argument('--dask', metavar='ADDRESS',
@@ -747,11 +896,16 @@ def build_parser() -> argparse.ArgumentParser:
                                     'has the least worst RMS e_p [mm] + RMS e_f [N], is '
                                     'chosen. Prints (and writes) the report; exits 1 if a '
                                     'chosen candidate does not pass every case.')
+    tu.add_argument('--robot', nargs='+', choices=ROBOTS, default=['scara'],
+                    help='scara (default): every law on S1 and S2; ur5e and/or panda: ARC, '
+                         'hybrid and admittance on a1 and a2 (what arm-tune runs; DRC and AC '
+                         "run ARC's gains there)")
     tu.add_argument('--controller', action='append', choices=['arc', 'drc', 'ac', 'hybrid',
                                                               'admittance'],
-                    help='tune only this law (repeatable; default all five)')
-    tu.add_argument('--out', default='runs/tune', metavar='DIR',
-                    help="folder of the cases' results (default runs/tune; resumable)")
+                    help='tune only this law (repeatable; default every law the robot tunes)')
+    tu.add_argument('--out', metavar='DIR',
+                    help="folder of the cases' results (default runs/tune, runs/arm_tune on "
+                         'an arm; resumable)')
     tu.add_argument('--markdown', metavar='FILE.md', help='also write the report to FILE.md')
     tu.add_argument('--write-gains', action='store_true',
                     help="write each chosen law's gains to config/tuned/<law>.yaml (what the "

@@ -49,5 +49,5 @@ def test_reproduce_refuses_set_values_that_would_relabel_its_runs(capsys):
     from arc_force_control.cli import main
     assert main(['reproduce', '--set', 'mode=ac', '--out', 'unused']) == 2
     assert 'cannot change mode' in capsys.readouterr().err
-    assert main(['reproduce', '--robot', 'ur5e', '--set', 'k_z=1', '--out', 'unused']) == 2
-    assert 'takes no --set' in capsys.readouterr().err
+    assert main(['reproduce', '--robot', 'ur5e', '--set', 'mode=drc', '--out', 'unused']) == 2
+    assert 'cannot change mode' in capsys.readouterr().err

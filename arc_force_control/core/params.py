@@ -166,6 +166,18 @@ def _number(where: str, spec: Spec, value: Any) -> float:
     return x
 
 
+def coerce_param(cls: type, name: str, value: Any) -> Any:
+    """
+    Return ``value`` as the section ``cls`` takes its field ``name`` (ROS-friendly: lists).
+
+    The field's type and range, as the section's own validation; ConfigError with the reason.
+    A ROS parameter keeps the type it was declared with, so 2500 for a double becomes 2500.0.
+    """
+    f = next(f for f in dataclasses.fields(cls) if f.name == name)
+    value = _coerce(cls.SECTION, name, f.metadata['spec'], f.default, value)
+    return list(value) if isinstance(value, tuple) else value
+
+
 class _Section:
     """Mixin: construction from a parameter mapping, validation, and export."""
 

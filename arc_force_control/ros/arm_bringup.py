@@ -63,6 +63,9 @@ class ArmRunSpec:
     #: the controller's internals_every: 1, every sample (what an exact analysis of the run
     #: needs); None: the node's default
     internals_every: int | None = 1
+    #: a user's parameter files for both nodes, read after the package's (the run's own
+    #: values, timing, duration and the rest, still last)
+    params_files: Sequence[str] = ()
 
 
 @dataclass
@@ -137,8 +140,12 @@ def _run(spec: ArmRunSpec, cpus, progress) -> ArmRunResult:
             'truth_subscribers': 1 if recording else 0,
             **spec.sim_params}},
     }))
-    ctrl_cmd = node_command('arm_controller_node', [*ctrl_files, overrides])
-    sim_cmd = node_command('arm_sim_node', [*sim_files, overrides])
+    extra = [Path(f) for f in spec.params_files]
+    for path in extra:
+        if not path.is_file():
+            raise RunFailed(f'no parameter file {path}')
+    ctrl_cmd = node_command('arm_controller_node', [*ctrl_files, *extra, overrides])
+    sim_cmd = node_command('arm_sim_node', [*sim_files, *extra, overrides])
 
     import rclpy
     from rclpy.node import Node
@@ -289,12 +296,15 @@ def run_arm_many(specs: Sequence[ArmRunSpec], jobs: int = 1,
 
 
 def reproduce_arm(robot: str, out: str | Path, duration: float = 10.0, jobs: int = 4,
-                  progress: Callable[[str], None] | None = None) -> dict:
+                  progress: Callable[[str], None] | None = None,
+                  controller_params: dict | None = None, sim_params: dict | None = None
+                  ) -> dict:
     """
     Run the arm's study through the nodes: ``arc-force-control reproduce --robot ur5e|panda``.
 
     a1 and a2 with ARC, DRC, AC and the two baselines, each a lock-step run recorded to
-    ``out/<robot>_<scenario>_<law>.mcap``, then scored from the bags
+    ``out/<robot>_<scenario>_<law>.mcap`` (``controller_params``, ``sim_params``: the nodes'
+    parameters changed in every run), then scored from the bags
     (:func:`~arc_force_control.analysis.arm_report.analyze_arm_bags`, whose dict it returns).
     """
     from ..analysis.arm_report import analyze_arm_bags, REPRODUCTION_LAWS
@@ -302,7 +312,9 @@ def reproduce_arm(robot: str, out: str | Path, duration: float = 10.0, jobs: int
     runs = [(scenario, law) for scenario in ('a1', 'a2') for law in REPRODUCTION_LAWS]
     bags = [out / f'{robot}_{scenario}_{law}.mcap' for scenario, law in runs]
     specs = [ArmRunSpec(robot, scenario, law, duration=duration, record=str(bag),
-                        log_dir=str(out / 'logs' / f'{robot}_{scenario}_{law}'))
+                        log_dir=str(out / 'logs' / f'{robot}_{scenario}_{law}'),
+                        controller_params=dict(controller_params or {}),
+                        sim_params=dict(sim_params or {}))
              for (scenario, law), bag in zip(runs, bags)]
     run_arm_many(specs, jobs, progress)
     if progress:
