@@ -108,7 +108,8 @@ def task_regressors(dynamics, jinv: np.ndarray, k, q: np.ndarray, qd: np.ndarray
         qr_d = jinv @ (u_1d - k.h_t)
         qr_dd = jinv @ (z_v - k.hdot_t - k.Jdot @ qr_d)
     y, known = dynamics.regressor(q, qd, qr_d, qr_dd)
-    return jinv.T @ y, jinv.T @ known
+    jt = jinv.T
+    return jt @ y, (jt @ known if dynamics.has_known_part else known)
 
 
 def _array(x, n=None) -> np.ndarray:
@@ -521,6 +522,11 @@ class VectorLaw:
     def _friction_direction(self, rdot: np.ndarray) -> np.ndarray:
         """Return the unit sliding direction on the tangential rows (one row: sign(rdot_p))."""
         d = np.zeros(self.n)
+        if len(self._tan) == 1:   # one row: v / |v| is sign(v)
+            i = self._tan[0]
+            v = float(rdot[i])
+            d[i] = 1.0 if v > 0.0 else (-1.0 if v < 0.0 else 0.0)
+            return d
         v = rdot[self._tan_idx]
         norm = sqrt(float(v @ v))
         if norm > 0.0:
@@ -530,7 +536,8 @@ class VectorLaw:
     def _inertia_image(self, jinv, q, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Return J_r^-T Y_M(q, J_r^-1 v) and J_r^-T k_M: M_r v column by parameter."""
         y, known = self.dynamics.inertia(q, jinv @ v)
-        return jinv.T @ y, jinv.T @ known
+        jt = jinv.T
+        return jt @ y, (jt @ known if self.dynamics.has_known_part else known)
 
     def inverse_at(self, q: np.ndarray) -> np.ndarray:
         """

@@ -29,6 +29,15 @@ from . import scara
 __all__ = ['ScaraDynamics', 'ArmDynamics']
 
 
+def _floats(x) -> list:
+    return x.tolist() if isinstance(x, np.ndarray) else [float(v) for v in x]
+
+
+#: k = 0, shared and read-only: the SCARA's model has no known part.
+_ZERO2 = np.zeros(2)
+_ZERO2.setflags(write=False)
+
+
 class ScaraDynamics:
     """Section IV's SCARA: Y of :func:`~arc_force_control.core.scara.regressor`, k = 0."""
 
@@ -38,19 +47,23 @@ class ScaraDynamics:
 
     def regressor(self, q: Sequence[float], qd: Sequence[float], qr_d: Sequence[float],
                   qr_dd: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
-        """Return Y (2, 3) with Y beta = M qr_dd + C(q, qd) qr_d, and k = 0."""
-        return np.array(scara.regressor(q, qd, qr_d, qr_dd)), np.zeros(2)
+        """Return Y (2, 3) with Y beta = M qr_dd + C(q, qd) qr_d, and k = 0 (read-only)."""
+        y = scara.regressor(_floats(q), _floats(qd), _floats(qr_d), _floats(qr_dd))
+        return np.array(y), _ZERO2
 
     def inertia(self, q: Sequence[float], a: Sequence[float]
                 ) -> tuple[np.ndarray, np.ndarray]:
-        """Return Y_M (2, 3) with Y_M beta = M(q) a, and k_M = 0."""
+        """Return Y_M (2, 3) with Y_M beta = M(q) a, and k_M = 0 (read-only)."""
         zero = (0.0, 0.0)
-        return np.array(scara.regressor(q, zero, zero, a)), np.zeros(2)
+        return np.array(scara.regressor(_floats(q), zero, zero, _floats(a))), _ZERO2
 
     def kinetic(self, q: Sequence[float], a: Sequence[float]) -> tuple[np.ndarray, float]:
         """Return y (3,) with y beta = a^T M(q) a / 2, and k = 0."""
-        y, _ = self.inertia(q, a)
-        return 0.5 * (np.asarray(a, dtype=float) @ y), 0.0
+        a0, a1 = _floats(a)
+        zero = (0.0, 0.0)
+        (y00, y01, y02), (y10, y11, y12) = scara.regressor(_floats(q), zero, zero, (a0, a1))
+        return np.array((0.5 * (a0 * y00 + a1 * y10), 0.5 * (a0 * y01 + a1 * y11),
+                         0.5 * (a0 * y02 + a1 * y12))), 0.0
 
 
 class ArmDynamics:

@@ -85,10 +85,14 @@ class ScaraTask:
 
     def evaluate(self, t: float, q: Sequence[float], qd: Sequence[float]) -> TaskKinematics:
         """Return the kinematics of Eq. (69) at (t, q, qd)."""
-        s = task_map(t, (float(q[0]), float(q[1])), (float(qd[0]), float(qd[1])),
-                     self.geometry)
-        return TaskKinematics(np.array(s.r), np.array(s.rdot), np.array(s.J), np.array(s.Jdot),
-                              np.array(s.h_t), np.array(s.hdot_t))
+        q0, q1 = q.tolist() if isinstance(q, np.ndarray) else (float(q[0]), float(q[1]))
+        v0, v1 = qd.tolist() if isinstance(qd, np.ndarray) else (float(qd[0]), float(qd[1]))
+        s = task_map(t, (q0, q1), (v0, v1), self.geometry)
+        # one array, six views: one allocation instead of six
+        a = np.array((*s.r, *s.rdot, *s.h_t, *s.hdot_t, *s.J[0], *s.J[1], *s.Jdot[0],
+                      *s.Jdot[1]))
+        m = a[8:].reshape(2, 2, 2)
+        return TaskKinematics(a[0:2], a[2:4], m[0], m[1], a[4:6], a[6:8])
 
     def normal_force(self, t: float, force: Sequence[float]) -> float:
         """f_n: the base-frame force's component on the outer normal n(phi(t)) [N]."""
