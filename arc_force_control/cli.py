@@ -262,6 +262,18 @@ def _scenario_of(robot: str, scenario: str | None) -> str:
     return scenario
 
 
+def _nodes_run(start, spec):
+    """Run ``start(spec)`` (a robot's nodes) with progress on stderr; None if it failed."""
+    from .ros.bringup import RunFailed
+    t0 = time.perf_counter()
+    try:
+        return start(spec, progress=lambda s: print(f'[{time.perf_counter() - t0:5.1f} s] {s}',
+                                                    file=sys.stderr))
+    except RunFailed as exc:
+        print(f'arc-force-control run: {exc}', file=sys.stderr)
+        return None
+
+
 def _run_arm(args: argparse.Namespace) -> int:
     """``run --robot ur5e|panda``: the arm's nodes as processes, metrics from their bag."""
     import tempfile
@@ -271,7 +283,6 @@ def _run_arm(args: argparse.Namespace) -> int:
     from .analysis.arm_report import stop_reason
     from .analysis.bag import read_bag
     from .ros.arm_bringup import ArmRunSpec, run_arm
-    from .ros.bringup import RunFailed
     scenario = _scenario_of(args.robot, args.scenario)
     ctrl_over, sim_over = _arm_node_overrides(args.set)
     if 'mode' in ctrl_over:
@@ -286,13 +297,9 @@ def _run_arm(args: argparse.Namespace) -> int:
                       realtime=args.realtime, controller_params=ctrl_over, sim_params=sim_over,
                       log_dir=args.log_dir, record=record, pin=args.pin, internals_every=every,
                       params_files=tuple(args.params_file))
-    t0 = time.perf_counter()
     try:
-        try:
-            result = run_arm(spec, progress=lambda s: print(
-                f'[{time.perf_counter() - t0:5.1f} s] {s}', file=sys.stderr))
-        except RunFailed as exc:
-            print(f'arc-force-control run: {exc}', file=sys.stderr)
+        result = _nodes_run(run_arm, spec)
+        if result is None:
             return 1
         bag = read_bag(record)
         columns = arm_bag_columns(bag)
@@ -317,7 +324,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         return _run_arm(args)
     args.scenario = _scenario_of('scara', args.scenario)
     from .analysis.metrics import run_metrics
-    from .ros.bringup import run, RunFailed, RunSpec
+    from .ros.bringup import run, RunSpec
     ctrl_over, sim_over = _node_overrides(args.set)
     # the node's default internals rate, unless a recording (analyzed later) wants them all
     every = args.internals_every if args.internals_every else (1 if args.record else None)
@@ -325,12 +332,8 @@ def cmd_run(args: argparse.Namespace) -> int:
                    args.params_file, ctrl_over, sim_over,
                    log_dir=args.log_dir,
                    record=args.record, pin=args.pin, internals_every=every)
-    t0 = time.perf_counter()
-    try:
-        result = run(spec, progress=lambda s: print(
-            f'[{time.perf_counter() - t0:5.1f} s] {s}', file=sys.stderr))
-    except RunFailed as exc:
-        print(f'arc-force-control run: {exc}', file=sys.stderr)
+    result = _nodes_run(run, spec)
+    if result is None:
         return 1
     label = 'realtime' if args.realtime else 'lock-step'
     done = re.search(r'run complete: (\d+) samples', result.sim_log)
