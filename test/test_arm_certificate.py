@@ -4,7 +4,7 @@ Theorem 1 checked online on an arm: quiet while the assumptions hold, tripping w
 The bound on the task inertia covers the whole parameter box (against sampled parameters).
 """
 
-from arc_force_control.core.arm_certificate import ArmCertificate
+from arc_force_control.core.arm_certificate import arm_certificate
 from arc_force_control.core.arm_params import load_arm_config
 from arc_force_control.core.arm_setup import build_arm_law, nominal_task_inertia
 from arc_force_control.core.arm_simulate import simulate_arm
@@ -24,12 +24,12 @@ def test_the_inertia_bound_covers_the_whole_parameter_box(robot, rng):
     """k_r >= lambda_max(K_z^-1 M_r(beta)) for every sampled beta in Omega_beta, any posture."""
     arm, law = load_arm_config(robot)
     s = build_arm_law(arm, law)
-    cert = ArmCertificate(s, 0.1)
+    cert = arm_certificate(s, 0.1)
     lo, hi = s.params.lower, s.params.upper
     worst = 0.0
     for _ in range(5):
         q = s.home + rng.normal(0.0, 0.15, len(s.home))
-        bound = cert.task_inertia_bound(q)
+        bound = cert.bound_of(q)
         for _ in range(60):
             beta = lo + rng.random(len(lo)) * (hi - lo)
             m_r = nominal_task_inertia(s.task, s.dynamics, q, beta)
@@ -64,7 +64,7 @@ def test_the_inertia_bound_is_weyls_sum_from_the_mass_matrix(robot, unknown, rng
     import pinocchio as pin
     arm, law = load_arm_config(robot, overrides={'unknown': unknown})
     s = build_arm_law(arm, law)
-    cert = ArmCertificate(s, 0.1)
+    cert = arm_certificate(s, 0.1)
     params, model = s.params, s.model.model
     data = model.createData()
     linv = np.linalg.inv(np.linalg.cholesky(np.diag(s.gains.k_z)
@@ -86,7 +86,7 @@ def test_the_inertia_bound_is_weyls_sum_from_the_mass_matrix(robot, unknown, rng
         spread = sum(w * np.linalg.norm(task_inertia(q, centre + np.eye(len(centre))[i]) - m_c)
                      for i, w in enumerate(half))
         expected = float(np.linalg.eigvalsh(0.5 * (m_c + m_c.T))[-1]) + spread
-        assert cert.task_inertia_bound(q) == pytest.approx(expected, rel=1e-9)
+        assert cert.bound_of(q) == pytest.approx(expected, rel=1e-9)
 
 
 def test_the_spatial_inertia_is_pinocchios():
@@ -107,8 +107,8 @@ def test_the_bound_after_a_law_sample_uses_that_samples_inverse():
     """After the law's step at q, k_r(q) reuses its J_r^-1 and equals a fresh computation."""
     arm, law = load_arm_config('ur5e')
     s = build_arm_law(arm, law)
-    cert = ArmCertificate(s, 0.1)
-    fresh = ArmCertificate(build_arm_law(arm, law), 0.1)
+    cert = arm_certificate(s, 0.1)
+    fresh = arm_certificate(build_arm_law(arm, law), 0.1)
     state = s.law.initial_state(0.0, s.home, np.zeros(len(s.home)), -20.0)
     for k, dq in enumerate((0.0, 0.02, -0.05)):
         q = s.home + dq
@@ -118,5 +118,4 @@ def test_the_bound_after_a_law_sample_uses_that_samples_inverse():
         assert np.allclose(s.law.inverse_at(q), expected, rtol=1e-12, atol=1e-12)
         assert np.allclose(s.law.inverse_at(q + 1e-3), np.linalg.inv(
             s.task.evaluate(0.0, q + 1e-3, np.zeros(len(q))).J), rtol=1e-12, atol=1e-12)
-        assert cert.task_inertia_bound(q) == pytest.approx(fresh.task_inertia_bound(q),
-                                                           rel=1e-12)
+        assert cert.bound_of(q) == pytest.approx(fresh.bound_of(q), rel=1e-12)

@@ -10,8 +10,8 @@ import math
 from types import SimpleNamespace
 
 from arc_force_control.analysis.demos import known_robot
-from arc_force_control.core.certificate import (a_priori_bound, Certificate, check_log,
-                                                mass_bound, rates)
+from arc_force_control.core.certificate import (a_priori_bound, check_log, mass_bound, rates,
+                                                scara_certificate)
 from arc_force_control.core.force_loop import lyapunov_p
 from arc_force_control.core.loading import load_run
 from arc_force_control.core.scara import mass_matrix
@@ -61,7 +61,7 @@ def test_eps_never_exceeds_the_design_constants(rng, geometry, controller_config
     """eps(t) <= w_f eps_f + phi_z for every xi_f, h_f, z_2, h_z (the robust terms' choice)."""
     c = controller_config
     law = ArcLaw(geometry, c)
-    cert = Certificate(geometry, c)
+    cert = scara_certificate(geometry, c)
     worst = 0.0
     for _ in range(2000):
         xi, eps_in, h_z = rng.normal() * 10 ** rng.uniform(-3, 2), rng.normal() * 100, \
@@ -69,8 +69,8 @@ def test_eps_never_exceeds_the_design_constants(rng, geometry, controller_config
         fc = law.force_control(eps_in, xi, c.theta_hat0)
         z2 = tuple(rng.normal(size=2) * 10 ** rng.uniform(-4, 1))
         u_rs = law._u_rs(z2, h_z)
-        d = SimpleNamespace(h_f=fc.h_f, xi_f=xi, u_fs=fc.u_fs, z2_f=z2[0], z2_p=z2[1],
-                            h_z=h_z, u_rs1=u_rs[0], u_rs2=u_rs[1])
+        d = SimpleNamespace(h_f=fc.h_f, xi_f=xi, u_fs=fc.u_fs, z2=np.array(z2), h_z=h_z,
+                            u_rs=np.array(u_rs))
         worst = max(worst, cert.epsilon(d))
     assert 0.0 < worst <= c.w_f * c.eps_f + c.phi_z
 
@@ -150,13 +150,13 @@ def test_a_burst_beyond_the_assumed_bound_trips_the_check_soon_after_it_starts()
 
 def _sample(z_p=0.0):
     """Internals with eps = 0 and D = q_xi_p z_p^2 / 2 (no force or backstepping error)."""
-    return SimpleNamespace(h_f=0.0, xi_f=0.0, u_fs=0.0, z2_f=0.0, z2_p=0.0, h_z=0.0,
-                           u_rs1=0.0, u_rs2=0.0, z_p=z_p, e_p=0.0)
+    return SimpleNamespace(h_f=0.0, xi_f=0.0, u_fs=0.0, z2=np.zeros(2), h_z=0.0,
+                           u_rs=np.zeros(2), z_p=np.array([z_p]), e_p=np.zeros(1))
 
 
 def test_credit_built_while_v_falls_cannot_hide_a_later_rise(geometry, controller_config):
     """(53) with eps = D = 0 says V may not rise: V falls for 1 s, rests, then rises."""
-    cert = Certificate(geometry, controller_config)
+    cert = scara_certificate(geometry, controller_config)
     q, T = (0.5, 1.5), controller_config.sample_period
     trips, t = [], 0.0
     for k in range(500):                  # V falls from 100 to 0: a large credit
@@ -173,7 +173,7 @@ def test_credit_built_while_v_falls_cannot_hide_a_later_rise(geometry, controlle
 
 
 def test_gaps_and_saturated_samples_do_not_reset_the_check(geometry, controller_config):
-    cert = Certificate(geometry, controller_config)
+    cert = scara_certificate(geometry, controller_config)
     q, T = (0.5, 1.5), controller_config.sample_period
     for k in range(60):                   # 0.12 s: a whole window
         cert.update(k * T, q, _sample(), 1.0, k == 0, True)
@@ -195,7 +195,7 @@ def test_gaps_and_saturated_samples_do_not_reset_the_check(geometry, controller_
 
 def test_the_window_holds_the_last_w_seconds_through_restarts_and_gaps(
         rng, geometry, controller_config):
-    cert = Certificate(geometry, controller_config)
+    cert = scara_certificate(geometry, controller_config)
     q, T = (0.5, 1.5), controller_config.sample_period
     t = 0.0
     for k in range(3000):
@@ -226,7 +226,7 @@ def test_a_restart_lends_no_credit_from_before_it(geometry, controller_config):
     after = SimpleNamespace(**{**vars(_sample(z_p=1.0)), 'h_f': 10.0, 'xi_f': 1.0})
 
     def rise_after(prefix):
-        cert = Certificate(geometry, controller_config)
+        cert = scara_certificate(geometry, controller_config)
         t = 0.0
         for k, v in enumerate(prefix):
             cert.update(k * T, q, _sample(), v, k == 0, True)
@@ -265,7 +265,7 @@ def test_no_trip_under_sensor_noise_alone(scenario):
 
 def test_the_check_answers_at_the_elbow_singularity_without_raising(geometry, controller_config):
     """q2 = 0: no finite mass bound, lambda = 0; B grows by eps dt and nothing divides by 0."""
-    cert = Certificate(geometry, controller_config)
+    cert = scara_certificate(geometry, controller_config)
     d = SimpleNamespace(**{**vars(_sample()), 'h_f': 10.0, 'xi_f': 1.0})
     first = cert.update(0.0, (0.5, 0.0), d, 1.0, True, True)
     second = cert.update(0.002, (0.5, 0.0), d, 1.0, False, True)

@@ -1,45 +1,40 @@
 """
-Theorem 1 checked online on an arm: the SCARA's bound (63) with the vector law's terms.
+Theorem 1's k_r on a URDF arm: the Weyl bound of the task inertia over the parameter box.
 
-The check of :mod:`~arc_force_control.core.certificate` (the sliding window of the
-dissipation inequality (53), and V <= B with B' = -lambda(t) B + eps(t) from each (57) start)
-with the pieces of (47) the vector law has (docs/certificate.md derives the SCARA's):
+The check itself is :mod:`~arc_force_control.core.certificate`'s, the same for every robot
+(the sliding window of the dissipation inequality (53), and V <= B with B' = -lambda(t) B +
+eps(t) from each (57) start); what is the arm's is k_r of its rate. (lambda_Vf and lambda_Vp
+are as on the SCARA: the motion compensators' V_p = x^T (P kron S) x / 2 loses
+x^T (q I kron S) x / 2, S the motion metric, so that ratio is q / lambda_max(P) whatever S
+is.)
 
-* lambda_Vf = 2 D_2 / theta_max, lambda_Vp = q_xi_p / lambda_max(P): as on the SCARA. The
-  motion compensators' V_p = x^T (P kron S) x / 2 loses x^T (q I kron S) x / 2, S the motion
-  metric, so the ratio is q / lambda_max(P) whatever S is;
-* backstepping: z_2^T M_r z_2 / 2 loses z_2^T K_z z_2, so its rate is 2 / k_r with
-  k_r >= lambda_max(K_z^-1/2 M_r K_z^-1/2) for every beta in Omega_beta. M_r is affine in
-  beta, M_r = A(q) + sum_i beta_i B_i(q), and by Weyl's inequality
+Backstepping: z_2^T M_r z_2 / 2 loses z_2^T K_z z_2, so its rate is 2 / k_r with
+k_r >= lambda_max(K_z^-1/2 M_r K_z^-1/2) for every beta in Omega_beta. M_r is affine in
+beta, M_r = A(q) + sum_i beta_i B_i(q), and by Weyl's inequality
 
       k_r(q) = lambda_max(L^-1 (A + sum_i c_i B_i) L^-T) + sum_i w_i ||L^-1 B_i L^-T||_F
 
-  (K_z = L L^T, c_i and w_i the centre and half width of beta_i's range, the Frobenius norm
-  above the spectral one): a bound over the whole box from one eigenvalue and p norms. The
-  matrices come from the bodies' Jacobians: M = sum_b J_b^T Phi(pi_b) J_b (J_b the joint
-  frame's LOCAL Jacobian, Phi the 6 x 6 spatial inertia, linear in the body's 10
-  parameters pi_b), so with G_b = J_b J_r^-1 L^-T every term is sum_b G_b^T Phi G_b: one
-  kinematics pass and small products a sample, no inertia regressor;
-* eps(t) = w_f (h_f |xi_f| + xi_f u_fs) + (h_z ||z_2||_Lambda + z_2^T u_rs): the robust
-  term's bound h_z holds the uncertainty in the dual norm of the metric Lambda, so
-  |z_2^T d| <= h_z ||z_2||_Lambda;
-* D(t) = w_f D_2 xi_f^2 + q_xi_p x^T (I kron S) x / 2 + z_2^T K_z z_2.
-
-It applies to ARC and DRC (AC's estimates leave their sets; the baselines have no V).
+(K_z = L L^T, c_i and w_i the centre and half width of beta_i's range, the Frobenius norm
+above the spectral one): a bound over the whole box from one eigenvalue and p norms. The
+matrices come from the bodies' Jacobians: M = sum_b J_b^T Phi(pi_b) J_b (J_b the joint
+frame's LOCAL Jacobian, Phi the 6 x 6 spatial inertia, linear in the body's 10 parameters
+pi_b), so with G_b = J_b J_r^-1 L^-T every term is sum_b G_b^T Phi G_b: one kinematics pass
+and small products a sample, no inertia regressor. (The robust term's bound h_z holds the
+uncertainty in the dual norm of the metric Lambda, so |z_2^T d| <= h_z ||z_2||_Lambda: eps
+takes ||z_2||_Lambda.)
 """
 
 from __future__ import annotations
 
-from math import inf, sqrt
+from math import inf
 from typing import Sequence
 
 import numpy as np
 import pinocchio as pin
 
 from .certificate import Certificate
-from .force_loop import lyapunov_p
 
-__all__ = ['ArmCertificate', 'spatial_inertia']
+__all__ = ['WeylBound', 'arm_certificate', 'spatial_inertia']
 
 
 def spatial_inertia(pi: Sequence[float]) -> np.ndarray:
@@ -59,24 +54,18 @@ def spatial_inertia(pi: Sequence[float]) -> np.ndarray:
                      [-hy, hx, 0.0, ixz, iyz, izz]])
 
 
-class ArmCertificate(Certificate):
-    """The online bound B(t) >= V(t) on an arm; see the module docstring."""
+def arm_certificate(setup, window: float) -> Certificate:
+    """Return the check of Theorem 1 for the law of an arm's ``setup`` (window W [s])."""
+    return Certificate(setup.gains, WeylBound(setup), window)
 
-    def __init__(self, setup, window: float) -> None:
+
+class WeylBound:
+    """k_r(q) of the module docstring for the law of an arm's ``setup`` [s]: a callable."""
+
+    def __init__(self, setup) -> None:
         self.setup = setup
-        g = setup.gains
-        self.applies = g.mode in ('arc', 'drc') and window > 0.0
-        self.window = window
-        p = lyapunov_p(g)
-        self._lam_vf = 2.0 * g.d2 / g.theta_max
-        self._lam_vp = g.q_xi_p / float(np.linalg.eigvalsh(p)[-1])
-        kz = np.asarray(g.k_z, dtype=float)
-        self._kz = np.diag(kz) if kz.ndim == 1 else kz
-        self._linv = np.linalg.inv(np.linalg.cholesky(self._kz))
-        lam = g.robust_metric
-        self._metric = None if lam is None else np.asarray(lam, dtype=float)
-        mm = g.motion_metric
-        self._S = None if mm is None else np.asarray(mm, dtype=float)
+        kz = np.asarray(setup.gains.k_z, dtype=float)
+        self._linv = np.linalg.inv(np.linalg.cholesky(np.diag(kz) if kz.ndim == 1 else kz))
         params = setup.params
         self._centre = 0.5 * (params.lower + params.upper)
         self._half = 0.5 * (params.upper - params.lower)
@@ -95,13 +84,8 @@ class ArmCertificate(Certificate):
                                                       for i in idx])))
         self._pin = setup.model.model
         self._pin_data = self._pin.createData()
-        self.reset()
 
-    def configure(self, config) -> None:
-        """Start the check again at the next sample (the gains are the setup's)."""
-        self.reset()
-
-    def task_inertia_bound(self, q: Sequence[float]) -> float:
+    def __call__(self, q: Sequence[float]) -> float:
         """k_r(q) of the module docstring [the units of M_r K_z^-1: s]."""
         q = np.asarray(q, dtype=float)
         jinv = self.setup.law.inverse_at(q)   # the law's own at its sample
@@ -121,27 +105,3 @@ class ArmCertificate(Certificate):
             b[idx] += g_t[j] @ phi @ g[j]
         spread = float(self._half @ np.sqrt(np.square(b).sum(axis=(1, 2))))
         return float(np.linalg.eigvalsh(centre)[-1]) + spread
-
-    def rate(self, q: Sequence[float]) -> float:
-        """lambda(t) [1/s] at the configuration q."""
-        return min(self._lam_vf, self._lam_vp, 2.0 / self.task_inertia_bound(q))
-
-    def epsilon(self, d) -> float:
-        """eps(t) from the vector law's internals ``d`` (VectorDiagnostics)."""
-        g = self.setup.gains
-        eps_f = d.h_f * abs(d.xi_f) + d.xi_f * d.u_fs
-        z = np.asarray(d.z2, dtype=float)
-        norm = sqrt(float(z @ z)) if self._metric is None else sqrt(float(z @ self._metric @ z))
-        eps_z = d.h_z * norm + float(z @ np.asarray(d.u_rs, dtype=float))
-        return g.w_f * max(eps_f, 0.0) + max(eps_z, 0.0)
-
-    def dissipation(self, d) -> float:
-        """D(t) of the module docstring."""
-        g = self.setup.gains
-        z = np.asarray(d.z2, dtype=float)
-        zp, ep = np.asarray(d.z_p, dtype=float), np.asarray(d.e_p, dtype=float)
-        if self._S is None:
-            v_p = float(zp @ zp + ep @ ep)
-        else:
-            v_p = float(zp @ self._S @ zp + ep @ self._S @ ep)
-        return g.w_f * g.d2 * d.xi_f * d.xi_f + 0.5 * g.q_xi_p * v_p + float(z @ self._kz @ z)

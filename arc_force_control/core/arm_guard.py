@@ -68,7 +68,7 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
-from .arm_certificate import ArmCertificate
+from .arm_certificate import arm_certificate
 from .arm_law import SingularPosture
 from .arm_params import ArmSafetyConfig
 from .arm_supervisor import ArmApproachConfig, ArmTaskSupervisor, PHASE_CODES
@@ -406,7 +406,7 @@ class ArmGuard:
         self.supervisor = ArmTaskSupervisor(setup, approach or ArmApproachConfig(),
                                             setup.gains.theta_min, sensing_delay)
         self._handoff = None            # (the approach's integral torque, first contact's t)
-        self.certificate = ArmCertificate(setup, certificate_window)
+        self.certificate = arm_certificate(setup, certificate_window)
         self._uncertified = None        # the last law sample, until certify() checks it
         if self.supervisor.phase == 'approach':
             self.contact.in_contact = False

@@ -9,12 +9,19 @@ Lemma 3 gives, along any solution while the assumptions hold (parameters in thei
 with V of (38) (the dP_theta term vanishes: theta_hat' = P_theta exactly, (61)), and with
 lambda(t), eps(t) evaluated at the state (docs/certificate.md derives each term):
 
-    lambda(t) = min{ lambda_Vf, lambda_Vp, 2 lambda_min(K_z) / k_r(t) }
+    lambda(t) = min{ lambda_Vf, lambda_Vp, 2 / k_r(q(t)) }
     lambda_Vf = 2 D_2 / theta_max                    (sup K_f over the set Omega_theta)
     lambda_Vp = q_xi_p / lambda_max(P_xi_p)          (33), (36)
-    k_r(t)    = max over the vertices of Omega_beta of lambda_max(M_q(q, beta))
-                / sigma_min(J(q))^2                  >= lambda_max(M_r)
-    eps(t)    = w_f (h_f |xi_f| + xi_f u_fs) + (h_z ||z_2|| + z_2^T u_rs)         (22), (45)
+    k_r(q)   >= lambda_max(K_z^-1/2 M_r(q, beta) K_z^-1/2) for every beta in Omega_beta
+    eps(t)    = w_f (h_f |xi_f| + xi_f u_fs) + (h_z ||z_2||_Lambda + z_2^T u_rs)  (22), (45)
+    D(t)      = w_f D_2 xi_f^2 + q_xi_p x^T (I kron S) x / 2 + z_2^T K_z z_2     (53)
+
+(z_2^T M_r z_2 / 2 loses z_2^T K_z z_2 >= (2 / k_r) z_2^T M_r z_2 / 2; Lambda the robust
+term's metric and S the motion metric, the identity where the law has none.) k_r is the one
+part that is the robot's: on the SCARA :func:`scara_bound`, lambda_max(M_q) over the box's
+vertices over sigma_min(J)^2, divided by lambda_min(K_z); on a URDF arm the Weyl bound of
+:mod:`~arc_force_control.core.arm_certificate`. One engine, :class:`Certificate`, checks
+both.
 
 The last line is the left side of (22-ii) and (45-ii) with the uncertainty at its bound:
 it never exceeds the design constants, eps(t) <= w_f eps_f + eps_z with eps_z = phi_z (the
@@ -50,11 +57,14 @@ from __future__ import annotations
 
 from collections import deque
 from math import cos, exp, expm1, fsum, isfinite, nan, sin, sqrt
-from typing import NamedTuple, Sequence
+from typing import Callable, NamedTuple, Sequence
+
+import numpy as np
 
 from .params import ControllerConfig, GeometryConfig
 
-__all__ = ['Certificate', 'CertificateSample', 'rates', 'a_priori_bound', 'mass_bound']
+__all__ = ['Certificate', 'CertificateSample', 'rates', 'a_priori_bound', 'mass_bound',
+           'scara_bound', 'scara_certificate']
 
 #: The law's V below this is a (57) start (0 up to rounding): how check_log finds them.
 RESTART_V = 1e-20
@@ -76,8 +86,8 @@ def _lambda_max_2x2(a: float, b: float, d: float) -> float:
     return 0.5 * (a + d) + sqrt(0.25 * (a - d) ** 2 + b * b)
 
 
-def rates(config: ControllerConfig) -> tuple[float, float]:
-    """(lambda_Vf, lambda_Vp) [1/s] of Lemmas 1 and 2 for ``config``."""
+def rates(config) -> tuple[float, float]:
+    """(lambda_Vf, lambda_Vp) [1/s] of Lemmas 1 and 2 for ``config`` (or the law's gains)."""
     from .force_loop import lyapunov_p
     p = lyapunov_p(config)
     lam_vf = 2.0 * config.d2 / config.theta_max
@@ -116,21 +126,50 @@ def a_priori_bound(config: ControllerConfig, k_r_star: float) -> tuple[float, fl
     return lam, config.w_f * config.eps_f + config.phi_z
 
 
+def scara_bound(geometry: GeometryConfig, config: ControllerConfig) -> Callable:
+    """
+    Return the SCARA's k_r(q): :func:`mass_bound` over lambda_min(K_z) (K_z diagonal).
+
+    lambda_max(K_z^-1/2 M_r K_z^-1/2) <= lambda_max(M_r) / lambda_min(K_z), so the rate
+    2 / k_r is Lemma 3's 2 lambda_min(K_z) / lambda_max(M_r) bound (docs/certificate.md).
+    """
+    box = (tuple(config.beta_min), tuple(config.beta_max))
+    kz = min(config.k_z)
+    return lambda q: mass_bound(q, geometry, box) / kz
+
+
+def scara_certificate(geometry: GeometryConfig, config: ControllerConfig) -> 'Certificate':
+    """Return the check of Theorem 1 for the SCARA's law of ``config``."""
+    from .arm_law import VectorGains
+    return Certificate(VectorGains.from_controller(config), scara_bound(geometry, config),
+                       config.certificate_window)
+
+
 class Certificate:
-    """The online bound B(t) >= V(t); see the module docstring."""
+    """
+    The online bound B(t) >= V(t) for the law on any robot; see the module docstring.
 
-    def __init__(self, geometry: GeometryConfig, config: ControllerConfig) -> None:
-        self.geometry = geometry
-        self.configure(config)
+    ``gains``: the law's (:class:`~arc_force_control.core.arm_law.VectorGains`); ``bound``:
+    the robot's k_r(q); ``window``: the dissipation window W [s].
+    """
 
-    def configure(self, config: ControllerConfig) -> None:
-        """Use new gains; the check starts again at the next sample."""
-        self.config = config
-        self.applies = config.mode in ('arc', 'drc')
-        self._lam_vf, self._lam_vp = rates(config)
-        self._beta_box = (tuple(config.beta_min), tuple(config.beta_max))
-        self._kz = min(config.k_z)
-        self.window = config.certificate_window
+    def __init__(self, gains, bound: Callable[[Sequence[float]], float],
+                 window: float) -> None:
+        self.configure(gains, bound, window)
+
+    def configure(self, gains, bound: Callable[[Sequence[float]], float] | None = None,
+                  window: float | None = None) -> None:
+        """Use new gains (and k_r, W if given); the check starts again at the next sample."""
+        self.gains = gains
+        self.bound_of = bound if bound is not None else self.bound_of
+        self.window = window if window is not None else self.window
+        self.applies = gains.mode in ('arc', 'drc') and self.window > 0.0
+        self._lam_vf, self._lam_vp = rates(gains)
+        kz = np.asarray(gains.k_z, dtype=float)
+        self._kz = np.diag(kz) if kz.ndim == 1 else kz
+        lam, mm = gains.robust_metric, gains.motion_metric
+        self._metric = None if lam is None else np.asarray(lam, dtype=float)
+        self._S = None if mm is None else np.asarray(mm, dtype=float)
         self.reset()
 
     def reset(self) -> None:
@@ -142,23 +181,27 @@ class Certificate:
         self._increments: deque = deque()  # int (eps - D) between consecutive ones
 
     def rate(self, q: Sequence[float]) -> float:
-        """lambda(t) [1/s] at the configuration q."""
-        k_r = mass_bound(q, self.geometry, self._beta_box)
-        return min(self._lam_vf, self._lam_vp, 2.0 * self._kz / k_r)
+        """lambda(t) [1/s] at the configuration q (0 where k_r is infinite: a singularity)."""
+        return min(self._lam_vf, self._lam_vp, 2.0 / self.bound_of(q))
 
     def epsilon(self, d) -> float:
-        """eps(t) from the law's internals ``d`` (ArcDiagnostics) at this sample."""
-        c = self.config
+        """eps(t) from the law's internals ``d`` (VectorDiagnostics) at this sample."""
         eps_f = d.h_f * abs(d.xi_f) + d.xi_f * d.u_fs
-        z_norm = sqrt(d.z2_f * d.z2_f + d.z2_p * d.z2_p)
-        eps_z = d.h_z * z_norm + d.z2_f * d.u_rs1 + d.z2_p * d.u_rs2
-        return c.w_f * max(eps_f, 0.0) + max(eps_z, 0.0)
+        z = np.asarray(d.z2, dtype=float)
+        norm = sqrt(float(z @ z)) if self._metric is None else sqrt(float(z @ self._metric @ z))
+        eps_z = d.h_z * norm + float(z @ np.asarray(d.u_rs, dtype=float))
+        return self.gains.w_f * max(eps_f, 0.0) + max(eps_z, 0.0)
 
     def dissipation(self, d) -> float:
-        """D(t) = w_f D_2 xi_f^2 + 1/2 q_xi_p |x_xi_p|^2 + z_2^T K_z z_2 of (53)."""
-        c = self.config
-        return (c.w_f * c.d2 * d.xi_f * d.xi_f + 0.5 * c.q_xi_p * (d.z_p * d.z_p + d.e_p * d.e_p)
-                + c.k_z[0] * d.z2_f * d.z2_f + c.k_z[1] * d.z2_p * d.z2_p)
+        """D(t) of (53): see the module docstring."""
+        g = self.gains
+        z = np.asarray(d.z2, dtype=float)
+        zp, ep = np.atleast_1d(np.asarray(d.z_p, float)), np.atleast_1d(np.asarray(d.e_p, float))
+        if self._S is None:
+            v_p = float(zp @ zp + ep @ ep)
+        else:
+            v_p = float(zp @ self._S @ zp + ep @ self._S @ ep)
+        return g.w_f * g.d2 * d.xi_f * d.xi_f + 0.5 * g.q_xi_p * v_p + float(z @ self._kz @ z)
 
     def update(self, t: float, q: Sequence[float], d, V: float, restarted: bool,
                valid: bool) -> CertificateSample:
@@ -227,12 +270,14 @@ def true_lyapunov(t: float, q: Sequence[float], qd: Sequence[float], d, geometry
 
 
 class _Row:
-    """One sample of a Log's columns as the attributes the certificate reads."""
+    """One sample of a Log's columns as the internals the certificate reads (both views)."""
 
     def __init__(self, log, k: int) -> None:
         for name in ('h_f', 'xi_f', 'u_fs', 'z2_f', 'z2_p', 'h_z', 'u_rs1', 'u_rs2', 'z_p'):
             setattr(self, name, float(log[name][k]))
         self.e_p = float(log['e_p_r'][k])
+        self.z2 = np.array((self.z2_f, self.z2_p))
+        self.u_rs = np.array((self.u_rs1, self.u_rs2))
 
 
 def check_log(log, geometry, config: ControllerConfig, theta: float,
@@ -243,8 +288,7 @@ def check_log(log, geometry, config: ControllerConfig, theta: float,
     The samples and (57) anchors are the online check's (the law's V is 0 exactly at a
     (57) start). Returns arrays ``V_true``, ``bound``, ``slack``, ``exceeded``.
     """
-    import numpy as np
-    cert = Certificate(geometry, config)
+    cert = scara_certificate(geometry, config)
     n = len(log)
     out = {k: np.full(n, np.nan) for k in ('V_true', 'bound', 'slack')}
     out['exceeded'] = np.zeros(n, dtype=bool)

@@ -210,7 +210,7 @@ class ArcController:
         tau, state, diag = self.law.step(start, t, q, qd, f_n, freeze,
                                          None if restarted else dt)
         tau = tau.tolist()
-        return LawStep((tau[0], tau[1]), start, state, flat_diagnostics(diag), restarted)
+        return LawStep((tau[0], tau[1]), start, state, flat_diagnostics(diag), restarted, diag)
 
     def commit(self, state: VectorState) -> None:
         """Make ``state`` (from :meth:`compute`) the law's state; a pending restart is done."""
@@ -242,7 +242,8 @@ class LawStep(NamedTuple):
     One computed sample of the law.
 
     The torque [N m], the state it started from (after a (57) restart, if any), the state it
-    leads to, the internals, and whether it restarted.
+    leads to, the internals flat, whether it restarted, and the internals as the law gives
+    them (VectorDiagnostics: what the certificate reads).
     """
 
     tau: tuple
@@ -250,3 +251,4 @@ class LawStep(NamedTuple):
     state: VectorState
     diag: ArcDiagnostics
     restarted: bool
+    vector: object = None

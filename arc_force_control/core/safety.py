@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 import math
 from typing import NamedTuple, Sequence
 
-from .certificate import Certificate, CertificateSample
+from .certificate import CertificateSample, scara_certificate
 from .controller import ArcController, ArcDiagnostics
 from .ft_sensor import ForceFrontEnd
 from .input_guard import InputGuard, Measurement, RejectedInput
@@ -301,7 +301,7 @@ class GuardedController:
         safety = safety or SafetyConfig()
         self.geometry = geometry
         self.controller = ArcController(geometry, config)
-        self.certificate = Certificate(geometry, config)
+        self.certificate = scara_certificate(geometry, config)
         self.counters = SafetyCounters()
         self.wrench = WrenchCheck(safety, config)
         self.configure_safety(safety)
@@ -313,6 +313,7 @@ class GuardedController:
         self._largest = None     # (what it depends on, largest |f_nd|, valid until t)
         self._t = math.nan
         self._pending = {}     # references waiting for the law to run
+        self._vector = None    # the law's VectorDiagnostics of the sample being computed
 
     def set_reference(self, kind: str, target: float, t: float) -> str:
         """
@@ -417,7 +418,7 @@ class GuardedController:
         """Use new law parameters from the next sample on (see ArcController.reconfigure)."""
         self.controller.reconfigure(config)
         self.supervisor.reconfigure(self.supervisor.task, config)
-        self.certificate.configure(config)
+        self.certificate = scara_certificate(self.geometry, config)
         self.wrench.configure(self.safety, config)
 
     def configure_task(self, task: TaskConfig | None = None,
@@ -473,9 +474,10 @@ class GuardedController:
         or frozen ones included (the theorem assumes neither); a sample without the law is a
         gap in the check.
         """
+        self._vector = None
         cmd = self._step(t, q, qd, force, contents_checked)
-        d = cmd.diag
-        valid = d is not None and cmd.status in ('ok', 'saturated')
+        d = self._vector   # the law's own internals of this sample, if it ran
+        valid = d is not None and cmd.diag is not None and cmd.status in ('ok', 'saturated')
         sample = self.certificate.update(cmd.t, q, d, d.V if valid else math.nan,
                                          cmd.restarted, valid)
         if sample.exceeded:
@@ -660,6 +662,7 @@ class GuardedController:
         tau, clipped = self.layer.saturate(step.tau, checked=True)
         ctl.commit(ctl.law.hold(step.start, step.state) if clipped and not freeze
                    else step.state)
+        self._vector = step.vector
         return step, tau, clipped
 
     def step_law_after_contact(self, m: Measurement, front_state) -> Command:
