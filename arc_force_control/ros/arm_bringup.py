@@ -150,7 +150,8 @@ def _run(spec: ArmRunSpec, cpus, progress) -> ArmRunResult:
     import rclpy
     from rclpy.node import Node
 
-    from .recorder import ARM_TOPICS, BagWriter, METADATA_NAME, Recorder, RUN_TOPICS
+    from .recorder import (ARM_TOPICS, BagWriter, METADATA_NAME, PARAMETER_EVENTS, Recorder,
+                           RUN_TOPICS)
     from .runtime import make_executor
 
     rclpy.init(args=[])
@@ -158,7 +159,9 @@ def _run(spec: ArmRunSpec, cpus, progress) -> ArmRunResult:
     executor = make_executor(monitor)
     counts = {'internals': 0}
     writer = recorder = None
-    inputs = ('/joint_states', '/ft_sensor/wrench')
+    # the inputs once the metadata is written (the sim may start then), parameter events
+    # from the run's start on (the declarations at start-up are in the metadata)
+    inputs = ('/joint_states', '/ft_sensor/wrench', PARAMETER_EVENTS)
     if recording:
         Path(spec.record).parent.mkdir(parents=True, exist_ok=True)
         writer = BagWriter(str(spec.record))

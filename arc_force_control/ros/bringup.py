@@ -211,11 +211,17 @@ def _run(spec: RunSpec, cpus: tuple[int, int, int] | None,
     received: list = []
     writer = recorder = None
     if spec.record:
-        from .recorder import BagWriter, Recorder
+        from .recorder import BagWriter, PARAMETER_EVENTS, Recorder, RUN_TOPICS
         Path(spec.record).parent.mkdir(parents=True, exist_ok=True)
         writer = BagWriter(str(spec.record))
-        recorder = Recorder(monitor, writer, on_message=lambda topic, data, _: (
-            received.append(data) if topic == '/arc_controller/internals' else None))
+        # parameter events from the run's start on: the nodes' declarations at start-up
+        # are not events of the run (their values go into the bag's metadata), and whether
+        # any of them reached a subscription already there would depend on discovery's timing
+        recorder = Recorder(monitor, writer, {t: v for t, v in RUN_TOPICS.items()
+                                              if t != PARAMETER_EVENTS},
+                            on_message=lambda topic, data, _: (
+                                received.append(data) if topic == '/arc_controller/internals'
+                                else None))
         sub = recorder.subscriptions['/arc_controller/internals']
     else:
         # raw: keep the bytes as they came over DDS and decode after the run, so the
@@ -275,6 +281,7 @@ def _run(spec: RunSpec, cpus: tuple[int, int, int] | None,
                     'ros_domain_id': env['ROS_DOMAIN_ID']}
             meta.update(recorder.record_parameters(executor, [CONTROLLER_NODE, SIM_NODE]))
             writer.metadata(METADATA_NAME, meta)
+            recorder.add({PARAMETER_EVENTS: RUN_TOPICS[PARAMETER_EVENTS]})
         # ~/internals on every `every`-th sample, the first included
         n_expected = -(-(int(round(spec.duration / period)) + 1) // every)
         last_report = time.monotonic()

@@ -38,7 +38,7 @@ from .conversions import command_stamp_from_cdr, stamp_to_ns
 from .schemas import message_definition
 
 __all__ = ['BagWriter', 'Recorder', 'RUN_TOPICS', 'ARM_TOPICS', 'qos_to_rosbag2', 'main',
-           'METADATA_NAME']
+           'METADATA_NAME', 'PARAMETER_EVENTS']
 
 #: Every topic of a run, with its type.
 RUN_TOPICS = {
@@ -62,6 +62,8 @@ PUBLISHER_STAMPED = frozenset({'/arc_controller/reference/force',
                                '/arc_controller/reference/motion',
                                '/arc_controller/reference/path'})
 METADATA_NAME = 'arc_force_control'
+#: rcl's topic of parameter changes.
+PARAMETER_EVENTS = '/parameter_events'
 INFINITE_NS = 9223372036854775807
 
 
