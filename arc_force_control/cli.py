@@ -41,6 +41,17 @@ ROBOTS = ('scara', 'ur5e', 'panda')
 ARM_SCENARIOS = ('a1', 'a2')
 #: Seconds per run of the arm's reproduction through the nodes (its final span: the last 2 s).
 ARM_REPRODUCTION_DURATION = 10.0
+#: The arm nodes' parameters a run through the command line sets itself, and the option
+#: that says them (a --set value would relabel the run, or take what it is scored from).
+ARM_RUN_OWNED = {
+    'robot': 'the arm is --robot', 'urdf': 'the arm is --robot (its packaged URDF)',
+    'robot_description': "the sim publishes the robot's description",
+    'mode': 'the law is --controller', 'timing': 'lock-step unless --realtime',
+    'duration': 'the run lasts --duration', 'internals_every': 'see --internals-every',
+    'autostart': 'the run drives the lifecycle', 'publish_truth': "the run's bag needs it",
+    'truth_subscribers': 'the run sets it', 'min_subscribers': 'the run sets it',
+    'clock_subscribers': 'the run sets it', 'cpu_affinity': 'see --pin',
+    'ft_tare': 'the run tares in free air at home'}
 
 
 def _parse_set(items: Sequence[str]) -> dict[str, Any]:
@@ -246,6 +257,9 @@ def _arm_node_overrides(items) -> tuple[dict, dict]:
     if unknown:
         raise ConfigError(f'--set {", ".join(unknown)}: no parameter of the arm controller or '
                           'the arm sim has this name (docs/nodes.md lists them)')
+    owned = sorted(set(values) & set(ARM_RUN_OWNED))
+    if owned:
+        raise ConfigError('--set ' + '; '.join(f'{k}: {ARM_RUN_OWNED[k]}' for k in owned))
     # each value as its node declares it (a double stays a double: --set k_e=2500)
     return ({k: coerce_param(controller[k], k, v) for k, v in values.items() if k in controller},
             {k: coerce_param(sim[k], k, v) for k, v in values.items() if k in sim})
@@ -281,12 +295,10 @@ def _run_arm(args: argparse.Namespace) -> int:
     from .analysis.arm_bag import arm_bag_columns
     from .analysis.arm_metrics import arm_metrics, FINAL_SPAN
     from .analysis.arm_report import stop_reason
-    from .analysis.bag import read_bag
+    from .analysis.bag import BagError, read_bag
     from .ros.arm_bringup import ArmRunSpec, run_arm
     scenario = _scenario_of(args.robot, args.scenario)
     ctrl_over, sim_over = _arm_node_overrides(args.set)
-    if 'mode' in ctrl_over:
-        raise ConfigError('run: the law is --controller, not --set mode')
     scratch = None
     record = args.record
     if record is None:   # the metrics come from the plant's truth in the run's bag
@@ -301,8 +313,12 @@ def _run_arm(args: argparse.Namespace) -> int:
         result = _nodes_run(run_arm, spec)
         if result is None:
             return 1
-        bag = read_bag(record)
-        columns = arm_bag_columns(bag)
+        try:
+            bag = read_bag(record)
+            columns = arm_bag_columns(bag)
+        except BagError as exc:
+            print(f'arc-force-control run: {exc}', file=sys.stderr)
+            return 1
         span = min(FINAL_SPAN, 0.5 * args.duration)
         label = 'realtime' if args.realtime else 'lock-step'
         print(_arm_summary(arm_metrics(columns, span), args.robot, scenario,
@@ -406,14 +422,14 @@ def cmd_reproduce_arm(args: argparse.Namespace) -> int:
     """Run reproduce --robot: the arm's study through the ROS nodes (ros/arm_bringup)."""
     from .ros.arm_bringup import reproduce_arm
     from .ros.bringup import RunFailed
-    ctrl_over, sim_over = _arm_node_overrides(args.set)
-    if 'mode' in ctrl_over:   # the ten runs are a1, a2 x the five laws: their bags say so
+    if 'mode' in _parse_set(args.set):   # the ten runs are a1, a2 x the five laws
         raise ConfigError('reproduce --set cannot change mode: the ten runs are a1, a2 x '
                           'ARC, DRC, AC, hybrid, admittance (use run --set for one run)')
+    ctrl_over, sim_over = _arm_node_overrides(args.set)
     t0 = time.perf_counter()
     duration = args.duration if args.duration is not None else ARM_REPRODUCTION_DURATION
     out = Path(args.out if args.out is not None else f'runs/reproduce_{args.robot}')
-    jobs = args.jobs or 2 * (os.cpu_count() or 1)   # latency-bound loops: two per core
+    jobs = args.jobs or min(10, 2 * (os.cpu_count() or 1))   # two per core, ten runs
     print(f'[{time.perf_counter() - t0:5.1f} s] {args.robot}: 10 runs of {duration:g} s, '
           f'{jobs} at a time', file=sys.stderr)
     try:
@@ -568,7 +584,8 @@ def cmd_arm_tune(args: argparse.Namespace) -> int:
         Path(args.markdown).parent.mkdir(parents=True, exist_ok=True)
         Path(args.markdown).write_text(text + '\n')
         print(f'written to {args.markdown}', file=sys.stderr)
-    return 0
+    # as tune on the SCARA: 1 if a chosen candidate does not pass every case
+    return 0 if all(b['passed'] == b['cases'] for b, _, _ in results.values()) else 1
 
 
 def cmd_demos(args: argparse.Namespace) -> int:
@@ -648,8 +665,8 @@ def cmd_tune(args: argparse.Namespace) -> int:
                               f'{", ".join(wrong)}')
         args.law = args.controller
         args.out = args.out or 'runs/arm_tune'
-        args.workers = args.workers or 2
-        args.verbose = False   # a line per law and arm; --quiet changes nothing here
+        args.workers = args.workers or os.cpu_count() or 1
+        args.verbose = False   # a line per law and arm, as with arm-tune
         return cmd_arm_tune(args)
     args.out = args.out or 'runs/tune'
     from .analysis.tuning import SPACES, tune, tuning_markdown, write_gains
@@ -732,7 +749,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument('--internals-every', type=_positive_int, metavar='N',
                    help='the controller publishes ~/internals on every N-th sample (default: 1 '
                         "with --record, for an exact analysis; else the node's "
-                        f'{INTERNALS_EVERY}, a 50 Hz monitor)')
+                        f'{INTERNALS_EVERY}, a 50 Hz monitor; on an arm 1, whose metrics come '
+                        "from the run's bag)")
     r.add_argument('--log-dir', metavar='DIR', help="keep the nodes' output in DIR")
     r.add_argument('--pin', action=argparse.BooleanOptionalAction, default=False,
                    help="put a lock-step run's nodes on one CPU (a recorder on the next); "
@@ -912,7 +930,7 @@ def build_parser() -> argparse.ArgumentParser:
     tu.add_argument('--markdown', metavar='FILE.md', help='also write the report to FILE.md')
     tu.add_argument('--write-gains', action='store_true',
                     help="write each chosen law's gains to config/tuned/<law>.yaml (what the "
-                         'sweeps run)')
+                         'sweeps run), on an arm to config/arms/tuned/<robot>_<law>.yaml')
     tu.set_defaults(func=cmd_tune)
     return ap
 

@@ -30,6 +30,7 @@
     phi_z: 1500.0
     disturbance_bound: 45.0
     certificate_window: 0.1   # [s] online check of Theorem 1: (53) over this window
+    max_condition: 500.0      # cond_1(J_r) the law runs at: beyond, near the singularity (ours)
     # adaptation rates
     gamma_theta: 1.0e-5
     gamma_beta: [4.0, 0.2, 0.2]

@@ -131,11 +131,29 @@ def test_lemma_4_initialization_gives_v0_zero(geometry, plant_s1, controller_con
 def test_step_is_pure_and_deterministic(geometry, plant_s1, controller_config):
     ctl, y = _first_sample(geometry, plant_s1[1], controller_config)
     state = ctl.law.initial_state(0.0, y.q, y.qd, y.f_n)
-    before = repr(state)
+    before = _copy(state)
     out1 = ctl.law.step(state, 0.0, y.q, y.qd, y.f_n + 1.0)
     out2 = ctl.law.step(state, 0.0, y.q, y.qd, y.f_n + 1.0)
-    assert repr(state) == before
-    assert repr(out1) == repr(out2)
+    assert _same(state, before)   # not changed, not even an array in place
+    assert _same(out1[0], out2[0]) and _same(out1[1], out2[1]) and _same(out1[2], out2[2])
+
+
+def _copy(x):
+    """Return a deep copy of a law's state or result, arrays copied."""
+    if isinstance(x, np.ndarray):
+        return x.copy()
+    if isinstance(x, tuple):
+        return type(x)(*map(_copy, x)) if hasattr(x, '_fields') else tuple(map(_copy, x))
+    return x
+
+
+def _same(a, b) -> bool:
+    """Return whether a and b hold the same values bit for bit (arrays entry by entry)."""
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return np.array_equal(a, b, equal_nan=True)
+    if isinstance(a, tuple):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    return a == b or (a != a and b != b)
 
 
 def test_modes(geometry, plant_s1, controller_config):

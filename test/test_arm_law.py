@@ -14,7 +14,7 @@ The vector-form law against the closed-form SCARA law and against independent dy
 from arc_force_control.core import scara
 from arc_force_control.core.arm_law import task_regressors, VectorGains, VectorLaw
 from arc_force_control.core.arm_model import ArmModel
-from arc_force_control.core.controller import ArcDiagnostics, flat_diagnostics
+from arc_force_control.core.controller import ArcController, ArcDiagnostics, flat_diagnostics
 from arc_force_control.core.joint_dynamics import ArmDynamics, ScaraDynamics
 from arc_force_control.core.parameter_sets import (base_parameters, base_set, fitted_set,
                                                    payload_set)
@@ -37,9 +37,13 @@ def _scara_urdf_dynamics(config):
     return ArmDynamics(arm, params)
 
 
-#: Every side-by-side run of the SCARA, computed once for the module on every core.
+#: Every side-by-side run of the SCARA, computed once for the module on every core:
+#: ARC over 10 s with both models; every other mode over 2 s on the URDF; and every mode on
+#: S1 and S2 through the SCARA's controller, the path its nodes and simulate() run.
+MODES = ('arc', 'drc', 'ac', 'hybrid', 'admittance')
 SIDE_BY_SIDE = ([(s, 'arc', 10.0, u) for s in ('s1', 's2') for u in (False, True)]
-                + [('s2', m, 2.0, True) for m in ('drc', 'ac', 'hybrid', 'admittance')])
+                + [('s2', m, 2.0, True) for m in MODES[1:]]
+                + [(s, m, 2.0, 'controller') for s in ('s1', 's2') for m in MODES])
 _WORST: dict = {}
 
 
@@ -47,7 +51,7 @@ def _side_by_side(key: tuple) -> tuple:
     return key, _run_side_by_side(*key)
 
 
-def _worst(scenario: str, mode: str, duration: float, urdf: bool) -> float:
+def _worst(scenario: str, mode: str, duration: float, urdf) -> float:
     """Return :func:`_run_side_by_side`'s result (all of SIDE_BY_SIDE run at the first call)."""
     if not _WORST:
         from concurrent.futures import ProcessPoolExecutor
@@ -57,9 +61,12 @@ def _worst(scenario: str, mode: str, duration: float, urdf: bool) -> float:
     return _WORST[scenario, mode, duration, urdf]
 
 
-def _run_side_by_side(scenario: str, mode: str, duration: float, urdf: bool) -> float:
+def _run_side_by_side(scenario: str, mode: str, duration: float, urdf) -> float:
     """
     Largest relative difference of the vector law from the oracle over a closed-loop run.
+
+    ``urdf``: True, the vector law on a URDF of the SCARA; False, on the closed-form model;
+    'controller', the SCARA's ArcController (closed form, the flat internals).
 
     The torque |tau_vector - tau_closed| / max(1, |tau_closed|), and every internal of
     ArcDiagnostics the same way (NaN where the oracle has NaN), the worst of them.
@@ -68,7 +75,8 @@ def _run_side_by_side(scenario: str, mode: str, duration: float, urdf: bool) -> 
     _, config = load_controller_config(overrides={'mode': mode})
     sim = Simulator(geometry, plant)
     closed = (BaselineLaw if mode in BASELINE_MODES else ArcLaw)(geometry, config)
-    dynamics = _scara_urdf_dynamics(config) if urdf else ScaraDynamics()
+    controller = ArcController(geometry, config) if urdf == 'controller' else None
+    dynamics = _scara_urdf_dynamics(config) if urdf is True else ScaraDynamics()
     law = VectorLaw(ScaraTask(geometry), dynamics, VectorGains.from_controller(config),
                     desired_force(config), (desired_motion(config),))
     state = closed_state = None
@@ -76,14 +84,19 @@ def _run_side_by_side(scenario: str, mode: str, duration: float, urdf: bool) -> 
     for _ in range(int(round(duration / config.sample_period)) + 1):
         y, t = sim.output(), sim.t
         f_n = normal_force(y.force_xy, SurfaceAngle.at(t, geometry).phi)
-        if state is None:
+        if closed_state is None:
             state = law.initial_state(t, y.q, y.qd, f_n)
             closed_state = closed.initial_state(t, y.q, y.qd, f_n)
         tau, closed_state, closed_diag = closed.step(closed_state, t, y.q, y.qd, f_n)
-        tau_v, state, diag = law.step(state, t, y.q, y.qd, f_n)
+        if controller is None:
+            tau_v, state, diag = law.step(state, t, y.q, y.qd, f_n)
+            flat = flat_diagnostics(diag)
+        else:   # what the nodes and simulate() run: the measured force in, the flat internals
+            tau_v, flat = controller.step(t, y.q, y.qd, y.force_xy)
+            state = controller.state
         worst = max(worst, float(np.abs(np.array(tau) - tau_v).max()
                                  / max(1.0, np.abs(tau).max())))
-        for name, a, b in zip(ArcDiagnostics._fields, closed_diag, flat_diagnostics(diag)):
+        for name, a, b in zip(ArcDiagnostics._fields, closed_diag, flat):
             assert np.isnan(a) == np.isnan(b), (name, a, b)
             if not np.isnan(a):
                 worst = max(worst, abs(a - b) / max(1.0, abs(a)))
@@ -105,6 +118,15 @@ def test_the_vector_law_gives_the_closed_form_torque_on_every_sample(scenario, u
 def test_every_mode_carries_over(mode):
     worst = _worst('s2', mode, 2.0, True)
     print(mode, worst)
+    assert worst < 1e-12
+
+
+@pytest.mark.parametrize('scenario', ['s1', 's2'])
+@pytest.mark.parametrize('mode', MODES)
+def test_the_scara_s_controller_gives_the_oracle_s_torque_and_internals(scenario, mode):
+    """ArcController, the closed-form model, every mode: the path the SCARA really runs."""
+    worst = _worst(scenario, mode, 2.0, 'controller')
+    print(scenario, mode, worst)
     assert worst < 1e-12
 
 

@@ -98,6 +98,10 @@ def test_tune_takes_each_robot_to_its_procedure(robots, procedure, monkeypatch, 
     code = cli.main(['tune', '--robot', *robots, '--controller', 'hybrid',
                      '--out', str(tmp_path), '--workers', '3'])
     assert code == 0
+    best['passed'] = 0   # a chosen candidate that fails a case: exit 1, on every robot
+    assert cli.main(['tune', '--robot', *robots, '--controller', 'hybrid',
+                     '--out', str(tmp_path), '--workers', '3']) == 1
+    calls = calls[:len(calls) // 2]
     if procedure == 'tune':
         assert calls == [('tune', 'hybrid', str(tmp_path), 3)]
     else:
@@ -124,6 +128,10 @@ def test_study_takes_the_arms_to_their_study(monkeypatch):
     (['run', '--robot', 'scara', '--scenario', 'a1'], "not the scara's"),
     (['run', '--robot', 'panda', '--set', 'no_such_parameter=1'], 'no parameter of the arm'),
     (['reproduce', '--robot', 'ur5e', '--set', 'mode=drc'], 'cannot change mode'),
+    (['run', '--robot', 'ur5e', '--set', 'robot=panda'], 'robot: the arm is --robot'),
+    (['run', '--robot', 'ur5e', '--set', 'publish_truth=false'], "the run's bag needs it"),
+    (['reproduce', '--robot', 'panda', '--set', 'duration=3'], 'the run lasts --duration'),
+    (['run', '--robot', 'panda', '--set', 'mode=ac'], 'the law is --controller'),
     (['sweep', str(ROOT / 'config' / 'sweeps' / 'default.yaml'), '--robot', 'panda'],
      "sweep of the scara's parameters"),
 ])

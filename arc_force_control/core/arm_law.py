@@ -196,7 +196,7 @@ class VectorGains:
         """Return the gains of a SCARA :class:`ControllerConfig` (n = 2, p = 3)."""
         c = config
         names = [f for f in cls.__dataclass_fields__
-                 if f not in ('null_gain', 'robust_metric', 'motion_metric', 'max_condition')]
+                 if f not in ('null_gain', 'robust_metric', 'motion_metric')]
         values = {f: getattr(c, f) for f in names}
         for f in ('k_z', 'k_rs', 'gamma_beta', 'gamma_vartheta', 'beta_min', 'beta_max',
                   'vartheta_min', 'vartheta_max', 'beta_hat0', 'vartheta_hat0'):
@@ -310,6 +310,7 @@ class VectorLaw:
             self._pos_idx = slice(self._pos[0], self._pos[-1] + 1)
         self._bank_key, self._bank = None, None
         self._jinv_key, self._jinv = None, None   # J_r^-1 of the last sample (inverse_at)
+        self._jinv_t = 0.0                        # and its time
         self._pos_u = np.array(self._pos, dtype=int) - 1   # the position rows within u_p
         self._tan_idx = np.array(self._tan, dtype=int)
         if isinstance(self._pos_idx, slice):
@@ -539,18 +540,20 @@ class VectorLaw:
         jt = jinv.T
         return jt @ y, (jt @ known if self.dynamics.has_known_part else known)
 
-    def inverse_at(self, q: np.ndarray) -> np.ndarray:
+    def inverse_at(self, q: np.ndarray, t: float | None = None) -> np.ndarray:
         """
-        Return J_r^-1 (n, n) at the configuration q (float array (n,)).
+        Return J_r^-1 (n, n) at the configuration q (float array (n,)) and time t.
 
-        The last sample's own when the law ran at these q (the same bits: the online
-        certificate reuses it after the command went out; the task, plane and R_0, is fixed
-        for a law), else computed. Read-only. It does not check the posture: a singular J_r
-        gives non-finite entries.
+        The last sample's own when the law ran at these q (and t: the same bits; the online
+        certificate reuses it after the command went out), else computed at t, by default
+        the last sample's time (a fixed surface's J_r does not depend on t; the SCARA's
+        rotating one does). Read-only. It does not check the posture: a singular J_r gives
+        non-finite entries.
         """
-        if q.tobytes() == self._jinv_key:
+        t = self._jinv_t if t is None else t
+        if q.tobytes() == self._jinv_key and t == self._jinv_t:
             return self._jinv
-        return small_linalg.inv(self.task.evaluate(0.0, q, np.zeros(self.n)).J)
+        return small_linalg.inv(self.task.evaluate(t, q, np.zeros(self.n)).J)
 
     # ------------------------------------------------------------------ one sample
     def _inverse(self, jac: np.ndarray) -> np.ndarray:
@@ -610,7 +613,7 @@ class VectorLaw:
         z_v[0], z_v[1:] = y1, u_p_dot              # (42)
         jinv = self._inverse(k.J)
         jinv.setflags(write=False)   # shared with inverse_at's callers: read-only
-        self._jinv_key, self._jinv = q.tobytes(), jinv
+        self._jinv_key, self._jinv, self._jinv_t = q.tobytes(), jinv, t
         yb, fb = task_regressors(self.dynamics, jinv, k, q, qd, u_1d, z_v)
         d = self._friction_direction(k.rdot)
         sgn = 1.0 if f_n > 0.0 else (-1.0 if f_n < 0.0 else 0.0)

@@ -17,11 +17,13 @@ lambda(t), eps(t) evaluated at the state (docs/certificate.md derives each term)
     D(t)      = w_f D_2 xi_f^2 + q_xi_p x^T (I kron S) x / 2 + z_2^T K_z z_2     (53)
 
 (z_2^T M_r z_2 / 2 loses z_2^T K_z z_2 >= (2 / k_r) z_2^T M_r z_2 / 2; Lambda the robust
-term's metric and S the motion metric, the identity where the law has none.) k_r is the one
-part that is the robot's: on the SCARA :func:`scara_bound`, lambda_max(M_q) over the box's
-vertices over sigma_min(J)^2, divided by lambda_min(K_z); on a URDF arm the Weyl bound of
-:mod:`~arc_force_control.core.arm_certificate`. One engine, :class:`Certificate`, checks
-both.
+term's metric and S the motion metric, the identity where the law has none.) This k_r [s]
+is normalized by K_z; docs/certificate.md writes the SCARA's unnormalized, k_r [kg] >=
+lambda_max(M_r) with the rate 2 lambda_min(K_z) / k_r, and so does :func:`a_priori_bound`.
+k_r is the one part that is the robot's: on the SCARA :func:`scara_bound`, :func:`mass_bound`
+(lambda_max(M_q) over the box's vertices over sigma_min(J)^2) divided by lambda_min(K_z); on a
+URDF arm the Weyl bound of :mod:`~arc_force_control.core.arm_certificate`. One engine,
+:class:`Certificate`, checks both.
 
 The last line is the left side of (22-ii) and (45-ii) with the uncertainty at its bound:
 it never exceeds the design constants, eps(t) <= w_f eps_f + eps_z with eps_z = phi_z (the
@@ -56,7 +58,7 @@ without one (ac, whose estimates leave their sets, and the baselines): there it 
 from __future__ import annotations
 
 from collections import deque
-from math import cos, exp, expm1, fsum, isfinite, nan, sin, sqrt
+from math import cos, exp, expm1, fsum, inf, isfinite, nan, sin, sqrt
 from typing import Callable, NamedTuple, Sequence
 
 import numpy as np
@@ -120,7 +122,11 @@ def mass_bound(q: Sequence[float], geometry: GeometryConfig,
 
 
 def a_priori_bound(config: ControllerConfig, k_r_star: float) -> tuple[float, float]:
-    """(lambda_V, eps) of (47) as constants: (63) reads V <= eps / lambda_V (1 - e^-lambda t)."""
+    """
+    (lambda_V, eps) of (47) as constants: (63) reads V <= eps / lambda_V (1 - e^-lambda t).
+
+    ``k_r_star`` [kg]: the largest lambda_max(M_r) along the path (docs/certificate.md's k_r).
+    """
     lam_vf, lam_vp = rates(config)
     lam = min(lam_vf, lam_vp, 2.0 * min(config.k_z) / k_r_star)
     return lam, config.w_f * config.eps_f + config.phi_z
@@ -181,8 +187,11 @@ class Certificate:
         self._increments: deque = deque()  # int (eps - D) between consecutive ones
 
     def rate(self, q: Sequence[float]) -> float:
-        """lambda(t) [1/s] at the configuration q (0 where k_r is infinite: a singularity)."""
-        return min(self._lam_vf, self._lam_vp, 2.0 / self.bound_of(q))
+        """lambda(t) [1/s] at q: 0 where k_r is infinite or NaN (a singularity: no bound)."""
+        k_r = self.bound_of(q)
+        if not k_r < inf:   # NaN too: min() would drop it and claim the other rates
+            return 0.0
+        return min(self._lam_vf, self._lam_vp, 2.0 / k_r)
 
     def epsilon(self, d) -> float:
         """eps(t) from the law's internals ``d`` (VectorDiagnostics) at this sample."""

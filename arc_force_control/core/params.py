@@ -319,6 +319,11 @@ class ControllerConfig(_Section):
     certificate_window: float = _positive(0.1, 'the online check of Theorem 1: the window '
                                           'over which the dissipation inequality (53) is '
                                           'integrated', 's', hi=10.0)
+    max_condition: float = _p(500.0, 'largest 1-norm condition number of J_r the law runs '
+                              'at: beyond, the sample is refused as near a singularity (about '
+                              'q2 = 0.014 rad; the safety layer stops the arm at '
+                              'singularity_margin, Section IV stays below 13)',
+                              lo=1.0, hi=1e12)
     # Adaptation rates (58), (61).
     gamma_theta: float = _p(1e-5, 'adaptation rate Gamma_theta = sigma_theta of (61)',
                             lo=0.0)
@@ -350,8 +355,8 @@ class ControllerConfig(_Section):
     mu_hat0: float = _p(0.0, 'initial estimate of mu', lo=0.0)
     vartheta_hat0: tuple = _positive((900.0, 50.0, 50.0), 'initial estimate of vartheta',
                                      length=3)
-    # Classic baselines (arc_force_control/core/baselines.py), on the nominal model (the
-    # initial estimates); tuned by `arc-force-control tune`, see docs/tuning.md.
+    # Classic baselines (the law's hybrid and admittance modes, core/arm_law.py), on the
+    # nominal model (the initial estimates); tuned by `arc-force-control tune`, docs/tuning.md.
     motion_kp: float = _positive(2046.66, 'hybrid: PD motion loop, position gain', '1/s^2')
     motion_kd: float = _positive(90.48, 'hybrid: PD motion loop, velocity gain', '1/s')
     hybrid_force_kp: float = _p(10.38, 'hybrid: proportional gain on the force error', lo=0.0)

@@ -8,7 +8,8 @@ the target: a step if small (``reference_*_step``), else a minimum-jerk move who
 ``reference_force_rate`` / ``reference_motion_speed``; a replaced trajectory that was moving
 hands on its rate and acceleration, which fade out (so x_d stays twice differentiable). The law's
 filtered trajectory then follows it with x_r, its rate and the compensator state kept
-(:meth:`ArcLaw.retarget`), so neither the filtered trajectory nor the torque jumps.
+(:meth:`~arc_force_control.core.arm_law.VectorLaw.retarget`), so neither the filtered
+trajectory nor the torque jumps.
 """
 
 from __future__ import annotations

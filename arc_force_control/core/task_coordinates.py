@@ -91,6 +91,7 @@ class ScaraTask:
         # one array, six views: one allocation instead of six
         a = np.array((*s.r, *s.rdot, *s.h_t, *s.hdot_t, *s.J[0], *s.J[1], *s.Jdot[0],
                       *s.Jdot[1]))
+        a.setflags(write=False)   # the views go into the law's internals: read-only
         m = a[8:].reshape(2, 2, 2)
         return TaskKinematics(a[0:2], a[2:4], m[0], m[1], a[4:6], a[6:8])
 

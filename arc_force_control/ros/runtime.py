@@ -155,7 +155,8 @@ def side_by_side_pool(jobs: int):
     """
     Return a pool of ``jobs`` processes for runs side by side, each on its own ROS_DOMAIN_ID.
 
-    Worker k holds domain ``base + 1 + k`` (base: this process's) for all the runs it makes,
+    Worker k holds domain ``1 + (base + k) % 100`` (base: this process's; so base + 1 + k
+    below 100) for all the runs it makes,
     one after another, so a batch of any length takes ``jobs`` ids next to this process's
     and no more: a batch of 40 runs does not walk into the domains of other processes on
     the machine (another test worker's, say) while runs go on there. A run's spec that
