@@ -1,8 +1,7 @@
 """Desired and filtered trajectories: closed form against the ODE, and the choice (57)."""
 
-from arc_force_control.core.trajectories import (CosineTrajectory, desired_force,
-                                                 desired_motion, FilteredTrajectory,
-                                                 SetpointMove)
+from arc_force_control.core.trajectories import (desired_force, desired_motion,
+                                                 FilteredTrajectory, Harmonic, SetpointMove)
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -25,7 +24,7 @@ def test_desired_trajectories_of_section_iv(controller_config):
 
 def test_filter_closed_form_against_the_critically_damped_ode():
     """x_r = x_d + delta, delta'' + 2 w delta' + w^2 delta = 0, integrated by scipy."""
-    desired = CosineTrajectory(-40.0, 20.0, 2 * np.pi)
+    desired = Harmonic(-40.0, 20.0, 2 * np.pi)
     w, t0 = 10.0, 0.3
     filt = FilteredTrajectory.start(desired, w, t0, x_r0=-5.0, x_r_dot0=12.0)
     x_d0, x_dd0, _ = desired.evaluate(t0)
@@ -41,7 +40,7 @@ def test_filter_closed_form_against_the_critically_damped_ode():
 
 
 def test_initial_values_57_and_convergence():
-    desired = CosineTrajectory(-40.0, 20.0, 2 * np.pi)
+    desired = Harmonic(-40.0, 20.0, 2 * np.pi)
     filt = FilteredTrajectory.start(desired, 10.0, 0.0, x_r0=-5.0, x_r_dot0=0.0)
     assert filt.evaluate(0.0)[:2] == pytest.approx((-5.0, 0.0), abs=1e-12)
     assert filt.evaluate(3.0)[0] == pytest.approx(desired.evaluate(3.0)[0], abs=1e-9)
@@ -49,7 +48,7 @@ def test_initial_values_57_and_convergence():
 
 def test_motion_filter_equals_desired_when_initial_values_agree():
     """Section IV: r_pr = r_pd since r_pr(0) = r_pd(0) (and the robot starts at rest)."""
-    desired = CosineTrajectory(0.14, -0.14, 2 * np.pi)
+    desired = Harmonic(0.14, -0.14, 2 * np.pi)
     filt = FilteredTrajectory.start(desired, 10.0, 0.0, 0.0, 0.0)
     for t in np.linspace(0, 2, 21):
         assert filt.evaluate(t) == pytest.approx(desired.evaluate(t), abs=1e-15)
@@ -98,7 +97,7 @@ def test_setpoint_move_peak_rate_and_the_fade_excursion_bound():
 
 def test_a_move_from_a_moving_trajectory_keeps_the_filtered_acceleration():
     """Retargeting the filter on the move at t0 leaves x_r, x_r' and x_r'' unchanged."""
-    desired = CosineTrajectory(0.14, -0.14, 2 * np.pi)
+    desired = Harmonic(0.14, -0.14, 2 * np.pi)
     filt = FilteredTrajectory.start(desired, 10.0, 0.0, 0.01, 0.0)
     t0 = 0.83
     move = SetpointMove.rate_limited(desired.evaluate(t0), 0.05, t0, 0.005, 0.05, 0.5)

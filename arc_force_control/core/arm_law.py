@@ -470,7 +470,8 @@ class VectorLaw:
         if filters is not self._bank_key:
             self._bank_key = filters
             self._bank = None
-            if all(type(m.desired) is Harmonic for m in filters):
+            # (one row: the filter's own scalar evaluation is cheaper than the arrays)
+            if len(filters) > 1 and all(type(m.desired) is Harmonic for m in filters):
                 rows = ((m.omega, m.t0, m.delta0, m.delta_dot0, m.desired.offset,
                          m.desired.amplitude, m.desired.omega, m.desired.phase, m.desired.origin)
                         for m in filters)

@@ -33,7 +33,7 @@ from .joint_dynamics import ArmDynamics
 from .parameter_sets import base_set, ParameterSet, payload_set
 from .params import ConfigError
 from .task_coordinates import Plane, PlaneTask
-from .trajectories import CosineTrajectory, Harmonic
+from .trajectories import Harmonic
 
 __all__ = ['ArmSetup', 'build_arm_law', 'row_groups', 'desired_path', 'nominal_task_inertia']
 
@@ -146,6 +146,6 @@ def build_arm_law(arm: ArmConfig, config: ArmControllerConfig, urdf: str | None 
         admittance_kp=c.admittance_kp, admittance_kd=c.admittance_kd,
         admittance_mass=c.admittance_mass, admittance_damping=c.admittance_damping,
         admittance_stiffness=c.admittance_stiffness, max_condition=c.max_condition)
-    force = CosineTrajectory(c.f_nd_offset, c.f_nd_amplitude, 2.0 * pi * c.f_nd_frequency)
+    force = Harmonic(c.f_nd_offset, c.f_nd_amplitude, 2.0 * pi * c.f_nd_frequency)
     law = VectorLaw(task, dynamics, gains, force, desired_path(c))
     return ArmSetup(model, task, params, dynamics, gains, law, home, plane)

@@ -19,36 +19,16 @@ from typing import NamedTuple
 
 from .params import ControllerConfig
 
-__all__ = ['CosineTrajectory', 'Harmonic', 'SetpointMove', 'FilteredTrajectory',
+__all__ = ['Harmonic', 'SetpointMove', 'FilteredTrajectory',
            'desired_motion', 'desired_force']
-
-
-class CosineTrajectory(NamedTuple):
-    """x_d(t) = offset + amplitude cos(omega (t - origin)); origin: when the task began."""
-
-    offset: float
-    amplitude: float
-    omega: float
-    origin: float = 0.0
-
-    def evaluate(self, t: float) -> tuple[float, float, float]:
-        """x_d, dx_d/dt, d2x_d/dt2 at time t [s]."""
-        w = self.omega
-        tau = t - self.origin
-        c, s = cos(w * tau), sin(w * tau)
-        return (self.offset + self.amplitude * c, -self.amplitude * w * s,
-                -self.amplitude * w * w * c)
-
-    def shifted(self, origin: float) -> 'CosineTrajectory':
-        """Return the same trajectory, begun at ``origin``."""
-        return self._replace(origin=origin)
 
 
 class Harmonic(NamedTuple):
     """
-    x_d(t) = offset + amplitude cos(omega (t - origin) + phase): one axis of a circle.
+    x_d(t) = offset + amplitude cos(omega (t - origin) + phase); origin: when the task began.
 
-    A circle of radius R at speed v = R omega through its start point: (R sin, R (1 - cos)),
+    The desired force and motion of Section IV (phase 0), and one axis of an arm's circle: a
+    circle of radius R at speed v = R omega through its start point is (R sin, R (1 - cos)),
     i.e. Harmonic(0, R, omega, -pi/2) and Harmonic(R, -R, omega, 0).
     """
 
@@ -141,29 +121,28 @@ class SetpointMove(NamedTuple):
                    rate if moving else 0.0, accel if moving else 0.0, fade if moving else 0.0)
 
 
-def desired_motion(config: ControllerConfig) -> CosineTrajectory:
+def desired_motion(config: ControllerConfig) -> Harmonic:
     """r_pd(t) = a (1 - cos 2 pi f t) [m]."""
     a = config.r_pd_amplitude
-    return CosineTrajectory(a, -a, 2.0 * pi * config.r_pd_frequency)
+    return Harmonic(a, -a, 2.0 * pi * config.r_pd_frequency)
 
 
-def desired_force(config: ControllerConfig) -> CosineTrajectory:
+def desired_force(config: ControllerConfig) -> Harmonic:
     """f_nd(t) = f0 + a cos 2 pi f t [N]."""
-    return CosineTrajectory(config.f_nd_offset, config.f_nd_amplitude,
-                            2.0 * pi * config.f_nd_frequency)
+    return Harmonic(config.f_nd_offset, config.f_nd_amplitude, 2.0 * pi * config.f_nd_frequency)
 
 
 class FilteredTrajectory(NamedTuple):
     """x_r = x_d + delta with delta critically damped, started at t0 (closed form, exact)."""
 
-    desired: CosineTrajectory
+    desired: Harmonic
     omega: float
     t0: float
     delta0: float
     delta_dot0: float
 
     @classmethod
-    def start(cls, desired: CosineTrajectory, omega: float, t0: float, x_r0: float,
+    def start(cls, desired: Harmonic, omega: float, t0: float, x_r0: float,
               x_r_dot0: float) -> 'FilteredTrajectory':
         """Start so that x_r(t0) = x_r0 and dx_r/dt(t0) = x_r_dot0 (the choice of Eq. 57)."""
         x_d, x_d_dot, _ = desired.evaluate(t0)
