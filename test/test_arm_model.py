@@ -194,3 +194,31 @@ def test_property_1_the_arm_s_inertia_is_bounded_over_its_workspace(name, rng):
                     for _ in range(500)])
     print(f'{name}: eigenvalues of M in [{eig[:, 0].min():.3g}, {eig[:, 1].max():.3g}] kg m^2')
     assert eig[:, 0].min() > 0.0
+
+
+def test_the_scara_s_closed_form_model_is_a_peer_of_its_urdf_through_pinocchio(rng):
+    """The closed form and pinocchio on the same SCARA: one interface, the same numbers."""
+    from arc_force_control.core.robot_model import JointLimits, RobotModel
+    from arc_force_control.core.scara import ScaraModel
+    arm = ArmModel.from_urdf(_scara_urdf(), 'tool')
+    closed = ScaraModel(L1, L2, _scara_beta(), JointLimits((-2.8, -2.8), (2.8, 2.8),
+                                                           (10.0, 10.0), (300.0, 100.0)))
+    assert isinstance(arm, RobotModel) and isinstance(closed, RobotModel)
+    for name in ('lower', 'upper', 'velocity', 'effort'):
+        np.testing.assert_array_equal(getattr(closed.limits(), name),
+                                      getattr(arm.limits(), name), err_msg=name)
+    np.testing.assert_array_equal(closed.armature, arm.armature)
+    for _ in range(30):
+        q, qd, _, _ = _state(rng, 2)
+        for got, want in zip(closed.kinematics(q, qd), arm.kinematics(q, qd)):
+            np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(closed.jacobian_dot_times(q, qd),
+                                   arm.jacobian_dot_times(q, qd), rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(closed.mass(q), arm.mass(q), rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(closed.coriolis(q, qd), arm.coriolis(q, qd), rtol=1e-12,
+                                   atol=1e-12)
+        np.testing.assert_allclose(closed.gravity(q), arm.gravity(q), atol=1e-12)
+        # and its Jacobian's rate is the derivative of its Jacobian along qd
+        h = 1e-6
+        fd = (closed.jacobian(q + h * qd) - closed.jacobian(q - h * qd)) / (2 * h)
+        np.testing.assert_allclose(closed.jacobian_dot(q, qd), fd, rtol=1e-6, atol=1e-8)

@@ -125,10 +125,10 @@ def workspace_postures(model, home: np.ndarray, count: int = WORKSPACE_SAMPLES,
     A revolute joint's limits are taken within [-pi, pi] around 0 (a wider range repeats
     the same configurations of the arm's links). Seeded: the same model gives the same set.
     """
-    m = model.model
     n = model.n
-    lo = np.maximum(np.asarray(m.lowerPositionLimit, dtype=float)[:n], -math.pi)
-    hi = np.minimum(np.asarray(m.upperPositionLimit, dtype=float)[:n], math.pi)
+    limits = model.limits()
+    lo = np.maximum(limits.lower, -math.pi)
+    hi = np.minimum(limits.upper, math.pi)
     hi = np.maximum(hi, lo)
     rng = np.random.default_rng(seed)
     return np.vstack([np.asarray(home, dtype=float)[None, :],
@@ -168,7 +168,7 @@ def arm_limits(model, home: np.ndarray, safety: ArmSafetyConfig, sample_period: 
       a hundredth of what it may carry gets a slow servo, stable at both ends, not an
       unstable one.
     """
-    m = model.model
+    limits = model.limits()
     n = model.n
     T = sample_period
 
@@ -178,8 +178,8 @@ def arm_limits(model, home: np.ndarray, safety: ArmSafetyConfig, sample_period: 
     if extra.size not in (1, n):
         raise ValueError(f'armature_min has {extra.size} values: give one per joint ({n}) '
                          'or one for all')
-    armature = np.diag(np.asarray(m.armature, dtype=float)[:n] + extra)
-    effort = np.asarray(m.effortLimit, dtype=float)[:n]
+    armature = np.diag(model.armature + extra)
+    effort = limits.effort
     accel = np.zeros(n)
     for k, q in enumerate(workspace_postures(model, home)):
         mass = model.mass(q) + armature
@@ -206,10 +206,10 @@ def arm_limits(model, home: np.ndarray, safety: ArmSafetyConfig, sample_period: 
     servo = StopServo(model, safety, T, payload, np.diag(armature))
     stiffness, damping = (np.diag(g) for g in servo.gains(home))   # each joint's own
     return ArmLimits(
-        torque_limits=per_joint(m.effortLimit, safety.torque_limit_scale),
-        joint_position_min=per_joint(m.lowerPositionLimit),
-        joint_position_max=per_joint(m.upperPositionLimit),
-        max_joint_velocity=per_joint(m.velocityLimit, safety.velocity_limit_scale),
+        torque_limits=per_joint(limits.effort, safety.torque_limit_scale),
+        joint_position_min=per_joint(limits.lower),
+        joint_position_max=per_joint(limits.upper),
+        max_joint_velocity=per_joint(limits.velocity, safety.velocity_limit_scale),
         max_joint_acceleration=per_joint(accel),
         stop_deceleration=per_joint(decel),
         brake_damping=per_joint(damping), hold_stiffness=per_joint(stiffness),

@@ -1,8 +1,9 @@
 """
 A serial arm's model from its URDF through pinocchio: what the law needs at a tool frame.
 
-The general arm's counterpart of :mod:`~arc_force_control.core.scara`'s closed form. It needs
-the optional ``pin`` package (``pip install .[arm]``); nothing on the SCARA path imports it.
+A :class:`~arc_force_control.core.robot_model.RobotModel`, the peer of the SCARA's closed form
+(:class:`~arc_force_control.core.scara.ScaraModel`). It needs the optional ``pin`` package
+(``pip install .[arm]``); nothing on the SCARA path imports it.
 
 Dynamics, n joints, pi the 10 inertial parameters of every body (pinocchio's order: m,
 m c, the inertia about the joint frame's origin)::
@@ -32,6 +33,8 @@ from typing import Sequence
 
 import numpy as np
 import pinocchio as pin
+
+from .robot_model import JointLimits
 
 __all__ = ['ArmModel']
 
@@ -149,6 +152,17 @@ class ArmModel:
         acc = pin.getFrameClassicalAcceleration(self.model, self.data, self._frame,
                                                 pin.LOCAL_WORLD_ALIGNED)
         return np.concatenate([acc.linear, acc.angular])
+
+    @property
+    def armature(self) -> np.ndarray:
+        """Return the armature the model holds, per joint [kg m^2] (a URDF gives none: 0)."""
+        return np.asarray(self.model.armature, dtype=float)[:self.n].copy()
+
+    def limits(self) -> JointLimits:
+        """Return the URDF's joint limits: position, velocity and effort, per joint."""
+        m, n = self.model, self.n
+        return JointLimits(*(np.array(v, dtype=float)[:n].copy() for v in (
+            m.lowerPositionLimit, m.upperPositionLimit, m.velocityLimit, m.effortLimit)))
 
     def mass(self, q: Sequence[float]) -> np.ndarray:
         """Return M(q) (n, n), symmetric, without joint armature."""

@@ -19,8 +19,12 @@ from __future__ import annotations
 from math import cos, sin
 from typing import Sequence
 
+import numpy as np
+
+from .robot_model import JointLimits
+
 __all__ = ['forward_kinematics', 'jacobian', 'jacobian_dot', 'mass_matrix', 'coriolis_matrix',
-           'mass_basis', 'coriolis_basis', 'regressor', 'inverse_kinematics']
+           'mass_basis', 'coriolis_basis', 'regressor', 'inverse_kinematics', 'ScaraModel']
 
 Vec = tuple  # (2,) of float
 Mat = tuple  # ((a, b), (c, d))
@@ -109,3 +113,70 @@ def inverse_kinematics(x: float, y: float, l1: float, l2: float) -> Vec:
     q2 = acos(c2)
     q1 = atan2(y, x) - atan2(l2 * sin(q2), l1 + l2 * c2)
     return (q1, q2)
+
+
+class ScaraModel:
+    """
+    The SCARA as a robot model (:class:`~arc_force_control.core.robot_model.RobotModel`).
+
+    The closed form of this module with the link lengths ``l1``, ``l2`` [m], the parameters
+    ``beta`` (p1, p2, p3) and the joints' ``limits``; the tool at the second link's end, in
+    the base's x-y plane, turned by q1 + q2 about z. Its peer for a URDF is
+    :class:`~arc_force_control.core.arm_model.ArmModel`.
+    """
+
+    n = 2
+    joint_names = ('joint1', 'joint2')
+    #: direct drive: no reflected rotor inertia beyond the links' own (in beta)
+    armature = np.zeros(2)
+
+    def __init__(self, l1: float, l2: float, beta: Sequence[float], limits: JointLimits
+                 ) -> None:
+        self.l1, self.l2 = float(l1), float(l2)
+        self.beta = tuple(float(b) for b in beta)
+        self._limits = JointLimits(*(np.array(v, dtype=float) for v in limits))
+
+    def forward(self, q: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
+        """Return the tool's position (x, y, 0) [m] and rotation about z by q1 + q2."""
+        x, y = forward_kinematics(q, self.l1, self.l2)
+        a = float(q[0]) + float(q[1])
+        c, s = cos(a), sin(a)
+        return np.array([x, y, 0.0]), np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+    def jacobian(self, q: Sequence[float]) -> np.ndarray:
+        """Return J (6, 2): J_x on the rows x, y; 1, 1 on the rotation about z."""
+        out = np.zeros((6, 2))
+        out[:2] = jacobian(q, self.l1, self.l2)
+        out[5] = 1.0, 1.0
+        return out
+
+    def jacobian_dot(self, q: Sequence[float], qd: Sequence[float]) -> np.ndarray:
+        """Return dJ/dt (6, 2) along the motion qd."""
+        out = np.zeros((6, 2))
+        out[:2] = jacobian_dot(q, qd, self.l1, self.l2)
+        return out
+
+    def jacobian_dot_times(self, q: Sequence[float], qd: Sequence[float]) -> np.ndarray:
+        """Return dJ/dt qd (6,)."""
+        return self.jacobian_dot(q, qd) @ np.asarray(qd, dtype=float)
+
+    def kinematics(self, q: Sequence[float], qd: Sequence[float]) -> tuple:
+        """Return p (3,), R (3, 3), J (6, 2) and dJ/dt (6, 2)."""
+        p, rot = self.forward(q)
+        return p, rot, self.jacobian(q), self.jacobian_dot(q, qd)
+
+    def mass(self, q: Sequence[float]) -> np.ndarray:
+        """Return M(q) (2, 2) with this model's beta."""
+        return np.array(mass_matrix(q, self.beta))
+
+    def coriolis(self, q: Sequence[float], qd: Sequence[float]) -> np.ndarray:
+        """Return C(q, qd) (2, 2) with this model's beta (the Christoffel one)."""
+        return np.array(coriolis_matrix(q, qd, self.beta))
+
+    def gravity(self, q: Sequence[float]) -> np.ndarray:
+        """Return g(q) = 0 (2,): the SCARA moves in a horizontal plane."""
+        return np.zeros(2)
+
+    def limits(self) -> JointLimits:
+        """Return the joints' limits, copied."""
+        return JointLimits(*(v.copy() for v in self._limits))
