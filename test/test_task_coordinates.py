@@ -180,3 +180,22 @@ def test_the_small_linear_algebra_is_numpy_s(rng):
             warnings.simplefilter('error' if errors == 'warn' else 'ignore')
             with pytest.raises(SingularPosture):
                 law._inverse(np.zeros((6, 6)))
+
+
+def test_the_scara_s_surface_at_a_time_is_a_plane_whose_coordinates_are_eq_69(geometry, rng):
+    """ScaraTask.plane_at(t): the tool point's distance and tangential coordinate are r_f, r_p."""
+    from arc_force_control.core import scara
+    from arc_force_control.core.task_coordinates import ScaraTask
+    task = ScaraTask(geometry)
+    for _ in range(50):
+        t = rng.uniform(0.0, 10.0)
+        q = np.array([rng.uniform(-1.0, 1.0), rng.uniform(0.3, 2.5)])
+        k = task.evaluate(t, q, np.zeros(2))
+        x, y = scara.forward_kinematics(q, geometry.l1, geometry.l2)
+        plane = task.plane_at(t)
+        tip = np.array([x, y, 0.0])
+        assert plane.distance(tip) == pytest.approx(k.r[0], abs=1e-12)
+        assert plane.tangential(tip)[0] == pytest.approx(k.r[1], abs=1e-12)
+        assert plane.tangential(tip)[1] == pytest.approx(0.0, abs=1e-15)
+        force = rng.normal(size=2) * 20.0
+        assert plane.normal[:2] @ force == pytest.approx(task.normal_force(t, force), abs=1e-12)

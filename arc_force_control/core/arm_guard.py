@@ -624,7 +624,7 @@ class ArmGuard:
     def _relieve(self, m: Measurement, q: np.ndarray) -> None:
         """Move the stop's reference out along the normal while the tool clamps (above)."""
         c, s = self.safety, self.setup
-        pressing = -float(s.plane.normal @ np.asarray(m.force_xy, dtype=float))
+        pressing = -float(s.task.plane_at(m.t).normal @ np.asarray(m.force_xy, dtype=float))
         if pressing <= self.relief_force or self._relieved >= c.stop_relief_travel:
             return
         step = min(c.stop_relief_speed * self.T, c.stop_relief_travel - self._relieved)
@@ -723,7 +723,7 @@ class ArmGuard:
         """Return (why the state must not go on, '' if it may; r_f [m]; the tool tip [m])."""
         s = self.setup
         tip = s.model.forward(q)[0]
-        r_f = s.plane.distance(tip)
+        r_f = s.task.plane_at(m.t).distance(tip)
         why = self.guard.danger(m, r_f)
         if why:
             return why, r_f, tip
@@ -811,7 +811,7 @@ class ArmGuard:
         self._suspect = None
         if danger:
             return self._start_stop(m, danger)
-        f_n = float(self.setup.plane.normal @ force)
+        f_n = float(self.setup.task.plane_at(m.t).normal @ force)
         # a property of the measurements: counted whatever the law does
         wrong = self.wrench.update(f_n, m.force_xy, r_f, m.t)
         if wrong:

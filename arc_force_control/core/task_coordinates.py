@@ -32,7 +32,7 @@ surface's unknown (Eq. (3)), not the frame's.
 
 from __future__ import annotations
 
-from math import atan2, sin, sqrt, tan
+from math import atan2, cos, sin, sqrt, tan
 from typing import NamedTuple, Sequence
 
 import numpy as np
@@ -98,6 +98,18 @@ class ScaraTask:
     def normal_force(self, t: float, force: Sequence[float]) -> float:
         """f_n: the base-frame force's component on the outer normal n(phi(t)) [N]."""
         return normal_force(force, SurfaceAngle.at(t, self.geometry).phi)
+
+    def plane_at(self, t: float) -> 'Plane':
+        """
+        Return the surface at time t as a plane of the base frame (the line, extruded in z).
+
+        Outer normal n(phi) = (-sin phi, cos phi, 0), through the rotation axis (d, 0, 0),
+        t1 = (cos phi, sin phi, 0): its distance and first tangential coordinate of the tool
+        point are r_f and r_p of Eq. (69).
+        """
+        phi = SurfaceAngle.at(t, self.geometry).phi
+        c, s = cos(phi), sin(phi)
+        return Plane.make((-s, c, 0.0), (self.geometry.d, 0.0, 0.0), (c, s, 0.0))
 
 
 def _skew(v: np.ndarray) -> np.ndarray:
@@ -305,6 +317,10 @@ class PlaneTask:
         self._T[:3, :3] = self._E
         import pinocchio   # the model is pinocchio's: its log3 is exact and 20 times faster
         self._log3, self._jlog3 = pinocchio.log3, pinocchio.Jlog3
+
+    def plane_at(self, t: float) -> Plane:
+        """Return the surface at time t: this task's plane, which does not move."""
+        return self.plane
 
     def set_reference(self, q: Sequence[float]) -> None:
         """Take R_0 as the tool's orientation at q."""
