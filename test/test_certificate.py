@@ -10,11 +10,11 @@ import math
 from types import SimpleNamespace
 
 from arc_force_control.analysis.demos import known_robot
-from arc_force_control.core.certificate import (a_priori_bound, check_log, mass_bound, rates,
+from arc_force_control.core.certificate import (a_priori_bound, check_log, rates,
                                                 scara_certificate)
 from arc_force_control.core.force_loop import lyapunov_p
 from arc_force_control.core.loading import load_run
-from arc_force_control.core.scara import mass_matrix
+from arc_force_control.core.scara import mass_bound, mass_matrix
 from arc_force_control.core.simulate import simulate
 from arc_force_control.core.surface import task_map
 from arc_force_control.core.task_space import task_model

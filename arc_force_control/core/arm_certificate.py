@@ -55,8 +55,8 @@ def spatial_inertia(pi: Sequence[float]) -> np.ndarray:
 
 
 def arm_certificate(setup, window: float) -> Certificate:
-    """Return the check of Theorem 1 for the law of an arm's ``setup`` (window W [s])."""
-    return Certificate(setup.gains, WeylBound(setup), window)
+    """Return the check of Theorem 1 for the law of ``setup`` (window W [s]): k_r its model's."""
+    return Certificate(setup.gains, setup.model.inertia_bound(setup), window)
 
 
 class WeylBound:

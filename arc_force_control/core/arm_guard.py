@@ -372,7 +372,7 @@ class ArmGuard:
     """
     The vector law behind the safety layer of the module docstring.
 
-    ``setup``: the law and its arm (:class:`~arc_force_control.core.arm_setup.ArmSetup`).
+    ``setup``: the law and its arm (:class:`~arc_force_control.core.robot_model.Setup`).
     ``largest_force`` [N]: the largest |f_nd| of the task (the default force ceiling is
     CEILING_FACTOR times it); ``payload``: (lightest mass [kg], heaviest mass [kg], inertia
     bound [kg m^2]) of the payload the law allows (:func:`arm_limits`); ``delta_e`` [m/s]:

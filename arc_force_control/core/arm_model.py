@@ -158,6 +158,11 @@ class ArmModel:
         """Return the armature the model holds, per joint [kg m^2] (a URDF gives none: 0)."""
         return np.asarray(self.model.armature, dtype=float)[:self.n].copy()
 
+    def inertia_bound(self, setup):
+        """Return k_r(q) of Theorem 1's rate for the law of ``setup``: the Weyl bound [s]."""
+        from .arm_certificate import WeylBound
+        return WeylBound(setup)
+
     def limits(self) -> JointLimits:
         """Return the URDF's joint limits: position, velocity and effort, per joint."""
         m, n = self.model, self.n

@@ -22,7 +22,6 @@ The law on an arm, assembled from its configuration: model, task, unknowns, gain
 from __future__ import annotations
 
 from math import pi
-from typing import NamedTuple
 
 import numpy as np
 
@@ -32,23 +31,11 @@ from .arm_params import ArmConfig, ArmControllerConfig
 from .joint_dynamics import ArmDynamics
 from .parameter_sets import base_set, ParameterSet, payload_set
 from .params import ConfigError
+from .robot_model import Setup
 from .task_coordinates import Plane, PlaneTask
 from .trajectories import Harmonic
 
-__all__ = ['ArmSetup', 'build_arm_law', 'row_groups', 'desired_path', 'nominal_task_inertia']
-
-
-class ArmSetup(NamedTuple):
-    """Everything :func:`build_arm_law` assembled."""
-
-    model: ArmModel
-    task: PlaneTask
-    params: ParameterSet
-    dynamics: ArmDynamics
-    gains: VectorGains
-    law: VectorLaw
-    home: np.ndarray
-    plane: Plane
+__all__ = ['build_arm_law', 'row_groups', 'desired_path', 'nominal_task_inertia']
 
 
 def row_groups(n: int) -> list[int]:
@@ -87,7 +74,7 @@ def nominal_task_inertia(task: PlaneTask, dynamics: ArmDynamics, q: np.ndarray,
 
 
 def build_arm_law(arm: ArmConfig, config: ArmControllerConfig, urdf: str | None = None,
-                  mode: str | None = None) -> ArmSetup:
+                  mode: str | None = None) -> Setup:
     """
     Assemble the law of ``config`` on the arm of ``arm`` (see the module docstring).
 
@@ -148,4 +135,4 @@ def build_arm_law(arm: ArmConfig, config: ArmControllerConfig, urdf: str | None 
         admittance_stiffness=c.admittance_stiffness, max_condition=c.max_condition)
     force = Harmonic(c.f_nd_offset, c.f_nd_amplitude, 2.0 * pi * c.f_nd_frequency)
     law = VectorLaw(task, dynamics, gains, force, desired_path(c))
-    return ArmSetup(model, task, params, dynamics, gains, law, home, plane)
+    return Setup(model, task, params, dynamics, gains, law, home, plane)

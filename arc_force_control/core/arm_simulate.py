@@ -42,12 +42,13 @@ from .arm_model import ArmModel
 from .arm_params import (ArmConfig, ArmControllerConfig, ArmPlantConfig, ArmSafetyConfig,
                          ArmSensorConfig, load_arm_config, load_arm_plant_config)
 from .arm_plant import ArmPlant, JointFriction, Payload
-from .arm_setup import ArmSetup, build_arm_law
+from .arm_setup import build_arm_law
 from .arm_supervisor import ArmApproachConfig
 from .encoders import EncoderModel
 from .ft_sensor import SensorModel
 from .lag import FirstOrderLag
 from .params import ConfigError
+from .robot_model import Setup
 from .safety import SafetyCounters
 from .simulate import Log
 from .task_coordinates import Plane, rotation_log
@@ -270,7 +271,7 @@ class ArmSimulation:
                  force_lowpass: float = 0.0) -> None:
         self.arm, self.controller, self.plant_config = arm, controller, plant
         urdf = arm.load_urdf()
-        self.setup: ArmSetup = build_arm_law(arm, controller, urdf, mode)
+        self.setup: Setup = build_arm_law(arm, controller, urdf, mode)
         s = self.setup
         self.T = controller.sample_period
         if sensor is not None and sensor.force_source == 'flange' and arm.unknown != 'payload':

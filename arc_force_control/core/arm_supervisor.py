@@ -236,7 +236,7 @@ class ArmTaskSupervisor:
 
     Parameters
     ----------
-    setup : ArmSetup
+    setup : Setup
         The law and its arm (:func:`~arc_force_control.core.arm_setup.build_arm_law`).
     config : ArmApproachConfig
     theta_min : float

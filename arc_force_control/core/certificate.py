@@ -20,7 +20,8 @@ lambda(t), eps(t) evaluated at the state (docs/certificate.md derives each term)
 term's metric and S the motion metric, the identity where the law has none.) This k_r [s]
 is normalized by K_z; docs/certificate.md writes the SCARA's unnormalized, k_r [kg] >=
 lambda_max(M_r) with the rate 2 lambda_min(K_z) / k_r, and so does :func:`a_priori_bound`.
-k_r is the one part that is the robot's: on the SCARA :func:`scara_bound`, :func:`mass_bound`
+k_r is the one part that is the robot's (its model's ``inertia_bound``): on the SCARA
+:func:`scara_bound`, :func:`~arc_force_control.core.scara.mass_bound`
 (lambda_max(M_q) over the box's vertices over sigma_min(J)^2) divided by lambda_min(K_z); on a
 URDF arm the Weyl bound of :mod:`~arc_force_control.core.arm_certificate`. One engine,
 :class:`Certificate`, checks both.
@@ -58,15 +59,15 @@ without one (ac, whose estimates leave their sets, and the baselines): there it 
 from __future__ import annotations
 
 from collections import deque
-from math import cos, exp, expm1, fsum, inf, isfinite, nan, sin, sqrt
+from math import exp, expm1, fsum, inf, isfinite, nan, sqrt
 from typing import Callable, NamedTuple, Sequence
 
 import numpy as np
 
 from .params import ControllerConfig, GeometryConfig
 
-__all__ = ['Certificate', 'CertificateSample', 'rates', 'a_priori_bound', 'mass_bound',
-           'scara_bound', 'scara_certificate']
+__all__ = ['Certificate', 'CertificateSample', 'rates', 'a_priori_bound', 'scara_bound',
+           'scara_certificate', 'lambda_max_2x2']
 
 #: The law's V below this is a (57) start (0 up to rounding): how check_log finds them.
 RESTART_V = 1e-20
@@ -83,7 +84,7 @@ class CertificateSample(NamedTuple):
     exceeded: bool
 
 
-def _lambda_max_2x2(a: float, b: float, d: float) -> float:
+def lambda_max_2x2(a: float, b: float, d: float) -> float:
     """Largest eigenvalue of the symmetric [[a, b], [b, d]]."""
     return 0.5 * (a + d) + sqrt(0.25 * (a - d) ** 2 + b * b)
 
@@ -93,32 +94,8 @@ def rates(config) -> tuple[float, float]:
     from .force_loop import lyapunov_p
     p = lyapunov_p(config)
     lam_vf = 2.0 * config.d2 / config.theta_max
-    lam_vp = config.q_xi_p / _lambda_max_2x2(p[0, 0], p[0, 1], p[1, 1])
+    lam_vp = config.q_xi_p / lambda_max_2x2(p[0, 0], p[0, 1], p[1, 1])
     return lam_vf, lam_vp
-
-
-def mass_bound(q: Sequence[float], geometry: GeometryConfig,
-               beta_box: Sequence[Sequence[float]]) -> float:
-    """
-    k_r(q) >= lambda_max(M_r) for every beta in the box: lambda_max(M_q) / sigma_min(J)^2.
-
-    M_r = J^-T M_q J^-1 and the task frame's rotation does not change norms, so the SCARA's
-    own Jacobian serves; both factors depend on q2 only. lambda_max is convex in beta (M_q
-    is linear in it), so the box's vertices give the maximum, and it grows with beta_1
-    (d lambda_max / d beta_1 = v_1^2 >= 0): the four vertices with beta_1 at its top suffice.
-    """
-    l1, l2 = geometry.l1, geometry.l2
-    c2, s2 = cos(q[1]), sin(q[1])
-    # J^T J of the SCARA: [[l1^2 + l2^2 + 2 l1 l2 c2, l2^2 + l1 l2 c2], [., l2^2]]
-    det = l1 * l2 * s2
-    s_min2 = det * det / _lambda_max_2x2(l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * c2,
-                                         l2 * l2 + l1 * l2 * c2, l2 * l2)
-    if s_min2 == 0.0:   # at the singularity no finite bound holds (the safety layer stops first)
-        return float('inf')
-    (_, b2_lo, b3_lo), (p1, b2_hi, b3_hi) = beta_box
-    m = max(_lambda_max_2x2(p1 + 2.0 * p3 * c2, p2 + p3 * c2, p2)
-            for p2 in (b2_lo, b2_hi) for p3 in (b3_lo, b3_hi))
-    return m / s_min2
 
 
 def a_priori_bound(config: ControllerConfig, k_r_star: float) -> tuple[float, float]:
@@ -134,11 +111,13 @@ def a_priori_bound(config: ControllerConfig, k_r_star: float) -> tuple[float, fl
 
 def scara_bound(geometry: GeometryConfig, config: ControllerConfig) -> Callable:
     """
-    Return the SCARA's k_r(q): :func:`mass_bound` over lambda_min(K_z) (K_z diagonal).
+    Return the SCARA's k_r(q): the vertex bound over lambda_min(K_z) (K_z diagonal).
 
+    The vertex bound is :func:`~arc_force_control.core.scara.mass_bound`;
     lambda_max(K_z^-1/2 M_r K_z^-1/2) <= lambda_max(M_r) / lambda_min(K_z), so the rate
     2 / k_r is Lemma 3's 2 lambda_min(K_z) / lambda_max(M_r) bound (docs/certificate.md).
     """
+    from .scara import mass_bound
     box = (tuple(config.beta_min), tuple(config.beta_max))
     kz = min(config.k_z)
     return lambda q: mass_bound(q, geometry, box) / kz

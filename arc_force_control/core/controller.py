@@ -16,14 +16,18 @@ from __future__ import annotations
 import math
 from typing import NamedTuple, Sequence
 
+import numpy as np
+
 from .arm_law import VectorGains, VectorLaw, VectorState
 from .joint_dynamics import ScaraDynamics
-from .params import ControllerConfig, GeometryConfig
+from .params import ControllerConfig, GeometryConfig, SafetyConfig
+from .robot_model import JointLimits, Setup
 from .surface import normal_force, SurfaceAngle
 from .task_coordinates import ScaraTask
 from .trajectories import desired_force, desired_motion
 
-__all__ = ['make_law', 'ArcController', 'ArcDiagnostics', 'LawStep', 'BASELINE_MODES']
+__all__ = ['make_law', 'ArcController', 'ArcDiagnostics', 'LawStep', 'BASELINE_MODES',
+           'scara_setup']
 
 #: The modes that are classic baselines on the nominal model, not the ARC family.
 BASELINE_MODES = ('hybrid', 'admittance')
@@ -99,6 +103,29 @@ def make_law(geometry: GeometryConfig, config: ControllerConfig, task: ScaraTask
     return VectorLaw(task or ScaraTask(geometry), dynamics or ScaraDynamics(),
                      VectorGains.from_controller(config), desired_force(config),
                      (desired_motion(config),))
+
+
+def scara_setup(geometry: GeometryConfig, config: ControllerConfig, safety: SafetyConfig,
+                home) -> Setup:
+    """
+    Return the SCARA as a :class:`~arc_force_control.core.robot_model.Setup`: the law on it.
+
+    The closed-form model (:class:`~arc_force_control.core.scara.ScaraModel`) with the law's
+    initial estimate beta_hat0 and the joint limits of ``safety``; its parameters beta are
+    the model's own (P = I, no known part), in the box of ``config``; ``home`` the start
+    posture. What the arms' safety layer, supervisor and certificate take.
+    """
+    from .parameter_sets import ParameterSet
+    from .scara import ScaraModel
+    velocity = np.broadcast_to(np.asarray(safety.max_joint_velocity, dtype=float), (2,))
+    limits = JointLimits(safety.joint_position_min, safety.joint_position_max, velocity,
+                         safety.torque_limits)
+    task = ScaraTask(geometry)
+    law = make_law(geometry, config, task)
+    params = ParameterSet(('p1', 'p2', 'p3'), np.eye(3), np.zeros(3), np.array(config.beta_min),
+                          np.array(config.beta_max), np.array(config.beta_hat0))
+    return Setup(ScaraModel(geometry.l1, geometry.l2, config.beta_hat0, limits), task, params,
+                 law.dynamics, law.gains, law, np.array(home, dtype=float), task.plane_at(0.0))
 
 
 class ArcController:

@@ -17,7 +17,7 @@ from typing import NamedTuple, Protocol, runtime_checkable, Sequence
 
 import numpy as np
 
-__all__ = ['JointLimits', 'RobotModel']
+__all__ = ['JointLimits', 'RobotModel', 'Setup']
 
 
 class JointLimits(NamedTuple):
@@ -64,3 +64,27 @@ class RobotModel(Protocol):
 
     def limits(self) -> JointLimits:
         """Return the joints' limits."""
+
+    def inertia_bound(self, setup):
+        """Return k_r(q) >= lambda_max(K_z^-1/2 M_r K_z^-1/2) over the law's parameter box."""
+
+
+class Setup(NamedTuple):
+    """
+    The law on a robot, assembled: what the safety layer, supervisor and certificate run on.
+
+    The same for every robot. ``model`` a :class:`RobotModel`; ``task`` its task
+    coordinates (``evaluate``, ``plane_at``); ``params`` the adapted parameters' set (a
+    ParameterSet: names, lower, upper, nominal); ``dynamics`` the law's joint dynamics;
+    ``gains`` and ``law`` the vector law's; ``home`` the start posture (n,); ``plane`` the
+    surface at the start.
+    """
+
+    model: object
+    task: object
+    params: object
+    dynamics: object
+    gains: object
+    law: object
+    home: np.ndarray
+    plane: object

@@ -16,7 +16,7 @@ Shapes: q, qd, v, a are (2,) [rad, rad/s, rad/s, rad/s^2]; 2x2 matrices are row 
 
 from __future__ import annotations
 
-from math import cos, sin
+from math import cos, sin, sqrt
 from typing import Sequence
 
 import numpy as np
@@ -24,7 +24,8 @@ import numpy as np
 from .robot_model import JointLimits
 
 __all__ = ['forward_kinematics', 'jacobian', 'jacobian_dot', 'mass_matrix', 'coriolis_matrix',
-           'mass_basis', 'coriolis_basis', 'regressor', 'inverse_kinematics', 'ScaraModel']
+           'mass_basis', 'coriolis_basis', 'regressor', 'inverse_kinematics', 'ScaraModel',
+           'mass_bound']
 
 Vec = tuple  # (2,) of float
 Mat = tuple  # ((a, b), (c, d))
@@ -115,6 +116,35 @@ def inverse_kinematics(x: float, y: float, l1: float, l2: float) -> Vec:
     return (q1, q2)
 
 
+def _lambda_max_2x2(a: float, b: float, d: float) -> float:
+    """Largest eigenvalue of the symmetric [[a, b], [b, d]]."""
+    return 0.5 * (a + d) + sqrt(0.25 * (a - d) ** 2 + b * b)
+
+
+def mass_bound(q: Sequence[float], geometry, beta_box: Sequence[Sequence[float]]) -> float:
+    """
+    k_r(q) >= lambda_max(M_r) for every beta in the box: lambda_max(M_q) / sigma_min(J)^2.
+
+    M_r = J^-T M_q J^-1 and the task frame's rotation does not change norms, so the SCARA's
+    own Jacobian serves; both factors depend on q2 only. lambda_max is convex in beta (M_q
+    is linear in it), so the box's vertices give the maximum, and it grows with beta_1
+    (d lambda_max / d beta_1 = v_1^2 >= 0): the four vertices with beta_1 at its top suffice.
+    ``geometry``: anything with the link lengths l1, l2 (a GeometryConfig, a ScaraModel).
+    """
+    l1, l2 = geometry.l1, geometry.l2
+    c2, s2 = cos(q[1]), sin(q[1])
+    # J^T J of the SCARA: [[l1^2 + l2^2 + 2 l1 l2 c2, l2^2 + l1 l2 c2], [., l2^2]]
+    det = l1 * l2 * s2
+    s_min2 = det * det / _lambda_max_2x2(l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * c2,
+                                         l2 * l2 + l1 * l2 * c2, l2 * l2)
+    if s_min2 == 0.0:   # at the singularity no finite bound holds (the safety layer stops first)
+        return float('inf')
+    (_, b2_lo, b3_lo), (p1, b2_hi, b3_hi) = beta_box
+    m = max(_lambda_max_2x2(p1 + 2.0 * p3 * c2, p2 + p3 * c2, p2)
+            for p2 in (b2_lo, b2_hi) for p3 in (b3_lo, b3_hi))
+    return m / s_min2
+
+
 class ScaraModel:
     """
     The SCARA as a robot model (:class:`~arc_force_control.core.robot_model.RobotModel`).
@@ -180,3 +210,15 @@ class ScaraModel:
     def limits(self) -> JointLimits:
         """Return the joints' limits, copied."""
         return JointLimits(*(v.copy() for v in self._limits))
+
+    def inertia_bound(self, setup):
+        """
+        Return k_r(q) of Theorem 1's rate for the law of ``setup`` [s].
+
+        :func:`mass_bound` over the box of ``setup.params`` (lower, upper), divided by
+        lambda_min(K_z).
+        """
+        box = (tuple(setup.params.lower), tuple(setup.params.upper))
+        kz = np.asarray(setup.gains.k_z, dtype=float)
+        kz_min = float(kz.min()) if kz.ndim == 1 else float(np.linalg.eigvalsh(kz)[0])
+        return lambda q: mass_bound(q, self, box) / kz_min
