@@ -110,24 +110,18 @@ def a_priori_bound(config: ControllerConfig, k_r_star: float) -> tuple[float, fl
 
 
 def scara_bound(geometry: GeometryConfig, config: ControllerConfig) -> Callable:
-    """
-    Return the SCARA's k_r(q): the vertex bound over lambda_min(K_z) (K_z diagonal).
-
-    The vertex bound is :func:`~arc_force_control.core.scara.mass_bound`;
-    lambda_max(K_z^-1/2 M_r K_z^-1/2) <= lambda_max(M_r) / lambda_min(K_z), so the rate
-    2 / k_r is Lemma 3's 2 lambda_min(K_z) / lambda_max(M_r) bound (docs/certificate.md).
-    """
-    from .scara import mass_bound
-    box = (tuple(config.beta_min), tuple(config.beta_max))
-    kz = min(config.k_z)
-    return lambda q: mass_bound(q, geometry, box) / kz
+    """Return the SCARA's k_r(q) for ``config``: :func:`~.scara.vertex_bound` over its box."""
+    from .scara import vertex_bound
+    return vertex_bound(geometry, (config.beta_min, config.beta_max), config.k_z)
 
 
-def scara_certificate(geometry: GeometryConfig, config: ControllerConfig) -> 'Certificate':
-    """Return the check of Theorem 1 for the SCARA's law of ``config``."""
-    from .arm_law import VectorGains
-    return Certificate(VectorGains.from_controller(config), scara_bound(geometry, config),
-                       config.certificate_window)
+def scara_certificate(geometry: GeometryConfig, config: ControllerConfig,
+                      gains=None) -> 'Certificate':
+    """Return the check of Theorem 1 for the SCARA's law of ``config`` (its ``gains``)."""
+    if gains is None:
+        from .arm_law import VectorGains
+        gains = VectorGains.from_controller(config)
+    return Certificate(gains, scara_bound(geometry, config), config.certificate_window)
 
 
 class Certificate:

@@ -301,7 +301,7 @@ class GuardedController:
         safety = safety or SafetyConfig()
         self.geometry = geometry
         self.controller = ArcController(geometry, config)
-        self.certificate = scara_certificate(geometry, config)
+        self.certificate = scara_certificate(geometry, config, self.controller.law.gains)
         self.counters = SafetyCounters()
         self.wrench = WrenchCheck(safety, config)
         self.configure_safety(safety)
@@ -418,7 +418,8 @@ class GuardedController:
         """Use new law parameters from the next sample on (see ArcController.reconfigure)."""
         self.controller.reconfigure(config)
         self.supervisor.reconfigure(self.supervisor.task, config)
-        self.certificate = scara_certificate(self.geometry, config)
+        self.certificate = scara_certificate(self.geometry, config,
+                                             self.controller.law.gains)
         self.wrench.configure(self.safety, config)
 
     def configure_task(self, task: TaskConfig | None = None,

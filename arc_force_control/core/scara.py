@@ -25,7 +25,7 @@ from .robot_model import JointLimits
 
 __all__ = ['forward_kinematics', 'jacobian', 'jacobian_dot', 'mass_matrix', 'coriolis_matrix',
            'mass_basis', 'coriolis_basis', 'regressor', 'inverse_kinematics', 'ScaraModel',
-           'mass_bound']
+           'mass_bound', 'vertex_bound']
 
 Vec = tuple  # (2,) of float
 Mat = tuple  # ((a, b), (c, d))
@@ -145,6 +145,21 @@ def mass_bound(q: Sequence[float], geometry, beta_box: Sequence[Sequence[float]]
     return m / s_min2
 
 
+def vertex_bound(geometry, beta_box, k_z):
+    """
+    Return k_r(q) >= lambda_max(K_z^-1/2 M_r K_z^-1/2) over the box (a callable).
+
+    :func:`mass_bound` over lambda_min(K_z): lambda_max(K_z^-1/2 M_r K_z^-1/2) <=
+    lambda_max(M_r) / lambda_min(K_z), so the rate 2 / k_r is Lemma 3's
+    2 lambda_min(K_z) / lambda_max(M_r) (docs/certificate.md).
+    ``geometry``: anything with l1, l2; ``k_z``: diagonal (2,) or a matrix (2, 2).
+    """
+    box = (tuple(beta_box[0]), tuple(beta_box[1]))
+    kz = np.asarray(k_z, dtype=float)
+    kz_min = float(kz.min()) if kz.ndim == 1 else float(np.linalg.eigvalsh(kz)[0])
+    return lambda q: mass_bound(q, geometry, box) / kz_min
+
+
 class ScaraModel:
     """
     The SCARA as a robot model (:class:`~arc_force_control.core.robot_model.RobotModel`).
@@ -215,10 +230,6 @@ class ScaraModel:
         """
         Return k_r(q) of Theorem 1's rate for the law of ``setup`` [s].
 
-        :func:`mass_bound` over the box of ``setup.params`` (lower, upper), divided by
-        lambda_min(K_z).
+        :func:`vertex_bound` over the box of ``setup.params`` (lower, upper).
         """
-        box = (tuple(setup.params.lower), tuple(setup.params.upper))
-        kz = np.asarray(setup.gains.k_z, dtype=float)
-        kz_min = float(kz.min()) if kz.ndim == 1 else float(np.linalg.eigvalsh(kz)[0])
-        return lambda q: mass_bound(q, self, box) / kz_min
+        return vertex_bound(self, (setup.params.lower, setup.params.upper), setup.gains.k_z)

@@ -264,12 +264,8 @@ def _urdf(spec: ArmRunSpec) -> str:
 
 
 def _run_in_worker(spec: ArmRunSpec) -> ArmRunResult:
-    import dataclasses
-
-    from . import runtime
-    if spec.domain_id is None:
-        spec = dataclasses.replace(spec, domain_id=runtime.WORKER_DOMAIN)
-    return run_arm(spec)
+    from .runtime import on_worker_domain
+    return run_arm(on_worker_domain(spec))
 
 
 def run_arm_many(specs: Sequence[ArmRunSpec], jobs: int = 1,

@@ -339,9 +339,8 @@ def _run(spec: RunSpec, cpus: tuple[int, int, int] | None,
 
 def _run_in_worker(spec: RunSpec) -> RunResult:
     """Run one spec in a pool worker; progress lines go to stderr with the run's name."""
-    from . import runtime
-    if spec.domain_id is None:
-        spec = dataclasses.replace(spec, domain_id=runtime.WORKER_DOMAIN)
+    from .runtime import on_worker_domain
+    spec = on_worker_domain(spec)
     name = f'{spec.scenario.upper()} {spec.controller.upper()}'
     t0 = time.monotonic()
     return run(spec, progress=lambda s: print(f'  [{time.monotonic() - t0:5.1f} s] {name}: {s}',

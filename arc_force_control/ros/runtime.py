@@ -151,6 +151,14 @@ def _hold_domain(counter, base: int) -> None:
     WORKER_DOMAIN = 1 + (base + k) % 100
 
 
+def on_worker_domain(spec):
+    """Return ``spec`` with this pool worker's domain id, unless it names its own."""
+    import dataclasses
+    if spec.domain_id is None:
+        return dataclasses.replace(spec, domain_id=WORKER_DOMAIN)
+    return spec
+
+
 def side_by_side_pool(jobs: int):
     """
     Return a pool of ``jobs`` processes for runs side by side, each on its own ROS_DOMAIN_ID.
