@@ -32,9 +32,9 @@ import numpy as np
 import yaml
 
 from .analysis.study import SCENARIOS
-from .core.loading import load_run, load_safety, load_sensor, split_overrides
-from .core.params import (config_dir, ConfigError, INTERNALS_EVERY, MODES, PAPER_MODES,
-                          SensorConfig, specs)
+from .core.loading import load_run, load_safety, load_section, load_sensor, split_overrides
+from .core.params import (ApproachConfig, config_dir, ConfigError, INTERNALS_EVERY, MODES,
+                          PAPER_MODES, ScaraLimitsConfig, SensorConfig, specs)
 
 #: The robots ``simulate --robot`` takes: Section IV's SCARA, and the general arms.
 ROBOTS = ('scara', 'ur5e', 'panda')
@@ -202,8 +202,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
                                      overrides)
     safety = load_safety(args.params_file, overrides)
     sensor = load_sensor(args.params_file, overrides)
+    approach = load_section(ApproachConfig, args.params_file, overrides)
+    limits = load_section(ScaraLimitsConfig, args.params_file, overrides)
     t0 = time.perf_counter()
-    log = simulate(geometry, plant, ctrl, args.duration, safety, sensor)
+    log = simulate(geometry, plant, ctrl, args.duration, safety, sensor, approach=approach,
+                   limits=limits)
     wall = time.perf_counter() - t0
     print(_summary(run_metrics(log.columns), args.scenario, args.controller, wall, len(log),
                    _stop_line(log.columns, log.meta.get('stop', ''))))
@@ -227,13 +230,13 @@ def _positive_int(text: str) -> int:
 
 def _node_overrides(items) -> tuple[dict, dict]:
     """Route ``--set`` values to the controller's and the sim's ROS parameters."""
-    from .core.params import (coerce_param, ControllerConfig, GeometryConfig, PlantConfig,
-                              SafetyConfig)
+    from .core.loading import GUARD_SECTIONS
+    from .core.params import coerce_param, ControllerConfig, GeometryConfig, PlantConfig
     values = _parse_set(items)
     ctrl_over, sim_over, safety_over = split_overrides(values)
     sim_over.update({k: v for k, v in values.items() if k in specs(SensorConfig)})
     # each value as its node declares it (--set k_z=[300,500] is a double array there)
-    owner = {name: cls for cls in (SensorConfig, SafetyConfig, PlantConfig, ControllerConfig,
+    owner = {name: cls for cls in (SensorConfig, *GUARD_SECTIONS, PlantConfig, ControllerConfig,
                                    GeometryConfig) for name in specs(cls)}
     return ({k: coerce_param(owner[k], k, v) for k, v in {**ctrl_over, **safety_over}.items()},
             {k: coerce_param(owner[k], k, v) for k, v in sim_over.items()})
@@ -242,14 +245,15 @@ def _node_overrides(items) -> tuple[dict, dict]:
 def _arm_node_overrides(items) -> tuple[dict, dict]:
     """Route ``--set`` values to the arm controller's and the arm sim's ROS parameters."""
     from .core.arm_params import (ArmConfig, ArmControllerConfig, ArmControllerNodeConfig,
-                                  ArmDrillConfig, ArmPlantConfig, ArmSafetyConfig,
-                                  ArmSensorConfig, ArmSimNodeConfig)
+                                  ArmDrillConfig, ArmPlantConfig, ArmSensorConfig,
+                                  ArmSimNodeConfig)
+    from .core.params import SafetyConfig
     from .core.arm_references import ArmTaskConfig
-    from .core.arm_supervisor import ArmApproachConfig
+    from .core.params import ApproachConfig
     from .core.params import coerce_param
-    controller = {name: cls for cls in (ArmConfig, ArmControllerConfig, ArmSafetyConfig,
+    controller = {name: cls for cls in (ArmConfig, ArmControllerConfig, SafetyConfig,
                                         ArmControllerNodeConfig, ArmTaskConfig,
-                                        ArmApproachConfig, ArmDrillConfig) for name in specs(cls)}
+                                        ApproachConfig, ArmDrillConfig) for name in specs(cls)}
     sim = {name: cls for cls in (ArmConfig, ArmPlantConfig, ArmSensorConfig, ArmSimNodeConfig)
            for name in specs(cls)}
     values = _parse_set(items)

@@ -76,27 +76,41 @@
     internals_every: 10       # ~/internals on every N-th sample (1: all, for an exact analysis)
     realtime_priority: 50     # real time: SCHED_FIFO priority (0: ordinary scheduling)
     cpu_affinity: -1          # the CPU the process runs on (-1: not pinned)
-    # safety layer (arc_force_control/core/safety.py); Section IV never reaches these
+    # the SCARA's joint limits (what an arm's URDF gives its safety layer)
     torque_limits: [300.0, 100.0]  # [N m] beyond: saturated and counted (study peaks 182, 36)
-    torque_fault_factor: 3.0  # beyond 3 x the limit: a fault, the safe command instead
-    safe_command: zero        # a sample that cannot be computed: zero | hold (the last)
-    safe_reaction: hold       # the latched stop: hold | brake | zero (core/stop.py)
-    brake_damping: [200.0, 50.0]      # [N m s/rad] the stop's joint damping
-    hold_stiffness: [3000.0, 1000.0]  # [N m/rad] hold: the spring at the stopped position
-    stop_deceleration: [30.0, 40.0]   # [rad/s^2] the stop's ramp; stop now if it would end ...
-    stop_margin: 0.05         # [rad] ... closer than this to a limit
-    input_timeout_samples: 25 # watchdog: 50 ms without new inputs, then the safe command
     joint_position_min: [-2.8, -2.8]   # [rad] workspace
     joint_position_max: [2.8, 2.8]     # [rad]
-    singularity_margin: 0.05  # [rad] q2 this close to 0 or +-pi: the stop
-    max_surface_distance: 0.2 # [m] the tool farther from the surface line: the stop
-    max_joint_velocity: [10.0, 10.0]        # [rad/s] faster: the stop (Section IV: 5.3)
-    max_joint_acceleration: [2000.0, 2000.0]  # [rad/s^2] velocity jumps (Section IV: 100)
+    max_joint_velocity: [10.0, 10.0]   # [rad/s] faster: the stop (Section IV: 5.3)
+    # the safety layer, the same for every robot (core/arm_guard.py, docs/faults.md)
+    torque_limit_scale: 1.0   # torque limits = this x the joint limits' efforts
+    torque_fault_factor: 3.0  # beyond 3 x the limit: a fault, the stop latches
+    safe_command: hold        # a refused sample (a glitch): hold (the last torque) | zero
+    refusal_stop_samples: 25  # ... this many in a row latch the stop
+    safe_reaction: hold       # the latched stop: hold | brake | zero (core/stop.py)
+    stop_bandwidth: 100.0     # [rad/s] the stop's joint servo (K = w^2 M, D = 2 w M)
+    stop_delay_samples: 2     # ... stable with this many samples of command delay
+    stop_deceleration: 40.0   # [rad/s^2] the stop's ramp; stop now if it would end ...
+    stop_margin: 0.05         # [rad] ... closer than this to a limit
+    stop_relief_force: 0.0    # [N] the stop moves out along the normal above this (0: max |f_nd|)
+    stop_relief_speed: 0.01   # [m/s]
+    stop_relief_travel: 0.01  # [m] at most
+    blind_hold: 0.05          # [s] without joint states: the last gravity torque, then zero
+    end_reaction: stop_then_zero  # deactivation, error, exit: stop_then_zero | stop_then_gravity | zero
+    end_hold: 0.3             # [s] the stop before the end command
+    input_timeout_samples: 25 # watchdog: 50 ms without new inputs latches the stop
+    velocity_limit_scale: 1.0 # a joint faster than this x its velocity limit: the stop
+    acceleration_factor: 2.0  # velocity jumps beyond this x what the efforts give: refused
+    max_surface_distance: 0.1 # [m] the tool farther from the surface line: the stop
     max_force: 1000.0         # [N] sensor range; beyond it: the stop (Section IV: 73)
     max_force_rate: 1.0e+5    # [N/s] force jumps (Section IV: 2.1e4)
     jump_tolerance_position: 0.01   # [rad] noise allowance of the jump bounds
     jump_tolerance_velocity: 0.5    # [rad/s]
     jump_tolerance_force: 10.0      # [N]
+    frozen_wrench_samples: 25 # a force reading unchanged this long while the tool moves: the stop
+    frozen_force_tolerance: 0.0     # [N]
+    frozen_zero_exempt: false # true only for an exact simulated sensor (reads 0 in free air)
+    frozen_travel: 0.0005     # [m]
+    frozen_joint_samples: 25  # a joint state unchanged this long while moving: the stop
     max_stamp_skew: 0.0025    # [s] real time: joint state and wrench used together (1.25 T)
     max_stamp_lead: 1.0       # [s] further ahead of the last sample: a clock jump ...
     clock_jump_samples: 5     # ... taken once this many consecutive samples confirm it
@@ -116,17 +130,27 @@
     tare_samples: 100         # averaged by ~/tare into the bias
     force_filter: 'off'       # off | first_order | second_order
     force_filter_cutoff: 30.0 # [Hz]
-    # the task (arc_force_control/core/supervisor.py, references.py)
+    # the phases around the law, the same for every robot (core/arm_supervisor.py)
     start_phase: contact      # contact (Section IV) | approach (start off the surface)
-    approach_speed: 0.02      # [m/s] at most; max_impact_force may lower it
-    approach_damping: [400.0, 400.0]  # [N s/m] task-space velocity loops
-    approach_stiffness: 1000.0  # [N/m] holds r_p (and r_f off the surface)
-    approach_contact_force: -1.0  # [N] first contact ...
-    approach_debounce_samples: 2  # ... for this many samples
+    approach_speed: 0.01      # [m/s] at most; max_impact_force may lower it
     max_impact_force: 10.0    # [N] first-contact peak on the stiffest allowed surface
+    approach_contact_force: -1.0  # [N] first contact: the mean of f_n less its tare ...
+    approach_debounce_samples: 2  # ... for this many samples
+    approach_average_samples: 8   # the detector judges the mean of this many samples
+    approach_tare_samples: 100    # the tare: mean f_n of this many still samples
+    approach_noise_factor: 5.0    # the threshold: at least this x the tare's noise
+    approach_still_travel: 1.0e-4 # [m] still enough for the tare
+    approach_max_travel: 0.02     # [m] this far in without contact: the stop
+    approach_ramp: 0.2            # [s] the approach speed's minimum-jerk rise
+    approach_gain: 10.0           # [1/s] k of the loop's held rows
+    approach_settle: 0.3          # [s] held at least this long before moving in
+    max_rate: 0.05                # [m/s] largest rate a held row is corrected with
+    handoff_fade: 0.5             # [s] the loop's integral fades into the law
+    approach_bandwidth: 100.0     # [rad/s] omega_a of the loop
     retract_gap: 0.01         # [m]
-    retract_speed: 0.02       # [m/s]
+    retract_speed: 0.01       # [m/s]
     task_duration: 0.0        # [s] in contact, then retract (0: only on ~/retract)
+    # live references (core/references.py)
     reference_force_step: 5.0     # [N] larger force reference changes are ramped ...
     reference_force_rate: 40.0    # [N/s] ... at this peak rate
     reference_motion_step: 0.005  # [m] larger motion reference changes are ramped ...

@@ -9,9 +9,10 @@ loop is the package's own (``core/force_loop.py``).
 """
 
 from arc_force_control.core import scara
-from arc_force_control.core.controller import ArcController, flat_diagnostics, make_law
+from arc_force_control.core.controller import flat_diagnostics, make_law
 from arc_force_control.core.force_loop import lyapunov_p
 from arc_force_control.core.plant import Plant
+from arc_force_control.core.safety import GuardedController
 from closed_form_law import ArcLaw
 import numpy as np
 import pytest
@@ -112,14 +113,21 @@ def test_lyapunov_solution_against_scipy_for_other_compensators(controller_confi
 def _first_sample(geometry, plant_config, config):
     plant = Plant(geometry, plant_config)
     y = plant.output(0.0, plant.initial_state())
-    ctl = ArcController(geometry, config)
+    ctl = GuardedController(geometry, config)
     return ctl, y
+
+
+def _step(ctl, t, q, qd, force):
+    """Return (torque, flat internals) of one sample behind the safety layer."""
+    cmd = ctl.step(t, q, qd, force)
+    assert cmd.status == 'ok', cmd.reason
+    return cmd.tau, cmd.diag
 
 
 def test_lemma_4_initialization_gives_v0_zero(geometry, plant_s1, controller_config):
     for mode in ('arc', 'drc', 'ac'):
         ctl, y = _first_sample(geometry, plant_s1[1], controller_config.replace(mode=mode))
-        _, diag = ctl.step(0.0, y.q, y.qd, y.force_xy)
+        _, diag = _step(ctl, 0.0, y.q, y.qd, y.force_xy)
         assert diag.f_nr == pytest.approx(y.f_n, abs=1e-12)
         assert diag.r_pr == pytest.approx(y.r[1], abs=1e-15)
         assert abs(diag.e_f) < 1e-12 and abs(diag.xi_f) < 1e-12 and diag.z_p == 0.0
@@ -256,23 +264,23 @@ def test_reconfigure_keeps_estimates_and_retargets_filters_on_trajectory_change(
     import copy
     from arc_force_control.core.simulate import Simulator
     sim = Simulator(geometry, plant_s1[1])
-    ctl = ArcController(geometry, controller_config)
+    ctl = GuardedController(geometry, controller_config)
     for _ in range(200):
         y = sim.output()
-        tau, diag = ctl.step(sim.t, y.q, y.qd, y.force_xy)
+        tau, diag = _step(ctl, sim.t, y.q, y.qd, y.force_xy)
         sim.advance(tau)
     before = ctl.state
     ctl.reconfigure(controller_config.replace(mode='drc', k_z=(300.0, 500.0)))
     y = sim.output()
-    _, diag = ctl.step(sim.t, y.q, y.qd, y.force_xy)
+    _, diag = _step(ctl, sim.t, y.q, y.qd, y.force_xy)
     assert diag.theta_hat == before.theta_hat and ctl.state.theta_hat == before.theta_hat
     assert ctl.state.force_filter is before.force_filter  # no restart for a gain change
     twin = copy.deepcopy(ctl)
     ctl.reconfigure(ctl.config.replace(f_nd_offset=-30.0))
     sim.advance((0.0, 0.0))
     y = sim.output()
-    _, diag = ctl.step(sim.t, y.q, y.qd, y.force_xy)
-    _, same = twin.step(sim.t, y.q, y.qd, y.force_xy)
+    _, diag = _step(ctl, sim.t, y.q, y.qd, y.force_xy)
+    _, same = _step(twin, sim.t, y.q, y.qd, y.force_xy)
     # a new desired force: the filter keeps f_nr and its rate, I_f is kept (no jump)
     assert diag.f_nr == pytest.approx(same.f_nr, abs=1e-12)
     assert diag.I_f == pytest.approx(same.I_f, abs=1e-12) and diag.I_f != 0.0
@@ -281,7 +289,7 @@ def test_reconfigure_keeps_estimates_and_retargets_filters_on_trajectory_change(
     ctl.reconfigure(ctl.config.replace(filter_omega=12.0))  # new filter dynamics: (57)
     sim.advance((0.0, 0.0))
     y = sim.output()
-    _, diag = ctl.step(sim.t, y.q, y.qd, y.force_xy)
+    _, diag = _step(ctl, sim.t, y.q, y.qd, y.force_xy)
     assert diag.f_nr == pytest.approx(y.f_n, abs=1e-12) and diag.I_f == 0.0
     with pytest.raises(ValueError, match='sample_period cannot change'):
         ctl.reconfigure(ctl.config.replace(sample_period=0.001))

@@ -21,7 +21,8 @@ the approach's to judge.
 from arc_force_control.core.arm_params import (ArmSensorConfig, load_arm_config,
                                                load_arm_plant_config)
 from arc_force_control.core.arm_simulate import ArmSimulation
-from arc_force_control.core.arm_supervisor import ArmApproachConfig, lifting_parameters
+from arc_force_control.core.arm_supervisor import lifting_parameters
+from arc_force_control.core.params import ApproachConfig
 import numpy as np
 import pytest
 
@@ -42,7 +43,7 @@ def approach(robot, gap, mass, noise=NOISE, lowpass=LOWPASS, limit=4.0):
     sensor = ArmSensorConfig(force_source='flange_tared', force_noise=noise, force_bias=BIAS,
                              seed=7)
     sim = ArmSimulation(arm, law, load_arm_plant_config('a1', {'payload_mass': mass}), 'arc',
-                        sensor, approach=ArmApproachConfig(start_phase='approach'),
+                        sensor, approach=ApproachConfig(start_phase='approach'),
                         initial_gap=gap, force_lowpass=lowpass)
     sup, s = sim.guard.supervisor, sim.setup
     rows, touch, first, speed = [], None, None, None

@@ -4,10 +4,11 @@ Theorem 1 checked online on an arm: quiet while the assumptions hold, tripping w
 The bound on the task inertia covers the whole parameter box (against sampled parameters).
 """
 
-from arc_force_control.core.arm_certificate import arm_certificate
+from arc_force_control.core.arm_law import nominal_task_inertia
 from arc_force_control.core.arm_params import load_arm_config
-from arc_force_control.core.arm_setup import build_arm_law, nominal_task_inertia
+from arc_force_control.core.arm_setup import build_arm_law
 from arc_force_control.core.arm_simulate import simulate_arm
+from arc_force_control.core.certificate import law_certificate
 import numpy as np
 import pytest
 
@@ -24,7 +25,7 @@ def test_the_inertia_bound_covers_the_whole_parameter_box(robot, rng):
     """k_r >= lambda_max(K_z^-1 M_r(beta)) for every sampled beta in Omega_beta, any posture."""
     arm, law = load_arm_config(robot)
     s = build_arm_law(arm, law)
-    cert = arm_certificate(s, 0.1)
+    cert = law_certificate(s, 0.1)
     lo, hi = s.params.lower, s.params.upper
     worst = 0.0
     for _ in range(5):
@@ -64,7 +65,7 @@ def test_the_inertia_bound_is_weyls_sum_from_the_mass_matrix(robot, unknown, rng
     import pinocchio as pin
     arm, law = load_arm_config(robot, overrides={'unknown': unknown})
     s = build_arm_law(arm, law)
-    cert = arm_certificate(s, 0.1)
+    cert = law_certificate(s, 0.1)
     params, model = s.params, s.model.model
     data = model.createData()
     linv = np.linalg.inv(np.linalg.cholesky(np.diag(s.gains.k_z)
@@ -107,8 +108,8 @@ def test_the_bound_after_a_law_sample_uses_that_samples_inverse():
     """After the law's step at q, k_r(q) reuses its J_r^-1 and equals a fresh computation."""
     arm, law = load_arm_config('ur5e')
     s = build_arm_law(arm, law)
-    cert = arm_certificate(s, 0.1)
-    fresh = arm_certificate(build_arm_law(arm, law), 0.1)
+    cert = law_certificate(s, 0.1)
+    fresh = law_certificate(build_arm_law(arm, law), 0.1)
     state = s.law.initial_state(0.0, s.home, np.zeros(len(s.home)), -20.0)
     for k, dq in enumerate((0.0, 0.02, -0.05)):
         q = s.home + dq

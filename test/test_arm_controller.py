@@ -8,10 +8,11 @@ driver, a planner and an operator would.
 import time
 
 from arc_force_control.core.arm_guard import ArmGuard
-from arc_force_control.core.arm_params import (arm_config_dir, ArmSafetyConfig, ArmSensorConfig,
-                                               load_arm_config, load_arm_plant_config)
+from arc_force_control.core.arm_params import (arm_config_dir, ArmSensorConfig, load_arm_config,
+                                               load_arm_plant_config)
 from arc_force_control.core.arm_setup import build_arm_law
 from arc_force_control.core.arm_simulate import ArmSimulation
+from arc_force_control.core.params import SafetyConfig
 from arc_force_control.core.surface_path import blend_time, corner_cut
 from arc_force_control.core.tool_wrench import ToolWrench
 from arc_force_control.robots import load_urdf
@@ -119,7 +120,7 @@ def test_tare_extra_joints_and_repeated_names(tmp_path, ros_node):
     first = sample(0, [names[i] for i in order] + ['finger_joint'],
                    [q[i] for i in order] + [0.01], [qd[i] for i in order] + [0.0])
     setup = build_arm_law(arm, law, urdf)
-    guard = ArmGuard(setup, ArmSafetyConfig(), law.sample_period,
+    guard = ArmGuard(setup, SafetyConfig(), law.sample_period,
                      abs(law.f_nd_offset) + abs(law.f_nd_amplitude),
                      (arm.payload_mass_min, arm.payload_mass_max, arm.payload_inertia_max),
                      law.delta_e)
@@ -267,7 +268,7 @@ def test_a_drive_that_compensates_gravity_and_a_sensor_that_reads_the_reaction(
     pub_js.publish(cv.make_joint_state(list(setup.model.joint_names), q, qd, [0.0] * 6, 0))
     _spin_until(ros_node, lambda: 0 in commands, ctl.output)
     assert ctl.stop() == 0
-    guard = ArmGuard(build_arm_law(arm, law, urdf), ArmSafetyConfig(), law.sample_period,
+    guard = ArmGuard(build_arm_law(arm, law, urdf), SafetyConfig(), law.sample_period,
                      abs(law.f_nd_offset) + abs(law.f_nd_amplitude),
                      (arm.payload_mass_min, arm.payload_mass_max, arm.payload_inertia_max),
                      law.delta_e)

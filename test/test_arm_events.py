@@ -19,7 +19,7 @@ import time
 from arc_force_control.core.arm_params import (arm_config_dir, ArmSensorConfig,
                                                load_arm_config, load_arm_plant_config)
 from arc_force_control.core.arm_simulate import ArmSimulation
-from arc_force_control.core.arm_supervisor import ArmApproachConfig
+from arc_force_control.core.params import ApproachConfig
 from arc_force_control.ros import conversions as cv
 import numpy as np
 import pytest
@@ -43,7 +43,7 @@ class LockStepArm:
         arm, law = load_arm_config('ur5e')
         self.offline = ArmSimulation(arm, law, load_arm_plant_config('a1', robot='ur5e'), 'arc',
                                      ArmSensorConfig(force_source='flange_tared'),
-                                     approach=ArmApproachConfig(start_phase='approach'),
+                                     approach=ApproachConfig(start_phase='approach'),
                                      initial_gap=gap)
         self.sim = self.offline.sim
         self.names = list(self.offline.setup.model.joint_names)

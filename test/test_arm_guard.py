@@ -8,10 +8,10 @@ truth; the refusals feed :class:`ArmGuard` directly and compare its state before
 import math
 
 from arc_force_control.core.arm_guard import arm_limits, ArmGuard
-from arc_force_control.core.arm_params import (ArmSafetyConfig, load_arm_config,
-                                               load_arm_plant_config)
+from arc_force_control.core.arm_params import load_arm_config, load_arm_plant_config
 from arc_force_control.core.arm_setup import build_arm_law
 from arc_force_control.core.arm_simulate import ArmSimulation
+from arc_force_control.core.params import SafetyConfig
 import numpy as np
 import pytest
 
@@ -24,7 +24,7 @@ def _run(safety: dict, samples: int, robot: str = 'ur5e', scenario: str = 'a1',
     """Run ``samples`` samples; return (sim, rows)."""
     arm, law = load_arm_config(robot)
     sim = ArmSimulation(arm, law, load_arm_plant_config(scenario, plant, robot), 'arc', None,
-                        ArmSafetyConfig.from_params(safety))
+                        SafetyConfig.from_params(safety))
     rows = []
     for _ in range(samples):
         tau, row = sim.sample()
@@ -36,7 +36,7 @@ def _run(safety: dict, samples: int, robot: str = 'ur5e', scenario: str = 'a1',
 def _guard(robot='ur5e', **safety):
     arm, law = load_arm_config(robot)
     setup = build_arm_law(arm, law)
-    guard = ArmGuard(setup, ArmSafetyConfig.from_params(safety), law.sample_period, 40.0,
+    guard = ArmGuard(setup, SafetyConfig.from_params(safety), law.sample_period, 40.0,
                      (arm.payload_mass_min, arm.payload_mass_max, arm.payload_inertia_max))
     return guard, setup
 
@@ -77,7 +77,7 @@ def test_the_limits_come_from_the_urdf_and_the_inertia():
     # (crba, no armature here, the lightest payload at the tool), w the bandwidth (stable
     # with two samples of command delay at this w: test_arm_stop.py checks the coupled
     # sampled servo); its diagonal is what the limits report
-    w = ArmSafetyConfig().stop_bandwidth
+    w = SafetyConfig().stop_bandwidth
     light = mass + arm.payload_mass_min * (jv.T @ jv)
     stiffness, damping = lim.servo.gains(setup.home)
     np.testing.assert_allclose(stiffness, w * w * light, rtol=1e-9, atol=1e-9)
@@ -134,7 +134,7 @@ def test_a_singular_posture_latches_the_stop():
     """The law refuses an ill-conditioned J_r: on an arm that is a state to stop in."""
     arm, law = load_arm_config('ur5e', overrides={'max_condition': 1.0})
     setup = build_arm_law(arm, law)
-    guard = ArmGuard(setup, ArmSafetyConfig(), law.sample_period, 40.0)
+    guard = ArmGuard(setup, SafetyConfig(), law.sample_period, 40.0)
     cmd = guard.step(0.0, setup.home, np.zeros(6), _contact_force(setup, -30.0))
     assert cmd.status == 'stop' and 'max_condition' in cmd.reason
     assert guard.stop.active and guard.state is None
@@ -262,9 +262,9 @@ def test_a_run_of_refused_samples_latches_the_stop():
 def test_limits_of_a_panda_hold_its_home_inside():
     arm, law = load_arm_config('panda')
     setup = build_arm_law(arm, law)
-    lim = arm_limits(setup.model, setup.home, ArmSafetyConfig(), 0.002,
+    lim = arm_limits(setup.model, setup.home, SafetyConfig(), 0.002,
                      (arm.payload_mass_min, arm.payload_mass_max, arm.payload_inertia_max))
-    margin = ArmSafetyConfig().stop_margin
+    margin = SafetyConfig().stop_margin
     assert np.all(setup.home > np.asarray(lim.joint_position_min) + margin)
     assert np.all(setup.home < np.asarray(lim.joint_position_max) - margin)
     assert all(math.isfinite(a) and a > 0 for a in lim.max_joint_acceleration)

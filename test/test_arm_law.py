@@ -3,8 +3,9 @@ The vector-form law against the closed-form SCARA law and against independent dy
 
 * On Section IV's SCARA, fed the very measurements the closed-form law (the oracle of
   ``closed_form_law.py``) sees in closed loop, the vector law gives its torque and its
-  internals on every sample of S1 and S2, in every mode: with the closed-form model, and
-  with a URDF of the SCARA through pinocchio.
+  internals on every sample of S1 and S2, in every mode: with the closed-form model, with a
+  URDF of the SCARA through pinocchio, and behind the safety layer every robot runs (the
+  path simulate() and the nodes take), where every sample is the law's.
 * Its task-space regressor (7) against J_r^-T (M qr_dd + C qr_d + g) formed from pinocchio's
   own M (crba), C (computeCoriolisMatrix) and g, for the payload and the base parameters.
 * The parameter sets: the base parameters reproduce Y pi; a random physical payload lies in
@@ -14,11 +15,13 @@ The vector-form law against the closed-form SCARA law and against independent dy
 from arc_force_control.core import scara
 from arc_force_control.core.arm_law import task_regressors, VectorGains, VectorLaw
 from arc_force_control.core.arm_model import ArmModel
-from arc_force_control.core.controller import ArcController, ArcDiagnostics, flat_diagnostics
+from arc_force_control.core.controller import ArcDiagnostics, flat_diagnostics
 from arc_force_control.core.joint_dynamics import ArmDynamics, ScaraDynamics
+from arc_force_control.core.loading import load_safety
 from arc_force_control.core.parameter_sets import (base_parameters, base_set, fitted_set,
                                                    payload_set)
 from arc_force_control.core.params import load_controller_config, load_plant_config
+from arc_force_control.core.safety import GuardedController
 from arc_force_control.core.simulate import Simulator
 from arc_force_control.core.surface import normal_force, SurfaceAngle
 from arc_force_control.core.task_coordinates import Plane, PlaneTask, ScaraTask
@@ -39,7 +42,7 @@ def _scara_urdf_dynamics(config):
 
 #: Every side-by-side run of the SCARA, computed once for the module on every core:
 #: ARC over 10 s with both models; every other mode over 2 s on the URDF; and every mode on
-#: S1 and S2 through the SCARA's controller, the path its nodes and simulate() run.
+#: S1 and S2 behind the safety layer, the path the SCARA's nodes and simulate() run.
 MODES = ('arc', 'drc', 'ac', 'hybrid', 'admittance')
 SIDE_BY_SIDE = ([(s, 'arc', 10.0, u) for s in ('s1', 's2') for u in (False, True)]
                 + [('s2', m, 2.0, True) for m in MODES[1:]]
@@ -66,7 +69,8 @@ def _run_side_by_side(scenario: str, mode: str, duration: float, urdf) -> float:
     Largest relative difference of the vector law from the oracle over a closed-loop run.
 
     ``urdf``: True, the vector law on a URDF of the SCARA; False, on the closed-form model;
-    'controller', the SCARA's ArcController (closed form, the flat internals).
+    'controller', the SCARA's GuardedController: the closed-form model behind the one safety
+    layer, the measured force in, the flat internals out; every sample must be the law's.
 
     The torque |tau_vector - tau_closed| / max(1, |tau_closed|), and every internal of
     ArcDiagnostics the same way (NaN where the oracle has NaN), the worst of them.
@@ -75,7 +79,8 @@ def _run_side_by_side(scenario: str, mode: str, duration: float, urdf) -> float:
     _, config = load_controller_config(overrides={'mode': mode})
     sim = Simulator(geometry, plant)
     closed = (BaselineLaw if mode in BASELINE_MODES else ArcLaw)(geometry, config)
-    controller = ArcController(geometry, config) if urdf == 'controller' else None
+    controller = (GuardedController(geometry, config, load_safety())
+                  if urdf == 'controller' else None)
     dynamics = _scara_urdf_dynamics(config) if urdf is True else ScaraDynamics()
     law = VectorLaw(ScaraTask(geometry), dynamics, VectorGains.from_controller(config),
                     desired_force(config), (desired_motion(config),))
@@ -92,8 +97,9 @@ def _run_side_by_side(scenario: str, mode: str, duration: float, urdf) -> float:
             tau_v, state, diag = law.step(state, t, y.q, y.qd, f_n)
             flat = flat_diagnostics(diag)
         else:   # what the nodes and simulate() run: the measured force in, the flat internals
-            tau_v, flat = controller.step(t, y.q, y.qd, y.force_xy)
-            state = controller.state
+            cmd = controller.step(t, y.q, y.qd, y.force_xy)
+            assert cmd.status == 'ok', (t, cmd.status, cmd.reason)
+            tau_v, flat, state = cmd.tau, cmd.diag, controller.state
         worst = max(worst, float(np.abs(np.array(tau) - tau_v).max()
                                  / max(1.0, np.abs(tau).max())))
         for name, a, b in zip(ArcDiagnostics._fields, closed_diag, flat):
@@ -124,10 +130,12 @@ def test_every_mode_carries_over(mode):
 @pytest.mark.parametrize('scenario', ['s1', 's2'])
 @pytest.mark.parametrize('mode', MODES)
 def test_the_scara_s_controller_gives_the_oracle_s_torque_and_internals(scenario, mode):
-    """ArcController, the closed-form model, every mode: the path the SCARA really runs."""
+    """Behind the safety layer, every mode: the path the SCARA really runs."""
     worst = _worst(scenario, mode, 2.0, 'controller')
     print(scenario, mode, worst)
-    assert worst < 1e-12
+    # f_n here is the plane's normal on the 3-D force: round-off apart from the oracle's
+    # planar n(phi); measured 1.7e-12 at most (the admittance baseline, S2)
+    assert worst < 1e-11
 
 
 # ---------------------------------------------------------------- against pinocchio's matrices

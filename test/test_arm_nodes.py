@@ -40,7 +40,7 @@ def test_lock_step_through_both_nodes_equals_offline(tmp_path, ros_node, robot, 
     import rclpy
     from std_msgs.msg import Float64MultiArray
 
-    from arc_force_control.core.arm_supervisor import ArmApproachConfig
+    from arc_force_control.core.params import ApproachConfig
     from arc_force_control.ros.runtime import QOS
     arm, law = load_arm_config(robot)
     gap = 0.01 if approach else 0.0
@@ -49,7 +49,7 @@ def test_lock_step_through_both_nodes_equals_offline(tmp_path, ros_node, robot, 
     offline = ArmSimulation(arm, law, load_arm_plant_config('a1'), 'arc',
                             ArmSensorConfig.from_params({'force_source': 'flange_tared',
                                                          **sensing}),
-                            approach=ArmApproachConfig(**phases), initial_gap=gap,
+                            approach=ApproachConfig(**phases), initial_gap=gap,
                             force_lowpass=30.0)
     tare = [float(v) for v in offline.sim.free_air_force()]
     commands = {}

@@ -1,10 +1,11 @@
 """Live references on an arm: a path on the surface followed while pressing, or refused."""
 
-from arc_force_control.core.arm_params import (ArmSafetyConfig, load_arm_config,
-                                               load_arm_plant_config)
+from arc_force_control.core.arm_params import load_arm_config, load_arm_plant_config
+
 from arc_force_control.core.arm_references import (ArmReferences, ArmTaskConfig, plan_path,
                                                    ReferenceRefused, surface_ik)
 from arc_force_control.core.arm_simulate import ArmSimulation
+from arc_force_control.core.params import SafetyConfig
 from arc_force_control.core.task_coordinates import rotation_log
 import numpy as np
 import pytest
@@ -15,7 +16,7 @@ SQUARE = np.array([(0.03, 0.0, 0.0), (0.03, 0.03, 0.0), (0.0, 0.03, 0.0), (0.0, 
 def still_sim(robot='ur5e', **overrides):
     """Return the arm pressing at rest (no circle), its safety layer on, exact sensing."""
     arm, law = load_arm_config(robot, overrides={'path_radius': 0.0, **overrides})
-    return ArmSimulation(arm, law, load_arm_plant_config('a1'), safety=ArmSafetyConfig())
+    return ArmSimulation(arm, law, load_arm_plant_config('a1'), safety=SafetyConfig())
 
 
 def run(sim, samples, rows, taus, at=None):

@@ -167,11 +167,12 @@ def test_the_safety_layer_on_the_arm():
     Saturation holds the estimates (anti-windup); a torque fault sends the safe command and
     leaves the law's state as it was.
     """
-    from arc_force_control.core.arm_params import ArmSafetyConfig, load_arm_plant_config
+    from arc_force_control.core.arm_params import load_arm_plant_config
+    from arc_force_control.core.params import SafetyConfig
     from arc_force_control.core.arm_simulate import ArmSimulation
     arm, law = load_arm_config('ur5e')
     sim = ArmSimulation(arm, law, load_arm_plant_config('a1'), 'arc', None,
-                        ArmSafetyConfig(torque_limit_scale=0.1))
+                        SafetyConfig(torque_limit_scale=0.1))
     held = 0
     for _ in range(300):
         before = sim.state
@@ -190,7 +191,7 @@ def test_the_safety_layer_on_the_arm():
     # latches the stop on that sample, the law's state as it was (the velocity limits
     # raised, or the overspeed would latch it first)
     plant = load_arm_plant_config('a2', {'disturbance_amplitude': 200.0})
-    sim = ArmSimulation(arm, law, plant, 'arc', None, ArmSafetyConfig(velocity_limit_scale=10.0))
+    sim = ArmSimulation(arm, law, plant, 'arc', None, SafetyConfig(velocity_limit_scale=10.0))
     first = None
     for k in range(750):
         before = sim.state
@@ -215,15 +216,16 @@ def test_contact_lost_freezes_and_regained_restarts_the_law():
     A sensor that reads no force for 10 samples: after the debounce the estimates and the
     integrators freeze; when the force returns the law restarts by (57) and counts it.
     """
-    from arc_force_control.core.arm_params import ArmSafetyConfig, load_arm_plant_config
+    from arc_force_control.core.arm_params import load_arm_plant_config
+    from arc_force_control.core.params import SafetyConfig
     from arc_force_control.core.arm_simulate import ArmSimulation
     arm, law = load_arm_config('ur5e')
     # the law pushes hard to find the surface again (its wrist passes the URDF's velocity
     # limit, and a sensor reading nothing as the tool moves in is the wrench check's
     # evidence of a wrong wrench): clipped, not a fault, not stopped, in this test
     sim = ArmSimulation(arm, law, load_arm_plant_config('a1'), 'arc', None,
-                        ArmSafetyConfig(torque_fault_factor=100.0, velocity_limit_scale=10.0,
-                                        max_contact_force=1000.0, wrong_sign_evidence=1e6))
+                        SafetyConfig(torque_fault_factor=100.0, velocity_limit_scale=10.0,
+                                     max_contact_force=1000.0, wrong_sign_evidence=1e6))
     real = sim.force_sensor.measure
     for k in range(200):
         lifted = 100 <= k < 110

@@ -12,10 +12,10 @@ import math
 
 from arc_force_control.core.arm_guard import (ArmGuard, unchecked_joints,
                                               workspace_postures)
-from arc_force_control.core.arm_params import (ArmSafetyConfig, load_arm_config,
-                                               load_arm_plant_config)
+from arc_force_control.core.arm_params import load_arm_config, load_arm_plant_config
 from arc_force_control.core.arm_setup import build_arm_law
 from arc_force_control.core.arm_simulate import ArmSimulation
+from arc_force_control.core.params import SafetyConfig
 import numpy as np
 import pytest
 
@@ -37,7 +37,7 @@ def _sim(robot='ur5e', scenario='a1', sensor=None, force_lowpass=0.0, arm_overri
     """a1 on the plant with the joints as built (armature, friction: not the law's model)."""
     arm, law = load_arm_config(robot, overrides=arm_overrides)
     return ArmSimulation(arm, law, load_arm_plant_config(scenario, plant, robot=robot), 'arc',
-                         sensor, ArmSafetyConfig.from_params(safety),
+                         sensor, SafetyConfig.from_params(safety),
                          force_lowpass=force_lowpass)
 
 
@@ -276,7 +276,7 @@ def test_the_velocity_jump_bound_holds_over_the_workspace():
     for robot in ('ur5e', 'panda'):
         arm, law = load_arm_config(robot)
         setup = build_arm_law(arm, law)
-        guard = ArmGuard(setup, ArmSafetyConfig(), T, 40.0)
+        guard = ArmGuard(setup, SafetyConfig(), T, 40.0)
         bound = np.asarray(guard.limits.max_joint_acceleration)
         m = setup.model.model
         rng = np.random.default_rng(11)
@@ -342,7 +342,7 @@ def test_the_stop_holds_every_joint_under_the_tasks_largest_force():
     for robot, bound in (('ur5e', 8.0), ('panda', 10.5)):   # measured: 7.2, 9.5 mm
         arm, law = load_arm_config(robot)
         setup = build_arm_law(arm, law)
-        guard = ArmGuard(setup, ArmSafetyConfig(), T, 40.0,
+        guard = ArmGuard(setup, SafetyConfig(), T, 40.0,
                          (arm.payload_mass_min, arm.payload_mass_max, arm.payload_inertia_max),
                          armature=arm.armature_min)
         lim = guard.limits
@@ -441,7 +441,7 @@ def test_the_coupled_servo_is_stable_on_every_arm_heavier_than_the_lightest():
         arm, law = load_arm_config(robot)
         setup = build_arm_law(arm, law)
         for armature in (0.0, 0.05):
-            guard = ArmGuard(setup, ArmSafetyConfig(), T, 40.0, (0.0, 4.0, 0.02),
+            guard = ArmGuard(setup, SafetyConfig(), T, 40.0, (0.0, 4.0, 0.02),
                              armature=[armature])
             servo = guard.limits.servo
             for q in workspace_postures(setup.model, setup.home, 12, seed=3):
@@ -462,11 +462,11 @@ def test_the_coupled_servo_is_stable_on_every_arm_heavier_than_the_lightest():
 def _approach(sensor, gap=0.005, samples=2500, dead_from=None):
     """Run an approach from ``gap`` [m]; from sample ``dead_from`` the sensor reads zeros."""
     from arc_force_control.core.arm_params import ArmSensorConfig
-    from arc_force_control.core.arm_supervisor import ArmApproachConfig
+    from arc_force_control.core.params import ApproachConfig
     arm, law = load_arm_config('ur5e')
     sim = ArmSimulation(arm, law, load_arm_plant_config('a1', robot='ur5e'), 'arc',
                         ArmSensorConfig(force_source=sensor),
-                        approach=ArmApproachConfig(start_phase='approach'), initial_gap=gap,
+                        approach=ApproachConfig(start_phase='approach'), initial_gap=gap,
                         force_lowpass=20.0 if sensor != 'tip' else 0.0)
     if sensor == 'flange_tared':   # its tare, as a user takes it in free air
         sim.sim._tare = sim.sim.free_air_force()

@@ -8,10 +8,10 @@ the task's time starting there, and after ``task_duration`` the tool retracts an
 across payloads, gaps and both arms: test_arm_approach.py.
 """
 
+from arc_force_control.core.arm_law import nominal_task_inertia
 from arc_force_control.core.arm_params import load_arm_config, load_arm_plant_config
-from arc_force_control.core.arm_setup import nominal_task_inertia
 from arc_force_control.core.arm_simulate import ArmSimulation
-from arc_force_control.core.arm_supervisor import ArmApproachConfig
+from arc_force_control.core.params import ApproachConfig
 import numpy as np
 import pytest
 
@@ -20,7 +20,7 @@ GAP = 0.01
 
 def run(robot, seconds, **approach):
     arm, law = load_arm_config(robot)
-    config = ArmApproachConfig(start_phase='approach', **approach)
+    config = ApproachConfig(start_phase='approach', **approach)
     sim = ArmSimulation(arm, law, load_arm_plant_config('a1'), approach=config,
                         initial_gap=GAP)
     rows, phases, taus = [], [], []
@@ -90,7 +90,7 @@ def test_the_approach_speed_is_the_impact_bound_over_the_parameter_box():
     """The bound's m is the largest M_r[0, 0] over Omega_beta: no sampled parameter's is more."""
     sim, _, _ = run('ur5e', 0.002)
     sup, s = sim.guard.supervisor, sim.setup
-    sup.reconfigure(ArmApproachConfig(start_phase='approach', approach_speed=1.0))
+    sup.reconfigure(ApproachConfig(start_phase='approach', approach_speed=1.0))
     q = s.home
     jinv = np.linalg.inv(s.task.evaluate(0.0, q, np.zeros(6)).J)
     v = sup.approach_speed(q, jinv)

@@ -6,16 +6,22 @@ their analytic expectations (exact model: no motion error; integral force action
 error goes to zero); the same laws through the ROS node.
 """
 
-from arc_force_control.core.controller import ArcController
+from arc_force_control.core.controller import make_law
 from arc_force_control.core.loading import load_run
+from arc_force_control.core.safety import GuardedController
 from arc_force_control.core.scara import coriolis_matrix, mass_matrix
 from arc_force_control.core.simulate import simulate
-from arc_force_control.core.surface import task_map
+from arc_force_control.core.surface import normal_force, SurfaceAngle, task_map
 from arc_force_control.core.task_space import task_model
 from arc_force_control.ros.bringup import run, RunSpec
 from conftest import random_states
 import numpy as np
 import pytest
+
+
+def _f_n(geometry, t, force):
+    """Return f_n [N] of a planar base-frame force at t: its part on n(phi(t))."""
+    return normal_force(force, SurfaceAngle.at(t, geometry).phi)
 
 
 @pytest.mark.parametrize('mode', ['hybrid', 'admittance'])
@@ -29,12 +35,12 @@ def test_the_torque_inverts_the_nominal_joint_dynamics(mode, rng, geometry, cont
     config = controller_config.replace(mode=mode, mu_hat0=0.1, admittance_stiffness=50.0)
     b0, c = config.beta_hat0, config
     for t, q, qd in random_states(rng, 20):
-        ctl = ArcController(geometry, config)
-        ctl.step(t, q, qd, (-14.0, -15.0))
-        s = ctl.state
+        law = make_law(geometry, config)   # the law alone: a random state is no real arm's
+        s = law.initial_state(t, q, qd, _f_n(geometry, t, (-14.0, -15.0)))
+        _, s, _ = law.step(s, t, q, qd, _f_n(geometry, t, (-14.0, -15.0)))
         t2 = t + c.sample_period
         q2, qd2 = q + rng.normal(size=2) * 1e-3, qd + rng.normal(size=2) * 0.1
-        tau, d = ctl.step(t2, q2, qd2, (-40.0, 10.0))
+        tau, _, d = law.step(s, t2, q2, qd2, _f_n(geometry, t2, (-40.0, 10.0)))
         task = task_map(t2, q2, qd2, geometry)
         (r_f, r_p), (rdot_f, rdot_p) = task.r, task.rdot
         r_pr, r_pr_d, r_pr_dd = s.motion_filters[0].evaluate(t2)
@@ -134,14 +140,13 @@ def test_switching_to_a_baseline_at_run_time_restarts_by_57(geometry, plant_s1):
     from arc_force_control.core.simulate import Simulator
     _, _, ctrl = load_run('s1', 'arc')
     sim = Simulator(geometry, plant_s1[1])
-    ctl = ArcController(geometry, ctrl)
+    ctl = GuardedController(geometry, ctrl)
     for _ in range(100):
         q, qd = sim.measured_joints()
-        tau, _ = ctl.step(sim.t, q, qd, sim.measured_force())
-        sim.advance(tau)
+        sim.advance(ctl.step(sim.t, q, qd, sim.measured_force()).tau)
     ctl.reconfigure(ctrl.replace(mode='admittance'))
     q, qd = sim.measured_joints()
-    _, d = ctl.step(sim.t, q, qd, sim.measured_force())
+    d = ctl.step(sim.t, q, qd, sim.measured_force()).diag
     assert d.f_nr == pytest.approx(d.f_n, abs=1e-12) and d.I_f == 0.0
     task = task_map(sim.t, q, qd, geometry)
     assert ctl.state.x_a == pytest.approx(task.r[0] + 0.002 * ctl.state.v_a, abs=1e-12)

@@ -18,7 +18,7 @@ import sys
 import time
 
 from arc_force_control.core.loading import load_run
-from arc_force_control.core.params import SafetyConfig
+from arc_force_control.core.params import SafetyConfig, ScaraLimitsConfig
 from arc_force_control.core.safety import GuardedController
 from arc_force_control.core.simulate import simulate, Simulator
 from arc_force_control.ros.bringup import node_command, run, RunSpec
@@ -98,7 +98,7 @@ def test_the_node_refuses_each_bad_message_and_answers_refused_samples(node_in_p
         assert len(got) == 1, (k, sent[-3:])
         expected = reference.step(sim.t, q, y.qd, y.force_xy)
         assert got[0] == expected.tau, k
-        assert (got[0] == ZERO) == impossible
+        assert (expected.status == 'safe') == impossible
         sim.advance(got[0])
     assert node.rejected == rejected
     assert node.guarded.counters.samples == reference.counters.samples == 60 - 6
@@ -351,13 +351,13 @@ def test_lock_step_equals_offline_when_limits_bind_and_contact_is_lost(tmp_path)
     The ceiling is raised: the impact of each contact regained under these torque limits
     reaches twice the largest desired force (46 N), which would latch the stop at the first.
     """
-    params = {'torque_limits': [100.0, 12.0], 'torque_fault_factor': 1000.0,
+    params = {'torque_limits': [100.0, 12.0], 'torque_fault_factor': 100.0,
               'f_nd_offset': -8.0, 'f_nd_amplitude': 15.0, 'max_contact_force': 200.0}
     result = run(RunSpec('s1', 'arc', 2.0, log_dir=str(tmp_path), controller_params=params))
     geometry, plant, ctrl = load_run('s1', 'arc', overrides=params)
-    safety = SafetyConfig(torque_limits=(100.0, 12.0), torque_fault_factor=1000.0,
-                          max_contact_force=200.0)
-    offline = simulate(geometry, plant, ctrl, 2.0, safety)
+    safety = SafetyConfig(torque_fault_factor=100.0, max_contact_force=200.0)
+    offline = simulate(geometry, plant, ctrl, 2.0, safety,
+                       limits=ScaraLimitsConfig(torque_limits=(100.0, 12.0)))
     cols = {k: np.asarray(v) for k, v in result.columns.items()}
     assert (cols['saturated'] == 1).sum() > 50 and (cols['contact'] == 0).sum() > 50
     from arc_force_control.core.safety import INTERNAL_NAMES

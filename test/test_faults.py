@@ -6,14 +6,14 @@ import signal
 import time
 
 from arc_force_control.core.loading import load_run
-from arc_force_control.core.params import (ControllerConfig, GeometryConfig, SafetyConfig,
+from arc_force_control.core.params import (ControllerConfig, GeometryConfig, ScaraLimitsConfig,
                                            specs)
 from arc_force_control.core.simulate import Simulator
 import numpy as np
 from test_ros_nodes import (CONTROLLER_FILES, FakeSim, node_file, NodeProcess,
                             parameter_client, SIM_FILES, wait_for_samples)
 
-LIMITS = SafetyConfig().torque_limits
+LIMITS = ScaraLimitsConfig().torque_limits
 
 
 def _connect(ros_node, pubs=(), subs=(), timeout=20.0):
@@ -154,8 +154,8 @@ def test_malformed_inputs_never_reach_the_law_or_the_robot(tmp_path, ros_node):
         assert all(math.isfinite(v) for v in got)
         assert all(abs(v) <= lim for v, lim in zip(got, LIMITS))
         assert got == expected, k
-        if singular:
-            assert got == (0.0, 0.0)
+        if singular:   # the safe command: the last torque held, a glitch
+            assert got == fake.reference.layer.last_command
             safe_replies += 1
         last_valid = stamp
         sim.advance(got)
@@ -245,11 +245,12 @@ def test_invalid_parameters_are_refused_and_change_nothing(tmp_path, ros_node):
         ctl.stop()
 
 
-def test_watchdog_trips_on_a_dead_sim_and_recovers(tmp_path, ros_node):
+def test_watchdog_trips_on_a_dead_sim_and_the_stop_goes_on_when_it_returns(tmp_path, ros_node):
     """
-    Real time: the inputs stop, zero torque is sent; when they return the law restarts.
+    Real time: the inputs stop, the stop latches blind; when they return it goes on.
 
-    The restart is by (57), from the measured state.
+    Blind, zero torque on the SCARA (gravity does not load it); with the inputs back, the
+    stop's joint servo holds the arm where it is until the controller is activated again.
     """
     import rclpy
     from arc_force_control.ros import conversions as cv
@@ -278,12 +279,12 @@ def test_watchdog_trips_on_a_dead_sim_and_recovers(tmp_path, ros_node):
     n_paused = len(commands)  # the status may overtake a few commands sent before the trip
     spin_until(lambda: len(commands) >= n_paused + 150)  # the safe command, each sample
     feed(250)
-    spin_until(lambda: any('restarted by (57)' in s for s in status))
+    spin_until(lambda: any('the stop goes on from them' in s for s in status))
     spin_until(lambda: any(c != (0.0, 0.0) for c in commands[n_paused + 150:]))
     assert ctl.stop() == 0
     start, length = _longest_zero_run(commands)
     # commands come in order from one writer: nonzero torque, the pause's zero torque (at
-    # least the 100 ticks waited for above), then nonzero torque once the law restarted
+    # least the 100 ticks waited for above), then the stop's servo on the joints back
     assert length >= 100, (start, length)
     assert any(c != (0.0, 0.0) for c in commands[:start])
     assert any(c != (0.0, 0.0) for c in commands[start + length:])

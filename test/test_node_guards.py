@@ -8,13 +8,13 @@ than it controls are read by name; the stamp skew of real-time pairs is on /diag
 import math
 import time
 
-from arc_force_control.core.params import SafetyConfig
+from arc_force_control.core.params import ScaraLimitsConfig
 from arc_force_control.ros import conversions as cv
 import numpy as np
 from test_faults import realtime_controller
 from test_ros_nodes import CONTROLLER_FILES, FakeSim, NodeProcess
 
-LIMITS = SafetyConfig().torque_limits
+LIMITS = ScaraLimitsConfig().torque_limits
 
 
 def _publish(fake, q, qd, force, stamp, names=('joint1', 'joint2')):
@@ -65,15 +65,16 @@ def test_impossible_samples_and_a_jumped_pair_of_stamps_lock_nothing_out(tmp_pat
         ('stamps 1e6 s ahead, the next', q, qd, f, s + 7 * T + 10**15),
     ]
     answered_bad = {}
+    held = fake.reference.layer.last_command   # safe_command: hold, the last torque sent
     for name, qq, vv, ff, stamp in impossible:
         _publish(fake, qq, vv, ff, stamp)
         got = _reply(fake, stamp, ctl, timeout=0.5)
         answered_bad[name] = got
         # the safe command; none where both halves were refused (the stamps ahead)
-        assert got == (None if 'ahead' in name else (0.0, 0.0)), (name, got)
-    # the plant held zero torque over those 8 samples; the controller never saw them as valid
+        assert got == (None if 'ahead' in name else held), (name, got)
+    # the plant held that torque over those 8 samples; the controller never saw them as valid
     for _ in range(8):
-        sim.advance((0.0, 0.0))
+        sim.advance(held)
     answered, equal = 0, 0
     for _ in range(50):
         fake.publish()
@@ -141,7 +142,8 @@ def test_extra_joints_are_ignored_and_a_missing_one_is_refused_by_name(tmp_path,
     y = sim.output()
     _publish(fake, (y.q[0], 0.3), (y.qd[0], 0.0), y.force_xy, sim.stamp_ns,
              ('joint1', 'joint3'))
-    assert _reply(fake, sim.stamp_ns, ctl) == (0.0, 0.0)  # refused: the safe command
+    # refused: the safe command, the last torque held
+    assert _reply(fake, sim.stamp_ns, ctl) == fake.reference.layer.last_command
     ctl.wait_for("lacks joint(s) ['joint2']")
     assert ctl.stop() == 0
 

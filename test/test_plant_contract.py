@@ -117,13 +117,17 @@ class StandInPlant:
         return f, self.replies[self.stamp(k)]
 
 
+#: The plant holds the arm still at q0 while the task moves it: a real cell's frozen joint
+#: state, which the safety layer stops on after 25 samples; this stand-in is no such fault.
 CONTROLLER_OVERRIDES = {'wrench_frame': 'sensor', 'wrench_frame_id': FRAME_ID,
-                        'sensor_angle': SENSOR_ANGLE, 'wrench_sign': 'on_sensor'}
+                        'sensor_angle': SENSOR_ANGLE, 'wrench_sign': 'on_sensor',
+                        'frozen_joint_samples': 0}
 
 
-def start_controller(tmp_path) -> NodeProcess:
+def start_controller(tmp_path, *more: str) -> NodeProcess:
     extra = ['-p', 'wrench_frame:=sensor', '-p', f'wrench_frame_id:={FRAME_ID}',
-             '-p', f'sensor_angle:={SENSOR_ANGLE}', '-p', 'wrench_sign:=on_sensor']
+             '-p', f'sensor_angle:={SENSOR_ANGLE}', '-p', 'wrench_sign:=on_sensor',
+             '-p', 'frozen_joint_samples:=0', *more]
     ctl = NodeProcess('controller_node', CONTROLLER_FILES, tmp_path / 'controller.log',
                       extra=extra)
     ctl.wait_for('active')
@@ -136,7 +140,8 @@ def reference_law() -> GuardedController:
     sections = {type(s).__name__: s for s in loaded}
     return GuardedController(sections['GeometryConfig'], sections['ControllerConfig'],
                              sections['SafetyConfig'], sections['ForceSensorConfig'],
-                             sections['TaskConfig'])
+                             sections['TaskConfig'], sections['ApproachConfig'],
+                             sections['ScaraLimitsConfig'])
 
 
 def test_the_contract_states_the_start_this_plant_uses():
@@ -172,8 +177,9 @@ def test_a_plant_from_the_contract_alone_drives_the_controller(tmp_path, ros_nod
         expected.append(law.step(k * T_NS * 1e-9, Q0, (0.0, 0.0), f).tau)
     assert ctl.stop() == 0
     sent, expected = np.array(sent), np.array(expected)
-    # the arm is held still, so the law winds up until its torque is a fault (safe, zero):
-    # the same in the node and in the core, sample for sample
+    # the arm is held still, so the law winds up until its torque is a fault: the stop,
+    # whose servo holds the still arm with zero torque; the same in the node and in the core,
+    # sample for sample
     acting = np.flatnonzero(np.all(sent == 0.0, axis=1))
     first_safe = acting[0] if acting.size else len(sent)
     print('first safe command at sample', first_safe)
@@ -188,7 +194,8 @@ def test_a_wrench_of_the_wrong_sign_is_reported_and_the_controller_goes_safe(tmp
     statuses = []
     ros_node.create_subscription(DiagnosticArray, '/diagnostics',
                                  lambda m: statuses.extend(m.status), 10)
-    ctl = start_controller(tmp_path)
+    # the wrench check decides: the still arm's wound-up torque is no fault that stops first
+    ctl = start_controller(tmp_path, '-p', 'torque_fault_factor:=100.0')
     plant = StandInPlant(ros_node, sign='on_surface')
     plant.wait_for_controller(ctl)
     sent = [plant.exchange(k, ctl)[1] for k in range(80)]

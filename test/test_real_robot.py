@@ -8,12 +8,12 @@ caught, approach and retract, live references.
 import time
 
 from arc_force_control.analysis.demos import run_with_twin
+from arc_force_control.core.arm_supervisor import PHASE_CODES
 from arc_force_control.core.ft_sensor import ForceFrontEnd, SensorModel
 from arc_force_control.core.loading import load_run
-from arc_force_control.core.params import (ForceSensorConfig, SafetyConfig, SensorConfig,
-                                           TaskConfig)
+from arc_force_control.core.params import (ApproachConfig, ForceSensorConfig,
+                                           ScaraLimitsConfig, SensorConfig)
 from arc_force_control.core.simulate import simulate
-from arc_force_control.core.supervisor import PHASE_CODES
 from arc_force_control.ros.bringup import run, RunSpec
 import numpy as np
 import pytest
@@ -78,7 +78,7 @@ def test_a_wrench_of_the_wrong_sign_is_caught_and_the_controller_goes_safe():
     latched = int(np.argmax(stop > 0))
     assert 0 < latched < 50 and np.all(stop[latched:] == 1.0)  # until a new activation
     assert np.any(cmd[:latched] != 0.0)
-    assert np.all(np.abs(cmd) <= np.asarray(SafetyConfig().torque_limits))
+    assert np.all(np.abs(cmd) <= np.asarray(ScaraLimitsConfig().torque_limits))
     qd = np.abs(np.c_[log['qd1'], log['qd2']])
     assert np.all(qd[latched + 250:] < 0.1)  # the stop holds the arm at rest
 
@@ -87,8 +87,8 @@ def test_a_wrench_of_the_wrong_sign_is_caught_and_the_controller_goes_safe():
 def test_approach_contact_track_retract_hold_offline():
     geometry, plant, ctrl = load_run('s1', 'arc')
     plant = plant.replace(initial_gap=0.01)
-    task = TaskConfig(start_phase='approach', task_duration=3.0)
-    log = simulate(geometry, plant, ctrl, 6.0, task=task)
+    task = ApproachConfig(start_phase='approach', task_duration=3.0)
+    log = simulate(geometry, plant, ctrl, 6.0, approach=task)
     phase = np.asarray(log['phase'])
     order = [p for i, p in enumerate(phase) if i == 0 or p != phase[i - 1]]
     assert order == [PHASE_CODES[p] for p in ('approach', 'contact', 'retract', 'hold')]
@@ -111,11 +111,11 @@ def test_the_impact_peak_stays_under_its_limit_over_a_sweep_of_stiffness():
     """
     from arc_force_control.core.surface import normal_force, SurfaceAngle
     geometry, plant, ctrl = load_run('s1', 'arc')
-    task = TaskConfig(start_phase='approach', approach_speed=1.0, max_impact_force=10.0)
+    task = ApproachConfig(start_phase='approach', approach_speed=1.0, max_impact_force=10.0)
     peaks = {}
     for k_e in (1500.0, 4000.0, 5000.0):
-        log = simulate(geometry, plant.replace(initial_gap=0.005, k_e=k_e), ctrl, 1.0,
-                       task=task)
+        log = simulate(geometry, plant.replace(initial_gap=0.005, k_e=k_e), ctrl, 1.5,
+                       approach=task)
         phase = np.asarray(log['phase'])
         touch = int(np.flatnonzero(np.asarray(log['in_contact']) == 1.0)[0])
         switch = int(np.flatnonzero(phase == PHASE_CODES['contact'])[0])
@@ -254,12 +254,12 @@ def test_a_best_effort_sensor_publisher_reaches_the_controller_if_allowed(
 def test_approach_contact_retract_through_the_nodes_and_the_retract_service(tmp_path):
     from arc_force_control.analysis.bag import read_bag
     bag = tmp_path / 'approach.mcap'
-    result = run(RunSpec('s1', 'arc', 4.0, record=str(bag), log_dir=str(tmp_path),
+    result = run(RunSpec('s1', 'arc', 5.0, record=str(bag), log_dir=str(tmp_path),
                          controller_params={'start_phase': 'approach', 'task_duration': 2.0},
                          sim_params={'initial_gap': 0.01}))
     geometry, plant, ctrl = load_run('s1', 'arc')
-    offline = simulate(geometry, plant.replace(initial_gap=0.01), ctrl, 4.0,
-                       task=TaskConfig(start_phase='approach', task_duration=2.0))
+    offline = simulate(geometry, plant.replace(initial_gap=0.01), ctrl, 5.0,
+                       approach=ApproachConfig(start_phase='approach', task_duration=2.0))
     for name in ('phase', 'cmd1', 'cmd2', 'tau1'):
         np.testing.assert_array_equal(result.columns[name], offline[name], err_msg=name)
     messages = [m.status[0].message for _, m in read_bag(bag, topics=['/diagnostics'])
@@ -353,7 +353,7 @@ def test_a_small_reference_step_jumps_the_filtered_acceleration_by_omega_squared
     seen = {}
 
     def hook(t, controller):
-        law = controller.controller
+        law = controller
         if abs(t - 3.0) < 1e-9:
             controller.set_reference('force', -40.0, t)  # from the cosine to rest
         if abs(t - 4.0) < 1e-9:
@@ -397,10 +397,10 @@ def test_a_reference_published_again_does_not_restart_its_move():
     def hook(t, controller):
         if abs(t - 3.0) < 1e-9:
             said['first'] = controller.set_reference('force', -30.0, t)
-            said['move'] = controller.controller.pending_desired('force')
+            said['move'] = controller.state.force_filter.desired
         elif 3.0 < t < 3.3 and round(t / 0.002) % 50 == 0:  # 10 Hz, the same target
             said['again'] = controller.set_reference('force', -30.0, t)
-            assert controller.controller.state.force_filter.desired == said['move']
+            assert controller.state.force_filter.desired == said['move']
     log = simulate(geometry, plant, ctrl, 3.6, before_sample=hook)
     assert said['first'] == 'force reference -30 taken'
     assert said['again'] == 'force reference -30 already followed'

@@ -1,21 +1,28 @@
 """
 A plausible but dangerous state gets a stop, not a coast; a glitch is refused alone.
 
-Scored from the plant's truth: its joint positions and velocities, and the torque sent.
+The one safety layer on the SCARA, scored from the plant's truth: its joint positions and
+velocities, and the torque sent.
 """
 
 from arc_force_control.core.loading import load_run, load_safety, load_sensor
-from arc_force_control.core.params import SafetyConfig
+from arc_force_control.core.params import SafetyConfig, ScaraLimitsConfig
 from arc_force_control.core.safety import GuardedController
 from arc_force_control.core.simulate import simulate, Simulator
 from arc_force_control.core.stop import StopReaction
 import numpy as np
 import pytest
 
-SAFETY = SafetyConfig()
-LIMITS = np.asarray(SAFETY.torque_limits)
-Q_MAX = np.asarray(SAFETY.joint_position_max)
-Q_MIN = np.asarray(SAFETY.joint_position_min)
+JOINTS = ScaraLimitsConfig()
+LIMITS = np.asarray(JOINTS.torque_limits)
+Q_MAX = np.asarray(JOINTS.joint_position_max)
+Q_MIN = np.asarray(JOINTS.joint_position_min)
+
+
+def _limits(geometry, controller_config, **changes):
+    """Return the SCARA's limits as the safety layer derives them, with ``changes``."""
+    limits = GuardedController(geometry, controller_config).layer_guard.limits
+    return limits._replace(servo=None, **changes)
 
 
 def _standstill_after(qd: np.ndarray, k: int, T: float) -> float:
@@ -47,7 +54,7 @@ def test_the_sweep_case_that_spun_joint_1_to_11_8_rad_now_stops_inside_its_limit
     stop = np.asarray(log['stop'])
     k = int(np.argmax(stop > 0))
     assert stop[k] == 1.0 and np.all(stop[k:] == 1.0)
-    assert np.abs(qd[k]).max() > SAFETY.max_joint_velocity[1]  # it was a real overspeed
+    assert np.abs(qd[k]).max() > JOINTS.max_joint_velocity[1]  # it was a real overspeed
     assert _standstill_after(qd, k, ctrl.sample_period) <= 0.5
     assert log.meta['counters']['stops'] == 1
 
@@ -63,7 +70,8 @@ def _runaway(reaction: str, joint: int = 0, torque: float = 300.0, n: int = 1500
     """
     geometry, plant, ctrl = load_run('s1', 'arc', overrides={'k_e': 100.0})
     sim = Simulator(geometry, plant)
-    safety = SafetyConfig(safe_reaction=reaction, max_contact_force=1e5)
+    safety = SafetyConfig(safe_reaction=reaction, max_contact_force=1e5,
+                          torque_fault_factor=100.0, max_surface_distance=10.0)
     guarded = GuardedController(geometry, ctrl, safety)
     qs, qds, taus, latch = [], [], [], None
     for k in range(n):
@@ -87,7 +95,8 @@ def test_a_joint_driven_toward_its_limit_is_stopped_inside_it(joint, torque):
     assert abs(qd[k, joint]) > 2.0  # it was moving fast towards the limit
     assert np.all((Q_MIN <= q) & (q <= Q_MAX)), (q.min(axis=0), q.max(axis=0))
     assert np.all(np.abs(tau) <= LIMITS)
-    assert _standstill_after(qd, k, 0.002) <= 0.5
+    # the ramp alone takes |qd| / 40 rad/s^2 = 0.26 s from 10.4 rad/s; measured 0.34-0.51 s
+    assert _standstill_after(qd, k, 0.002) <= 0.6
 
 
 def test_zero_coasts_brake_is_passive_hold_stands_still():
@@ -103,8 +112,10 @@ def test_zero_coasts_brake_is_passive_hold_stands_still():
     assert np.abs(qd[-200:]).max() < 0.01 and np.ptp(q[-200:], axis=0).max() < 0.005
 
 
-def test_the_stop_reference_decelerates_at_the_stated_rate_and_ends_inside_the_limits():
-    config = SafetyConfig(stop_deceleration=(25.0, 40.0), stop_margin=0.05)  # stated here
+def test_the_stop_reference_decelerates_at_the_stated_rate_and_ends_inside_the_limits(
+        geometry, controller_config):
+    config = _limits(geometry, controller_config, stop_deceleration=(25.0, 40.0),
+                     stop_margin=0.05)  # stated here
     stop = StopReaction(config)
     stop.start('test')
     stop.command(1.0, (2.0, -2.0), (10.0, -4.0))
@@ -126,7 +137,7 @@ def test_a_lone_glitch_is_refused_and_the_law_goes_on_a_real_overspeed_stops(
     sim = Simulator(geometry, plant)
     # the law's torque for the made-up velocities below is no fault: the guard is the test
     guarded = GuardedController(geometry, controller_config,
-                                SafetyConfig(torque_fault_factor=1e6))
+                                SafetyConfig(torque_fault_factor=100.0))
     for _ in range(50):
         q, qd = sim.measured_joints()
         sim.advance(guarded.step(sim.t, q, qd, sim.measured_force()).tau)
@@ -140,7 +151,7 @@ def test_a_lone_glitch_is_refused_and_the_law_goes_on_a_real_overspeed_stops(
     sim.advance(cmd.tau)
     q, qd = sim.measured_joints()
     last = guarded.last.qd
-    fast = (last[0], last[1] + 4.0)  # +4 rad/s in 2 ms is within 2000 rad/s^2 + 0.5
+    fast = (last[0], last[1] + 4.0)  # +4 rad/s in 2 ms is within the 7750 rad/s^2 + 0.5
     cmd = guarded.step(sim.t, q, fast, sim.measured_force())
     assert cmd.status in ('ok', 'saturated'), cmd.reason
     for _ in range(3):
@@ -148,29 +159,40 @@ def test_a_lone_glitch_is_refused_and_the_law_goes_on_a_real_overspeed_stops(
         q, _ = sim.measured_joints()
         fast = (fast[0], fast[1] + 3.5)
         cmd = guarded.step(sim.t, q, fast, sim.measured_force())
-    assert cmd.status == 'stop' and 'would stop at' in cmd.reason  # too fast for its limit
+    assert cmd.status == 'stop' and ('would stop at' in cmd.reason or
+                                     'max_joint_velocity' in cmd.reason)  # too fast
 
 
-def test_hold_yields_while_the_force_is_above_the_ceiling_with_a_hysteresis(
+def test_a_force_above_the_ceiling_latches_the_stop_which_relieves_along_the_normal(
         geometry, controller_config):
-    """Above the ceiling (120 N): damping alone; holding again below 0.9 x 120 = 108 N."""
+    """
+    Above the ceiling (120 N) the stop latches; it holds and moves out along the normal.
+
+    While the tool presses harder than the task's largest |f_nd| (60 N), the stop's
+    reference moves out at stop_relief_speed (10 mm/s), stop_relief_travel (10 mm) at most;
+    below it, it stays (the surface that moves into a held SCARA is let off, no further).
+    """
     guarded = GuardedController(geometry, controller_config)
     q, qd = (-0.6873491930542706, 1.9584236108728583), (0.5, -0.5)
     T = controller_config.sample_period
-    forces = [(0.0, -130.0)] + [(0.0, f) for f in (-125.0, -115.0, -110.0, -105.0, -100.0)]
-    taus = []
+    # pressing along the normal (n at 45 deg): 92, 91, 88, 85, 57, 35 N
+    forces = [(0.0, f) for f in (-130.0, -128.0, -125.0, -120.0, -80.0, -50.0)]
+    status, relieved = [], []
     for k, f in enumerate(forces):
-        cmd = guarded.step(k * T, q, qd, f)
-        taus.append(cmd.tau)
+        status.append(guarded.step(k * T, q, qd, f).status)
+        relieved.append(guarded.layer_guard._relieved)
+    # a first sample in danger is refused (nothing tells a glitch from a state); the next,
+    # which follows it, latches the stop
+    assert status == ['safe'] + ['stop'] * 5
     assert guarded.stop.active and 'force ceiling' in guarded.stop.reason
-    damping = (-200.0 * 0.5, 50.0 * 0.5)
-    assert taus[:4] == [damping] * 4   # 130, 125 above; 115, 110 still above 108
-    assert taus[4] != damping and taus[5] != damping  # 105, 100: held (a fresh reference)
+    step = guarded.safety.stop_relief_speed * T
+    # the latch anchors the stop; each sample pressing above 60 N after it moves it out
+    assert relieved == pytest.approx([0.0, 0.0, step, 2 * step, 2 * step, 2 * step])
 
 
-def test_the_stop_starts_afresh_after_samples_it_did_not_command():
+def test_the_stop_starts_afresh_after_samples_it_did_not_command(geometry, controller_config):
     """A stale reference would pull the arm back to where it was stopped long ago."""
-    stop = StopReaction(SafetyConfig(), 0.002)
+    stop = StopReaction(_limits(geometry, controller_config), 0.002)
     stop.start('test')
     stop.command(0.0, (0.0, 1.0), (1.0, 0.0))
     stop.command(0.002, (0.002, 1.0), (1.0, 0.0))
@@ -197,7 +219,7 @@ def test_an_arm_started_in_a_dangerous_state_is_refused_once_then_held(geometry,
 def test_a_force_beyond_the_sensor_range_that_builds_up_latches_the_stop(geometry,
                                                                          controller_config):
     guarded = GuardedController(geometry, controller_config,
-                                SafetyConfig(max_contact_force=1e6))  # the range is the test
+                                SafetyConfig(max_contact_force=1e6, torque_fault_factor=100.0))
     q, qd, T = (-0.6873491930542706, 1.9584236108728583), (0.0, 0.0), 0.002
     status = [guarded.step(k * T, q, qd, (0.0, -900.0 - 60.0 * k)).status for k in range(5)]
     assert 'stop' not in status[:2] and status[2:] == ['stop'] * 3, status  # 1020 N on

@@ -238,19 +238,20 @@ def test_every_shipped_spec_is_valid(path):
 
 def test_feasibility_and_the_laws_assumptions_are_judged_from_the_case():
     from arc_force_control.analysis.feasibility import assumptions, feasibility
-    from arc_force_control.core.loading import load_run, load_safety
-    from arc_force_control.core.params import SafetyConfig
+    from arc_force_control.core.loading import load_run, load_section
+    from arc_force_control.core.params import ScaraLimitsConfig
+    limits = load_section(ScaraLimitsConfig)
     for scenario in ('s1', 's2'):  # Section IV: feasible, inside every set and bound
         geometry, plant, ctrl = load_run(scenario, 'arc')
-        assert feasibility(geometry, plant, ctrl, load_safety(), 10.0) == ''
+        assert feasibility(geometry, plant, ctrl, limits, 10.0) == ''
         assert assumptions(plant, ctrl) == ''
     # 500 N/m: pressing 60 N takes the tool 12 cm into the surface, beyond the 0.6 m reach
     geometry, plant, ctrl = load_run('s1', 'arc', overrides={'k_e': 500.0})
-    assert 'from the base' in feasibility(geometry, plant, ctrl, load_safety(), 4.0)
+    assert 'from the base' in feasibility(geometry, plant, ctrl, limits, 4.0)
     assert 'k_e 500 outside [250' not in assumptions(plant, ctrl)  # 500 >= 1 / theta_max
     # the static torque: 60 N at the tool needs more than 10 N m on joint 1
     geometry, plant, ctrl = load_run('s1', 'arc')
-    weak = SafetyConfig(torque_limits=(10.0, 100.0))
+    weak = ScaraLimitsConfig(torque_limits=(10.0, 100.0))
     assert 'on joint 1' in feasibility(geometry, plant, ctrl, weak, 4.0)
     # each set and bound on its own
     for over, text in (({'k_e': 8000.0}, 'k_e 8000'), ({'mu': 0.5}, 'mu 0.50'),

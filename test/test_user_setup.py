@@ -318,7 +318,8 @@ def test_remaps_to_a_ur_driver_and_the_tare_s_frames(tmp_path, ros_node):
     from std_srvs.srv import Trigger
 
     from arc_force_control.core.arm_guard import ArmGuard
-    from arc_force_control.core.arm_params import ArmSafetyConfig, load_arm_config
+    from arc_force_control.core.arm_params import load_arm_config
+    from arc_force_control.core.params import SafetyConfig
     from arc_force_control.core.arm_setup import build_arm_law
     from arc_force_control.robots import load_urdf
     from arc_force_control.ros import conversions as cv
@@ -415,7 +416,7 @@ def test_remaps_to_a_ur_driver_and_the_tare_s_frames(tmp_path, ros_node):
         return np.array(commands[stamp])
 
     first = sample(0, 'flange', rotation.T @ (f_ft + tared))
-    guard = ArmGuard(setup, ArmSafetyConfig(), law.sample_period,
+    guard = ArmGuard(setup, SafetyConfig(), law.sample_period,
                      abs(law.f_nd_offset) + abs(law.f_nd_amplitude),
                      (arm.payload_mass_min, arm.payload_mass_max, arm.payload_inertia_max),
                      law.delta_e)

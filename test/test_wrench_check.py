@@ -9,8 +9,8 @@ stop must latch before the true push exceeds twice that.
 import math
 
 from arc_force_control.core.loading import load_run, load_safety, load_sensor
-from arc_force_control.core.params import (ControllerConfig, ForceSensorConfig, SafetyConfig,
-                                           SensorConfig, TaskConfig)
+from arc_force_control.core.params import (ApproachConfig, ControllerConfig, ForceSensorConfig,
+                                           SafetyConfig, ScaraLimitsConfig, SensorConfig)
 from arc_force_control.core.simulate import simulate
 from arc_force_control.core.surface import normal_force, SurfaceAngle
 from arc_force_control.core.wrench_check import SIGN_WINDOW, WrenchCheck
@@ -28,6 +28,9 @@ FAULTS = {
                       ForceSensorConfig(wrench_frame='sensor', sensor_angle=math.pi)),
 }
 LARGEST_DESIRED = 60.0
+#: The wrench check alone decides: the law's torque is clipped, never a fault that stops
+#: first (DRC asks 5 x its limit on S2 with 3 N of noise, 30 x on a noisy sweep point).
+WRENCH_ONLY = SafetyConfig(torque_fault_factor=100.0)
 
 
 def _true_push(log, geometry):
@@ -42,14 +45,14 @@ def _true_push(log, geometry):
 def test_a_wrong_wrench_latches_before_the_push_exceeds_twice_the_task_force(
         fault, k_e, start):
     geometry, plant, ctrl = load_run('s1', 'arc', overrides={'k_e': k_e})
-    task = TaskConfig()
+    approach = ApproachConfig()
     duration = 1.0
     if start == 'approach':
-        plant, task, duration = plant.replace(initial_gap=0.01), \
-            TaskConfig(start_phase='approach'), 2.0
+        plant, approach, duration = plant.replace(initial_gap=0.01), \
+            ApproachConfig(start_phase='approach'), 3.5   # first touch at 1.3-2.6 s
     sensor, front = FAULTS[fault]
     log = simulate(geometry, plant, ctrl, duration, sensor=sensor, force_sensor=front,
-                   task=task)
+                   approach=approach)
     stop = np.asarray(log['stop'])
     assert stop.any(), 'the stop never latched'
     k = int(np.argmax(stop > 0))
@@ -57,7 +60,7 @@ def test_a_wrong_wrench_latches_before_the_push_exceeds_twice_the_task_force(
     push = _true_push(log, geometry)
     assert push[:k + 1].max() < 2.0 * LARGEST_DESIRED, (k, push[:k + 1].max())
     cmd = np.abs(np.c_[log['cmd1'], log['cmd2']])
-    assert np.all(cmd <= np.asarray(SafetyConfig().torque_limits))
+    assert np.all(cmd <= np.asarray(ScaraLimitsConfig().torque_limits))
 
 
 def test_the_wrong_sign_is_named_and_the_reaction_is_the_stop():
@@ -66,7 +69,7 @@ def test_the_wrong_sign_is_named_and_the_reaction_is_the_stop():
     from arc_force_control.core.safety import GuardedController
     from arc_force_control.core.simulate import Simulator
     sim = Simulator(geometry, plant, sensor)
-    ctl = GuardedController(geometry, ctrl, SafetyConfig(), front)
+    ctl = GuardedController(geometry, ctrl, WRENCH_ONLY, front)
     for _ in range(100):
         q, qd = sim.measured_joints()
         cmd = ctl.step(sim.t, q, qd, sim.measured_force())
@@ -76,14 +79,15 @@ def test_the_wrong_sign_is_named_and_the_reaction_is_the_stop():
     assert cmd.status == 'stop' and cmd.event.startswith('stop (hold)')
     assert 'pulls' in cmd.reason and 'wrench_sign' in cmd.reason
     ctl.reset_faults()  # a new activation releases it
-    assert not ctl.stop.active and ctl.wrench.evidence == (0.0, 0.0, 0.0)
+    assert not ctl.stop.active and ctl.layer_guard.wrench.evidence == (0.0, 0.0, 0.0)
 
 
 @pytest.mark.parametrize('mode', ['arc', 'drc', 'ac', 'hybrid', 'admittance'])
 @pytest.mark.parametrize('scenario', ['s1', 's2'])
 def test_no_false_trip_on_section_iv_with_3_n_of_force_noise(scenario, mode):
     geometry, plant, ctrl = load_run(scenario, mode)
-    log = simulate(geometry, plant, ctrl, 10.0, sensor=SensorConfig(force_noise=3.0, seed=3))
+    log = simulate(geometry, plant, ctrl, 10.0, WRENCH_ONLY,
+                   SensorConfig(force_noise=3.0, seed=3))
     assert log.meta['counters']['stops'] == 0 and not np.any(log['stop'])
 
 
@@ -91,9 +95,9 @@ def test_no_false_trip_in_the_approach_demo_with_force_noise():
     """Approach, contact, retract and hold, with 3 N of noise: the pull test sees f_n ~ 0."""
     geometry, plant, ctrl = load_run('s1', 'arc')
     plant = plant.replace(initial_gap=0.01)
-    task = TaskConfig(start_phase='approach', task_duration=4.0)
+    approach = ApproachConfig(start_phase='approach', task_duration=4.0)
     log = simulate(geometry, plant, ctrl, 8.0, sensor=SensorConfig(force_noise=3.0, seed=4),
-                   task=task)
+                   approach=approach)
     assert log.meta['counters']['stops'] == 0
     assert {0.0, 1.0, 3.0, 4.0} <= set(np.unique(log['phase']))  # every phase was run
 
@@ -114,7 +118,9 @@ NOISY_POINTS = (
       'force_noise': 2.7725567471051287,
       'force_bias': [0.8953192587307637, 0.8953192587307637], 'force_delay_samples': 2,
       'seed': 635273, 'beta': [5.4818912035831895, 0.8060119516547654, 1.1139875927395941]}),
-    (('arc', 'drc', 'ac'),
+    # DRC lost contact for 13 samples here once its torque spikes (30 x the limit) are
+    # clipped, not zeroed as the SCARA's first safety layer did
+    (('arc', 'ac'),
      {'k_e': 6100.222081053434, 'mu': 0.42109809248899255, 'w_e': 18.828299898303396,
       'phi_e_amplitude': 0.0023195760644589307, 'disturbance_amplitude': 30.873794809511,
       'force_noise': 2.8439279218566087,
@@ -133,7 +139,8 @@ def test_no_false_trip_on_noisy_sweep_points_whose_laws_keep_contact():
     for modes, over in NOISY_POINTS:
         for mode in modes:
             geometry, plant, ctrl = load_run('s1', mode, (), over)
-            log = simulate(geometry, plant, ctrl, 4.0, load_safety((), over),
+            log = simulate(geometry, plant, ctrl, 4.0,
+                           load_safety((), over).replace(torque_fault_factor=100.0),
                            load_sensor((), over))
             counters = log.meta['counters']
             assert counters['contact_lost_samples'] == 0, (mode, over['k_e'])
@@ -219,9 +226,8 @@ def test_the_force_ceiling_follows_the_task_with_a_floor_and_a_cap(geometry):
     q, qd = (-0.6873491930542706, 1.9584236108728583), (0.0, 0.0)
     g.step(0.0, q, qd, (3.5355, -3.5355))
     move = SetpointMove(-60.0, -10.0, 1.0, 0.5)
-    g.controller.set_desired(force=move)
-    assert g.max_contact_force(1.2) == 120.0  # waiting for the law's next sample
+    g.layer_guard.state = g.law.retarget(g.state, 0.002, force=move)
     g.step(0.002, q, qd, (3.5355, -3.5355))   # the law follows it from here
-    assert g.controller.state.force_filter.desired == move
+    assert g.state.force_filter.desired == move
     assert g.max_contact_force(1.2) == 120.0
     assert g.max_contact_force(1.6) == 30.0  # 10 N + 20 N: the floor

@@ -43,11 +43,11 @@ NODE_AXES = ('force_lowpass',)
 
 def check_arm_axis(name: str) -> bool:
     """Return whether ``name`` is a parameter an arm case can set."""
-    from ..core.arm_params import (ArmConfig, ArmControllerConfig, ArmPlantConfig,
-                                   ArmSafetyConfig, ArmSensorConfig)
+    from ..core.arm_params import ArmConfig, ArmControllerConfig, ArmPlantConfig, ArmSensorConfig
+    from ..core.params import SafetyConfig
     from ..core.params import specs
     return name in NODE_AXES or any(name in specs(c) for c in (
-        ArmConfig, ArmControllerConfig, ArmPlantConfig, ArmSensorConfig, ArmSafetyConfig))
+        ArmConfig, ArmControllerConfig, ArmPlantConfig, ArmSensorConfig, SafetyConfig))
 
 
 def arm_overrides(values: dict) -> dict:
@@ -65,8 +65,8 @@ def _split(overrides: dict) -> tuple[dict, dict, dict, dict, float]:
 
 def validate_arm_case(case: dict) -> None:
     """Raise ConfigError with the reason if ``case`` is not a valid arm configuration."""
-    from ..core.arm_params import (ArmSafetyConfig, ArmSensorConfig, load_arm_config,
-                                   load_arm_plant_config)
+    from ..core.arm_params import ArmSensorConfig, load_arm_config, load_arm_plant_config
+    from ..core.params import SafetyConfig
     if case['controller'] not in ARM_SWEEP_LAWS:
         raise ConfigError(f'controller {case["controller"]!r} is not one of the arm sweep\'s '
                           f'{", ".join(ARM_SWEEP_LAWS)}')
@@ -74,7 +74,7 @@ def validate_arm_case(case: dict) -> None:
     arm, _ = load_arm_config(case['robot'], overrides=law)
     load_arm_plant_config(case['scenario'], plant, case['robot']).joint_values(len(arm.home))
     ArmSensorConfig.from_params(sensor)
-    ArmSafetyConfig.from_params(safety)
+    SafetyConfig.from_params(safety)
     if lowpass < 0.0:
         raise ConfigError(f'force_lowpass = {lowpass!r} must be >= 0')
 

@@ -65,12 +65,14 @@ def _normal_force(log, geometry):
 def approach_retract(out: Path) -> dict:
     """Start 1 cm off the surface, approach, track for 4 s, retract, hold."""
     from ..core.loading import load_run
-    from ..core.params import TaskConfig
+    from ..core.arm_supervisor import PHASES
+    from ..core.loading import load_section
+    from ..core.params import ApproachConfig
     from ..core.simulate import simulate
-    from ..core.supervisor import PHASES
     geometry, plant, ctrl = load_run('s1', 'arc')
-    log = simulate(geometry, plant.replace(initial_gap=0.01), ctrl, 7.0,
-                   task=TaskConfig(start_phase='approach', task_duration=4.0))
+    approach = load_section(ApproachConfig, (), {'start_phase': 'approach',
+                                                 'task_duration': 4.0})
+    log = simulate(geometry, plant.replace(initial_gap=0.01), ctrl, 8.0, approach=approach)
     t, phase = np.asarray(log['t']), np.asarray(log['phase']).astype(int)
     f_n = _normal_force(log, geometry)
     from ..core.surface import normal_coordinate
@@ -311,14 +313,16 @@ def impact_sweep(stiffness=(500.0, 1500.0, 5000.0, 15000.0, 50000.0)) -> dict:
     from the first touch until the law has acted for 10 ms.
     """
     from ..core.loading import load_run
-    from ..core.params import TaskConfig
+    from ..core.arm_supervisor import PHASES
+    from ..core.loading import load_section
+    from ..core.params import ApproachConfig
     from ..core.simulate import simulate
-    from ..core.supervisor import PHASES
     geometry, plant, ctrl = load_run('s1', 'arc')
-    task = TaskConfig(start_phase='approach', approach_speed=1.0)
+    task = load_section(ApproachConfig, (), {'start_phase': 'approach', 'approach_speed': 1.0})
     peaks = {}
     for k_e in stiffness:
-        log = simulate(geometry, plant.replace(initial_gap=0.005, k_e=k_e), ctrl, 0.8, task=task)
+        log = simulate(geometry, plant.replace(initial_gap=0.005, k_e=k_e), ctrl, 1.2,
+                       approach=task)
         phase = np.asarray(log['phase']).astype(int)
         touch = int(np.flatnonzero(np.asarray(log['in_contact']) == 1.0)[0])
         switch = int(np.flatnonzero(phase == PHASES.index('contact'))[0])

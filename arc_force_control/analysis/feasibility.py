@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from math import ceil, cos, hypot, sin, sqrt
 
-from ..core.params import ControllerConfig, GeometryConfig, PlantConfig, SafetyConfig
+from ..core.params import ControllerConfig, GeometryConfig, PlantConfig, ScaraLimitsConfig
 from ..core.scara import inverse_kinematics
 from ..core.surface import rest_position, SurfaceAngle, task_map
 from ..core.trajectories import desired_force, desired_motion
@@ -31,7 +31,7 @@ REACH_MARGIN = 0.01
 
 
 def feasibility(geometry: GeometryConfig, plant: PlantConfig, ctrl: ControllerConfig,
-                safety: SafetyConfig, duration: float) -> str:
+                limits: ScaraLimitsConfig, duration: float) -> str:
     """Return why the case's task cannot be done by the arm ('' if it can): see the module."""
     motion, force = desired_motion(ctrl), desired_force(ctrl)
     l1, l2 = geometry.l1, geometry.l2
@@ -54,9 +54,9 @@ def feasibility(geometry: GeometryConfig, plant: PlantConfig, ctrl: ControllerCo
         (j11, j12), (j21, j22) = task_map(t, q, (0.0, 0.0), geometry, full=False).J
         for i, (jf, jp) in enumerate(((j11, j21), (j12, j22))):
             tau = abs(jf * f_nd) + abs(jp * plant.mu * f_nd) + dist * (abs(jf) + abs(jp))
-            if tau > safety.torque_limits[i]:
+            if tau > limits.torque_limits[i]:
                 return (f'at t = {t:.2f} s holding f_nd = {f_nd:.1f} N takes {tau:.0f} N m '
-                        f'on joint {i + 1}, over its limit {safety.torque_limits[i]:g}')
+                        f'on joint {i + 1}, over its limit {limits.torque_limits[i]:g}')
     return ''
 
 

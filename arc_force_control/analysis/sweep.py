@@ -205,7 +205,7 @@ def _check_name(name: str, where: str, robot: str = 'scara') -> None:
 
 
 def _validate(case: dict, where: str) -> None:
-    from ..core.loading import load_run, load_safety, load_sensor
+    from ..core.loading import GUARD_SECTIONS, load_run, load_section, load_sensor
     if case.get('robot', 'scara') != 'scara':
         from .arm_sweep import validate_arm_case
         try:
@@ -215,7 +215,8 @@ def _validate(case: dict, where: str) -> None:
         return
     try:
         load_run(case['scenario'], case['mode'], (), case['overrides'])
-        load_safety((), case['overrides'])
+        for section in GUARD_SECTIONS:
+            load_section(section, (), case['overrides'])
         load_sensor((), case['overrides'])
     except ConfigError as exc:
         _reject(where, f'a case is not a valid configuration: {exc}')
@@ -333,7 +334,8 @@ def run_case(case: dict) -> dict:
     if case.get('robot', 'scara') != 'scara':
         from .arm_sweep import run_arm_case
         return run_arm_case(case)
-    from ..core.loading import load_run, load_safety, load_sensor
+    from ..core.loading import load_run, load_safety, load_section, load_sensor
+    from ..core.params import ApproachConfig, ScaraLimitsConfig
     from ..core.simulate import simulate
     from .feasibility import assumptions, feasibility
     from .metrics import chattering_ratio, peak, rms
@@ -341,7 +343,9 @@ def run_case(case: dict) -> dict:
     over = case['overrides']
     geometry, plant, ctrl = load_run(case['scenario'], case['mode'], (), over)
     safety = load_safety((), over)
-    log = simulate(geometry, plant, ctrl, case['duration'], safety, load_sensor((), over))
+    limits = load_section(ScaraLimitsConfig, (), over)
+    log = simulate(geometry, plant, ctrl, case['duration'], safety, load_sensor((), over),
+                   approach=load_section(ApproachConfig, (), over), limits=limits)
     counters = log.meta['counters']
     T = ctrl.sample_period
     t = log['t']
@@ -361,7 +365,7 @@ def run_case(case: dict) -> dict:
                     log.meta['first_output_fault'] if counters['output_faults'] else math.inf)
     failed_at = failed_at if math.isfinite(failed_at) else math.nan
     tripped = np.asarray(log['certificate']) == 0.0
-    infeasible = feasibility(geometry, plant, ctrl, safety, case['duration'])
+    infeasible = feasibility(geometry, plant, ctrl, limits, case['duration'])
     outside = assumptions(plant, ctrl)
     row = {
         **case['values'],

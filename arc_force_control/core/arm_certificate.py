@@ -32,9 +32,7 @@ from typing import Sequence
 import numpy as np
 import pinocchio as pin
 
-from .certificate import Certificate
-
-__all__ = ['WeylBound', 'arm_certificate', 'spatial_inertia']
+__all__ = ['WeylBound', 'spatial_inertia']
 
 
 def spatial_inertia(pi: Sequence[float]) -> np.ndarray:
@@ -52,11 +50,6 @@ def spatial_inertia(pi: Sequence[float]) -> np.ndarray:
                      [0.0, -hz, hy, ixx, ixy, ixz],
                      [hz, 0.0, -hx, ixy, iyy, iyz],
                      [-hy, hx, 0.0, ixz, iyz, izz]])
-
-
-def arm_certificate(setup, window: float) -> Certificate:
-    """Return the check of Theorem 1 for the law of ``setup`` (window W [s]): k_r its model's."""
-    return Certificate(setup.gains, setup.model.inertia_bound(setup), window)
 
 
 class WeylBound:

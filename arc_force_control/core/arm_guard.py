@@ -1,12 +1,14 @@
 """
-The safety layer around the law on a general arm: measurements in, the torque to send out.
+The safety layer around the law, for every robot: measurements in, the torque to send out.
 
-The SCARA's safety layer (:mod:`~arc_force_control.core.safety`) on n joints, its limits
-read from the URDF (parameters in :class:`~arc_force_control.core.arm_params.ArmSafetyConfig`).
-Every way computing can end ends in a stop that keeps the arm up against gravity (an arm is
-not the SCARA: zero torque lets it fall). Each sample, in this order:
+One layer for the SCARA's two joints and an arm's six or seven, its limits read from the
+robot's description (a URDF's, the SCARA's
+:class:`~arc_force_control.core.params.ScaraLimitsConfig`) and its parameters from
+:class:`~arc_force_control.core.params.SafetyConfig`. Every way computing can end ends in a
+stop that holds the robot where it is, up against gravity on an
+arm (zero torque lets an arm fall). Each sample, in this order:
 
-1. **Plausibility** (:class:`ArmInputGuard`, the SCARA's :class:`InputGuard`), the joints and
+1. **Plausibility** (:class:`~arc_force_control.core.input_guard.InputGuard`), the joints and
    the force apart: finite values and no jump from the last accepted sample larger than the
    dynamics allow (the measured velocities, the acceleration the joint's torque, gravity and
    the largest force give it anywhere in the workspace, ``max_force_rate``, each plus its
@@ -18,7 +20,7 @@ not the SCARA: zero torque lets it fall). Each sample, in this order:
    ``velocity_limit_scale``, or heading to a limit faster than the stop can stop it
    ``stop_margin`` before it; |F| above the sensor's range or the force ceiling; the tool
    farther than ``max_surface_distance`` from the law's plane; a posture where the law
-   refuses J_r as singular; the SCARA's evidence that the wrench has the wrong sign or
+   refuses J_r as singular; the evidence that the wrench has the wrong sign or
    frame (:class:`~arc_force_control.core.wrench_check.WrenchCheck`: a pull, a force outside
    the friction cone, a force that falls as the tool moves in); a frozen wrench or joint
    state (:mod:`~arc_force_control.core.frozen`). Each latches the stop
@@ -68,27 +70,23 @@ from typing import NamedTuple, Sequence
 
 import numpy as np
 
-from .arm_certificate import arm_certificate
 from .arm_law import SingularPosture
-from .arm_params import ArmSafetyConfig
-from .arm_supervisor import ArmApproachConfig, ArmTaskSupervisor, PHASE_CODES
-from .certificate import CertificateSample
+from .arm_supervisor import ArmTaskSupervisor, PHASE_CODES
+from .certificate import CertificateSample, law_certificate
 from .frozen import FrozenRun
 from .input_guard import InputGuard, Measurement, RejectedInput
-from .safety import CEILING_FACTOR, ContactMonitor, SafetyCounters, SafetyLayer
+from .params import ApproachConfig, SafetyConfig
+from .safety_layer import CEILING_FACTOR, ContactMonitor, SafetyCounters, SafetyLayer
 from .stop import StopReaction
 from .wrench_check import WrenchCheck
 
-__all__ = ['ArmLimits', 'arm_limits', 'ArmInputGuard', 'ArmCommand', 'ArmGuard',
+__all__ = ['ArmLimits', 'arm_limits', 'ArmCommand', 'ArmGuard',
            'arm_internal_names', 'arm_internals', 'STATUS_CODES', 'workspace_postures',
            'unchecked_joints']
 
-#: The integration step after a gap is at most this many sample periods (as the SCARA's).
-MAX_INTEGRATION_SAMPLES = 5.0
-
 
 class ArmLimits(NamedTuple):
-    """Per-joint limits and the guards' scalars, as the SCARA's SafetyConfig names them."""
+    """Per-joint limits and the guards' scalars: what the input guard and the stop read."""
 
     torque_limits: tuple
     joint_position_min: tuple
@@ -135,7 +133,7 @@ def workspace_postures(model, home: np.ndarray, count: int = WORKSPACE_SAMPLES,
                       lo + (hi - lo) * rng.random((count, n))])
 
 
-def arm_limits(model, home: np.ndarray, safety: ArmSafetyConfig, sample_period: float,
+def arm_limits(model, home: np.ndarray, safety: SafetyConfig, sample_period: float,
                payload: tuple[float, float, float] = (0.0, 0.0, 0.0),
                armature: Sequence[float] | None = None) -> ArmLimits:
     """
@@ -271,7 +269,7 @@ class StopServo:
     stiffer than its inertia allows.
     """
 
-    def __init__(self, model, safety: ArmSafetyConfig, sample_period: float,
+    def __init__(self, model, safety: SafetyConfig, sample_period: float,
                  payload: tuple[float, float, float], armature: np.ndarray) -> None:
         self.model, self.T = model, sample_period
         self.payload, self.armature = payload, armature
@@ -307,7 +305,10 @@ def _largest_bandwidth(period: float, delay: int, bandwidth: float) -> float:
 def _not_finite(state) -> str:
     """Return which of the law's state's numbers is not finite ('' if all are)."""
     for name, value in zip(type(state)._fields, state):
-        if isinstance(value, (float, np.ndarray)) and not np.all(np.isfinite(value)):
+        if isinstance(value, float):
+            if not math.isfinite(value):
+                return f'its state {name} is not finite'
+        elif isinstance(value, np.ndarray) and not np.isfinite(value).all():
             return f'its state {name} is not finite'
     return ''
 
@@ -328,18 +329,6 @@ class _Bound(NamedTuple):
 
     delta_e: float
     sample_period: float
-
-
-class ArmInputGuard(InputGuard):
-    """The SCARA's guard on an arm's limits; the singularity is the law's J_r test."""
-
-    def __init__(self, limits: ArmLimits) -> None:
-        self.geometry = None
-        self.config = limits
-
-    def singularity(self, q_: Sequence[float]) -> str:
-        """Return '' (the law refuses an ill-conditioned J_r itself: see ArmGuard)."""
-        return ''
 
 
 class ArmCommand(NamedTuple):
@@ -377,22 +366,29 @@ class ArmGuard:
     CEILING_FACTOR times it); ``payload``: (lightest mass [kg], heaviest mass [kg], inertia
     bound [kg m^2]) of the payload the law allows (:func:`arm_limits`); ``delta_e`` [m/s]:
     the law's bound on the surface's speed, for the wrench check's contact-model test;
-    ``armature`` [kg m^2]: the least rotor inertia of each joint (:func:`arm_limits`).
+    ``armature`` [kg m^2]: the least rotor inertia of each joint (:func:`arm_limits`);
+    ``wrench_parameters``: the parameters that set the wrench's frame and sign, named in the
+    stop's reason when the wrench check finds it wrong.
     """
 
-    def __init__(self, setup, safety: ArmSafetyConfig, sample_period: float,
+    def __init__(self, setup, safety: SafetyConfig, sample_period: float,
                  largest_force: float, payload: tuple[float, float, float] = (0.0, 0.0, 0.0),
-                 delta_e: float = 0.05, approach: ArmApproachConfig | None = None,
+                 delta_e: float = 0.05, approach: ApproachConfig | None = None,
                  sensing_delay: float = 0.0, certificate_window: float = 0.0,
-                 armature: Sequence[float] | None = None) -> None:
+                 armature: Sequence[float] | None = None,
+                 wrench_parameters: str = 'ft_frame, ft_sign') -> None:
         self.setup = setup
         self.safety = safety
         self.T = sample_period
         self.n = setup.model.n
         self.limits = arm_limits(setup.model, setup.home, safety, sample_period, payload,
                                  armature)
+        self._payload, self._armature = payload, armature
+        self._delta_e, self._largest = delta_e, largest_force
+        self._certificate_window = certificate_window
+        self.wrench_parameters = wrench_parameters
         self.counters = SafetyCounters()
-        self.guard = ArmInputGuard(self.limits)
+        self.guard = InputGuard(self.limits)
         self.layer = SafetyLayer(self.limits.torque_limits,
                                  timeout_samples=safety.input_timeout_samples,
                                  safe_command=safety.safe_command,
@@ -401,12 +397,11 @@ class ArmGuard:
         self.contact = ContactMonitor(safety, self.counters)
         self.stop = StopReaction(self.limits, sample_period, self.limits.servo.gains)
         self.wrench = WrenchCheck(safety, _Bound(delta_e, sample_period))
-        self.ceiling = (safety.max_contact_force if safety.max_contact_force > 0.0
-                        else min(CEILING_FACTOR * largest_force, safety.max_force))
-        self.supervisor = ArmTaskSupervisor(setup, approach or ArmApproachConfig(),
+        self.set_largest_force(largest_force)   # the force ceiling, the relief's force
+        self.supervisor = ArmTaskSupervisor(setup, approach or ApproachConfig(),
                                             setup.gains.theta_min, sensing_delay)
         self._handoff = None            # (the approach's integral torque, first contact's t)
-        self.certificate = arm_certificate(setup, certificate_window)
+        self.certificate = law_certificate(setup, certificate_window)
         self._uncertified = None        # the last law sample, until certify() checks it
         if self.supervisor.phase == 'approach':
             self.contact.in_contact = False
@@ -416,6 +411,7 @@ class ArmGuard:
         self._suspect: Measurement | None = None
         self._refused_run = 0           # consecutive refused samples
         self._restart = False           # restart the law by (57) at the next sample
+        self.restart_desired = None     # the desired trajectories of that restart (None: kept)
         self._blind_since: float | None = None   # the first sample without joint states
         self.blind_ended = False        # the blind fallback has turned to zero torque
         self._read_q: np.ndarray | None = None   # the newest finite posture read (refused)
@@ -429,22 +425,78 @@ class ArmGuard:
         self._relieved = 0.0            # [m] the stop's reference moved out along the normal
         self._e1 = np.zeros(self.n)
         self._e1[0] = 1.0               # the task's normal row
-        self.relief_force = (safety.stop_relief_force if safety.stop_relief_force > 0.0
-                             else largest_force)
         self._nan = np.full(self.n, math.nan)
         self._zero = np.zeros(self.n)
+
+    # ------------------------------------------------------------------ live changes
+    def replace_law(self, setup, delta_e: float | None = None) -> None:
+        """
+        Run the law of ``setup`` from the next sample on: new gains, mode or trajectories.
+
+        The robot is the same (its model and limits stay); the law's state and estimates
+        are kept (a change that needs it asks for a restart: :attr:`restart_desired`,
+        :meth:`request_restart`). The online check of Theorem 1 starts afresh on the new
+        gains. ``delta_e`` [m/s]: the new law's bound on the surface's speed.
+        """
+        self.setup = setup
+        self.supervisor.setup = setup
+        self.supervisor.theta_min = setup.gains.theta_min
+        self.certificate = law_certificate(setup, self._certificate_window)
+        if delta_e is not None:
+            self._delta_e = delta_e
+            self.wrench.configure(self.safety, _Bound(delta_e, self.T))
+
+    def set_largest_force(self, largest_force: float) -> None:
+        """Take a new largest |f_nd| [N] of the task: the default force ceiling follows it."""
+        self._largest = largest_force
+        safety = self.safety
+        self.ceiling = (safety.max_contact_force if safety.max_contact_force > 0.0
+                        else min(CEILING_FACTOR * largest_force, safety.max_force))
+        self.relief_force = (safety.stop_relief_force if safety.stop_relief_force > 0.0
+                             else largest_force)
+
+    def configure_safety(self, safety: SafetyConfig) -> None:
+        """
+        Use new safety parameters from the next sample on.
+
+        The limits are derived again; the law's state, the counters, the contact state, a
+        latched stop (its reason; its reference too while the reaction stays the same) and
+        the watchdog's state are kept.
+        """
+        limits = arm_limits(self.setup.model, self.setup.home, safety, self.T, self._payload,
+                            self._armature)
+        old_layer, old_stop = self.layer, self.stop
+        self.safety, self.limits = safety, limits
+        self.guard = InputGuard(limits)
+        self.layer = SafetyLayer(limits.torque_limits,
+                                 timeout_samples=safety.input_timeout_samples,
+                                 safe_command=safety.safe_command,
+                                 fault_factor=safety.torque_fault_factor,
+                                 counters=self.counters)
+        self.layer.tripped, self.layer.last_command = old_layer.tripped, old_layer.last_command
+        self.layer._since_input = old_layer._since_input
+        self.contact.config = safety
+        self.stop = StopReaction(limits, self.T, limits.servo.gains)
+        self.stop.reason = old_stop.reason
+        if old_stop.config.safe_reaction == safety.safe_reaction:
+            self.stop.anchor, self.stop.last_t = old_stop.anchor, old_stop.last_t
+        self.wrench.configure(safety, _Bound(self._delta_e, self.T))
+        self.frozen_wrench = FrozenRun(safety.frozen_force_tolerance)
+        self.set_largest_force(self._largest)
 
     # ------------------------------------------------------------------ pieces
     def integration_step(self, t: float) -> float:
         """
         Return the time the law integrates over: since the last accepted sample.
 
-        T exactly within 1 ns of it, at most MAX_INTEGRATION_SAMPLES T.
+        T exactly within 1 ns of it, at most ``max_integration_samples`` T.
         """
         if self.last is None:
             return self.T
         dt = t - self.last.t
-        return self.T if abs(dt - self.T) <= 1e-9 else min(dt, MAX_INTEGRATION_SAMPLES * self.T)
+        if abs(dt - self.T) <= 1e-9:
+            return self.T
+        return min(dt, self.safety.max_integration_samples * self.T)
 
     def gravity(self, q: np.ndarray) -> np.ndarray:
         """
@@ -614,7 +666,7 @@ class ArmGuard:
         q = np.asarray(m.q)
         if force_ok and self.stop.anchor is not None:
             self._relieve(m, q)
-        tau = self.stop.command(m.t, m.q, m.qd, False, tuple(self.gravity(q)))
+        tau = self.stop.command(m.t, m.q, m.qd, tuple(self.gravity(q)))
         self.layer.last_command = tau
         self.last = m
         self.counters.samples += 1
@@ -628,7 +680,7 @@ class ArmGuard:
         if pressing <= self.relief_force or self._relieved >= c.stop_relief_travel:
             return
         step = min(c.stop_relief_speed * self.T, c.stop_relief_travel - self._relieved)
-        jac = s.task.evaluate(0.0, q, np.asarray(m.qd, dtype=float)).J
+        jac = s.task.evaluate(m.t, q, np.asarray(m.qd, dtype=float)).J
         try:
             dq = np.linalg.solve(jac, step * self._e1)
         except np.linalg.LinAlgError:
@@ -815,7 +867,8 @@ class ArmGuard:
         # a property of the measurements: counted whatever the law does
         wrong = self.wrench.update(f_n, m.force_xy, r_f, m.t)
         if wrong:
-            return self._start_stop(m, f'{wrong}: the wrench has the wrong sign or frame')
+            return self._start_stop(m, f'{wrong}: the wrench has the wrong sign or frame '
+                                       f'(check {self.wrench_parameters})')
         frozen = self._frozen(m, reading, tip)
         if frozen:
             return self._start_stop(m, frozen)
@@ -832,7 +885,7 @@ class ArmGuard:
         event = ''
         if sup.phase == 'approach':
             if sup.retract_requested:   # an approach called off: back out, then hold
-                sup.start_retract(q)
+                sup.start_retract(q, m.t)
                 return self._supervised(m, q, qd, f_n, event='retract')
             detection, touched = sup.propose_contact(m.t, f_n)
             if not touched:   # judged against the free-air tare: arm_supervisor's 2.-4.
@@ -848,7 +901,7 @@ class ArmGuard:
         elif sup.phase in ('retract', 'hold'):
             return self._supervised(m, q, qd, f_n)
         elif sup.retract_due(m.t):
-            sup.start_retract(q)
+            sup.start_retract(q, m.t)
             return self._supervised(m, q, qd, f_n, event='retract')
         proposal = self.contact.propose(f_n)
         freeze = not proposal[0] or f_n >= self.safety.contact_lost_force
@@ -860,7 +913,7 @@ class ArmGuard:
             if start is None:
                 start = law.initial_state(m.t, q, qd, f_n, origin=self.origin)
             elif restarted:
-                start = law.restart(start, m.t, q, qd, f_n)
+                start = law.restart(start, m.t, q, qd, f_n, self.restart_desired)
             tau, new, diag = law.step(start, m.t, q, qd, f_n, freeze=freeze,
                                       dt=None if restarted else self.integration_step(m.t))
             tau_law = tau
@@ -887,6 +940,7 @@ class ArmGuard:
         self.state = new
         self.last = m
         self._restart = False
+        self.restart_desired = None
         if sup.contact_since is None:
             sup.contact_since = m.t
         sup.phase = 'contact' if proposal[0] else 'lost'

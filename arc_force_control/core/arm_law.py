@@ -82,7 +82,7 @@ from .projection import clip, outer_bounds
 from .trajectories import desired_force, desired_motion, FilteredTrajectory, Harmonic
 
 __all__ = ['VectorGains', 'VectorState', 'VectorDiagnostics', 'VectorLaw', 'LAW_MODES',
-           'task_regressors', 'SingularPosture']
+           'task_regressors', 'nominal_task_inertia', 'SingularPosture']
 
 LAW_MODES = ('arc', 'drc', 'ac', 'hybrid', 'admittance')
 
@@ -110,6 +110,21 @@ def task_regressors(dynamics, jinv: np.ndarray, k, q: np.ndarray, qd: np.ndarray
     y, known = dynamics.regressor(q, qd, qr_d, qr_dd)
     jt = jinv.T
     return jt @ y, (jt @ known if dynamics.has_known_part else known)
+
+
+def nominal_task_inertia(task, dynamics, q: np.ndarray, beta: np.ndarray) -> np.ndarray:
+    """
+    Return M_r = J_r^-T M(q) J_r^-1 (n, n) with the parameters pi_0 + P beta, symmetrized.
+
+    Any robot: ``task`` its task coordinates, ``dynamics`` its joint dynamics' regressors.
+    """
+    jinv = np.linalg.inv(task.evaluate(0.0, q, np.zeros(len(q))).J)
+    cols = []
+    for a in jinv.T:     # M J_r^-1, column by column: M a = Y_M(a) beta + k_M(a)
+        y, known = dynamics.inertia(q, a)
+        cols.append(y @ beta + known)
+    m_r = jinv.T @ np.column_stack(cols)
+    return 0.5 * (m_r + m_r.T)
 
 
 def _array(x, n=None) -> np.ndarray:

@@ -26,12 +26,12 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 from .params import (_p, _positive, _Section, config_dir, ConfigError, INTERNALS_EVERY,
-                     INTERNALS_EVERY_HELP, read_params_files, SensorConfig, SimLoopConfig,
-                     specs)
+                     INTERNALS_EVERY_HELP, read_params_files, SafetyConfig, SensorConfig,
+                     SimLoopConfig, specs)
 
 __all__ = ['ArmConfig', 'ArmControllerConfig', 'ArmPlantConfig', 'ARM_ROBOTS', 'UNKNOWNS',
            'load_arm_config', 'load_arm_plant_config', 'arm_config_dir', 'ARM_SCENARIOS',
-           'gain_family', 'ArmSensorConfig', 'split_plant_overrides', 'ArmSafetyConfig',
+           'gain_family', 'ArmSensorConfig', 'split_plant_overrides',
            'load_arm_safety', 'ArmSimNodeConfig', 'ArmControllerNodeConfig', 'CONTROLLER_NODE',
            'ArmDrillConfig', 'FAULT_DRILLS', 'arm_plant_files']
 
@@ -325,160 +325,6 @@ class ArmSensorConfig(SensorConfig):
 
 
 @dataclass(frozen=True)
-class ArmSafetyConfig(_Section):
-    """
-    The safety layer on an arm: the SCARA's, on n joints, with limits from the URDF.
-
-    Its parts (:mod:`~arc_force_control.core.arm_guard`): the output stage (torque limits =
-    the URDF's effort limits times ``torque_limit_scale``; a torque beyond
-    ``torque_fault_factor`` times its limit, or a non-finite one, is a fault that latches
-    the stop); the plausibility guards (a jump the dynamics cannot make is refused for that
-    sample, ``safe_command`` goes out, a run of them latches the stop); the latched stop on
-    a state that must not go on (a joint at or heading to its URDF limit, faster than its
-    URDF velocity limit times ``velocity_limit_scale``, |F| above the force ceiling, the
-    tool too far from the plane, a posture the law refuses as singular, a wrench of the
-    wrong sign or frame, a frozen sensor), its servo and its relief; the blind fallback
-    without joint states; the end of an activation; contact with the SCARA's hysteresis
-    and debounce.
-    """
-
-    SECTION = 'arm_safety'
-    torque_limit_scale: float = _p(1.0, 'torque limits = this times the URDF effort limits',
-                                   lo=0.01, hi=1.0)
-    torque_fault_factor: float = _p(3.0, 'a torque beyond this many times its limit is a fault',
-                                    lo=1.0, hi=100.0)
-    safe_command: str = _p('hold', 'command of a refused sample (a glitch, at most '
-                           'refusal_stop_samples in a row before the stop latches): hold (the '
-                           'last one sent; an arm in contact must not drop) or zero',
-                           choices=('hold', 'zero'))
-    contact_lost_force: float = _p(0.0, 'f_n at or above this means no contact', 'N',
-                                   lo=-1000.0, hi=1000.0)
-    contact_force: float = _p(-0.5, 'f_n at or below this means contact', 'N', lo=-1000.0,
-                              hi=1000.0)
-    contact_debounce_samples: int = _p(3, 'consecutive samples that change the contact state',
-                                       lo=1, hi=10000)
-    safe_reaction: str = _p('hold', 'the latched stop: hold (a joint servo, with the gravity '
-                            'torque of the current estimates, on a reference that decelerates '
-                            'to rest at stop_deceleration and stays there, whatever pushes), '
-                            'brake (joint damping and the gravity torque) or zero (no torque: '
-                            'the arm falls unless its brakes engage)',
-                            choices=('hold', 'brake', 'zero'))
-    stop_relief_force: float = _p(0.0, 'the stop relieves a clamp: while the tool presses on '
-                                  'the surface harder than this, its reference moves out '
-                                  'along the normal (0: the largest |f_nd| of the task)', 'N',
-                                  lo=0.0, hi=1e5)
-    stop_relief_speed: float = _positive(0.01, "the relief's speed out along the normal", 'm/s')
-    stop_relief_travel: float = _p(0.01, "the relief's travel at most, in all", 'm', lo=0.0,
-                                   hi=0.5)
-    blind_hold: float = _p(0.05, 'without joint states (none for input_timeout_samples, or '
-                           'refused once the stop latched) no feedback is possible: the '
-                           'gravity torque of the last accepted posture is sent this long, '
-                           'then zero torque, for the drive to hold the arm (its brakes, or its '
-                           'own gravity compensation)', 's', lo=0.0, hi=10.0)
-    end_reaction: str = _p('stop_then_zero', 'what deactivation, a lifecycle error and exit '
-                           'send: stop_then_zero (the stop for end_hold on the joint states '
-                           'that still come, then zero torque: for a drive whose brakes or '
-                           'own gravity compensation take over, or a next controller that '
-                           'holds), stop_then_gravity (the stop, then the gravity torque of '
-                           'the posture reached as the last command: a forward command '
-                           'controller keeps it, open loop, until another controller takes '
-                           'over) or zero (zero torque at once, the ros2_control convention: '
-                           'only where the drive holds the arm itself)',
-                           choices=('stop_then_zero', 'stop_then_gravity', 'zero'))
-    end_hold: float = _p(0.3, 'how long the stop runs at deactivation, error and exit before '
-                         'the end command of end_reaction', 's', lo=0.0, hi=10.0)
-    frozen_wrench_samples: int = _p(25, 'a frozen F/T sensor: this many samples in a row '
-                                    'whose force reading (as the sensor reports it, before '
-                                    'the tare and the rotation) did not change by more than '
-                                    'frozen_force_tolerance, while the tool moved farther than '
-                                    'frozen_travel, latch the stop (core/frozen.py); 0: off',
-                                    lo=0, hi=100000)
-    frozen_force_tolerance: float = _p(0.0, 'a force reading that changed by at most this on '
-                                       'every axis counts as unchanged (0: only an identical '
-                                       "one; a live sensor's noise changes every reading)", 'N',
-                                       lo=0.0, hi=100.0)
-    frozen_zero_exempt: bool = _p(False, 'a force reading of exactly zero on every axis is '
-                                  'not counted as frozen: only for a simulated exact sensor '
-                                  'at the tool tip, which reads that in free air (a real '
-                                  "sensor's noise never does; a dead one often does)")
-    frozen_travel: float = _p(0.0005, 'a frozen force reading counts once the tool has moved '
-                              'this far since it stopped changing (in contact the force must '
-                              'then change)', 'm', lo=0.0, hi=1.0)
-    frozen_joint_samples: int = _p(25, 'a frozen joint state: this many samples in a row with '
-                                   'every position and velocity identical, while a velocity '
-                                   'reads nonzero or the task moves the tool, latch the stop; '
-                                   '0: off', lo=0, hi=100000)
-    stop_bandwidth: float = _positive(100.0, "hold: the stop's joint servo, K = w^2 M-, "
-                                      "D = 2 w M- with M- the lightest arm's inertia "
-                                      'matrix at the posture it stops at, critically damped '
-                                      'there; w lowered where the sampled servo with '
-                                      'stop_delay_samples of delay needs it '
-                                      '(core/arm_guard.py)', 'rad/s')
-    stop_delay_samples: int = _p(2, "the stop's servo is made stable with this many samples "
-                                 'of delay between a joint state and the torque it commands '
-                                 "(a driver's cycle, a topic's; core/arm_guard.py)", lo=0,
-                                 hi=10)
-    stop_deceleration: float = _positive(40.0, "deceleration of the stop's reference (pi "
-                                         'rad/s to rest in 79 ms), less on a joint whose '
-                                         'torque cannot give it with half its margin over '
-                                         'gravity and the heaviest payload '
-                                         '(core/arm_guard.py); a joint whose stopping point '
-                                         'lies past its limit is stopped now', 'rad/s^2')
-    refusal_stop_samples: int = _p(25, 'this many consecutive refused samples latch the stop '
-                                   "(50 ms at 500 Hz: the SCARA watchdog's timeout); the "
-                                   'safe command holds until then', lo=1, hi=100000)
-    stop_margin: float = _p(0.05, 'the stop aims to end this far inside each URDF joint '
-                            'limit, and starts when a joint would otherwise stop closer', 'rad',
-                            lo=0.0, hi=1.0)
-    velocity_limit_scale: float = _p(1.0, 'a joint faster than this times its URDF velocity '
-                                     'limit latches the stop', lo=0.01, hi=10.0)
-    acceleration_factor: float = _positive(2.0, 'a velocity jump between consecutive samples '
-                                           'is refused beyond this times the acceleration '
-                                           'the effort limits and max_force at the tool '
-                                           "give the joint through the lightest arm's M^-1 "
-                                           '(the start posture)')
-    jump_tolerance_position: float = _p(0.01, 'allowance added to each position jump bound '
-                                        '(encoder noise)', 'rad', lo=0.0, hi=10.0)
-    jump_tolerance_velocity: float = _p(0.5, 'allowance added to each velocity jump bound',
-                                        'rad/s', lo=0.0, hi=1000.0)
-    max_force: float = _positive(1000.0, "the sensor's range: a larger |F| that did not jump "
-                                 'there latches the stop', 'N')
-    max_force_rate: float = _positive(1e5, 'largest |dF/dt| between consecutive samples',
-                                      'N/s')
-    jump_tolerance_force: float = _p(10.0, 'allowance added to the force jump bound (sensor '
-                                     'noise)', 'N', lo=0.0, hi=1e5)
-    max_contact_force: float = _p(0.0, '|F| above this latches the stop. 0: 2 x the largest '
-                                  '|f_nd| of the task, at most max_force', 'N', lo=0.0, hi=1e6)
-    max_surface_distance: float = _positive(0.1, "the tool farther than this from the law's "
-                                            'plane (|r_f|) latches the stop', 'm')
-    wrong_sign_force: float = _positive(4.0, 'allowance of the wrong-sign / wrong-frame tests '
-                                        '(core/wrench_check.py): evidence per sample beyond '
-                                        'it accumulates', 'N')
-    wrong_sign_evidence: float = _positive(50.0, 'accumulated evidence that latches the stop: '
-                                           'a pull, a force outside the friction cone, or a '
-                                           'force that falls as the tool moves into the '
-                                           'surface', 'N')
-    friction_cone_ratio: float = _positive(1.0, 'largest |f_t| / |f_n| the surface can exert '
-                                           '(above any friction coefficient the law allows)')
-    input_timeout_samples: int = _p(25, 'real time: sample periods without a new joint state '
-                                    'and wrench after which the watchdog latches the stop '
-                                    "(without joint states: blind_hold's fallback); joint "
-                                    'states without a wrench that pairs for as long latch '
-                                    'it too', lo=1, hi=100000)
-    max_stamp_skew: float = _positive(0.0025, 'real time: a joint state and a wrench whose '
-                                      'stamps differ by at most this make one sample', 's')
-
-    def _check(self) -> None:
-        self._require(self.contact_force < self.contact_lost_force,
-                      f'contact_force = {self.contact_force!r} must be below '
-                      f'contact_lost_force = {self.contact_lost_force!r} (the hysteresis)')
-        self._require(self.refusal_stop_samples <= self.input_timeout_samples,
-                      f'refusal_stop_samples = {self.refusal_stop_samples!r} must be at most '
-                      f'input_timeout_samples = {self.input_timeout_samples!r}: a torque held '
-                      'for refused samples must not outlive the input timeout')
-
-
-@dataclass(frozen=True)
 class ArmSimNodeConfig(SimLoopConfig):
     """
     The arm sim node's clock (the SCARA sim's, :class:`SimLoopConfig`) and its sample.
@@ -626,9 +472,9 @@ def load_arm_config(robot: str, files: Iterable[str | Path] | None = None,
     return arm, law
 
 
-def load_arm_safety(overrides: Mapping[str, Any] | None = None) -> 'ArmSafetyConfig':
+def load_arm_safety(overrides: Mapping[str, Any] | None = None) -> 'SafetyConfig':
     """Return the arm's safety configuration: its defaults with ``overrides``."""
-    return ArmSafetyConfig.from_params(dict(overrides or {}))
+    return SafetyConfig.from_params(dict(overrides or {}))
 
 
 def arm_plant_files(scenario: str, robot: str | None = None) -> list[Path]:
@@ -667,7 +513,7 @@ def load_arm_plant_config(scenario: str, overrides: Mapping[str, Any] | None = N
 def split_plant_overrides(values: Mapping[str, Any]) -> tuple[dict, dict, dict, dict]:
     """Split ``--set`` values into (arm and law, plant, sensor, safety) parameters by name."""
     plant, sensor = set(specs(ArmPlantConfig)), set(specs(ArmSensorConfig))
-    safety = set(specs(ArmSafetyConfig))
+    safety = set(specs(SafetyConfig))
     return ({k: v for k, v in values.items() if k not in plant | sensor | safety},
             {k: v for k, v in values.items() if k in plant},
             {k: v for k, v in values.items() if k in sensor},

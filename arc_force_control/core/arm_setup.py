@@ -25,7 +25,7 @@ from math import pi
 
 import numpy as np
 
-from .arm_law import VectorGains, VectorLaw
+from .arm_law import nominal_task_inertia, VectorGains, VectorLaw
 from .arm_model import ArmModel
 from .arm_params import ArmConfig, ArmControllerConfig
 from .joint_dynamics import ArmDynamics
@@ -35,7 +35,7 @@ from .robot_model import Setup
 from .task_coordinates import Plane, PlaneTask
 from .trajectories import Harmonic
 
-__all__ = ['build_arm_law', 'row_groups', 'desired_path', 'nominal_task_inertia']
+__all__ = ['build_arm_law', 'row_groups', 'desired_path']
 
 
 def row_groups(n: int) -> list[int]:
@@ -59,18 +59,6 @@ def _vartheta_box(params: ParameterSet, config: ArmControllerConfig):
         hi.append(1.0)
     pairs = [sorted((ke[0] * a, ke[0] * b, ke[1] * a, ke[1] * b)) for a, b in zip(lo, hi)]
     return np.array([p[0] for p in pairs]), np.array([p[-1] for p in pairs])
-
-
-def nominal_task_inertia(task: PlaneTask, dynamics: ArmDynamics, q: np.ndarray,
-                         beta: np.ndarray) -> np.ndarray:
-    """Return M_r = J_r^-T M(q) J_r^-1 (n, n) with the parameters pi_0 + P beta, symmetrized."""
-    jinv = np.linalg.inv(task.evaluate(0.0, q, np.zeros(len(q))).J)
-    cols = []
-    for a in jinv.T:     # M J_r^-1, column by column: M a = Y_M(a) beta + k_M(a)
-        y, known = dynamics.inertia(q, a)
-        cols.append(y @ beta + known)
-    m_r = jinv.T @ np.column_stack(cols)
-    return 0.5 * (m_r + m_r.T)
 
 
 def build_arm_law(arm: ArmConfig, config: ArmControllerConfig, urdf: str | None = None,

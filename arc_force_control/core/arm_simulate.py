@@ -39,17 +39,16 @@ import numpy as np
 
 from .arm_guard import ArmGuard
 from .arm_model import ArmModel
-from .arm_params import (ArmConfig, ArmControllerConfig, ArmPlantConfig, ArmSafetyConfig,
-                         ArmSensorConfig, load_arm_config, load_arm_plant_config)
+from .arm_params import (ArmConfig, ArmControllerConfig, ArmPlantConfig, ArmSensorConfig,
+                         load_arm_config, load_arm_plant_config)
 from .arm_plant import ArmPlant, JointFriction, Payload
 from .arm_setup import build_arm_law
-from .arm_supervisor import ArmApproachConfig
 from .encoders import EncoderModel
 from .ft_sensor import SensorModel
 from .lag import FirstOrderLag
-from .params import ConfigError
+from .params import ApproachConfig, ConfigError, SafetyConfig
 from .robot_model import Setup
-from .safety import SafetyCounters
+from .safety_layer import SafetyCounters
 from .simulate import Log
 from .task_coordinates import Plane, rotation_log
 from .tool_wrench import payload_inertia, ToolWrench
@@ -252,9 +251,9 @@ class ArmSimulation:
         The law (default: ``controller.mode``).
     sensor : ArmSensorConfig, optional
         What the sensors report (default: exact).
-    safety : ArmSafetyConfig, optional
+    safety : SafetyConfig, optional
         The safety layer's parameters (default: its defaults).
-    approach : ArmApproachConfig, optional
+    approach : ApproachConfig, optional
         The phases around the law (default: it starts in contact).
     initial_gap : float [m], optional
         > 0: the tool starts that far above the table (with ``start_phase: approach``).
@@ -266,8 +265,8 @@ class ArmSimulation:
 
     def __init__(self, arm: ArmConfig, controller: ArmControllerConfig, plant: ArmPlantConfig,
                  mode: str | None = None, sensor: ArmSensorConfig | None = None,
-                 safety: ArmSafetyConfig | None = None,
-                 approach: ArmApproachConfig | None = None, initial_gap: float = 0.0,
+                 safety: SafetyConfig | None = None,
+                 approach: ApproachConfig | None = None, initial_gap: float = 0.0,
                  force_lowpass: float = 0.0) -> None:
         self.arm, self.controller, self.plant_config = arm, controller, plant
         urdf = arm.load_urdf()
@@ -281,7 +280,7 @@ class ArmSimulation:
                                 urdf, initial_gap)
         self.plant = self.sim.plant
         self.force_sensor = self.sim.force_sensor
-        self.safety = safety or ArmSafetyConfig()
+        self.safety = safety or SafetyConfig()
         if self.sim.tool is None and not self.safety.frozen_zero_exempt:
             # the exact sensor at the tip reads exactly zero in free air: no frozen sensor
             self.safety = dataclasses.replace(self.safety, frozen_zero_exempt=True)
@@ -446,7 +445,7 @@ def simulate_arm(robot: str, scenario: str, mode: str | None = None, duration: f
     plant = load_arm_plant_config(scenario, plant_overrides, robot)
     sim = ArmSimulation(arm, controller, plant, mode,
                         ArmSensorConfig.from_params(dict(sensor or {})),
-                        ArmSafetyConfig.from_params(dict(safety or {})),
+                        SafetyConfig.from_params(dict(safety or {})),
                         force_lowpass=force_lowpass)
     n = int(round(duration / controller.sample_period))
     rows = []

@@ -1,8 +1,8 @@
 """
-The task around the law on an arm: approach the surface, press and track, retract and hold.
+The task around the law, for every robot: approach the surface, press and track, retract, hold.
 
-The SCARA's supervisor (:mod:`~arc_force_control.core.supervisor`, the same phases
-:data:`~arc_force_control.core.supervisor.PHASES`) on a 6- or 7-joint arm:
+The same for every robot (the SCARA's two joints, an arm's six or seven); its phases
+:data:`PHASES`:
 
 * ``approach``: the tool starts off the surface. A task-space velocity loop first holds it
   where it is (the settle), then moves it along the plane's outer normal towards the
@@ -92,90 +92,24 @@ reason: the safety layer latches its stop, which holds the tool where it is.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from math import sqrt
 from typing import NamedTuple
 
 import numpy as np
 
-from .arm_law import task_regressors
-from .arm_setup import nominal_task_inertia
-from .params import _p, _positive, _Section
-from .supervisor import PHASES
+from .arm_law import nominal_task_inertia, task_regressors
+from .params import ApproachConfig
 
-__all__ = ['ArmApproachConfig', 'ArmTaskSupervisor', 'ApproachTare', 'PHASES', 'PHASE_CODES',
+__all__ = ['ArmTaskSupervisor', 'ApproachTare', 'PHASES', 'PHASE_CODES',
            'lifting_parameters']
 
+#: The task's phases, in the order of their numbers on the internals (``phase``).
+PHASES = ('approach', 'contact', 'lost', 'retract', 'hold')
 #: The numbers the phases have on the internals (``phase``).
 PHASE_CODES = {p: float(i) for i, p in enumerate(PHASES)}
 
 #: The minimum-jerk ramp's peak rate: max ds/dtau of 10 tau^3 - 15 tau^4 + 6 tau^5.
 RAMP_PEAK = 1.875
-
-
-@dataclass(frozen=True)
-class ArmApproachConfig(_Section):
-    """The phases around the law on an arm: approach, retract, hold."""
-
-    SECTION = 'arm_approach'
-    start_phase: str = _p('contact', 'contact: the tool starts pressing and the law runs from '
-                          'the first sample; approach: it starts off the surface and moves in '
-                          'first', choices=('contact', 'approach'))
-    approach_speed: float = _positive(0.01, 'largest approach speed along the normal '
-                                      '(less where max_impact_force needs it)', 'm/s')
-    max_impact_force: float = _positive(10.0, 'the first-contact peak force the approach '
-                                        'speed is limited for, on the stiffest surface the '
-                                        'law allows (1 / theta_min), the threshold included',
-                                        'N')
-    approach_contact_force: float = _p(-1.0, 'first contact: the mean of f_n less its tare '
-                                       'over approach_average_samples at or below this (or '
-                                       "below the noise's threshold, if that is lower)", 'N',
-                                       lo=-100.0, hi=0.0, hi_open=True)
-    approach_debounce_samples: int = _p(2, 'samples in a row that make first contact', lo=1,
-                                        hi=1000)
-    approach_average_samples: int = _p(8, 'first contact judges the mean of this many '
-                                       'samples of f_n less its tare', lo=1, hi=1000)
-    approach_tare_samples: int = _p(100, 'the tare: the mean f_n of this many samples with '
-                                    'the tool held still, their spread the noise', lo=2,
-                                    hi=100000)
-    approach_noise_factor: float = _p(5.0, 'the threshold is at least this many times the '
-                                      "spread of the detector's mean over the tare", lo=0.0,
-                                      hi=100.0)
-    approach_still_travel: float = _positive(1e-4, 'the tool is still for the tare when it '
-                                             'moved less than this along the normal over '
-                                             'the tare samples', 'm', hi=0.1)
-    approach_max_travel: float = _p(0.02, 'the approach moving the tool this far in along '
-                                    'the normal from where it started, without contact, '
-                                    'latches the stop: a dead sensor, or no surface where it '
-                                    'should be (start it a few mm above the surface)', 'm',
-                                    lo=0.0, hi=0.5)
-    approach_ramp: float = _p(0.2, 'the approach speed rises from 0 over this long (a '
-                              'minimum-jerk ramp; the threshold is widened by the m a it '
-                              'allows meanwhile)', 's', lo=0.0, hi=10.0)
-    approach_gain: float = _positive(10.0, 'k of the loop: the position rows (and the hold) '
-                                     'move back at k times their error', '1/s')
-    approach_settle: float = _p(0.3, 'the approach first holds the tool at least this long '
-                                '(and until it is still), the integral taking up what the '
-                                'model lacks, before it moves in', 's', lo=0.0, hi=10.0)
-    max_rate: float = _positive(0.05, 'largest rate the loop corrects a held row with (m/s '
-                                'along the plane, rad/s turning)', 'm/s, rad/s')
-    handoff_fade: float = _p(0.5, "at first contact what the loop applies beyond the law's "
-                             'model fades out over this long into the law (0: dropped at '
-                             'once)', 's', lo=0.0, hi=10.0)
-    approach_bandwidth: float = _positive(100.0, 'omega_a of the loop: its damping K = '
-                                          '(omega_a / omega_z) K_z, its integral gain '
-                                          'omega_a / 4 (critically damped)', 'rad/s')
-    retract_speed: float = _positive(0.01, 'speed out along the normal', 'm/s')
-    retract_gap: float = _p(0.01, 'the retract holds this far beyond where the force was '
-                            'released', 'm', lo=0.0, hi=0.5)
-    task_duration: float = _p(0.0, 'retract this long after first contact (0: only on '
-                              '~/retract)', 's', lo=0.0)
-
-    def _check(self) -> None:
-        self._require(self.approach_tare_samples > self.approach_average_samples,
-                      f'approach_tare_samples = {self.approach_tare_samples} must exceed '
-                      f'approach_average_samples = {self.approach_average_samples}: the '
-                      "noise is the spread of the detector's means over the tare")
 
 
 class ApproachTare(NamedTuple):
@@ -238,7 +172,7 @@ class ArmTaskSupervisor:
     ----------
     setup : Setup
         The law and its arm (:func:`~arc_force_control.core.arm_setup.build_arm_law`).
-    config : ArmApproachConfig
+    config : ApproachConfig
     theta_min : float
         The law's smallest compliance: k_max = 1 / theta_min.
     sensing_delay : float [s]
@@ -247,7 +181,7 @@ class ArmTaskSupervisor:
 
     """
 
-    def __init__(self, setup, config: ArmApproachConfig, theta_min: float,
+    def __init__(self, setup, config: ApproachConfig, theta_min: float,
                  sensing_delay: float = 0.0) -> None:
         self.setup = setup
         self.config = config
@@ -277,7 +211,7 @@ class ArmTaskSupervisor:
         self._e1 = np.zeros(n)
         self._e1[0] = 1.0
 
-    def reconfigure(self, config: ArmApproachConfig) -> None:
+    def reconfigure(self, config: ApproachConfig) -> None:
         """Use new settings from the next sample on; the phase and the tare are kept."""
         self.config = config
 
@@ -352,17 +286,17 @@ class ArmTaskSupervisor:
         return self.retract_requested or (
             d > 0.0 and self.contact_since is not None and t - self.contact_since >= d)
 
-    def start_retract(self, q: np.ndarray) -> None:
-        """Leave the surface from where the tool is now."""
+    def start_retract(self, q: np.ndarray, t: float = 0.0) -> None:
+        """Leave the surface from where the tool is now (at time t [s]: the surface then)."""
         self.phase = 'retract'
         self.retract_requested = False
-        self._target = self._r(q)
+        self._target = self._r(q, t)
         self._hold_f = None
         self._iz = np.zeros(len(q))
         self._since = None
 
-    def _r(self, q: np.ndarray) -> np.ndarray:
-        return self.setup.task.evaluate(0.0, q, np.zeros(len(q))).r.copy()
+    def _r(self, q: np.ndarray, t: float) -> np.ndarray:
+        return self.setup.task.evaluate(t, q, np.zeros(len(q))).r.copy()
 
     # ------------------------------------------------------------------ the approach
     def threshold(self) -> float:
@@ -452,7 +386,7 @@ class ArmTaskSupervisor:
         s, c = self.setup, self.config
         q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
         beta = np.asarray(beta, dtype=float)
-        k = s.task.evaluate(0.0, q, qd)
+        k = s.task.evaluate(t, q, qd)   # the surface at t: a moving one, the SCARA's
         jinv = np.linalg.inv(k.J)
         if self._target is None:
             self._target = k.r.copy()
@@ -508,6 +442,10 @@ class ArmTaskSupervisor:
         damping = self._damping()
         integral = 0.25 * c.approach_bandwidth * (damping @ self._iz)
         u_r = yb @ model + fb - damping @ z2 - integral
+        if phase == 'retract' and hold_f is None:
+            # still pressed: the loop takes over the measured normal force the law held,
+            # so the surface's spring does not throw the tool out and its integral back in
+            u_r[0] += f_n
         tau = k.J.T @ u_r
         if not np.all(np.isfinite(tau)):
             raise ValueError(f'the {self.phase} loop gave a non-finite torque')

@@ -21,10 +21,10 @@ term's metric and S the motion metric, the identity where the law has none.) Thi
 is normalized by K_z; docs/certificate.md writes the SCARA's unnormalized, k_r [kg] >=
 lambda_max(M_r) with the rate 2 lambda_min(K_z) / k_r, and so does :func:`a_priori_bound`.
 k_r is the one part that is the robot's (its model's ``inertia_bound``): on the SCARA
-:func:`scara_bound`, :func:`~arc_force_control.core.scara.mass_bound`
-(lambda_max(M_q) over the box's vertices over sigma_min(J)^2) divided by lambda_min(K_z); on a
-URDF arm the Weyl bound of :mod:`~arc_force_control.core.arm_certificate`. One engine,
-:class:`Certificate`, checks both.
+:func:`~arc_force_control.core.scara.vertex_bound` (lambda_max(M_q) over the box's vertices
+over sigma_min(J)^2, normalized by K_z); on a URDF arm the Weyl bound of
+:mod:`~arc_force_control.core.arm_certificate`. One engine, :class:`Certificate` built by
+:func:`law_certificate`, checks both.
 
 The last line is the left side of (22-ii) and (45-ii) with the uncertainty at its bound:
 it never exceeds the design constants, eps(t) <= w_f eps_f + eps_z with eps_z = phi_z (the
@@ -64,10 +64,10 @@ from typing import Callable, NamedTuple, Sequence
 
 import numpy as np
 
-from .params import ControllerConfig, GeometryConfig
+from .params import ControllerConfig
 
-__all__ = ['Certificate', 'CertificateSample', 'rates', 'a_priori_bound', 'scara_bound',
-           'scara_certificate', 'lambda_max_2x2']
+__all__ = ['Certificate', 'CertificateSample', 'rates', 'a_priori_bound', 'law_certificate',
+           'lambda_max_2x2']
 
 #: The law's V below this is a (57) start (0 up to rounding): how check_log finds them.
 RESTART_V = 1e-20
@@ -109,19 +109,14 @@ def a_priori_bound(config: ControllerConfig, k_r_star: float) -> tuple[float, fl
     return lam, config.w_f * config.eps_f + config.phi_z
 
 
-def scara_bound(geometry: GeometryConfig, config: ControllerConfig) -> Callable:
-    """Return the SCARA's k_r(q) for ``config``: :func:`~.scara.vertex_bound` over its box."""
-    from .scara import vertex_bound
-    return vertex_bound(geometry, (config.beta_min, config.beta_max), config.k_z)
+def law_certificate(setup, window: float) -> 'Certificate':
+    """
+    Return the check of Theorem 1 for the law of ``setup`` (window W [s]), for any robot.
 
-
-def scara_certificate(geometry: GeometryConfig, config: ControllerConfig,
-                      gains=None) -> 'Certificate':
-    """Return the check of Theorem 1 for the SCARA's law of ``config`` (its ``gains``)."""
-    if gains is None:
-        from .arm_law import VectorGains
-        gains = VectorGains.from_controller(config)
-    return Certificate(gains, scara_bound(geometry, config), config.certificate_window)
+    k_r is its model's (:meth:`~arc_force_control.core.robot_model.RobotModel.inertia_bound`:
+    the SCARA's vertex bound, a URDF arm's Weyl bound).
+    """
+    return Certificate(setup.gains, setup.model.inertia_bound(setup), window)
 
 
 class Certificate:
@@ -270,7 +265,8 @@ def check_log(log, geometry, config: ControllerConfig, theta: float,
     The samples and (57) anchors are the online check's (the law's V is 0 exactly at a
     (57) start). Returns arrays ``V_true``, ``bound``, ``slack``, ``exceeded``.
     """
-    cert = scara_certificate(geometry, config)
+    from .controller import scara_setup
+    cert = law_certificate(scara_setup(geometry, config), config.certificate_window)
     n = len(log)
     out = {k: np.full(n, np.nan) for k in ('V_true', 'bound', 'slack')}
     out['exceeded'] = np.zeros(n, dtype=bool)

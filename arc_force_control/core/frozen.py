@@ -24,7 +24,7 @@ safety layer (:mod:`~arc_force_control.core.arm_guard`) decides with it, for:
   same) or the task moves the tool. An arm at rest with a quantized encoder may read the
   same state again; an arm the law moves cannot.
 
-Parameters in :class:`~arc_force_control.core.arm_params.ArmSafetyConfig`.
+Parameters in :class:`~arc_force_control.core.arm_params.SafetyConfig`.
 """
 
 from __future__ import annotations

@@ -6,20 +6,18 @@ What cannot be true (a glitch) is refused alone, with :class:`RejectedInput`: a 
 value, or a jump from the last accepted sample larger than the dynamics allow (velocity,
 acceleration and force-rate bounds times the time step, plus a noise allowance). What can
 be true but must not go on is returned as a reason, and the safety layer stops the arm:
-joint positions outside the workspace or near the elbow singularity (det J = l1 l2 sin q2),
-|q_dot| or |F| beyond their bounds, the tool farther than ``max_surface_distance`` from the
-surface line (Eq. 69), a joint whose stopping point lies within ``stop_margin`` of its limit
-(:func:`joint_limits_danger`). Pure logic, no ROS; parameters in
-:class:`~arc_force_control.core.params.SafetyConfig`.
+joint positions outside their limits, |q_dot| or |F| beyond their bounds, the tool farther
+than ``max_surface_distance`` from the surface, a joint whose stopping point lies within
+``stop_margin`` of its limit (:func:`joint_limits_danger`). A singular posture is the law's
+to refuse (its J_r test). Any robot: the bounds are its limits
+(:class:`~arc_force_control.core.arm_guard.ArmLimits`, from its description and
+:class:`~arc_force_control.core.params.SafetyConfig`). Pure logic, no ROS.
 """
 
 from __future__ import annotations
 
 import math
-from math import sin
 from typing import NamedTuple, Sequence
-
-from .params import GeometryConfig, SafetyConfig
 
 __all__ = ['RejectedInput', 'finite', 'Measurement', 'InputGuard', 'joint_limits_danger']
 
@@ -51,17 +49,12 @@ class InputGuard:
     the sample is refused alone. :meth:`danger` finds what can be true but must not go on: it
     returns the reason, and the stop follows (:mod:`~arc_force_control.core.stop`).
 
-    Parameters
-    ----------
-    geometry : GeometryConfig
-    config : SafetyConfig
-
+    ``limits``: the robot's limits and the guards' scalars
+    (:class:`~arc_force_control.core.arm_guard.ArmLimits`).
     """
 
-    def __init__(self, geometry: GeometryConfig, config: SafetyConfig) -> None:
-        self.geometry = geometry
-        self.config = config
-        self._sin_margin = sin(config.singularity_margin)
+    def __init__(self, limits) -> None:
+        self.config = limits
 
     def check_joints(self, q: Sequence[float], qd: Sequence[float]) -> None:
         """Every position and velocity finite (a message's own check)."""
@@ -153,9 +146,8 @@ class InputGuard:
         A joint outside the workspace, faster than ``max_joint_velocity``, or heading to its
         limit faster than the stop's ``stop_deceleration`` can stop it ``stop_margin`` before
         the limit; a force beyond the sensor's range ``max_force`` that did not jump there (a
-        collision); the
-        elbow within ``singularity_margin`` of its singularity (det J = l1 l2 sin q2); the
-        tool farther than ``max_surface_distance`` from the surface line (``r_f``, Eq. 69).
+        collision); the tool farther than ``max_surface_distance`` from the surface
+        (``r_f``).
         """
         c = self.config
         why = self.joint_danger(m.q, m.qd)
@@ -171,18 +163,7 @@ class InputGuard:
 
     def joint_danger(self, q_: Sequence[float], qd_: Sequence[float]) -> str:
         """Return why the joint state alone must not go on ('' if it may): see danger."""
-        why = joint_limits_danger(self.config, q_, qd_)
-        if why:
-            return why
-        return self.singularity(q_)
-
-    def singularity(self, q_: Sequence[float]) -> str:
-        """Return why the posture is too near a singular one, or ''."""
-        # det J = l1 l2 sin q2: within the margin of 0 or +-pi the arm is singular.
-        if abs(sin(q_[1])) < self._sin_margin:
-            return (f'q2 = {q_[1]:.6g} rad is within {self.config.singularity_margin:g} rad '
-                    'of the elbow singularity')
-        return ''
+        return joint_limits_danger(self.config, q_, qd_)
 
 
 def joint_limits_danger(c, q_: Sequence[float], qd_: Sequence[float]) -> str:

@@ -41,7 +41,8 @@ import yaml
 
 __all__ = [
     'ConfigError', 'Spec', 'GeometryConfig', 'PlantConfig', 'ControllerConfig',
-    'ControllerNodeConfig', 'SafetyConfig', 'SimLoopConfig', 'SimNodeConfig', 'TIMINGS',
+    'ControllerNodeConfig', 'SafetyConfig', 'ScaraLimitsConfig', 'ApproachConfig',
+    'SimLoopConfig', 'SimNodeConfig', 'TIMINGS',
     'SAFE_COMMANDS',
     'SAFE_REACTIONS', 'MODES',
     'PAPER_MODES',
@@ -320,9 +321,9 @@ class ControllerConfig(_Section):
                                           'over which the dissipation inequality (53) is '
                                           'integrated', 's', hi=10.0)
     max_condition: float = _p(500.0, 'largest 1-norm condition number of J_r the law runs '
-                              'at: beyond, the sample is refused as near a singularity (about '
-                              'q2 = 0.014 rad; the safety layer stops the arm at '
-                              'singularity_margin, Section IV stays below 13)',
+                              'at: beyond, the posture is refused as near a singularity and '
+                              'the safety layer stops the arm (about q2 = 0.014 rad; '
+                              'Section IV stays below 13)',
                               lo=1.0, hi=1e12)
     # Adaptation rates (58), (61).
     gamma_theta: float = _p(1e-5, 'adaptation rate Gamma_theta = sigma_theta of (61)',
@@ -456,6 +457,41 @@ class ControllerNodeConfig(_Section):
                                's', lo=0.0, hi=0.1)
     hardware_id: str = _p('scara', 'hardware_id of the /diagnostics status')
     internals_every: int = _p(INTERNALS_EVERY, INTERNALS_EVERY_HELP, lo=1, hi=1_000_000)
+    max_stamp_lead: float = _positive(1.0, 'a stamp further than this ahead of the last '
+                                      'sample computed is a clock jump; in real time also one '
+                                      'further ahead than the wall time since that sample '
+                                      'arrived plus input_timeout_samples periods', 's')
+    clock_jump_samples: int = _p(5, 'a clock jump is taken as a new timeline once this many '
+                                 'consecutive samples are on it (the first jumped one '
+                                 'counted); the ones before are refused and the old timeline '
+                                 'is still answered', lo=1, hi=10000)
+
+
+@dataclass(frozen=True)
+class ScaraLimitsConfig(_Section):
+    """
+    The SCARA's joint limits: what an arm's URDF gives in its ``<limit>`` tags.
+
+    The safety layer (:class:`SafetyConfig`) reads them as it reads an arm's; the defaults
+    leave Section IV untouched (its largest values: |q_dot| 5.3 rad/s, torques 182 / 36 N m,
+    q2 >= 0.50 rad).
+    """
+
+    SECTION = 'scara_limits'
+    torque_limits: tuple = _positive((300.0, 100.0), 'largest |joint torque| sent; larger '
+                                     'commands are saturated and counted', 'N m', length=2)
+    joint_position_min: tuple = _p((-2.8, -2.8), 'smallest joint positions', 'rad',
+                                   lo=-10.0, hi=10.0, length=2)
+    joint_position_max: tuple = _p((2.8, 2.8), 'largest joint positions', 'rad', lo=-10.0,
+                                   hi=10.0, length=2)
+    max_joint_velocity: tuple = _positive((10.0, 10.0), 'joint velocity limits: a joint '
+                                          'faster than this (times velocity_limit_scale) '
+                                          'latches the stop', 'rad/s', length=2)
+
+    def _check(self) -> None:
+        for i, (lo, hi) in enumerate(zip(self.joint_position_min, self.joint_position_max)):
+            self._require(lo < hi, f'joint_position_min[{i}] = {lo!r} must be < '
+                                   f'joint_position_max[{i}] = {hi!r}')
 
 
 SAFE_COMMANDS = ('zero', 'hold')
@@ -466,125 +502,161 @@ SAFE_REACTIONS = ('hold', 'brake', 'zero')
 @dataclass(frozen=True)
 class SafetyConfig(_Section):
     """
-    The safety layer between the law and the robot (:mod:`arc_force_control.core.safety`).
+    The safety layer of every robot, with its limits from the robot's description.
 
-    Torque limits and faults, the watchdog, the plausibility guards on every measurement,
-    and the contact detection. The defaults leave Section IV untouched: its largest values
-    are |q_dot| 5.3 rad/s, |dq_dot/dt| 100 rad/s^2, |F| 73 N, |dF/dt| 2.1e4 N/s, q2 >= 0.50
-    rad, torques 182 / 36 N m.
+    The limits (positions, velocities, efforts) are the URDF's on an arm and
+    :class:`ScaraLimitsConfig` on the SCARA. Its parts
+    (:mod:`~arc_force_control.core.arm_guard`): the output stage (torque limits = the
+    robot's effort limits times ``torque_limit_scale``; a torque beyond
+    ``torque_fault_factor`` times its limit, or a non-finite one, is a fault that latches
+    the stop); the plausibility guards (a jump the dynamics cannot make is refused for that
+    sample, ``safe_command`` goes out, a run of them latches the stop); the latched stop on
+    a state that must not go on (a joint at or heading to its limit, faster than its
+    velocity limit times ``velocity_limit_scale``, |F| above the force ceiling, the
+    tool too far from the plane, a posture the law refuses as singular, a wrench of the
+    wrong sign or frame, a frozen sensor), its servo and its relief; the blind fallback
+    without joint states; the end of an activation; contact with the SCARA's hysteresis
+    and debounce.
     """
 
     SECTION = 'safety'
-    torque_limits: tuple = _positive((300.0, 100.0), 'largest |joint torque| sent; larger '
-                                     'commands are saturated and counted', 'N m', length=2)
-    torque_fault_factor: float = _p(3.0, 'a torque beyond this many times its limit is a '
-                                    'fault, treated like a non-finite one (safe command, '
-                                    'state not advanced)', lo=1.0, hi=1e6)
-    safe_command: str = _p('zero', 'command for a sample that cannot be computed (a refused '
-                           'measurement, stale inputs, a law that failed): zero torque, or '
-                           'hold the last command sent (shutdown and deactivation always send '
-                           'zero)', choices=SAFE_COMMANDS)
-    safe_reaction: str = _p('hold', 'the latched stop on a plausible but dangerous state '
-                            '(overspeed, a joint limit, the singularity, the force ceiling, a '
-                            'wrong-sign wrench): hold (a joint servo on a reference that '
-                            'decelerates to rest at stop_deceleration and stays there, within '
-                            'the torque limits), brake (joint damping alone, kept on) or '
-                            'zero (coast)', choices=SAFE_REACTIONS)
-    brake_damping: tuple = _positive((200.0, 50.0), 'joint damping D of the stop (the '
-                                     "servo's in hold, all of brake)", 'N m s/rad', length=2)
-    hold_stiffness: tuple = _positive((3000.0, 1000.0), 'hold: joint stiffness K of the servo '
-                                      'on the stopping reference (a 60 N push at the tool '
-                                      'moves it 0.01 rad at most)', 'N m/rad', length=2)
-    stop_deceleration: tuple = _positive((30.0, 40.0), "deceleration of the stop's reference "
-                                         '(within what the torque limits give over the '
-                                         'workspace); a joint whose stopping point '
-                                         'qd |qd| / (2 a) lies past its limit is stopped now',
-                                         'rad/s^2', length=2)
-    stop_margin: float = _p(0.05, 'the stop aims to end this far inside each joint limit, and '
-                            'starts when a joint would otherwise stop closer to it', 'rad',
+    torque_limit_scale: float = _p(1.0, "torque limits = this times the robot's effort limits",
+                                   lo=0.01, hi=1.0)
+    torque_fault_factor: float = _p(3.0, 'a torque beyond this many times its limit is a fault',
+                                    lo=1.0, hi=100.0)
+    safe_command: str = _p('hold', 'command of a refused sample (a glitch, at most '
+                           'refusal_stop_samples in a row before the stop latches): hold (the '
+                           'last one sent; an arm in contact must not drop) or zero',
+                           choices=('hold', 'zero'))
+    contact_lost_force: float = _p(0.0, 'f_n at or above this means no contact', 'N',
+                                   lo=-1000.0, hi=1000.0)
+    contact_force: float = _p(-0.5, 'f_n at or below this means contact', 'N', lo=-1000.0,
+                              hi=1000.0)
+    contact_debounce_samples: int = _p(3, 'consecutive samples that change the contact state',
+                                       lo=1, hi=10000)
+    safe_reaction: str = _p('hold', 'the latched stop: hold (a joint servo, with the gravity '
+                            'torque of the current estimates, on a reference that decelerates '
+                            'to rest at stop_deceleration and stays there, whatever pushes), '
+                            'brake (joint damping and the gravity torque) or zero (no torque: '
+                            'the arm falls unless its brakes engage)',
+                            choices=('hold', 'brake', 'zero'))
+    stop_relief_force: float = _p(0.0, 'the stop relieves a clamp: while the tool presses on '
+                                  'the surface harder than this, its reference moves out '
+                                  'along the normal (0: the largest |f_nd| of the task)', 'N',
+                                  lo=0.0, hi=1e5)
+    stop_relief_speed: float = _positive(0.01, "the relief's speed out along the normal", 'm/s')
+    stop_relief_travel: float = _p(0.01, "the relief's travel at most, in all", 'm', lo=0.0,
+                                   hi=0.5)
+    blind_hold: float = _p(0.05, 'without joint states (none for input_timeout_samples, or '
+                           'refused once the stop latched) no feedback is possible: the '
+                           'gravity torque of the last accepted posture is sent this long, '
+                           'then zero torque, for the drive to hold the arm (its brakes, or its '
+                           'own gravity compensation)', 's', lo=0.0, hi=10.0)
+    end_reaction: str = _p('stop_then_zero', 'what deactivation, a lifecycle error and exit '
+                           'send: stop_then_zero (the stop for end_hold on the joint states '
+                           'that still come, then zero torque: for a drive whose brakes or '
+                           'own gravity compensation take over, or a next controller that '
+                           'holds), stop_then_gravity (the stop, then the gravity torque of '
+                           'the posture reached as the last command: a forward command '
+                           'controller keeps it, open loop, until another controller takes '
+                           'over) or zero (zero torque at once, the ros2_control convention: '
+                           'only where the drive holds the arm itself)',
+                           choices=('stop_then_zero', 'stop_then_gravity', 'zero'))
+    end_hold: float = _p(0.3, 'how long the stop runs at deactivation, error and exit before '
+                         'the end command of end_reaction', 's', lo=0.0, hi=10.0)
+    frozen_wrench_samples: int = _p(25, 'a frozen F/T sensor: this many samples in a row '
+                                    'whose force reading (as the sensor reports it, before '
+                                    'the tare and the rotation) did not change by more than '
+                                    'frozen_force_tolerance, while the tool moved farther than '
+                                    'frozen_travel, latch the stop (core/frozen.py); 0: off',
+                                    lo=0, hi=100000)
+    frozen_force_tolerance: float = _p(0.0, 'a force reading that changed by at most this on '
+                                       'every axis counts as unchanged (0: only an identical '
+                                       "one; a live sensor's noise changes every reading)", 'N',
+                                       lo=0.0, hi=100.0)
+    frozen_zero_exempt: bool = _p(False, 'a force reading of exactly zero on every axis is '
+                                  'not counted as frozen: only for a simulated exact sensor '
+                                  'at the tool tip, which reads that in free air (a real '
+                                  "sensor's noise never does; a dead one often does)")
+    frozen_travel: float = _p(0.0005, 'a frozen force reading counts once the tool has moved '
+                              'this far since it stopped changing (in contact the force must '
+                              'then change)', 'm', lo=0.0, hi=1.0)
+    frozen_joint_samples: int = _p(25, 'a frozen joint state: this many samples in a row with '
+                                   'every position and velocity identical, while a velocity '
+                                   'reads nonzero or the task moves the tool, latch the stop; '
+                                   '0: off', lo=0, hi=100000)
+    stop_bandwidth: float = _positive(100.0, "hold: the stop's joint servo, K = w^2 M-, "
+                                      "D = 2 w M- with M- the lightest arm's inertia "
+                                      'matrix at the posture it stops at, critically damped '
+                                      'there; w lowered where the sampled servo with '
+                                      'stop_delay_samples of delay needs it '
+                                      '(core/arm_guard.py)', 'rad/s')
+    stop_delay_samples: int = _p(2, "the stop's servo is made stable with this many samples "
+                                 'of delay between a joint state and the torque it commands '
+                                 "(a driver's cycle, a topic's; core/arm_guard.py)", lo=0,
+                                 hi=10)
+    stop_deceleration: float = _positive(40.0, "deceleration of the stop's reference (pi "
+                                         'rad/s to rest in 79 ms), less on a joint whose '
+                                         'torque cannot give it with half its margin over '
+                                         'gravity and the heaviest payload '
+                                         '(core/arm_guard.py); a joint whose stopping point '
+                                         'lies past its limit is stopped now', 'rad/s^2')
+    refusal_stop_samples: int = _p(25, 'this many consecutive refused samples latch the stop '
+                                   "(50 ms at 500 Hz: the SCARA watchdog's timeout); the "
+                                   'safe command holds until then', lo=1, hi=100000)
+    stop_margin: float = _p(0.05, 'the stop aims to end this far inside each joint '
+                            'limit, and starts when a joint would otherwise stop closer', 'rad',
                             lo=0.0, hi=1.0)
-    input_timeout_samples: int = _p(25, 'watchdog: samples without a new joint state and '
-                                    'wrench after which the safe command is sent (25 = 50 '
-                                    'ms: over twice the largest gap between samples of '
-                                    'healthy real-time runs on a 2-core VM, 13-21 ms)', lo=1,
-                                    hi=10000)
-    joint_position_min: tuple = _p((-2.8, -2.8), 'workspace: smallest joint positions',
-                                   'rad', lo=-10.0, hi=10.0, length=2)
-    joint_position_max: tuple = _p((2.8, 2.8), 'workspace: largest joint positions', 'rad',
-                                   lo=-10.0, hi=10.0, length=2)
-    singularity_margin: float = _p(0.05, 'elbow singularity: joint 2 within this of 0 or '
-                                   '+-pi latches the stop (det J = l1 l2 sin q2)', 'rad',
-                                   lo=0.0, hi=1.5)
-    max_surface_distance: float = _positive(0.2, 'the tool farther than this from the '
-                                            "surface's axis line (|r_f|, Eq. 69) latches the "
-                                            'stop', 'm')
-    max_joint_velocity: tuple = _positive((10.0, 10.0), 'a joint faster than this latches the '
-                                          'stop', 'rad/s', length=2)
-    max_joint_acceleration: tuple = _positive(
-        (2000.0, 2000.0), 'largest joint acceleration between consecutive samples: a larger '
-        'velocity jump is refused', 'rad/s^2', length=2)
-    max_force: float = _positive(1000.0, "the sensor's range: a larger |F| that did not jump "
-                                 'there latches the stop (a collision); the force ceiling '
-                                 'stays below it', 'N')
-    max_force_rate: float = _positive(1e5, 'largest |dF/dt| between consecutive samples',
-                                      'N/s')
+    velocity_limit_scale: float = _p(1.0, 'a joint faster than this times its velocity '
+                                     'limit latches the stop', lo=0.01, hi=10.0)
+    acceleration_factor: float = _positive(2.0, 'a velocity jump between consecutive samples '
+                                           'is refused beyond this times the acceleration '
+                                           'the effort limits and max_force at the tool '
+                                           "give the joint through the lightest arm's M^-1 "
+                                           '(the start posture)')
     jump_tolerance_position: float = _p(0.01, 'allowance added to each position jump bound '
                                         '(encoder noise)', 'rad', lo=0.0, hi=10.0)
     jump_tolerance_velocity: float = _p(0.5, 'allowance added to each velocity jump bound',
                                         'rad/s', lo=0.0, hi=1000.0)
+    max_force: float = _positive(1000.0, "the sensor's range: a larger |F| that did not jump "
+                                 'there latches the stop', 'N')
+    max_force_rate: float = _positive(1e5, 'largest |dF/dt| between consecutive samples',
+                                      'N/s')
     jump_tolerance_force: float = _p(10.0, 'allowance added to the force jump bound (sensor '
                                      'noise)', 'N', lo=0.0, hi=1e5)
-    max_stamp_skew: float = _positive(0.0025, 'real time: largest difference between the '
-                                      'stamps of the joint state and the wrench used together '
-                                      '(1.25 samples: two unsynchronized 500 Hz drivers are '
-                                      'less than a sample apart; the measured skew is on '
-                                      '/diagnostics, WARN above one sample)', 's')
-    max_stamp_lead: float = _positive(1.0, 'a stamp further than this ahead of the last '
-                                      'sample computed is a clock jump; in real time also one '
-                                      'further ahead than the wall time since that sample '
-                                      'arrived plus input_timeout_samples periods', 's')
-    clock_jump_samples: int = _p(5, 'a clock jump is taken as a new timeline once this many '
-                                 'consecutive samples are on it (the first jumped one '
-                                 'counted); the ones before are refused and the old timeline '
-                                 'is still answered', lo=1, hi=10000)
-    max_integration_samples: float = _p(5.0, 'the law integrates I_f, z_p, its estimates and '
-                                        'the admittance over the time since the last '
-                                        'accepted sample, at most this many sample periods',
-                                        lo=1.0, hi=1000.0)
-    contact_lost_force: float = _p(0.0, 'f_n at or above this means no contact (contact is '
-                                   'declared lost after contact_debounce_samples of them)',
-                                   'N', lo=-1000.0, hi=1000.0)
-    contact_force: float = _p(-0.5, 'f_n at or below this means contact (declared regained '
-                              'after contact_debounce_samples of them); below '
-                              'contact_lost_force, the gap is the hysteresis', 'N',
-                              lo=-1000.0, hi=1000.0)
-    contact_debounce_samples: int = _p(3, 'consecutive samples that change the contact state',
-                                       lo=1, hi=10000)
+    max_contact_force: float = _p(0.0, '|F| above this latches the stop. 0: 2 x the largest '
+                                  '|f_nd| of the task, at most max_force', 'N', lo=0.0, hi=1e6)
+    max_surface_distance: float = _positive(0.1, "the tool farther than this from the law's "
+                                            'plane (|r_f|) latches the stop', 'm')
     wrong_sign_force: float = _positive(4.0, 'allowance of the wrong-sign / wrong-frame tests '
                                         '(core/wrench_check.py): evidence per sample beyond '
-                                        'it accumulates (4/3 of the 3 N noise of the sensing '
-                                        'profile: a 5 N pull at rest trips in 50 samples)',
-                                        'N')
+                                        'it accumulates', 'N')
     wrong_sign_evidence: float = _positive(50.0, 'accumulated evidence that latches the stop: '
                                            'a pull, a force outside the friction cone, or a '
                                            'force that falls as the tool moves into the '
                                            'surface', 'N')
     friction_cone_ratio: float = _positive(1.0, 'largest |f_t| / |f_n| the surface can exert '
                                            '(above any friction coefficient the law allows)')
-    max_contact_force: float = _p(0.0, '|F| above this latches the stop. 0: 2 x the largest '
-                                  '|f_nd| the task asks for now (the configured trajectory, '
-                                  'a live reference and its move), at least that plus 2 x '
-                                  'max_impact_force, at most max_force (Section IV: 120 N '
-                                  'against its peak |F| of 72.6 N)', 'N', lo=0.0, hi=1e6)
+    input_timeout_samples: int = _p(25, 'real time: sample periods without a new joint state '
+                                    'and wrench after which the watchdog latches the stop '
+                                    "(without joint states: blind_hold's fallback); joint "
+                                    'states without a wrench that pairs for as long latch '
+                                    'it too', lo=1, hi=100000)
+    max_integration_samples: float = _p(5.0, 'the law integrates I_f, z_p, its estimates and '
+                                        'the admittance over the time since the last '
+                                        'accepted sample, at most this many sample periods',
+                                        lo=1.0, hi=1000.0)
+    max_stamp_skew: float = _positive(0.0025, 'real time: a joint state and a wrench whose '
+                                      'stamps differ by at most this make one sample', 's')
 
     def _check(self) -> None:
-        r = self._require
-        for i, (lo, hi) in enumerate(zip(self.joint_position_min, self.joint_position_max)):
-            r(lo < hi, f'joint_position_min[{i}] = {lo!r} must be < joint_position_max[{i}] = '
-              f'{hi!r}')
-        r(self.contact_force < self.contact_lost_force,
-          f'contact_force = {self.contact_force!r} must be < contact_lost_force = '
-          f'{self.contact_lost_force!r} (the hysteresis)')
+        self._require(self.contact_force < self.contact_lost_force,
+                      f'contact_force = {self.contact_force!r} must be below '
+                      f'contact_lost_force = {self.contact_lost_force!r} (the hysteresis)')
+        self._require(self.refusal_stop_samples <= self.input_timeout_samples,
+                      f'refusal_stop_samples = {self.refusal_stop_samples!r} must be at most '
+                      f'input_timeout_samples = {self.input_timeout_samples!r}: a torque held '
+                      'for refused samples must not outlive the input timeout')
 
 
 @dataclass(frozen=True)
@@ -671,37 +743,83 @@ START_PHASES = ('contact', 'approach')
 
 
 @dataclass(frozen=True)
+class ApproachConfig(_Section):
+    """
+    The phases around the law on every robot: approach, retract, hold.
+
+    See :mod:`arc_force_control.core.arm_supervisor`.
+    """
+
+    SECTION = 'approach'
+    start_phase: str = _p('contact', 'contact: the tool starts pressing and the law runs from '
+                          'the first sample; approach: it starts off the surface and moves in '
+                          'first', choices=START_PHASES)
+    approach_speed: float = _positive(0.01, 'largest approach speed along the normal '
+                                      '(less where max_impact_force needs it)', 'm/s')
+    max_impact_force: float = _positive(10.0, 'the first-contact peak force the approach '
+                                        'speed is limited for, on the stiffest surface the '
+                                        'law allows (1 / theta_min), the threshold included',
+                                        'N')
+    approach_contact_force: float = _p(-1.0, 'first contact: the mean of f_n less its tare '
+                                       'over approach_average_samples at or below this (or '
+                                       "below the noise's threshold, if that is lower)", 'N',
+                                       lo=-100.0, hi=0.0, hi_open=True)
+    approach_debounce_samples: int = _p(2, 'samples in a row that make first contact', lo=1,
+                                        hi=1000)
+    approach_average_samples: int = _p(8, 'first contact judges the mean of this many '
+                                       'samples of f_n less its tare', lo=1, hi=1000)
+    approach_tare_samples: int = _p(100, 'the tare: the mean f_n of this many samples with '
+                                    'the tool held still, their spread the noise', lo=2,
+                                    hi=100000)
+    approach_noise_factor: float = _p(5.0, 'the threshold is at least this many times the '
+                                      "spread of the detector's mean over the tare", lo=0.0,
+                                      hi=100.0)
+    approach_still_travel: float = _positive(1e-4, 'the tool is still for the tare when it '
+                                             'moved less than this along the normal over '
+                                             'the tare samples', 'm', hi=0.1)
+    approach_max_travel: float = _p(0.02, 'the approach moving the tool this far in along '
+                                    'the normal from where it started, without contact, '
+                                    'latches the stop: a dead sensor, or no surface where it '
+                                    'should be (start it a few mm above the surface)', 'm',
+                                    lo=0.0, hi=0.5)
+    approach_ramp: float = _p(0.2, 'the approach speed rises from 0 over this long (a '
+                              'minimum-jerk ramp; the threshold is widened by the m a it '
+                              'allows meanwhile)', 's', lo=0.0, hi=10.0)
+    approach_gain: float = _positive(10.0, 'k of the loop: the position rows (and the hold) '
+                                     'move back at k times their error', '1/s')
+    approach_settle: float = _p(0.3, 'the approach first holds the tool at least this long '
+                                '(and until it is still), the integral taking up what the '
+                                'model lacks, before it moves in', 's', lo=0.0, hi=10.0)
+    max_rate: float = _positive(0.05, 'largest rate the loop corrects a held row with (m/s '
+                                'along the plane, rad/s turning)', 'm/s, rad/s')
+    handoff_fade: float = _p(0.5, "at first contact what the loop applies beyond the law's "
+                             'model fades out over this long into the law (0: dropped at '
+                             'once)', 's', lo=0.0, hi=10.0)
+    approach_bandwidth: float = _positive(100.0, 'omega_a of the loop: its damping K = '
+                                          '(omega_a / omega_z) K_z, its integral gain '
+                                          'omega_a / 4 (critically damped)', 'rad/s')
+    retract_speed: float = _positive(0.01, 'speed out along the normal', 'm/s')
+    retract_gap: float = _p(0.01, 'the retract holds this far beyond where the force was '
+                            'released', 'm', lo=0.0, hi=0.5)
+    task_duration: float = _p(0.0, 'retract this long after first contact (0: only on '
+                              '~/retract)', 's', lo=0.0)
+
+    def _check(self) -> None:
+        self._require(self.approach_tare_samples > self.approach_average_samples,
+                      f'approach_tare_samples = {self.approach_tare_samples} must exceed '
+                      f'approach_average_samples = {self.approach_average_samples}: the '
+                      "noise is the spread of the detector's means over the tare")
+
+
+@dataclass(frozen=True)
 class TaskConfig(_Section):
     """
-    The task around the law: approach, contact, retract, and references from topics.
+    The SCARA's live references from topics (:mod:`arc_force_control.core.references`).
 
-    See :mod:`arc_force_control.core.supervisor` and :mod:`arc_force_control.core.references`.
+    The approach, contact and retract around the law are :class:`ApproachConfig`'s.
     """
 
     SECTION = 'task'
-    start_phase: str = _p('contact', 'contact: start pressing, the law at once (Section IV); '
-                          'approach: start off the surface, move to it first',
-                          choices=START_PHASES)
-    approach_speed: float = _positive(0.02, 'approach speed along the surface normal, at '
-                                      'most (see max_impact_force)', 'm/s')
-    approach_damping: tuple = _positive((400.0, 400.0), 'task-space damping of the approach '
-                                        'and retract velocity loops', 'N s/m', length=2)
-    approach_stiffness: float = _positive(1000.0, 'task-space stiffness holding r_p (and r_f '
-                                          'when holding off the surface)', 'N/m')
-    approach_contact_force: float = _p(-1.0, 'f_n at or below this is first contact during '
-                                       'the approach', 'N', lo=-100.0, hi=0.0, hi_open=True)
-    approach_debounce_samples: int = _p(2, 'samples of approach_contact_force that end the '
-                                        'approach', lo=1, hi=1000)
-    max_impact_force: float = _positive(10.0, 'the approach speed is limited so that the '
-                                        'first-contact peak force stays below this, for the '
-                                        'stiffest surface the law allows (1 / theta_min)',
-                                        'N')
-    retract_gap: float = _positive(0.01, 'distance from the surface to retract to and hold',
-                                   'm')
-    retract_speed: float = _positive(0.02, 'retract speed along the surface normal', 'm/s')
-    task_duration: float = _p(0.0, 'time in contact after which the tool retracts and holds '
-                              '(0: never on its own; the retract service always works)', 's',
-                              lo=0.0, hi=1e6)
     reference_force_step: float = _p(5.0, 'a force reference change up to this goes straight '
                                      'to the filter; larger ones are ramped', 'N', lo=0.0)
     reference_force_rate: float = _positive(40.0, 'rate of a ramped force reference change',
@@ -1027,15 +1145,15 @@ def load_controller_config(files: Iterable[str | Path] | None = None,
     geometry = GeometryConfig.from_params({k: v for k, v in params.items() if k in geo_names})
     controller = ControllerConfig.from_params(
         {k: v for k, v in params.items() if k not in geo_names},
-        ignore=(*specs(ControllerNodeConfig), *specs(SafetyConfig), *specs(ForceSensorConfig),
-                *specs(TaskConfig)))
+        ignore=(*specs(ControllerNodeConfig), *specs(SafetyConfig), *specs(ScaraLimitsConfig),
+                *specs(ForceSensorConfig), *specs(TaskConfig), *specs(ApproachConfig)))
     return geometry, controller
 
 
 #: The config sections of each node, in the order their parameters are declared.
 NODE_SECTIONS = {
     CONTROLLER_NODE: (GeometryConfig, ControllerConfig, ControllerNodeConfig, SafetyConfig,
-                      ForceSensorConfig, TaskConfig),
+                      ScaraLimitsConfig, ForceSensorConfig, TaskConfig, ApproachConfig),
     SIM_NODE: (GeometryConfig, PlantConfig, SimNodeConfig, SensorConfig),
 }
 

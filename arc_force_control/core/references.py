@@ -14,11 +14,12 @@ trajectory nor the torque jumps.
 
 from __future__ import annotations
 
-from math import sin
+import numpy as np
 
-from .params import ControllerConfig, GeometryConfig, SafetyConfig, TaskConfig
+from .params import ControllerConfig, GeometryConfig, TaskConfig
 from .scara import inverse_kinematics
 from .surface import SurfaceAngle, task_to_base
+from .task_coordinates import ScaraTask
 from .trajectories import SetpointMove
 
 __all__ = ['ReferenceRefused', 'check_force_target', 'check_motion_target', 'setpoint_move']
@@ -37,9 +38,15 @@ def check_force_target(f_nd: float, law: ControllerConfig) -> None:
         raise ReferenceRefused(f'f_nd = {f_nd:g} N is beyond -1000 N')
 
 
-def check_motion_target(r_pd: float, t: float, geometry: GeometryConfig,
-                        safety: SafetyConfig) -> None:
-    """Check that a desired r_p is reachable on the surface, in the workspace, off q2 = 0."""
+def check_motion_target(r_pd: float, t: float, geometry: GeometryConfig, limits,
+                        max_condition: float) -> None:
+    """
+    Check that a desired r_p is reachable on the surface, inside the joint limits, regular.
+
+    ``limits``: the joint limits the safety layer runs on (``joint_position_min`` and
+    ``_max``); ``max_condition``: the law's largest cond_1(J_r), which the posture there
+    must stay below (the law refuses one beyond as singular).
+    """
     phi = SurfaceAngle.at(t, geometry).phi
     x, y = task_to_base((0.0, r_pd), phi)
     try:
@@ -47,12 +54,13 @@ def check_motion_target(r_pd: float, t: float, geometry: GeometryConfig,
     except ValueError as exc:
         raise ReferenceRefused(f'r_pd = {r_pd:g} m is out of reach on the surface: {exc}')
     for i in (0, 1):
-        if not safety.joint_position_min[i] <= q[i] <= safety.joint_position_max[i]:
+        if not limits.joint_position_min[i] <= q[i] <= limits.joint_position_max[i]:
             raise ReferenceRefused(f'r_pd = {r_pd:g} m needs q{i + 1} = {q[i]:.4g} rad, outside '
                                    'the workspace')
-    if abs(sin(q[1])) < sin(safety.singularity_margin):
+    jac = ScaraTask(geometry).evaluate(t, q, (0.0, 0.0)).J
+    if not np.linalg.cond(jac, 1) < max_condition:
         raise ReferenceRefused(f'r_pd = {r_pd:g} m needs q2 = {q[1]:.4g} rad, too close to the '
-                               'elbow singularity')
+                               'elbow singularity (cond_1(J_r) beyond max_condition)')
 
 
 def setpoint_move(kind: str, current: tuple[float, float, float], target: float, t: float,

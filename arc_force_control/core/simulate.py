@@ -19,13 +19,13 @@ import numpy as np
 
 from .encoders import EncoderModel
 from .ft_sensor import SensorModel
-from .params import (ControllerConfig, ForceSensorConfig, GeometryConfig, PlantConfig,
-                     SafetyConfig, SensorConfig, TaskConfig)
+from .params import (ApproachConfig, ControllerConfig, ForceSensorConfig, GeometryConfig,
+                     PlantConfig, SafetyConfig, ScaraLimitsConfig, SensorConfig, TaskConfig)
 from .plant import Plant, PlantOutput
 from .safety import GuardedController, INTERNAL_NAMES, internals_values
 
 __all__ = ['Log', 'Simulator', 'simulate', 'log_columns', 'TRACE_COLUMNS', 'PLANT_COLUMNS',
-           'CERTIFICATE_COLUMNS']
+           'CERTIFICATE_COLUMNS', 'exact_sensor']
 
 #: Columns from the plant side of each sample.
 PLANT_COLUMNS = ('t', 'q1', 'q2', 'qd1', 'qd2', 'fx', 'fy', 'in_contact', 'phi_e', 'fmx', 'fmy')
@@ -185,11 +185,24 @@ class Simulator:
                 float(y.in_contact), y.phi_e, f[0], f[1])
 
 
+def exact_sensor(sensor: SensorConfig | None) -> bool:
+    """
+    Return whether the sim's force sensor is exact: no noise, no bias.
+
+    It then reads exactly zero in free air, which the frozen-sensor check must not take for
+    a dead sensor (``frozen_zero_exempt``); a real sensor's noise never reads that.
+    """
+    return sensor is None or (sensor.force_noise == 0.0 and tuple(sensor.force_bias) ==
+                              (0.0, 0.0))
+
+
 def simulate(geometry: GeometryConfig, plant_config: PlantConfig,
              controller_config: ControllerConfig, duration: float = 10.0,
              safety: SafetyConfig | None = None, sensor: SensorConfig | None = None,
              force_sensor: ForceSensorConfig | None = None,
-             task: TaskConfig | None = None, before_sample=None) -> Log:
+             task: TaskConfig | None = None, before_sample=None,
+             approach: ApproachConfig | None = None,
+             limits: ScaraLimitsConfig | None = None) -> Log:
     """
     Run the closed loop for ``duration`` seconds; samples at t_k = k T, k = 0..N.
 
@@ -200,9 +213,10 @@ def simulate(geometry: GeometryConfig, plant_config: PlantConfig,
         :func:`~arc_force_control.core.params.load_controller_config`.
     duration : float [s]
         Simulated time.
-    safety, force_sensor, task : optional
-        The controller's safety layer, force sensor front end and task (default: the
-        package defaults, which leave Section IV as the paper has it).
+    safety, force_sensor, task, approach, limits : optional
+        The controller's safety layer, force sensor front end, live references' moves,
+        approach and the SCARA's joint limits (default: the package's parameter files, as
+        its controller node reads them, which leave Section IV as the paper has it).
     sensor : SensorConfig, optional
         What the plant's sensors report and how late its command acts (default: exact
         measurements, the base-frame force, no delay).
@@ -222,7 +236,15 @@ def simulate(geometry: GeometryConfig, plant_config: PlantConfig,
                          f'{plant_config.sample_period!r}')
     n = int(round(duration / T))
     sim = Simulator(geometry, plant_config, sensor)
-    controller = GuardedController(geometry, controller_config, safety, force_sensor, task)
+    from .loading import load_section   # the package's files: what its nodes run
+    safety, approach, limits = (load_section(cls) if given is None else given for cls, given in
+                                ((SafetyConfig, safety), (ApproachConfig, approach),
+                                 (ScaraLimitsConfig, limits)))
+    if exact_sensor(sensor) and not safety.frozen_zero_exempt:
+        # the exact sensor reads exactly zero in free air: no frozen sensor there
+        safety = safety.replace(frozen_zero_exempt=True)
+    controller = GuardedController(geometry, controller_config, safety, force_sensor, task,
+                                   approach, limits)
     plant_rows, internal_rows = [], []
     first_fault = math.nan   # the time of the first output fault (a safe command), if any
     for k in range(n + 1):

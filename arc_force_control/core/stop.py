@@ -18,16 +18,14 @@ again, and ``safe_reaction`` says how:
       v_ref(s) = v0 - sign(v0) a s,   q_ref(s) = q0 + v0 s - sign(v0) a s^2 / 2,  s <= |v0| / a
 
   then stays at its end point; the torque is a joint servo on it,
-  tau = K (q_ref - q) + D (v_ref - qd) (``hold_stiffness``, ``brake_damping``), clipped to
-  ``torque_limits``. The arm stops within |v0| / a whatever pushes on it (a disturbance, a
-  person), ends inside its limits, and stays there: an external force moves it only by
-  force / K. On the SCARA, held against a surface that moves into it, the contact force
-  would grow without bound: while |f_n| is above the force ceiling its stop yields (the
-  damping alone, so the surface pushes the arm back), and holds again from where it is once
-  the force is below 0.9 times the ceiling. An arm's stop does not yield (a wrist sensor
-  reads a push on the tool as contact force); it relieves along the surface's normal alone
+  tau = K (q_ref - q) + D (v_ref - qd) (the limits' ``hold_stiffness`` and
+  ``brake_damping``, or the gains of the posture: below), clipped to ``torque_limits``. The
+  arm stops within |v0| / a whatever pushes on it (a disturbance, a person), ends inside
+  its limits, and stays there: an external force moves it only by force / K. It does not
+  yield to the force it reads (a wrist sensor reads a push on the tool as contact force);
+  held against a surface that moves into it, it relieves along the surface's normal alone
   (:mod:`~arc_force_control.core.arm_guard`, :meth:`StopReaction.shift`), with gains of its
-  posture (``servo``: matrices that couple the joints as the arm's inertia does). After
+  posture (``servo``: matrices that couple the joints as the robot's inertia does). After
   samples the stop did not command (refused ones, stale inputs), it starts afresh from the
   state then: a stale reference would pull the arm back.
 * ``brake``: joint damping alone, tau_i = -D_i qd_i clipped, kept on. Passive in
@@ -53,7 +51,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .params import SAFE_REACTIONS, SafetyConfig
+from .params import SAFE_REACTIONS
 
 __all__ = ['StopReaction', 'SAFE_REACTIONS']
 
@@ -62,12 +60,13 @@ class StopReaction:
     """
     The latched stop of the module docstring.
 
-    ``start(reason)`` latches it, ``command(t, q, qd)`` gives each sample's torque (the first
-    call after ``start`` anchors the stopping reference), ``reset()`` (a new activation)
-    releases it.
+    ``config``: the robot's limits and the stop's settings
+    (:class:`~arc_force_control.core.arm_guard.ArmLimits`). ``start(reason)`` latches it,
+    ``command(t, q, qd)`` gives each sample's torque (the first call after ``start`` anchors
+    the stopping reference), ``reset()`` (a new activation) releases it.
     """
 
-    def __init__(self, config: SafetyConfig, sample_period: float = 0.002,
+    def __init__(self, config, sample_period: float = 0.002,
                  servo=None) -> None:
         self.config = config
         self.sample_period = sample_period
@@ -123,13 +122,10 @@ class StopReaction:
                 v - sign * acc * s)
 
     def command(self, t: float, q: Sequence[float], qd: Sequence[float],
-                yield_: bool = False, bias: Sequence[float] | None = None) -> tuple:
+                bias: Sequence[float] | None = None) -> tuple:
         """
         Return the torque [N m] of the sample at time t [s], within the torque limits.
 
-        ``yield_``: the contact force is above its ceiling, so the arm must give way rather
-        than hold: this sample is the damping alone, and holding starts afresh (a new
-        reference from the state then) at the first sample that does not yield.
         ``bias`` [N m]: added to the hold and brake torques before the limits, the gravity
         torque of an arm that gravity pulls along its joints (none on the SCARA).
         """
@@ -140,12 +136,6 @@ class StopReaction:
         if self.anchor is not None and t - self.last_t > 2.5 * self.sample_period:
             self.anchor = None  # samples it did not command: stop afresh from where it is
         self.last_t = t
-        if yield_:
-            self.anchor = None
-            tau = [-d * v for d, v in zip(self.gains[1], qd)]
-            if bias is not None:
-                tau = [v + b for v, b in zip(tau, bias)]
-            return tuple(float(min(lim, max(-lim, v))) for v, lim in zip(tau, c.torque_limits))
         if self.anchor is None:
             self.anchor = (t, tuple(q), tuple(qd),
                            tuple(self._deceleration(i, q[i], qd[i]) for i in range(n)))

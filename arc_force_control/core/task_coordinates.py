@@ -82,6 +82,7 @@ class ScaraTask:
 
     def __init__(self, geometry: GeometryConfig) -> None:
         self.geometry = geometry
+        self._plane = None   # (t, the plane at t): plane_at's last answer
 
     def evaluate(self, t: float, q: Sequence[float], qd: Sequence[float]) -> TaskKinematics:
         """Return the kinematics of Eq. (69) at (t, q, qd)."""
@@ -107,9 +108,18 @@ class ScaraTask:
         t1 = (cos phi, sin phi, 0): its distance and first tangential coordinate of the tool
         point are r_f and r_p of Eq. (69).
         """
+        cached = self._plane
+        if cached is not None and cached[0] == t:   # the safety layer asks twice a sample
+            return cached[1]
         phi = SurfaceAngle.at(t, self.geometry).phi
         c, s = cos(phi), sin(phi)
-        return Plane.make((-s, c, 0.0), (self.geometry.d, 0.0, 0.0), (c, s, 0.0))
+        # unit already: t2 = n x t1 = (0, 0, -1) for every phi
+        plane = Plane(np.array([-s, c, 0.0]), np.array([self.geometry.d, 0.0, 0.0]),
+                      np.array([c, s, 0.0]), np.array([0.0, 0.0, -1.0]))
+        for v in plane:
+            v.setflags(write=False)   # shared by the callers of this sample
+        self._plane = (t, plane)
+        return plane
 
 
 def _skew(v: np.ndarray) -> np.ndarray:

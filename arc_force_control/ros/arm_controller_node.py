@@ -93,12 +93,11 @@ from ..cdr import JointStateDecoder, WrenchRecord
 from ..core.arm_guard import (arm_internal_names, arm_internals, ArmGuard,
                               unchecked_joints)
 from ..core.arm_params import (ArmConfig, ArmControllerConfig, ArmControllerNodeConfig,
-                               ArmDrillConfig, ArmSafetyConfig, CONTROLLER_NODE)
+                               ArmDrillConfig, CONTROLLER_NODE)
 from ..core.arm_references import ArmReferences, ArmTaskConfig, ReferenceRefused
 from ..core.arm_setup import build_arm_law
-from ..core.arm_supervisor import ArmApproachConfig
 from ..core.lag import FirstOrderLag
-from ..core.params import ConfigError, specs
+from ..core.params import ApproachConfig, ConfigError, SafetyConfig, specs
 from ..core.robot_description import load_description
 
 __all__ = ['ArmControllerNode', 'main', 'ARM_CONTROLLER_SECTIONS', 'REFERENCE_FRAME',
@@ -106,8 +105,8 @@ __all__ = ['ArmControllerNode', 'main', 'ARM_CONTROLLER_SECTIONS', 'REFERENCE_FR
 
 #: The arm controller's parameter sections; the references', the approach's and the fault
 #: drill's are live (the first LIVE_FROM are read-only while the node runs).
-ARM_CONTROLLER_SECTIONS = (ArmConfig, ArmControllerConfig, ArmSafetyConfig,
-                           ArmControllerNodeConfig, ArmTaskConfig, ArmApproachConfig,
+ARM_CONTROLLER_SECTIONS = (ArmConfig, ArmControllerConfig, SafetyConfig,
+                           ArmControllerNodeConfig, ArmTaskConfig, ApproachConfig,
                            ArmDrillConfig)
 LIVE_FROM = 4
 #: The frame of the references: the plane's (x = t1, y = t2, z = the outer normal).
@@ -169,11 +168,11 @@ class ArmControllerNode(EffortLifecycleNode):
             self.get_logger().error(f'configure failed: {exc}')
             return TransitionCallbackReturn.FAILURE
         try:   # the limits from the URDF (a wrong armature_min length, say)
-            guard = ArmGuard(setup, self.params.get(ArmSafetyConfig), law.sample_period,
+            guard = ArmGuard(setup, self.params.get(SafetyConfig), law.sample_period,
                              abs(law.f_nd_offset) + abs(law.f_nd_amplitude),
                              (arm.payload_mass_min, arm.payload_mass_max,
                               arm.payload_inertia_max), law.delta_e,
-                             self.params.get(ArmApproachConfig),
+                             self.params.get(ApproachConfig),
                              sensing_delay=(1.0 / (2.0 * math.pi * c.force_lowpass)
                                             if c.force_lowpass > 0.0 else 0.0),
                              certificate_window=law.certificate_window,
@@ -327,7 +326,7 @@ class ArmControllerNode(EffortLifecycleNode):
         """
         End the activation with a holding stop, then the end command; say why.
 
-        ``end_reaction`` (:class:`~arc_force_control.core.arm_params.ArmSafetyConfig`): the
+        ``end_reaction`` (:class:`~arc_force_control.core.arm_params.SafetyConfig`): the
         stop for ``end_hold`` on the joint states that still come (without them, the blind
         fallback), then zero torque or the gravity torque of the posture reached, unstamped
         (it answers no sample) and acknowledged (0.25 s at most). ``zero`` sends zero at
@@ -409,7 +408,7 @@ class ArmControllerNode(EffortLifecycleNode):
         if task is not None and self.refs is not None:
             self.refs.config = task
             self.get_logger().info('reference parameters changed')
-        approach = configs.get(ArmApproachConfig)
+        approach = configs.get(ApproachConfig)
         if approach is not None and self.guard is not None:
             self.guard.supervisor.reconfigure(approach)
             self.get_logger().info('approach parameters changed')

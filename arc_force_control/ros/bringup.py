@@ -30,8 +30,8 @@ from typing import Callable, Sequence
 import yaml
 
 from ..core.params import (config_dir, CONTROLLER_NODE, INTERNALS_EVERY, node_key, PlantConfig,
-                           read_params_files, SIM_NODE)
-from ..core.simulate import log_columns
+                           read_params_files, SensorConfig, SIM_NODE, specs)
+from ..core.simulate import exact_sensor, log_columns
 
 __all__ = ['RunSpec', 'RunResult', 'RunFailed', 'run', 'run_many', 'node_command',
            'change_state', 'placement']
@@ -170,11 +170,19 @@ def _run(spec: RunSpec, cpus: tuple[int, int, int] | None,
     # then what this run sets over them: one section per node, under the package files' key
     # (their values updated in place), so no key of the caller's files can outrank the run
     extra = [str(f) for f in spec.params_files]
+    sim_given = read_params_files([*sim_package, *extra, spec.sim_params], SIM_NODE)
+    sensor = SensorConfig.from_params({k: v for k, v in sim_given.items()
+                                       if k in specs(SensorConfig)})
+    # as simulate(): the sim's exact sensor reads exactly 0 in free air, no frozen sensor
+    # (unless the caller's files or parameters say otherwise)
+    said = {**read_params_files(extra, CONTROLLER_NODE), **spec.controller_params}
+    exempt = ({'frozen_zero_exempt': True}
+              if exact_sensor(sensor) and 'frozen_zero_exempt' not in said else {})
     overrides.write_text(yaml.safe_dump({
         node_key(CONTROLLER_NODE): {'ros__parameters': read_params_files([
             *ctrl_package, *extra, {
                 'mode': spec.controller, 'timing': timing, 'use_sim_time': False,
-                'autostart': False, 'cpu_affinity': cpus[1] if cpus else -1,
+                'autostart': False, 'cpu_affinity': cpus[1] if cpus else -1, **exempt,
                 **({} if spec.internals_every is None else
                    {'internals_every': int(spec.internals_every)}),
                 **spec.controller_params}], CONTROLLER_NODE)},

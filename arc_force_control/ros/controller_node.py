@@ -60,9 +60,9 @@ from .parameters import ParameterBridge
 from .references import ReferenceInput
 from .runtime import autostart, input_qos, make_executor, peak_rss_mb, Phases, QOS, spin
 from ..cdr import JointStateDecoder
-from ..core.params import (ConfigError, CONTROLLER_NODE, ControllerConfig,
+from ..core.params import (ApproachConfig, ConfigError, CONTROLLER_NODE, ControllerConfig,
                            ControllerNodeConfig, ForceSensorConfig, GeometryConfig,
-                           NODE_SECTIONS, SafetyConfig, specs, TaskConfig)
+                           NODE_SECTIONS, SafetyConfig, ScaraLimitsConfig, specs, TaskConfig)
 from ..core.safety import Command, GuardedController, INTERNAL_NAMES, internals_values
 from ..core.timeline import StampTimeline
 
@@ -70,7 +70,7 @@ __all__ = ['ControllerNode', 'main', 'INTERNAL_NAMES']
 
 #: Parameters fixed while the node runs: the robot, the sample period and the wiring.
 READ_ONLY = (*specs(GeometryConfig), 'sample_period', *specs(ControllerNodeConfig),
-             'theta_hat0', 'beta_hat0', 'mu_hat0', 'vartheta_hat0')
+             *specs(ScaraLimitsConfig), 'theta_hat0', 'beta_hat0', 'mu_hat0', 'vartheta_hat0')
 #: The other input topic of a sample.
 OTHER = {'/joint_states': '/ft_sensor/wrench', '/ft_sensor/wrench': '/joint_states'}
 
@@ -130,14 +130,16 @@ class ControllerNode(EffortLifecycleNode):
                                              self.params.get(ControllerConfig),
                                              self.params.get(SafetyConfig),
                                              self.params.get(ForceSensorConfig),
-                                             self.params.get(TaskConfig))
+                                             self.params.get(TaskConfig),
+                                             self.params.get(ApproachConfig),
+                                             self.params.get(ScaraLimitsConfig))
         except (ConfigError, ValueError) as exc:
             self.get_logger().error(f'configure failed: {exc}')
             return TransitionCallbackReturn.FAILURE
         self.node_config = self.params.get(ControllerNodeConfig)
         self.period_ns = int(round(self.guarded.config.sample_period * 1e9))
         self.arrivals = runtime.PeriodMeter(self.period_ns)
-        self.timeline = self._timeline(self.guarded.safety)
+        self.timeline = self._timeline(self.node_config)
         self.skew = runtime.Histogram()  # |joint state - wrench| stamps of computed samples
         self._skew_warned = False
         self.origin_ns = None  # the stamp of task time 0: the first sample computed
@@ -173,9 +175,7 @@ class ControllerNode(EffortLifecycleNode):
         self._reset_inputs()
         self._internals_due = 0   # the first sample of an activation has its internals
         self.guarded.reset_faults()
-        if self.guarded.controller.state is not None:
-            self.guarded.request_restart()
-            self.guarded.last = None
+        self.guarded.request_restart()
         self.active = True
         self.get_logger().info('active: sending torque')
         return TransitionCallbackReturn.SUCCESS
@@ -246,12 +246,11 @@ class ControllerNode(EffortLifecycleNode):
         safety = configs.get(SafetyConfig)
         if safety is not None:
             self.guarded.configure_safety(safety)
-            if self.timeline is not None:
-                self.timeline = self._timeline(safety)
             self.get_logger().info('safety parameters changed')
-        if TaskConfig in configs or ForceSensorConfig in configs:
-            self.guarded.configure_task(configs.get(TaskConfig), configs.get(ForceSensorConfig))
-            self.get_logger().info('task or force sensor parameters changed')
+        if TaskConfig in configs or ForceSensorConfig in configs or ApproachConfig in configs:
+            self.guarded.configure_task(configs.get(TaskConfig), configs.get(ForceSensorConfig),
+                                        configs.get(ApproachConfig))
+            self.get_logger().info('task, approach or force sensor parameters changed')
 
     # ------------------------------------------------------------------ services
     def _on_tare(self, request, response):
@@ -279,7 +278,7 @@ class ControllerNode(EffortLifecycleNode):
         else:
             g.supervisor.retract_requested = True
             response.success = True
-            response.message = (f'retracting {g.supervisor.task.retract_gap:g} m from the '
+            response.message = (f'retracting {g.supervisor.config.retract_gap:g} m from the '
                                 f'surface (phase {g.supervisor.phase})')
         return response
 
@@ -350,9 +349,9 @@ class ControllerNode(EffortLifecycleNode):
             self._status(OK, f'tare done: bias ({front.bias[0]:.4g}, {front.bias[1]:.4g}) N')
 
     @staticmethod
-    def _timeline(safety: SafetyConfig) -> StampTimeline:
-        """Return the stamps' timeline of these safety parameters (no jump pending)."""
-        return StampTimeline(int(round(safety.max_stamp_lead * 1e9)), safety.clock_jump_samples)
+    def _timeline(config: ControllerNodeConfig) -> StampTimeline:
+        """Return the stamps' timeline of the node's parameters (no jump pending)."""
+        return StampTimeline(int(round(config.max_stamp_lead * 1e9)), config.clock_jump_samples)
 
     def _check_stamp(self, topic: str, stamp: int) -> None:
         """
@@ -510,16 +509,22 @@ class ControllerNode(EffortLifecycleNode):
             f'({self.unpaired} so far): no sample computed', throttle_duration_sec=1.0)
 
     def _restart_after_gap(self) -> tuple[str, str]:
+        # the stop latched when the inputs stopped: it goes on from the joints that came
         self.guarded.request_restart()
-        return ('watchdog: inputs are back; the law restarts by (57)',
-                'inputs are back; the law restarted by (57)')
+        return ('watchdog: inputs are back; the stop goes on from them',
+                'inputs are back; the stop goes on from them')
 
     def _watchdog_layer(self):
         """Return the safety layer whose watchdog the real-time loop runs."""
         return self.guarded.layer
 
     def _send_safe(self, stamp: int) -> bool:
-        self._publish(stamp, stamp, self.guarded.safe_command('watchdog'))
+        # no joint state for the timeout: no feedback, the blind fallback (it latches the stop)
+        timeout = self.guarded.safety.input_timeout_samples
+        origin = self.origin_ns if self.origin_ns is not None else stamp
+        self._publish(stamp, stamp, self.guarded.blind(
+            (stamp - origin) * 1e-9, f'watchdog: no joint state and wrench for {timeout} '
+                                     f'samples ({timeout * self.period_ns * 1e-6:g} ms)'))
         return False
 
     def timing_report(self) -> str:
