@@ -304,6 +304,16 @@ def _largest_bandwidth(period: float, delay: int, bandwidth: float) -> float:
 
 def _not_finite(state) -> str:
     """Return which of the law's state's numbers is not finite ('' if all are)."""
+    # one sum first: finite numbers sum to a finite one (short of overflow, which the exact
+    # walk below then tells apart); the walk names the first that is not
+    total = 0.0
+    for value in state:
+        if isinstance(value, float):
+            total += value
+        elif isinstance(value, np.ndarray):
+            total += sum(value.ravel().tolist())
+    if math.isfinite(total):
+        return ''
     for name, value in zip(type(state)._fields, state):
         if isinstance(value, float):
             if not math.isfinite(value):
@@ -515,7 +525,7 @@ class ArmGuard:
     def _command(self, tau, status: str, reason: str = '', event: str = '', diag=None,
                  frozen: bool = True, restarted: bool = False, tau_law=None) -> ArmCommand:
         tau = np.array(tau, dtype=float)
-        if not np.all(np.isfinite(tau)):   # never sent: the nominal gravity hold, the stop
+        if not math.isfinite(sum(tau.tolist())):   # never sent: the nominal gravity hold, the stop
             self.counters.output_faults += 1
             event = self._latch('a non-finite torque was about to go out') or event
             q = self.last.q if self.last is not None else self._read_q
@@ -798,7 +808,7 @@ class ArmGuard:
                 run = self.frozen_wrench.update(reading)
             if run == 0 or self._frozen_from is None:
                 self._frozen_from = tip
-            travel = float(np.linalg.norm(tip - self._frozen_from))
+            travel = math.dist(tip.tolist(), self._frozen_from.tolist())
             if run >= c.frozen_wrench_samples and travel > c.frozen_travel:
                 why = (f'the F/T reading has not changed for {run} samples while the tool '
                        f'moved {travel * 1e3:.2f} mm: a frozen sensor')
@@ -948,7 +958,7 @@ class ArmGuard:
             event = f'contact {proposal[2]}'
         r_pd = np.asarray(diag.r_pd[:2], dtype=float)   # how fast the task moves the tool
         if self._r_pd_last is not None and not restarted:
-            self._path_speed = float(np.linalg.norm(r_pd - self._r_pd_last)) / self.T
+            self._path_speed = math.dist(r_pd.tolist(), self._r_pd_last.tolist()) / self.T
         self._r_pd_last = r_pd
         self._uncertified = (m.t, q, diag, restarted)   # for certify(), after the command
         return self._command(tau_sat, 'saturated' if saturated else 'ok', '', event, diag,

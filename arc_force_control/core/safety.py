@@ -257,7 +257,10 @@ class GuardedController:
         key = (self._pending.get('force'),
                state.force_filter.desired if state is not None else None, self._config)
         cached = self._largest
-        if cached is not None and cached[0] == key and t < cached[2]:
+        # the same objects (a trajectory, the config) as last time: compared by identity,
+        # each sample (a config's equality walks all of its fields)
+        if cached is not None and t < cached[2] and cached[0][0] == key[0] and all(
+                a is b for a, b in zip(cached[0][1:], key[1:])):
             return cached[1]
         values = [abs(key[0])] if key[0] is not None else []
         until = math.inf  # the value holds until a move in it is done
