@@ -81,6 +81,7 @@
     joint_position_min: [-2.8, -2.8]   # [rad] workspace
     joint_position_max: [2.8, 2.8]     # [rad]
     max_joint_velocity: [10.0, 10.0]   # [rad/s] faster: the stop (Section IV: 5.3)
+    singularity_margin: 0.05           # [rad] q2 this close to 0 or +-pi: the stop
     # the safety layer, the same for every robot (core/arm_guard.py, docs/faults.md)
     torque_limit_scale: 1.0   # torque limits = this x the joint limits' efforts
     torque_fault_factor: 3.0  # beyond 3 x the limit: a fault, the stop latches
@@ -94,6 +95,7 @@
     stop_relief_force: 0.0    # [N] the stop moves out along the normal above this (0: max |f_nd|)
     stop_relief_speed: 0.01   # [m/s]
     stop_relief_travel: 0.01  # [m] at most
+    stop_yields: true         # the rotating line moves into a stopped SCARA: give way above the ceiling
     blind_hold: 0.05          # [s] without joint states: the last gravity torque, then zero
     end_reaction: stop_then_zero  # deactivation, error, exit: stop_then_zero | stop_then_gravity | zero
     end_hold: 0.3             # [s] the stop before the end command

@@ -293,3 +293,34 @@ def test_reconfigure_keeps_estimates_and_retargets_filters_on_trajectory_change(
     assert diag.f_nr == pytest.approx(y.f_n, abs=1e-12) and diag.I_f == 0.0
     with pytest.raises(ValueError, match='sample_period cannot change'):
         ctl.reconfigure(ctl.config.replace(sample_period=0.001))
+
+
+def test_a_reference_and_reconfigures_of_one_sample_all_count(geometry, plant_s1,
+                                                              controller_config):
+    """
+    A reference after a reconfigure starts from the reconfigured trajectory and stays.
+
+    And two reconfigures in a row, the second restarting by (57) (a new filter corner), end
+    on the newest trajectories, not on the first's.
+    """
+    from arc_force_control.core.simulate import Simulator
+
+    def run(actions, n=1500):
+        sim = Simulator(geometry, plant_s1[1])
+        ctl = GuardedController(geometry, controller_config)
+        for k in range(n):
+            if k in actions:
+                actions[k](ctl, sim.t)
+            q, qd = sim.measured_joints()
+            cmd = ctl.step(sim.t, q, qd, sim.measured_force())
+            sim.advance(cmd.tau)
+        return cmd.diag.f_nd
+
+    def move_and_push(ctl, t):
+        ctl.reconfigure(ctl.config.replace(r_pd_amplitude=0.1))
+        assert 'taken' in ctl.set_reference('force', -30.0, t)
+    assert run({500: move_and_push}) == -30.0
+    assert run({500: lambda ctl, t: ctl.reconfigure(ctl.config.replace(
+                    f_nd_offset=-30.0, f_nd_amplitude=0.0)),
+                501: lambda ctl, t: ctl.reconfigure(ctl.config.replace(
+                    f_nd_offset=-50.0, filter_omega=12.0))}) == -50.0

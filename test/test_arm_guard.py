@@ -331,11 +331,12 @@ def test_a_requested_restart_restarts_the_law_by_57_with_its_estimates():
     assert not guard.step(1.002, q, zero, force).restarted
 
 
-def test_a_callers_refusals_count_and_latch_the_stop():
+def test_a_callers_refusals_latch_the_stop_counted_once():
+    """The caller counted each message it refused: the guard adds none to rejected_inputs."""
     guard, setup = _guard()
     q, zero = setup.home.copy(), np.zeros(6)
     guard.step(0.0, q, zero, _contact_force(setup, -30.0))
     for k in range(24):
         assert guard.refuse('the message does not parse').status == 'safe'
     cmd = guard.refuse('the message does not parse')
-    assert cmd.status == 'stop' and guard.counters.rejected_inputs == 25
+    assert cmd.status == 'stop' and guard.counters.rejected_inputs == 0

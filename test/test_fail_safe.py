@@ -175,8 +175,10 @@ def test_the_last_command_is_zero_whatever_ends_the_controller(tmp_path, ros_nod
     while fake.commands[-1][1] != ZERO and time.monotonic() < deadline:
         rclpy.spin_once(ros_node, timeout_sec=0.05)
     assert fake.commands[-1][1] == ZERO, fake.commands[-3:]
-    assert f'{"deactivated" if ending == "deactivate" else "exit"}: zero torque sent' \
-        in ctl.output()
+    why = 'deactivated' if ending == 'deactivate' else 'exit'
+    # the end sequence (end_reaction: stop_then_zero): the stop for end_hold, then zero
+    assert re.search(rf'{why}: the stop for 0.3 s \(\d+ samples on joint states, \d+ periods '
+                     r'without\), then zero torque sent', ctl.output()), ctl.output()[-600:]
     if ending == 'deactivate':
         fake.assert_silent()   # inactive: inputs are ignored, nothing more is sent
         assert ctl.stop() == 0

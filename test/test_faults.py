@@ -92,6 +92,7 @@ def test_malformed_inputs_never_reach_the_law_or_the_robot(tmp_path, ros_node):
              'js_outside', 'wrench_too_large', 'js_future']
     tried = dict.fromkeys(kinds, 0)
     last_valid = None
+    previous = (0.0, 0.0)   # the last command received
     k = safe_replies = 0
     while sum(tried.values()) < 1000:
         y = sim.output()
@@ -154,9 +155,10 @@ def test_malformed_inputs_never_reach_the_law_or_the_robot(tmp_path, ros_node):
         assert all(math.isfinite(v) for v in got)
         assert all(abs(v) <= lim for v, lim in zip(got, LIMITS))
         assert got == expected, k
-        if singular:   # the safe command: the last torque held, a glitch
-            assert got == fake.reference.layer.last_command
+        if singular:   # the safe command: the last torque sent held, a glitch
+            assert got == previous, (got, previous)
             safe_replies += 1
+        previous = got
         last_valid = stamp
         sim.advance(got)
         k += 1
@@ -171,7 +173,7 @@ def test_malformed_inputs_never_reach_the_law_or_the_robot(tmp_path, ros_node):
     print(f'malformed messages: {n_bad} tried ({tried}); {rejected} rejected (the rest '
           f'overwritten unread in the keep-last-1 inputs); {k} efforts published, all finite, '
           f'within limits and equal to the guarded law; {safe_replies} impossible samples '
-          'answered with zero torque')
+          'answered with the last torque held')
 
 
 def _invalid_values(rng, n):

@@ -12,6 +12,11 @@ import pytest
 import yaml
 
 
+#: What the SCARA's files set apart from the schema's defaults (those are every robot's), and
+#: why: its surface rotates into a stopped SCARA, whose stop must give way.
+SCARA_CHOICES = {'stop_yields': True}
+
+
 def test_yaml_files_hold_every_field_and_equal_the_paper_defaults():
     base = config_dir()
     geo = read_params_files([base / 'robot.yaml'], CONTROLLER_NODE)
@@ -23,7 +28,9 @@ def test_yaml_files_hold_every_field_and_equal_the_paper_defaults():
         assert set(params) == set().union(*(specs(c) for c in sections)), name
         for cls in sections:
             loaded = cls.from_params({k: v for k, v in params.items() if k in specs(cls)})
-            assert loaded == cls(), f'{cls.__name__}: YAML differs from the documented defaults'
+            choices = {k: v for k, v in SCARA_CHOICES.items() if k in specs(cls)}
+            assert loaded == cls().replace(**choices), \
+                f'{cls.__name__}: YAML differs from the documented defaults'
     loaded = load_node_config(CONTROLLER_NODE, [base / 'robot.yaml', base / 'controller.yaml'])
     assert [type(c) for c in loaded] == list(NODE_SECTIONS[CONTROLLER_NODE])
 

@@ -108,6 +108,8 @@ def test_the_guard_refuses_impossible_measurements(geometry, controller_config, 
 
 
 @pytest.mark.parametrize('q, qd, reason', [
+    ((0.1, 0.0), (0.0, 0.0), 'elbow singularity'),   # the SCARA model's own test
+    ((0.1, -0.03), (0.0, 0.0), 'elbow singularity'),
     ((3.0, 1.0), (0.0, 0.0), 'outside'),
     ((0.1, 1.0), (0.0, 25.0), 'max_joint_velocity'),
     ((2.5, 1.0), (8.0, 0.0), 'would stop at'),     # 2.5 + 64 / 80 is past 2.75
@@ -397,3 +399,20 @@ def test_a_lone_clock_jump_is_refused_and_a_confirmed_one_taken():
             line.check(last + k * T, now)
     assert line.check(last + 3 * T, now) == last + T
     assert line.check(now - 100 * T, now) is None  # 0.2 s behind: on the timeline (older)
+
+
+def test_a_gap_longer_than_the_watchdog_restarts_the_law_by_57(geometry, plant_s1,
+                                                               controller_config):
+    """Lock-step has no watchdog: samples missing for over 25 periods restart the law."""
+    ctl, sim = _guarded(geometry, plant_s1, controller_config, n=50)
+    for _ in range(24):   # 24 samples missed: integrated over, no restart
+        sim.advance(ctl.layer.last_command)
+    y = sim.output()
+    cmd = ctl.step(sim.t, y.q, y.qd, y.force_xy)
+    assert cmd.status == 'ok' and not cmd.restarted
+    for _ in range(26):   # 26 missed: a gap
+        sim.advance(ctl.layer.last_command)
+    y = sim.output()
+    cmd = ctl.step(sim.t, y.q, y.qd, y.force_xy)
+    assert cmd.status == 'ok' and cmd.restarted and cmd.event == 'restart after a gap'
+    assert cmd.diag.f_nr == pytest.approx(cmd.diag.f_n, abs=1e-12)   # (57): from the state

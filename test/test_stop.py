@@ -228,3 +228,28 @@ def test_a_force_beyond_the_sensor_range_that_builds_up_latches_the_stop(geometr
     jump.step(0.0, q, qd, (0.0, -5.0))
     assert jump.step(T, q, qd, (0.0, -5000.0)).status == 'safe'  # a jump: refused alone
     assert not jump.stop.active
+
+
+def test_the_scara_s_stop_gives_way_to_its_rotating_surface():
+    """
+    The stop latched at 0.5 s of S1 (a law fault); the surface line keeps rotating into it.
+
+    With the SCARA's files (``stop_yields: true``) the stop gives way above the 120 N
+    ceiling: the true |F| peaks at 136 N (measured). Held instead, with the relief's 10 mm
+    along the normal alone, it reaches 485 N: the negative control.
+    """
+    geometry, plant, ctrl = load_run('s1', 'arc')
+
+    def fault(t, controller):
+        if abs(t - 0.5) < 1e-9:
+            controller.layer_guard.drill = 'law_exception'
+    peaks = {}
+    for yields in (True, False):
+        log = simulate(geometry, plant, ctrl, 4.0, load_safety().replace(stop_yields=yields),
+                       before_sample=fault)
+        stop = np.asarray(log['stop'])
+        k = int(np.argmax(stop > 0))
+        assert log['t'][k] == pytest.approx(0.5) and np.all(stop[k:] == 1.0)
+        peaks[yields] = float(np.hypot(log['fx'], log['fy'])[k:].max())
+    print('peak |F| after the stop [N], yielding / holding:', peaks)
+    assert peaks[True] < 1.2 * 120.0 and peaks[False] > 2.0 * 120.0, peaks

@@ -398,7 +398,7 @@ class ArmGuard:
         self._certificate_window = certificate_window
         self.wrench_parameters = wrench_parameters
         self.counters = SafetyCounters()
-        self.guard = InputGuard(self.limits)
+        self.guard = InputGuard(self.limits, getattr(setup.model, 'singularity', None))
         self.layer = SafetyLayer(self.limits.torque_limits,
                                  timeout_samples=safety.input_timeout_samples,
                                  safe_command=safety.safe_command,
@@ -433,6 +433,7 @@ class ArmGuard:
         self._path_speed = 0.0          # the law's desired tool speed along the plane [m/s]
         self._approach_from: float | None = None   # r_f [m] where the approach started
         self._relieved = 0.0            # [m] the stop's reference moved out along the normal
+        self._yielding = False          # the stop gives way: |F| above the ceiling
         self._e1 = np.zeros(self.n)
         self._e1[0] = 1.0               # the task's normal row
         self._nan = np.full(self.n, math.nan)
@@ -477,7 +478,7 @@ class ArmGuard:
                             self._armature)
         old_layer, old_stop = self.layer, self.stop
         self.safety, self.limits = safety, limits
-        self.guard = InputGuard(limits)
+        self.guard = InputGuard(limits, getattr(self.setup.model, 'singularity', None))
         self.layer = SafetyLayer(limits.torque_limits,
                                  timeout_samples=safety.input_timeout_samples,
                                  safe_command=safety.safe_command,
@@ -560,10 +561,11 @@ class ArmGuard:
         """
         Answer a sample its caller refused as the guard answers its own refusals.
 
-        A wrench that does not parse or is in another frame, say: counted, and a run of them
-        latches the stop. ``t`` [s]: the sample's time (default: a period after the last
-        accepted one); ``q``, ``qd``: its joints if they parsed (the stop then goes on from
-        them), else None (without them the stop is :meth:`blind`).
+        A wrench that does not parse or is in another frame, say: the caller counted it (not
+        again here), and a run of them latches the stop. ``t`` [s]: the sample's time
+        (default: a period after the last accepted one); ``q``, ``qd``: its joints if they
+        parsed (the stop then goes on from them), else None (without them the stop is
+        :meth:`blind`).
         """
         if t is None:
             t = (self.last.t if self.last is not None else 0.0) + self.T
@@ -576,7 +578,7 @@ class ArmGuard:
                 m = self._joints_only(t, q, qd)
                 if not self._joints_plausible(m):
                     m = None
-        return self._refused(f'input refused: {reason}', m, t)
+        return self._refused(f'input refused: {reason}', m, t, count=False)
 
     def request_restart(self) -> None:
         """
@@ -601,6 +603,7 @@ class ArmGuard:
         """Release the latched stop and forget the wrench evidence and refusals."""
         self.stop.reset()
         self._relieved = 0.0
+        self._yielding = False
         self.wrench.reset()
         self._suspect = None
         self._refused_run = 0
@@ -632,15 +635,17 @@ class ArmGuard:
         return f'stop ({self.safety.safe_reaction}): {reason}'
 
     def _refused(self, reason: str, joints: Measurement | None = None,
-                 t: float | None = None) -> ArmCommand:
+                 t: float | None = None, count: bool = True) -> ArmCommand:
         """
         Answer a refused sample: the safe command, or the stop once latched.
 
         ``refusal_stop_samples`` refusals in a row latch the stop, so a held torque never
         outlives them. Latched, the stop goes on from ``joints`` (the sample's joint state,
         when only its wrench was refused), else without feedback (:meth:`blind`).
+        ``count``: add it to ``rejected_inputs`` (not where the caller counted the message).
         """
-        self.counters.rejected_inputs += 1
+        if count:
+            self.counters.rejected_inputs += 1
         self._refused_run += 1
         event = ''
         if not self.stop.active and self._refused_run >= self.safety.refusal_stop_samples:
@@ -674,9 +679,12 @@ class ArmGuard:
         self._blind_since = None
         self.blind_ended = False
         q = np.asarray(m.q)
+        if self.safety.stop_yields:   # |F| above the ceiling: give way, 0.9 of it to hold again
+            norm = math.hypot(*m.force_xy)
+            self._yielding = norm > (0.9 if self._yielding else 1.0) * self.ceiling
         if force_ok and self.stop.anchor is not None:
             self._relieve(m, q)
-        tau = self.stop.command(m.t, m.q, m.qd, tuple(self.gravity(q)))
+        tau = self.stop.command(m.t, m.q, m.qd, tuple(self.gravity(q)), self._yielding)
         self.layer.last_command = tau
         self.last = m
         self.counters.samples += 1
@@ -830,25 +838,29 @@ class ArmGuard:
         return phase in ('contact', 'lost') and self._path_speed > 1e-4
 
     # ------------------------------------------------------------------ one sample
-    def step(self, t: float, q, qd, force, reading=None) -> ArmCommand:
+    def step(self, t: float, q, qd, force, reading=None, unfiltered=None) -> ArmCommand:
         """
         Return the command for the sample at time t [s].
 
         q [rad], qd [rad/s] (n,); ``force``: the measured contact force F (3,) [N] in the
-        base frame, the tool's on the surface; ``reading``: the force as the sensor reported
-        it (its own frame, before the tare and the rotation), for the frozen-sensor check
-        (default: ``force``).
+        base frame, the tool's on the surface, as the law takes it; ``reading``: the force
+        as the sensor reported it (its own frame, before the tare and the rotation), for the
+        frozen-sensor check (default: ``force``); ``unfiltered``: F before a low-pass that
+        ``force`` went through, for the guards (plausibility, the sensor's range, the force
+        ceiling, the wrench check: a spike is judged as it came; default: ``force``).
         """
         law = self.setup.law
         q = np.array(q, dtype=float)
         qd = np.array(qd, dtype=float)
         force = np.array(force, dtype=float)
-        if q.shape != (self.n,) or qd.shape != (self.n,) or force.shape != (3,):
+        raw = force if unfiltered is None else np.array(unfiltered, dtype=float)
+        if q.shape != (self.n,) or qd.shape != (self.n,) or force.shape != (3,) or \
+                raw.shape != (3,):
             return self._refused(f'input refused: expected {self.n} joint positions and '
                                  f'velocities and 3 forces, got {q.size}, {qd.size}, '
                                  f'{force.size}')
         m = Measurement(float(t), tuple(q.tolist()), tuple(qd.tolist()),
-                        tuple(force.tolist()))
+                        tuple(raw.tolist()))
         try:   # the joints first: without them nothing can be commanded
             self.guard.check_joints(m.q, m.qd)
             self._read_q = q
@@ -873,9 +885,11 @@ class ArmGuard:
         self._suspect = None
         if danger:
             return self._start_stop(m, danger)
-        f_n = float(self.setup.task.plane_at(m.t).normal @ force)
+        normal = self.setup.task.plane_at(m.t).normal
+        f_n = float(normal @ force)   # the law's
         # a property of the measurements: counted whatever the law does
-        wrong = self.wrench.update(f_n, m.force_xy, r_f, m.t)
+        wrong = self.wrench.update(f_n if raw is force else float(normal @ raw), m.force_xy,
+                                   r_f, m.t)
         if wrong:
             return self._start_stop(m, f'{wrong}: the wrench has the wrong sign or frame '
                                        f'(check {self.wrench_parameters})')
@@ -916,7 +930,11 @@ class ArmGuard:
         proposal = self.contact.propose(f_n)
         freeze = not proposal[0] or f_n >= self.safety.contact_lost_force
         start = self.state
-        restarted = start is None or proposal[2] == 'regained' or self._restart
+        # inputs missing for longer than the watchdog allows (lock-step has no watchdog):
+        # the law's filters and integrators start afresh by (57), its estimates kept
+        gap = self.last is not None and m.t - self.last.t > \
+            (self.safety.input_timeout_samples + 0.5) * self.T
+        restarted = start is None or proposal[2] == 'regained' or self._restart or gap
         try:
             if self.drill == 'law_exception':
                 raise RuntimeError('a fault drill (fault_drill: law_exception)')
@@ -956,6 +974,8 @@ class ArmGuard:
         sup.phase = 'contact' if proposal[0] else 'lost'
         if proposal[2]:
             event = f'contact {proposal[2]}'
+        elif gap and start is not None:
+            event = event or 'restart after a gap'
         r_pd = np.asarray(diag.r_pd[:2], dtype=float)   # how fast the task moves the tool
         if self._r_pd_last is not None and not restarted:
             self._path_speed = math.dist(r_pd.tolist(), self._r_pd_last.tolist()) / self.T

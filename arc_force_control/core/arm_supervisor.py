@@ -190,6 +190,7 @@ class ArmTaskSupervisor:
         self.phase = 'approach' if config.start_phase == 'approach' else 'contact'
         self.contact_since: float | None = None
         self.retract_requested = False
+        self._pressed = False      # the retract started from the law, pressing
         n = setup.model.n
         self._run = 0
         self._window: tuple = ()   # the detector's last values of f_n - f_0
@@ -288,6 +289,7 @@ class ArmTaskSupervisor:
 
     def start_retract(self, q: np.ndarray, t: float = 0.0) -> None:
         """Leave the surface from where the tool is now (at time t [s]: the surface then)."""
+        self._pressed = self.phase in ('contact', 'lost')   # from the law, pressing
         self.phase = 'retract'
         self.retract_requested = False
         self._target = self._r(q, t)
@@ -442,10 +444,11 @@ class ArmTaskSupervisor:
         damping = self._damping()
         integral = 0.25 * c.approach_bandwidth * (damping @ self._iz)
         u_r = yb @ model + fb - damping @ z2 - integral
-        if phase == 'retract' and hold_f is None:
-            # still pressed: the loop takes over the measured normal force the law held,
-            # so the surface's spring does not throw the tool out and its integral back in
-            u_r[0] += f_n
+        if phase == 'retract' and hold_f is None and self._pressed:
+            # still pressed: the loop takes over the measured normal force the law held
+            # (less the free-air tare, what a wrist sensor misreads there), so the surface's
+            # spring does not throw the tool out and the loop's integral back in
+            u_r[0] += f_n - (self.tare.force if self.tare is not None else 0.0)
         tau = k.J.T @ u_r
         if not np.all(np.isfinite(tau)):
             raise ValueError(f'the {self.phase} loop gave a non-finite torque')

@@ -140,5 +140,6 @@ def scara_setup(geometry: GeometryConfig, config: ControllerConfig,
     law = make_law(geometry, config, task)
     params = ParameterSet(('p1', 'p2', 'p3'), np.eye(3), np.zeros(3), np.array(config.beta_min),
                           np.array(config.beta_max), np.array(config.beta_hat0))
-    return Setup(ScaraModel(geometry.l1, geometry.l2, config.beta_hat0, joints), task, params,
+    return Setup(ScaraModel(geometry.l1, geometry.l2, config.beta_hat0, joints,
+                            c.singularity_margin), task, params,
                  law.dynamics, law.gains, law, np.array(home, dtype=float), task.plane_at(0.0))

@@ -50,11 +50,14 @@ class InputGuard:
     returns the reason, and the stop follows (:mod:`~arc_force_control.core.stop`).
 
     ``limits``: the robot's limits and the guards' scalars
-    (:class:`~arc_force_control.core.arm_guard.ArmLimits`).
+    (:class:`~arc_force_control.core.arm_guard.ArmLimits`); ``singularity``: the robot
+    model's test of a posture near a singular one (q -> the reason, '' if none), where it
+    has one (the SCARA's elbow).
     """
 
-    def __init__(self, limits) -> None:
+    def __init__(self, limits, singularity=None) -> None:
         self.config = limits
+        self.singularity = singularity
 
     def check_joints(self, q: Sequence[float], qd: Sequence[float]) -> None:
         """Every position and velocity finite (a message's own check)."""
@@ -163,7 +166,10 @@ class InputGuard:
 
     def joint_danger(self, q_: Sequence[float], qd_: Sequence[float]) -> str:
         """Return why the joint state alone must not go on ('' if it may): see danger."""
-        return joint_limits_danger(self.config, q_, qd_)
+        why = joint_limits_danger(self.config, q_, qd_)
+        if why or self.singularity is None:
+            return why
+        return self.singularity(q_)
 
 
 def joint_limits_danger(c, q_: Sequence[float], qd_: Sequence[float]) -> str:

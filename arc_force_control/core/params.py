@@ -487,6 +487,10 @@ class ScaraLimitsConfig(_Section):
     max_joint_velocity: tuple = _positive((10.0, 10.0), 'joint velocity limits: a joint '
                                           'faster than this (times velocity_limit_scale) '
                                           'latches the stop', 'rad/s', length=2)
+    singularity_margin: float = _p(0.05, 'the elbow singularity: q2 within this of 0 or +-pi '
+                                   '(det J = l1 l2 sin q2) latches the stop in every phase, '
+                                   'and a motion reference there is refused', 'rad', lo=0.0,
+                                   hi=1.5)
 
     def _check(self) -> None:
         for i, (lo, hi) in enumerate(zip(self.joint_position_min, self.joint_position_max)):
@@ -545,6 +549,12 @@ class SafetyConfig(_Section):
                                   'along the normal (0: the largest |f_nd| of the task)', 'N',
                                   lo=0.0, hi=1e5)
     stop_relief_speed: float = _positive(0.01, "the relief's speed out along the normal", 'm/s')
+    stop_yields: bool = _p(False, 'the stop gives way (joint damping alone) while |F| is above '
+                           'the force ceiling, and holds again below 0.9 times it: for a '
+                           "surface that moves into the stopped robot (Section IV's rotating "
+                           'line, true in its file); off on an arm, whose wrist sensor reads a '
+                           'push on the tool as contact force: yielding would hand the arm to '
+                           'whoever pushes')
     stop_relief_travel: float = _p(0.01, "the relief's travel at most, in all", 'm', lo=0.0,
                                    hi=0.5)
     blind_hold: float = _p(0.05, 'without joint states (none for input_timeout_samples, or '
@@ -625,7 +635,9 @@ class SafetyConfig(_Section):
     jump_tolerance_force: float = _p(10.0, 'allowance added to the force jump bound (sensor '
                                      'noise)', 'N', lo=0.0, hi=1e5)
     max_contact_force: float = _p(0.0, '|F| above this latches the stop. 0: 2 x the largest '
-                                  '|f_nd| of the task, at most max_force', 'N', lo=0.0, hi=1e6)
+                                  '|f_nd| of the task (on the SCARA the task as it is now, '
+                                  'its live references included, and at least that plus 2 x '
+                                  'max_impact_force), at most max_force', 'N', lo=0.0, hi=1e6)
     max_surface_distance: float = _positive(0.1, "the tool farther than this from the law's "
                                             'plane (|r_f|) latches the stop', 'm')
     wrong_sign_force: float = _positive(4.0, 'allowance of the wrong-sign / wrong-frame tests '

@@ -14,6 +14,8 @@ trajectory nor the torque jumps.
 
 from __future__ import annotations
 
+from math import sin
+
 import numpy as np
 
 from .params import ControllerConfig, GeometryConfig, TaskConfig
@@ -39,13 +41,13 @@ def check_force_target(f_nd: float, law: ControllerConfig) -> None:
 
 
 def check_motion_target(r_pd: float, t: float, geometry: GeometryConfig, limits,
-                        max_condition: float) -> None:
+                        max_condition: float, singularity_margin: float = 0.0) -> None:
     """
     Check that a desired r_p is reachable on the surface, inside the joint limits, regular.
 
     ``limits``: the joint limits the safety layer runs on (``joint_position_min`` and
-    ``_max``); ``max_condition``: the law's largest cond_1(J_r), which the posture there
-    must stay below (the law refuses one beyond as singular).
+    ``_max``); the posture there must stay ``singularity_margin`` [rad] off the elbow's
+    singularity and below the law's largest cond_1(J_r), ``max_condition``.
     """
     phi = SurfaceAngle.at(t, geometry).phi
     x, y = task_to_base((0.0, r_pd), phi)
@@ -58,9 +60,9 @@ def check_motion_target(r_pd: float, t: float, geometry: GeometryConfig, limits,
             raise ReferenceRefused(f'r_pd = {r_pd:g} m needs q{i + 1} = {q[i]:.4g} rad, outside '
                                    'the workspace')
     jac = ScaraTask(geometry).evaluate(t, q, (0.0, 0.0)).J
-    if not np.linalg.cond(jac, 1) < max_condition:
+    if abs(sin(q[1])) < sin(singularity_margin) or not np.linalg.cond(jac, 1) < max_condition:
         raise ReferenceRefused(f'r_pd = {r_pd:g} m needs q2 = {q[1]:.4g} rad, too close to the '
-                               'elbow singularity (cond_1(J_r) beyond max_condition)')
+                               'elbow singularity')
 
 
 def setpoint_move(kind: str, current: tuple[float, float, float], target: float, t: float,

@@ -210,13 +210,29 @@ class GuardedController:
             check_force_target(target, self._config)
         else:
             check_motion_target(target, t, self.geometry, g.limits,
-                                g.setup.gains.max_condition)
-        if g.state is None or g.supervisor.phase not in ('contact', 'lost'):
+                                g.setup.gains.max_condition,
+                                self.limits_config.singularity_margin)
+        if not self._law_runs():
             self._pending[kind] = target
             return f'{kind} reference {target:g} kept until the law runs'
         if not self._apply_reference(kind, target, t):
             return f'{kind} reference {target:g} already followed'
         return f'{kind} reference {target:g} taken'
+
+    def _law_runs(self) -> bool:
+        """Whether the law runs on, its state to be kept: not before it, nor at a restart."""
+        g = self.layer_guard
+        return (g.state is not None and g.supervisor.phase in ('contact', 'lost')
+                and not g._restart and g.restart_desired is None)
+
+    def _flush_retarget(self, t: float) -> None:
+        """Take the trajectories of a reconfigure (:meth:`reconfigure`) at time t."""
+        if self._retarget is not None and self._law_runs():
+            g = self.layer_guard
+            force, motion = self._retarget
+            g.state = g.setup.law.retarget(g.state, t, force,
+                                           None if motion is None else {0: motion})
+            self._retarget = None
 
     def _desired(self, kind: str):
         state = self.layer_guard.state
@@ -225,6 +241,7 @@ class GuardedController:
     def _apply_reference(self, kind: str, target: float, t: float) -> bool:
         """Start the move to ``target``; False if the reference already goes there."""
         g = self.layer_guard
+        self._flush_retarget(t)   # a reconfigure's trajectories first: the move starts there
         desired = self._desired(kind)
         if isinstance(desired, SetpointMove) and desired.target == target:
             return False  # a reference published again (a latched or periodic publisher)
@@ -316,6 +333,7 @@ class GuardedController:
         if config.filter_omega != old.filter_omega:  # new filter dynamics: restart by (57)
             g._restart = True
             g.restart_desired = setup.law.desired(g.origin)
+            self._retarget = None   # the restart takes the newest trajectories
         elif any(getattr(old, f) != getattr(config, f) for f in RESTART_FIELDS):
             force, motion = setup.law.desired(g.origin)
             self._retarget = (force, motion[0])
@@ -335,6 +353,15 @@ class GuardedController:
     def safe_command(self, reason: str) -> Command:
         """Return the safe command, for a sample the law cannot compute (nothing advances)."""
         return self._command(self.layer_guard.safe_command(reason), math.nan)
+
+    def refuse(self, reason: str, t: float, q=None, qd=None) -> Command:
+        """
+        Answer a sample its caller refused (a message that did not pass), as the layer does.
+
+        Counted: ``refusal_stop_samples`` in a row latch the stop, which goes on from ``q``,
+        ``qd`` (the sample's valid joint state, if it had one).
+        """
+        return self._command(self.layer_guard.refuse(reason, t, q, qd), t)
 
     def blind(self, t: float, reason: str) -> Command:
         """Return the command of a period without inputs: the stop latches, no feedback."""
@@ -357,20 +384,19 @@ class GuardedController:
         except Exception as exc:  # noqa: BLE001 - the sample cannot be computed
             g.counters.output_faults += 1
             return self._command(g.refuse(f'the force front end failed: {exc}', t, q, qd), t)
-        if self.safety.max_contact_force <= 0.0:
+        if self.safety.max_contact_force <= 0.0:   # the ceiling follows the task
             g.ceiling = self.max_contact_force(t)
-        if g.state is not None and g.supervisor.phase in ('contact', 'lost'):
+        if self.safety.stop_relief_force <= 0.0:   # and so does the relief's force
+            g.relief_force = self.largest_force(t)
+        if self._law_runs():   # a restart first: what waits is taken at the sample after it
+            self._flush_retarget(t)
             if self._pending:
                 for kind, target in self._pending.items():
                     self._apply_reference(kind, target, t)
                 self._pending = {}
-            if self._retarget is not None and g.restart_desired is None:
-                force_d, motion = self._retarget
-                g.state = g.setup.law.retarget(g.state, t, force_d,
-                                               None if motion is None else {0: motion})
-                self._retarget = None
         refused = g.counters.rejected_inputs
-        cmd = g.certify(g.step(t, q, qd, (surface[0], surface[1], 0.0), reading))
+        cmd = g.certify(g.step(t, q, qd, (surface[0], surface[1], 0.0), reading,
+                               None if surface == raw else (raw[0], raw[1], 0.0)))
         if g.counters.rejected_inputs == refused:   # an accepted sample
             self.front.commit(front_state)
             if self.front.taring:

@@ -175,11 +175,26 @@ class ScaraModel:
     #: direct drive: no reflected rotor inertia beyond the links' own (in beta)
     armature = np.zeros(2)
 
-    def __init__(self, l1: float, l2: float, beta: Sequence[float], limits: JointLimits
-                 ) -> None:
+    def __init__(self, l1: float, l2: float, beta: Sequence[float], limits: JointLimits,
+                 singularity_margin: float = 0.0) -> None:
         self.l1, self.l2 = float(l1), float(l2)
         self.beta = tuple(float(b) for b in beta)
         self._limits = JointLimits(*(np.array(v, dtype=float) for v in limits))
+        self.singularity_margin = float(singularity_margin)
+        self._sin_margin = sin(self.singularity_margin)
+
+    def singularity(self, q: Sequence[float]) -> str:
+        """
+        Return why the posture is too near the elbow's singularity, or ''.
+
+        det J = l1 l2 sin q2: q2 within ``singularity_margin`` of 0 or +-pi. The safety layer
+        stops on it in every phase (the law's own J_r test comes later, at cond_1 above
+        ``max_condition``).
+        """
+        if abs(sin(q[1])) < self._sin_margin:
+            return (f'q2 = {q[1]:.6g} rad is within singularity_margin '
+                    f'{self.singularity_margin:g} rad of the elbow singularity')
+        return ''
 
     def forward(self, q: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
         """Return the tool's position (x, y, 0) [m] and rotation about z by q1 + q2."""

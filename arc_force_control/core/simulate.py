@@ -241,7 +241,8 @@ def simulate(geometry: GeometryConfig, plant_config: PlantConfig,
                                 ((SafetyConfig, safety), (ApproachConfig, approach),
                                  (ScaraLimitsConfig, limits)))
     if exact_sensor(sensor) and not safety.frozen_zero_exempt:
-        # the exact sensor reads exactly zero in free air: no frozen sensor there
+        # the exact sensor reads exactly zero in free air: no frozen sensor there (a rule of
+        # the simulation, as ros/bringup.py's for its nodes: a real sensor's noise never does)
         safety = safety.replace(frozen_zero_exempt=True)
     controller = GuardedController(geometry, controller_config, safety, force_sensor, task,
                                    approach, limits)

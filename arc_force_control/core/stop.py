@@ -25,7 +25,10 @@ again, and ``safe_reaction`` says how:
   yield to the force it reads (a wrist sensor reads a push on the tool as contact force);
   held against a surface that moves into it, it relieves along the surface's normal alone
   (:mod:`~arc_force_control.core.arm_guard`, :meth:`StopReaction.shift`), with gains of its
-  posture (``servo``: matrices that couple the joints as the robot's inertia does). After
+  posture (``servo``: matrices that couple the joints as the robot's inertia does). Where
+  the surface itself moves into the stopped robot (Section IV's rotating line), the stop
+  yields instead (``stop_yields``): the damping alone while |F| is above the force ceiling,
+  holding again from where it is below 0.9 times it. After
   samples the stop did not command (refused ones, stale inputs), it starts afresh from the
   state then: a stale reference would pull the arm back.
 * ``brake``: joint damping alone, tau_i = -D_i qd_i clipped, kept on. Passive in
@@ -122,12 +125,15 @@ class StopReaction:
                 v - sign * acc * s)
 
     def command(self, t: float, q: Sequence[float], qd: Sequence[float],
-                bias: Sequence[float] | None = None) -> tuple:
+                bias: Sequence[float] | None = None, yield_: bool = False) -> tuple:
         """
         Return the torque [N m] of the sample at time t [s], within the torque limits.
 
         ``bias`` [N m]: added to the hold and brake torques before the limits, the gravity
         torque of an arm that gravity pulls along its joints (none on the SCARA).
+        ``yield_``: the contact force is above its ceiling and the stop gives way
+        (``stop_yields``): this sample is the damping alone (and the bias), and holding
+        starts afresh (a new reference from the state then) at the first that does not.
         """
         c = self.config
         n = len(c.torque_limits)
@@ -136,6 +142,12 @@ class StopReaction:
         if self.anchor is not None and t - self.last_t > 2.5 * self.sample_period:
             self.anchor = None  # samples it did not command: stop afresh from where it is
         self.last_t = t
+        if yield_:
+            self.anchor = None
+            tau = [-d * v for d, v in zip(c.brake_damping, qd)]   # per joint
+            if bias is not None:
+                tau = [v + b for v, b in zip(tau, bias)]
+            return tuple(float(min(lim, max(-lim, v))) for v, lim in zip(tau, c.torque_limits))
         if self.anchor is None:
             self.anchor = (t, tuple(q), tuple(qd),
                            tuple(self._deceleration(i, q[i], qd[i]) for i in range(n)))

@@ -174,10 +174,7 @@ def _run(spec: RunSpec, cpus: tuple[int, int, int] | None,
     sensor = SensorConfig.from_params({k: v for k, v in sim_given.items()
                                        if k in specs(SensorConfig)})
     # as simulate(): the sim's exact sensor reads exactly 0 in free air, no frozen sensor
-    # (unless the caller's files or parameters say otherwise)
-    said = {**read_params_files(extra, CONTROLLER_NODE), **spec.controller_params}
-    exempt = ({'frozen_zero_exempt': True}
-              if exact_sensor(sensor) and 'frozen_zero_exempt' not in said else {})
+    exempt = {'frozen_zero_exempt': True} if exact_sensor(sensor) else {}
     overrides.write_text(yaml.safe_dump({
         node_key(CONTROLLER_NODE): {'ros__parameters': read_params_files([
             *ctrl_package, *extra, {

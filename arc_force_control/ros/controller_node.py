@@ -6,9 +6,9 @@ A managed (lifecycle) node, like a ros2_control controller:
 * unconfigured: parameters declared and changeable, nothing subscribed or published;
 * configure: the parameters are validated into the law and its safety layer, topics created;
 * activate: inputs are taken and torque may be sent;
-* deactivate: the zero command is sent (and acknowledged) and inputs are ignored; the law's
-  state is kept and restarts by (57) at the first sample after the next activation;
-* cleanup / shutdown: topics destroyed (shutdown from active sends the zero command first).
+* deactivate: the end sequence (below) and inputs are ignored; the law's state is kept and
+  restarts by (57) at the first sample after the next activation;
+* cleanup / shutdown: topics destroyed (shutdown from active runs the end sequence first).
 
 With ``autostart`` (the default, for ``ros2 run``) the node configures and activates itself.
 
@@ -29,9 +29,10 @@ Timing (parameter ``timing``):
   is the clock), with a watchdog on the age of the newest sample: past
   ``input_timeout_samples`` periods without one, the safe command each period.
 
-Whatever ends the node (SIGINT, SIGTERM, an unhandled exception, a deactivation, a shutdown
-transition), the last command it sends is zero torque: a forward command controller holds the
-last command it got forever.
+Whatever ends an activation (SIGINT, SIGTERM, an unhandled exception, a deactivation, a
+shutdown transition) ends it as an arm's does (``end_reaction``, :meth:`end_activation`): the
+stop for ``end_hold`` on the joint states that still come, then zero torque (by default),
+acknowledged: a forward command controller holds the last command it got forever.
 
 The node only converts messages, holds parameters and calls
 :class:`~arc_force_control.core.safety.GuardedController`.
@@ -45,7 +46,6 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
 import rclpy
-from rclpy.duration import Duration
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException
 from rclpy.lifecycle import TransitionCallbackReturn
@@ -184,7 +184,7 @@ class ControllerNode(EffortLifecycleNode):
         """Send the zero command, then ignore inputs; the law's state is kept."""
         self.go_safe('deactivated')
         self.active = False
-        self.get_logger().info('inactive: zero torque sent, inputs ignored')
+        self.get_logger().info('inactive: the end sequence sent, inputs ignored')
         return TransitionCallbackReturn.SUCCESS
 
     def on_cleanup(self, state) -> TransitionCallbackReturn:
@@ -212,28 +212,24 @@ class ControllerNode(EffortLifecycleNode):
                 self.destroy_publisher(pub)
                 setattr(self, name, None)
 
-    def go_safe(self, why: str, timeout: float = 0.25) -> bool:
-        """
-        Send zero torque and wait until every subscriber has acknowledged it.
+    def go_safe(self, why: str) -> None:
+        """End the activation: the stop for ``end_hold``, then the end command (the base's)."""
+        self.end_activation(why)
 
-        Called on deactivation, shutdown, SIGINT, SIGTERM and unhandled exceptions, so the
-        last command a forward command controller holds is zero. Returns whether every
-        matched subscriber acknowledged within ``timeout`` seconds (a live one on this
-        machine does within milliseconds; one whose process is gone never does).
-        """
-        if self.pub_cmd is None:
-            return True
-        cmd = cv.make_effort_command((0.0, 0.0), self.last_stamp)
-        try:
-            self.pub_cmd.publish(cmd)
-            self.last_cmd = cmd
-            acked = self.pub_cmd.wait_for_all_acked(Duration(seconds=timeout))
-        except Exception as exc:  # noqa: BLE001 - the context may be going away
-            print(f'[arc_controller] zero command on {why} failed: {exc}', file=sys.stderr)
-            return False
-        print(f'[arc_controller] {why}: zero torque sent'
-              f'{"" if acked else " (not acknowledged by every subscriber)"}', file=sys.stderr)
-        return acked
+    def _end_guard(self):
+        return self.guarded.layer_guard if self.guarded is not None else None
+
+    def _end_joints(self, msg):
+        return cv.joint_state_to_arrays(msg, self.joints)
+
+    def _send(self, stamp, tau, answer: bool = True) -> None:
+        tau = tuple(float(v) for v in tau)
+        if stamp is None:   # the end command: it answers no sample
+            self.pub_cmd.publish(cv.make_effort_command(tau))
+            return
+        msg = self.command.fill(tau, stamp)
+        self.pub_cmd.publish(msg)
+        self.last_stamp, self.last_cmd = stamp, msg
 
     # ------------------------------------------------------------------ parameters
     def _on_change(self, configs: dict) -> None:
@@ -441,7 +437,11 @@ class ControllerNode(EffortLifecycleNode):
             other = have[OTHER[topic]]
             if other is not None and other[0] == stamp:
                 self.last_input_stamp = stamp
-                self._publish(stamp, stamp, self.guarded.safe_command(reason))
+                origin = self.origin_ns if self.origin_ns is not None else stamp
+                joints = other[1:] if topic == '/ft_sensor/wrench' else (None, None)
+                # counted by the layer: a run of refused samples latches the stop
+                self._publish(stamp, stamp, self.guarded.refuse(
+                    reason, (stamp - origin) * 1e-9, *joints))
                 self.answered = stamp
                 return
 

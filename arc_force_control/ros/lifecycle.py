@@ -16,10 +16,13 @@ period while no sample comes.
 
 from __future__ import annotations
 
+import sys
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import WrenchStamped
+import numpy as np
+from rclpy.duration import Duration
 from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 from sensor_msgs.msg import JointState
 
@@ -149,10 +152,101 @@ class EffortLifecycleNode(LifecycleNode):
         reported = self._send_safe((self.last_stamp or 0) + self.period_ns)
         if watch == 'trip' and not reported:
             text = (f'watchdog: no new joint state and wrench for {layer.timeout_samples} '
-                    f'samples ({layer.timeout_samples * self.period_ns * 1e-6:g} ms); sending '
-                    f'the safe command ({layer.safe_command})')
+                    f'samples ({layer.timeout_samples * self.period_ns * 1e-6:g} ms): the stop '
+                    'latches, without feedback (the blind fallback)')
             self.get_logger().warning(text)
             self._status(ERROR, text)
+
+    # ------------------------------------------------------------------ the end of an activation
+    def _end_guard(self):
+        """Return the safety layer (ArmGuard) the end sequence commands (the subclass's)."""
+        raise NotImplementedError
+
+    def _end_joints(self, msg) -> tuple:
+        """Return (q, qd) of a JointState in the command's order (the subclass's)."""
+        raise NotImplementedError
+
+    def _send(self, stamp, tau, answer: bool = True) -> None:
+        """Publish a torque stamped ``stamp`` (None: unstamped) (the subclass's)."""
+        raise NotImplementedError
+
+    def end_activation(self, why: str) -> None:
+        """
+        End the activation with a holding stop, then the end command; say why.
+
+        ``end_reaction`` (:class:`~arc_force_control.core.params.SafetyConfig`): the
+        stop for ``end_hold`` on the joint states that still come (without them, the blind
+        fallback), then zero torque or the gravity torque of the posture reached, unstamped
+        (it answers no sample) and acknowledged (0.25 s at most). ``zero`` sends zero at
+        once: the ros2_control convention, for a drive that holds the arm itself.
+        """
+        g = self._end_guard()
+        if self.pub_cmd is None or g is None:
+            return
+        try:
+            text = why
+            if g.safety.end_reaction != 'zero' and g.safety.end_hold > 0.0:
+                g.begin_end(f'{why}: the end of the activation')
+                held, blind = self._hold_to_end(g.safety.end_hold)
+                text += (f': the stop for {g.safety.end_hold:g} s ({held} samples on joint '
+                         f'states, {blind} periods without)')
+            tau = g.end_command()
+            self._send(None, tau, answer=False)
+            self.pub_cmd.wait_for_all_acked(Duration(seconds=0.25))
+            end = 'zero torque' if not np.any(tau) else 'the gravity torque of the posture'
+            # on stderr: at exit the context (and its logging) may be gone already
+            print(f'[{self.get_name()}] {text}, then {end} sent', file=sys.stderr)
+        except Exception as exc:  # noqa: BLE001 - on the way out: say it, do not raise
+            print(f'[{self.get_name()}] {why}: the end sequence failed: {exc}; zero torque '
+                  'sent', file=sys.stderr)
+            try:   # whatever failed, the last command is not the servo's
+                self.pub_cmd.publish(cv.make_effort_command((0.0,) * len(self.joints)))
+            except Exception as again:  # noqa: BLE001 - the context is going away
+                print(f'[{self.get_name()}] {why}: the zero command failed too: {again}',
+                      file=sys.stderr)
+
+    def _hold_to_end(self, duration: float) -> tuple[int, int]:
+        """
+        Command the latched stop on the joint states that come for ``duration`` [s].
+
+        The node's executor may be inside a callback (a deactivation), so the samples are
+        taken from the joint-state subscription directly. Returns the samples answered and
+        the periods of the blind fallback.
+        """
+        sub = self._subs[0] if self._subs else None
+        deadline = time.monotonic_ns() + int(duration * 1e9)
+        g = self._end_guard()
+        timeout = g.safety.input_timeout_samples * self.period_ns
+        last_sample = time.monotonic_ns()
+        stamp = self.last_stamp or 0
+        answered = blind = 0
+        while time.monotonic_ns() < deadline and sub is not None:
+            msg = None
+            with sub.handle:
+                taken = sub.handle.take_message(sub.msg_type, sub.raw)
+            if taken is not None:
+                msg = self._decoded(taken[0], self._js_decoder, JointState, '/joint_states')
+            now = time.monotonic_ns()
+            if msg is not None:
+                stamp = cv.stamp_to_ns(msg.header.stamp)
+                if self.origin_ns is None:
+                    self.origin_ns = stamp
+                t = (stamp - self.origin_ns) * 1e-9
+                try:
+                    q, qd = self._end_joints(msg)
+                    cmd = g.step_joints(t, q, qd, g.stop.reason)
+                except (cv.InputError, ValueError) as exc:
+                    cmd = g.blind(t, f'joint state refused: {exc}')
+                self._send(stamp, cmd.tau)
+                last_sample, answered = now, answered + 1
+            elif now - last_sample > timeout:   # no feedback: a period of the fallback
+                stamp += self.period_ns   # the fallback's own clock; the command answers
+                self._send(None, g.blind((stamp - (self.origin_ns or 0)) * 1e-9).tau)
+                last_sample = now - timeout + self.period_ns
+                blind += 1
+            else:
+                time.sleep(0.0002)
+        return answered, blind
 
     def on_shutdown(self, state) -> TransitionCallbackReturn:
         """From any state: the safe command if active, then destroy the topics."""
