@@ -180,10 +180,5 @@ class SafetyLayer:
             return 'ok'
         self._since_input += 1
         if self._since_input >= self.timeout_samples:
-            self.counters.stale_samples += 1
-            if not self.tripped:
-                self.tripped = True
-                self.counters.watchdog_trips += 1
-                return 'trip'
-            return 'stale'
+            return self.expire()
         return 'ok'
