@@ -97,7 +97,8 @@
     stop_relief_travel: 0.01  # [m] at most
     stop_yields: true         # the rotating line moves into a stopped SCARA: give way above the ceiling
     blind_hold: 0.05          # [s] without joint states: the last gravity torque, then zero
-    end_reaction: stop_then_zero  # deactivation, error, exit: stop_then_zero | stop_then_gravity | zero
+    end_reaction: zero        # deactivation, error, exit: zero at once (a SCARA gravity does not load;
+                              # a held one would be pressed by its rotating surface) | stop_then_zero | ...
     end_hold: 0.3             # [s] the stop before the end command
     input_timeout_samples: 25 # watchdog: 50 ms without new inputs latches the stop
     velocity_limit_scale: 1.0 # a joint faster than this x its velocity limit: the stop

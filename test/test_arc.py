@@ -324,3 +324,13 @@ def test_a_reference_and_reconfigures_of_one_sample_all_count(geometry, plant_s1
                     f_nd_offset=-30.0, f_nd_amplitude=0.0)),
                 501: lambda ctl, t: ctl.reconfigure(ctl.config.replace(
                     f_nd_offset=-50.0, filter_omega=12.0))}) == -50.0
+
+    def both_before_one_sample(ctl, t):
+        ctl.reconfigure(ctl.config.replace(f_nd_offset=-30.0, f_nd_amplitude=0.0))
+        ctl.reconfigure(ctl.config.replace(f_nd_offset=-50.0, filter_omega=12.0))
+    assert run({500: both_before_one_sample}) == -50.0
+
+    def push_then_move(ctl, t):   # a change of the motion's parameters keeps the force's
+        assert 'taken' in ctl.set_reference('force', -30.0, t)
+    assert run({400: push_then_move, 500: lambda ctl, t: ctl.reconfigure(
+        ctl.config.replace(r_pd_amplitude=0.1))}) == -30.0

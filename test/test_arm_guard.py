@@ -175,8 +175,8 @@ def test_the_force_ceiling_stops_and_the_stop_yields_above_it():
     A ceiling below the task's force: the stop latches and keeps |F| bounded near it.
 
     f_nd reaches -40 N; a 33 N ceiling trips as the force rises to it. Held against the
-    surface, the stop yields while |F| is above the ceiling, so the contact force the plant
-    reports stays within 15 % of it.
+    surface (an arm's stop does not yield), it relieves along the normal, so the contact
+    force the plant reports stays within 15 % of the ceiling.
     """
     sim, rows = _run({'max_contact_force': 33.0}, 1200)
     assert 'force ceiling' in sim.faults['stop'], sim.faults
@@ -331,12 +331,11 @@ def test_a_requested_restart_restarts_the_law_by_57_with_its_estimates():
     assert not guard.step(1.002, q, zero, force).restarted
 
 
-def test_a_callers_refusals_latch_the_stop_counted_once():
-    """The caller counted each message it refused: the guard adds none to rejected_inputs."""
+def test_a_callers_refusals_count_and_latch_the_stop():
     guard, setup = _guard()
     q, zero = setup.home.copy(), np.zeros(6)
     guard.step(0.0, q, zero, _contact_force(setup, -30.0))
     for k in range(24):
         assert guard.refuse('the message does not parse').status == 'safe'
     cmd = guard.refuse('the message does not parse')
-    assert cmd.status == 'stop' and guard.counters.rejected_inputs == 0
+    assert cmd.status == 'stop' and guard.counters.rejected_inputs == 25

@@ -176,9 +176,8 @@ def test_the_last_command_is_zero_whatever_ends_the_controller(tmp_path, ros_nod
         rclpy.spin_once(ros_node, timeout_sec=0.05)
     assert fake.commands[-1][1] == ZERO, fake.commands[-3:]
     why = 'deactivated' if ending == 'deactivate' else 'exit'
-    # the end sequence (end_reaction: stop_then_zero): the stop for end_hold, then zero
-    assert re.search(rf'{why}: the stop for 0.3 s \(\d+ samples on joint states, \d+ periods '
-                     r'without\), then zero torque sent', ctl.output()), ctl.output()[-600:]
+    # the end sequence (the SCARA's end_reaction: zero): zero torque at once
+    assert f'{why}, then zero torque sent' in ctl.output(), ctl.output()[-600:]
     if ending == 'deactivate':
         fake.assert_silent()   # inactive: inputs are ignored, nothing more is sent
         assert ctl.stop() == 0

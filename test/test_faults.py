@@ -101,6 +101,11 @@ def test_malformed_inputs_never_reach_the_law_or_the_robot(tmp_path, ros_node):
             kind = kinds[rng.integers(len(kinds))]
             if kind.endswith('backwards') and last_valid is None:
                 continue
+            if kind in ('js_singular', 'js_too_fast', 'js_outside') and last_valid is None:
+                # before any accepted sample a dangerous joint state is a state, not a glitch
+                # (nothing to compare it with): the layer's to refuse and then stop on
+                # (test_stop.py), not malformed
+                continue
             tried[kind] += 1
             q, qd = list(y.q), list(y.qd)
             names = list(joints)

@@ -13,8 +13,10 @@ import yaml
 
 
 #: What the SCARA's files set apart from the schema's defaults (those are every robot's), and
-#: why: its surface rotates into a stopped SCARA, whose stop must give way.
-SCARA_CHOICES = {'stop_yields': True}
+#: why: its surface rotates into a stopped SCARA, whose stop must give way, and whose end
+#: hold (on joint states alone) could not: it ends with zero torque at once, as gravity does
+#: not load it.
+SCARA_CHOICES = {'stop_yields': True, 'end_reaction': 'zero'}
 
 
 def test_yaml_files_hold_every_field_and_equal_the_paper_defaults():

@@ -56,13 +56,10 @@ def test_every_topic_recorded_with_the_rosbag2_conventions(recorded):
             schema = summary.schemas[ch.schema_id]
             assert ch.message_encoding == 'cdr'
             assert schema.encoding == 'ros2msg' and schema.name == RUN_TOPICS[topic]
-            # after the samples' commands, the controller's end sequence: the stop for
-            # end_hold (0.3 s, blind: the sim has ended), then zero torque
-            n = summary.statistics.channel_message_counts[ch.id]
-            if topic == '/effort_controller/commands':
-                assert 1002 <= n <= 1001 + 0.3 / 0.002 + 1, n
-            else:
-                assert n == 1001, topic
+            # the controller's last command is the zero torque it ends with (the SCARA's
+            # end_reaction: zero)
+            n = 1002 if topic == '/effort_controller/commands' else 1001
+            assert summary.statistics.channel_message_counts[ch.id] == n, topic
             profiles = yaml.safe_load(ch.metadata['offered_qos_profiles'])
             assert profiles and set(profiles[0]) == QOS_KEYS
             assert profiles[0]['reliability'] == 'reliable'
@@ -81,9 +78,8 @@ def test_every_topic_recorded_with_the_rosbag2_conventions(recorded):
         for topic, t in times.items():
             if topic == '/diagnostics':  # on events and every 250 samples
                 assert t == sorted(t) and len(t) >= 4
-            elif topic == '/effort_controller/commands':  # the end sequence: the last stamp
-                assert t[:1001] == [2_000_000 * k for k in range(1001)], topic
-                assert set(t[1001:]) == {2_000_000_000}, topic
+            elif topic == '/effort_controller/commands':  # the end's zero: the last stamp
+                assert t == [2_000_000 * k for k in range(1001)] + [2_000_000_000], topic
             else:
                 assert t == [2_000_000 * k for k in range(1001)], topic
         meta = {m.name: m.metadata for m in reader.iter_metadata()}

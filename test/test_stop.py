@@ -253,3 +253,30 @@ def test_the_scara_s_stop_gives_way_to_its_rotating_surface():
         peaks[yields] = float(np.hypot(log['fx'], log['fy'])[k:].max())
     print('peak |F| after the stop [N], yielding / holding:', peaks)
     assert peaks[True] < 1.2 * 120.0 and peaks[False] > 2.0 * 120.0, peaks
+
+
+def test_a_force_spike_is_judged_as_it_came_not_through_the_low_pass(geometry,
+                                                                     controller_config):
+    """
+    A 135 N spike, the 30 Hz second-order low-pass on: the ceiling latches at once.
+
+    The ceiling (120 N) judges the raw force; the law takes the filtered one, which would
+    reach the ceiling samples later.
+    """
+    from arc_force_control.core.params import ForceSensorConfig
+    _, plant, _ = load_run('s1', 'arc')
+    sim = Simulator(geometry, plant)
+    guarded = GuardedController(geometry, controller_config, SafetyConfig(),
+                                ForceSensorConfig(force_filter='second_order'))
+    for _ in range(100):
+        q, qd = sim.measured_joints()
+        sim.advance(guarded.step(sim.t, q, qd, sim.measured_force()).tau)
+    status = []
+    for k in range(3):
+        q, qd = sim.measured_joints()
+        fx, fy = sim.measured_force()
+        scale = 135.0 / float(np.hypot(fx, fy))
+        cmd = guarded.step(sim.t, q, qd, (fx * scale, fy * scale))
+        status.append(cmd.status)
+        sim.advance(cmd.tau)
+    assert status[0] == 'stop' and 'force ceiling' in guarded.stop.reason, status

@@ -561,8 +561,8 @@ class ArmGuard:
         """
         Answer a sample its caller refused as the guard answers its own refusals.
 
-        A wrench that does not parse or is in another frame, say: the caller counted it (not
-        again here), and a run of them latches the stop. ``t`` [s]: the sample's time
+        A wrench that does not parse or is in another frame, say: counted as a refused
+        sample, and a run of them latches the stop. ``t`` [s]: the sample's time
         (default: a period after the last accepted one); ``q``, ``qd``: its joints if they
         parsed (the stop then goes on from them), else None (without them the stop is
         :meth:`blind`).
@@ -578,7 +578,7 @@ class ArmGuard:
                 m = self._joints_only(t, q, qd)
                 if not self._joints_plausible(m):
                     m = None
-        return self._refused(f'input refused: {reason}', m, t, count=False)
+        return self._refused(f'input refused: {reason}', m, t)
 
     def request_restart(self) -> None:
         """
@@ -635,17 +635,15 @@ class ArmGuard:
         return f'stop ({self.safety.safe_reaction}): {reason}'
 
     def _refused(self, reason: str, joints: Measurement | None = None,
-                 t: float | None = None, count: bool = True) -> ArmCommand:
+                 t: float | None = None) -> ArmCommand:
         """
         Answer a refused sample: the safe command, or the stop once latched.
 
         ``refusal_stop_samples`` refusals in a row latch the stop, so a held torque never
         outlives them. Latched, the stop goes on from ``joints`` (the sample's joint state,
         when only its wrench was refused), else without feedback (:meth:`blind`).
-        ``count``: add it to ``rejected_inputs`` (not where the caller counted the message).
         """
-        if count:
-            self.counters.rejected_inputs += 1
+        self.counters.rejected_inputs += 1
         self._refused_run += 1
         event = ''
         if not self.stop.active and self._refused_run >= self.safety.refusal_stop_samples:

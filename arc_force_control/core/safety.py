@@ -55,9 +55,9 @@ SAFETY_FIELDS = ('cmd1', 'cmd2', 'contact', 'saturated', 'frozen', 'phase', 'tas
 #: Every internal of a sample, in the order of :func:`internals_values` (t is the stamp).
 INTERNAL_NAMES = tuple(n for n in ArcDiagnostics._fields if n != 't') + SAFETY_FIELDS
 _NO_DIAG = (math.nan,) * (len(ArcDiagnostics._fields) - 1)
-#: Parameters whose change re-initializes the filtered trajectories by (57).
-RESTART_FIELDS = ('r_pd_amplitude', 'r_pd_frequency', 'f_nd_offset', 'f_nd_amplitude',
-                  'f_nd_frequency', 'filter_omega')
+#: Parameters of the configured desired trajectories: a change retargets the filters.
+FORCE_FIELDS = ('f_nd_offset', 'f_nd_amplitude', 'f_nd_frequency')
+MOTION_FIELDS = ('r_pd_amplitude', 'r_pd_frequency')
 
 
 class Command(NamedTuple):
@@ -334,9 +334,15 @@ class GuardedController:
             g._restart = True
             g.restart_desired = setup.law.desired(g.origin)
             self._retarget = None   # the restart takes the newest trajectories
-        elif any(getattr(old, f) != getattr(config, f) for f in RESTART_FIELDS):
+        else:   # new desired trajectories: only those whose parameters changed (a live
+            # reference in the other is kept), merged with any still waiting
             force, motion = setup.law.desired(g.origin)
-            self._retarget = (force, motion[0])
+            new_force = any(getattr(old, f) != getattr(config, f) for f in FORCE_FIELDS)
+            new_motion = any(getattr(old, f) != getattr(config, f) for f in MOTION_FIELDS)
+            if new_force or new_motion:
+                waiting = self._retarget or (None, None)
+                self._retarget = (force if new_force else waiting[0],
+                                  motion[0] if new_motion else waiting[1])
 
     def configure_task(self, task: TaskConfig | None = None,
                        sensor: ForceSensorConfig | None = None,

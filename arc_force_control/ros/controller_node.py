@@ -90,6 +90,7 @@ class ControllerNode(EffortLifecycleNode):
         self.pub_cmd = self.pub_internals = self.pub_status = None
         self._subs = []
         self.rejected = 0          # messages refused at the edge
+        self.refused_answers = 0   # samples of those answered through the layer (it counts)
         self.timeline = None       # the stamps' timeline (clock jumps), from configure on
         self.skew = None           # Histogram of the stamp skew of computed samples
         self.compute_s = 0.0
@@ -181,7 +182,7 @@ class ControllerNode(EffortLifecycleNode):
         return TransitionCallbackReturn.SUCCESS
 
     def on_deactivate(self, state) -> TransitionCallbackReturn:
-        """Send the zero command, then ignore inputs; the law's state is kept."""
+        """Run the end sequence (``end_reaction``), then ignore inputs; the law's state is kept."""
         self.go_safe('deactivated')
         self.active = False
         self.get_logger().info('inactive: the end sequence sent, inputs ignored')
@@ -194,7 +195,7 @@ class ControllerNode(EffortLifecycleNode):
         return TransitionCallbackReturn.SUCCESS
 
     def on_error(self, state) -> TransitionCallbackReturn:
-        """Send zero torque after a transition raised, and go back to unconfigured."""
+        """Run the end sequence after a transition raised, and go back to unconfigured."""
         self.go_safe('lifecycle error')
         self.active = False
         return TransitionCallbackReturn.SUCCESS
@@ -225,7 +226,8 @@ class ControllerNode(EffortLifecycleNode):
     def _send(self, stamp, tau, answer: bool = True) -> None:
         tau = tuple(float(v) for v in tau)
         if stamp is None:   # the end command: it answers no sample
-            self.pub_cmd.publish(cv.make_effort_command(tau))
+            self.last_cmd = cv.make_effort_command(tau)
+            self.pub_cmd.publish(self.last_cmd)
             return
         msg = self.command.fill(tau, stamp)
         self.pub_cmd.publish(msg)
@@ -291,12 +293,8 @@ class ControllerNode(EffortLifecycleNode):
             previous = self._previous(stamp)
             if previous is not None:
                 self.guarded.guard.check_joint_jumps(previous[0], q, qd, previous[1])
-            elif self.guarded.last is None:
-                # nothing to tell a glitch from a danger by: refuse it here, before it can
-                # pair with the next wrench (the law would refuse it too)
-                why = self.guarded.guard.joint_danger(q, qd)
-                if why:
-                    raise cv.InputError(why)
+            # a first sample in danger is the layer's: refused, and the stop latched at the
+            # next one that follows it (a SCARA activated where it must not run is held)
         except ValueError as exc:
             self._reject('/joint_states', exc, stamp)
             return
@@ -442,6 +440,7 @@ class ControllerNode(EffortLifecycleNode):
                 # counted by the layer: a run of refused samples latches the stop
                 self._publish(stamp, stamp, self.guarded.refuse(
                     reason, (stamp - origin) * 1e-9, *joints))
+                self.refused_answers += 1   # its message is counted in rejected already
                 self.answered = stamp
                 return
 
@@ -611,7 +610,8 @@ class ControllerNode(EffortLifecycleNode):
         """Every counter of the node and its safety layer."""
         c = self.guarded.counters if self.guarded is not None else None
         values = {'samples': c.samples if c else 0,
-                  'inputs_rejected': self.rejected + (c.rejected_inputs if c else 0)}
+                  'inputs_rejected': self.rejected + (c.rejected_inputs - self.refused_answers
+                                                      if c else 0)}
         if c is not None:
             g = self.guarded
             values.update({'phase': g.supervisor.phase,
