@@ -30,8 +30,9 @@ reproduce-arm: $(STAMP)  ## a1, a2 x 5 laws on the UR5e and the Panda through th
 
 # pytest-xdist workers (at most 3), each taking whole modules, the session's study fixture's
 # users together (test/conftest.py), so fixtures are computed once; each worker's ROS
-# processes have their own domain ids
-TEST_WORKERS ?= 2
+# processes have their own domain ids. Three on two cores: the node tests wait on their
+# processes much of the time (on this VM, slowed: 248 s of pytest with 3, 346 s with 2)
+TEST_WORKERS ?= 3
 
 test: $(STAMP)  ## the test suite (what .ci/run calls)
 	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadgroup
