@@ -47,6 +47,39 @@ def node_in_process():
     rclpy.try_shutdown()
 
 
+def test_a_run_of_refused_samples_latches_the_stop_through_the_node(node_in_process):
+    """
+    Lock-step: wrenches in another frame, each beside a valid joint state of its stamp.
+
+    Each such sample is answered with the safe command (the last torque held); the layer
+    counts them, and the 25th in a row latches the stop, which then runs on the joint
+    states. Without the count the held torque would go on for as long as they come.
+    """
+    from arc_force_control.ros import conversions as cv
+    node, sent = node_in_process
+    geometry, plant, _ = load_run('s1', 'arc')
+    sim = Simulator(geometry, plant)
+    for _ in range(20):   # valid samples first: the law runs
+        y, stamp = sim.output(), sim.stamp_ns
+        node._on_wrench(cv.make_wrench(y.force_xy, 'base_link', stamp))
+        node._on_joint_state(cv.make_joint_state(['joint1', 'joint2'], y.q, y.qd, ZERO, stamp))
+        sim.advance([tau for s, tau in sent if s == stamp][-1])
+    held = sent[-1][1]
+    statuses = []
+    for k in range(30):
+        y, stamp = sim.output(), sim.stamp_ns
+        node._on_wrench(cv.make_wrench(y.force_xy, 'tool0', stamp))   # the wrong frame
+        node._on_joint_state(cv.make_joint_state(['joint1', 'joint2'], y.q, y.qd, ZERO, stamp))
+        answer = [tau for s, tau in sent if s == stamp]
+        assert len(answer) == 1, k
+        statuses.append('stop' if node.guarded.stop.active else 'safe')
+        if k < 24:
+            assert answer[0] == held, k
+        sim.advance(answer[0])
+    assert statuses == ['safe'] * 24 + ['stop'] * 6, statuses
+    assert '25 consecutive samples refused' in node.guarded.stop.reason
+
+
 def test_the_node_refuses_each_bad_message_and_answers_refused_samples(node_in_process):
     """
     Message by message, no transport in between: exact counts.
