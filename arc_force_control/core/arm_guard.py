@@ -388,28 +388,20 @@ class ArmGuard:
                  armature: Sequence[float] | None = None,
                  wrench_parameters: str = 'ft_frame, ft_sign') -> None:
         self.setup = setup
-        self.safety = safety
         self.T = sample_period
         self.n = setup.model.n
-        self.limits = arm_limits(setup.model, setup.home, safety, sample_period, payload,
-                                 armature)
         self._payload, self._armature = payload, armature
-        self._delta_e, self._largest = delta_e, largest_force
+        self._delta_e = delta_e
         self._certificate_window = certificate_window
         self.wrench_parameters = wrench_parameters
         self.counters = SafetyCounters()
-        self.guard = InputGuard(self.limits, getattr(setup.model, 'singularity', None))
-        self.layer = SafetyLayer(self.limits.torque_limits,
-                                 timeout_samples=safety.input_timeout_samples,
-                                 safe_command=safety.safe_command,
-                                 fault_factor=safety.torque_fault_factor,
-                                 counters=self.counters)
         self.contact = ContactMonitor(safety, self.counters)
-        self.stop = StopReaction(self.limits, sample_period, self.limits.servo.gains)
         self.wrench = WrenchCheck(safety, _Bound(delta_e, sample_period))
-        self.set_largest_force(largest_force)   # the force ceiling, the relief's force
         self.supervisor = ArmTaskSupervisor(setup, approach or ApproachConfig(),
                                             setup.gains.theta_min, sensing_delay)
+        self.layer = self.stop = None
+        self._largest = largest_force
+        self.configure_safety(safety)   # the limits, guards, output stage, stop, ceiling
         self._handoff = None            # (the approach's integral torque, first contact's t)
         self.certificate = law_certificate(setup, certificate_window)
         self._uncertified = None        # the last law sample, until certify() checks it
@@ -425,8 +417,7 @@ class ArmGuard:
         self._blind_since: float | None = None   # the first sample without joint states
         self.blind_ended = False        # the blind fallback has turned to zero torque
         self._read_q: np.ndarray | None = None   # the newest finite posture read (refused)
-        self.frozen_wrench = FrozenRun(safety.frozen_force_tolerance)
-        self.frozen_joints = FrozenRun(0.0)
+        self.frozen_joints = FrozenRun(0.0)   # (the wrench's: configure_safety)
         self._frozen_from: np.ndarray | None = None   # the tip where the wrench froze
         self._r_pd_last: np.ndarray | None = None     # the law's last desired path point
         self.drill = 'none'             # a fault drill (ArmDrillConfig): the law fails
@@ -457,18 +448,31 @@ class ArmGuard:
             self._delta_e = delta_e
             self.wrench.configure(self.safety, _Bound(delta_e, self.T))
 
-    def set_largest_force(self, largest_force: float) -> None:
-        """Take a new largest |f_nd| [N] of the task: the default force ceiling follows it."""
-        self._largest = largest_force
+    def ceiling_for(self, largest_force: float) -> float:
+        """
+        Return the force ceiling [N] of a task whose largest |f_nd| is ``largest_force``.
+
+        ``max_contact_force``, or by default CEILING_FACTOR times the largest |f_nd|, at
+        least that plus twice ``max_impact_force`` (room for the impact of a first or
+        regained contact on a light task), and never above the sensor's range ``max_force``.
+        """
         safety = self.safety
-        self.ceiling = (safety.max_contact_force if safety.max_contact_force > 0.0
-                        else min(CEILING_FACTOR * largest_force, safety.max_force))
-        self.relief_force = (safety.stop_relief_force if safety.stop_relief_force > 0.0
-                             else largest_force)
+        if safety.max_contact_force > 0.0:
+            return safety.max_contact_force
+        impact = self.supervisor.config.max_impact_force
+        return min(max(CEILING_FACTOR * largest_force, largest_force + 2.0 * impact),
+                   safety.max_force)
+
+    def set_largest_force(self, largest_force: float) -> None:
+        """Take a new largest |f_nd| [N] of the task: the ceiling and relief follow it."""
+        self._largest = largest_force
+        self.ceiling = self.ceiling_for(largest_force)
+        self.relief_force = (self.safety.stop_relief_force
+                             if self.safety.stop_relief_force > 0.0 else largest_force)
 
     def configure_safety(self, safety: SafetyConfig) -> None:
         """
-        Use new safety parameters from the next sample on.
+        Use new safety parameters from the next sample on (also how the layer is built).
 
         The limits are derived again; the law's state, the counters, the contact state, a
         latched stop (its reason; its reference too while the reaction stays the same) and
@@ -484,16 +488,18 @@ class ArmGuard:
                                  safe_command=safety.safe_command,
                                  fault_factor=safety.torque_fault_factor,
                                  counters=self.counters)
-        self.layer.tripped, self.layer.last_command = old_layer.tripped, old_layer.last_command
-        self.layer._since_input = old_layer._since_input
         self.contact.config = safety
         self.stop = StopReaction(limits, self.T, limits.servo.gains)
-        self.stop.reason = old_stop.reason
-        if old_stop.config.safe_reaction == safety.safe_reaction:
-            self.stop.anchor, self.stop.last_t = old_stop.anchor, old_stop.last_t
         self.wrench.configure(safety, _Bound(self._delta_e, self.T))
         self.frozen_wrench = FrozenRun(safety.frozen_force_tolerance)
         self.set_largest_force(self._largest)
+        if old_layer is None:   # being built: nothing to keep
+            return
+        self.layer.tripped, self.layer.last_command = old_layer.tripped, old_layer.last_command
+        self.layer._since_input = old_layer._since_input
+        self.stop.reason = old_stop.reason
+        if old_stop.config.safe_reaction == safety.safe_reaction:
+            self.stop.anchor, self.stop.last_t = old_stop.anchor, old_stop.last_t
 
     # ------------------------------------------------------------------ pieces
     def integration_step(self, t: float) -> float:

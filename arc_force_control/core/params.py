@@ -636,8 +636,8 @@ class SafetyConfig(_Section):
                                      'noise)', 'N', lo=0.0, hi=1e5)
     max_contact_force: float = _p(0.0, '|F| above this latches the stop. 0: 2 x the largest '
                                   '|f_nd| of the task (on the SCARA the task as it is now, '
-                                  'its live references included, and at least that plus 2 x '
-                                  'max_impact_force), at most max_force', 'N', lo=0.0, hi=1e6)
+                                  'its live references included), at least that plus 2 x '
+                                  'max_impact_force, at most max_force', 'N', lo=0.0, hi=1e6)
     max_surface_distance: float = _positive(0.1, "the tool farther than this from the law's "
                                             'plane (|r_f|) latches the stop', 'm')
     wrong_sign_force: float = _positive(4.0, 'allowance of the wrong-sign / wrong-frame tests '

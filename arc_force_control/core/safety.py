@@ -37,7 +37,6 @@ from .params import (ApproachConfig, ControllerConfig, ForceSensorConfig, Geomet
                      SafetyConfig, ScaraLimitsConfig, TaskConfig)
 from .references import (check_force_target, check_motion_target, ReferenceRefused,
                          setpoint_move)
-from .safety_layer import CEILING_FACTOR
 from .trajectories import SetpointMove
 
 __all__ = ['GuardedController', 'Command', 'INTERNAL_NAMES', 'SAFETY_FIELDS',
@@ -252,21 +251,14 @@ class GuardedController:
 
     def max_contact_force(self, t: float = math.inf) -> float:
         """
-        Return the force ceiling [N] at task time t: ``max_contact_force``, or its default.
+        Return the force ceiling [N] at task time t, by the layer's rule.
 
-        The default is CEILING_FACTOR times the largest |f_nd| the task asks for now (the
-        configured trajectory, a live reference's move from its start to its target until it
-        is done, then its target, and a reference waiting for the law), at least that plus
-        twice ``max_impact_force`` (room for the impact of a first or regained contact on a
-        light task), and never above the sensor's range ``max_force``.
+        :meth:`~arc_force_control.core.arm_guard.ArmGuard.ceiling_for` of the largest
+        |f_nd| the task asks for now: the configured trajectory, a live
+        reference's move from its start to its target until it is done, then its target, and
+        a reference waiting for the law.
         """
-        c = self.safety.max_contact_force
-        if c > 0.0:
-            return c
-        largest = self.largest_force(t)
-        return min(max(CEILING_FACTOR * largest,
-                       largest + 2.0 * self.supervisor.config.max_impact_force),
-                   self.safety.max_force)
+        return self.layer_guard.ceiling_for(self.largest_force(t))
 
     def largest_force(self, t: float) -> float:
         """Return the largest |f_nd| [N] the task asks for at task time t (see the ceiling)."""
@@ -390,10 +382,7 @@ class GuardedController:
         except Exception as exc:  # noqa: BLE001 - the sample cannot be computed
             g.counters.output_faults += 1
             return self._command(g.refuse(f'the force front end failed: {exc}', t, q, qd), t)
-        if self.safety.max_contact_force <= 0.0:   # the ceiling follows the task
-            g.ceiling = self.max_contact_force(t)
-        if self.safety.stop_relief_force <= 0.0:   # and so does the relief's force
-            g.relief_force = self.largest_force(t)
+        g.set_largest_force(self.largest_force(t))   # the ceiling and relief follow the task
         if self._law_runs():   # a restart first: what waits is taken at the sample after it
             self._flush_retarget(t)
             if self._pending:

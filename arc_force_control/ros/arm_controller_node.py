@@ -344,6 +344,7 @@ class ArmControllerNode(EffortLifecycleNode):
         approach = configs.get(ApproachConfig)
         if approach is not None and self.guard is not None:
             self.guard.supervisor.reconfigure(approach)
+            self.guard.set_largest_force(self.guard._largest)   # max_impact_force's floor
             self.get_logger().info('approach parameters changed')
 
     # ------------------------------------------------------------------ services, references
