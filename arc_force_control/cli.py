@@ -246,16 +246,14 @@ def _arm_node_overrides(items) -> tuple[dict, dict]:
     """Route ``--set`` values to the arm controller's and the arm sim's ROS parameters."""
     from .core.arm_params import (ArmConfig, ArmControllerConfig, ArmControllerNodeConfig,
                                   ArmDrillConfig, ArmPlantConfig, ArmSensorConfig,
-                                  ArmSimNodeConfig)
-    from .core.params import SafetyConfig
+                                  ArmSimConfig)
     from .core.arm_references import ArmTaskConfig
-    from .core.params import ApproachConfig
-    from .core.params import coerce_param
+    from .core.params import ApproachConfig, coerce_param, SafetyConfig, SimNodeConfig
     controller = {name: cls for cls in (ArmConfig, ArmControllerConfig, SafetyConfig,
                                         ArmControllerNodeConfig, ArmTaskConfig,
                                         ApproachConfig, ArmDrillConfig) for name in specs(cls)}
-    sim = {name: cls for cls in (ArmConfig, ArmPlantConfig, ArmSensorConfig, ArmSimNodeConfig)
-           for name in specs(cls)}
+    sim = {name: cls for cls in (ArmConfig, ArmPlantConfig, ArmSensorConfig, ArmSimConfig,
+                                 SimNodeConfig) for name in specs(cls)}
     values = _parse_set(items)
     unknown = sorted(set(values) - set(controller) - set(sim))
     if unknown:
@@ -738,7 +736,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    'metrics.')
     r.add_argument('--robot', choices=ROBOTS, default='scara',
                    help='scara (default): Section IV through sim_node and controller_node; '
-                        'ur5e or panda: through arm_sim_node and arm_controller_node, the '
+                        'ur5e or panda: through sim_node and arm_controller_node, the '
                         "metrics scored from the plant's truth in the run's bag")
     r.add_argument('--scenario', choices=SCENARIOS + ARM_SCENARIOS,
                    help='s1 or s2 on the SCARA (default s1), a1 or a2 on an arm (default a1)')
@@ -797,7 +795,7 @@ def build_parser() -> argparse.ArgumentParser:
                                     'and write report.md, metrics.json and the figures.')
     rr.add_argument('--robot', default='scara', choices=('scara', 'ur5e', 'panda'),
                     help='scara (default): Section IV; ur5e or panda: a1 and a2 with ARC, DRC, '
-                         'AC, hybrid and admittance through arm_sim_node and '
+                         'AC, hybrid and admittance through sim_node and '
                          'arm_controller_node, recorded to DIR/<robot>_<scenario>_<law>.mcap, '
                          f'{ARM_REPRODUCTION_DURATION:g} s each unless --duration says')
     rr.add_argument('--out', default=None, metavar='DIR',

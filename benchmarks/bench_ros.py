@@ -28,7 +28,7 @@ them as a table (``make bench`` writes docs/bench/ros.md):
   runs, beside a bare 500 Hz deadline loop of the same length that sleeps to its deadlines
   as the sim does (skipping whole late periods, GC off, SCHED_FIFO where allowed); targets:
   bare + 0.1 ms, bare + 0.1 %, 0;
-* the arms: a1 ARC 10 s lock-step through ``arm_sim_node`` and ``arm_controller_node`` on
+* the arms: a1 ARC 10 s lock-step through ``sim_node`` and ``arm_controller_node`` on
   the UR5e and the Panda (unpinned), each against the floor with its number of joints and
   an S1 ARC run through the SCARA's nodes right before it (target 1.3x);
 * memory: each controller's peak resident memory (targets 80 MB, 150 MB with pinocchio)

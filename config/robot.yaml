@@ -11,7 +11,7 @@
     phi_mean: 1.1780972450961724       # [rad] 3 pi / 8
     phi_amplitude: 0.39269908169872414 # [rad] pi / 8
     phi_rate: 1.5707963267948966       # [rad/s] pi / 2
-/**/scara_sim:
+/**/arc_sim:
   ros__parameters:
     l1: 0.36
     l2: 0.24

@@ -1,6 +1,6 @@
-# The true SCARA-plus-surface plant of Section IV (node scara_sim). Scenario files in
+# The true SCARA-plus-surface plant of Section IV (node arc_sim). Scenario files in
 # scenarios/ override the values that differ between S1 and S2.
-/**/scara_sim:
+/**/arc_sim:
   ros__parameters:
     scenario: s1
     beta: [5.1023, 0.7502, 1.03685]   # [kg m^2] true p1, p2, p3 (10 kg payload)
@@ -29,6 +29,8 @@
     command_timeout: 0.05     # [s] real time: an older command is no longer applied
     min_subscribers: 1        # on /joint_states and /ft_sensor/wrench before starting
     clock_subscribers: 0      # on /clock before starting
+    publish_truth: true       # the plant's exact state on ~/truth each sample, to score by
+    truth_subscribers: 0      # on ~/truth before starting (1 with a recorder of it)
     # the force sensor (defaults: the exact base-frame force on the surface)
     sensor_frame: base        # base | sensor (on link 2, turned by sensor_angle)
     sensor_angle: 0.0         # [rad]

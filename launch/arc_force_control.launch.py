@@ -78,7 +78,7 @@ def node_specs(arg, config: str) -> list:
         controller = ('controller_node', 'arc_controller', [
             os.path.join(config, 'robot.yaml'), os.path.join(config, 'controller.yaml'),
             *extra, given, ctrl_run])
-        sim = ('sim_node', 'scara_sim', [
+        sim = ('sim_node', 'arc_sim', [
             os.path.join(config, 'robot.yaml'), os.path.join(config, 'sim.yaml'),
             os.path.join(config, 'scenarios', scenario + '.yaml'), *extra, sim_given, sim_run])
     else:
@@ -91,7 +91,7 @@ def node_specs(arg, config: str) -> list:
         if arg('sim') == 'true':   # the simulated arm's own F/T reading in free air
             ctrl_run.update(ft_tare=_free_air(robot, scenario), force_lowpass=30.0)
         controller = ('arm_controller_node', 'arc_controller', [*files, *extra, given, ctrl_run])
-        sim = ('arm_sim_node', 'arm_sim', [
+        sim = ('sim_node', 'arc_sim', [
             os.path.join(arms, f'{robot}.yaml'), os.path.join(arms, 'plant', f'{robot}.yaml'),
             os.path.join(arms, 'scenarios', scenario + '.yaml'), *extra, sim_given, sim_run])
     nodes = [controller]

@@ -171,7 +171,7 @@ class ArmSpec:
 def read_arm_file(robot: str) -> dict:
     """Return the arm's parameters of ``config/arms/<robot>.yaml`` (its arm sim's section)."""
     data = yaml.safe_load((ROOT / 'config' / 'arms' / f'{robot}.yaml').read_text())
-    return data['/**/arm_sim']['ros__parameters']
+    return data['/**/arc_sim']['ros__parameters']
 
 
 def urdf_limits(urdf: str) -> dict:

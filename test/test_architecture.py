@@ -319,7 +319,7 @@ def test_the_launch_file_compiles_names_installed_executables_and_existing_files
                     exes = [n[0] for n in nodes]
                     arm = robot != 'scara'
                     assert exes[0] == ('arm_controller_node' if arm else 'controller_node')
-                    assert (('arm_sim_node' if arm else 'sim_node') in exes) == (sim == 'true')
+                    assert ('sim_node' in exes) == (sim == 'true')
                     assert ('recorder_node' in exes) == bool(record)
                     for exe, name, params in nodes:
                         assert f"'{exe} = " in setup, exe
@@ -363,7 +363,7 @@ def test_the_launch_file_compiles_names_installed_executables_and_existing_files
     # recorder_node records no ~/truth: the arm sim must not wait for a reader of it
     rec = {**module.ARGUMENTS, 'robot': 'ur5e', 'sim': 'true', 'record': 'r.mcap'}
     sim_params = read_params_files(module.node_specs(rec.__getitem__,
-                                                     str(ROOT / 'config'))[1][2], 'arm_sim')
+                                                     str(ROOT / 'config'))[1][2], 'arc_sim')
     assert sim_params.get('truth_subscribers', 0) == 0 and sim_params['clock_subscribers'] == 1
     with pytest.raises(ValueError, match='robot:=kuka'):
         module.node_specs({**module.ARGUMENTS, 'robot': 'kuka'}.__getitem__, 'config')

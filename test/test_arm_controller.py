@@ -156,9 +156,9 @@ def test_a_path_and_a_force_through_the_nodes_one_refused(tmp_path, ros_node):
                       _files(tmp_path, autostart=True, path_radius=0.0, ft_tare=_sim_tare(),
                              force_lowpass=30.0),
                       tmp_path / 'ctl.log')
-    sim = NodeProcess('arm_sim_node',
+    sim = NodeProcess('sim_node',
                       [arm_config_dir() / 'ur5e.yaml', arm_config_dir() / 'scenarios' / 'a1.yaml',
-                       node_file(tmp_path, 'arm_sim', duration=duration, min_subscribers=2)],
+                       node_file(tmp_path, 'arc_sim', duration=duration, min_subscribers=2)],
                       tmp_path / 'sim.log')
 
     def path(points, frame='surface'):
@@ -212,9 +212,9 @@ def test_real_time_through_both_nodes_with_the_watchdog(tmp_path):
                       _files(tmp_path, autostart=True, timing='realtime', ft_tare=_sim_tare(),
                              force_lowpass=30.0),
                       tmp_path / 'ctl.log')
-    sim = NodeProcess('arm_sim_node',
+    sim = NodeProcess('sim_node',
                       [arm_config_dir() / 'ur5e.yaml', arm_config_dir() / 'scenarios' / 'a1.yaml',
-                       node_file(tmp_path, 'arm_sim', duration=duration, timing='realtime',
+                       node_file(tmp_path, 'arc_sim', duration=duration, timing='realtime',
                                  realtime_priority=0)],
                       tmp_path / 'sim.log')
     assert sim.proc.wait(timeout=120) == 0, sim.output() + ctl.output()

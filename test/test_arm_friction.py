@@ -283,7 +283,7 @@ def test_the_sim_node_s_files_build_the_offline_plant(robot):
         spec.loader.exec_module(launch)
         args = {**launch.ARGUMENTS, 'robot': robot, 'scenario': scenario}
         nodes = launch.node_specs(args.get, str(arm_config_dir().parent))
-        files = [f for f in {n[1]: n[2] for n in nodes}['arm_sim'] if isinstance(f, str)]
+        files = [f for f in {n[1]: n[2] for n in nodes}['arc_sim'] if isinstance(f, str)]
         params = read_params_files(files, SIM_NODE)
         assert ArmPlantConfig.from_params({k: v for k, v in params.items() if k in names}) \
             == offline

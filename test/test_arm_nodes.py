@@ -58,10 +58,10 @@ def test_lock_step_through_both_nodes_equals_offline(tmp_path, ros_node, robot, 
         lambda m: commands.__setitem__(cv.command_stamp(m), tuple(m.data)), QOS)
     # the sim waits for two subscribers of its joint states: the controller and this
     # process, which subscribes only once it hears the controller's commands
-    sim = NodeProcess('arm_sim_node',
+    sim = NodeProcess('sim_node',
                       [arm_config_dir() / f'{robot}.yaml',
                        arm_config_dir() / 'scenarios' / 'a1.yaml',
-                       node_file(tmp_path, 'arm_sim', duration=duration, min_subscribers=2,
+                       node_file(tmp_path, 'arc_sim', duration=duration, min_subscribers=2,
                                  initial_gap=gap, **sensing)],
                       tmp_path / 'sim.log')
     ctl = NodeProcess('arm_controller_node',

@@ -1,7 +1,7 @@
 """
 The arm's run through the nodes, recorded and analyzed: the bag scores as the offline loop.
 
-One lock-step run of ``arm_sim_node`` and ``arm_controller_node`` through
+One lock-step run of ``sim_node`` and ``arm_controller_node`` through
 :func:`~arc_force_control.ros.arm_bringup.run_arm`, recorded to MCAP; the columns read back
 from the bag (truth, internals, commands) equal the offline loop's with the same force path,
 bit for bit, and ``analyze`` reports from it with the metadata the bag carries.
@@ -91,7 +91,7 @@ def test_an_arm_bag_replays_on_its_topics(tmp_path):
     bag = tmp_path / 'panda.mcap'
     run_arm(ArmRunSpec('panda', 'a1', 'arc', duration=0.2, record=str(bag),
                        log_dir=str(tmp_path / 'logs')))   # its own rclpy context, shut down
-    counts = {t: read_bag(bag, topics=[t]).count(t) for t in ('/joint_states', '/arm_sim/truth')}
+    counts = {t: read_bag(bag, topics=[t]).count(t) for t in ('/joint_states', '/arc_sim/truth')}
     got = {t: [] for t in counts}
     rclpy.init()
     node = rclpy.create_node('arc_arm_replay_check')
@@ -112,7 +112,7 @@ def test_an_arm_bag_replays_on_its_topics(tmp_path):
         node.destroy_node()
         rclpy.try_shutdown()
     assert proc.returncode == 0, proc.stdout.read()
-    assert {t: len(v) for t, v in got.items()} == counts and counts['/arm_sim/truth'] == 101
+    assert {t: len(v) for t, v in got.items()} == counts and counts['/arc_sim/truth'] == 101
     assert len(got['/joint_states'][0].name) == 7
 
 

@@ -31,8 +31,8 @@ def test_the_arm_sim_in_lock_step_is_the_offline_plant(tmp_path, ros_node, robot
     from arc_force_control.ros.robot_description import wait_for_robot_description
     from arc_force_control.ros.runtime import QOS
     files = [arm_config_dir() / f'{robot}.yaml', arm_config_dir() / 'scenarios' / 'a1.yaml',
-             node_file(tmp_path, 'arm_sim', duration=SAMPLES * 0.002)]
-    sim_proc = NodeProcess('arm_sim_node', files, tmp_path / 'arm_sim.log')
+             node_file(tmp_path, 'arc_sim', duration=SAMPLES * 0.002)]
+    sim_proc = NodeProcess('sim_node', files, tmp_path / 'arm_sim.log')
     got = {'js': {}, 'w': {}}
     ros_node.create_subscription(JointState, '/joint_states',
                                  lambda m: got['js'].__setitem__(cv.stamp_to_ns(m.header.stamp),

@@ -94,13 +94,13 @@ def test_a_bag_without_a_node_s_parameters_decides_no_claim():
     from arc_force_control.core.params import ControllerConfig, PlantConfig, specs
     meta = {f'arc_controller.{k}': json.dumps(list(v) if isinstance(v, tuple) else v)
             for k, v in vars(ControllerConfig()).items() if k in specs(ControllerConfig)}
-    meta.update({f'scara_sim.{k}': json.dumps(list(v) if isinstance(v, tuple) else v)
+    meta.update({f'arc_sim.{k}': json.dumps(list(v) if isinstance(v, tuple) else v)
                  for k, v in vars(PlantConfig()).items() if k in specs(PlantConfig)})
     ctrl, plant = configs_from_metadata(meta)
     assert ctrl == ControllerConfig() and plant == PlantConfig()
-    sim_lost = {k: v for k, v in meta.items() if not k.startswith('scara_sim.')}
-    with pytest.raises(MissingParameters, match='no parameters of scara_sim recorded'):
-        configs_from_metadata({**sim_lost, 'scara_sim.error': 'get_parameters did not answer'})
+    sim_lost = {k: v for k, v in meta.items() if not k.startswith('arc_sim.')}
+    with pytest.raises(MissingParameters, match='no parameters of arc_sim recorded'):
+        configs_from_metadata({**sim_lost, 'arc_sim.error': 'get_parameters did not answer'})
     with pytest.raises(MissingParameters, match='none in the bag'):
         configs_from_metadata(sim_lost)
     # and analyze_bags decides no claim while one bag is such

@@ -158,7 +158,7 @@ def test_run_on_an_arm_through_the_nodes_with_a_user_s_file_and_set(tmp_path):
     from arc_force_control.analysis.bag import read_bag
     run = read_bag(str(bag), topics=()).run
     assert json.loads(run['arc_controller.f_nd_offset']) == -15.0
-    assert json.loads(run['arm_sim.k_e']) == 2500.0
+    assert json.loads(run['arc_sim.k_e']) == 2500.0
 
 
 def test_a_sweep_spec_of_one_arm_runs_on_the_other(tmp_path):

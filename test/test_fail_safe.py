@@ -236,7 +236,7 @@ def test_the_sim_stops_applying_a_stale_command(tmp_path, ros_node):
                                  lambda m: efforts.append(tuple(m.effort)), QOS)
     ros_node.create_subscription(WrenchStamped, '/ft_sensor/wrench', lambda m: None, QOS)
     pub = ros_node.create_publisher(Float64MultiArray, '/effort_controller/commands', QOS)
-    files = SIM_FILES + [node_file(tmp_path, 'scara_sim', timing='realtime', duration=60.0,
+    files = SIM_FILES + [node_file(tmp_path, 'arc_sim', timing='realtime', duration=60.0,
                                    command_timeout=0.05)]
     sim = NodeProcess('sim_node', files, tmp_path / 's.log')
     deadline = time.monotonic() + 30

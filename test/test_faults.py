@@ -310,7 +310,7 @@ def test_sim_killed_in_real_time_trips_the_watchdog(tmp_path, ros_node):
     commands = []
     ros_node.create_subscription(Float64MultiArray, '/effort_controller/commands',
                                  commands.append, QOS)
-    sim_files = SIM_FILES + [node_file(tmp_path, 'scara_sim', timing='realtime',
+    sim_files = SIM_FILES + [node_file(tmp_path, 'arc_sim', timing='realtime',
                                        duration=60.0)]
     sim = NodeProcess('sim_node', sim_files, tmp_path / 's.log')
     deadline = time.monotonic() + 60

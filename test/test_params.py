@@ -6,8 +6,8 @@ from arc_force_control.core.params import (config_dir, ConfigError, CONTROLLER_N
                                            ControllerConfig, ControllerNodeConfig,
                                            GeometryConfig, load_controller_config,
                                            load_node_config, load_plant_config, NODE_SECTIONS,
-                                           PlantConfig, read_params_files, SIM_NODE,
-                                           SimNodeConfig, specs, to_params)
+                                           PlantConfig, read_params_files, ScaraSimConfig,
+                                           SIM_NODE, specs, to_params)
 import pytest
 import yaml
 
@@ -43,7 +43,7 @@ def test_node_sections_validate_strings_and_bools():
     with pytest.raises(ConfigError, match='must be distinct non-empty strings'):
         ControllerNodeConfig(joints=('a', 'a'))
     with pytest.raises(ConfigError, match='must have 2 elements'):
-        SimNodeConfig(joints=('a',))
+        ScaraSimConfig(joints=('a',))
     with pytest.raises(ConfigError, match='unknown parameter.*bogus'):
         load_node_config(SIM_NODE, [config_dir() / 'sim.yaml'], {'bogus': 1})
 
@@ -144,7 +144,7 @@ def test_a_dict_is_a_section_of_its_own_and_nested_parameters_are_dotted(tmp_pat
     assert merged == {'timing': 'x', 'd1': 3.0, 'force_sensor.wrench_frame': 'sensor',
                       'force_sensor.wrench_sign': 'on_sensor'}
     assert read_params_files([wild, node], CONTROLLER_NODE)['timing'] == 'lock_step'
-    assert read_params_files([node], 'scara_sim') == {}   # another node's section: nothing
+    assert read_params_files([node], 'arc_sim') == {}   # another node's section: nothing
     bad = tmp_path / 'bad.yaml'
     bad.write_text(yaml.safe_dump({'arc_controller': {'params': {}}}))
     with pytest.raises(ConfigError, match='no ros__parameters mapping'):

@@ -86,7 +86,7 @@ def test_every_topic_recorded_with_the_rosbag2_conventions(recorded):
     run = meta['arc_force_control']
     assert run['scenario'] == 's2' and run['controller'] == 'arc'
     assert json.loads(run['arc_controller.k_z']) == [200.0, 400.0]
-    assert json.loads(run['scara_sim.w_e']) == pytest.approx(18.84955592153876)
+    assert json.loads(run['arc_sim.w_e']) == pytest.approx(18.84955592153876)
     assert json.loads(run['arc_controller.mode']) == 'arc'
 
 
@@ -141,7 +141,7 @@ def test_recorder_killed_leaves_its_complete_chunks_readable(tmp_path):
     rec = subprocess.Popen(node_command('recorder_node', [], [
         '-p', f'output:={bag}', '-p', 'chunk_size:=65536']),
         stdout=open(tmp_path / 'r.log', 'w'), stderr=subprocess.STDOUT)
-    files = SIM_FILES + [node_file(tmp_path, 'scara_sim', duration=600.0, min_subscribers=2,
+    files = SIM_FILES + [node_file(tmp_path, 'arc_sim', duration=600.0, min_subscribers=2,
                                    clock_subscribers=1)]
     sim = NodeProcess('sim_node', files, tmp_path / 's.log')
     try:

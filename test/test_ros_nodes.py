@@ -262,7 +262,7 @@ def test_a_params_file_keyed_by_wildcard_loses_to_the_run_s_own_values(tmp_path)
     ctrl = merged['/**/arc_controller']['ros__parameters']
     assert (ctrl['timing'], ctrl['autostart']) == ('lock_step', False)
     assert ctrl['k_z'] == [250.0, 450.0]
-    assert merged['/**/scara_sim']['ros__parameters']['duration'] == 0.2
+    assert merged['/**/arc_sim']['ros__parameters']['duration'] == 0.2
 
 
 def test_joint_order_comes_from_joint_state_names(controller, ros_node):
@@ -342,7 +342,7 @@ def test_nodes_shut_down_cleanly_on_signals(tmp_path, sig):
 
 
 def test_sim_without_controller_ends_with_a_clear_error(tmp_path):
-    files = SIM_FILES + [node_file(tmp_path, 'scara_sim', start_timeout=1.0)]
+    files = SIM_FILES + [node_file(tmp_path, 'arc_sim', start_timeout=1.0)]
     sim = NodeProcess('sim_node', files, tmp_path / 's.log')
     assert sim.proc.wait(timeout=30) == 1
     assert 'no controller on /joint_states' in sim.output()
@@ -357,7 +357,7 @@ def test_a_controller_that_dies_ends_the_lock_step_run_with_an_error(tmp_path):
     """
     ctl = NodeProcess('controller_node', CONTROLLER_FILES, tmp_path / 'c.log')
     ctl.wait_for('timing lock_step')
-    files = SIM_FILES + [node_file(tmp_path, 'scara_sim', duration=600.0, reply_timeout=1.0,
+    files = SIM_FILES + [node_file(tmp_path, 'arc_sim', duration=600.0, reply_timeout=1.0,
                                    start_timeout=5.0)]
     sim = NodeProcess('sim_node', files, tmp_path / 's.log')
     sim.wait_for('controller connected: running', timeout=60)

@@ -62,7 +62,7 @@ def test_ten_minute_lock_step_soak(tmp_path):
             assert time.monotonic() < deadline
             rclpy.spin_once(node, timeout_sec=0.05)
         files = [CFG / 'robot.yaml', CFG / 'sim.yaml', CFG / 'scenarios' / 's2.yaml',
-                 node_file(tmp_path, 'scara_sim', duration=DURATION)]
+                 node_file(tmp_path, 'arc_sim', duration=DURATION)]
         sim = NodeProcess('sim_node', files, tmp_path / 's.log')
         mem = []
         t0 = time.monotonic()

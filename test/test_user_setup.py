@@ -174,12 +174,12 @@ def test_every_package_file_keys_each_node_by_one_key_and_shared_blocks_agree():
     assert len(files) >= 21   # 21 today
     for path in files:
         keys = list(yaml.safe_load(path.read_text()))
-        assert keys and all(k in {node_key(n) for n in ('arc_controller', 'scara_sim',
-                                                        'arm_sim')} for k in keys), (path, keys)
+        assert keys and all(k in {node_key(n) for n in ('arc_controller', 'arc_sim')}
+                            for k in keys), (path, keys)
         assert len(keys) == len(set(keys)), path
-    for path, nodes in ((CFG / 'robot.yaml', ('arc_controller', 'scara_sim')),
-                        (ARMS / 'ur5e.yaml', ('arc_controller', 'arm_sim')),
-                        (ARMS / 'panda.yaml', ('arc_controller', 'arm_sim'))):
+    for path, nodes in ((CFG / 'robot.yaml', ('arc_controller', 'arc_sim')),
+                        (ARMS / 'ur5e.yaml', ('arc_controller', 'arc_sim')),
+                        (ARMS / 'panda.yaml', ('arc_controller', 'arc_sim'))):
         first, second = (read_params_files([path], n) for n in nodes)
         assert first == second and len(first) >= 6, path
 
@@ -478,12 +478,12 @@ def test_the_guide_s_parameter_blocks_name_only_parameters_the_nodes_declare(tmp
 
     from arc_force_control.core.params import NODE_SECTIONS, specs
     from arc_force_control.ros.arm_controller_node import ARM_CONTROLLER_SECTIONS
-    from arc_force_control.ros.arm_sim_node import ARM_SIM_SECTIONS
+    from arc_force_control.ros.sim_node import ARM_SIM_SECTIONS
     declared = {
         'arc_controller': {n for cls in (*NODE_SECTIONS['arc_controller'],
                                          *ARM_CONTROLLER_SECTIONS) for n in specs(cls)},
-        'scara_sim': {n for cls in NODE_SECTIONS['scara_sim'] for n in specs(cls)},
-        'arm_sim': {n for cls in ARM_SIM_SECTIONS for n in specs(cls)}}
+        'arc_sim': {'robot', *(n for cls in (*NODE_SECTIONS['arc_sim'], *ARM_SIM_SECTIONS)
+                               for n in specs(cls))}}
     docs = Path(__file__).resolve().parents[1] / 'docs'
     checked = 0
     for page in sorted(docs.glob('*.md')):

@@ -2,7 +2,7 @@
 A run on an arm read back from its bag: the columns of the offline loop's log, scored by truth.
 
 The bag of an arm run (:mod:`~arc_force_control.ros.arm_bringup`) holds the controller's
-internals by name, its stamped commands, the sim's ``/arm_sim/truth`` and, in its metadata,
+internals by name, its stamped commands, the sim's ``/arc_sim/truth`` and, in its metadata,
 the URDF and every parameter of both nodes. :func:`arm_bag_columns` joins them by sample
 stamp into the columns :func:`~arc_force_control.core.arm_simulate.simulate_arm` writes, so
 :func:`~arc_force_control.analysis.arm_metrics.arm_metrics` and the arm study's figures work
@@ -32,7 +32,7 @@ from ..cdr import record_stamp
 
 __all__ = ['arm_bag_columns', 'is_arm_bag', 'arm_truth', 'TRUTH_TOPIC']
 
-TRUTH_TOPIC = '/arm_sim/truth'
+TRUTH_TOPIC = '/arc_sim/truth'
 INTERNALS = '/arc_controller/internals'
 COMMANDS = '/effort_controller/commands'
 
@@ -69,7 +69,7 @@ def _arm(bag: Bag):
 
 def arm_truth(bag: Bag) -> dict:
     """Return the plant's true k_e, mu and payload mass of the run (the sim's parameters)."""
-    sim = parameters(bag, 'arm_sim')
+    sim = parameters(bag, 'arc_sim')
     return {'k_e': float(sim['k_e']), 'mu': float(sim['mu']),
             'mass': float(sim['payload_mass'])}
 

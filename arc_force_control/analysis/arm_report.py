@@ -22,7 +22,7 @@ __all__ = ['REPRODUCTION_LAWS', 'analyze_arm_bags', 'stop_reason']
 
 REPRODUCTION_LAWS = ('arc', 'drc', 'ac', 'hybrid', 'admittance')
 #: The topics a run is scored from (the rest of the bag is for replay and inspection).
-ANALYZED = ('/arc_controller/internals', '/arm_sim/truth', '/effort_controller/commands',
+ANALYZED = ('/arc_controller/internals', '/arc_sim/truth', '/effort_controller/commands',
             '/diagnostics')
 
 
@@ -63,7 +63,7 @@ def analyze_arm_bags(paths: Iterable[str | Path], out: str | Path, title: str,
     span = min(FINAL_SPAN, 0.5 * duration)
     intro = (f'{title}. Lock-step runs of the arm sim and the arm controller as separate '
              f'ROS processes, {duration:g} s each, recorded to MCAP and scored from the '
-             f'bags by the plant\'s truth (/arm_sim/truth); "final" = the last {span:g} s. '
+             f'bags by the plant\'s truth (/arc_sim/truth); "final" = the last {span:g} s. '
              f'{sensing}')
     text, held = arm_study_markdown(results, duration, intro=intro, tuning_note=False)
     figures = write_arm_figures(logs, truths, out)

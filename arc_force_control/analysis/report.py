@@ -143,7 +143,7 @@ def configs_from_metadata(run_meta: dict):
         fields = specs(cls)
         return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in values.items()
                       if k in fields})
-    return node('arc_controller', ControllerConfig), node('scara_sim', PlantConfig)
+    return node('arc_controller', ControllerConfig), node('arc_sim', PlantConfig)
 
 
 def _truth_and_bounds(run_meta: dict):

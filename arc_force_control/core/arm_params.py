@@ -13,7 +13,7 @@ allowed range), read from ROS parameter files:
   rate matrices are Gamma = gamma diag(range^2) over each parameter's range in its box, so
   every parameter crosses its range at the same normalized rate.
 * :class:`ArmPlantConfig` (``config/arms/scenarios/<scenario>.yaml`` after
-  ``config/arms/plant/<robot>.yaml``, node ``arm_sim``): the true surface (k_e, mu,
+  ``config/arms/plant/<robot>.yaml``, node ``arc_sim``): the true surface (k_e, mu,
   Phi_e(t)), the true payload and the disturbance, the plant's step; and, per robot, its
   joints as built (armature, friction), unknown to the law.
 """
@@ -25,22 +25,22 @@ import math
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
-from .params import (_p, _positive, _Section, config_dir, ConfigError, INTERNALS_EVERY,
-                     INTERNALS_EVERY_HELP, read_params_files, SafetyConfig, SensorConfig,
-                     SimLoopConfig, specs)
+from .params import (_p, _positive, _Section, config_dir, ConfigError, CONTROLLER_NODE,
+                     INTERNALS_EVERY, INTERNALS_EVERY_HELP, read_params_files, SafetyConfig,
+                     SensorConfig, SIM_NODE, specs)
 
 __all__ = ['ArmConfig', 'ArmControllerConfig', 'ArmPlantConfig', 'ARM_ROBOTS', 'UNKNOWNS',
            'load_arm_config', 'load_arm_plant_config', 'arm_config_dir', 'ARM_SCENARIOS',
            'gain_family', 'ArmSensorConfig', 'split_plant_overrides',
-           'load_arm_safety', 'ArmSimNodeConfig', 'ArmControllerNodeConfig', 'CONTROLLER_NODE',
-           'ArmDrillConfig', 'FAULT_DRILLS', 'arm_plant_files']
+           'load_arm_safety', 'ArmSimConfig', 'ArmControllerNodeConfig', 'CONTROLLER_NODE',
+           'ArmDrillConfig', 'FAULT_DRILLS', 'arm_plant_files', 'SIM_NODE', 'ROBOTS']
 
 ARM_ROBOTS = ('ur5e', 'panda')
 UNKNOWNS = ('payload', 'base')
 ARM_SCENARIOS = ('a1', 'a2')
 ARM_MODES = ('arc', 'drc', 'ac', 'hybrid', 'admittance')
-CONTROLLER_NODE = 'arc_controller'
-SIM_NODE = 'arm_sim'
+#: Every robot of the package: the SCARA's closed form and the arms' URDFs.
+ROBOTS = ('scara', *ARM_ROBOTS)
 
 
 @dataclass(frozen=True)
@@ -325,15 +325,15 @@ class ArmSensorConfig(SensorConfig):
 
 
 @dataclass(frozen=True)
-class ArmSimNodeConfig(SimLoopConfig):
+class ArmSimConfig(_Section):
     """
-    The arm sim node's clock (the SCARA sim's, :class:`SimLoopConfig`) and its sample.
+    An arm's sim: its sample period and how it starts (the sim node is every robot's).
 
     Its joints are the URDF's arm joints (``joints`` of the arm section) and its wrench is
     the F/T sensor's, in the ``ft_frame`` of the arm section.
     """
 
-    SECTION = 'arm_sim_node'
+    SECTION = 'arm_sim'
     sample_period: float = _p(0.002, 'sample period: the controller computes once per sample',
                               's', lo=1e-5, hi=0.1)
     initial_f_n: float = _p(-20.0, "the table's rest position is set so that the arm starts "
@@ -342,13 +342,6 @@ class ArmSimNodeConfig(SimLoopConfig):
     initial_gap: float = _p(0.0, '> 0: the tool starts at rest this far above the table (no '
                             'force; for a controller that approaches), else pressing with '
                             'initial_f_n', 'm', lo=0.0, hi=0.1)
-    publish_truth: bool = _p(True, "publish the plant's truth on ~/truth each sample (joints, "
-                             'contact force, tool tip, surface rest position), to score a run '
-                             'by it; a real arm has none')
-    truth_subscribers: int = _p(0, 'subscribers ~/truth must have before the run starts (the '
-                                'recorder of arc-force-control reproduce --robot: a sample '
-                                'published before its reader is matched never reaches it)',
-                                lo=0, hi=100)
 
 
 @dataclass(frozen=True)

@@ -230,6 +230,11 @@ class ArmSimulator:
             self._wrench = (np.asarray(force, dtype=float), np.asarray(y.ft_torque, dtype=float))
         return self._wrench
 
+    def truth(self) -> tuple:
+        """Return the plant's exact values of :func:`~.simulate.truth_names` at this sample."""
+        y = self.output()
+        return (*y.q, *y.qd, y.f_n, *y.p_tip, y.phi_e)
+
     def advance(self, tau) -> None:
         """Hold ``tau`` over one sample (the one before, with a command delay; 0 at first)."""
         if self.sensor_config.command_delay_samples:

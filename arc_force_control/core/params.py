@@ -12,7 +12,7 @@ GeometryConfig
     surface rotation phi(t) of Eq. (68). Loaded from ``robot.yaml``, one section per node.
 PlantConfig
     The true plant of Section IV (robot parameters, stiffness, friction, surface motion,
-    disturbance) and the integration settings. Node ``scara_sim``.
+    disturbance) and the integration settings. Node ``arc_sim``.
 ControllerConfig
     Every gain, bound, rate and initial estimate of the ARC law of Section III, with Section IV's
     values as defaults. Node ``arc_controller``.
@@ -42,20 +42,22 @@ import yaml
 __all__ = [
     'ConfigError', 'Spec', 'GeometryConfig', 'PlantConfig', 'ControllerConfig',
     'ControllerNodeConfig', 'SafetyConfig', 'ScaraLimitsConfig', 'ApproachConfig',
-    'SimLoopConfig', 'SimNodeConfig', 'TIMINGS',
+    'ScaraSimConfig', 'SimNodeConfig', 'TIMINGS',
     'SAFE_COMMANDS',
     'SAFE_REACTIONS', 'MODES',
     'PAPER_MODES',
     'ForceSensorConfig', 'TaskConfig', 'SensorConfig', 'WRENCH_FRAMES', 'WRENCH_SIGNS',
     'FORCE_FILTERS', 'START_PHASES',
-    'CONTROLLER_NODE', 'SIM_NODE',
+    'CONTROLLER_NODE', 'SIM_NODE', 'TRUTH_TOPIC',
     'config_dir', 'read_params_files', 'ParamRule', 'node_key', 'load_node_config',
     'NODE_SECTIONS',
     'load_controller_config', 'load_plant_config', 'specs', 'to_params',
 ]
 
 CONTROLLER_NODE = 'arc_controller'
-SIM_NODE = 'scara_sim'
+SIM_NODE = 'arc_sim'
+#: The sim's truth (the plant's exact joints, contact force, tool tip and surface), by name.
+TRUTH_TOPIC = f'/{SIM_NODE}/truth'
 #: The laws of Section IV (the paper's study) and the classic baselines beside them.
 PAPER_MODES = ('arc', 'drc', 'ac')
 MODES = PAPER_MODES + ('hybrid', 'admittance')
@@ -672,8 +674,13 @@ class SafetyConfig(_Section):
 
 
 @dataclass(frozen=True)
-class SimLoopConfig(_Section):
-    """The clock of a simulated robot node: timing, duration, the waits (any plant)."""
+class SimNodeConfig(_Section):
+    """
+    The sim node of every robot: its clock, duration, the waits and the plant's truth.
+
+    What the robot's plant adds is its own section (:class:`ScaraSimConfig`, the arm's
+    :class:`~arc_force_control.core.arm_params.ArmSimConfig`).
+    """
 
     SECTION = 'sim_node'
     timing: str = _p('lock_step', "lock_step: wait for the controller's reply to each sample; "
@@ -701,13 +708,19 @@ class SimLoopConfig(_Section):
                               'before the run starts (2 with a recorder)', lo=1, hi=100)
     clock_subscribers: int = _p(0, 'subscribers /clock must have before the run starts',
                                 lo=0, hi=100)
+    publish_truth: bool = _p(True, "publish the plant's truth on ~/truth each sample (joints, "
+                             'contact force, tool tip, surface rest position), to score a run '
+                             'by it; a real arm has none')
+    truth_subscribers: int = _p(0, 'subscribers ~/truth must have before the run starts (the '
+                                'recorder of arc-force-control reproduce: a sample published '
+                                'before its reader is matched never reaches it)', lo=0, hi=100)
 
 
 @dataclass(frozen=True)
-class SimNodeConfig(SimLoopConfig):
-    """ROS side of the simulated robot ``scara_sim``: its clock, joints and wrench frame."""
+class ScaraSimConfig(_Section):
+    """The SCARA sim's ports: the joint names it publishes and its wrench's frame."""
 
-    SECTION = 'sim_node'
+    SECTION = 'scara_sim'
     joints: tuple = _p(('joint1', 'joint2'), 'joint names published in /joint_states',
                        length=2)
     frame_id: str = _p('base_link', 'frame of the wrench: the robot base frame')
@@ -1142,7 +1155,8 @@ def load_plant_config(scenario: str | None = None, files: Iterable[str | Path] |
     geo_names = set(specs(GeometryConfig))
     geometry = GeometryConfig.from_params({k: v for k, v in params.items() if k in geo_names})
     plant = PlantConfig.from_params({k: v for k, v in params.items() if k not in geo_names},
-                                    ignore=(*specs(SimNodeConfig), *specs(SensorConfig)))
+                                    ignore=(*specs(SimNodeConfig), *specs(ScaraSimConfig),
+                                            *specs(SensorConfig)))
     return geometry, plant
 
 
@@ -1166,7 +1180,7 @@ def load_controller_config(files: Iterable[str | Path] | None = None,
 NODE_SECTIONS = {
     CONTROLLER_NODE: (GeometryConfig, ControllerConfig, ControllerNodeConfig, SafetyConfig,
                       ScaraLimitsConfig, ForceSensorConfig, TaskConfig, ApproachConfig),
-    SIM_NODE: (GeometryConfig, PlantConfig, SimNodeConfig, SensorConfig),
+    SIM_NODE: (GeometryConfig, PlantConfig, SimNodeConfig, ScaraSimConfig, SensorConfig),
 }
 
 

@@ -24,7 +24,8 @@ from .params import (ApproachConfig, ControllerConfig, ForceSensorConfig, Geomet
 from .plant import Plant, PlantOutput
 from .safety import GuardedController, INTERNAL_NAMES, internals_values
 
-__all__ = ['Log', 'Simulator', 'simulate', 'log_columns', 'TRACE_COLUMNS', 'PLANT_COLUMNS',
+__all__ = ['Log', 'Simulator', 'simulate', 'truth_names',
+           'log_columns', 'TRACE_COLUMNS', 'PLANT_COLUMNS',
            'CERTIFICATE_COLUMNS', 'exact_sensor']
 
 #: Columns from the plant side of each sample.
@@ -150,6 +151,27 @@ class Simulator:
             self._joints = self.encoders.measure(y.q, y.qd)
         return self._joints
 
+    @property
+    def holding(self) -> tuple[float, float]:
+        """Return the torque held before the first command [N m]: none (the plant's start)."""
+        return (0.0, 0.0)
+
+    def measured_wrench(self) -> tuple[tuple, tuple]:
+        """
+        Return the sensor's reading as a wrench: its force (3,) [N] and moment (3,) [N m].
+
+        The planar force of :meth:`measured_force` in the sensor's frame, z and the moment
+        zero (a planar sensor measures neither).
+        """
+        f = self.measured_force()
+        return (f[0], f[1], 0.0), (0.0, 0.0, 0.0)
+
+    def truth(self) -> tuple:
+        """Return the plant's exact values of :func:`truth_names` at this sample."""
+        y = self.output()
+        tip = self.plant.end_effector(self.x)
+        return (*y.q, *y.qd, y.f_n, tip[0], tip[1], 0.0, y.phi_e)
+
     def advance(self, tau: tuple[float, float]) -> None:
         """
         Hold the joint torque ``tau`` [N m] (and the disturbance) over one sample.
@@ -183,6 +205,18 @@ class Simulator:
         y, x, f = self.output(), self.x, self.measured_force()
         return (self.t, x[0], x[1], x[2], x[3], y.force_xy[0], y.force_xy[1],
                 float(y.in_contact), y.phi_e, f[0], f[1])
+
+
+def truth_names(n_joints: int) -> list[str]:
+    """
+    Return the names of a sim's truth, what a run is scored by, for ``n_joints`` joints.
+
+    q1..qn [rad], qd1..qn [rad/s], f_n [N] (the contact force along the surface's outer
+    normal, negative pressing), tip1..tip3 [m] (the tool tip in the base frame; tip3 = 0 on
+    a planar robot) and phi_e [m] (the surface's rest position).
+    """
+    return ([f'q{i + 1}' for i in range(n_joints)] + [f'qd{i + 1}' for i in range(n_joints)]
+            + ['f_n', 'tip1', 'tip2', 'tip3', 'phi_e'])
 
 
 def exact_sensor(sensor: SensorConfig | None) -> bool:

@@ -1,5 +1,5 @@
 """
-Start ``arm_sim_node`` and ``arm_controller_node`` as separate processes, record the run.
+Start ``sim_node`` and ``arm_controller_node`` as separate processes, record the run.
 
 The arm's counterpart of :mod:`.bringup` (its helpers, its loopback-only DDS on a private
 domain): the sim publishes the URDF on the latched ``/robot_description`` and the controller
@@ -10,7 +10,7 @@ free_air_force`) and low-passed at 30 Hz, so a lock-step run equals the offline 
 ``force_source = flange_tared``, ``force_lowpass = 30`` bit for bit.
 
 A monitor node in this process records every topic of the run to MCAP, the plant's truth
-(``/arm_sim/truth``) among them, with the robot, the scenario, the law, the URDF and every
+(``/arc_sim/truth``) among them, with the robot, the scenario, the law, the URDF and every
 parameter of both nodes in the metadata. The sim starts once the monitor has matched the
 controller's internals and commands: it subscribes the sim's joint states and wrench only
 then, and the sim waits for two subscribers of each.
@@ -31,7 +31,7 @@ import yaml
 from .bringup import (_environment, _pinned, _start, _stop, _tail, change_state, node_command,
                       placement, RunFailed)
 from ..core.arm_params import (arm_config_dir, CONTROLLER_NODE, gain_family, SIM_NODE)
-from ..core.params import node_key
+from ..core.params import node_key, TRUTH_TOPIC
 
 __all__ = ['ArmRunSpec', 'ArmRunResult', 'run_arm', 'run_arm_many', 'REPRODUCTION_LOWPASS',
            'reproduce_arm', 'free_air_tare']
@@ -145,7 +145,7 @@ def _run(spec: ArmRunSpec, cpus, progress) -> ArmRunResult:
         if not path.is_file():
             raise RunFailed(f'no parameter file {path}')
     ctrl_cmd = node_command('arm_controller_node', [*ctrl_files, *extra, overrides])
-    sim_cmd = node_command('arm_sim_node', [*sim_files, *extra, overrides])
+    sim_cmd = node_command('sim_node', [*sim_files, *extra, overrides])
 
     import rclpy
     from rclpy.node import Node
@@ -185,12 +185,11 @@ def _run(spec: ArmRunSpec, cpus, progress) -> ArmRunResult:
             change_state(monitor, executor, CONTROLLER_NODE, transition,
                          alive=lambda: ctrl.poll() is None, why=lambda: _tail(ctrl_log))
         if recorder is not None:
-            watched = ('/arc_controller/internals', '/effort_controller/commands',
-                       '/arm_sim/truth')
+            watched = ('/arc_controller/internals', '/effort_controller/commands', TRUTH_TOPIC)
             deadline = time.monotonic() + 30.0
             while not recorder.matched(watched) and not interrupted:
                 for name, p, log in (('arm_controller_node', ctrl, ctrl_log),
-                                     ('arm_sim_node', sim, sim_log)):
+                                     ('sim_node', sim, sim_log)):
                     if p.poll() is not None:
                         raise RunFailed(f'{name} exited with status {p.returncode} before the '
                                         f'run: {_tail(log)}')
@@ -218,7 +217,7 @@ def _run(spec: ArmRunSpec, cpus, progress) -> ArmRunResult:
                 last = time.monotonic()
                 progress(f'{counts["internals"]} samples')
         if not interrupted and sim.returncode != 0:
-            raise RunFailed(f'arm_sim_node failed (status {sim.returncode}): {_tail(sim_log)}')
+            raise RunFailed(f'sim_node failed (status {sim.returncode}): {_tail(sim_log)}')
         every = int(spec.controller_params.get('internals_every', spec.internals_every
                                                or _internals_every(spec)))
         n_expected = -(-(int(round(spec.duration / _sample_period(spec))) + 1) // every)

@@ -86,7 +86,7 @@ class RunResult:
 def node_command(executable: str, files: Sequence[Path | str],
                  extra: Sequence[str] = ()) -> list[str]:
     """Command line of a node executable with its parameter files and more ROS arguments."""
-    module = {'recorder_node': 'recorder'}.get(executable, executable)
+    module = {'recorder_node': 'recorder', 'arm_sim_node': 'sim_node'}.get(executable, executable)
     cmd = [sys.executable, '-m', f'arc_force_control.ros.{module}', '--ros-args']
     for f in files:
         cmd += ['--params-file', str(f)]
@@ -188,6 +188,8 @@ def _run(spec: RunSpec, cpus: tuple[int, int, int] | None,
                 'duration': float(spec.duration), 'timing': timing,
                 'min_subscribers': 2 if spec.record else 1,
                 'clock_subscribers': 1 if spec.record else 0,
+                'publish_truth': bool(spec.record),
+                'truth_subscribers': 1 if spec.record else 0,
                 'cpu_affinity': cpus[0] if cpus else -1, **spec.sim_params}], SIM_NODE)},
     }))
     ctrl_files = [*ctrl_package, overrides]

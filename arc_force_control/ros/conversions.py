@@ -32,7 +32,7 @@ from ..core.input_guard import RejectedInput
 __all__ = ['InputError', 'decode_raw', 'stamp_to_ns', 'ns_to_stamp', 'joint_state_to_arrays',
            'wrench_to_force_xy', 'make_joint_state', 'make_wrench', 'make_effort_command',
            'effort_command_to_tau', 'command_stamp', 'command_stamp_from_cdr', 'make_clock',
-           'InternalsMessage', 'internals_to_columns', 'SampleMessages', 'ArmSampleMessages',
+           'InternalsMessage', 'internals_to_columns', 'SampleMessages',
            'EffortCommand',
            'STAMP_LABEL']
 
@@ -224,37 +224,10 @@ class EffortCommand:
 
 class SampleMessages:
     """
-    The sim's three messages of a sample, allocated once and refilled.
+    A sim's three messages of a sample, allocated once and refilled: no per-sample allocation.
 
-    No per-sample allocation on the lock-step critical path.
-    """
-
-    def __init__(self, joints: Sequence[str], frame_id: str) -> None:
-        self.joint_state = make_joint_state(joints, (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), 0)
-        self.wrench = make_wrench((0.0, 0.0), frame_id, 0)
-        self.clock = make_clock(0)
-
-    def fill(self, q: Sequence[float], qd: Sequence[float], effort: Sequence[float],
-             force_xy: Sequence[float], stamp_ns: int) -> None:
-        """Set every message to the sample's values and stamp."""
-        sec, nsec = int(stamp_ns // 1_000_000_000), int(stamp_ns % 1_000_000_000)
-        js = self.joint_state
-        js.header.stamp.sec, js.header.stamp.nanosec = sec, nsec
-        js.position = array('d', q)  # an array('d') is taken as it is, not checked per value
-        js.velocity = array('d', qd)
-        js.effort = array('d', effort)
-        w = self.wrench
-        w.header.stamp.sec, w.header.stamp.nanosec = sec, nsec
-        w.wrench.force.x, w.wrench.force.y = float(force_xy[0]), float(force_xy[1])
-        self.clock.clock.sec, self.clock.clock.nanosec = sec, nsec
-
-
-class ArmSampleMessages:
-    """
-    An arm sim's three messages of a sample, allocated once and refilled.
-
-    /joint_states of the arm's joints, the F/T sensor's wrench (force and torque, in its own
-    frame), /clock.
+    /joint_states of the robot's joints, the force sensor's wrench (force and moment, in its
+    own frame ``frame_id``), /clock.
     """
 
     def __init__(self, joints: Sequence[str], frame_id: str) -> None:
@@ -269,7 +242,7 @@ class ArmSampleMessages:
         sec, nsec = int(stamp_ns // 1_000_000_000), int(stamp_ns % 1_000_000_000)
         js = self.joint_state
         js.header.stamp.sec, js.header.stamp.nanosec = sec, nsec
-        js.position = array('d', q)
+        js.position = array('d', q)  # an array('d') is taken as it is, not checked per value
         js.velocity = array('d', qd)
         js.effort = array('d', effort)
         w = self.wrench

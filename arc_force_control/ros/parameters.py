@@ -19,9 +19,10 @@ from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, Paramet
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+from ..core.arm_params import ROBOTS
 from ..core.params import ConfigError, Spec, specs
 
-__all__ = ['ParameterBridge']
+__all__ = ['ParameterBridge', 'declare_robot']
 
 
 def _ros_type(default) -> int:
@@ -106,8 +107,11 @@ class ParameterBridge:
             values = {}
             for f in dataclasses.fields(cls):
                 spec = f.metadata['spec']
-                desc = _descriptor(f.name, spec, f.default, f.name in self.read_only)
-                p = node.declare_parameter(f.name, _to_ros(f.default), desc)
+                if node.has_parameter(f.name):   # declared before: the robot, which
+                    p = node.get_parameter(f.name)  # chose these sections
+                else:
+                    desc = _descriptor(f.name, spec, f.default, f.name in self.read_only)
+                    p = node.declare_parameter(f.name, _to_ros(f.default), desc)
                 values[f.name] = _from_ros(p.value, f.default)
             try:
                 self.configs[cls] = cls(**values)
@@ -137,3 +141,24 @@ class ParameterBridge:
         if self.on_change is not None:
             self.on_change(candidate)
         return SetParametersResult(successful=True)
+
+
+def declare_robot(node: Node) -> str:
+    """
+    Declare the read-only parameter ``robot`` and return it: which robot the node serves.
+
+    Declared before the robot's sections, which depend on it (ConfigError for a robot the
+    package does not have, with the ones it has).
+    """
+    desc = ParameterDescriptor(
+        name='robot', type=ParameterType.PARAMETER_STRING, read_only=True,
+        description=('the robot: scara (the closed form of the Section IV SCARA) or an arm '
+                     'whose URDF ships with the package (ur5e, panda; or the file of the urdf '
+                     'parameter); one of: ' + ', '.join(ROBOTS) + '; read-only while the node '
+                     'runs'),
+        additional_constraints='one of: ' + ', '.join(ROBOTS))
+    robot = node.declare_parameter('robot', 'scara', desc).value
+    if robot not in ROBOTS:
+        raise ConfigError(f'{node.get_name()}: robot = {robot!r} is not one of the robots of '
+                          f'the package, {", ".join(ROBOTS)}')
+    return robot

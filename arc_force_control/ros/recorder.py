@@ -36,6 +36,7 @@ import yaml
 
 from .conversions import command_stamp_from_cdr, stamp_to_ns
 from .schemas import message_definition
+from ..core.params import CONTROLLER_NODE, SIM_NODE, TRUTH_TOPIC
 
 __all__ = ['BagWriter', 'Recorder', 'RUN_TOPICS', 'ARM_TOPICS', 'qos_to_rosbag2', 'main',
            'METADATA_NAME', 'PARAMETER_EVENTS']
@@ -51,10 +52,10 @@ RUN_TOPICS = {
     '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
     '/arc_controller/reference/force': 'geometry_msgs/msg/WrenchStamped',
     '/arc_controller/reference/motion': 'trajectory_msgs/msg/JointTrajectory',
+    TRUTH_TOPIC: 'sensor_msgs/msg/JointState',
 }
-#: The arm's run adds these: the plant's truth and the path reference.
+#: The arm's run adds the path reference.
 ARM_TOPICS = {
-    '/arm_sim/truth': 'sensor_msgs/msg/JointState',
     '/arc_controller/reference/path': 'nav_msgs/msg/Path',
 }
 #: Topics stamped by their publisher's clock, not by a sample: logged at the latest sample.
@@ -300,7 +301,7 @@ def main(args=None) -> int:
         topics = list(node.declare_parameter('topics', list(RUN_TOPICS)).value)
         chunk = int(node.declare_parameter('chunk_size', 1 << 20).value)
         describe = list(node.declare_parameter('describe_nodes',
-                                               ['arc_controller', 'scara_sim']).value)
+                                               [CONTROLLER_NODE, SIM_NODE]).value)
         unknown = [t for t in topics if t not in RUN_TOPICS]
         if unknown:
             raise ValueError(f'no known type for topic(s) {unknown}')

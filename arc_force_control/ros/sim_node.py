@@ -1,11 +1,29 @@
 """
-The simulated robot ``scara_sim``: the SCARA-plus-surface plant as a ROS node.
+The simulated robot ``arc_sim`` of every robot: its plant pressing on its surface, as a node.
 
-Publishes ``/clock`` (rosgraph_msgs/Clock, the simulated time), ``/joint_states`` and
-``/ft_sensor/wrench`` (the force the end effector exerts on the surface, base frame, in the
-``frame_id`` frame), all of one sample with one stamp; subscribes
-``/effort_controller/commands`` and holds the torque over the next sample. The node is a clock
-around :class:`~arc_force_control.core.simulate.Simulator`, the same code ``simulate()`` runs.
+The parameter ``robot`` picks the plant: ``scara`` (the SCARA-plus-surface of Section IV,
+:class:`~arc_force_control.core.simulate.Simulator`, the code ``simulate()`` runs) or an arm
+(``ur5e``, ``panda``: the MuJoCo arm on its table,
+:class:`~arc_force_control.core.arm_simulate.ArmSimulator`, the offline arm loop's plant,
+built by the same parameters). Each sample it publishes, with one stamp:
+
+* ``joint_states``: the robot's joints by name (positions and velocities through the encoder
+  model of the sensor section; efforts: the torque held);
+* ``ft_sensor/wrench``: what the force sensor reads. The SCARA's: the force the end effector
+  exerts on the surface, base frame, in the ``frame_id`` frame (its planar sensor: z and the
+  moment zero). An arm's: the wrist F/T sensor in its own frame (``ft_frame``), the force and
+  the moment the robot side exerts on the tool side, the probe's and the payload's weight
+  and inertia included, as a real sensor at the flange reports it. Both through the sensor
+  section's stages (bandwidth, bias, delay, noise, quantization);
+* ``/clock`` (rosgraph_msgs/Clock, the simulated time);
+* ``~/truth`` (sensor_msgs/JointState by name, as the controller's internals; with
+  ``publish_truth``): the plant's exact values
+  (:func:`~arc_force_control.core.simulate.truth_names`), what a run is scored by.
+
+An arm's sim also publishes its URDF on ``/robot_description``, latched, as
+robot_state_publisher does, and starts held at rest by the torque that balances gravity and
+the table. It takes ``effort_controller/commands`` with one torque per joint (the URDF's
+order on an arm) and holds it over the next sample.
 
 Timing (parameter ``timing``):
 
@@ -15,7 +33,7 @@ Timing (parameter ``timing``):
   unstamped command from a second publisher, is discarded with a counted warning, so neither
   shifts the run by one sample. A reply that does not come within ``reply_timeout`` ends the
   run with an error (exit status 1). Deterministic and as fast as the two processes allow.
-* ``realtime``: the plant advances one sample per ``sample_period`` of wall time (steady
+* ``realtime``: the plant advances one sample per sample period of wall time (steady
   clock, absolute deadlines) with the latest command; a command older than
   ``command_timeout`` is no longer applied (zero torque instead), and the sim says so.
 
@@ -38,18 +56,23 @@ from std_msgs.msg import Float64MultiArray
 
 from . import conversions as cv
 from . import runtime
-from .parameters import ParameterBridge
+from .parameters import declare_robot, ParameterBridge
+from .robot_description import publish_robot_description
 from .runtime import make_executor, Phases, QOS, QOS_COMMANDS
 from ..cdr import decode_command
-from ..core.params import (GeometryConfig, NODE_SECTIONS, PlantConfig, SensorConfig, SIM_NODE,
-                           SimNodeConfig)
-from ..core.simulate import Simulator
+from ..core.arm_params import ArmConfig, ArmPlantConfig, ArmSensorConfig, ArmSimConfig
+from ..core.params import (GeometryConfig, NODE_SECTIONS, PlantConfig, ScaraSimConfig,
+                           SensorConfig, SIM_NODE, SimNodeConfig, specs)
+from ..core.simulate import Simulator, truth_names
 
 __all__ = ['SimNode', 'RunError', 'main']
 
-READ_ONLY = ('l1', 'l2', 'd', 'phi_mean', 'phi_amplitude', 'phi_rate', 'scenario',
-             'sample_period', 'initial_r_p', 'initial_f_n', 'joints', 'frame_id',
-             'timing', 'realtime_priority', 'cpu_affinity', 'seed', 'stamp_epoch')
+#: The SCARA's parameters fixed while the node runs (the plant's others are live).
+SCARA_READ_ONLY = ('l1', 'l2', 'd', 'phi_mean', 'phi_amplitude', 'phi_rate', 'scenario',
+                   'sample_period', 'initial_r_p', 'initial_f_n', 'joints', 'frame_id',
+                   'timing', 'realtime_priority', 'cpu_affinity', 'seed', 'stamp_epoch')
+#: An arm's parameter sections (all read-only: the MuJoCo plant is built once).
+ARM_SIM_SECTIONS = (ArmConfig, ArmPlantConfig, ArmSensorConfig, ArmSimConfig, SimNodeConfig)
 
 
 class RunError(RuntimeError):
@@ -59,12 +82,10 @@ class RunError(RuntimeError):
 class SimNode(Node):
     """ROS clock around the plant; see the module docstring."""
 
-    #: The node's name and its executable; a subclass for another plant names its own.
-    NODE_NAME = SIM_NODE
     EXECUTABLE = 'sim_node'
 
     def __init__(self, **kwargs) -> None:
-        super().__init__(self.NODE_NAME, **kwargs)
+        super().__init__(SIM_NODE, **kwargs)
         self._build_plant()
         self.epoch_ns = int(round(self.node_config.stamp_epoch * 1e9))
         self.pub_clock = self.create_publisher(ClockMsg, '/clock', QOS)
@@ -76,7 +97,9 @@ class SimNode(Node):
                                                 raw=True)
         self.loop_start = time.monotonic()
         self.wait_s = 0.0         # lock-step: time spent waiting for commands
-        self.tau = (0.0,) * self.n_joints   # the torque held over the current sample
+        # the torque held over the current sample: an arm starts held at rest by the torque
+        # that balances gravity and the table (a SCARA's plant by none)
+        self.tau = tuple(float(v) for v in self.sim.holding)
         self.reply = None         # the command received for the current sample
         self.reply_time = None    # realtime: when the latest command came (monotonic s)
         self.bad_commands = 0
@@ -99,20 +122,37 @@ class SimNode(Node):
             f'duration {self.node_config.duration:g} s')
 
     def _build_plant(self) -> None:
-        """Set params, node_config, sim, messages, n_joints, scenario: the SCARA's plant."""
-        self.params = ParameterBridge(self, NODE_SECTIONS[SIM_NODE], READ_ONLY,
-                                      self._on_change)
+        """Build the robot's plant and its messages from the robot's parameter sections."""
+        self.robot = declare_robot(self)
+        if self.robot == 'scara':
+            self.params = ParameterBridge(self, NODE_SECTIONS[SIM_NODE], SCARA_READ_ONLY,
+                                          self._on_change)
+            self.sim = Simulator(self.params.get(GeometryConfig), self.params.get(PlantConfig),
+                                 self.params.get(SensorConfig))
+            ports = self.params.get(ScaraSimConfig)
+            joints, frame_id = ports.joints, ports.frame_id
+            self.sample_period = self.sim.config.sample_period
+            self.pub_description = None
+        else:
+            self.params = ParameterBridge(self, ARM_SIM_SECTIONS,
+                                          [n for cls in ARM_SIM_SECTIONS for n in specs(cls)])
+            from ..core.arm_simulate import ArmSimulator   # MuJoCo: the arms' extra
+            arm, start = self.params.get(ArmConfig), self.params.get(ArmSimConfig)
+            urdf = arm.load_urdf()
+            self.sim = ArmSimulator(arm, self.params.get(ArmPlantConfig), start.sample_period,
+                                    start.initial_f_n, self.params.get(ArmSensorConfig), urdf,
+                                    start.initial_gap)
+            joints, frame_id = self.sim.model.joint_names, arm.ft_frame
+            self.sample_period = start.sample_period
+            # the URDF on /robot_description, latched, as robot_state_publisher does
+            self.pub_description = publish_robot_description(self, urdf)
         self.node_config = self.params.get(SimNodeConfig)
-        self.sim = Simulator(self.params.get(GeometryConfig), self.params.get(PlantConfig),
-                             self.params.get(SensorConfig))
-        self.messages = cv.SampleMessages(self.node_config.joints, self.node_config.frame_id)
-        self.n_joints = 2
         self.scenario = self.sim.config.scenario
-
-    @property
-    def sample_period(self) -> float:
-        """Return the plant's sample period [s]."""
-        return self.sim.config.sample_period
+        self.n_joints = len(joints)
+        self.messages = cv.SampleMessages(joints, frame_id)
+        self.truth = cv.InternalsMessage(truth_names(self.n_joints))
+        self.pub_truth = (self.create_publisher(JointState, '~/truth', QOS)
+                          if self.node_config.publish_truth else None)
 
     def _on_change(self, configs: dict) -> None:
         if PlantConfig in configs:
@@ -168,25 +208,30 @@ class SimNode(Node):
 
     def publish_sample(self) -> None:
         """
-        Publish /joint_states, /ft_sensor/wrench and /clock of the current sample.
+        Publish the wrench, /joint_states, /clock and the truth of the current sample.
 
         The controller's two inputs go first: it computes as soon as both are in, while the
         clock message (which only moves ROS time forward) follows.
         """
         q, qd = self.sim.measured_joints()
+        force, torque = self.sim.measured_wrench()
         m = self.messages
-        m.fill(q, qd, self.tau, self.sim.measured_force(), self.stamp_ns)
+        m.fill(q, qd, self.tau, force, torque, self.stamp_ns)
         self.pub_wrench.publish(m.wrench)
         self.pub_js.publish(m.joint_state)
         self.pub_clock.publish(m.clock)
+        if self.pub_truth is not None:
+            self.pub_truth.publish(self.truth.fill(self.sim.truth(), self.stamp_ns))
 
     # ------------------------------------------------------------------ lock-step
     def _controller_connected(self) -> bool:
-        n = self.node_config.min_subscribers
-        return (self.pub_js.get_subscription_count() >= n
-                and self.pub_wrench.get_subscription_count() >= n
-                and self.pub_clock.get_subscription_count() >= self.node_config.clock_subscribers
-                and self.sub_cmd.get_publisher_count() > 0)
+        c = self.node_config
+        return (self.pub_js.get_subscription_count() >= c.min_subscribers
+                and self.pub_wrench.get_subscription_count() >= c.min_subscribers
+                and self.pub_clock.get_subscription_count() >= c.clock_subscribers
+                and self.sub_cmd.get_publisher_count() > 0
+                and (self.pub_truth is None
+                     or self.pub_truth.get_subscription_count() >= c.truth_subscribers))
 
     def _wait_connected(self, executor) -> None:
         timeout = self.node_config.start_timeout
@@ -342,15 +387,14 @@ class SimNode(Node):
                 f'{lat.percentile(99) * 1e3:.3f} ms, max {lat.max_ns * 1e-6:.3f} ms')
 
 
-def main(args=None, node_class=None) -> int:
+def main(args=None) -> int:
     """Entry point of ``ros2 run arc_force_control sim_node`` (or another plant's node)."""
-    node_class = node_class or SimNode
-    name = node_class.EXECUTABLE
+    name = SimNode.EXECUTABLE
     runtime.init(args)
     node = None
     rc = 0
     try:
-        node = node_class()
+        node = SimNode()
         executor = make_executor(node)
         if node.node_config.timing == 'lock_step':
             node.run_lock_step(executor)

@@ -25,7 +25,7 @@
     # it, so none is assumed; set it from your arm's data, no higher than its joints have
     # (a stop that counts on inertia the arm lacks is unstable: docs/real_arm.md)
     armature_min: [0.0]
-/**/arm_sim:   # the same values as above
+/**/arc_sim:   # the same values as above
   ros__parameters:
     robot: panda
     tool_frame: tool_tip

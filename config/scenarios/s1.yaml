@@ -1,5 +1,5 @@
 # Scenario S1 of Section IV: parametric uncertainties only (conditions of Theorem 1 b).
-/**/scara_sim:
+/**/arc_sim:
   ros__parameters:
     scenario: s1
     w_e: 0.0

@@ -1,7 +1,7 @@
 # The Panda's joints as built, in the plant only (unknown to the law), panda_joint1..7.
 # Sources in docs/robots.md ("The plant's joints"). ideal_joints: true gives the URDF's
 # ideal joints.
-/**/arm_sim:
+/**/arc_sim:
   ros__parameters:
     ideal_joints: false
     # armature [kg m^2]: MuJoCo Menagerie's franka_emika_panda/panda.xml, 0.1 on every joint

@@ -1,7 +1,7 @@
 # The UR5e's joints as built, in the plant only (unknown to the law), in the URDF's joint
 # order: shoulder_pan, shoulder_lift, elbow, wrist_1, wrist_2, wrist_3. Sources in
 # docs/robots.md ("The plant's joints"). ideal_joints: true gives the URDF's ideal joints.
-/**/arm_sim:
+/**/arc_sim:
   ros__parameters:
     ideal_joints: false
     # armature [kg m^2]: MuJoCo Menagerie's universal_robots_ur5e/ur5e.xml, 0.1 on every joint

@@ -1,7 +1,7 @@
 # Scenario a1: Section IV's S1 on an arm, parametric uncertainty only. An unknown 2 kg
 # payload (its centre off the tool axis), an unknown table stiffness inside the law's set,
 # friction; the tool slides a 5 cm circle at 5 cm/s while tracking a moving normal force.
-/**/arm_sim:
+/**/arc_sim:
   ros__parameters:
     scenario: a1
     k_e: 2000.0                 # [N/m] (the law starts from 500)

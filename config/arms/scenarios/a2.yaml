@@ -1,6 +1,6 @@
 # Scenario a2: Section IV's S2 on an arm. As a1, and the table's rest position moves along
 # its normal (2 mm at 1 Hz) while a task-space force switches direction every second.
-/**/arm_sim:
+/**/arc_sim:
   ros__parameters:
     scenario: a2
     k_e: 2000.0
