@@ -32,9 +32,9 @@ import numpy as np
 import yaml
 
 from .analysis.study import SCENARIOS
-from .core.loading import load_run, load_safety, load_section, load_sensor, split_overrides
-from .core.params import (ApproachConfig, config_dir, ConfigError, INTERNALS_EVERY, MODES,
-                          PAPER_MODES, ScaraLimitsConfig, SensorConfig, specs)
+from .core.config.loading import load_run, load_safety, load_section, load_sensor, split_overrides
+from .core.config.params import (ApproachConfig, config_dir, ConfigError, INTERNALS_EVERY, MODES,
+                                 PAPER_MODES, ScaraLimitsConfig, SensorConfig, specs)
 
 #: The robots ``simulate --robot`` takes: Section IV's SCARA, and the general arms.
 ROBOTS = ('scara', 'ur5e', 'panda')
@@ -158,8 +158,8 @@ def _arm_summary(m: dict, robot: str, scenario: str, mode: str, wall: float,
 def _simulate_arm(args: argparse.Namespace) -> int:
     """``simulate --robot ur5e|panda``: the general arm's offline run."""
     from .analysis.arm_metrics import arm_metrics, FINAL_SPAN
-    from .core.arm_params import split_plant_overrides
-    from .core.arm_simulate import simulate_arm
+    from .core.config.urdf_params import split_plant_overrides
+    from .core.plant.mujoco_simulate import simulate_arm
     scenario = args.scenario or 'a1'
     if scenario not in ARM_SCENARIOS:
         raise ConfigError(f"scenario {scenario!r} is the SCARA's; the arms run "
@@ -194,7 +194,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         raise ConfigError(f"scenario {args.scenario!r} is an arm's; the SCARA runs "
                           f'{", ".join(SCENARIOS)}')
     from .analysis.metrics import run_metrics
-    from .core.simulate import simulate
+    from .core.plant.scara_simulate import simulate
     overrides = _parse_set(args.set)
     if args.plant_step is not None:
         overrides['plant_step'] = args.plant_step
@@ -230,8 +230,8 @@ def _positive_int(text: str) -> int:
 
 def _node_overrides(items) -> tuple[dict, dict]:
     """Route ``--set`` values to the controller's and the sim's ROS parameters."""
-    from .core.loading import GUARD_SECTIONS
-    from .core.params import coerce_param, ControllerConfig, GeometryConfig, PlantConfig
+    from .core.config.loading import GUARD_SECTIONS
+    from .core.config.params import coerce_param, ControllerConfig, GeometryConfig, PlantConfig
     values = _parse_set(items)
     ctrl_over, sim_over, safety_over = split_overrides(values)
     sim_over.update({k: v for k, v in values.items() if k in specs(SensorConfig)})
@@ -244,11 +244,11 @@ def _node_overrides(items) -> tuple[dict, dict]:
 
 def _arm_node_overrides(items) -> tuple[dict, dict]:
     """Route ``--set`` values to the arm controller's and the arm sim's ROS parameters."""
-    from .core.arm_params import (ArmConfig, ArmControllerConfig, ArmControllerNodeConfig,
-                                  ArmDrillConfig, ArmPlantConfig, ArmSensorConfig,
-                                  ArmSimConfig)
-    from .core.arm_references import ArmTaskConfig
-    from .core.params import ApproachConfig, coerce_param, SafetyConfig, SimNodeConfig
+    from .core.config.urdf_params import (ArmConfig, ArmControllerConfig, ArmControllerNodeConfig,
+                                          ArmDrillConfig, ArmPlantConfig, ArmSensorConfig,
+                                          ArmSimConfig)
+    from .core.law.urdf_references import ArmTaskConfig
+    from .core.config.params import ApproachConfig, coerce_param, SafetyConfig, SimNodeConfig
     controller = {name: cls for cls in (ArmConfig, ArmControllerConfig, SafetyConfig,
                                         ArmControllerNodeConfig, ArmTaskConfig,
                                         ApproachConfig, ArmDrillConfig) for name in specs(cls)}

@@ -20,9 +20,9 @@ import time
 # small matrices: a BLAS thread pool only adds hand-over cost (see the printed note)
 BLAS_THREADS = os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')
 
-from arc_force_control.core.arm_params import load_arm_config  # noqa: E402
-from arc_force_control.core.arm_setup import build_arm_law  # noqa: E402
-from arc_force_control.core.arm_simulate import simulate_arm  # noqa: E402
+from arc_force_control.core.config.urdf_params import load_arm_config  # noqa: E402
+from arc_force_control.core.law.urdf_setup import build_arm_law  # noqa: E402
+from arc_force_control.core.plant.mujoco_simulate import simulate_arm  # noqa: E402
 from bench_core import calibration_ms  # noqa: E402  (the same floor as the SCARA's)
 import numpy as np  # noqa: E402
 from printed import printed_as_markdown  # noqa: E402

@@ -9,9 +9,9 @@ import argparse
 import statistics
 import time
 
-from arc_force_control.core.controller import make_law
-from arc_force_control.core.loading import load_run
-from arc_force_control.core.simulate import simulate
+from arc_force_control.core.config.loading import load_run
+from arc_force_control.core.law.scara_setup import make_law
+from arc_force_control.core.plant.scara_simulate import simulate
 from printed import printed_as_markdown
 
 

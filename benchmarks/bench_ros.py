@@ -118,7 +118,7 @@ def transport_floor(samples: int = SAMPLES, cpu: int | None = None, joints: int 
 
 def _config(*names: str) -> list[str]:
     """Return the package's parameter files of these names."""
-    from arc_force_control.core.params import config_dir
+    from arc_force_control.core.config.params import config_dir
     return [str(config_dir() / n) for n in names]
 
 

@@ -17,7 +17,7 @@ import tempfile
 import time
 
 from arc_force_control.analysis.sweep import load_spec, run_sweep, spec_from_dict
-from arc_force_control.core.params import config_dir
+from arc_force_control.core.config.params import config_dir
 from printed import printed_as_markdown
 import yaml
 

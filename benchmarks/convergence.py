@@ -14,9 +14,9 @@ import math
 import time
 
 from arc_force_control.analysis.metrics import run_metrics
-from arc_force_control.core.params import (ConfigError, load_controller_config,
-                                           load_plant_config)
-from arc_force_control.core.simulate import simulate
+from arc_force_control.core.config.params import (ConfigError, load_controller_config,
+                                                  load_plant_config)
+from arc_force_control.core.plant.scara_simulate import simulate
 from printed import printed_as_markdown
 
 TABLE = ('rms_e_p_all', 'max_e_p_all', 'rms_e_f_all', 'max_e_f_all', 'rms_e_p_final',

@@ -1,5 +1,5 @@
 # The ARC motion and force controller (node arc_controller), Section IV's values.
-# Symbols are the paper's; equation numbers in arc_force_control/core/params.py.
+# Symbols are the paper's; equation numbers in arc_force_control/core/config/params.py.
 /**/arc_controller:
   ros__parameters:
     mode: arc                 # arc | drc | ac | hybrid | admittance (baselines)
@@ -82,12 +82,12 @@
     joint_position_max: [2.8, 2.8]     # [rad]
     max_joint_velocity: [10.0, 10.0]   # [rad/s] faster: the stop (Section IV: 5.3)
     singularity_margin: 0.05           # [rad] q2 this close to 0 or +-pi: the stop
-    # the safety layer, the same for every robot (core/arm_guard.py, docs/faults.md)
+    # the safety layer, the same for every robot (core/safety/guard.py, docs/faults.md)
     torque_limit_scale: 1.0   # torque limits = this x the joint limits' efforts
     torque_fault_factor: 3.0  # beyond 3 x the limit: a fault, the stop latches
     safe_command: hold        # a refused sample (a glitch): hold (the last torque) | zero
     refusal_stop_samples: 25  # ... this many in a row latch the stop
-    safe_reaction: hold       # the latched stop: hold | brake | zero (core/stop.py)
+    safe_reaction: hold       # the latched stop: hold | brake | zero (core/safety/stop.py)
     stop_bandwidth: 100.0     # [rad/s] the stop's joint servo (K = w^2 M, D = 2 w M)
     stop_delay_samples: 2     # ... stable with this many samples of command delay
     stop_deceleration: 40.0   # [rad/s^2] the stop's ramp; stop now if it would end ...
@@ -122,10 +122,10 @@
     contact_force: -0.5       # [N] f_n <= this: contact (the gap is the hysteresis)
     contact_debounce_samples: 3   # samples that change the contact state
     wrong_sign_force: 4.0     # [N] allowance of the wrong-sign / wrong-frame CUSUMs ...
-    wrong_sign_evidence: 50.0 # [N] ... whose sum latches the stop (core/wrench_check.py)
+    wrong_sign_evidence: 50.0 # [N] ... whose sum latches the stop (core/safety/wrench_check.py)
     friction_cone_ratio: 1.0  # largest |f_t| / |f_n| the surface can exert
     max_contact_force: 0.0    # [N] force ceiling on |F|; 0: 2 x the largest |f_nd| (IV: 120)
-    # force/torque sensor front end (arc_force_control/core/ft_sensor.py)
+    # force/torque sensor front end (arc_force_control/core/sensing/ft_sensor.py)
     wrench_frame: base        # base | sensor (on link 2, force_torque_sensor_broadcaster)
     wrench_frame_id: base_link  # a wrench in another frame is refused
     sensor_angle: 0.0         # [rad] sensor x axis from link 2
@@ -133,7 +133,7 @@
     tare_samples: 100         # averaged by ~/tare into the bias
     force_filter: 'off'       # off | first_order | second_order
     force_filter_cutoff: 30.0 # [Hz]
-    # the phases around the law, the same for every robot (core/arm_supervisor.py)
+    # the phases around the law, the same for every robot (core/safety/supervisor.py)
     start_phase: contact      # contact (Section IV) | approach (start off the surface)
     approach_speed: 0.01      # [m/s] at most; max_impact_force may lower it
     max_impact_force: 10.0    # [N] first-contact peak on the stiffest allowed surface
@@ -153,7 +153,7 @@
     retract_gap: 0.01         # [m]
     retract_speed: 0.01       # [m/s]
     task_duration: 0.0        # [s] in contact, then retract (0: only on ~/retract)
-    # live references (core/references.py)
+    # live references (core/law/references.py)
     reference_force_step: 5.0     # [N] larger force reference changes are ramped ...
     reference_force_rate: 40.0    # [N/s] ... at this peak rate
     reference_motion_step: 0.005  # [m] larger motion reference changes are ramped ...

@@ -106,7 +106,7 @@ def node_parameter_file(name: str, parameters: list) -> str:
     """
     Write one node's parameters, merged in the list's order, to a file keyed ``/**/<name>``.
 
-    The files by rcl's rule (:func:`~arc_force_control.core.params.read_params_files`), each
+    The files by rcl's rule (:func:`~arc_force_control.core.config.params.read_params_files`), each
     dict over what comes before it: the arguments' values win over any ``params_file``,
     whatever its keys. Passed to launch_ros as they are, a dict would be a ``/**`` section,
     which updates a ``params_file``'s own ``/**`` section in place and so loses to a
@@ -117,7 +117,7 @@ def node_parameter_file(name: str, parameters: list) -> str:
 
     import yaml
 
-    from arc_force_control.core.params import node_key, read_params_files
+    from arc_force_control.core.config.params import node_key, read_params_files
     merged = read_params_files(parameters, name)
     with tempfile.NamedTemporaryFile('w', prefix=f'{name}_', suffix='.yaml',
                                      delete=False) as f:

@@ -1,13 +1,13 @@
 """
 Section IV's law written out in scalars for the 2-DOF SCARA: the test oracle of the vector law.
 
-The package runs one law for every robot, :class:`~arc_force_control.core.arm_law.VectorLaw`;
-on the SCARA it takes the task coordinates and the joint dynamics in closed form
-(``ScaraTask``, ``ScaraDynamics``). This module is the same law of Eqs. (15)-(61) computed
-another way: every term of (44) from the closed-form task-space model M_r, C_r, G_r of (4),
-Eqs. (6), (7), (43) (``core/task_space.py``), the baselines from the same model. The tests
-check it against the paper (the partials, (22), (33), (39), (53), Lemma 4) and the vector law
-against it on every sample of Section IV's runs.
+The package runs one law for every robot,
+:class:`~arc_force_control.core.law.vector_law.VectorLaw`; on the SCARA it takes the task
+coordinates and the joint dynamics in closed form (``ScaraTask``, ``ScaraDynamics``). This module
+is the same law of Eqs. (15)-(61) computed another way: every term of (44) from the closed-form
+task-space model M_r, C_r, G_r of (4), Eqs. (6), (7), (43) (``core/models/task_space.py``), the
+baselines from the same model. The tests check it against the paper (the partials, (22), (33),
+(39), (53), Lemma 4) and the vector law against it on every sample of Section IV's runs.
 
 Modes (Section IV): ``arc``; ``drc`` (every estimate frozen, P_theta = 0); ``ac`` (u_fs = u_rs
 = 0, no projection, P_theta = -Gamma_theta tau_f); the baselines ``hybrid`` and ``admittance``
@@ -23,15 +23,15 @@ import math
 from math import sqrt
 from typing import NamedTuple, Sequence
 
-from arc_force_control.core.controller import ArcDiagnostics
-from arc_force_control.core.force_loop import (force_control, force_loop, ForceControl,
-                                               lyapunov_p, y1_y2)
-from arc_force_control.core.params import ControllerConfig, GeometryConfig
-from arc_force_control.core.projection import clip, clip_vector, outer_bounds
-from arc_force_control.core.surface import task_map
-from arc_force_control.core.task_space import f_mu, task_model, y_beta, y_mu, y_vartheta
-from arc_force_control.core.trajectories import (desired_force, desired_motion,
-                                                 FilteredTrajectory)
+from arc_force_control.core.config.params import ControllerConfig, GeometryConfig
+from arc_force_control.core.law.force_loop import (force_control, force_loop, ForceControl,
+                                                   lyapunov_p, y1_y2)
+from arc_force_control.core.law.projection import clip, clip_vector, outer_bounds
+from arc_force_control.core.law.scara_setup import ArcDiagnostics
+from arc_force_control.core.law.trajectories import (desired_force, desired_motion,
+                                                     FilteredTrajectory)
+from arc_force_control.core.models.surface import task_map
+from arc_force_control.core.models.task_space import f_mu, task_model, y_beta, y_mu, y_vartheta
 
 __all__ = ['ArcState', 'ArcLaw', 'BaselineLaw', 'BASELINE_MODES']
 

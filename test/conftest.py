@@ -8,8 +8,8 @@ machine and the domain id is private to the test run.
 import os
 from pathlib import Path
 
-from arc_force_control.core.params import (ControllerConfig, GeometryConfig,
-                                           load_controller_config, load_plant_config)
+from arc_force_control.core.config.params import (ControllerConfig, GeometryConfig,
+                                                  load_controller_config, load_plant_config)
 import numpy as np
 import pytest
 

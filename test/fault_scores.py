@@ -139,7 +139,7 @@ def circle(t, radius: float = 0.05, speed: float = 0.05) -> np.ndarray:
     """
     Return a1's desired tip on the plane (n, 2), along (t1, t2) from the start point.
 
-    The law's circle through its start (core/arm_setup.py, desired_path): r sin(w t) along
+    The law's circle through its start (core/law/urdf_setup.py, desired_path): r sin(w t) along
     t1 and r (1 - cos(w t)) along t2, w = speed / radius.
     """
     w = speed / radius

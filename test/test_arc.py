@@ -5,14 +5,14 @@ The partials of u_f (40), (22), the decomposition (39), (33), Lemma 4, the modes
 the Lyapunov identity (53) of the law the package runs.
 
 The force-loop checks run through the closed-form oracle (``closed_form_law.py``), whose force
-loop is the package's own (``core/force_loop.py``).
+loop is the package's own (``core/law/force_loop.py``).
 """
 
-from arc_force_control.core import scara
-from arc_force_control.core.controller import flat_diagnostics, make_law
-from arc_force_control.core.force_loop import lyapunov_p
-from arc_force_control.core.plant import Plant
-from arc_force_control.core.safety import GuardedController
+from arc_force_control.core.law.force_loop import lyapunov_p
+from arc_force_control.core.law.scara_setup import flat_diagnostics, make_law
+from arc_force_control.core.models import scara
+from arc_force_control.core.plant.scara_plant import Plant
+from arc_force_control.core.safety.scara_guarded import GuardedController
 from closed_form_law import ArcLaw
 import numpy as np
 import pytest
@@ -165,7 +165,7 @@ def _same(a, b) -> bool:
 
 
 def test_modes(geometry, plant_s1, controller_config):
-    from arc_force_control.core.simulate import simulate
+    from arc_force_control.core.plant.scara_simulate import simulate
     g, p = geometry, plant_s1[1]
     drc = simulate(g, p, controller_config.replace(mode='drc'), 0.5)
     for name, value in (('theta_hat', 0.002), ('mu_hat', 0.0), ('beta_hat1', 1.8),
@@ -202,9 +202,9 @@ def test_lyapunov_derivative_identity_53_with_exact_estimates(geometry, plant_s1
     dynamics under the law's torque, at random states in contact: this checks every term of
     the law (44), u_r^l included, against the model it compensates.
     """
-    from arc_force_control.core.params import load_controller_config
-    from arc_force_control.core.surface import SurfaceAngle, task_to_base
-    from arc_force_control.core.trajectories import FilteredTrajectory
+    from arc_force_control.core.config.params import load_controller_config
+    from arc_force_control.core.models.surface import SurfaceAngle, task_to_base
+    from arc_force_control.core.law.trajectories import FilteredTrajectory
     plant_cfg = plant_s1[1]
     k_e, beta = plant_cfg.k_e, plant_cfg.beta
     cfg = load_controller_config()[1].replace(
@@ -262,7 +262,7 @@ def test_lyapunov_derivative_identity_53_with_exact_estimates(geometry, plant_s1
 def test_reconfigure_keeps_estimates_and_retargets_filters_on_trajectory_change(
         geometry, plant_s1, controller_config):
     import copy
-    from arc_force_control.core.simulate import Simulator
+    from arc_force_control.core.plant.scara_simulate import Simulator
     sim = Simulator(geometry, plant_s1[1])
     ctl = GuardedController(geometry, controller_config)
     for _ in range(200):
@@ -303,7 +303,7 @@ def test_a_reference_and_reconfigures_of_one_sample_all_count(geometry, plant_s1
     And two reconfigures in a row, the second restarting by (57) (a new filter corner), end
     on the newest trajectories, not on the first's.
     """
-    from arc_force_control.core.simulate import Simulator
+    from arc_force_control.core.plant.scara_simulate import Simulator
 
     def run(actions, n=1500):
         sim = Simulator(geometry, plant_s1[1])

@@ -18,7 +18,7 @@ ROS_PACKAGES = ('rclpy', 'std_msgs', 'sensor_msgs', 'geometry_msgs', 'rosgraph_m
                 'launch', 'launch_ros')
 #: What the core and the analysis never import: the client library, the message packages,
 #: launch and the ROS room. ament_index_python, a plain lookup of installed share folders,
-#: is allowed (core/params.py finds an installed config/ with it).
+#: is allowed (core/config/params.py finds an installed config/ with it).
 ROS_MODULES = tuple(p for p in ROS_PACKAGES if p != 'ament_index_python') + (
     'arc_force_control.ros',)
 
@@ -132,7 +132,7 @@ def circles(graph: dict) -> list[list[str]]:
 
 def test_no_import_circle():
     graph = module_graph()
-    assert len(graph) > 50 and 'arc_force_control.core.arm_law' in graph
+    assert len(graph) > 50 and 'arc_force_control.core.law.vector_law' in graph
     assert circles(graph) == []
 
 
@@ -187,10 +187,13 @@ def test_the_architecture_page_lists_every_module_and_no_other():
     """docs/architecture.md: one row per module of each room, none that does not exist."""
     import re
     text = (ROOT / 'docs' / 'architecture.md').read_text()
-    for room in ('core', 'analysis', 'ros', ''):
+    rooms = sorted(str(d.relative_to(PKG)) for d in PKG.rglob('*')
+                   if d.is_dir() and any(p.name != '__init__.py' for p in d.glob('*.py')))
+    assert {'core/models', 'core/law', 'core/safety', 'analysis', 'ros'} <= set(rooms)
+    for room in (*rooms, ''):
         folder = PKG / room if room else PKG
         title = f'(`arc_force_control/{room + "/" if room else ""}`)'
-        section = text.split(title, 1)[1].split('\n## ', 1)[0]
+        section = text.split(title, 1)[1].split('\n#', 1)[0]   # to the next heading
         rows = dict(re.findall(r'^\| `(\w+)` \| (.*) \|$', section, flags=re.M))
         present = sorted(p.stem for p in folder.glob('*.py') if p.name != '__init__.py')
         assert sorted(rows) == present, (room, set(rows) ^ set(present))
@@ -200,7 +203,7 @@ def test_the_architecture_page_lists_every_module_and_no_other():
 
 
 def test_importing_the_core_loads_no_ros_module():
-    code = ('import sys, arc_force_control.core.simulate, arc_force_control.cli, '
+    code = ('import sys, arc_force_control.core.plant.scara_simulate, arc_force_control.cli, '
             'arc_force_control.analysis.claims, arc_force_control.analysis.report; '
             'bad = [m for m in sys.modules if m.split(".")[0] in '
             '("rclpy", "std_msgs", "sensor_msgs", "geometry_msgs")]; print(bad); '
@@ -211,17 +214,20 @@ def test_importing_the_core_loads_no_ros_module():
 
 def test_the_scara_path_loads_neither_pinocchio_nor_mujoco():
     """They come with the optional ``arm`` extra: the SCARA's core, CLI and sweeps stay light."""
-    code = ('import sys, arc_force_control.core.simulate, arc_force_control.cli, '
+    code = ('import sys, arc_force_control.core.plant.scara_simulate, arc_force_control.cli, '
             'arc_force_control.analysis.sweep, arc_force_control.analysis.tuning, '
-            'arc_force_control.core.arm_law, arc_force_control.core.task_coordinates, '
-            'arc_force_control.core.parameter_sets, arc_force_control.core.joint_dynamics, '
-            'arc_force_control.core.arm_params, arc_force_control.robots; '
+            'arc_force_control.core.law.vector_law, '
+            'arc_force_control.core.models.task_coordinates, '
+            'arc_force_control.core.models.parameter_sets, '
+            'arc_force_control.core.models.joint_dynamics, '
+            'arc_force_control.core.config.urdf_params, arc_force_control.robots; '
             'bad = [m for m in sys.modules if m.split(".")[0] in ("pinocchio", "mujoco")]; '
             'print(bad); sys.exit(1 if bad else 0)')
     p = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True)
     assert p.returncode == 0, p.stdout + p.stderr
-    probe = subprocess.run([sys.executable, '-c', 'import arc_force_control.core.arm_model, '
-                            'sys; sys.exit(0 if "pinocchio" in sys.modules else 1)'])
+    probe = subprocess.run([sys.executable, '-c',
+                            'import arc_force_control.core.models.urdf_model, sys; '
+                            'sys.exit(0 if "pinocchio" in sys.modules else 1)'])
     assert probe.returncode == 0   # the probe itself sees an import when there is one
 
 
@@ -294,7 +300,7 @@ def test_the_launch_file_compiles_names_installed_executables_and_existing_files
 
     import yaml
 
-    from arc_force_control.core.params import node_key, read_params_files
+    from arc_force_control.core.config.params import node_key, read_params_files
     launch = ROOT / 'launch' / 'arc_force_control.launch.py'
     text = launch.read_text()
     tree = ast.parse(text, str(launch))

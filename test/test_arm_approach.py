@@ -18,11 +18,11 @@ torque fault 48 ms in with 4 kg; the tool side's m a in the force it feeds back)
 the approach's to judge.
 """
 
-from arc_force_control.core.arm_params import (ArmSensorConfig, load_arm_config,
-                                               load_arm_plant_config)
-from arc_force_control.core.arm_simulate import ArmSimulation
-from arc_force_control.core.arm_supervisor import lifting_parameters
-from arc_force_control.core.params import ApproachConfig
+from arc_force_control.core.config.params import ApproachConfig
+from arc_force_control.core.config.urdf_params import (ArmSensorConfig, load_arm_config,
+                                                       load_arm_plant_config)
+from arc_force_control.core.plant.mujoco_simulate import ArmSimulation
+from arc_force_control.core.safety.supervisor import lifting_parameters
 import numpy as np
 import pytest
 
@@ -113,7 +113,7 @@ def test_a_noisier_sensor_raises_the_threshold_and_is_not_fooled():
 
 def test_the_lifting_parameters_hold_at_least_any_payload_of_the_box_along_the_normal():
     """G_r1 at the lifting end is at least that of 300 parameters drawn from the box."""
-    from arc_force_control.core.arm_setup import build_arm_law
+    from arc_force_control.core.law.urdf_setup import build_arm_law
     for robot in ('ur5e', 'panda'):
         arm, law = load_arm_config(robot)
         s = build_arm_law(arm, law)

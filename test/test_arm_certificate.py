@@ -4,11 +4,11 @@ Theorem 1 checked online on an arm: quiet while the assumptions hold, tripping w
 The bound on the task inertia covers the whole parameter box (against sampled parameters).
 """
 
-from arc_force_control.core.arm_law import nominal_task_inertia
-from arc_force_control.core.arm_params import load_arm_config
-from arc_force_control.core.arm_setup import build_arm_law
-from arc_force_control.core.arm_simulate import simulate_arm
-from arc_force_control.core.certificate import law_certificate
+from arc_force_control.core.config.urdf_params import load_arm_config
+from arc_force_control.core.law.certificate import law_certificate
+from arc_force_control.core.law.urdf_setup import build_arm_law
+from arc_force_control.core.law.vector_law import nominal_task_inertia
+from arc_force_control.core.plant.mujoco_simulate import simulate_arm
 import numpy as np
 import pytest
 
@@ -94,7 +94,7 @@ def test_the_spatial_inertia_is_pinocchios():
     """Phi of a body's 10 parameters is pinocchio's Inertia matrix; linear in them."""
     import pinocchio as pin
 
-    from arc_force_control.core.arm_certificate import spatial_inertia
+    from arc_force_control.core.law.weyl_bound import spatial_inertia
     a = pin.Inertia(2.0, np.array([0.1, -0.2, 0.3]), np.array([[0.5, 0.01, -0.02],
                                                               [0.01, 0.4, 0.03],
                                                               [-0.02, 0.03, 0.3]]))

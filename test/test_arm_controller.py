@@ -7,14 +7,14 @@ driver, a planner and an operator would.
 
 import time
 
-from arc_force_control.core.arm_guard import ArmGuard
-from arc_force_control.core.arm_params import (arm_config_dir, ArmSensorConfig, load_arm_config,
-                                               load_arm_plant_config)
-from arc_force_control.core.arm_setup import build_arm_law
-from arc_force_control.core.arm_simulate import ArmSimulation
-from arc_force_control.core.params import SafetyConfig
-from arc_force_control.core.surface_path import blend_time, corner_cut
-from arc_force_control.core.tool_wrench import ToolWrench
+from arc_force_control.core.config.params import SafetyConfig
+from arc_force_control.core.config.urdf_params import (arm_config_dir, ArmSensorConfig,
+                                                       load_arm_config, load_arm_plant_config)
+from arc_force_control.core.law.urdf_setup import build_arm_law
+from arc_force_control.core.models.surface_path import blend_time, corner_cut
+from arc_force_control.core.plant.mujoco_simulate import ArmSimulation
+from arc_force_control.core.safety.guard import ArmGuard
+from arc_force_control.core.sensing.tool_wrench import ToolWrench
 from arc_force_control.robots import load_urdf
 from arc_force_control.ros import conversions as cv
 import numpy as np
@@ -289,7 +289,7 @@ def _in_process_node(**params):
     """Return a configured, active ArmControllerNode in this process and its sent torques."""
     from rclpy.parameter import Parameter
 
-    from arc_force_control.core.params import read_params_files
+    from arc_force_control.core.config.params import read_params_files
     from arc_force_control.ros.arm_controller_node import ArmControllerNode
     values = read_params_files([arm_config_dir() / 'law.yaml', arm_config_dir() / 'ur5e.yaml'],
                                'arc_controller')

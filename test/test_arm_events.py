@@ -16,10 +16,10 @@ from pathlib import Path
 import sys
 import time
 
-from arc_force_control.core.arm_params import (arm_config_dir, ArmSensorConfig,
-                                               load_arm_config, load_arm_plant_config)
-from arc_force_control.core.arm_simulate import ArmSimulation
-from arc_force_control.core.params import ApproachConfig
+from arc_force_control.core.config.params import ApproachConfig
+from arc_force_control.core.config.urdf_params import (arm_config_dir, ArmSensorConfig,
+                                                       load_arm_config, load_arm_plant_config)
+from arc_force_control.core.plant.mujoco_simulate import ArmSimulation
 from arc_force_control.ros import conversions as cv
 import numpy as np
 import pytest

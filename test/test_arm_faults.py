@@ -30,8 +30,8 @@ import shutil
 import sys
 import time
 
-from arc_force_control.core.arm_params import arm_config_dir
-from arc_force_control.core.params import read_params_files
+from arc_force_control.core.config.params import read_params_files
+from arc_force_control.core.config.urdf_params import arm_config_dir
 from cell_driver import cell_tare, FAULTS, PROFILES
 from cell_plant import arm_spec
 import fault_scores as fs

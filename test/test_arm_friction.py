@@ -21,12 +21,14 @@ import pytest
 mujoco = pytest.importorskip('mujoco')
 pin = pytest.importorskip('pinocchio')
 
-from arc_force_control.core.arm_params import (arm_config_dir, ArmPlantConfig,  # noqa: E402, I100
-                                               CONTROLLER_NODE, load_arm_config,
-                                               load_arm_plant_config, SIM_NODE)
-from arc_force_control.core.arm_plant import ArmPlant, JointFriction  # noqa: E402
-from arc_force_control.core.arm_simulate import ArmSimulation, simulate_arm  # noqa: E402
-from arc_force_control.core.params import ConfigError, read_params_files, specs  # noqa: E402
+from arc_force_control.core.config.params import (  # noqa: E402, I100
+    ConfigError, read_params_files, specs)
+from arc_force_control.core.config.urdf_params import (  # noqa: E402
+    arm_config_dir, ArmPlantConfig, CONTROLLER_NODE, load_arm_config, load_arm_plant_config,
+    SIM_NODE)
+from arc_force_control.core.plant.mujoco_plant import ArmPlant, JointFriction  # noqa: E402
+from arc_force_control.core.plant.mujoco_simulate import (  # noqa: E402
+    ArmSimulation, simulate_arm)
 from arc_force_control.robots import load_urdf  # noqa: E402
 
 #: Gaz, Cognetti, Oliva, Robuffo Giordano, De Luca (IEEE RA-L 2019): phi1 [N m], phi2
@@ -216,8 +218,9 @@ def test_the_robot_files_hold_the_published_values_and_the_switch_turns_them_off
 
 
 #: The law's side: it must not read the plant's joints.
-LAW_MODULES = ('arm_setup', 'arm_law', 'arm_guard', 'arm_model', 'arm_certificate',
-               'arm_supervisor', 'task_coordinates', 'tool_wrench')
+LAW_MODULES = ('law/urdf_setup', 'law/vector_law', 'safety/guard', 'models/urdf_model',
+               'law/weyl_bound', 'safety/supervisor', 'models/task_coordinates',
+               'sensing/tool_wrench')
 
 
 def test_the_law_does_not_know_the_joints_as_built():
@@ -226,7 +229,7 @@ def test_the_law_does_not_know_the_joints_as_built():
 
     A scan of every name and string in those modules (and the controller node) for the
     fields of :class:`ArmPlantConfig` that describe the joints, ``JointFriction``,
-    ``arm_plant`` and ``dof_armature``; the controller's parameters from the robot's plant
+    ``mujoco_plant`` and ``dof_armature``; the controller's parameters from the robot's plant
     file are none; the law's model has zero armature where the plant's has 0.1; and the
     law's first torque is the same on the ideal plant and on the one as built.
     """
@@ -235,7 +238,7 @@ def test_the_law_does_not_know_the_joints_as_built():
     fields = {name for name in specs(ArmPlantConfig)
               if name.startswith('joint_') or name == 'ideal_joints'}
     assert len(fields) == 8
-    banned = fields | {'JointFriction', 'arm_plant', 'dof_armature', 'joint_values',
+    banned = fields | {'JointFriction', 'mujoco_plant', 'dof_armature', 'joint_values',
                        'joint_friction', 'joint_friction_torque'}
     for path in [core / f'{m}.py' for m in LAW_MODULES] + [ros / 'arm_controller_node.py']:
         tree = ast.parse(path.read_text())

@@ -7,11 +7,11 @@ truth; the refusals feed :class:`ArmGuard` directly and compare its state before
 
 import math
 
-from arc_force_control.core.arm_guard import arm_limits, ArmGuard
-from arc_force_control.core.arm_params import load_arm_config, load_arm_plant_config
-from arc_force_control.core.arm_setup import build_arm_law
-from arc_force_control.core.arm_simulate import ArmSimulation
-from arc_force_control.core.params import SafetyConfig
+from arc_force_control.core.config.params import SafetyConfig
+from arc_force_control.core.config.urdf_params import load_arm_config, load_arm_plant_config
+from arc_force_control.core.law.urdf_setup import build_arm_law
+from arc_force_control.core.plant.mujoco_simulate import ArmSimulation
+from arc_force_control.core.safety.guard import arm_limits, ArmGuard
 import numpy as np
 import pytest
 
@@ -305,7 +305,7 @@ def test_no_false_trip_under_the_tuning_s_worst_sensing(robot):
     bias per axis (:data:`~arc_force_control.analysis.arm_tuning.ARM_PROFILE`), 4 s.
     """
     from arc_force_control.analysis.arm_tuning import ARM_PROFILE, profile_sensor
-    from arc_force_control.core.arm_simulate import simulate_arm
+    from arc_force_control.core.plant.mujoco_simulate import simulate_arm
     j = ARM_PROFILE.index(('a2', 2, 1))
     log = simulate_arm(robot, 'a2', 'arc', 4.0, tuned=True, sensor=profile_sensor(j))
     c = log.meta['counters']

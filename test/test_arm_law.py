@@ -12,20 +12,20 @@ The vector-form law against the closed-form SCARA law and against independent dy
   its box; a fitted set reproduces its target.
 """
 
-from arc_force_control.core import scara
-from arc_force_control.core.arm_law import task_regressors, VectorGains, VectorLaw
-from arc_force_control.core.arm_model import ArmModel
-from arc_force_control.core.controller import ArcDiagnostics, flat_diagnostics
-from arc_force_control.core.joint_dynamics import ArmDynamics, ScaraDynamics
-from arc_force_control.core.loading import load_safety
-from arc_force_control.core.parameter_sets import (base_parameters, base_set, fitted_set,
-                                                   payload_set)
-from arc_force_control.core.params import load_controller_config, load_plant_config
-from arc_force_control.core.safety import GuardedController
-from arc_force_control.core.simulate import Simulator
-from arc_force_control.core.surface import normal_force, SurfaceAngle
-from arc_force_control.core.task_coordinates import Plane, PlaneTask, ScaraTask
-from arc_force_control.core.trajectories import desired_force, desired_motion
+from arc_force_control.core.config.loading import load_safety
+from arc_force_control.core.config.params import load_controller_config, load_plant_config
+from arc_force_control.core.law.scara_setup import ArcDiagnostics, flat_diagnostics
+from arc_force_control.core.law.trajectories import desired_force, desired_motion
+from arc_force_control.core.law.vector_law import task_regressors, VectorGains, VectorLaw
+from arc_force_control.core.models import scara
+from arc_force_control.core.models.joint_dynamics import ArmDynamics, ScaraDynamics
+from arc_force_control.core.models.parameter_sets import (base_parameters, base_set, fitted_set,
+                                                          payload_set)
+from arc_force_control.core.models.surface import normal_force, SurfaceAngle
+from arc_force_control.core.models.task_coordinates import Plane, PlaneTask, ScaraTask
+from arc_force_control.core.models.urdf_model import ArmModel
+from arc_force_control.core.plant.scara_simulate import Simulator
+from arc_force_control.core.safety.scara_guarded import GuardedController
 from closed_form_law import ArcLaw, BASELINE_MODES, BaselineLaw
 import numpy as np
 import pinocchio as pin
@@ -192,7 +192,7 @@ def test_the_task_regressor_is_pinocchio_s_task_space_dynamics_base(arm, rng):
 
 def test_the_kinetic_energy_regressor_is_half_a_m_a(arm, rng):
     """The kinetic energy's regressor: y beta + k = a^T M a / 2 with crba's M, both dynamics."""
-    from arc_force_control.core.joint_dynamics import ScaraDynamics
+    from arc_force_control.core.models.joint_dynamics import ScaraDynamics
     params = payload_set(arm, (0.5, 3.0), (-0.05, -0.05, 0.0), (0.05, 0.05, 0.1), 0.02)
     beta = np.array([2.0, 0.02, -0.03, 0.1, 0.02, 0.001, 0.03, -0.002, 0.001, 0.015])
     full = ArmModel(arm.model.copy(), arm.tool_frame)
@@ -256,8 +256,8 @@ def test_a_fitted_set_refuses_a_target_outside_the_model(arm):
 @pytest.fixture(scope='module')
 def panda():
     """Build the law on the Panda as configured: payload set (a known part), null-space row."""
-    from arc_force_control.core.arm_params import load_arm_config
-    from arc_force_control.core.arm_setup import build_arm_law
+    from arc_force_control.core.config.urdf_params import load_arm_config
+    from arc_force_control.core.law.urdf_setup import build_arm_law
     arm, config = load_arm_config('panda')
     return build_arm_law(arm, config)
 
@@ -344,7 +344,7 @@ def test_the_null_space_row_holds_the_posture(panda):
     On the law's own model of the joints (``ideal_joints``): the joints' armature and
     friction damp the self-motion too (there the gain takes it from 0.37 to 0.30 rad).
     """
-    from arc_force_control.core.arm_simulate import simulate_arm
+    from arc_force_control.core.plant.mujoco_simulate import simulate_arm
     drift = {}
     for gain in (0.0, 2.0):
         log = simulate_arm('panda', 'a2', 'arc', 4.0, overrides={'null_gain': gain},
@@ -357,9 +357,9 @@ def test_the_null_space_row_holds_the_posture(panda):
 
 
 def test_the_law_refuses_bad_input_and_a_singular_posture(rng):
-    from arc_force_control.core.arm_law import SingularPosture
-    from arc_force_control.core.arm_params import load_arm_config
-    from arc_force_control.core.arm_setup import build_arm_law
+    from arc_force_control.core.law.vector_law import SingularPosture
+    from arc_force_control.core.config.urdf_params import load_arm_config
+    from arc_force_control.core.law.urdf_setup import build_arm_law
     s = build_arm_law(*load_arm_config('ur5e'))
     q, qd = s.home.copy(), np.zeros(6)
     state = s.law.initial_state(0.0, q, qd, -20.0)
@@ -391,8 +391,8 @@ def test_base_parameters_hold_a_payload(rng):
     With the payload's ranges added to the last body's (Assumption 1), for random payloads in
     their box.
     """
-    from arc_force_control.core.arm_params import load_arm_config
-    from arc_force_control.core.arm_setup import build_arm_law
+    from arc_force_control.core.config.urdf_params import load_arm_config
+    from arc_force_control.core.law.urdf_setup import build_arm_law
     arm, config = load_arm_config('ur5e', overrides={'unknown': 'base'})
     s = build_arm_law(arm, config)
     b, d, K = base_parameters(s.model)

@@ -6,8 +6,8 @@ written as a URDF against the package's closed form; J and dJ/dt qd against fini
 differences; Property 2 (dM/dt - 2 C skew) with dM/dt by finite differences.
 """
 
-from arc_force_control.core import scara
-from arc_force_control.core.arm_model import ArmModel
+from arc_force_control.core.models import scara
+from arc_force_control.core.models.urdf_model import ArmModel
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -179,7 +179,7 @@ def test_the_regressors_are_the_arm_s_dynamics_over_200_states(name, rng):
 @pytest.mark.parametrize('name, expected', [('ur5e', 36), ('panda', 43), ('scara', 4)])
 def test_the_number_of_base_parameters(name, expected):
     """Gautier's minimal set: 36 of 60 (6R UR), 43 of 70 (Panda), 4 of 20 (planar 2R)."""
-    from arc_force_control.core.parameter_sets import base_parameters
+    from arc_force_control.core.models.parameter_sets import base_parameters
     arm = ArmModel.from_urdf(_scara_urdf(), 'tool') if name == 'scara' else _packaged(name)
     b, d, _ = base_parameters(arm)
     assert len(b) == expected and len(b) + len(d) == 10 * arm.n
@@ -198,8 +198,8 @@ def test_property_1_the_arm_s_inertia_is_bounded_over_its_workspace(name, rng):
 
 def test_the_scara_s_closed_form_model_is_a_peer_of_its_urdf_through_pinocchio(rng):
     """The closed form and pinocchio on the same SCARA: one interface, the same numbers."""
-    from arc_force_control.core.robot_model import JointLimits, RobotModel
-    from arc_force_control.core.scara import ScaraModel
+    from arc_force_control.core.models.robot_model import JointLimits, RobotModel
+    from arc_force_control.core.models.scara import ScaraModel
     arm = ArmModel.from_urdf(_scara_urdf(), 'tool')
     closed = ScaraModel(L1, L2, _scara_beta(), JointLimits((-2.8, -2.8), (2.8, 2.8),
                                                            (10.0, 10.0), (300.0, 100.0)))

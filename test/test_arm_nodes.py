@@ -9,9 +9,9 @@ is not in the URDF fails its configure with the reason.
 
 import time
 
-from arc_force_control.core.arm_params import (arm_config_dir, ArmSensorConfig,
-                                               load_arm_config, load_arm_plant_config)
-from arc_force_control.core.arm_simulate import ArmSimulation
+from arc_force_control.core.config.urdf_params import (arm_config_dir, ArmSensorConfig,
+                                                       load_arm_config, load_arm_plant_config)
+from arc_force_control.core.plant.mujoco_simulate import ArmSimulation
 from arc_force_control.ros import conversions as cv
 import numpy as np
 import pytest
@@ -40,7 +40,7 @@ def test_lock_step_through_both_nodes_equals_offline(tmp_path, ros_node, robot, 
     import rclpy
     from std_msgs.msg import Float64MultiArray
 
-    from arc_force_control.core.params import ApproachConfig
+    from arc_force_control.core.config.params import ApproachConfig
     from arc_force_control.ros.runtime import QOS
     arm, law = load_arm_config(robot)
     gap = 0.01 if approach else 0.0

@@ -18,8 +18,8 @@ import pytest
 mujoco = pytest.importorskip('mujoco')
 pin = pytest.importorskip('pinocchio')
 
-from arc_force_control.core.arm_model import ArmModel  # noqa: E402, I100
-from arc_force_control.core.arm_plant import ArmPlant, Payload, payload_parameters  # noqa
+from arc_force_control.core.models.urdf_model import ArmModel  # noqa: E402, I100
+from arc_force_control.core.plant.mujoco_plant import ArmPlant, Payload, payload_parameters  # noqa
 
 K_E, MU = 4000.0, 0.3
 PAYLOAD = Payload(1.3, (0.02, -0.01, 0.04),

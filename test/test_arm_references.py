@@ -1,12 +1,11 @@
 """Live references on an arm: a path on the surface followed while pressing, or refused."""
 
-from arc_force_control.core.arm_params import load_arm_config, load_arm_plant_config
-
-from arc_force_control.core.arm_references import (ArmReferences, ArmTaskConfig, plan_path,
-                                                   ReferenceRefused, surface_ik)
-from arc_force_control.core.arm_simulate import ArmSimulation
-from arc_force_control.core.params import SafetyConfig
-from arc_force_control.core.task_coordinates import rotation_log
+from arc_force_control.core.config.params import SafetyConfig
+from arc_force_control.core.config.urdf_params import load_arm_config, load_arm_plant_config
+from arc_force_control.core.law.urdf_references import (ArmReferences, ArmTaskConfig, plan_path,
+                                                        ReferenceRefused, surface_ik)
+from arc_force_control.core.models.task_coordinates import rotation_log
+from arc_force_control.core.plant.mujoco_simulate import ArmSimulation
 import numpy as np
 import pytest
 

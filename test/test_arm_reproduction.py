@@ -12,7 +12,7 @@ import sys
 
 from arc_force_control.analysis.arm_bag import arm_bag_columns, arm_truth
 from arc_force_control.analysis.bag import parameters, read_bag
-from arc_force_control.core.arm_simulate import simulate_arm
+from arc_force_control.core.plant.mujoco_simulate import simulate_arm
 import numpy as np
 import pytest
 

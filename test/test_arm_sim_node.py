@@ -9,9 +9,9 @@ in the sensor's frame with its moment, and that the URDF is latched on /robot_de
 
 import time
 
-from arc_force_control.core.arm_params import (arm_config_dir, load_arm_config,
-                                               load_arm_plant_config)
-from arc_force_control.core.arm_simulate import ArmSimulation
+from arc_force_control.core.config.urdf_params import (arm_config_dir, load_arm_config,
+                                                       load_arm_plant_config)
+from arc_force_control.core.plant.mujoco_simulate import ArmSimulation
 from arc_force_control.robots import load_urdf
 from arc_force_control.ros import conversions as cv
 import numpy as np

@@ -13,11 +13,11 @@ built). A run repeats bit for bit. The configuration refuses what does not fit.
 from concurrent.futures import ProcessPoolExecutor
 import os
 
-from arc_force_control.core.arm_params import (ArmConfig, ArmControllerConfig,
-                                               load_arm_config)
-from arc_force_control.core.arm_setup import build_arm_law
-from arc_force_control.core.arm_simulate import simulate_arm
-from arc_force_control.core.params import ConfigError
+from arc_force_control.core.config.params import ConfigError
+from arc_force_control.core.config.urdf_params import (ArmConfig, ArmControllerConfig,
+                                                       load_arm_config)
+from arc_force_control.core.law.urdf_setup import build_arm_law
+from arc_force_control.core.plant.mujoco_simulate import simulate_arm
 import numpy as np
 import pytest
 
@@ -167,9 +167,9 @@ def test_the_safety_layer_on_the_arm():
     Saturation holds the estimates (anti-windup); a torque fault sends the safe command and
     leaves the law's state as it was.
     """
-    from arc_force_control.core.arm_params import load_arm_plant_config
-    from arc_force_control.core.params import SafetyConfig
-    from arc_force_control.core.arm_simulate import ArmSimulation
+    from arc_force_control.core.config.urdf_params import load_arm_plant_config
+    from arc_force_control.core.config.params import SafetyConfig
+    from arc_force_control.core.plant.mujoco_simulate import ArmSimulation
     arm, law = load_arm_config('ur5e')
     sim = ArmSimulation(arm, law, load_arm_plant_config('a1'), 'arc', None,
                         SafetyConfig(torque_limit_scale=0.1))
@@ -216,9 +216,9 @@ def test_contact_lost_freezes_and_regained_restarts_the_law():
     A sensor that reads no force for 10 samples: after the debounce the estimates and the
     integrators freeze; when the force returns the law restarts by (57) and counts it.
     """
-    from arc_force_control.core.arm_params import load_arm_plant_config
-    from arc_force_control.core.params import SafetyConfig
-    from arc_force_control.core.arm_simulate import ArmSimulation
+    from arc_force_control.core.config.urdf_params import load_arm_plant_config
+    from arc_force_control.core.config.params import SafetyConfig
+    from arc_force_control.core.plant.mujoco_simulate import ArmSimulation
     arm, law = load_arm_config('ur5e')
     # the law pushes hard to find the surface again (its wrist passes the URDF's velocity
     # limit, and a sensor reading nothing as the tool moves in is the wrench check's

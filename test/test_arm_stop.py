@@ -10,12 +10,11 @@ not the controller's model, is test_arm_faults.py.
 
 import math
 
-from arc_force_control.core.arm_guard import (ArmGuard, unchecked_joints,
-                                              workspace_postures)
-from arc_force_control.core.arm_params import load_arm_config, load_arm_plant_config
-from arc_force_control.core.arm_setup import build_arm_law
-from arc_force_control.core.arm_simulate import ArmSimulation
-from arc_force_control.core.params import SafetyConfig
+from arc_force_control.core.config.params import SafetyConfig
+from arc_force_control.core.config.urdf_params import load_arm_config, load_arm_plant_config
+from arc_force_control.core.law.urdf_setup import build_arm_law
+from arc_force_control.core.plant.mujoco_simulate import ArmSimulation
+from arc_force_control.core.safety.guard import ArmGuard, unchecked_joints, workspace_postures
 import numpy as np
 import pytest
 
@@ -233,7 +232,7 @@ def test_a_steady_exact_reading_is_no_frozen_sensor():
 
 
 def _measurement(q):
-    from arc_force_control.core.input_guard import Measurement
+    from arc_force_control.core.safety.input_guard import Measurement
     return Measurement(0.0, tuple(q), (0.0,) * len(q), (0.0, 0.0, -20.0))
 
 
@@ -313,7 +312,7 @@ def test_a_push_on_the_tool_is_held_not_given_way_to(robot, push, direction, bou
     where the stop began; it does not yield to the force it reads (that would hand the arm
     to whoever pushes). Through the tared wrist sensor with the nodes' 30 Hz low-pass.
     """
-    from arc_force_control.core.arm_params import ArmSensorConfig
+    from arc_force_control.core.config.urdf_params import ArmSensorConfig
 
     def fault(sim, k, last):
         t0 = FAULT_AT * T
@@ -461,8 +460,8 @@ def test_the_coupled_servo_is_stable_on_every_arm_heavier_than_the_lightest():
 
 def _approach(sensor, gap=0.005, samples=2500, dead_from=None):
     """Run an approach from ``gap`` [m]; from sample ``dead_from`` the sensor reads zeros."""
-    from arc_force_control.core.arm_params import ArmSensorConfig
-    from arc_force_control.core.params import ApproachConfig
+    from arc_force_control.core.config.urdf_params import ArmSensorConfig
+    from arc_force_control.core.config.params import ApproachConfig
     arm, law = load_arm_config('ur5e')
     sim = ArmSimulation(arm, law, load_arm_plant_config('a1', robot='ur5e'), 'arc',
                         ArmSensorConfig(force_source=sensor),

@@ -8,10 +8,10 @@ the task's time starting there, and after ``task_duration`` the tool retracts an
 across payloads, gaps and both arms: test_arm_approach.py.
 """
 
-from arc_force_control.core.arm_law import nominal_task_inertia
-from arc_force_control.core.arm_params import load_arm_config, load_arm_plant_config
-from arc_force_control.core.arm_simulate import ArmSimulation
-from arc_force_control.core.params import ApproachConfig
+from arc_force_control.core.config.params import ApproachConfig
+from arc_force_control.core.config.urdf_params import load_arm_config, load_arm_plant_config
+from arc_force_control.core.law.vector_law import nominal_task_inertia
+from arc_force_control.core.plant.mujoco_simulate import ArmSimulation
 import numpy as np
 import pytest
 

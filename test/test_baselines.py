@@ -6,13 +6,13 @@ their analytic expectations (exact model: no motion error; integral force action
 error goes to zero); the same laws through the ROS node.
 """
 
-from arc_force_control.core.controller import make_law
-from arc_force_control.core.loading import load_run
-from arc_force_control.core.safety import GuardedController
-from arc_force_control.core.scara import coriolis_matrix, mass_matrix
-from arc_force_control.core.simulate import simulate
-from arc_force_control.core.surface import normal_force, SurfaceAngle, task_map
-from arc_force_control.core.task_space import task_model
+from arc_force_control.core.config.loading import load_run
+from arc_force_control.core.law.scara_setup import make_law
+from arc_force_control.core.models.scara import coriolis_matrix, mass_matrix
+from arc_force_control.core.models.surface import normal_force, SurfaceAngle, task_map
+from arc_force_control.core.models.task_space import task_model
+from arc_force_control.core.plant.scara_simulate import simulate
+from arc_force_control.core.safety.scara_guarded import GuardedController
 from arc_force_control.ros.bringup import run, RunSpec
 from conftest import random_states
 import numpy as np
@@ -137,7 +137,7 @@ def test_an_exact_model_leaves_only_the_motion_error_the_normal_force_drives(mod
 
 
 def test_switching_to_a_baseline_at_run_time_restarts_by_57(geometry, plant_s1):
-    from arc_force_control.core.simulate import Simulator
+    from arc_force_control.core.plant.scara_simulate import Simulator
     _, _, ctrl = load_run('s1', 'arc')
     sim = Simulator(geometry, plant_s1[1])
     ctl = GuardedController(geometry, ctrl)

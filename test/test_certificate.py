@@ -10,15 +10,15 @@ import math
 from types import SimpleNamespace
 
 from arc_force_control.analysis.demos import known_robot
-from arc_force_control.core.certificate import (a_priori_bound, check_log, law_certificate,
-                                                rates)
-from arc_force_control.core.controller import scara_setup
-from arc_force_control.core.force_loop import lyapunov_p
-from arc_force_control.core.loading import load_run
-from arc_force_control.core.scara import mass_bound, mass_matrix
-from arc_force_control.core.simulate import simulate
-from arc_force_control.core.surface import task_map
-from arc_force_control.core.task_space import task_model
+from arc_force_control.core.config.loading import load_run
+from arc_force_control.core.law.certificate import (a_priori_bound, check_log, law_certificate,
+                                                    rates)
+from arc_force_control.core.law.force_loop import lyapunov_p
+from arc_force_control.core.law.scara_setup import scara_setup
+from arc_force_control.core.models.scara import mass_bound, mass_matrix
+from arc_force_control.core.models.surface import task_map
+from arc_force_control.core.models.task_space import task_model
+from arc_force_control.core.plant.scara_simulate import simulate
 from closed_form_law import ArcLaw
 from conftest import random_states
 import numpy as np
@@ -191,7 +191,7 @@ def test_gaps_and_saturated_samples_do_not_reset_the_check(geometry, controller_
     late = 65 * T + controller_config.certificate_window + T
     assert not cert.update(late, q, _sample(), 5.0, False, True).exceeded
     # in a closed loop, saturated samples are checked (the theorem assumes no saturation)
-    from arc_force_control.core.params import SafetyConfig, ScaraLimitsConfig
+    from arc_force_control.core.config.params import SafetyConfig, ScaraLimitsConfig
     geometry, plant, ctrl = load_run('s1', 'arc')
     log = simulate(geometry, plant, ctrl, 2.0, SafetyConfig(torque_fault_factor=100.0),
                    limits=ScaraLimitsConfig(torque_limits=(100.0, 20.0)))
@@ -256,7 +256,7 @@ def test_no_trip_under_sensor_noise_alone(scenario):
     the tuned gains): 20 seeds over the first second, both gains, and one seed over 10 s.
     """
     from arc_force_control.analysis.laws import law_gains
-    from arc_force_control.core.loading import load_sensor
+    from arc_force_control.core.config.loading import load_sensor
     for gains in ({}, law_gains('arc')):
         for seed in range(20, 40):
             over = {**gains, 'force_noise': 3.0, 'seed': seed}
@@ -281,8 +281,8 @@ def test_the_check_answers_at_the_elbow_singularity_without_raising(geometry, co
 
 def test_the_offline_check_finds_every_restart_of_the_law():
     """The law's V at a (57) start is 0 up to rounding, not exactly: check_log must see it."""
-    from arc_force_control.core.loading import load_safety
-    from arc_force_control.core.certificate import RESTART_V
+    from arc_force_control.core.config.loading import load_safety
+    from arc_force_control.core.law.certificate import RESTART_V
     over = {'f_nd_offset': -8.0, 'f_nd_amplitude': 15.0, 'max_contact_force': 200.0}
     geometry, plant, ctrl = load_run('s1', 'arc', overrides=over)
     log = simulate(geometry, plant, ctrl, 2.0, load_safety((), over))

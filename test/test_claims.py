@@ -6,7 +6,7 @@ from pathlib import Path
 from arc_force_control.analysis.claims import BASES, check_claims, EXPECTED_CLAIMS
 from arc_force_control.analysis.report import interpretation
 from arc_force_control.cli import _report_verdict
-from arc_force_control.core.loading import load_run
+from arc_force_control.core.config.loading import load_run
 import pytest
 
 
@@ -91,7 +91,7 @@ def test_a_bag_without_a_node_s_parameters_decides_no_claim():
     """The recorder's 'node.error' (a service that never answered) is not filled by defaults."""
     import json
     from arc_force_control.analysis.report import configs_from_metadata, MissingParameters
-    from arc_force_control.core.params import ControllerConfig, PlantConfig, specs
+    from arc_force_control.core.config.params import ControllerConfig, PlantConfig, specs
     meta = {f'arc_controller.{k}': json.dumps(list(v) if isinstance(v, tuple) else v)
             for k, v in vars(ControllerConfig()).items() if k in specs(ControllerConfig)}
     meta.update({f'arc_sim.{k}': json.dumps(list(v) if isinstance(v, tuple) else v)

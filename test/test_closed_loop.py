@@ -1,8 +1,8 @@
 """The closed loop against the paper's claims and the acceptance numbers, 10 s runs offline."""
 
 from arc_force_control.analysis.claims import check_claims, EXPECTED_CLAIMS
-from arc_force_control.core.loading import load_run
-from arc_force_control.core.simulate import CERTIFICATE_COLUMNS, TRACE_COLUMNS
+from arc_force_control.core.config.loading import load_run
+from arc_force_control.core.plant.scara_simulate import CERTIFICATE_COLUMNS, TRACE_COLUMNS
 import numpy as np
 import pytest
 
@@ -32,7 +32,7 @@ def test_acceptance_numbers(study):
 
 def test_arc_estimates_stay_in_their_projection_sets(study):
     _, _, bounds, logs = study
-    from arc_force_control.core.projection import outer_bounds
+    from arc_force_control.core.law.projection import outer_bounds
     c = load_run('s1', 'arc')[2]
     for scenario in ('s1', 's2'):
         log = logs[scenario, 'arc']
@@ -79,7 +79,7 @@ def test_exact_estimates_track_the_filtered_trajectories(scenario):
     up to the 2 ms sampling. The frozen law (DRC) with the true values must track them far
     better than any run with wrong estimates, which checks every model term of (44) at once.
     """
-    from arc_force_control.core.simulate import simulate
+    from arc_force_control.core.plant.scara_simulate import simulate
     geometry, plant, ctrl = load_run(scenario, 'drc')
     k_e = plant.k_e
     exact = ctrl.replace(theta_hat0=1 / k_e, beta_hat0=plant.beta, mu_hat0=plant.mu,

@@ -17,10 +17,10 @@ import subprocess
 import sys
 import time
 
-from arc_force_control.core.loading import load_run
-from arc_force_control.core.params import SafetyConfig, ScaraLimitsConfig
-from arc_force_control.core.safety import GuardedController
-from arc_force_control.core.simulate import simulate, Simulator
+from arc_force_control.core.config.loading import load_run
+from arc_force_control.core.config.params import SafetyConfig, ScaraLimitsConfig
+from arc_force_control.core.plant.scara_simulate import simulate, Simulator
+from arc_force_control.core.safety.scara_guarded import GuardedController
 from arc_force_control.ros.bringup import node_command, run, RunSpec
 import numpy as np
 import pytest
@@ -394,6 +394,6 @@ def test_lock_step_equals_offline_when_limits_bind_and_contact_is_lost(tmp_path)
                        limits=ScaraLimitsConfig(torque_limits=(100.0, 12.0)))
     cols = {k: np.asarray(v) for k, v in result.columns.items()}
     assert (cols['saturated'] == 1).sum() > 50 and (cols['contact'] == 0).sum() > 50
-    from arc_force_control.core.safety import INTERNAL_NAMES
+    from arc_force_control.core.safety.scara_guarded import INTERNAL_NAMES
     for name in INTERNAL_NAMES:
         np.testing.assert_array_equal(cols[name], offline[name], err_msg=name)

@@ -5,10 +5,10 @@ import re
 import signal
 import time
 
-from arc_force_control.core.loading import load_run
-from arc_force_control.core.params import (ControllerConfig, GeometryConfig, ScaraLimitsConfig,
-                                           specs)
-from arc_force_control.core.simulate import Simulator
+from arc_force_control.core.config.loading import load_run
+from arc_force_control.core.config.params import (ControllerConfig, GeometryConfig,
+                                                  ScaraLimitsConfig, specs)
+from arc_force_control.core.plant.scara_simulate import Simulator
 import numpy as np
 from test_ros_nodes import (CONTROLLER_FILES, FakeSim, node_file, NodeProcess,
                             parameter_client, SIM_FILES, wait_for_samples)

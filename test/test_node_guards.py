@@ -8,7 +8,7 @@ than it controls are read by name; the stamp skew of real-time pairs is on /diag
 import math
 import time
 
-from arc_force_control.core.params import ScaraLimitsConfig
+from arc_force_control.core.config.params import ScaraLimitsConfig
 from arc_force_control.ros import conversions as cv
 import numpy as np
 from test_faults import realtime_controller

@@ -2,12 +2,12 @@
 
 import dataclasses
 
-from arc_force_control.core.params import (config_dir, ConfigError, CONTROLLER_NODE,
-                                           ControllerConfig, ControllerNodeConfig,
-                                           GeometryConfig, load_controller_config,
-                                           load_node_config, load_plant_config, NODE_SECTIONS,
-                                           PlantConfig, read_params_files, ScaraSimConfig,
-                                           SIM_NODE, specs, to_params)
+from arc_force_control.core.config.params import (config_dir, ConfigError, CONTROLLER_NODE,
+                                                  ControllerConfig, ControllerNodeConfig,
+                                                  GeometryConfig, load_controller_config,
+                                                  load_node_config, load_plant_config,
+                                                  NODE_SECTIONS, PlantConfig, read_params_files,
+                                                  ScaraSimConfig, SIM_NODE, specs, to_params)
 import pytest
 import yaml
 

@@ -1,9 +1,9 @@
 """Plant: initial state, contact and friction conventions, energy, and the event-located RK4."""
 
-from arc_force_control.core import scara
-from arc_force_control.core.integrators import integrate_held, rk4_step
-from arc_force_control.core.plant import Plant
-from arc_force_control.core.surface import task_map
+from arc_force_control.core.models import scara
+from arc_force_control.core.models.surface import task_map
+from arc_force_control.core.plant.integrators import integrate_held, rk4_step
+from arc_force_control.core.plant.scara_plant import Plant
 import numpy as np
 import pytest
 
@@ -58,7 +58,7 @@ def test_free_motion_conserves_kinetic_energy(geometry, plant_s1):
 
 
 def test_disturbance_switches_at_half_seconds(geometry):
-    from arc_force_control.core.params import load_plant_config
+    from arc_force_control.core.config.params import load_plant_config
     _, s2 = load_plant_config('s2')
     plant = Plant(geometry, s2)
     assert plant.disturbance(0.499) == (30.0, 30.0)

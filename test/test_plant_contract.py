@@ -12,8 +12,8 @@ from math import cos, sin
 from pathlib import Path
 import time
 
-from arc_force_control.core.params import CONTROLLER_NODE, load_node_config
-from arc_force_control.core.safety import GuardedController
+from arc_force_control.core.config.params import CONTROLLER_NODE, load_node_config
+from arc_force_control.core.safety.scara_guarded import GuardedController
 import numpy as np
 import pytest
 from test_ros_nodes import CONTROLLER_FILES, NodeProcess
@@ -156,7 +156,7 @@ def test_the_contract_states_the_start_this_plant_uses():
 
 def test_the_section_iv_start_is_a_preload_of_5_newtons_at_rest_on_the_surface(geometry):
     """The contract's numbers are Section IV's: r_p = 0, f_n = -5 N with k_e = 4000 N/m."""
-    from arc_force_control.core.surface import normal_force, task_map
+    from arc_force_control.core.models.surface import normal_force, task_map
     task = task_map(0.0, Q0, (0.0, 0.0), geometry)
     assert task.r[1] == pytest.approx(0.0, abs=1e-6)                    # r_p
     assert 4000.0 * (task.r[0] - 0.0025) == pytest.approx(-5.0, abs=1e-2)  # k_e (r_f - Phi_e)

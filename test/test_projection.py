@@ -1,7 +1,7 @@
 """Projections: the discontinuous clip and the continuous projection (60) with property (62)."""
 
-from arc_force_control.core.projection import (clip, clip_vector, continuous_projection,
-                                               outer_bounds)
+from arc_force_control.core.law.projection import (clip, clip_vector, continuous_projection,
+                                                   outer_bounds)
 import numpy as np
 
 THETA_N, W, EPS = 0.0021, 1 / 0.0019, 0.05

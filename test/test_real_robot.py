@@ -8,12 +8,12 @@ caught, approach and retract, live references.
 import time
 
 from arc_force_control.analysis.demos import run_with_twin
-from arc_force_control.core.arm_supervisor import PHASE_CODES
-from arc_force_control.core.ft_sensor import ForceFrontEnd, SensorModel
-from arc_force_control.core.loading import load_run
-from arc_force_control.core.params import (ApproachConfig, ForceSensorConfig,
-                                           ScaraLimitsConfig, SensorConfig)
-from arc_force_control.core.simulate import simulate
+from arc_force_control.core.config.loading import load_run
+from arc_force_control.core.config.params import (ApproachConfig, ForceSensorConfig,
+                                                  ScaraLimitsConfig, SensorConfig)
+from arc_force_control.core.plant.scara_simulate import simulate
+from arc_force_control.core.safety.supervisor import PHASE_CODES
+from arc_force_control.core.sensing.ft_sensor import ForceFrontEnd, SensorModel
 from arc_force_control.ros.bringup import run, RunSpec
 import numpy as np
 import pytest
@@ -109,7 +109,7 @@ def test_the_impact_peak_stays_under_its_limit_over_a_sweep_of_stiffness():
 
     For every surface the law allows (k_e up to 1 / theta_min = 5000 N/m).
     """
-    from arc_force_control.core.surface import normal_force, SurfaceAngle
+    from arc_force_control.core.models.surface import normal_force, SurfaceAngle
     geometry, plant, ctrl = load_run('s1', 'arc')
     task = ApproachConfig(start_phase='approach', approach_speed=1.0, max_impact_force=10.0)
     peaks = {}

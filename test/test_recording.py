@@ -7,8 +7,8 @@ import time
 
 from arc_force_control.analysis.bag import read_bag, run_columns
 from arc_force_control.analysis.metrics import run_metrics
-from arc_force_control.core.loading import load_run
-from arc_force_control.core.simulate import simulate
+from arc_force_control.core.config.loading import load_run
+from arc_force_control.core.plant.scara_simulate import simulate
 from arc_force_control.ros.bringup import node_command, run, RunSpec
 from arc_force_control.ros.recorder import RUN_TOPICS
 import numpy as np

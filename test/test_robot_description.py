@@ -6,9 +6,9 @@ joints are kept; an empty or broken URDF, a missing joint, frame or base, a base
 with the arm and a joint count the plane task cannot take are each refused by name.
 """
 
-from arc_force_control.core.arm_params import load_arm_config
-from arc_force_control.core.params import ConfigError
-from arc_force_control.core.robot_description import load_description
+from arc_force_control.core.config.params import ConfigError
+from arc_force_control.core.config.urdf_params import load_arm_config
+from arc_force_control.core.models.robot_description import load_description
 from arc_force_control.robots import load_urdf
 import numpy as np
 import pytest

@@ -12,10 +12,10 @@ import signal
 import subprocess
 import time
 
-from arc_force_control.core.controller import ArcDiagnostics
-from arc_force_control.core.loading import load_run
-from arc_force_control.core.params import config_dir
-from arc_force_control.core.simulate import simulate, Simulator
+from arc_force_control.core.config.loading import load_run
+from arc_force_control.core.config.params import config_dir
+from arc_force_control.core.law.scara_setup import ArcDiagnostics
+from arc_force_control.core.plant.scara_simulate import simulate, Simulator
 from arc_force_control.ros.bringup import node_command, run, RunSpec
 import numpy as np
 import pytest
@@ -72,7 +72,7 @@ class FakeSim:
 
     def __init__(self, ros_node, scenario: str = 's1', controller_params=None):
         import rclpy
-        from arc_force_control.core.safety import GuardedController
+        from arc_force_control.core.safety.scara_guarded import GuardedController
         from arc_force_control.ros import conversions as cv
         from arc_force_control.ros.runtime import QOS
         from geometry_msgs.msg import WrenchStamped
@@ -288,8 +288,8 @@ def test_parameters_through_the_parameter_services(controller, ros_node, tmp_pat
     """List, get, describe, set and load from another process; rejections change nothing."""
     from rclpy.parameter import Parameter, parameter_value_to_python
 
-    from arc_force_control.core.params import (ControllerConfig, ControllerNodeConfig,
-                                               GeometryConfig, SafetyConfig, specs)
+    from arc_force_control.core.config.params import (ControllerConfig, ControllerNodeConfig,
+                                                      GeometryConfig, SafetyConfig, specs)
     client, call = parameter_client(ros_node)
 
     def get(*names):

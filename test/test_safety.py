@@ -9,14 +9,14 @@ test_arm_stop.py); the SCARA is data to it, its limits those of ScaraLimitsConfi
 import copy
 import math
 
-from arc_force_control.core.arm_law import VectorLaw
-from arc_force_control.core.controller import make_law
-from arc_force_control.core.input_guard import Measurement, RejectedInput
-from arc_force_control.core.params import SafetyConfig, ScaraLimitsConfig
-from arc_force_control.core.projection import outer_bounds
-from arc_force_control.core.safety import GuardedController
-from arc_force_control.core.safety_layer import ContactMonitor, SafetyCounters, SafetyLayer
-from arc_force_control.core.simulate import Simulator
+from arc_force_control.core.config.params import SafetyConfig, ScaraLimitsConfig
+from arc_force_control.core.law.projection import outer_bounds
+from arc_force_control.core.law.scara_setup import make_law
+from arc_force_control.core.law.vector_law import VectorLaw
+from arc_force_control.core.plant.scara_simulate import Simulator
+from arc_force_control.core.safety.input_guard import Measurement, RejectedInput
+from arc_force_control.core.safety.safety_layer import ContactMonitor, SafetyCounters, SafetyLayer
+from arc_force_control.core.safety.scara_guarded import GuardedController
 import numpy as np
 import pytest
 
@@ -237,7 +237,7 @@ def test_a_real_overflow_in_the_projection_is_caught(geometry, plant_s1, control
 
 def _law_run(geometry, plant_s1, config, n):
     """Run the bare law closed loop for n samples; return (law, state, simulator)."""
-    from arc_force_control.core.surface import normal_force, SurfaceAngle
+    from arc_force_control.core.models.surface import normal_force, SurfaceAngle
     law = make_law(geometry, config)
     sim = Simulator(geometry, plant_s1[1])
     state = None
@@ -254,7 +254,7 @@ def _law_run(geometry, plant_s1, config, n):
 def test_the_restart_57_divides_by_a_compliance_in_omega2(geometry, plant_s1, controller_config,
                                                           theta_hat):
     """The unprojected theta_hat of AC may be 0 or negative: (57) clips it to Omega''."""
-    from arc_force_control.core.surface import normal_force, SurfaceAngle
+    from arc_force_control.core.models.surface import normal_force, SurfaceAngle
     ac = controller_config.replace(mode='ac')
     law, state, sim = _law_run(geometry, plant_s1, ac, 20)
     state = state._replace(theta_hat=theta_hat)
@@ -270,7 +270,7 @@ def test_the_restart_57_divides_by_a_compliance_in_omega2(geometry, plant_s1, co
 
 
 def test_freeze_holds_the_estimates_and_the_integrators(geometry, plant_s1, controller_config):
-    from arc_force_control.core.surface import normal_force, SurfaceAngle
+    from arc_force_control.core.models.surface import normal_force, SurfaceAngle
     law, before, sim = _law_run(geometry, plant_s1, controller_config, 50)
     y = sim.output()
     f_n = normal_force(y.force_xy, SurfaceAngle.at(sim.t, geometry).phi)
@@ -328,7 +328,7 @@ def test_contact_loss_freezes_and_regain_restarts(geometry, plant_s1, controller
 
 
 def test_simulate_runs_the_same_safety_layer(geometry, plant_s1, controller_config):
-    from arc_force_control.core.simulate import simulate
+    from arc_force_control.core.plant.scara_simulate import simulate
     log = simulate(geometry, plant_s1[1], controller_config, 0.5,
                    SafetyConfig(torque_fault_factor=100.0),
                    limits=ScaraLimitsConfig(torque_limits=(40.0, 8.0)))
@@ -364,8 +364,8 @@ def test_the_law_integrates_over_the_time_between_accepted_samples(geometry, pla
 
 
 def test_the_admittance_state_integrates_over_the_stamps_dt(geometry, plant_s1):
-    from arc_force_control.core.loading import load_run
-    from arc_force_control.core.surface import normal_force, SurfaceAngle
+    from arc_force_control.core.config.loading import load_run
+    from arc_force_control.core.models.surface import normal_force, SurfaceAngle
     _, _, ctrl = load_run('s1', 'admittance')
     law, state, sim = _law_run(geometry, plant_s1, ctrl, 50)
     y = sim.output()
@@ -377,7 +377,7 @@ def test_the_admittance_state_integrates_over_the_stamps_dt(geometry, plant_s1):
 
 
 def test_a_lone_clock_jump_is_refused_and_a_confirmed_one_taken():
-    from arc_force_control.core.timeline import StampTimeline
+    from arc_force_control.core.safety.timeline import StampTimeline
     T = 2_000_000
     line = StampTimeline(lead_ns=1_000_000_000, confirm=3)
     last = 100 * T

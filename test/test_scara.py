@@ -1,6 +1,6 @@
 """SCARA model: M SPD, dM/dt - 2C skew, Jacobians and regressor against what they parametrize."""
 
-from arc_force_control.core import scara
+from arc_force_control.core.models import scara
 from conftest import random_states
 import numpy as np
 import pytest

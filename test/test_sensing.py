@@ -7,11 +7,11 @@ run with all of it on is reproducible bit for bit, and the same through the ROS 
 
 from math import pi
 
-from arc_force_control.core.encoders import EncoderModel
-from arc_force_control.core.ft_sensor import SensorModel
-from arc_force_control.core.loading import load_run
-from arc_force_control.core.params import SensorConfig
-from arc_force_control.core.simulate import simulate, Simulator
+from arc_force_control.core.config.loading import load_run
+from arc_force_control.core.config.params import SensorConfig
+from arc_force_control.core.plant.scara_simulate import simulate, Simulator
+from arc_force_control.core.sensing.encoders import EncoderModel
+from arc_force_control.core.sensing.ft_sensor import SensorModel
 from arc_force_control.ros.bringup import run, RunSpec
 import numpy as np
 import pytest

@@ -3,8 +3,8 @@
 from pathlib import Path
 import time
 
-from arc_force_control.core.params import ControllerConfig
-from arc_force_control.core.projection import outer_bounds
+from arc_force_control.core.config.params import ControllerConfig
+from arc_force_control.core.law.projection import outer_bounds
 import numpy as np
 import pytest
 from test_ros_nodes import CFG, CONTROLLER_FILES, node_file, NodeProcess

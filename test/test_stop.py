@@ -5,11 +5,11 @@ The one safety layer on the SCARA, scored from the plant's truth: its joint posi
 velocities, and the torque sent.
 """
 
-from arc_force_control.core.loading import load_run, load_safety, load_sensor
-from arc_force_control.core.params import SafetyConfig, ScaraLimitsConfig
-from arc_force_control.core.safety import GuardedController
-from arc_force_control.core.simulate import simulate, Simulator
-from arc_force_control.core.stop import StopReaction
+from arc_force_control.core.config.loading import load_run, load_safety, load_sensor
+from arc_force_control.core.config.params import SafetyConfig, ScaraLimitsConfig
+from arc_force_control.core.plant.scara_simulate import simulate, Simulator
+from arc_force_control.core.safety.scara_guarded import GuardedController
+from arc_force_control.core.safety.stop import StopReaction
 import numpy as np
 import pytest
 
@@ -263,7 +263,7 @@ def test_a_force_spike_is_judged_as_it_came_not_through_the_low_pass(geometry,
     The ceiling (120 N) judges the raw force; the law takes the filtered one, which would
     reach the ceiling samples later.
     """
-    from arc_force_control.core.params import ForceSensorConfig
+    from arc_force_control.core.config.params import ForceSensorConfig
     _, plant, _ = load_run('s1', 'arc')
     sim = Simulator(geometry, plant)
     guarded = GuardedController(geometry, controller_config, SafetyConfig(),

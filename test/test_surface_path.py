@@ -1,7 +1,7 @@
 """The path on the surface: its closed form against an independent convolution, its bounds."""
 
-from arc_force_control.core.surface_path import (blend_time, corner_cut, PathRow, SurfacePath)
-from arc_force_control.core.trajectories import SetpointMove
+from arc_force_control.core.law.trajectories import SetpointMove
+from arc_force_control.core.models.surface_path import blend_time, corner_cut, PathRow, SurfacePath
 import numpy as np
 import pytest
 

@@ -9,7 +9,7 @@ from arc_force_control import cli
 from arc_force_control.analysis.sweep import (case_command, load_spec, make_cases,
                                               run_case, run_sweep, spec_from_dict)
 from arc_force_control.analysis.sweep_report import write_report
-from arc_force_control.core.params import config_dir, ConfigError
+from arc_force_control.core.config.params import config_dir, ConfigError
 import numpy as np
 import pytest
 
@@ -92,7 +92,7 @@ def test_the_default_spec_has_at_least_500_cases_and_a_command_delay_axis():
 
 def test_every_point_of_the_inside_spec_lies_inside_the_law_s_assumptions():
     from arc_force_control.analysis.feasibility import assumptions
-    from arc_force_control.core.loading import load_run
+    from arc_force_control.core.config.loading import load_run
     spec = load_spec(config_dir() / 'sweeps' / 'inside.yaml')
     cases = [c for c in make_cases(spec) if c['controller'] == 'arc_paper']
     assert len(cases) == spec.cases >= 60
@@ -238,8 +238,8 @@ def test_every_shipped_spec_is_valid(path):
 
 def test_feasibility_and_the_laws_assumptions_are_judged_from_the_case():
     from arc_force_control.analysis.feasibility import assumptions, feasibility
-    from arc_force_control.core.loading import load_run, load_section
-    from arc_force_control.core.params import ScaraLimitsConfig
+    from arc_force_control.core.config.loading import load_run, load_section
+    from arc_force_control.core.config.params import ScaraLimitsConfig
     limits = load_section(ScaraLimitsConfig)
     for scenario in ('s1', 's2'):  # Section IV: feasible, inside every set and bound
         geometry, plant, ctrl = load_run(scenario, 'arc')
@@ -263,8 +263,8 @@ def test_feasibility_and_the_laws_assumptions_are_judged_from_the_case():
 
 def test_contact_is_scored_from_the_plant_and_the_rates_carry_their_intervals():
     from arc_force_control.analysis.sweep_report import split_table, wilson
-    from arc_force_control.core.loading import load_run, load_safety, load_sensor
-    from arc_force_control.core.simulate import simulate
+    from arc_force_control.core.config.loading import load_run, load_safety, load_sensor
+    from arc_force_control.core.plant.scara_simulate import simulate
     spec = spec_from_dict({**SMALL, 'duration': 2.0, 'controllers': ['arc'],
                            'axes': {'f_nd_offset': [-8.0], 'f_nd_amplitude': [15.0],
                                     'max_contact_force': [200.0]}})
@@ -288,8 +288,8 @@ def test_contact_is_scored_from_the_plant_and_the_rates_carry_their_intervals():
 
 def test_a_row_says_when_the_case_failed_and_when_the_check_first_tripped():
     from arc_force_control.analysis.demos import known_robot
-    from arc_force_control.core.loading import load_run, load_safety, load_sensor
-    from arc_force_control.core.simulate import simulate
+    from arc_force_control.core.config.loading import load_run, load_safety, load_sensor
+    from arc_force_control.core.plant.scara_simulate import simulate
     spec = spec_from_dict({**SMALL, 'duration': 2.0, 'controllers': ['arc_paper'],
                            'axes': {'k_e': [700.0]}})
     case = make_cases(spec)[0]

@@ -8,9 +8,9 @@ M_r = J_r^-T M J_r^-1 symmetric positive definite, dM_r/dt - 2 C_r skew with
 C_r = J_r^-T (C - M J_r^-1 dJ_r/dt) J_r^-1.
 """
 
-from arc_force_control.core.arm_model import ArmModel
-from arc_force_control.core.task_coordinates import (jlog3, jlog3_dot, null_vector, Plane,
-                                                     PlaneTask, rotation_log)
+from arc_force_control.core.models.task_coordinates import (jlog3, jlog3_dot, null_vector, Plane,
+                                                            PlaneTask, rotation_log)
+from arc_force_control.core.models.urdf_model import ArmModel
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -156,7 +156,7 @@ def test_the_small_linear_algebra_is_numpy_s(rng):
     """inv, solve and det without numpy.linalg's wrapping: its results; NaN when singular."""
     import warnings
 
-    from arc_force_control.core import small_linalg
+    from arc_force_control.core.law import small_linalg
     for n in (2, 6, 7):
         a = rng.normal(size=(n, n))
         b = rng.normal(size=n)
@@ -171,9 +171,9 @@ def test_the_small_linear_algebra_is_numpy_s(rng):
         warnings.simplefilter('ignore')
         assert not np.all(np.isfinite(small_linalg.inv(np.zeros((6, 6)))))
     # the law refuses a singular J_r as SingularPosture however numpy reports it
-    from arc_force_control.core.arm_law import SingularPosture
-    from arc_force_control.core.arm_params import load_arm_config
-    from arc_force_control.core.arm_setup import build_arm_law
+    from arc_force_control.core.law.vector_law import SingularPosture
+    from arc_force_control.core.config.urdf_params import load_arm_config
+    from arc_force_control.core.law.urdf_setup import build_arm_law
     law = build_arm_law(*load_arm_config('ur5e')).law
     for errors in ('ignore', 'warn', 'raise'):
         with np.errstate(all=errors), warnings.catch_warnings():
@@ -184,8 +184,8 @@ def test_the_small_linear_algebra_is_numpy_s(rng):
 
 def test_the_scara_s_surface_at_a_time_is_a_plane_whose_coordinates_are_eq_69(geometry, rng):
     """ScaraTask.plane_at(t): the tool point's distance and tangential coordinate are r_f, r_p."""
-    from arc_force_control.core import scara
-    from arc_force_control.core.task_coordinates import ScaraTask
+    from arc_force_control.core.models import scara
+    from arc_force_control.core.models.task_coordinates import ScaraTask
     task = ScaraTask(geometry)
     for _ in range(50):
         t = rng.uniform(0.0, 10.0)

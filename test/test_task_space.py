@@ -7,11 +7,11 @@ parametrizes.
 
 import json
 
-from arc_force_control.core import scara
-from arc_force_control.core.plant import Plant
-from arc_force_control.core.surface import (normal_force, SurfaceAngle, task_map,
-                                            task_to_base)
-from arc_force_control.core.task_space import f_mu, task_model, y_beta, y_mu, y_vartheta
+from arc_force_control.core.models import scara
+from arc_force_control.core.models.surface import (normal_force, SurfaceAngle, task_map,
+                                                   task_to_base)
+from arc_force_control.core.models.task_space import f_mu, task_model, y_beta, y_mu, y_vartheta
+from arc_force_control.core.plant.scara_plant import Plant
 from conftest import DATA, random_states
 import numpy as np
 

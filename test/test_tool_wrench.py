@@ -7,9 +7,9 @@ its moment residual vanishes (the contact is at the tip). Moving along a1's path
 quasi-static estimate is off by the tool side's m a only.
 """
 
-from arc_force_control.core.arm_params import load_arm_config, load_arm_plant_config
-from arc_force_control.core.arm_simulate import ArmSimulation
-from arc_force_control.core.tool_wrench import payload_inertia, ToolWrench
+from arc_force_control.core.config.urdf_params import load_arm_config, load_arm_plant_config
+from arc_force_control.core.plant.mujoco_simulate import ArmSimulation
+from arc_force_control.core.sensing.tool_wrench import payload_inertia, ToolWrench
 import numpy as np
 import pytest
 
@@ -73,7 +73,7 @@ def test_moving_the_quasi_static_estimate_is_off_by_m_a_only():
 
 def test_a_frame_not_in_the_urdf_or_off_the_last_body_is_refused():
     arm, law = load_arm_config('ur5e')
-    from arc_force_control.core.arm_setup import build_arm_law
+    from arc_force_control.core.law.urdf_setup import build_arm_law
     model = build_arm_law(arm, law).model
     with pytest.raises(ValueError, match="'nope' is not in the URDF"):
         ToolWrench(model, 'nope', arm.load_urdf())
@@ -91,9 +91,9 @@ def test_the_law_on_the_flange_sensor():
     30 Hz low-pass a force/torque sensor has, the run goes through within the claims'
     targets. Refused: the flange source without the payload as the unknown.
     """
-    from arc_force_control.core.arm_simulate import simulate_arm
+    from arc_force_control.core.plant.mujoco_simulate import simulate_arm
     from arc_force_control.analysis.arm_metrics import arm_metrics
-    from arc_force_control.core.params import ConfigError
+    from arc_force_control.core.config.params import ConfigError
     # on the law's own model of the joints: with the joints' armature the ringing passes the
     # force ceiling first (at 6 ms)
     raw = simulate_arm('ur5e', 'a1', 'arc', 0.1, sensor={'force_source': 'flange_tared'},

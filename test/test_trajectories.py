@@ -1,7 +1,7 @@
 """Desired and filtered trajectories: closed form against the ODE, and the choice (57)."""
 
-from arc_force_control.core.trajectories import (desired_force, desired_motion,
-                                                 FilteredTrajectory, Harmonic, SetpointMove)
+from arc_force_control.core.law.trajectories import (desired_force, desired_motion,
+                                                     FilteredTrajectory, Harmonic, SetpointMove)
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp

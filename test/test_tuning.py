@@ -15,8 +15,8 @@ from arc_force_control.analysis.tuning import (candidates, choose, evaluate, gai
                                                incumbent, LOCAL, LOCAL_SPAN, PROFILE,
                                                profile_cases, refine, SPACES, tune,
                                                write_gains)
-from arc_force_control.core.loading import load_run
-from arc_force_control.core.params import ConfigError, load_controller_config
+from arc_force_control.core.config.loading import load_run
+from arc_force_control.core.config.params import ConfigError, load_controller_config
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -1,7 +1,7 @@
 """
 A user's setup does what the docs say: parameter files in order, remaps, the tare's frames.
 
-The package's reader of parameter files (core/params.py: read_params_files) is checked
+The package's reader of parameter files (core/config/params.py: read_params_files) is checked
 against live rclpy nodes over many file and ``-p`` combinations, the oracle being what rclpy
 itself gives the node. The plain console scripts are then started as a user starts them
 (``--ros-args`` with the package's files, a cell file of theirs, remaps, a namespace), and
@@ -14,8 +14,8 @@ from pathlib import Path
 import random
 import sys
 
-from arc_force_control.core.params import (config_dir, ConfigError, node_key, ParamRule,
-                                           read_params_files)
+from arc_force_control.core.config.params import (config_dir, ConfigError, node_key, ParamRule,
+                                                  read_params_files)
 import pytest
 from test_arm_controller import _spin_until
 from test_fail_safe import _lifecycle
@@ -317,10 +317,10 @@ def test_remaps_to_a_ur_driver_and_the_tare_s_frames(tmp_path, ros_node):
     from std_msgs.msg import Float64MultiArray
     from std_srvs.srv import Trigger
 
-    from arc_force_control.core.arm_guard import ArmGuard
-    from arc_force_control.core.arm_params import load_arm_config
-    from arc_force_control.core.params import SafetyConfig
-    from arc_force_control.core.arm_setup import build_arm_law
+    from arc_force_control.core.safety.guard import ArmGuard
+    from arc_force_control.core.config.urdf_params import load_arm_config
+    from arc_force_control.core.config.params import SafetyConfig
+    from arc_force_control.core.law.urdf_setup import build_arm_law
     from arc_force_control.robots import load_urdf
     from arc_force_control.ros import conversions as cv
     from arc_force_control.ros.robot_description import publish_robot_description
@@ -420,7 +420,7 @@ def test_remaps_to_a_ur_driver_and_the_tare_s_frames(tmp_path, ros_node):
                      abs(law.f_nd_offset) + abs(law.f_nd_amplitude),
                      (arm.payload_mass_min, arm.payload_mass_max, arm.payload_inertia_max),
                      law.delta_e)
-    from arc_force_control.core.tool_wrench import ToolWrench
+    from arc_force_control.core.sensing.tool_wrench import ToolWrench
     force = ToolWrench(setup.model, arm.ft_frame, urdf).sensor_rotation(q) @ f_ft
     expected = guard.step(0.0, q, qd, force).tau
     np.testing.assert_allclose(first, expected, rtol=1e-9, atol=1e-9)
@@ -440,8 +440,8 @@ def test_the_rotation_into_ft_frame_is_the_urdf_s_fixed_joints(robot):
 
     import numpy as np
 
-    from arc_force_control.core.arm_params import load_arm_config
-    from arc_force_control.core.robot_description import load_description
+    from arc_force_control.core.config.urdf_params import load_arm_config
+    from arc_force_control.core.models.robot_description import load_description
     arm, _ = load_arm_config(robot)
     urdf = arm.load_urdf()
     tool = load_description(urdf, arm).tool
@@ -476,7 +476,7 @@ def test_the_guide_s_parameter_blocks_name_only_parameters_the_nodes_declare(tmp
 
     import yaml
 
-    from arc_force_control.core.params import NODE_SECTIONS, specs
+    from arc_force_control.core.config.params import NODE_SECTIONS, specs
     from arc_force_control.ros.arm_controller_node import ARM_CONTROLLER_SECTIONS
     from arc_force_control.ros.sim_node import ARM_SIM_SECTIONS
     declared = {

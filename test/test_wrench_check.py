@@ -8,12 +8,13 @@ stop must latch before the true push exceeds twice that.
 
 import math
 
-from arc_force_control.core.loading import load_run, load_safety, load_sensor
-from arc_force_control.core.params import (ApproachConfig, ControllerConfig, ForceSensorConfig,
-                                           SafetyConfig, ScaraLimitsConfig, SensorConfig)
-from arc_force_control.core.simulate import simulate
-from arc_force_control.core.surface import normal_force, SurfaceAngle
-from arc_force_control.core.wrench_check import SIGN_WINDOW, WrenchCheck
+from arc_force_control.core.config.loading import load_run, load_safety, load_sensor
+from arc_force_control.core.config.params import (ApproachConfig, ControllerConfig,
+                                                  ForceSensorConfig, SafetyConfig,
+                                                  ScaraLimitsConfig, SensorConfig)
+from arc_force_control.core.models.surface import normal_force, SurfaceAngle
+from arc_force_control.core.plant.scara_simulate import simulate
+from arc_force_control.core.safety.wrench_check import SIGN_WINDOW, WrenchCheck
 import numpy as np
 import pytest
 
@@ -66,8 +67,8 @@ def test_a_wrong_wrench_latches_before_the_push_exceeds_twice_the_task_force(
 def test_the_wrong_sign_is_named_and_the_reaction_is_the_stop():
     geometry, plant, ctrl = load_run('s1', 'arc', overrides={'k_e': 50000.0})
     sensor, front = FAULTS['sign flipped']
-    from arc_force_control.core.safety import GuardedController
-    from arc_force_control.core.simulate import Simulator
+    from arc_force_control.core.safety.scara_guarded import GuardedController
+    from arc_force_control.core.plant.scara_simulate import Simulator
     sim = Simulator(geometry, plant, sensor)
     ctl = GuardedController(geometry, ctrl, WRENCH_ONLY, front)
     for _ in range(100):
@@ -212,8 +213,8 @@ def test_the_cone_test_ignores_free_space_where_a_bias_points_anywhere():
 
 
 def test_the_force_ceiling_follows_the_task_with_a_floor_and_a_cap(geometry):
-    from arc_force_control.core.safety import GuardedController
-    from arc_force_control.core.trajectories import SetpointMove
+    from arc_force_control.core.safety.scara_guarded import GuardedController
+    from arc_force_control.core.law.trajectories import SetpointMove
     _, _, ctrl = load_run('s1', 'arc')
     g = GuardedController(geometry, ctrl)
     assert g.max_contact_force() == 120.0  # 2 x (40 + 20)

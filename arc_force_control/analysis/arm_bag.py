@@ -1,12 +1,12 @@
 """
 A run on an arm read back from its bag: the columns of the offline loop's log, scored by truth.
 
-The bag of an arm run (:mod:`~arc_force_control.ros.arm_bringup`) holds the controller's
-internals by name, its stamped commands, the sim's ``/arc_sim/truth`` and, in its metadata,
-the URDF and every parameter of both nodes. :func:`arm_bag_columns` joins them by sample
-stamp into the columns :func:`~arc_force_control.core.arm_simulate.simulate_arm` writes, so
-:func:`~arc_force_control.analysis.arm_metrics.arm_metrics` and the arm study's figures work
-on a bag as on an offline run, for any number of joints:
+The bag of an arm run (:mod:`~arc_force_control.ros.arm_bringup`) holds the controller's internals
+by name, its stamped commands, the sim's ``/arc_sim/truth`` and, in its metadata, the URDF and
+every parameter of both nodes. :func:`arm_bag_columns` joins them by sample stamp into the columns
+:func:`~arc_force_control.core.plant.mujoco_simulate.simulate_arm` writes, so
+:func:`~arc_force_control.analysis.arm_metrics.arm_metrics` and the arm study's figures work on a
+bag as on an offline run, for any number of joints:
 
 * from the truth: q<i>, qd<i>, f_n, tip<1-3>, path<1-2> (the tip on the plane, t1, t2),
   orientation_error (the angle of R_0^T R from the URDF's kinematics at the true joints,
@@ -61,8 +61,8 @@ def _commands(bag: Bag) -> dict:
 
 
 def _arm(bag: Bag):
-    from ..core.arm_params import ArmConfig
-    from ..core.params import specs
+    from ..core.config.urdf_params import ArmConfig
+    from ..core.config.params import specs
     values = parameters(bag, 'arc_controller')
     return ArmConfig.from_params({k: v for k, v in values.items() if k in specs(ArmConfig)})
 
@@ -85,8 +85,8 @@ def _ffill(x: np.ndarray) -> np.ndarray:
 
 def arm_bag_columns(bag: Bag) -> dict:
     """Return the run's log columns (module docstring); BagError for a bag that lacks them."""
-    from ..core.arm_model import ArmModel
-    from ..core.task_coordinates import Plane, rotation_log
+    from ..core.models.urdf_model import ArmModel
+    from ..core.models.task_coordinates import Plane, rotation_log
     if not is_arm_bag(bag):
         raise BagError(f'{bag.path}: not an arm run (no robot and URDF in its metadata)')
     internals = _by_stamp(bag.messages.get(INTERNALS, []))

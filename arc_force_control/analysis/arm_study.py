@@ -2,7 +2,7 @@
 The study on the general arms: a1 and a2 on the UR5e and the Panda with every law, as tables.
 
 The arms' counterpart of Section IV's study (``arc-force-control study``). Each run is the
-offline closed loop of :func:`~arc_force_control.core.arm_simulate.simulate_arm`; its
+offline closed loop of :func:`~arc_force_control.core.plant.mujoco_simulate.simulate_arm`; its
 metrics come from :mod:`~arc_force_control.analysis.arm_metrics`. As on the SCARA, ARC, DRC
 and AC run one set of reference gains (``config/arms/law.yaml``: Section IV's comparison is
 between configurations of one law), and beside them ``arc_tuned`` and the two baselines run
@@ -41,7 +41,7 @@ def run_arm_study(robots: Iterable[str] = ARM_STUDY_ROBOTS, scenarios=('a1', 'a2
                   laws: Iterable[str] = ARM_LAWS, duration: float = 10.0,
                   progress: Callable[[str], None] | None = None) -> tuple[dict, dict]:
     """Run every (robot, scenario, law): ({key: metrics}, {key: log columns})."""
-    from ..core.arm_simulate import simulate_arm
+    from ..core.plant.mujoco_simulate import simulate_arm
     results, logs = {}, {}
     for robot in robots:
         for scenario in scenarios:

@@ -2,7 +2,7 @@
 Robustness sweeps on an arm: the sweep machinery of :mod:`.sweep` over the arm's offline loop.
 
 A sweep spec with ``robot: ur5e`` (or ``panda``) runs its cases through
-:func:`~arc_force_control.core.arm_simulate.simulate_arm` instead of the SCARA's simulate:
+:func:`~arc_force_control.core.plant.mujoco_simulate.simulate_arm` instead of the SCARA's simulate:
 an axis is any parameter ``arc-force-control simulate --robot`` takes with ``--set`` (the
 arm, the law, the plant, the sensors, the safety layer) or the controller's
 ``force_lowpass``; the controllers are the arm study's labels (ARC, DRC and AC on the
@@ -21,7 +21,7 @@ from typing import Sequence
 
 import numpy as np
 
-from ..core.params import ConfigError
+from ..core.config.params import ConfigError
 
 __all__ = ['ARM_RESULT_COLUMNS', 'ARM_SWEEP_LAWS', 'check_arm_axis', 'validate_arm_case',
            'arm_overrides', 'run_arm_case', 'arm_case_command', 'arm_sweep_markdown']
@@ -43,9 +43,10 @@ NODE_AXES = ('force_lowpass',)
 
 def check_arm_axis(name: str) -> bool:
     """Return whether ``name`` is a parameter an arm case can set."""
-    from ..core.arm_params import ArmConfig, ArmControllerConfig, ArmPlantConfig, ArmSensorConfig
-    from ..core.params import SafetyConfig
-    from ..core.params import specs
+    from ..core.config.urdf_params import (ArmConfig, ArmControllerConfig, ArmPlantConfig,
+                                           ArmSensorConfig)
+    from ..core.config.params import SafetyConfig
+    from ..core.config.params import specs
     return name in NODE_AXES or any(name in specs(c) for c in (
         ArmConfig, ArmControllerConfig, ArmPlantConfig, ArmSensorConfig, SafetyConfig))
 
@@ -56,7 +57,7 @@ def arm_overrides(values: dict) -> dict:
 
 
 def _split(overrides: dict) -> tuple[dict, dict, dict, dict, float]:
-    from ..core.arm_params import split_plant_overrides
+    from ..core.config.urdf_params import split_plant_overrides
     over = dict(overrides)
     lowpass = float(over.pop('force_lowpass', 0.0))
     law, plant, sensor, safety = split_plant_overrides(over)
@@ -65,8 +66,8 @@ def _split(overrides: dict) -> tuple[dict, dict, dict, dict, float]:
 
 def validate_arm_case(case: dict) -> None:
     """Raise ConfigError with the reason if ``case`` is not a valid arm configuration."""
-    from ..core.arm_params import ArmSensorConfig, load_arm_config, load_arm_plant_config
-    from ..core.params import SafetyConfig
+    from ..core.config.urdf_params import ArmSensorConfig, load_arm_config, load_arm_plant_config
+    from ..core.config.params import SafetyConfig
     if case['controller'] not in ARM_SWEEP_LAWS:
         raise ConfigError(f'controller {case["controller"]!r} is not one of the arm sweep\'s '
                           f'{", ".join(ARM_SWEEP_LAWS)}')
@@ -81,7 +82,7 @@ def validate_arm_case(case: dict) -> None:
 
 def _outside(case: dict) -> str:
     """Return which of the law's sets the case's plant lies outside ('' if none)."""
-    from ..core.arm_params import load_arm_config, load_arm_plant_config
+    from ..core.config.urdf_params import load_arm_config, load_arm_plant_config
     law, plant_over, _, _, _ = _split(case['overrides'])
     arm, ctrl = load_arm_config(case['robot'], overrides=law)
     plant = load_arm_plant_config(case['scenario'], plant_over, case['robot'])
@@ -109,7 +110,7 @@ def arm_case_command(case: dict) -> str:
 
 def run_arm_case(case: dict) -> dict:
     """Run one arm case offline and return its result row (:data:`ARM_RESULT_COLUMNS`)."""
-    from ..core.arm_simulate import simulate_arm
+    from ..core.plant.mujoco_simulate import simulate_arm
     from .arm_metrics import arm_metrics
     t0 = time.perf_counter()
     mode, tuned = ARM_SWEEP_LAWS[case['controller']]

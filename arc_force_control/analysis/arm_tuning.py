@@ -15,7 +15,7 @@ RMS e_f [N]`` over the run.
 
 Tuned are ARC (its gains are DRC's and AC's too: those are ARC's configurations, as in
 Section IV) and the two baselines; each result goes to ``config/arms/tuned/<robot>_<law>.yaml``,
-which :func:`~arc_force_control.core.arm_params.load_arm_config` reads after the package's
+which :func:`~arc_force_control.core.config.urdf_params.load_arm_config` reads after the package's
 files.
 """
 
@@ -31,8 +31,8 @@ import numpy as np
 
 from .arm_metrics import arm_metrics
 from .tuning import candidates, choose, format_gain, GLOBAL, LOCAL, Range, refine, SEED
-from ..core.arm_params import arm_config_dir, CONTROLLER_NODE
-from ..core.params import node_key
+from ..core.config.params import node_key
+from ..core.config.urdf_params import arm_config_dir, CONTROLLER_NODE
 
 __all__ = ['ARM_SPACES', 'ARM_INCUMBENTS', 'ARM_PROFILE', 'ARM_DURATION', 'TUNED_LAWS',
            'arm_gains', 'run_candidate', 'tune_arm', 'write_arm_gains', 'arm_tuning_markdown',
@@ -115,7 +115,7 @@ def profile_sensor(j: int) -> dict:
 def run_candidate(job: tuple) -> dict:
     """Run one (robot, law, candidate index, values, profile case j, duration): its row."""
     robot, law, index, values, j, duration = job
-    from ..core.arm_simulate import simulate_arm
+    from ..core.plant.mujoco_simulate import simulate_arm
     scenario = ARM_PROFILE[j][0]
     row = {'candidate': index, 'case': j, 'scenario': scenario, **values}
     try:

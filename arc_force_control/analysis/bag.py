@@ -17,7 +17,7 @@ from mcap_ros2.decoder import DecoderFactory
 import numpy as np
 
 from ..cdr import decode_command, decode_joint_state, JointStateDecoder, JointStateRecord
-from ..core.simulate import log_columns
+from ..core.plant.scara_simulate import log_columns
 
 __all__ = ['Bag', 'read_bag', 'run_columns', 'BagError', 'decode_joint_state',
            'JointStateDecoder', 'JointStateRecord']
@@ -126,7 +126,7 @@ def run_columns(bag: Bag) -> dict:
     Log columns of a run from its bag: the controller's internals, as a Log from simulate().
 
     The internals carry every internal of the law by name (r_pr, f_nr, e_p, ...); with
-    :func:`~arc_force_control.core.simulate.log_columns` the errors against the desired
+    :func:`~arc_force_control.core.plant.scara_simulate.log_columns` the errors against the desired
     trajectories are added, so run_metrics() works on a bag as on an offline run. The plant's
     joint states come along as q1, q2, qd1, qd2 where their stamps match.
     """

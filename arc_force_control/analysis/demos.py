@@ -57,25 +57,25 @@ def _finish(fig, axes, path: Path, title: str, mark: float | None = None,
 
 
 def _normal_force(log, geometry):
-    from ..core.surface import normal_force, SurfaceAngle
+    from ..core.models.surface import normal_force, SurfaceAngle
     return np.array([normal_force((fx, fy), SurfaceAngle.at(t, geometry).phi)
                      for fx, fy, t in zip(log['fx'], log['fy'], log['t'])])
 
 
 def approach_retract(out: Path) -> dict:
     """Start 1 cm off the surface, approach, track for 4 s, retract, hold."""
-    from ..core.loading import load_run
-    from ..core.arm_supervisor import PHASES
-    from ..core.loading import load_section
-    from ..core.params import ApproachConfig
-    from ..core.simulate import simulate
+    from ..core.config.loading import load_run
+    from ..core.safety.supervisor import PHASES
+    from ..core.config.loading import load_section
+    from ..core.config.params import ApproachConfig
+    from ..core.plant.scara_simulate import simulate
     geometry, plant, ctrl = load_run('s1', 'arc')
     approach = load_section(ApproachConfig, (), {'start_phase': 'approach',
                                                  'task_duration': 4.0})
     log = simulate(geometry, plant.replace(initial_gap=0.01), ctrl, 8.0, approach=approach)
     t, phase = np.asarray(log['t']), np.asarray(log['phase']).astype(int)
     f_n = _normal_force(log, geometry)
-    from ..core.surface import normal_coordinate
+    from ..core.models.surface import normal_coordinate
     r_f = np.array([normal_coordinate(tt, (a, b), geometry)
                     for tt, a, b in zip(t, log['q1'], log['q2'])])
     fig, axes = plt.subplots(2, 1, figsize=(7.0, 5.0), sharex=True)
@@ -108,8 +108,8 @@ def approach_retract(out: Path) -> dict:
 
 def reference_change(out: Path) -> dict:
     """At 3 s a force reference of -30 N and a motion reference r_pd = 0.05 m come in."""
-    from ..core.loading import load_run
-    from ..core.simulate import simulate
+    from ..core.config.loading import load_run
+    from ..core.plant.scara_simulate import simulate
     geometry, plant, ctrl = load_run('s1', 'arc')
 
     def change(t, controller):
@@ -148,8 +148,8 @@ def run_with_twin(scenario: str, t_change: float, change, duration: float):
     own effect on the command is told apart from the run's sample-to-sample change.
     """
     import copy
-    from ..core.loading import load_run
-    from ..core.simulate import simulate
+    from ..core.config.loading import load_run
+    from ..core.plant.scara_simulate import simulate
     geometry, plant, ctrl = load_run(scenario, 'arc')
     seen = {}
 
@@ -179,7 +179,7 @@ def gain_change(out: Path) -> dict:
     The change's own effect on the command at that sample is J^T (-(dK_z + dK_rs) z_2), the
     rest of the step is the run's own change over one sample.
     """
-    from ..core.loading import load_run
+    from ..core.config.loading import load_run
     _, _, ctrl = load_run('s2', 'arc')
     stiffer = ctrl.replace(k_z=tuple(2 * v for v in ctrl.k_z),
                            k_rs=tuple(2 * v for v in ctrl.k_rs))
@@ -217,9 +217,9 @@ def force_filter(out: Path) -> dict:
     The error shown is the true one, f_n - f_nd from the plant's contact force, not the
     law's e_f (which is measured on the filtered force and so flatters the filter).
     """
-    from ..core.loading import load_run
-    from ..core.params import ForceSensorConfig, SensorConfig
-    from ..core.simulate import simulate
+    from ..core.config.loading import load_run
+    from ..core.config.params import ForceSensorConfig, SensorConfig
+    from ..core.plant.scara_simulate import simulate
     geometry, plant, ctrl = load_run('s1', 'arc')
     noisy = SensorConfig(force_noise=2.0, seed=1)
     runs = {name: simulate(geometry, plant, ctrl, 4.0, sensor=noisy,
@@ -251,9 +251,9 @@ def certificate(out: Path) -> dict:
     The third run is ARC told the robot within 2 % and |f~| <= 5 N, with S2's disturbance
     at 60 N: the assumption no longer holds and the check trips.
     """
-    from ..core.loading import load_run
-    from ..core.certificate import check_log, rates
-    from ..core.simulate import simulate
+    from ..core.config.loading import load_run
+    from ..core.law.certificate import check_log, rates
+    from ..core.plant.scara_simulate import simulate
     runs = [('S1', 's1', {}), ('S2', 's2', {}),
             (f'S2, {APPLIED_DISTURBANCE:g} N where {ASSUMED_DISTURBANCE:g} N is assumed', 's2',
              {**known_robot(), 'disturbance_amplitude': APPLIED_DISTURBANCE})]
@@ -312,11 +312,11 @@ def impact_sweep(stiffness=(500.0, 1500.0, 5000.0, 15000.0, 50000.0)) -> dict:
     stiffest surface the law allows, 1 / theta_min) sets it. The peak is the largest push
     from the first touch until the law has acted for 10 ms.
     """
-    from ..core.loading import load_run
-    from ..core.arm_supervisor import PHASES
-    from ..core.loading import load_section
-    from ..core.params import ApproachConfig
-    from ..core.simulate import simulate
+    from ..core.config.loading import load_run
+    from ..core.safety.supervisor import PHASES
+    from ..core.config.loading import load_section
+    from ..core.config.params import ApproachConfig
+    from ..core.plant.scara_simulate import simulate
     geometry, plant, ctrl = load_run('s1', 'arc')
     task = load_section(ApproachConfig, (), {'start_phase': 'approach', 'approach_speed': 1.0})
     peaks = {}

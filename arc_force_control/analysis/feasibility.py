@@ -19,10 +19,10 @@ from __future__ import annotations
 
 from math import ceil, cos, hypot, sin, sqrt
 
-from ..core.params import ControllerConfig, GeometryConfig, PlantConfig, ScaraLimitsConfig
-from ..core.scara import inverse_kinematics
-from ..core.surface import rest_position, SurfaceAngle, task_map
-from ..core.trajectories import desired_force, desired_motion
+from ..core.config.params import ControllerConfig, GeometryConfig, PlantConfig, ScaraLimitsConfig
+from ..core.law.trajectories import desired_force, desired_motion
+from ..core.models.scara import inverse_kinematics
+from ..core.models.surface import rest_position, SurfaceAngle, task_map
 
 __all__ = ['feasibility', 'assumptions', 'REACH_MARGIN']
 

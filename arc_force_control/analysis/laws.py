@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..core.params import config_dir, ConfigError, CONTROLLER_NODE, MODES, read_params_files
+from ..core.config.params import config_dir, ConfigError, CONTROLLER_NODE, MODES, read_params_files
 
 __all__ = ['LAWS', 'PAPER_GAINS', 'law_mode', 'law_gains', 'tuned_file']
 

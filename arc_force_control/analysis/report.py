@@ -131,7 +131,7 @@ def configs_from_metadata(run_meta: dict):
     not read them: ``node.error``), rather than filling them with defaults.
     """
     import json
-    from ..core.params import ControllerConfig, PlantConfig, specs
+    from ..core.config.params import ControllerConfig, PlantConfig, specs
 
     def node(prefix, cls):
         recorded = any(k.startswith(prefix + '.') for k in run_meta)

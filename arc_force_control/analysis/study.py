@@ -7,8 +7,8 @@ results block of docs/results.md (and the README's table) holds.
 
 from __future__ import annotations
 
-from ..core.loading import load_run
-from ..core.params import PAPER_MODES
+from ..core.config.loading import load_run
+from ..core.config.params import PAPER_MODES
 
 #: Section IV's scenarios.
 SCENARIOS = ('s1', 's2')
@@ -20,7 +20,7 @@ def run_study(duration: float, overrides: dict | None = None, progress=None):
     """Run the six offline runs: ({(scenario, mode): metrics}, truth, bounds, logs)."""
     from .claims import estimate_bounds, true_estimates
     from .metrics import run_metrics
-    from ..core.simulate import simulate
+    from ..core.plant.scara_simulate import simulate
     results, logs = {}, {}
     truth = bounds = None
     for scenario in SCENARIOS:

@@ -45,7 +45,7 @@ import numpy as np
 import yaml
 
 from .laws import law_gains, law_mode, LAWS
-from ..core.params import ConfigError
+from ..core.config.params import ConfigError
 
 __all__ = ['SweepSpec', 'Axis', 'load_spec', 'make_cases', 'run_case', 'run_sweep',
            'run_cases', 'read_results', 'case_command', 'RESULT_COLUMNS']
@@ -133,7 +133,7 @@ def spec_from_dict(raw: dict, where: str = 'sweep spec') -> SweepSpec:
         _reject(f'{where}: design', f'{design!r} is not grid or lhs')
     robot = str(raw.get('robot', 'scara'))
     from .arm_sweep import ARM_SWEEP_LAWS
-    from ..core.arm_params import ARM_ROBOTS
+    from ..core.config.urdf_params import ARM_ROBOTS
     if robot not in ('scara', *ARM_ROBOTS):
         _reject(f'{where}: robot', f'{robot!r} is not scara or one of {", ".join(ARM_ROBOTS)}')
     laws = LAWS if robot == 'scara' else tuple(ARM_SWEEP_LAWS)
@@ -186,7 +186,7 @@ def spec_from_dict(raw: dict, where: str = 'sweep spec') -> SweepSpec:
 
 
 def _check_name(name: str, where: str, robot: str = 'scara') -> None:
-    from ..core.loading import split_overrides
+    from ..core.config.loading import split_overrides
     if name == 'controller':
         return
     if robot != 'scara':
@@ -205,7 +205,7 @@ def _check_name(name: str, where: str, robot: str = 'scara') -> None:
 
 
 def _validate(case: dict, where: str) -> None:
-    from ..core.loading import GUARD_SECTIONS, load_run, load_section, load_sensor
+    from ..core.config.loading import GUARD_SECTIONS, load_run, load_section, load_sensor
     if case.get('robot', 'scara') != 'scara':
         from .arm_sweep import validate_arm_case
         try:
@@ -234,7 +234,7 @@ def _resolve(values: dict, scenario: str) -> dict:
             out.update(a_p=0.0, b_p=1.0, c_p=float(v) ** 2, d_p=2.0 * float(v))
             continue
         if name == 'beta_scale':
-            from ..core.params import load_plant_config
+            from ..core.config.params import load_plant_config
             beta = load_plant_config(scenario)[1].beta
             out['beta'] = [float(b) * float(v) for b in beta]
         elif name == 'motion_omega':  # the hybrid law's PD loop, critically damped
@@ -305,7 +305,7 @@ def code_fingerprint() -> str:
     the feasibility check, and the package's configuration files (the defaults every override
     applies to). A law's tuned gains are not among them: they are in the case's overrides.
     """
-    from ..core.params import config_dir
+    from ..core.config.params import config_dir
     package = Path(__file__).resolve().parents[1]
     analysis = package / 'analysis'
     files = sorted([*package.glob('core/*.py'), analysis / 'sweep.py',
@@ -334,9 +334,9 @@ def run_case(case: dict) -> dict:
     if case.get('robot', 'scara') != 'scara':
         from .arm_sweep import run_arm_case
         return run_arm_case(case)
-    from ..core.loading import load_run, load_safety, load_section, load_sensor
-    from ..core.params import ApproachConfig, ScaraLimitsConfig
-    from ..core.simulate import simulate
+    from ..core.config.loading import load_run, load_safety, load_section, load_sensor
+    from ..core.config.params import ApproachConfig, ScaraLimitsConfig
+    from ..core.plant.scara_simulate import simulate
     from .feasibility import assumptions, feasibility
     from .metrics import chattering_ratio, peak, rms
     t0 = time.perf_counter()

@@ -36,7 +36,7 @@ import yaml
 
 from .laws import tuned_file
 from .sweep import _resolve, case_id, RESULT_COLUMNS, run_cases
-from ..core.params import CONTROLLER_NODE, node_key
+from ..core.config.params import CONTROLLER_NODE, node_key
 
 __all__ = ['SPACES', 'PROFILE', 'BUDGET', 'GLOBAL', 'LOCAL', 'INCUMBENTS', 'Range',
            'candidates', 'refine', 'profile_cases', 'evaluate', 'choose', 'tune',

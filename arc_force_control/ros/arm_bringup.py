@@ -5,7 +5,7 @@ The arm's counterpart of :mod:`.bringup` (its helpers, its loopback-only DDS on 
 domain): the sim publishes the URDF on the latched ``/robot_description`` and the controller
 takes it from there in its configure, as on a ros2_control system. The controller senses the
 force at the flange, tared with the sensor's reading in free air at the start posture (what
-``~/tare`` finds before contact; :meth:`~arc_force_control.core.arm_simulate.ArmSimulator.
+``~/tare`` finds before contact; :meth:`~arc_force_control.core.plant.mujoco_simulate.ArmSimulator.
 free_air_force`) and low-passed at 30 Hz, so a lock-step run equals the offline loop with
 ``force_source = flange_tared``, ``force_lowpass = 30`` bit for bit.
 
@@ -30,8 +30,8 @@ import yaml
 
 from .bringup import (_environment, _pinned, _start, _stop, _tail, change_state, node_command,
                       placement, RunFailed)
-from ..core.arm_params import (arm_config_dir, CONTROLLER_NODE, gain_family, SIM_NODE)
-from ..core.params import node_key, TRUTH_TOPIC
+from ..core.config.params import node_key, TRUTH_TOPIC
+from ..core.config.urdf_params import arm_config_dir, CONTROLLER_NODE, gain_family, SIM_NODE
 
 __all__ = ['ArmRunSpec', 'ArmRunResult', 'run_arm', 'run_arm_many', 'REPRODUCTION_LOWPASS',
            'reproduce_arm', 'free_air_tare']
@@ -99,8 +99,8 @@ def _files(spec: ArmRunSpec) -> tuple[list[Path], list[Path]]:
 
 def free_air_tare(spec: ArmRunSpec) -> list[float]:
     """Return the sim's F/T force in free air at home (the controller's ``ft_tare``)."""
-    from ..core.arm_params import load_arm_config, load_arm_plant_config
-    from ..core.arm_simulate import ArmSimulator
+    from ..core.config.urdf_params import load_arm_config, load_arm_plant_config
+    from ..core.plant.mujoco_simulate import ArmSimulator
     arm, law = load_arm_config(spec.robot)
     plant = load_arm_plant_config(spec.scenario, robot=spec.robot)
     sim = ArmSimulator(arm, plant, law.sample_period, -20.0)
@@ -246,19 +246,19 @@ def _run(spec: ArmRunSpec, cpus, progress) -> ArmRunResult:
 
 
 def _sample_period(spec: ArmRunSpec) -> float:
-    from ..core.arm_params import load_arm_config
+    from ..core.config.urdf_params import load_arm_config
     return load_arm_config(spec.robot)[1].sample_period
 
 
 def _internals_every(spec: ArmRunSpec) -> int:
-    from ..core.arm_params import ArmControllerNodeConfig
-    from ..core.params import read_params_files
+    from ..core.config.urdf_params import ArmControllerNodeConfig
+    from ..core.config.params import read_params_files
     return int(read_params_files(_files(spec)[0], CONTROLLER_NODE).get(
         'internals_every', ArmControllerNodeConfig().internals_every))
 
 
 def _urdf(spec: ArmRunSpec) -> str:
-    from ..core.arm_params import load_arm_config
+    from ..core.config.urdf_params import load_arm_config
     return load_arm_config(spec.robot)[0].load_urdf()
 
 

@@ -3,15 +3,15 @@ The law on a 6- or 7-joint arm as a managed (lifecycle) ROS node: ``arc_controll
 
 * **configure**: the URDF from the ``robot_description`` parameter or, when it is empty,
   the latched ``robot_description`` topic (waited for up to ``description_timeout``); the
-  arm from it (:func:`~arc_force_control.core.robot_description.load_description`: a missing
+  arm from it (:func:`~arc_force_control.core.models.robot_description.load_description`: a missing
   frame or joint fails the transition with the reason); the law
-  (:func:`~arc_force_control.core.arm_setup.build_arm_law`) behind the arm's safety layer
-  (:class:`~arc_force_control.core.arm_guard.ArmGuard`).
+  (:func:`~arc_force_control.core.law.urdf_setup.build_arm_law`) behind the arm's safety layer
+  (:class:`~arc_force_control.core.safety.guard.ArmGuard`).
 * **activate**: inputs are taken and torque sent; the law restarts by (57), its estimates
   kept, a latched stop released. **deactivate**, a lifecycle error and exit end with the
   stop for ``end_hold`` on the joint states that still come, then ``end_reaction``'s
   command (zero torque by default), acknowledged: the drive must then hold the arm (its own
-  gravity compensation, or brakes); see :mod:`~arc_force_control.core.arm_guard`.
+  gravity compensation, or brakes); see :mod:`~arc_force_control.core.safety.guard`.
 
 Topics (relative names; remap them to the driver's):
 
@@ -31,7 +31,7 @@ Topics (relative names; remap them to the driver's):
   torque interface do) the URDF links' gravity g_0(q) at the last accepted joints is taken
   off: the drive adds its own instead, the payload's part stays the law's.
 * ``~/internals`` (sensor_msgs/JointState): the law's internals by name
-  (:func:`~arc_force_control.core.arm_guard.arm_internal_names`), one per sample answered
+  (:func:`~arc_force_control.core.safety.guard.arm_internal_names`), one per sample answered
   (NaN where the law did not compute it: its status says why).
 * ``/diagnostics``: the state and every counter, on each event and every 250 samples.
 * ``~/reference/force`` (WrenchStamped in frame ``surface``): ``wrench.force.z`` is the new
@@ -39,13 +39,13 @@ Topics (relative names; remap them to the driver's):
   x = t1, y = t2, z = the outer normal, its origin the plane's point): a path on the surface
   followed at ``reference_path_speed`` while f_nd holds; the poses' orientations are ignored
   (the tool's is held). Both are checked and taken bumplessly, or refused with the reason
-  (:mod:`~arc_force_control.core.arm_references`); a path's inverse-kinematics check goes
+  (:mod:`~arc_force_control.core.law.urdf_references`); a path's inverse-kinematics check goes
   ``reference_path_check_points`` points after each sample's command, so the loop never
   waits for it. References are taken while the law runs (in contact, not stopped); others
   are refused, and none sent before an activation is taken after it.
 * ``~/tare`` (std_srvs/Trigger): average the next ``tare_samples`` wrenches into ``ft_tare``;
   refused while the law is active in contact.
-* **approach, contact, retract** (:mod:`~arc_force_control.core.arm_supervisor`): with
+* **approach, contact, retract** (:mod:`~arc_force_control.core.safety.supervisor`): with
   ``start_phase: approach`` the tool starts off the surface and a velocity loop moves it in
   at an impact-limited speed until first contact, where the law starts by (57);
   ``~/retract`` (or ``task_duration``) moves it out and holds it ``retract_gap`` beyond where
@@ -85,19 +85,17 @@ from . import conversions as cv
 from . import runtime
 from .lifecycle import EffortLifecycleNode, ERROR, OK, WARN
 from .parameters import ParameterBridge
-from .robot_description import (DESCRIPTION_TOPIC, DescriptionTimeout,
-                                wait_for_robot_description)
+from .robot_description import DESCRIPTION_TOPIC, DescriptionTimeout, wait_for_robot_description
 from .runtime import input_qos, make_executor, peak_rss_mb, QOS
 from ..cdr import JointStateDecoder, WrenchRecord
-from ..core.arm_guard import (arm_internal_names, arm_internals, ArmGuard,
-                              unchecked_joints)
-from ..core.arm_params import (ArmConfig, ArmControllerConfig, ArmControllerNodeConfig,
-                               ArmDrillConfig, CONTROLLER_NODE)
-from ..core.arm_references import ArmReferences, ArmTaskConfig, ReferenceRefused
-from ..core.arm_setup import build_arm_law
-from ..core.lag import FirstOrderLag
-from ..core.params import ApproachConfig, ConfigError, SafetyConfig, specs
-from ..core.robot_description import load_description
+from ..core.config.params import ApproachConfig, ConfigError, SafetyConfig, specs
+from ..core.config.urdf_params import (ArmConfig, ArmControllerConfig, ArmControllerNodeConfig,
+                                       ArmDrillConfig, CONTROLLER_NODE)
+from ..core.law.urdf_references import ArmReferences, ArmTaskConfig, ReferenceRefused
+from ..core.law.urdf_setup import build_arm_law
+from ..core.models.robot_description import load_description
+from ..core.safety.guard import arm_internal_names, arm_internals, ArmGuard, unchecked_joints
+from ..core.sensing.lag import FirstOrderLag
 
 __all__ = ['ArmControllerNode', 'main', 'ARM_CONTROLLER_SECTIONS', 'REFERENCE_FRAME',
            'JointSelector']

@@ -4,7 +4,7 @@ Start ``sim_node`` and ``controller_node`` as separate processes and watch the r
 What ``arc-force-control run`` calls (there is no ``launch`` on PyPI). Both processes get the
 package's YAML files with ``--ros-args --params-file``, then one more file read last: each
 node's parameters as rcl would give them from the package's files and the caller's
-(:func:`~arc_force_control.core.params.read_params_files`), the run's own choices over them,
+(:func:`~arc_force_control.core.config.params.read_params_files`), the run's own choices over them,
 keyed by the package's key for the node, so it wins whatever the caller's files were keyed
 by. And loopback-only DDS: ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and a private
 ``ROS_DOMAIN_ID`` unless one is set in the environment, so another tool can join.
@@ -29,9 +29,9 @@ from typing import Callable, Sequence
 
 import yaml
 
-from ..core.params import (config_dir, CONTROLLER_NODE, INTERNALS_EVERY, node_key, PlantConfig,
-                           read_params_files, SensorConfig, SIM_NODE, specs)
-from ..core.simulate import exact_sensor, log_columns
+from ..core.config.params import (config_dir, CONTROLLER_NODE, INTERNALS_EVERY, node_key,
+                                  PlantConfig, read_params_files, SensorConfig, SIM_NODE, specs)
+from ..core.plant.scara_simulate import exact_sensor, log_columns
 
 __all__ = ['RunSpec', 'RunResult', 'RunFailed', 'run', 'run_many', 'node_command',
            'change_state', 'placement']

@@ -35,7 +35,7 @@ stop for ``end_hold`` on the joint states that still come, then zero torque (by 
 acknowledged: a forward command controller holds the last command it got forever.
 
 The node only converts messages, holds parameters and calls
-:class:`~arc_force_control.core.safety.GuardedController`.
+:class:`~arc_force_control.core.safety.scara_guarded.GuardedController`.
 """
 
 from __future__ import annotations
@@ -60,11 +60,13 @@ from .parameters import ParameterBridge
 from .references import ReferenceInput
 from .runtime import autostart, input_qos, make_executor, peak_rss_mb, Phases, QOS, spin
 from ..cdr import JointStateDecoder
-from ..core.params import (ApproachConfig, ConfigError, CONTROLLER_NODE, ControllerConfig,
-                           ControllerNodeConfig, ForceSensorConfig, GeometryConfig,
-                           NODE_SECTIONS, SafetyConfig, ScaraLimitsConfig, specs, TaskConfig)
-from ..core.safety import Command, GuardedController, INTERNAL_NAMES, internals_values
-from ..core.timeline import StampTimeline
+from ..core.config.params import (ApproachConfig, ConfigError, CONTROLLER_NODE, ControllerConfig,
+                                  ControllerNodeConfig, ForceSensorConfig, GeometryConfig,
+                                  NODE_SECTIONS, SafetyConfig, ScaraLimitsConfig, specs,
+                                  TaskConfig)
+from ..core.safety.scara_guarded import (Command, GuardedController, INTERNAL_NAMES,
+                                         internals_values)
+from ..core.safety.timeline import StampTimeline
 
 __all__ = ['ControllerNode', 'main', 'INTERNAL_NAMES']
 

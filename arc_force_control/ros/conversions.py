@@ -25,9 +25,8 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from ..cdr import (CdrError, CommandRecord, decode_command, label_stamp, STAMP_LABEL,
-                   WrenchRecord)
-from ..core.input_guard import RejectedInput
+from ..cdr import CdrError, CommandRecord, decode_command, label_stamp, STAMP_LABEL, WrenchRecord
+from ..core.safety.input_guard import RejectedInput
 
 __all__ = ['InputError', 'decode_raw', 'stamp_to_ns', 'ns_to_stamp', 'joint_state_to_arrays',
            'wrench_to_force_xy', 'make_joint_state', 'make_wrench', 'make_effort_command',
@@ -258,7 +257,8 @@ class InternalsMessage:
     The law's internals as a self-describing message on ``/arc_controller/internals``.
 
     A sensor_msgs/JointState whose ``name[i]`` is the name of an internal (the fields of
-    :class:`~arc_force_control.core.controller.ArcDiagnostics`: r_pr, f_nr, e_f, z2_f, theta_hat,
+    :class:`~arc_force_control.core.law.scara_setup.ArcDiagnostics`: r_pr, f_nr, e_f, z2_f,
+    theta_hat,
     ...) and ``position[i]`` its value in SI units, stamped with the sample's time; velocity
     and effort are empty. A standard type every ROS tool and bag reader decodes, with the
     names carried in each message, so no reader needs this package's source.

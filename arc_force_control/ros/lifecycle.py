@@ -174,7 +174,7 @@ class EffortLifecycleNode(LifecycleNode):
         """
         End the activation with a holding stop, then the end command; say why.
 
-        ``end_reaction`` (:class:`~arc_force_control.core.params.SafetyConfig`): the
+        ``end_reaction`` (:class:`~arc_force_control.core.config.params.SafetyConfig`): the
         stop for ``end_hold`` on the joint states that still come (without them, the blind
         fallback), then zero torque or the gravity torque of the posture reached, unstamped
         (it answers no sample) and acknowledged (0.25 s at most). ``zero`` sends zero at

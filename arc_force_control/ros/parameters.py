@@ -1,11 +1,12 @@
 """
 ROS parameters from the config schema: declaration, descriptors, validation of changes.
 
-Each field of a node's config sections (:data:`~arc_force_control.core.params.NODE_SECTIONS`)
-becomes a declared parameter whose descriptor carries the field's description, unit and
-range; ``--params-file`` and ``-p`` values arrive through the declaration. A change through
-the parameter services is validated by building the new dataclass: a value out of range or
-inconsistent with the others is refused with the dataclass's reason and nothing changes.
+Each field of a node's config sections
+(:data:`~arc_force_control.core.config.params.NODE_SECTIONS`) becomes a declared parameter whose
+descriptor carries the field's description, unit and range; ``--params-file`` and ``-p`` values
+arrive through the declaration. A change through the parameter services is validated by building
+the new dataclass: a value out of range or inconsistent with the others is refused with the
+dataclass's reason and nothing changes.
 """
 
 from __future__ import annotations
@@ -19,8 +20,8 @@ from rcl_interfaces.msg import (FloatingPointRange, ParameterDescriptor, Paramet
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from ..core.arm_params import ROBOTS
-from ..core.params import ConfigError, Spec, specs
+from ..core.config.params import ConfigError, Spec, specs
+from ..core.config.urdf_params import ROBOTS
 
 __all__ = ['ParameterBridge', 'declare_robot']
 

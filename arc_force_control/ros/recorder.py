@@ -36,7 +36,7 @@ import yaml
 
 from .conversions import command_stamp_from_cdr, stamp_to_ns
 from .schemas import message_definition
-from ..core.params import CONTROLLER_NODE, SIM_NODE, TRUTH_TOPIC
+from ..core.config.params import CONTROLLER_NODE, SIM_NODE, TRUTH_TOPIC
 
 __all__ = ['BagWriter', 'Recorder', 'RUN_TOPICS', 'ARM_TOPICS', 'qos_to_rosbag2', 'main',
            'METADATA_NAME', 'PARAMETER_EVENTS']

@@ -10,7 +10,7 @@ References from topics: the desired normal force and the desired position along 
 Without either, the configured trajectories of Section IV apply. A new reference is taken at
 the next sample through the law's filters (bumpless, rate-limited); one that would leave
 contact or the workspace is refused with the reason and the last valid one kept (see
-:mod:`arc_force_control.core.references`).
+:mod:`arc_force_control.core.law.references`).
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from geometry_msgs.msg import WrenchStamped
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from trajectory_msgs.msg import JointTrajectory
 
-from ..core.references import ReferenceRefused
+from ..core.law.references import ReferenceRefused
 
 __all__ = ['ReferenceInput', 'REFERENCE_FRAME', 'MOTION_JOINT']
 

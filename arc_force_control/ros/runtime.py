@@ -102,7 +102,7 @@ def autostart(node) -> None:
     """Configure and activate a lifecycle node, as a manager would; ConfigError if it fails."""
     from lifecycle_msgs.msg import State
 
-    from ..core.params import ConfigError
+    from ..core.config.params import ConfigError
     node.trigger_configure()
     if node._state_machine.current_state[0] != State.PRIMARY_STATE_INACTIVE:
         raise ConfigError('configure failed (see the log above)')
@@ -195,7 +195,7 @@ def dds_profile(env=None) -> str:
     env = os.environ if env is None else env
     if env.get('ARC_DDS_PROFILE', '').lower() in ('off', '0', 'false', 'no'):
         return ''
-    from ..core.params import config_dir
+    from ..core.config.params import config_dir
     path = config_dir() / 'fastdds_profile.xml'
     return str(path) if path.is_file() else ''
 

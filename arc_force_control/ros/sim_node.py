@@ -2,9 +2,9 @@
 The simulated robot ``arc_sim`` of every robot: its plant pressing on its surface, as a node.
 
 The parameter ``robot`` picks the plant: ``scara`` (the SCARA-plus-surface of Section IV,
-:class:`~arc_force_control.core.simulate.Simulator`, the code ``simulate()`` runs) or an arm
-(``ur5e``, ``panda``: the MuJoCo arm on its table,
-:class:`~arc_force_control.core.arm_simulate.ArmSimulator`, the offline arm loop's plant,
+:class:`~arc_force_control.core.plant.scara_simulate.Simulator`, the code ``simulate()`` runs) or
+an arm (``ur5e``, ``panda``: the MuJoCo arm on its table,
+:class:`~arc_force_control.core.plant.mujoco_simulate.ArmSimulator`, the offline arm loop's plant,
 built by the same parameters). Each sample it publishes, with one stamp:
 
 * ``joint_states``: the robot's joints by name (positions and velocities through the encoder
@@ -18,7 +18,7 @@ built by the same parameters). Each sample it publishes, with one stamp:
 * ``/clock`` (rosgraph_msgs/Clock, the simulated time);
 * ``~/truth`` (sensor_msgs/JointState by name, as the controller's internals; with
   ``publish_truth``): the plant's exact values
-  (:func:`~arc_force_control.core.simulate.truth_names`), what a run is scored by.
+  (:func:`~arc_force_control.core.plant.scara_simulate.truth_names`), what a run is scored by.
 
 An arm's sim also publishes its URDF on ``/robot_description``, latched, as
 robot_state_publisher does, and starts held at rest by the torque that balances gravity and
@@ -60,10 +60,10 @@ from .parameters import declare_robot, ParameterBridge
 from .robot_description import publish_robot_description
 from .runtime import make_executor, Phases, QOS, QOS_COMMANDS
 from ..cdr import decode_command
-from ..core.arm_params import ArmConfig, ArmPlantConfig, ArmSensorConfig, ArmSimConfig
-from ..core.params import (GeometryConfig, NODE_SECTIONS, PlantConfig, ScaraSimConfig,
-                           SensorConfig, SIM_NODE, SimNodeConfig, specs)
-from ..core.simulate import Simulator, truth_names
+from ..core.config.params import (GeometryConfig, NODE_SECTIONS, PlantConfig, ScaraSimConfig,
+                                  SensorConfig, SIM_NODE, SimNodeConfig, specs)
+from ..core.config.urdf_params import ArmConfig, ArmPlantConfig, ArmSensorConfig, ArmSimConfig
+from ..core.plant.scara_simulate import Simulator, truth_names
 
 __all__ = ['SimNode', 'RunError', 'main']
 
@@ -136,7 +136,7 @@ class SimNode(Node):
         else:
             self.params = ParameterBridge(self, ARM_SIM_SECTIONS,
                                           [n for cls in ARM_SIM_SECTIONS for n in specs(cls)])
-            from ..core.arm_simulate import ArmSimulator   # MuJoCo: the arms' extra
+            from ..core.plant.mujoco_simulate import ArmSimulator   # MuJoCo: the arms' extra
             arm, start = self.params.get(ArmConfig), self.params.get(ArmSimConfig)
             urdf = arm.load_urdf()
             self.sim = ArmSimulator(arm, self.params.get(ArmPlantConfig), start.sample_period,

@@ -1,6 +1,6 @@
 # The law on an arm (node arc_controller): gains shared by the packaged arms; a robot's
 # file (ur5e.yaml, panda.yaml) is read after this one and may override any of them.
-# Symbols are the paper's; arc_force_control/core/arm_params.py gives each one's equation.
+# Symbols are the paper's; arc_force_control/core/config/urdf_params.py gives each one's equation.
 /**/arc_controller:
   ros__parameters:
     mode: arc                     # arc | drc | ac | hybrid | admittance (baselines)

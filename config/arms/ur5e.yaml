@@ -1,5 +1,5 @@
 # The law on a UR5e (6 joints): the robot, its surface and the law's gains
-# (arc_force_control/core/arm_params.py: ArmConfig, ArmControllerConfig).
+# (arc_force_control/core/config/urdf_params.py: ArmConfig, ArmControllerConfig).
 # The tool tip presses on a horizontal table through the tip's position at `home`.
 # The controller and the arm sim both read the robot's description: one section each, the
 # same values (a test checks that they agree). Every package file keys a node by

@@ -1,0 +1,1 @@
+"""Configuration as data: one dataclass per section, loaded from the package's YAML files."""
