@@ -299,6 +299,48 @@ def test_watchdog_trips_on_a_dead_sim_and_the_stop_goes_on_when_it_returns(tmp_p
     assert trips >= 1
 
 
+def test_a_silent_wrench_stream_stops_the_scara_on_its_joints(tmp_path, ros_node):
+    """
+    Real time: the F/T stream stops while the joint states go on.
+
+    No watchdog trip and no blind zero torque: the stop latches ("the F/T sensor is
+    silent") and its joint servo answers every joint state that still comes, within the
+    torque limits. Whether it can hold the arm depends on the surface: the rotating one of
+    S1 pushes a held tool away, and a servo gives way at its limits (the stop's holding is
+    tested on its own, test_arm_stop.py).
+    """
+    import rclpy
+    from arc_force_control.ros import conversions as cv
+    ctl, sim, commands, status, pub_js, pub_w = realtime_controller(
+        tmp_path, ros_node, lambda m: m.status[0].message)
+
+    def feed(samples, wrench=True):
+        for _ in range(samples):
+            y = sim.output()
+            if wrench:
+                pub_w.publish(cv.make_wrench(y.force_xy, 'base_link', sim.stamp_ns))
+            pub_js.publish(cv.make_joint_state(['joint1', 'joint2'], y.q, y.qd, (0, 0),
+                                               sim.stamp_ns))
+            rclpy.spin_once(ros_node, timeout_sec=0.002)
+            sim.advance(commands[-1] if commands else (0.0, 0.0))
+
+    feed(250)
+    assert any(c != (0.0, 0.0) for c in commands), ctl.output()
+    n_before = len(commands)
+    feed(400, wrench=False)
+    assert any('F/T sensor is silent' in s for s in status), (status, ctl.output())
+    assert not any(s.startswith('watchdog') for s in status), status
+    after = commands[n_before:]
+    assert len(after) > 300, len(after)   # the joint states are answered, one by one
+    start, length = _longest_zero_run(after)
+    assert length < 5, (start, length)   # the servo's torque, not the blind fallback's zero
+    limits = LIMITS   # the stop's torque, within its limits
+    assert all(abs(c[i]) <= limits[i] for c in after for i in range(2)), max(after)
+    assert ctl.stop() == 0
+    out = ctl.output()
+    assert '0 watchdog trips' in out, out
+
+
 def test_sim_killed_in_real_time_trips_the_watchdog(tmp_path, ros_node):
     """The plant dies mid-run: the controller's watchdog sends the safe command."""
     import rclpy

@@ -248,6 +248,8 @@ class ArmControllerNode(EffortLifecycleNode):
         self.last_arrival = None
         self._w_arrival = None         # monotonic ns of the newest wrench (real time)
         self._w_paired = None          # monotonic ns of the last wrench computed on
+        self._first_js = None          # monotonic ns of the first joint state (real time)
+        self._js_arrival = None
         self._since = time.monotonic_ns()   # the inputs are awaited from here
         self._silent_reported = False
 
@@ -714,27 +716,13 @@ class ArmControllerNode(EffortLifecycleNode):
             self._status(WARN, text)
         future.add_done_callback(answered)
 
-    def _wrench_lost(self) -> bool:
-        """
-        Real time: whether no wrench paired for the input timeout (the joint states come).
-
-        From the last wrench computed on, not the last that arrived: a wrench stream that
-        goes on but never pairs (its stamps stuck, or off by more than max_stamp_skew) is
-        as good as none.
-        """
-        since = self._w_paired if self._w_paired is not None else self._since
-        timeout = self.guard.safety.input_timeout_samples * self.period_ns
-        return time.monotonic_ns() - since > timeout
-
     def _compute_joints(self, stamp: int, js) -> None:
         """Answer a joint state that came without a wrench for the timeout: the stop."""
         g = self.guard
         if self.origin_ns is None:
             self.origin_ns = stamp
         t = (stamp - self.origin_ns) * 1e-9
-        timeout = g.safety.input_timeout_samples
-        reason = (f'the F/T sensor is silent: no wrench that pairs with the joint states for '
-                  f'{timeout} samples ({timeout * self.period_ns * 1e-6:g} ms)')
+        reason = self._silent_reason()
         try:
             q, qd = self._select_joints(js)
             cmd = g.step_joints(t, q, qd, reason)

@@ -27,7 +27,9 @@ Timing (parameter ``timing``):
   a sample it refuses gets the safe command.
 * ``realtime``: the same, on the arrival of each sample (the plant, or a real arm's driver,
   is the clock), with a watchdog on the age of the newest sample: past
-  ``input_timeout_samples`` periods without one, the safe command each period.
+  ``input_timeout_samples`` periods without one, the stop latches blind (no feedback).
+  Joint states that come without a wrench that pairs for as long latch the stop, which
+  runs on them (the F/T sensor is silent).
 
 Whatever ends an activation (SIGINT, SIGTERM, an unhandled exception, a deactivation, a
 shutdown transition) ends it as an arm's does (``end_reaction``, :meth:`end_activation`): the
@@ -124,6 +126,9 @@ class ControllerNode(EffortLifecycleNode):
         self.used = (None, None)   # stamps of the joint state and wrench last computed on
         self.last_input_stamp = None  # the newest of those (inputs older than it are stale)
         self.last_arrival = None
+        self._w_paired = None      # real time: monotonic ns of the last wrench computed on
+        self._first_js = None      # real time: monotonic ns of the first joint state
+        self._js_arrival = None
 
     # ------------------------------------------------------------------ lifecycle
     def on_configure(self, state) -> TransitionCallbackReturn:
@@ -451,6 +456,11 @@ class ControllerNode(EffortLifecycleNode):
         """Compute when a new sample is complete (both modes: the plant is the clock)."""
         js, w = self.joint_state, self.wrench
         if self.node_config.timing != 'lock_step':
+            if js is not None and js[0] != self.used[0] and self._wrench_lost():
+                self._arrived()   # joint states: the stop has feedback
+                self._compute_joints(js)
+                self.collector.idle()
+                return
             if js is None or w is None or js[0] == self.used[0] or w[0] == self.used[1]:
                 return
             if abs(js[0] - w[0]) * 1e-9 > self.guarded.safety.max_stamp_skew:
@@ -458,6 +468,7 @@ class ControllerNode(EffortLifecycleNode):
                 return
             self._arrived()
             self._compute(js[0], js[0])
+            self._w_paired = time.monotonic_ns()
             self.collector.idle()
             return
         tolerance = int(self.node_config.pair_tolerance * 1e9)
@@ -536,6 +547,19 @@ class ControllerNode(EffortLifecycleNode):
                 f'({self.recoveries} with the inputs back after it, mid-run), '
                 f'{self.stale_count} safe commands for stale inputs, {self.unpaired} unpaired '
                 'inputs')
+
+    def _compute_joints(self, js) -> None:
+        """Real time: answer a joint state that came without a wrench for the timeout: the stop."""
+        stamp, q, qd = js
+        if self.origin_ns is None:
+            self.origin_ns = stamp
+        self.used = (stamp, self.used[1])
+        self.last_input_stamp = stamp if self.last_input_stamp is None else \
+            max(self.last_input_stamp, stamp)
+        cmd = self.guarded.step_joints((stamp - self.origin_ns) * 1e-9, q, qd,
+                                       self._silent_reason())
+        self._publish(stamp, stamp, cmd)
+        self.answered = stamp
 
     def _compute(self, t_ns: int, stamp_ns: int) -> None:
         clock = time.perf_counter

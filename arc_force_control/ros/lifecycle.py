@@ -77,12 +77,18 @@ class EffortLifecycleNode(LifecycleNode):
     #: the loop's time per sample by phase (a runtime.Phases the subclass makes in __init__)
     phases = None
 
+    #: real time: monotonic ns of the newest joint state taken while active (the watchdog
+    #: waits for joint states: without a wrench they still give the stop its feedback)
+    _js_arrival = None
+
     def _on_joint_state_data(self, data: bytes) -> None:
         """Take a raw joint state (the subclass's ``_js_decoder``, ``_on_joint_state``)."""
         start = time.perf_counter()
         msg = self._decoded(data, self._js_decoder, JointState, '/joint_states')
         if self.active:   # the loop's time: what an inactive node decodes is not in it
             self.phases.add('decode', time.perf_counter() - start)
+            if msg is not None:
+                self._js_arrival = time.monotonic_ns()
         if msg is not None:
             self._on_joint_state(msg)
 
@@ -143,6 +149,30 @@ class EffortLifecycleNode(LifecycleNode):
             text, status = self._restart_after_gap()
             self.get_logger().info(text)
             self._status(OK, status)
+
+    def _wrench_lost(self) -> bool:
+        """
+        Real time: whether no wrench paired for the input timeout (the joint states come).
+
+        From the last wrench computed on (``_w_paired``, monotonic ns), not from the last
+        that arrived: a wrench stream that goes on but never pairs (its stamps stuck, or off
+        by more than max_stamp_skew) is as good as none. Before the first, from the first
+        joint state of the activation (``_first_js``): a sensor's driver that starts a
+        little after the robot's is no fault, one that stays silent is.
+        """
+        now = time.monotonic_ns()
+        since = self._w_paired
+        if since is None:
+            if self._first_js is None:
+                self._first_js = now
+            since = self._first_js
+        return now - since > self._watchdog_layer().timeout_samples * self.period_ns
+
+    def _silent_reason(self) -> str:
+        """Return why the stop latches when the joint states come without a wrench."""
+        timeout = self._watchdog_layer().timeout_samples
+        return (f'the F/T sensor is silent: no wrench that pairs with the joint states for '
+                f'{timeout} samples ({timeout * self.period_ns * 1e-6:g} ms)')
 
     def _watchdog_expired(self, now: int) -> None:
         """Send the safe command for one more period without inputs."""
@@ -282,6 +312,11 @@ class EffortLifecycleNode(LifecycleNode):
     def _no_sample_yet(self) -> None:
         """Real time: active, and no sample has come yet (the subclass may say so)."""
 
+    def _heard(self) -> int:
+        """Return when the robot was last heard from: a sample, or a joint state alone."""
+        js = self._js_arrival
+        return self.last_arrival if js is None else max(self.last_arrival, js)
+
     def _realtime_loop(self, executor) -> None:
         while runtime.running():
             if not self.active or self.last_arrival is None:
@@ -291,15 +326,15 @@ class EffortLifecycleNode(LifecycleNode):
                 continue
             layer = self._watchdog_layer()
             now = time.monotonic_ns()
-            limit = self.last_arrival + layer.timeout_samples * self.period_ns
+            limit = self._heard() + layer.timeout_samples * self.period_ns
             if now < limit:
                 executor.spin_once(timeout_sec=(limit - now) * 1e-9)
                 continue
             # late, perhaps only because this process was not scheduled: take what is
             # waiting before calling the inputs stale
-            before = self.last_arrival
+            before = self._heard()
             executor.spin_once(timeout_sec=0.0)
-            if self.last_arrival != before:
+            if self._heard() != before:
                 continue
             self._watchdog_expired(now)
             next_check = now + self.period_ns

@@ -361,6 +361,11 @@ class GuardedController:
         """
         return self._command(self.layer_guard.refuse(reason, t, q, qd), t)
 
+    def step_joints(self, t: float, q: Sequence[float], qd: Sequence[float],
+                    reason: str) -> Command:
+        """Return the command of a sample with joint states but no wrench: the stop, on them."""
+        return self._command(self.layer_guard.step_joints(t, q, qd, reason), t)
+
     def blind(self, t: float, reason: str) -> Command:
         """Return the command of a period without inputs: the stop latches, no feedback."""
         return self._command(self.layer_guard.blind(t, reason), t)
