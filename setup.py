@@ -59,7 +59,7 @@ setup(
             'arc-force-control = arc_force_control.cli:main',
             'controller_node = arc_force_control.ros.controller_node:main',
             'sim_node = arc_force_control.ros.sim_node:main',
-            'arm_sim_node = arc_force_control.ros.sim_node:main',   # the old name, an alias
+            'arm_sim_node = arc_force_control.ros.sim_node:main_arm',   # the old name
             'arm_controller_node = arc_force_control.ros.arm_controller_node:main',
             'recorder_node = arc_force_control.ros.recorder:main',
         ],

@@ -70,8 +70,8 @@ def node_specs(arg, config: str) -> list:
     if arg('autostart'):
         given['autostart'] = arg('autostart') == 'true'
     sim_given = {'timing': timing} if timing else {}
-    sim_run = {'duration': float(arg('duration')), 'min_subscribers': 2 if record else 1,
-               'clock_subscribers': 1 if record else 0}
+    sim_run = {'robot': robot, 'duration': float(arg('duration')),
+               'min_subscribers': 2 if record else 1, 'clock_subscribers': 1 if record else 0}
     ctrl_run = {'internals_every': 1} if record else {}   # a recording is for analysis
     if robot == 'scara':
         scenario = arg('scenario') or 's1'

@@ -10,6 +10,7 @@ from arc_force_control.core.config.params import (ControllerConfig, GeometryConf
                                                   ScaraLimitsConfig, specs)
 from arc_force_control.core.plant.scara_simulate import Simulator
 import numpy as np
+import pytest
 from test_ros_nodes import (CONTROLLER_FILES, FakeSim, node_file, NodeProcess,
                             parameter_client, SIM_FILES, wait_for_samples)
 
@@ -336,9 +337,46 @@ def test_a_silent_wrench_stream_stops_the_scara_on_its_joints(tmp_path, ros_node
     assert length < 5, (start, length)   # the servo's torque, not the blind fallback's zero
     limits = LIMITS   # the stop's torque, within its limits
     assert all(abs(c[i]) <= limits[i] for c in after for i in range(2)), max(after)
+    assert len(set(after)) > 200, len(set(after))   # computed each sample, not one re-sent
     assert ctl.stop() == 0
     out = ctl.output()
     assert '0 watchdog trips' in out, out
+
+
+@pytest.mark.parametrize('bad', ['nan', 'stuck'])
+def test_joint_states_refused_or_stuck_still_trip_the_watchdog(tmp_path, ros_node, bad):
+    """
+    Real time: joint states keep coming but are refused (a NaN), or repeat one stamp.
+
+    They are no feedback: the watchdog trips and the blind fallback goes out each period;
+    the last torque is never left standing.
+    """
+    import rclpy
+    from arc_force_control.ros import conversions as cv
+    ctl, sim, commands, status, pub_js, pub_w = realtime_controller(
+        tmp_path, ros_node, lambda m: m.status[0].message)
+
+    def feed(samples, mode=None):
+        stuck = sim.stamp_ns
+        for _ in range(samples):
+            y = sim.output()
+            stamp = stuck if mode == 'stuck' else sim.stamp_ns
+            q = (math.nan, y.q[1]) if mode == 'nan' else y.q
+            pub_w.publish(cv.make_wrench(y.force_xy, 'base_link', stamp))
+            pub_js.publish(cv.make_joint_state(['joint1', 'joint2'], q, y.qd, (0, 0), stamp))
+            end = time.monotonic() + 0.002
+            while time.monotonic() < end:
+                rclpy.spin_once(ros_node, timeout_sec=0.0005)
+            sim.advance(commands[-1] if commands else (0.0, 0.0))
+
+    feed(250)
+    n_before = len(commands)
+    feed(400, bad)
+    after = commands[n_before:]
+    assert len(after) > 200, (len(after), ctl.output())   # the blind fallback, each period
+    assert ctl.stop() == 0
+    trips = int(re.search(r'(\d+) watchdog trips', ctl.output()).group(1))
+    assert trips >= 1, ctl.output()
 
 
 def test_sim_killed_in_real_time_trips_the_watchdog(tmp_path, ros_node):

@@ -10,8 +10,10 @@ topics they use, the tare's answers on /diagnostics.
 """
 
 import itertools
+import os
 from pathlib import Path
 import random
+import subprocess
 import sys
 
 from arc_force_control.core.config.params import (config_dir, ConfigError, node_key, ParamRule,
@@ -217,6 +219,38 @@ def _remote(ros_node, node: str, names) -> dict:
     values = call(client.get_parameters(list(names))).values
     return {n: (list(v) if isinstance(v, (list, tuple)) or hasattr(v, 'tolist') else v)
             for n, v in zip(names, (parameter_value_to_python(v) for v in values))}
+
+
+@pytest.mark.parametrize('files, robot, named', [
+    (('arms/ur5e.yaml',), 'scara', 'ft_frame'),   # an arm's file, the robot left at scara
+    (('robot.yaml', 'sim.yaml'), 'ur5e', 'l1'),   # the SCARA's files on an arm's sim
+])
+def test_the_sim_refuses_another_robot_s_files(tmp_path, files, robot, named):
+    """The plain sim_node given the other kind of robot's files: it says so and exits 1."""
+    args = [a for f in files for a in ('--params-file', CFG / f)] + ['-p', f'robot:={robot}']
+    exe = BIN / 'sim_node'
+    if not exe.is_file():
+        pytest.skip(f'{exe} is not installed (pip install -e . puts it there)')
+    p = subprocess.run([str(exe), '--ros-args', *map(str, args)], capture_output=True,
+                       text=True, timeout=60, env=dict(os.environ))
+    assert p.returncode == 1, p.stdout + p.stderr
+    assert f"robot = '{robot}', but it was given parameters of the other kind" in p.stderr
+    assert named in p.stderr, p.stderr
+
+
+def test_the_old_arm_sim_executable_is_an_arm_s_sim(tmp_path):
+    """arm_sim_node: sim_node whose robot is ur5e unless set, saying it is the old name."""
+    exe = BIN / 'arm_sim_node'
+    if not exe.is_file():
+        pytest.skip(f'{exe} is not installed (pip install -e . puts it there)')
+    p = subprocess.run([str(exe), '--ros-args', '--params-file', str(ARMS / 'ur5e.yaml'),
+                        '--params-file', str(ARMS / 'scenarios' / 'a1.yaml'),
+                        '-p', 'duration:=0.01', '-p', 'start_timeout:=1.0'],
+                       capture_output=True, text=True, timeout=60,
+                       env=dict(os.environ))
+    assert 'an old name of sim_node' in p.stderr, p.stderr
+    assert 'scenario a1' in p.stdout + p.stderr, p.stdout + p.stderr   # the arm's plant
+    assert 'no controller on' in p.stderr   # it waited for one, as a sim does
 
 
 def test_a_users_cell_file_wins_through_the_plain_executables(tmp_path, ros_node):

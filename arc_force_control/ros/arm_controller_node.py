@@ -593,6 +593,8 @@ class ArmControllerNode(EffortLifecycleNode):
             if self.node_config.timing == 'lock_step':   # a retransmitted sample: the same
                 self.pub_cmd.publish(cv.make_effort_command(answered[1], stamp))   # answer
             return
+        if self._js is None or stamp != self._js[0]:   # a new stamp: the robot is heard from
+            self._js_arrival = time.monotonic_ns()     # (its contents: the guard judges them)
         self._js = (stamp, msg)
         self._pair()
 
@@ -612,7 +614,8 @@ class ArmControllerNode(EffortLifecycleNode):
         stamp = js[0]
         if self._answered is not None and stamp == self._answered[0]:
             return
-        if self.node_config.timing == 'realtime' and self._wrench_lost():
+        pairs = w is not None and w[0] != self._used_w and abs(stamp - w[0]) <= self.tolerance_ns
+        if self.node_config.timing == 'realtime' and not pairs and self._wrench_lost():
             self._arrived()   # joint states: the stop has feedback
             self._compute_joints(stamp, js[1])
             return

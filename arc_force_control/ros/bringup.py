@@ -86,7 +86,7 @@ class RunResult:
 def node_command(executable: str, files: Sequence[Path | str],
                  extra: Sequence[str] = ()) -> list[str]:
     """Command line of a node executable with its parameter files and more ROS arguments."""
-    module = {'recorder_node': 'recorder', 'arm_sim_node': 'sim_node'}.get(executable, executable)
+    module = {'recorder_node': 'recorder'}.get(executable, executable)
     cmd = [sys.executable, '-m', f'arc_force_control.ros.{module}', '--ros-args']
     for f in files:
         cmd += ['--params-file', str(f)]

@@ -42,6 +42,7 @@ The node only converts messages, holds parameters and calls
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 
@@ -305,6 +306,8 @@ class ControllerNode(EffortLifecycleNode):
         except ValueError as exc:
             self._reject('/joint_states', exc, stamp)
             return
+        if stamp != self.used[0]:   # accepted and new: the robot is heard from
+            self._js_arrival = time.monotonic_ns()
         self.joint_state = (stamp, q, qd)
         self.phases.add('receive', time.perf_counter() - start)
         self._lock_step()
@@ -456,7 +459,9 @@ class ControllerNode(EffortLifecycleNode):
         """Compute when a new sample is complete (both modes: the plant is the clock)."""
         js, w = self.joint_state, self.wrench
         if self.node_config.timing != 'lock_step':
-            if js is not None and js[0] != self.used[0] and self._wrench_lost():
+            pairs = (js is not None and w is not None and w[0] != self.used[1]
+                     and abs(js[0] - w[0]) * 1e-9 <= self.guarded.safety.max_stamp_skew)
+            if js is not None and js[0] != self.used[0] and not pairs and self._wrench_lost():
                 self._arrived()   # joint states: the stop has feedback
                 self._compute_joints(js)
                 self.collector.idle()
@@ -584,6 +589,9 @@ class ControllerNode(EffortLifecycleNode):
 
     def _publish(self, stamp_ns: int, t_ns: int, cmd: Command) -> None:
         """Send a sample's command (stamped), its internals, and what changed on the status."""
+        if not all(math.isfinite(v) for v in cmd.tau):   # the layer never gives one: the
+            self.get_logger().error(f'a non-finite torque {list(cmd.tau)} replaced by zero')
+            cmd = cmd._replace(tau=(0.0,) * len(cmd.tau))   # last line of defence
         msg = self.command.fill(cmd.tau, stamp_ns)
         self.pub_cmd.publish(msg)
         self.last_stamp, self.last_cmd = stamp_ns, msg

@@ -77,8 +77,9 @@ class EffortLifecycleNode(LifecycleNode):
     #: the loop's time per sample by phase (a runtime.Phases the subclass makes in __init__)
     phases = None
 
-    #: real time: monotonic ns of the newest joint state taken while active (the watchdog
-    #: waits for joint states: without a wrench they still give the stop its feedback)
+    #: real time: monotonic ns of the newest joint state accepted with a new stamp (the
+    #: subclass sets it): the watchdog waits for those too, which without a wrench still
+    #: give the stop its feedback; a refused or repeated one does not count
     _js_arrival = None
 
     def _on_joint_state_data(self, data: bytes) -> None:
@@ -87,8 +88,6 @@ class EffortLifecycleNode(LifecycleNode):
         msg = self._decoded(data, self._js_decoder, JointState, '/joint_states')
         if self.active:   # the loop's time: what an inactive node decodes is not in it
             self.phases.add('decode', time.perf_counter() - start)
-            if msg is not None:
-                self._js_arrival = time.monotonic_ns()
         if msg is not None:
             self._on_joint_state(msg)
 

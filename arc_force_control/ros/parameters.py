@@ -144,7 +144,7 @@ class ParameterBridge:
         return SetParametersResult(successful=True)
 
 
-def declare_robot(node: Node) -> str:
+def declare_robot(node: Node, default: str = 'scara') -> str:
     """
     Declare the read-only parameter ``robot`` and return it: which robot the node serves.
 
@@ -158,8 +158,27 @@ def declare_robot(node: Node) -> str:
                      'parameter); one of: ' + ', '.join(ROBOTS) + '; read-only while the node '
                      'runs'),
         additional_constraints='one of: ' + ', '.join(ROBOTS))
-    robot = node.declare_parameter('robot', 'scara', desc).value
+    robot = node.declare_parameter('robot', default, desc).value
     if robot not in ROBOTS:
         raise ConfigError(f'{node.get_name()}: robot = {robot!r} is not one of the robots of '
                           f'the package, {", ".join(ROBOTS)}')
     return robot
+
+
+def refuse_other_robot(node: Node, robot: str, own: Iterable[type], other: Iterable[type]):
+    """
+    Refuse (ConfigError) parameters of the other kind of robot only, given to this node.
+
+    ``own``, ``other``: the sections of this robot and of the other kind. A file of an arm's
+    (``tool_frame``, ``home``, ...) given to a node whose ``robot`` is the SCARA, or the
+    reverse, would otherwise be dropped without a word (ROS ignores an override it never
+    declares): the node would run another robot than the file describes.
+    """
+    given = set(getattr(node, '_parameter_overrides', {}))
+    mine = {n for cls in own for n in specs(cls)}
+    foreign = sorted(given & {n for cls in other for n in specs(cls)} - mine)
+    if foreign:
+        raise ConfigError(
+            f'{node.get_name()}: robot = {robot!r}, but it was given parameters of the other '
+            f'kind of robot ({", ".join(foreign[:6])}{", ..." if len(foreign) > 6 else ""}): '
+            'set robot to the one the files describe (scara, or an arm: ur5e, panda)')

@@ -56,7 +56,7 @@ from std_msgs.msg import Float64MultiArray
 
 from . import conversions as cv
 from . import runtime
-from .parameters import declare_robot, ParameterBridge
+from .parameters import declare_robot, ParameterBridge, refuse_other_robot
 from .robot_description import publish_robot_description
 from .runtime import make_executor, Phases, QOS, QOS_COMMANDS
 from ..cdr import decode_command
@@ -84,7 +84,8 @@ class SimNode(Node):
 
     EXECUTABLE = 'sim_node'
 
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, default_robot: str = 'scara', **kwargs) -> None:
+        self._default_robot = default_robot
         super().__init__(SIM_NODE, **kwargs)
         self._build_plant()
         self.epoch_ns = int(round(self.node_config.stamp_epoch * 1e9))
@@ -123,7 +124,11 @@ class SimNode(Node):
 
     def _build_plant(self) -> None:
         """Build the robot's plant and its messages from the robot's parameter sections."""
-        self.robot = declare_robot(self)
+        self.robot = declare_robot(self, self._default_robot)
+        scara = NODE_SECTIONS[SIM_NODE]
+        arm = ARM_SIM_SECTIONS
+        refuse_other_robot(self, self.robot, *((scara, arm) if self.robot == 'scara'
+                                               else (arm, scara)))
         if self.robot == 'scara':
             self.params = ParameterBridge(self, NODE_SECTIONS[SIM_NODE], SCARA_READ_ONLY,
                                           self._on_change)
@@ -387,14 +392,14 @@ class SimNode(Node):
                 f'{lat.percentile(99) * 1e3:.3f} ms, max {lat.max_ns * 1e-6:.3f} ms')
 
 
-def main(args=None) -> int:
-    """Entry point of ``ros2 run arc_force_control sim_node`` (or another plant's node)."""
+def main(args=None, default_robot: str = 'scara') -> int:
+    """Entry point of ``ros2 run arc_force_control sim_node``."""
     name = SimNode.EXECUTABLE
     runtime.init(args)
     node = None
     rc = 0
     try:
-        node = SimNode()
+        node = SimNode(default_robot)
         executor = make_executor(node)
         if node.node_config.timing == 'lock_step':
             node.run_lock_step(executor)
@@ -424,6 +429,13 @@ def main(args=None) -> int:
             node.destroy_node()
         rclpy.try_shutdown()
     return rc
+
+
+def main_arm(args=None) -> int:
+    """Entry point of ``arm_sim_node``, an old name: ``sim_node``, robot ur5e unless set."""
+    print('arm_sim_node is an old name of sim_node (robot ur5e unless the robot parameter '
+          'says otherwise); run sim_node with -p robot:=ur5e or panda', file=sys.stderr)
+    return main(args, default_robot='ur5e')
 
 
 if __name__ == '__main__':

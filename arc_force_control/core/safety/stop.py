@@ -59,6 +59,11 @@ from ..config.params import SAFE_REACTIONS
 __all__ = ['StopReaction', 'SAFE_REACTIONS']
 
 
+def _clip(v: float, lim: float) -> float:
+    """Return v within +-lim; 0 for a NaN (min/max would make it -lim: full torque)."""
+    return 0.0 if math.isnan(v) else float(min(lim, max(-lim, v)))
+
+
 class StopReaction:
     """
     The latched stop of the module docstring.
@@ -147,7 +152,7 @@ class StopReaction:
             tau = [-d * v for d, v in zip(c.brake_damping, qd)]   # per joint
             if bias is not None:
                 tau = [v + b for v, b in zip(tau, bias)]
-            return tuple(float(min(lim, max(-lim, v))) for v, lim in zip(tau, c.torque_limits))
+            return tuple(_clip(v, lim) for v, lim in zip(tau, c.torque_limits))
         if self.anchor is None:
             self.anchor = (t, tuple(q), tuple(qd),
                            tuple(self._deceleration(i, q[i], qd[i]) for i in range(n)))
@@ -166,8 +171,7 @@ class StopReaction:
                 v = -damping[i] * qd[i]
             if bias is not None:
                 v += bias[i]
-            lim = c.torque_limits[i]
-            tau.append(float(min(lim, max(-lim, v))))
+            tau.append(_clip(v, c.torque_limits[i]))
         return tuple(tau)
 
     def _coupled(self, t: float, q, qd, bias) -> tuple:
@@ -185,4 +189,4 @@ class StopReaction:
         if bias is not None:
             tau = tau + np.asarray(bias, dtype=float)
         limits = np.asarray(c.torque_limits, dtype=float)
-        return tuple(np.clip(tau, -limits, limits).tolist())
+        return tuple(np.clip(np.where(np.isnan(tau), 0.0, tau), -limits, limits).tolist())
