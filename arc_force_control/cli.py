@@ -157,7 +157,7 @@ def _arm_summary(m: dict, robot: str, scenario: str, mode: str, wall: float,
 
 def _simulate_arm(args: argparse.Namespace) -> int:
     """``simulate --robot ur5e|panda``: the general arm's offline run."""
-    from .analysis.arm_metrics import arm_metrics, FINAL_SPAN
+    from .analysis.metrics import final_span_of, run_metrics
     from .core.arm_params import split_plant_overrides
     from .core.arm_simulate import simulate_arm
     scenario = args.scenario or 'a1'
@@ -174,9 +174,10 @@ def _simulate_arm(args: argparse.Namespace) -> int:
                        tuned=True if args.tuned_gains else None, sensor=sensor, safety=safety,
                        force_lowpass=lowpass)
     wall = time.perf_counter() - t0
-    span = min(FINAL_SPAN, 0.5 * args.duration)   # the last 2 s, or the run's second half
-    print(_arm_summary(arm_metrics(log.columns, span), args.robot, scenario, args.controller,
-                       wall, len(log), _stop_line(log.columns, log.meta.get('stop', ''))))
+    span = final_span_of(args.robot, args.duration)   # the last 2 s, or the second half
+    print(_arm_summary(run_metrics(log.columns, robot=args.robot, final_span=span), args.robot,
+                       scenario, args.controller, wall, len(log),
+                       _stop_line(log.columns, log.meta.get('stop', ''))))
     if args.trace:
         Path(args.trace).parent.mkdir(parents=True, exist_ok=True)
         names = list(log.columns)
@@ -296,10 +297,8 @@ def _run_arm(args: argparse.Namespace) -> int:
     """``run --robot ur5e|panda``: the arm's nodes as processes, metrics from their bag."""
     import tempfile
 
-    from .analysis.arm_bag import arm_bag_columns
-    from .analysis.arm_metrics import arm_metrics, FINAL_SPAN
-    from .analysis.arm_report import stop_reason
-    from .analysis.bag import BagError, read_bag
+    from .analysis.bag import BagError, read_bag, run_columns, stop_reason
+    from .analysis.metrics import final_span_of, run_metrics
     from .ros.arm_bringup import ArmRunSpec, run_arm
     scenario = _scenario_of(args.robot, args.scenario)
     ctrl_over, sim_over = _arm_node_overrides(args.set)
@@ -319,13 +318,14 @@ def _run_arm(args: argparse.Namespace) -> int:
             return 1
         try:
             bag = read_bag(record)
-            columns = arm_bag_columns(bag)
+            columns = run_columns(bag)
         except BagError as exc:
             print(f'arc-force-control run: {exc}', file=sys.stderr)
             return 1
-        span = min(FINAL_SPAN, 0.5 * args.duration)
+        span = final_span_of(args.robot, args.duration)
         label = 'realtime' if args.realtime else 'lock-step'
-        print(_arm_summary(arm_metrics(columns, span), args.robot, scenario,
+        metrics = run_metrics(columns, robot=args.robot, final_span=span)
+        print(_arm_summary(metrics, args.robot, scenario,
                            f'{args.controller} ({label}, ROS)', result.wall, result.samples,
                            _stop_line(columns, stop_reason(bag))))
         if every != 1:
@@ -377,33 +377,15 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     from .analysis.bag import BagError
     from .analysis.report import analyze_bags
     try:
-        if _arm_bags(args.bags):
-            from .analysis.arm_report import analyze_arm_bags
-            out = analyze_arm_bags(args.bags, args.out, 'Analysis of ' + ', '.join(
-                Path(b).name for b in args.bags))
-            print(out['report'].split('Figures:')[0].rstrip())
-            print(f'\nwritten: {args.out}/metrics.json, {args.out}/report.md and '
-                  f'{len(out["figures"])} figures', file=sys.stderr)
-            return 0
         out = analyze_bags(args.bags, args.out, title='Analysis of ' + ', '.join(
             Path(b).name for b in args.bags))
     except BagError as exc:
         print(f'arc-force-control analyze: {exc}', file=sys.stderr)
         return 1
-    print(out['report'].split('## Interpretation choices')[0].rstrip())
+    print(out['summary'])
     print(f'\nwritten: {args.out}/metrics.json, {args.out}/report.md and '
           f'{len(out["figures"])} figures', file=sys.stderr)
     return 0
-
-
-def _arm_bags(paths) -> bool:
-    """Return whether the bags are of arm runs (all of them; a mix is refused)."""
-    from .analysis.arm_bag import is_arm_bag
-    from .analysis.bag import BagError, read_bag
-    kinds = {is_arm_bag(read_bag(p, topics=())) for p in paths}
-    if len(kinds) > 1:
-        raise BagError('the bags mix SCARA and arm runs: analyze each kind apart')
-    return kinds == {True}
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
@@ -443,8 +425,8 @@ def cmd_reproduce_arm(args: argparse.Namespace) -> int:
     except RunFailed as exc:
         print(f'arc-force-control reproduce: {exc}', file=sys.stderr)
         return 1
-    print(report['report'].split('Figures:')[0].rstrip())
-    held = sum(ok for _, ok, _ in report['claims'])
+    print(report['summary'])
+    held = sum(c.confirmed for c in report['claims'])
     print(f'\n[{time.perf_counter() - t0:5.1f} s] {held} of {len(report["claims"])} claims held; '
           f'{out}/report.md, metrics.json, {len(report["figures"])} figures, 10 bags',
           file=sys.stderr)
@@ -495,7 +477,7 @@ def _report_verdict(report: dict, out: Path, n_bags: int, t0: float) -> int:
     from .analysis.claims import EXPECTED_CLAIMS
     claims = report['claims']
     n_ok = sum(c.confirmed for c in claims)
-    print(report['report'].split('## Interpretation choices')[0].rstrip())
+    print(report['summary'])
     print(f'\n[{time.perf_counter() - t0:5.1f} s] {n_ok} of {len(claims)} claims confirmed; '
           f'{out}/report.md, metrics.json, {len(report["figures"])} figures, {n_bags} bags',
           file=sys.stderr)
@@ -525,40 +507,23 @@ def _one_family(robots: Sequence[str], verb: str) -> bool:
 
 
 def cmd_study(args: argparse.Namespace) -> int:
-    if _one_family(args.robot, 'study'):
-        if args.set:
-            raise ConfigError('study --robot ur5e|panda takes no --set: the study runs each '
-                              'law on its reference or tuned gains (config/arms/); use '
-                              'simulate --robot ... --set for one run')
-        return cmd_arm_study(args)
+    """``study`` (and ``arm-study``): each robot's offline study, its tables and claims."""
+    from .analysis.plots import write_study_figures
     from .analysis.study import run_study, study_markdown
+    if _one_family(args.robot, 'study') and args.set:
+        raise ConfigError('study --robot ur5e|panda takes no --set: the study runs each '
+                          'law on its reference or tuned gains (config/arms/); use '
+                          'simulate --robot ... --set for one run')
     t0 = time.perf_counter()
-    results, truth, bounds, logs = run_study(
-        args.duration, _parse_set(args.set),
+    studies = {robot: run_study(
+        args.duration, _parse_set(args.set) or None, robot=robot,
         progress=lambda s: print(f'[{time.perf_counter() - t0:5.1f} s] {s}', file=sys.stderr))
-    text, ok = study_markdown(results, truth, bounds, args.duration)
+        for robot in args.robot}
+    text, ok = study_markdown(studies, args.duration)
     print(text)
     if args.figures:
-        from .analysis.plots import write_study_figures
-        paths = write_study_figures({k: v.columns for k, v in logs.items()}, truth,
-                                    args.figures)
-        print(f'\n{len(paths)} figures written to {args.figures}', file=sys.stderr)
-    _write_report(text, args.out)
-    return 0 if (ok or not args.check) else 1
-
-
-def cmd_arm_study(args: argparse.Namespace) -> int:
-    from .analysis.arm_study import arm_study_markdown, run_arm_study
-    t0 = time.perf_counter()
-    results, logs = run_arm_study(
-        args.robot, duration=args.duration,
-        progress=lambda s: print(f'[{time.perf_counter() - t0:5.1f} s] {s}', file=sys.stderr))
-    text, ok = arm_study_markdown(results, args.duration)
-    print(text)
-    if args.figures:
-        from .analysis.arm_plots import write_arm_figures
-        truths = {k[0]: m['truth'] for k, m in results.items()}
-        paths = write_arm_figures(logs, truths, args.figures)
+        paths = [p for robot, s in studies.items() for p in write_study_figures(
+            {k: v.columns for k, v in s.logs.items()}, s.truth, args.figures, robot)]
         print(f'\n{len(paths)} figures written to {args.figures}', file=sys.stderr)
     _write_report(text, args.out)
     return 0 if (ok or not args.check) else 1
@@ -841,7 +806,7 @@ def build_parser() -> argparse.ArgumentParser:
     asd.add_argument('--out', metavar='FILE.md', help='also write the markdown to FILE.md')
     asd.add_argument('--check', action='store_true',
                      help='exit 1 if a claim did not hold')
-    asd.set_defaults(func=cmd_arm_study)
+    asd.set_defaults(func=cmd_study, set=[])
 
     at = sub.add_parser('arm-tune',
                         help='tune --robot ur5e panda, by its older name: ARC and the '

@@ -10,11 +10,13 @@ import math
 import subprocess
 import sys
 
-from arc_force_control.analysis.arm_metrics import arm_metrics
-from arc_force_control.analysis.arm_study import arm_claims, arm_study_markdown
 from arc_force_control.analysis.arm_tuning import (arm_gains, ARM_INCUMBENTS, arm_score,
                                                    ARM_SPACES)
+from arc_force_control.analysis.claims import arm_claims
+from arc_force_control.analysis.metrics import run_metrics
+from arc_force_control.analysis.study import Study, study_markdown
 from arc_force_control.analysis.tuning import candidates, refine
+from arc_force_control.core.simulate import Log
 import numpy as np
 import pytest
 
@@ -28,8 +30,12 @@ def _columns(n=1001, path=0.002, angle=0.01, e_f=0.5):
             'beta_hat1': np.full(n, 2.0)}
 
 
+def _metrics(columns):
+    return run_metrics(columns, robot='ur5e')
+
+
 def test_the_metrics_of_known_signals():
-    m = arm_metrics(_columns())
+    m = _metrics(_columns())
     assert m['rms_path_mm_final'] == pytest.approx(2.0)
     assert m['rms_orientation_deg_all'] == pytest.approx(math.degrees(0.01))
     assert m['rms_e_f_final'] == pytest.approx(0.5)
@@ -38,7 +44,7 @@ def test_the_metrics_of_known_signals():
     assert m['contact_kept'] and m['final_k_e_hat'] == pytest.approx(2000.0)
     cols = _columns()
     cols['f_n'][500] = 0.0
-    assert not arm_metrics(cols)['contact_kept']
+    assert not _metrics(cols)['contact_kept']
 
 
 def _result(path, angle, force, kept=True, stopped=0):
@@ -46,38 +52,44 @@ def _result(path, angle, force, kept=True, stopped=0):
             'rms_e_f_final': force, 'contact_kept': kept, 'max_f_n': -20.0,
             'max_path_mm_all': 3.0, 'max_e_f_all': 2.0, 'saturated': 0, 'faults': 0,
             'stop_samples': stopped, 'ran_through': kept and not stopped,
-            'final_k_e_hat': 2000.0, 'final_mu_hat': 0.2, 'final_mass_hat': 2.0,
-            'truth': {'k_e': 2000.0, 'mu': 0.2, 'mass': 2.0}}
+            'final_k_e_hat': 2000.0, 'final_mu_hat': 0.2, 'final_mass_hat': 2.0}
+
+
+def arm_study_markdown(results, duration, stops=None):
+    """Return the study's markdown of the UR5e's ``results``, runs stopped with ``stops``."""
+    logs = {k: Log({}, {'stop': (stops or {}).get(k, '')}) for k in results}
+    study = Study(results, {'k_e': 2000.0, 'mu': 0.2, 'mass': 2.0}, None, logs)
+    return study_markdown({'ur5e': study}, duration)
 
 
 def test_the_claims_hold_and_fail_as_the_numbers_say():
-    good = {('ur5e', 'a1', 'arc'): _result(0.01, 0.003, 0.16),
-            ('ur5e', 'a1', 'drc'): _result(0.2, 0.05, 0.8),
-            ('ur5e', 'a2', 'arc'): _result(0.9, 0.3, 0.8),
-            ('ur5e', 'a2', 'drc'): _result(2.0, 2.5, 1.3),
-            ('ur5e', 'a2', 'ac'): _result(1.4, 0.4, 1.4)}
-    assert all(ok for _, ok, _ in arm_claims(good))
+    good = {('a1', 'arc'): _result(0.01, 0.003, 0.16),
+            ('a1', 'drc'): _result(0.2, 0.05, 0.8),
+            ('a2', 'arc'): _result(0.9, 0.3, 0.8),
+            ('a2', 'drc'): _result(2.0, 2.5, 1.3),
+            ('a2', 'ac'): _result(1.4, 0.4, 1.4)}
+    assert all(c.confirmed for c in arm_claims('ur5e', good))
     text, ok = arm_study_markdown(good, 10.0)
     assert ok and '| a1 | ARC | 0.010 |' in text
     bad = dict(good)
-    bad['ur5e', 'a1', 'drc'] = _result(0.02, 0.05, 0.8)     # DRC's path not 3 times worse
-    bad['ur5e', 'a2', 'ac'] = _result(1.4, 0.2, 1.4)        # AC orients better on a2
-    held = {c: ok for c, ok, _ in arm_claims(bad)}
+    bad['a1', 'drc'] = _result(0.02, 0.05, 0.8)     # DRC's path not 3 times worse
+    bad['a2', 'ac'] = _result(1.4, 0.2, 1.4)        # AC orients better on a2
+    held = {c.text: c.confirmed for c in arm_claims('ur5e', bad)}
     assert not held["ur5e a1: ARC's final errors at most a third of DRC's"]
     assert not held['ur5e a2: ARC tracks best of ARC, DRC and AC (path, orientation, force)']
     assert not arm_study_markdown(bad, 10.0)[1]
     # a law the safety layer stopped tracked worse than any that ran through, whatever its
     # numbers; ARC stopped holds no claim
     stopped = dict(good)
-    stopped['ur5e', 'a2', 'ac'] = _result(0.1, 0.1, 0.1, stopped=4000)
-    held = {c: (ok, fig) for c, ok, fig in arm_claims(stopped)}
+    stopped['a2', 'ac'] = _result(0.1, 0.1, 0.1, stopped=4000)
+    held = {c.text: (c.confirmed, c.evidence) for c in arm_claims('ur5e', stopped)}
     ok, fig = held['ur5e a2: ARC tracks best of ARC, DRC and AC (path, orientation, force)']
     assert ok and 'AC stopped by the safety layer (4000 samples)' in fig
-    stopped['ur5e', 'a2', 'ac']['stop_reason'] = 't = 0.2200 s: |qd6| = 3.2 rad/s exceeds'
+    why = {('a2', 'ac'): 't = 0.2200 s: |qd6| = 3.2 rad/s exceeds'}
     assert 'Stopped by the safety layer (docs/arm.md, Safety), and why: a2 AC at t = 0.2200 s' \
-        in arm_study_markdown(stopped, 10.0)[0]
-    stopped['ur5e', 'a1', 'arc'] = _result(0.01, 0.003, 0.16, stopped=10)
-    held = {c: ok for c, ok, _ in arm_claims(stopped)}
+        in arm_study_markdown(stopped, 10.0, why)[0]
+    stopped['a1', 'arc'] = _result(0.01, 0.003, 0.16, stopped=10)
+    held = {c.text: c.confirmed for c in arm_claims('ur5e', stopped)}
     assert not held['ur5e a1: ARC keeps contact throughout (plant truth), never faulted or '
                     'stopped']
 

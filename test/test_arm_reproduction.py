@@ -10,8 +10,7 @@ bit for bit, and ``analyze`` reports from it with the metadata the bag carries.
 import subprocess
 import sys
 
-from arc_force_control.analysis.arm_bag import arm_bag_columns, arm_truth
-from arc_force_control.analysis.bag import parameters, read_bag
+from arc_force_control.analysis.bag import arm_truth, parameters, read_bag, run_columns
 from arc_force_control.core.arm_simulate import simulate_arm
 import numpy as np
 import pytest
@@ -33,7 +32,7 @@ def test_the_bag_of_a_node_run_equals_the_offline_log(tmp_path, robot, law):
     assert bag.run['robot'] == robot and '<robot' in bag.run['urdf']
     assert parameters(bag, 'arc_controller')['mode'] == law
     assert arm_truth(bag) == {'k_e': 2000.0, 'mu': 0.2, 'mass': 2.0}
-    cols = arm_bag_columns(bag)
+    cols = run_columns(bag)
     offline = simulate_arm(robot, 'a1', law, DURATION,
                            sensor={'force_source': 'flange_tared'}, force_lowpass=30.0)
     off = offline.columns
@@ -54,7 +53,7 @@ def test_a_bag_with_internals_on_every_5th_sample_scores_those_samples(tmp_path)
     result = run_arm(ArmRunSpec('ur5e', 'a1', 'arc', duration=0.3, record=str(bag_path),
                                 log_dir=str(tmp_path / 'logs'), internals_every=5))
     assert result.samples == 31, result.controller_log          # samples 0, 5, ..., 150
-    cols = arm_bag_columns(read_bag(bag_path))
+    cols = run_columns(read_bag(bag_path))
     off = simulate_arm('ur5e', 'a1', 'arc', 0.3, sensor={'force_source': 'flange_tared'},
                        force_lowpass=30.0).columns
     for key in ('t', 'f_n', 'e_f', 'path_error', 'theta_hat', 'q6', 'tau1'):

@@ -154,8 +154,9 @@ def test_the_tuned_baselines_keep_contact_on_a1(robot):
 
 def test_the_plant_step_is_converged():
     """The 1 ms MuJoCo step against 0.5 ms: the run's errors agree to 0.5 %."""
-    from arc_force_control.analysis.arm_metrics import arm_metrics
-    runs = [arm_metrics(_run('ur5e', 'a2', 'arc', 3.0, h).columns) for h in (0.001, 0.0005)]
+    from arc_force_control.analysis.metrics import run_metrics
+    runs = [run_metrics(_run('ur5e', 'a2', 'arc', 3.0, h).columns, robot='ur5e')
+            for h in (0.001, 0.0005)]
     for key in ('rms_path_mm_all', 'rms_orientation_deg_all', 'rms_e_f_all'):
         assert runs[0][key] == pytest.approx(runs[1][key], rel=5e-3), key
 

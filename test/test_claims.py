@@ -64,7 +64,7 @@ def test_the_worst_force_tracking_claim_can_fail(study):
 def test_a_report_short_of_claims_fails_the_reproduction(study, tmp_path):
     results, truth, bounds, _ = study
     claims = check_claims(results, truth, bounds)
-    report = {'claims': claims, 'figures': [], 'report': ''}
+    report = {'claims': claims, 'figures': [], 'report': '', 'summary': ''}
     assert _report_verdict(report, Path(tmp_path), 6, 0.0) == 0
     for fewer in ([], claims[:-1]):
         assert _report_verdict({**report, 'claims': fewer}, Path(tmp_path), 6, 0.0) == 1

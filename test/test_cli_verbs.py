@@ -109,16 +109,17 @@ def test_tune_takes_each_robot_to_its_procedure(robots, procedure, monkeypatch, 
 
 
 def test_study_takes_the_arms_to_their_study(monkeypatch):
-    from arc_force_control.analysis import arm_study
+    from arc_force_control.analysis import study
     seen = []
 
-    def fake(robots, duration=10.0, progress=None):
-        seen.append((tuple(robots), duration))
-        return {}, {}
-    monkeypatch.setattr(arm_study, 'run_arm_study', fake)
-    monkeypatch.setattr(arm_study, 'arm_study_markdown', lambda results, d: ('tables', True))
+    def fake(duration=10.0, overrides=None, progress=None, robot='scara'):
+        seen.append((robot, duration, overrides))
+        return study.Study({}, {}, None, {})
+    monkeypatch.setattr(study, 'run_study', fake)
+    monkeypatch.setattr(study, 'study_markdown', lambda studies, d: ('tables', True))
     assert cli.main(['study', '--robot', 'panda', '--duration', '2']) == 0
-    assert seen == [(('panda',), 2.0)]
+    assert cli.main(['arm-study', '--robot', 'ur5e', 'panda', '--duration', '3']) == 0
+    assert seen == [('panda', 2.0, None), ('ur5e', 3.0, None), ('panda', 3.0, None)]
 
 
 @pytest.mark.parametrize('argv, message', [

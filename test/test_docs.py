@@ -140,7 +140,7 @@ def test_the_readme_s_example_of_the_last_line_is_what_reproduce_prints(capsys):
     class Claim:
         confirmed = True
     report = {'claims': [Claim()] * EXPECTED_CLAIMS, 'report': 'the tables',
-              'figures': sorted(NAMES)}
+              'summary': 'the tables', 'figures': sorted(NAMES)}
     assert _report_verdict(report, Path('runs/reproduce'), 6, time.perf_counter()) == 0
     printed = capsys.readouterr().err.strip().splitlines()[-1]
     line = printed.split('] ', 1)[1]

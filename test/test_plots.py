@@ -44,12 +44,12 @@ def test_the_input_and_estimate_figures_draw_their_columns(short_study):
             np.testing.assert_array_equal(_lines(ax)[STYLE[mode]['label']][1], run[column])
     plt.close(fig)
     fig = estimates_figure(runs, truth, 'estimates')
-    for ax, (name, scale, _) in zip(fig.axes, ESTIMATE_PANELS):
+    for ax, (name, scale, _, _, key) in zip(fig.axes, ESTIMATE_PANELS['scara']):
         lines = _lines(ax)
         for mode, run in runs.items():
             np.testing.assert_allclose(lines[STYLE[mode]['label']][1],
                                        np.asarray(run[name]) * scale, rtol=0, atol=0)
-        np.testing.assert_allclose(lines['true'][1], truth[name] * scale)
+        np.testing.assert_allclose(lines['true'][1], truth[key] * scale)
     plt.close(fig)
 
 

@@ -29,8 +29,7 @@ def block(name: str) -> str:
 
 
 def test_results_are_current(study):
-    results, truth, bounds, _ = study
-    expected, ok = study_markdown(results, truth, bounds, 10.0)
+    expected, ok = study_markdown({'scara': study}, 10.0)
     assert ok
     assert block('study') == expected.strip(), 'docs/results.md is stale: run `make docs`'
     head, table = expected.split('\n\n|', 1)
@@ -67,7 +66,7 @@ def test_every_figure_the_pages_show_is_generated_by_make_docs():
                    for i in re.findall(r'!\[[^\]]*\]\(([^)]+)\)', text)]
     assert images
     arm = {f'arm_{r}_{s}_{k}.png' for r in ('ur5e', 'panda') for s in ('a1', 'a2')
-           for k in ('path', 'force', 'estimates', 'torques')}   # write_arm_figures' names
+           for k in ('path', 'force', 'estimates', 'torques')}   # an arm's figures
     for image in images:
         path = ROOT / image
         if path.parent == ROOT / 'docs' / 'figures' / 'arm':

@@ -92,7 +92,7 @@ def test_the_law_on_the_flange_sensor():
     targets. Refused: the flange source without the payload as the unknown.
     """
     from arc_force_control.core.arm_simulate import simulate_arm
-    from arc_force_control.analysis.arm_metrics import arm_metrics
+    from arc_force_control.analysis.metrics import run_metrics
     from arc_force_control.core.params import ConfigError
     # on the law's own model of the joints: with the joints' armature the ringing passes the
     # force ceiling first (at 6 ms)
@@ -103,7 +103,7 @@ def test_the_law_on_the_flange_sensor():
     assert np.any(raw['stop'] > 0) and stopped < 0.02, stopped
     filtered = simulate_arm('ur5e', 'a1', 'arc', 10.0,
                             sensor={'force_source': 'flange_tared'}, force_lowpass=30.0)
-    m = arm_metrics(filtered.columns)
+    m = run_metrics(filtered.columns, robot='ur5e')
     print('flange, tared, 30 Hz:', m['rms_path_mm_final'], m['rms_orientation_deg_final'],
           m['rms_e_f_final'])
     assert m['ran_through']

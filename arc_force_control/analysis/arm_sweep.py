@@ -7,7 +7,7 @@ an axis is any parameter ``arc-force-control simulate --robot`` takes with ``--s
 arm, the law, the plant, the sensors, the safety layer) or the controller's
 ``force_lowpass``; the controllers are the arm study's labels (ARC, DRC and AC on the
 reference gains, ``arc_tuned`` and the baselines on their tuned ones). Each row is scored by
-the plant's truth (:func:`~arc_force_control.analysis.arm_metrics.arm_metrics`) under the
+the plant's truth (:func:`~arc_force_control.analysis.metrics.run_metrics`) under the
 column names the SCARA's sweep uses where they mean the same (``failed``, ``failed_at``,
 ``rms_e_f_final``, ``certificate_held``, ...), so the CSV, resume and the workers are one.
 """
@@ -110,14 +110,15 @@ def arm_case_command(case: dict) -> str:
 def run_arm_case(case: dict) -> dict:
     """Run one arm case offline and return its result row (:data:`ARM_RESULT_COLUMNS`)."""
     from ..core.arm_simulate import simulate_arm
-    from .arm_metrics import arm_metrics
+    from .metrics import final_span_of, run_metrics
     t0 = time.perf_counter()
     mode, tuned = ARM_SWEEP_LAWS[case['controller']]
     law, plant, sensor, safety, lowpass = _split(case['overrides'])
     log = simulate_arm(case['robot'], case['scenario'], mode, case['duration'], law, plant,
                        tuned=tuned, sensor=sensor, safety=safety, force_lowpass=lowpass)
     c = log.columns
-    m = arm_metrics(c, min(2.0, 0.5 * case['duration']))
+    m = run_metrics(c, robot=case['robot'],
+                    final_span=final_span_of(case['robot'], case['duration']))
     t = np.asarray(c['t'])
     off = np.asarray(c['f_n']) >= 0.0
     bad = off | (np.asarray(c['stop']) > 0.0) | (np.asarray(c['fault']) > 0.0)

@@ -29,7 +29,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .arm_metrics import arm_metrics
+from .metrics import run_metrics
 from .tuning import candidates, choose, format_gain, GLOBAL, LOCAL, Range, refine, SEED
 from ..core.arm_params import arm_config_dir, CONTROLLER_NODE
 from ..core.params import node_key
@@ -124,7 +124,7 @@ def run_candidate(job: tuple) -> dict:
         log = simulate_arm(robot, scenario, law, duration,
                            overrides={**arm_gains(values), 'certificate_window': 0.0},
                            tuned=False, sensor=profile_sensor(j))
-        m = arm_metrics(log.columns)
+        m = run_metrics(log.columns, robot=robot)
         row.update(failed=not m['contact_kept'] or m['faults'] > 0 or m['stop_samples'] > 0,
                    saturated=m['saturated'],
                    score=arm_score(m))

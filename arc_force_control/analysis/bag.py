@@ -3,12 +3,22 @@ Read a run's MCAP bag back into arrays: the ``mcap`` reader with the ``mcap_ros2
 
 A complete bag is read through its summary; a bag cut short (a killed recorder) has none and
 is read record by record up to its last complete chunk, and says so (``Bag.truncated``).
+:func:`run_columns` turns a run's bag into the offline loop's columns, on any robot, so the
+metrics and figures work on a bag as on an offline run. The SCARA's bag holds the law's
+internals by name, to which the errors against the desired trajectories are added, and the
+joint states. An arm's holds the internals, the stamped commands, the sim's
+``/arm_sim/truth`` and, in its metadata, the URDF and both nodes' parameters: joined by
+sample stamp (a retransmission counts once) into the columns of
+:func:`~arc_force_control.core.arm_simulate.simulate_arm`, the orientation error from the
+URDF's kinematics at the true joints, and a sample the law did not compute carrying the last
+computed values, as the offline log does.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 import json
+import math
 from pathlib import Path
 
 from mcap.exceptions import McapError
@@ -16,13 +26,18 @@ from mcap.reader import make_reader, NonSeekingReader
 from mcap_ros2.decoder import DecoderFactory
 import numpy as np
 
-from ..cdr import decode_command, decode_joint_state, JointStateDecoder, JointStateRecord
+from .robots import robot as robot_table
+from ..cdr import (decode_command, decode_joint_state, JointStateDecoder, JointStateRecord,
+                   record_stamp)
 from ..core.simulate import log_columns
 
 __all__ = ['Bag', 'read_bag', 'run_columns', 'BagError', 'decode_joint_state',
-           'JointStateDecoder', 'JointStateRecord']
+           'JointStateDecoder', 'JointStateRecord', 'robot_of', 'run_meta', 'arm_truth',
+           'stop_reason', 'parameters', 'TRUTH_TOPIC']
 
 INTERNALS = '/arc_controller/internals'
+TRUTH_TOPIC = '/arm_sim/truth'
+COMMANDS = '/effort_controller/commands'
 
 
 class BagError(ValueError):
@@ -121,32 +136,154 @@ def read_bag(path: str | Path, topics=None, in_file_order: bool = False) -> Bag:
     return bag
 
 
-def run_columns(bag: Bag) -> dict:
-    """
-    Log columns of a run from its bag: the controller's internals, as a Log from simulate().
+def robot_of(bag: Bag) -> str:
+    """Return the robot a bag's run was made on: the arm its metadata names, else the SCARA."""
+    run = bag.run
+    return run['robot'] if 'robot' in run and 'urdf' in run else 'scara'
 
-    The internals carry every internal of the law by name (r_pr, f_nr, e_p, ...); with
-    :func:`~arc_force_control.core.simulate.log_columns` the errors against the desired
-    trajectories are added, so run_metrics() works on a bag as on an offline run. The plant's
-    joint states come along as q1, q2, qd1, qd2 where their stamps match.
-    """
-    msgs = bag.messages.get(INTERNALS, [])
+
+def run_columns(bag: Bag) -> dict:
+    """Return a run's log columns from its bag (module docstring); BagError if it lacks them."""
+    return _COLUMNS[robot_table(robot_of(bag)).family](bag)
+
+
+def run_meta(bag: Bag) -> dict:
+    """Return the run's robot, scenario, law and duration [s] from the bag's metadata."""
+    run = bag.run
+    return {'robot': robot_of(bag), 'scenario': run.get('scenario', Path(bag.path).stem),
+            'controller': run.get('controller', '?'),
+            'duration': float(json.loads(run['duration'])) if 'duration' in run else math.nan}
+
+
+def _stamp(message) -> int:
+    """Return a message's header stamp in ns."""
+    return message.header.stamp.sec * 1_000_000_000 + message.header.stamp.nanosec
+
+
+def _named(messages) -> dict:
+    """Return {name: column} of JointState-like messages that carry values by name."""
+    names = list(messages[0].name)
+    data = np.array([list(m.position) for m in messages], dtype=float)
+    return {n: data[:, i] for i, n in enumerate(names)}
+
+
+def _scara_columns(bag: Bag) -> dict:
+    """Return the SCARA's columns: the internals as simulate() logs them, the joint states."""
+    msgs = [m for _, m in bag.messages.get(INTERNALS, [])]
     if not msgs:
         raise BagError(f'{bag.path}: no messages on {INTERNALS}')
-    names = list(msgs[0][1].name)
-    data = np.array([list(m.position) for _, m in msgs], dtype=float)
-    t_ns = np.array([m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
-                     for _, m in msgs], dtype=np.int64)
-    cols = log_columns({n: data[:, i] for i, n in enumerate(names)})
+    t_ns = np.array([_stamp(m) for m in msgs], dtype=np.int64)
+    cols = log_columns(_named(msgs))
     # the law's own time (from the task's start) where the bag has it, else the stamps
     cols['t'] = cols['task_time'] if 'task_time' in cols else t_ns * 1e-9
-    js = {m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec: m
-          for _, m in bag.messages.get('/joint_states', [])}
+    js = {_stamp(m): m for _, m in bag.messages.get('/joint_states', [])}
     if js and all(int(t) in js for t in t_ns):
         for i, key in enumerate(('q1', 'q2')):
             cols[key] = np.array([js[int(t)].position[i] for t in t_ns])
             cols['qd' + key[1]] = np.array([js[int(t)].velocity[i] for t in t_ns])
     return cols
+
+
+def _by_stamp(messages, stamp=_stamp) -> dict:
+    """{stamp ns: message}, the first of each stamp (a retransmission repeats it)."""
+    out = {}
+    for _, m in messages:
+        out.setdefault(stamp(m), m)
+    out.pop(None, None)   # an unstamped command
+    return out
+
+
+def _arm_config(bag: Bag):
+    from ..core.arm_params import ArmConfig
+    from ..core.params import specs
+    values = parameters(bag, 'arc_controller')
+    return ArmConfig.from_params({k: v for k, v in values.items() if k in specs(ArmConfig)})
+
+
+def arm_truth(bag: Bag) -> dict:
+    """Return the arm plant's true k_e, mu and payload mass of the run (the sim's parameters)."""
+    sim = parameters(bag, 'arm_sim')
+    return {'k_e': float(sim['k_e']), 'mu': float(sim['mu']),
+            'mass': float(sim['payload_mass'])}
+
+
+def _ffill(x: np.ndarray) -> np.ndarray:
+    """Carry the last finite value over NaNs (the law's values over samples it skipped)."""
+    x = np.array(x, dtype=float)
+    for i in range(1, len(x)):
+        if math.isnan(x[i]):
+            x[i] = x[i - 1]
+    return x
+
+
+def _arm_columns(bag: Bag) -> dict:
+    """Return an arm's columns: internals, truth and commands joined by stamp."""
+    from ..core.arm_model import ArmModel
+    from ..core.task_coordinates import Plane, rotation_log
+    internals = _by_stamp(bag.messages.get(INTERNALS, []))
+    truth = _by_stamp(bag.messages.get(TRUTH_TOPIC, []))
+    if not internals:
+        raise BagError(f'{bag.path}: no messages on {INTERNALS}')
+    if not truth:
+        raise BagError(f"{bag.path}: no messages on {TRUTH_TOPIC} (the plant's truth)")
+    commands = _by_stamp(bag.messages.get(COMMANDS, []), record_stamp)
+    stamps = sorted(s for s in internals if s in truth and s in commands)
+    if not stamps:
+        raise BagError(f'{bag.path}: no sample has internals, truth and a command')
+    law = _named([internals[s] for s in stamps])
+    true = _named([truth[s] for s in stamps])
+    tau = np.array([list(commands[s].data) for s in stamps], dtype=float)
+    arm = _arm_config(bag)
+    model = ArmModel.from_urdf(bag.run['urdf'], arm.tool_frame, arm.joint_names)
+    n = model.n
+    p_home, r0 = model.forward(np.array(arm.home, dtype=float))
+    plane = Plane.make(arm.plane_normal, p_home, arm.plane_tangent)
+    q = np.column_stack([true[f'q{i + 1}'] for i in range(n)])
+    tip = np.column_stack([true[f'tip{i}'] for i in (1, 2, 3)])
+    uv = np.array([plane.tangential(p) for p in tip])
+    angle = np.array([np.linalg.norm(rotation_log(r0.T @ model.forward(qk)[1])) for qk in q])
+    status = law['status']
+    cols = {'t': (np.array(stamps, dtype=np.int64) - stamps[0]) * 1e-9}
+    for i in range(n):
+        cols[f'q{i + 1}'] = q[:, i]
+        cols[f'qd{i + 1}'] = true[f'qd{i + 1}']
+        cols[f'tau{i + 1}'] = tau[:, i]
+    cols.update({'f_n': true['f_n'], 'phi_e': true['phi_e'],
+                 'tip1': tip[:, 0], 'tip2': tip[:, 1], 'tip3': tip[:, 2],
+                 'path1': uv[:, 0], 'path2': uv[:, 1], 'orientation_error': angle})
+    if 'certificate_exceeded' in law:
+        cols['certificate_exceeded'] = np.nan_to_num(law['certificate_exceeded'])
+        cols['V_bound'] = law['V_bound']
+    for key in ('f_nd', 'f_nr', 'theta_hat', 'mu_hat', 'V', 'h_z', 'f_n', 'r_pd1', 'r_pd2'):
+        out = 'f_n_measured' if key == 'f_n' else {'r_pd1': 'path_d1',
+                                                   'r_pd2': 'path_d2'}.get(key, key)
+        cols[out] = _ffill(law[key])
+    i = 1
+    while f'beta_hat{i}' in law:
+        cols[f'beta_hat{i}'] = _ffill(law[f'beta_hat{i}'])
+        i += 1
+    if 'phase' in law:
+        cols['phase'] = law['phase']
+    cols['saturated'] = (status == 1.0).astype(float)
+    cols['fault'] = (status == 2.0).astype(float)
+    cols['stop'] = (status == 3.0).astype(float)
+    cols['e_f'] = cols['f_n'] - cols['f_nd']
+    cols['path_error'] = np.hypot(cols['path1'] - cols['path_d1'],
+                                  cols['path2'] - cols['path_d2'])
+    return cols
+
+
+#: How a run's columns come out of its bag, per kind of robot.
+_COLUMNS = {'scara': _scara_columns, 'arm': _arm_columns}
+
+
+def stop_reason(bag: Bag) -> str:
+    """Return the controller's reason for a latched stop from /diagnostics, '' if none."""
+    for _, arr in bag.messages.get('/diagnostics', []):
+        for status in arr.status:
+            if ': stop (' in status.message:
+                return status.message
+    return ''
 
 
 def parameters(bag: Bag, node: str) -> dict:

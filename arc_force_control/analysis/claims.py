@@ -1,5 +1,5 @@
 """
-The paper's Section IV claims, and this project's acceptance numbers, checked on six runs.
+The claims a study decides from run metrics: Section IV's on the SCARA, the package's on an arm.
 
 Each claim is a pure function of ``results[(scenario, controller)] -> run_metrics(...)`` and
 returns a :class:`Claim` with the numbers it was decided on, so the report says why. Each
@@ -9,17 +9,22 @@ says what it rests on (:data:`BASES`):
 * ``paper, threshold ours``: a statement of Section IV that needs a number to be decided
   (what "no chattering" or "unbearably wrong" means), the number being this project's;
 * ``project``: an acceptance number this project set for itself, not the paper's.
+
+On the SCARA, :func:`check_claims` decides Section IV's on its six runs (S1, S2 x ARC, DRC,
+AC); on an arm, :func:`arm_claims` the package's, from the plant's truth.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from math import isnan
+from math import inf, isnan
 from typing import Mapping
+
+from .robots import LABELS
 
 __all__ = ['Claim', 'check_claims', 'true_estimates', 'estimate_bounds', 'CHATTER_LIMIT',
            'RATIO_DRC_ARC', 'EXCURSION_S2_OVER_S1', 'EXCURSION_ARC_OVER_AC', 'BASES',
-           'EXPECTED_CLAIMS']
+           'EXPECTED_CLAIMS', 'arm_claims', 'ARM_ERRORS']
 
 CHATTER_LIMIT = 0.02        # RMS above 50 Hz / peak: below it, no chattering
 RATIO_DRC_ARC = 3.0         # S1: DRC's final RMS errors at least this many times ARC's
@@ -191,3 +196,64 @@ def check_claims(results: Mapping[tuple[str, str], Mapping[str, float]],
     add('s2', f'ARC does not chatter: RMS of u_r above 50 Hz < {CHATTER_LIMIT:.0%} of its peak.',
         worst < CHATTER_LIMIT, _chatter_evidence(worst, 'worst ARC ratio'), PAPER_THRESHOLD)
     return claims
+
+
+#: An arm's final errors the claims compare: path [mm], orientation [deg], force [N].
+ARM_ERRORS = ('rms_path_mm_final', 'rms_orientation_deg_final', 'rms_e_f_final')
+
+
+def _failure(m: Mapping) -> str:
+    """Return how an arm's run failed: stopped by the safety layer, faulted or contact lost."""
+    if m['stop_samples']:
+        return f'stopped by the safety layer ({m["stop_samples"]} samples)'
+    if m['faults']:
+        return f'{m["faults"]} faults'
+    return 'contact lost'
+
+
+def arm_claims(robot: str, results: Mapping[tuple[str, str], Mapping]) -> list[Claim]:
+    """
+    Decide the package's claims on an arm from its runs' metrics.
+
+    a1: contact kept throughout, never faulted or stopped; over the final 2 s, RMS path error
+    <= 1 mm, orientation error <= 0.5 degree, force error <= 1 N; ARC's three final errors at
+    most a third of DRC's. a2: ARC's three final errors the lowest of ARC, DRC and AC.
+    """
+    out = []
+
+    def add(scenario: str, text: str, ok: bool, evidence: str) -> None:
+        out.append(Claim(scenario, f'{robot} {scenario}: {text}', bool(ok), evidence, PROJECT))
+
+    a1 = {law: results.get(('a1', law)) for law in ('arc', 'drc')}
+    if all(a1.values()):
+        arc, drc = a1['arc'], a1['drc']
+        add('a1', 'ARC keeps contact throughout (plant truth), never faulted or stopped',
+            arc['ran_through'], f'max f_n {arc["max_f_n"]:.2f} N, {arc["faults"]} faults, '
+            f'{arc["stop_samples"]} stopped samples')
+        ok = (arc['rms_path_mm_final'] <= 1.0 and arc['rms_orientation_deg_final'] <= 0.5
+              and arc['rms_e_f_final'] <= 1.0)
+        add('a1', 'ARC final path <= 1 mm, orientation <= 0.5 deg, force <= 1 N', ok,
+            f'{arc["rms_path_mm_final"]:.3f} mm, {arc["rms_orientation_deg_final"]:.3f} deg, '
+            f'{arc["rms_e_f_final"]:.3f} N')
+        # as on a2: a DRC that did not run through tracked worse than ARC did
+        if drc['ran_through']:
+            ratios = [arc[e] / drc[e] for e in ARM_ERRORS]
+            held = arc['ran_through'] and all(r <= 1.0 / 3.0 for r in ratios)
+            figures = 'ratios ' + ', '.join(f'{r:.3f}' for r in ratios)
+        else:
+            held, figures = arc['ran_through'], f'DRC {_failure(drc)}'
+        add('a1', "ARC's final errors at most a third of DRC's", held, figures)
+    a2 = {law: results.get(('a2', law)) for law in ('arc', 'drc', 'ac')}
+    if all(a2.values()):
+        # a law that lost contact, faulted or was stopped tracked worse than any other
+        through = [law for law in ('drc', 'ac') if a2[law]['ran_through']]
+        best = a2['arc']['ran_through'] and all(
+            a2['arc'][e] <= min([a2[law][e] for law in through], default=inf)
+            for e in ARM_ERRORS)
+        figures = '; '.join(
+            f'{LABELS[law]} ' + (', '.join(f'{a2[law][e]:.3g}' for e in ARM_ERRORS)
+                                 if a2[law]['ran_through'] else _failure(a2[law]))
+            for law in ('arc', 'drc', 'ac'))
+        add('a2', 'ARC tracks best of ARC, DRC and AC (path, orientation, force)', best,
+            figures)
+    return out

@@ -1,24 +1,31 @@
 """
-Pure metrics of a run: arrays in, numbers out.
+Pure metrics of a run, on any robot: arrays in, numbers out.
 
-Errors are against the desired trajectories: e_p = r_p - r_pd [m], e_f = f_n - f_nd [N].
-Windows are closed intervals of time [s]: ``all`` the whole run, ``final`` its last
-FINAL_SPAN seconds (8-10 s of a 10 s run), ``first`` its first second.
+Errors are against the desired trajectories: on the SCARA e_p = r_p - r_pd [m] and
+e_f = f_n - f_nd [N]; on an arm, from the plant's truth, the path error (the distance on the
+plane between the tool tip and the desired point) [mm], the orientation error (the angle of
+R_0^T R, the tool against its start orientation) [deg] and f_n - f_nd [N]. Which errors, and
+what else a run is scored by, is the robot's table (:mod:`.robots`). Windows are closed
+intervals of time [s]: ``all`` the whole run, ``final`` its last FINAL_SPAN seconds (8-10 s
+of a 10 s run), ``first`` its first second.
 """
 
 from __future__ import annotations
 
+import itertools
+import math
 from typing import Mapping
 
 import numpy as np
 
+from .robots import FINAL_SPAN, robot as robot_table, SCARA_ESTIMATES
+
 __all__ = ['rms', 'peak', 'iae', 'window', 'high_frequency_rms', 'chattering_ratio',
-           'excursion', 'run_metrics', 'ESTIMATES', 'FINAL_SPAN', 'windows',
+           'excursion', 'run_metrics', 'ESTIMATES', 'FINAL_SPAN', 'windows', 'final_span_of',
            'period_statistics']
 
-FINAL_SPAN = 2.0
-ESTIMATES = ('theta_hat', 'beta_hat1', 'beta_hat2', 'beta_hat3', 'mu_hat', 'vartheta_hat1',
-             'vartheta_hat2', 'vartheta_hat3')
+#: The SCARA's estimates, by column.
+ESTIMATES = SCARA_ESTIMATES
 
 
 def rms(x: np.ndarray) -> float:
@@ -96,58 +103,90 @@ def chattering_ratio(x: np.ndarray, sample_period: float, cutoff_hz: float = 50.
     return high_frequency_rms(x, sample_period, cutoff_hz) / p if p > 0 else 0.0
 
 
-def windows(t_end: float) -> dict[str, tuple[float, float]]:
+def windows(t_end: float, final_span: float = FINAL_SPAN) -> dict[str, tuple[float, float]]:
     """Return the metric windows of a run ending at ``t_end`` [s], by name."""
-    return {'all': (0.0, t_end), 'final': (max(0.0, t_end - FINAL_SPAN), t_end),
+    return {'all': (0.0, t_end), 'final': (max(0.0, t_end - final_span), t_end),
             'first': (0.0, min(1.0, t_end))}
 
 
-def run_metrics(log: Mapping[str, np.ndarray], sample_period: float | None = None,
-                bounds: Mapping[str, tuple[float, float]] | None = None) -> dict:
-    """
-    Compute the metrics of one run from its columns (t, e_p, e_f, f_n, u_r1, u_r2, estimates).
+def final_span_of(robot: str, duration: float) -> float:
+    """Return the span [s] of a run's final window: FINAL_SPAN, on an arm at most half the run."""
+    span = robot_table(robot).final_share * duration
+    return min(FINAL_SPAN, span) if math.isfinite(duration) else FINAL_SPAN
 
-    Returns a flat dict of floats: ``rms_e_p_all``, ``max_e_p_final``, ``rms_e_f_first``,
-    ``iae_e_f_first`` (integral of |e_f| over the window), ..., ``t_end`` and ``final_from``
-    (the windows), ``max_f_n`` (the contact margin: negative means contact was kept),
-    ``max_u_r1``, ``chatter_u_r1``, ``final_<estimate>``, ``min_<estimate>``,
-    ``max_<estimate>``; with ``bounds`` (the sets Omega, estimate -> (min, max)) also
-    ``excursion_<estimate>`` (see :func:`excursion`) and their sum ``excursion``.
+
+def run_metrics(log: Mapping[str, np.ndarray], sample_period: float | None = None,
+                bounds: Mapping[str, tuple[float, float]] | None = None,
+                robot: str = 'scara', final_span: float = FINAL_SPAN) -> dict:
     """
+    Compute the metrics of one run of ``robot`` from its columns.
+
+    A flat dict, named by the robot's table (:mod:`.robots`): ``t_end``, ``final_from``;
+    ``rms_``, ``max_`` (SCARA: and ``iae_``) ``<error>_<window>`` over the samples the law
+    computed (``law_samples``); ``contact_kept`` (f_n < 0 throughout), ``max_f_n``;
+    ``max_<input>`` (and ``chatter_<input>``, :func:`chattering_ratio`); on an arm the
+    samples ``saturated``, ``faults``, ``stop_samples``, whether it ``ran_through`` and
+    ``certificate_exceeded``; ``final_<estimate>`` (SCARA: and its ``min_``, ``max_``). With
+    ``bounds`` (the sets Omega) also ``excursion_<estimate>`` and their sum ``excursion``.
+    """
+    table = robot_table(robot)
     t = np.asarray(log['t'], dtype=float)
     if sample_period is None:
         sample_period = float(np.median(np.diff(t)))
-    wins = windows(float(t[-1]))
-    out: dict[str, float] = {'t_end': wins['all'][1], 'final_from': wins['final'][0]}
-    for name, (lo, hi) in wins.items():
-        w = window(t, lo, hi)
-        for err in ('e_p', 'e_f'):
-            x = np.asarray(log[err], dtype=float)[w]
-            out[f'rms_{err}_{name}'] = rms(x)
-            out[f'max_{err}_{name}'] = peak(x)
-            out[f'iae_{err}_{name}'] = iae(t[w], x)
-    out['law_samples'] = float(np.count_nonzero(np.isfinite(np.asarray(log['e_f'], float))))
-    f_n = np.asarray(log['f_n'], dtype=float)
-    f_n = f_n[np.isfinite(f_n)]
+    wins = windows(float(t[-1]), final_span)
+    out: dict = {'t_end': wins['all'][1], 'final_from': wins['final'][0]}
+    masks = {name: window(t, *wins[name]) for name in table.windows}
+    for signal in table.errors:
+        x = np.asarray(log[signal.column], dtype=float) * signal.scale
+        for name, w in masks.items():
+            for kind in table.kinds:
+                out[f'{kind}_{signal.key}_{name}'] = _KINDS[kind](t[w], x[w])
+    if 'law_samples' in table.extras:
+        out['law_samples'] = float(np.count_nonzero(np.isfinite(np.asarray(log['e_f'], float))))
+    f_n = _finite(log, 'f_n')
+    out['contact_kept'] = table.flag(f_n.size > 0 and np.all(f_n < 0.0))
     out['max_f_n'] = float(np.max(f_n)) if f_n.size else float('nan')
-    out['contact_kept'] = float(f_n.size > 0 and np.all(f_n < 0.0))
-    for u in ('u_r1', 'u_r2'):
-        x = np.asarray(log[u], dtype=float)
-        out[f'max_{u}'] = peak(x)
-        # the samples the law did not compute count as zero input, as in the sweep
-        out[f'chatter_{u}'] = chattering_ratio(np.nan_to_num(x), sample_period)
-    for est in ESTIMATES:
-        x = np.asarray(log[est], dtype=float)
-        x = x[np.isfinite(x)]  # the last value the law had, and its range
-        out[f'final_{est}'] = float(x[-1]) if x.size else float('nan')
-        out[f'min_{est}'] = float(np.min(x)) if x.size else float('nan')
-        out[f'max_{est}'] = float(np.max(x)) if x.size else float('nan')
+    inputs = list(itertools.takewhile(log.__contains__,
+                                      (f'{table.inputs}{i}' for i in itertools.count(1))))
+    out.update({f'max_{u}': peak(log[u]) for u in inputs})
+    if 'chatter' in table.extras:   # the samples the law did not compute count as zero input
+        out.update({f'chatter_{u}': chattering_ratio(np.nan_to_num(np.asarray(log[u], float)),
+                                                     sample_period) for u in inputs})
+    if 'status' in table.extras:
+        for key, column in (('saturated', 'saturated'), ('faults', 'fault'),
+                            ('stop_samples', 'stop')):
+            out[key] = int(np.sum(np.asarray(log[column]) > 0.0)) if column in log else 0
+        out['ran_through'] = table.flag(out['contact_kept'] and out['faults'] == 0
+                                        and out['stop_samples'] == 0)
+        if 'certificate_exceeded' in log:   # the online check of Theorem 1: (63) or (53)
+            exceeded = np.nan_to_num(np.asarray(log['certificate_exceeded'], dtype=float))
+            out['certificate_exceeded'] = int(np.sum(exceeded > 0.0))
+    for est in table.estimates:
+        x = _finite(log, est.column)   # the last value the law had, and its range
+        last = float(x[-1]) if x.size else math.nan
+        if est.inverse:   # a stiffness from its compliance
+            last = 1.0 / last if last > 0.0 else math.nan
+        out[f'final_{est.key}'] = last
+    if 'ranges' in table.extras:
+        for est in table.estimates:
+            x = _finite(log, est.column)
+            out[f'min_{est.key}'] = float(np.min(x)) if x.size else math.nan
+            out[f'max_{est.key}'] = float(np.max(x)) if x.size else math.nan
     if bounds is not None:
         out['excursion'] = 0.0
-        for est in ESTIMATES:
+        for est in (e.column for e in table.estimates if e.column in bounds):
             out[f'excursion_{est}'] = excursion(t, log[est], *bounds[est])
             out['excursion'] += out[f'excursion_{est}']
     return out
+
+
+#: What is taken of an error over a window: its RMS, its peak, the integral of |error|.
+_KINDS = {'rms': lambda t, x: rms(x), 'max': lambda t, x: peak(x), 'iae': iae}
+
+
+def _finite(log, column) -> np.ndarray:
+    x = np.asarray(log[column], dtype=float)
+    return x[np.isfinite(x)]
 
 
 def period_statistics(tick_ns, period_ns: int) -> dict:

@@ -1,78 +1,28 @@
-"""Markdown tables of a study: errors, inputs and final estimates of each run, and the claims."""
+"""
+The report of a run's bags, on any robot: what ``analyze`` and ``reproduce`` write.
+
+:func:`analyze_bags` reads the bags back into the offline log's columns (:mod:`.bag`),
+scores them as the robot's offline runs are (:mod:`.metrics`) and writes ``metrics.json``,
+``report.md`` (the study's tables and claims, :mod:`.study`) and the figures. On the SCARA
+the truth and the sets Omega come from the parameters the bags recorded, and the report says
+how the runs read the paper where it leaves a choice (:func:`interpretation`).
+"""
 
 from __future__ import annotations
 
-from typing import Iterable, Mapping
+import json
+from pathlib import Path
 
-from .claims import Claim
+from .bag import BagError, read_bag, robot_of
+from .robots import robot as robot_table
+from .study import (BASIS_TEXT, claims_list, errors_table, estimates_table, study_claims,
+                    study_markdown)
 
-__all__ = ['errors_table', 'estimates_table', 'claims_list', 'analyze_bags', 'interpretation',
-           'configs_from_metadata']
+__all__ = ['analyze_bags', 'interpretation', 'configs_from_metadata', 'MissingParameters',
+           'claims_decidable', 'REPRODUCTION_LAWS']
 
-RUN_ORDER = [(s, m) for s in ('s1', 's2') for m in ('arc', 'drc', 'ac')]
-
-
-def _runs(results: Mapping) -> list:
-    return [k for k in RUN_ORDER if k in results]
-
-
-def errors_table(results: Mapping[tuple[str, str], Mapping[str, float]]) -> str:
-    """RMS and max of e_p [mm] and e_f [N] over the whole run and its end, max |u_r| [N]."""
-    first = results[_runs(results)[0]]
-    full = f'0-{first["t_end"]:g}'
-    end = f'{first["final_from"]:g}-{first["t_end"]:g}'
-    cols = [f'{k} {e} {w}' for e in ('e_p', 'e_f') for w in (full, end) for k in ('RMS', 'max')]
-    head = ('| run | ' + ' | '.join(cols) + ' | max abs u_r1 | max abs u_r2 | max f_n '
-            '| chatter u_r1, u_r2 |\n|---|' + '---:|' * 12)
-    unit = ('| | mm | mm | mm | mm | N | N | N | N | N | N | N | RMS>50 Hz / peak |')
-    rows = [head, unit]
-    for key in _runs(results):
-        m = results[key]
-        cells = [f'{key[0].upper()} {key[1].upper()}']
-        for err, scale in (('e_p', 1e3), ('e_f', 1.0)):
-            for win in ('all', 'final'):
-                cells += [f'{m[f"rms_{err}_{win}"] * scale:.3g}',
-                          f'{m[f"max_{err}_{win}"] * scale:.3g}']
-        cells += [f'{m["max_u_r1"]:.4g}', f'{m["max_u_r2"]:.4g}', f'{m["max_f_n"]:.3g}',
-                  ', '.join('not measured' if m[f'chatter_{u}'] != m[f'chatter_{u}'] else
-                            f'{m[f"chatter_{u}"]:.2%}' for u in ('u_r1', 'u_r2'))]
-        rows.append('| ' + ' | '.join(cells) + ' |')
-    return '\n'.join(rows)
-
-
-def estimates_table(results: Mapping[tuple[str, str], Mapping[str, float]],
-                    truth: Mapping[str, float]) -> str:
-    """Tabulate the final estimates of each run against the true values."""
-    names = ('theta_hat', 'mu_hat', 'beta_hat1', 'beta_hat2', 'beta_hat3', 'vartheta_hat1',
-             'vartheta_hat2', 'vartheta_hat3')
-    labels = ('theta [mm/N]', 'mu', 'beta1', 'beta2', 'beta3', 'vartheta1', 'vartheta2',
-              'vartheta3')
-    scale = {'theta_hat': 1e3}
-    rows = ['| run | ' + ' | '.join(labels) + ' |', '|---|' + '---:|' * len(names)]
-    rows.append('| true | ' + ' | '.join(f'{truth[n] * scale.get(n, 1.0):.4g}' for n in names)
-                + ' |')
-    for key in _runs(results):
-        m = results[key]
-        rows.append(f'| {key[0].upper()} {key[1].upper()} | ' + ' | '.join(
-            f'{m[f"final_{n}"] * scale.get(n, 1.0):.4g}' for n in names) + ' |')
-    return '\n'.join(rows)
-
-
-def claims_list(claims: Iterable[Claim]) -> str:
-    """One line per claim: scenario, verdict, what it rests on, claim, evidence."""
-    lines = []
-    for c in claims:
-        verdict = 'confirmed' if c.confirmed else 'NOT confirmed'
-        lines.append(f'- {c.scenario.upper()}, **{verdict}** [{c.basis}]: {c.text} '
-                     f'({c.evidence})')
-    return '\n'.join(lines)
-
-
-BASIS_TEXT = """\
-[paper]: a statement of Section IV, decided by a plain comparison of the laws. [paper,
-threshold ours]: a statement of Section IV that needs a number to be decided; the number
-is this project's. [project]: an acceptance number of this project, not a claim of the
-paper."""
+#: The laws an arm's reproduction through the nodes runs (its nodes' modes).
+REPRODUCTION_LAWS = ('arc', 'drc', 'ac', 'hybrid', 'admittance')
 
 
 def interpretation(ctrl, plants, final_span: float | None = None) -> str:
@@ -125,12 +75,11 @@ class MissingParameters(ValueError):
 
 def configs_from_metadata(run_meta: dict):
     """
-    Return the ControllerConfig and PlantConfig of a run from its bag's parameters.
+    Return the ControllerConfig and PlantConfig of a SCARA run from its bag's parameters.
 
     Raises MissingParameters if a node's parameters were not recorded (the recorder could
     not read them: ``node.error``), rather than filling them with defaults.
     """
-    import json
     from ..core.params import ControllerConfig, PlantConfig, specs
 
     def node(prefix, cls):
@@ -146,11 +95,24 @@ def configs_from_metadata(run_meta: dict):
     return node('arc_controller', ControllerConfig), node('scara_sim', PlantConfig)
 
 
-def _truth_and_bounds(run_meta: dict):
-    """Truth and the sets Omega from a bag's recorded parameters."""
+def _scara_truth(bag) -> tuple:
+    """Return the SCARA's truth and sets Omega from a bag; (None, None) without them."""
     from .claims import estimate_bounds, true_estimates
-    ctrl, plant = configs_from_metadata(run_meta)
+    try:
+        ctrl, plant = configs_from_metadata(bag.run)
+    except MissingParameters:
+        return None, None
     return true_estimates(plant.beta, plant.k_e, plant.mu), estimate_bounds(ctrl)
+
+
+def _arm_truth(bag) -> tuple:
+    """Return an arm's truth from a bag's parameters (no sets Omega to score)."""
+    from .bag import arm_truth
+    return arm_truth(bag), None
+
+
+#: Each kind of robot's truth (and sets Omega) from a bag.
+_TRUTH = {'scara': _scara_truth, 'arm': _arm_truth}
 
 
 def claims_decidable(results: dict, truth, unverified: list) -> bool:
@@ -164,58 +126,89 @@ def claims_decidable(results: dict, truth, unverified: list) -> bool:
         (s, m) in results for s in ('s1', 's2') for m in ('arc', 'drc', 'ac'))
 
 
-def analyze_bags(paths, out_dir, title: str = 'Runs') -> dict:
+def analyze_bags(paths, out_dir, title: str = 'Runs', sensing: str = '') -> dict:
     """
-    Read bags, compute each run's metrics, write metrics.json, a markdown report and figures.
+    Read bags of one kind of robot, score each run, write metrics.json, a report and figures.
 
-    Runs are keyed by the (scenario, controller) of their metadata. With all six runs of
-    Section IV the report also decides each claim. Returns {'results', 'claims', 'figures',
-    'report'} and writes ``out_dir/metrics.json``, ``out_dir/report.md`` and PNGs.
+    Each run is read back into the offline log's columns (:func:`~.bag.run_columns`), keyed
+    by the (scenario, controller) of its metadata and scored as the robot's offline runs
+    are, with the truth (and on the SCARA the sets Omega) of the first bag that recorded its
+    parameters. The SCARA's report gives the paper's tables and, with all six runs of
+    Section IV, decides each claim; an arm's is its study's (``sensing``: a sentence on how
+    the runs sensed the force). Returns {'studies' (robot -> :class:`~.study.Study`),
+    'claims', 'figures', 'report', 'summary' (the report's tables and claims, what the
+    command line prints), 'held' (every claim decided held)} and writes
+    ``out_dir/metrics.json``, ``out_dir/report.md`` and PNGs.
     """
-    import json
-    from pathlib import Path
-    from .bag import read_bag, run_columns
-    from .claims import check_claims
-    from .metrics import run_metrics
+    from .bag import run_columns, run_meta, stop_reason
+    from .metrics import final_span_of, run_metrics
     from .plots import write_study_figures
+    from .study import Study
+    from ..core.simulate import Log
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    results, runs, notes, per_bag = {}, {}, [], {}
-    truth = bounds = None
-    configs, plants, unverified = None, {}, []
-    for path in paths:
-        bag = read_bag(path, topics=['/arc_controller/internals', '/joint_states'])
-        meta = bag.run
-        key = (meta.get('scenario', Path(path).stem), meta.get('controller', '?'))
-        cols = run_columns(bag)
-        if meta:
+    robots = [robot_of(read_bag(path, topics=())) for path in paths]   # the metadata alone
+    kinds = {robot_table(robot).family for robot in robots}
+    if len(kinds) > 1:
+        raise BagError('the bags mix SCARA and arm runs: analyze each kind apart')
+    kind = kinds.pop()
+    runs, truths = [], {}   # truths: robot -> (truth, bounds), the first bag's that has them
+    for path, robot in zip(paths, robots):
+        table = robot_table(robot)
+        bag = read_bag(path, topics=table.topics, in_file_order=table.in_file_order)
+        meta = run_meta(bag)
+        if truths.get(robot, (None,))[0] is None:
+            truths[robot] = _TRUTH[kind](bag)
+        truth, bounds = truths[robot]
+        columns = run_columns(bag)
+        metrics = run_metrics(columns, bounds=bounds, robot=robot,
+                              final_span=final_span_of(robot, meta['duration']))
+        runs.append((path, bag, (meta['scenario'], meta['controller']), metrics,
+                     Log(columns, {'robot': robot, 'stop': stop_reason(bag), 'bag': str(path),
+                                   'duration': meta['duration'], 'truth': truth})))
+    studies = {}
+    for _, _, key, metrics, log in runs:
+        robot = log.meta['robot']
+        study = studies.setdefault(robot, Study({}, truths[robot][0], truths[robot][1], {}))
+        study.results[key], study.logs[key] = metrics, log
+    figures = [p for robot, study in sorted(studies.items())
+               for p in write_study_figures({k: v.columns for k, v in study.logs.items()},
+                                            study.truth or {}, out, robot)]
+    done = _REPORTS[kind](runs, studies, title, sensing, figures)
+    (out / 'metrics.json').write_text(done.pop('metrics'))
+    (out / 'report.md').write_text(done['report'])
+    return {'studies': studies, 'figures': figures, **done}
+
+
+def _section_iv_report(runs, studies, title, sensing, figures) -> tuple:
+    """Return the SCARA's report of its bags: the paper's tables, claims and notes."""
+    from .claims import check_claims
+    study = studies['scara']
+    results, truth = study.results, study.truth
+    notes, unverified, configs, plants, per_bag = [], [], None, {}, {}
+    for path, bag, key, metrics, _ in runs:
+        name = Path(path).name
+        if bag.run:
             try:
-                ctrl, plant = configs_from_metadata(meta)
+                ctrl, plant = configs_from_metadata(bag.run)
             except MissingParameters as exc:   # what it ran with is unknown: no claims
-                notes.append(f'- {Path(path).name}: {exc}.')
-                unverified.append(Path(path).name)
+                notes.append(f'- {name}: {exc}.')
+                unverified.append(name)
             else:
                 plants[plant.scenario] = plant
-                if truth is None:
-                    truth, bounds = _truth_and_bounds(meta)
-                    configs = ctrl
-        m = run_metrics(cols, bounds=bounds)
-        results[key], runs[key] = m, cols
-        per_bag[Path(path).name] = {'scenario': key[0], 'controller': key[1],
-                                    'truncated': bag.truncated,
-                                    'messages': {t: bag.count(t) for t in bag.messages},
-                                    **m}
+                configs = ctrl if configs is None else configs
+        per_bag[name] = {'scenario': key[0], 'controller': key[1], 'truncated': bag.truncated,
+                         'messages': {t: bag.count(t) for t in bag.messages}, **metrics}
         if bag.truncated:
-            notes.append(f'- {Path(path).name} was cut short: read up to its last complete '
-                         f'chunk ({bag.count("/arc_controller/internals")} samples).')
-    (out / 'metrics.json').write_text(json.dumps(per_bag, indent=1, sort_keys=True))
+            notes.append(f'- {name} was cut short: read up to its last complete chunk '
+                         f'({bag.count("/arc_controller/internals")} samples).')
     parts = [f'# {title}', '', f'{len(per_bag)} bag(s): ' + ', '.join(sorted(per_bag)), '',
              '## Errors and inputs', '', errors_table(results)]
     if truth is not None:
         parts += ['', '## Final estimates', '', estimates_table(results, truth)]
     claims = []
     if claims_decidable(results, truth, unverified):
-        claims = check_claims(results, truth, bounds)
+        claims = check_claims(results, truth, study.bounds)
         n_ok = sum(c.confirmed for c in claims)
         parts += ['', f"## The paper's claims and the acceptance numbers: {n_ok} of "
                   f'{len(claims)} confirmed', '', BASIS_TEXT, '', claims_list(claims)]
@@ -226,8 +219,34 @@ def analyze_bags(paths, out_dir, title: str = 'Runs') -> dict:
         parts += ['', '## Interpretation choices', '', interpretation(configs, plants)]
     if notes:
         parts += ['', '## Notes', ''] + notes
-    figures = write_study_figures(runs, truth or {}, out)
     parts += ['', '## Figures', ''] + [f'![{p.stem}]({p.name})' for p in figures]
     report = '\n'.join(parts) + '\n'
-    (out / 'report.md').write_text(report)
-    return {'results': results, 'claims': claims, 'figures': figures, 'report': report}
+    return {'report': report, 'summary': report.split('## Interpretation choices')[0].rstrip(),
+            'metrics': json.dumps(per_bag, indent=1, sort_keys=True), 'claims': claims,
+            'held': bool(claims) and all(c.confirmed for c in claims)}
+
+
+def _arm_report(runs, studies, title, sensing, figures) -> tuple:
+    """Return an arm's report of its bags: its study's tables and claims."""
+    from .metrics import final_span_of
+    duration = max(log.meta['duration'] for *_, log in runs)
+    intro = (f'{title}. Lock-step runs of the arm sim and the arm controller as separate '
+             f'ROS processes, {duration:g} s each, recorded to MCAP and scored from the '
+             f'bags by the plant\'s truth (/arm_sim/truth); "final" = the last '
+             f'{final_span_of(next(iter(studies)), duration):g} s. {sensing}')
+    text, held = study_markdown(studies, duration, intro=intro, tuning_note=False)
+    report = f'# {title}\n\n{text}\n\nFigures: ' + ', '.join(
+        f'[{p.name}]({p.name})' for p in figures) + '\n'
+    records = {}
+    for _, _, key, metrics, log in runs:
+        records['/'.join((log.meta['robot'], *key))] = {
+            **metrics, 'stop_reason': log.meta['stop'], 'truth': log.meta['truth'],
+            'bag': log.meta['bag']}
+    return {'report': report, 'summary': report.split('Figures:')[0].rstrip(),
+            'metrics': json.dumps(records, indent=1, default=str),
+            'claims': study_claims(studies), 'held': held}
+
+
+#: Each kind of robot's report of its bags: report.md and its summary, metrics.json, the
+#: claims and whether they held.
+_REPORTS = {'scara': _section_iv_report, 'arm': _arm_report}

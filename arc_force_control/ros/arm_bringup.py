@@ -304,9 +304,9 @@ def reproduce_arm(robot: str, out: str | Path, duration: float = 10.0, jobs: int
     a1 and a2 with ARC, DRC, AC and the two baselines, each a lock-step run recorded to
     ``out/<robot>_<scenario>_<law>.mcap`` (``controller_params``, ``sim_params``: the nodes'
     parameters changed in every run), then scored from the bags
-    (:func:`~arc_force_control.analysis.arm_report.analyze_arm_bags`, whose dict it returns).
+    (:func:`~arc_force_control.analysis.report.analyze_bags`, whose dict it returns).
     """
-    from ..analysis.arm_report import analyze_arm_bags, REPRODUCTION_LAWS
+    from ..analysis.report import analyze_bags, REPRODUCTION_LAWS
     out = Path(out)
     runs = [(scenario, law) for scenario in ('a1', 'a2') for law in REPRODUCTION_LAWS]
     bags = [out / f'{robot}_{scenario}_{law}.mcap' for scenario, law in runs]
@@ -318,8 +318,8 @@ def reproduce_arm(robot: str, out: str | Path, duration: float = 10.0, jobs: int
     run_arm_many(specs, jobs, progress)
     if progress:
         progress('analyzing the bags')
-    return analyze_arm_bags(bags, out, f'The law on the {robot.upper()} through the ROS nodes',
-                            sensing='The controller senses the force as on a real arm: the '
-                            'wrist F/T wrench, tared in free air at the start posture, '
-                            f'low-passed at {REPRODUCTION_LOWPASS:g} Hz. ARC, DRC and AC run '
-                            'the reference gains, hybrid and admittance their tuned ones.')
+    return analyze_bags(bags, out, f'The law on the {robot.upper()} through the ROS nodes',
+                        sensing='The controller senses the force as on a real arm: the '
+                        'wrist F/T wrench, tared in free air at the start posture, '
+                        f'low-passed at {REPRODUCTION_LOWPASS:g} Hz. ARC, DRC and AC run '
+                        'the reference gains, hybrid and admittance their tuned ones.')

@@ -1,0 +1,105 @@
+"""
+What tells the robots apart in the analysis, as data: one table per kind of robot.
+
+One code path serves every robot; what differs between Section IV's SCARA and the arms (the
+UR5e and the Panda share a table) is held here: the scenarios, the laws a study compares
+(label -> controller mode, whether it runs its tuned gains), the tracking errors the
+metrics score and their names (the paper's e_p and e_f; the path, orientation and force
+errors from an arm's truth), what else a run is scored by, and what of a bag it is read from.
+"""
+
+from __future__ import annotations
+
+from collections import namedtuple
+from dataclasses import dataclass
+import math
+from typing import Mapping
+
+__all__ = ['Signal', 'Estimate', 'Robot', 'ROBOTS', 'SCARA', 'ARM', 'robot', 'LABELS',
+           'FINAL_SPAN', 'SCARA_ESTIMATES']
+
+#: Seconds at the end of a run over which the final errors are taken (8-10 s of 10 s).
+FINAL_SPAN = 2.0
+#: Each law label's name in tables and legends.
+LABELS = {'arc': 'ARC', 'drc': 'DRC', 'ac': 'AC', 'arc_tuned': 'ARC, tuned', 'hybrid': 'hybrid',
+          'admittance': 'admittance'}
+
+#: A tracking error: ``rms_<key>_<window>``, ``max_...``, of ``column`` times ``scale``.
+Signal = namedtuple('Signal', 'key column scale', defaults=(1.0,))
+#: A reported estimate: ``final_<key>``, the last finite value of ``column`` (or its inverse).
+Estimate = namedtuple('Estimate', 'key column inverse', defaults=(False,))
+
+
+@dataclass(frozen=True)
+class Robot:
+    """
+    One kind of robot as the analysis sees it.
+
+    ``study_laws``: label -> (mode, tuned gains), in table order. ``kinds``:
+    what is taken of each error over each window; ``extras``: the metric groups scored
+    besides the errors, the contact, the inputs' peaks (columns ``<inputs>1``, ...) and the
+    estimates (:func:`~.metrics.run_metrics`). ``flag``: the type a yes/no metric is written
+    as (the SCARA's metrics are all floats). ``topics``: what a run is scored from in its
+    bag; ``in_file_order``: read them as written (keyed by stamp). ``final_share``: the final
+    window is the last FINAL_SPAN s, at most this share of the run.
+    """
+
+    family: str
+    scenarios: tuple
+    study_laws: Mapping[str, tuple]
+    errors: tuple
+    windows: tuple
+    kinds: tuple
+    extras: frozenset
+    inputs: str
+    estimates: tuple
+    flag: type
+    topics: tuple
+    in_file_order: bool
+    final_share: float
+
+
+#: The paper's eight estimates: theta = 1/k_e, beta, mu, vartheta = k_e beta.
+SCARA_ESTIMATES = ('theta_hat', 'beta_hat1', 'beta_hat2', 'beta_hat3', 'mu_hat',
+                   'vartheta_hat1', 'vartheta_hat2', 'vartheta_hat3')
+
+SCARA = Robot(
+    family='scara', scenarios=('s1', 's2'),
+    study_laws={m: (m, False) for m in ('arc', 'drc', 'ac')},
+    errors=(Signal('e_p', 'e_p'), Signal('e_f', 'e_f')), windows=('all', 'final', 'first'),
+    kinds=('rms', 'max', 'iae'), extras=frozenset({'law_samples', 'chatter', 'ranges'}),
+    inputs='u_r', estimates=tuple(Estimate(n, n) for n in SCARA_ESTIMATES), flag=float,
+    topics=('/arc_controller/internals', '/joint_states'), in_file_order=False,
+    final_share=math.inf)
+
+#: The arm study's laws: ARC, DRC and AC on the reference gains, beside them ARC and the two
+#: baselines on the gains the one tuning procedure chose for each.
+ARM_LAWS = {'arc': ('arc', False), 'drc': ('drc', False), 'ac': ('ac', False),
+            'arc_tuned': ('arc', True), 'hybrid': ('hybrid', True),
+            'admittance': ('admittance', True)}
+
+ARM = Robot(
+    family='arm', scenarios=('a1', 'a2'), study_laws=ARM_LAWS,
+    errors=(Signal('path_mm', 'path_error', 1e3),
+            Signal('orientation_deg', 'orientation_error', 180.0 / math.pi),
+            Signal('e_f', 'e_f')),
+    windows=('all', 'final'), kinds=('rms', 'max'), extras=frozenset({'status'}),
+    inputs='tau',
+    # the first adapted parameter is the payload's mass when the payload is what is unknown
+    estimates=(Estimate('theta_hat', 'theta_hat'), Estimate('k_e_hat', 'theta_hat', True),
+               Estimate('mu_hat', 'mu_hat'), Estimate('mass_hat', 'beta_hat1')),
+    flag=bool,
+    topics=('/arc_controller/internals', '/arm_sim/truth', '/effort_controller/commands',
+            '/diagnostics'),
+    in_file_order=True, final_share=0.5)
+
+#: Every robot the package runs, by name.
+ROBOTS = {'scara': SCARA, 'ur5e': ARM, 'panda': ARM}
+
+
+def robot(name: str) -> Robot:
+    """Return the table of the robot ``name``; ValueError for a robot the package lacks."""
+    try:
+        return ROBOTS[name]
+    except KeyError:
+        raise ValueError(f'robot {name!r} is not one of {", ".join(ROBOTS)}') from None
