@@ -529,31 +529,38 @@ def cmd_study(args: argparse.Namespace) -> int:
     return 0 if (ok or not args.check) else 1
 
 
-def cmd_arm_tune(args: argparse.Namespace) -> int:
-    from .analysis.arm_tuning import (arm_tuning_markdown, TUNED_LAWS, tune_arm,
-                                      write_arm_gains)
+def cmd_tune(args: argparse.Namespace) -> int:
+    """``tune`` (and ``arm-tune``): every law's gains on each robot, by the one procedure."""
+    from .analysis.tuning import spaces, tune, tuning_markdown, write_gains
+    arms = _one_family(args.robot, 'tune')
+    laws = args.controller
+    for robot in args.robot:
+        wrong = sorted(set(laws or ()) - set(spaces(robot)))
+        if wrong:
+            raise ConfigError(f'tune --robot {" ".join(args.robot)}: the arms tune '
+                              f'{", ".join(spaces(robot))} (DRC and AC run ARC\'s gains), not '
+                              f'{", ".join(wrong)}')
+    out = args.out or ('runs/arm_tune' if arms else 'runs/tune')
     t0 = time.perf_counter()
     results = {}
     for robot in args.robot:
-        for law in args.law or TUNED_LAWS:
-            results[robot, law] = tune_arm(
-                robot, law, args.out, workers=args.workers,
-                progress=(lambda s: print(f'[{time.perf_counter() - t0:6.1f} s] {s}',
-                                          file=sys.stderr)) if args.verbose else None)
+        for law in [m for m in spaces(robot) if m in (laws or spaces(robot))]:
+            results[robot, law] = tune(law, out, args.workers, progress=not args.quiet,
+                                       robot=robot)
             best, _, cands = results[robot, law]
             print(f'[{time.perf_counter() - t0:6.1f} s] {robot} {law}: candidate '
                   f'{best["candidate"]}, passed {best["passed"]}/{best["cases"]}, worst '
                   f'{best["worst"]:.3f}', file=sys.stderr)
             if args.write_gains:
-                path = write_arm_gains(robot, law, cands[best['candidate']])
-                print(f'  written to {path}', file=sys.stderr)
-    text = arm_tuning_markdown(results)
-    print(text)
+                path = write_gains(law, cands[best['candidate']], robot=robot)
+                print(f'  gains written to {path}', file=sys.stderr)
+    text = tuning_markdown(results)
+    print(text.rstrip('\n'))
     if args.markdown:
         Path(args.markdown).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.markdown).write_text(text + '\n')
+        Path(args.markdown).write_text(text)
         print(f'written to {args.markdown}', file=sys.stderr)
-    # as tune on the SCARA: 1 if a chosen candidate does not pass every case
+    # 1 if a chosen candidate does not pass every case
     return 0 if all(b['passed'] == b['cases'] for b, _, _ in results.values()) else 1
 
 
@@ -573,13 +580,13 @@ def cmd_demos(args: argparse.Namespace) -> int:
 def cmd_sweep(args: argparse.Namespace) -> int:
     from .analysis.sweep import load_spec, run_sweep
     from .analysis.sweep_report import write_report
+    from .analysis.robots import robot as robot_table
     path = args.spec
     if path is None:   # the robot's default spec
-        name = 'default.yaml' if args.robot in (None, 'scara') else 'arm.yaml'
-        path = str(config_dir() / 'sweeps' / name)
+        path = str(config_dir() / 'sweeps' / robot_table(args.robot or 'scara').sweep_spec)
     spec = load_spec(path)
     if args.robot is not None and args.robot != spec.robot:
-        if (args.robot == 'scara') != (spec.robot == 'scara'):
+        if robot_table(args.robot).family != robot_table(spec.robot).family:
             raise ConfigError(f'sweep --robot {args.robot}: {path} is a sweep of the '
                               f"{spec.robot}'s parameters; give a spec of the "
                               f"{'SCARA' if args.robot == 'scara' else 'arms'} (config/sweeps/)")
@@ -600,8 +607,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         return 130
     wall = time.perf_counter() - t0
     names = [a.name for a in spec.axes]
-    if spec.robot != 'scara':   # the arm's report: failures and errors per law
-        from .analysis.arm_sweep import arm_sweep_markdown
+    if robot_table(spec.robot).family == 'arm':   # the arm's report: failures per law
+        from .analysis.sweep_report import arm_sweep_markdown
         report = Path(args.report) if args.report else out / 'report.md'
         report.parent.mkdir(parents=True, exist_ok=True)
         report.write_text(arm_sweep_markdown(rows, f'Sweep {spec.name}', spec.controllers))
@@ -622,37 +629,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                               report=args.report, figures=args.figures)
         print(f'report: {report}')
     return 0
-
-
-def cmd_tune(args: argparse.Namespace) -> int:
-    if _one_family(args.robot, 'tune'):
-        from .analysis.arm_tuning import TUNED_LAWS
-        wrong = sorted(set(args.controller or ()) - set(TUNED_LAWS))
-        if wrong:
-            raise ConfigError(f'tune --robot {" ".join(args.robot)}: the arms tune '
-                              f'{", ".join(TUNED_LAWS)} (DRC and AC run ARC\'s gains), not '
-                              f'{", ".join(wrong)}')
-        args.law = args.controller
-        args.out = args.out or 'runs/arm_tune'
-        args.workers = args.workers or os.cpu_count() or 1
-        args.verbose = False   # a line per law and arm, as with arm-tune
-        return cmd_arm_tune(args)
-    args.out = args.out or 'runs/tune'
-    from .analysis.tuning import SPACES, tune, tuning_markdown, write_gains
-    results = {}
-    for mode in [m for m in SPACES if m in (args.controller or SPACES)]:
-        best, summary, cands = tune(mode, args.out, args.workers, progress=not args.quiet)
-        results[mode] = (best, summary, cands)
-        if args.write_gains:
-            path = write_gains(mode, cands[best['candidate']])
-            print(f'{mode}: gains written to {path}', file=sys.stderr)
-    text = tuning_markdown(results)
-    print(text)
-    if args.markdown:
-        Path(args.markdown).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.markdown).write_text(text)
-        print(f'written to {args.markdown}', file=sys.stderr)
-    return 0 if all(b['passed'] == b['cases'] for b, _, _ in results.values()) else 1
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -817,15 +793,16 @@ def build_parser() -> argparse.ArgumentParser:
     at.add_argument('--robot', nargs='+', choices=ROBOTS[1:], default=list(ROBOTS[1:]),
                     help='the arms to tune on (default both)')
     at.add_argument('--law', nargs='+', choices=('arc', 'hybrid', 'admittance'),
-                    help='the laws to tune (default all three)')
+                    dest='controller', help='the laws to tune (default all three)')
     at.add_argument('--out', default='runs/arm_tune', metavar='DIR',
                     help="folder of the cases' results (default runs/arm_tune; resumable)")
     at.add_argument('--workers', type=int, default=2, help='processes (default 2)')
     at.add_argument('--markdown', metavar='FILE.md', help='also write the report to FILE.md')
     at.add_argument('--write-gains', action='store_true',
                     help='write each choice to config/arms/tuned/<robot>_<law>.yaml')
-    at.add_argument('--verbose', action='store_true', help='print every case')
-    at.set_defaults(func=cmd_arm_tune)
+    at.add_argument('--verbose', action='store_false', dest='quiet',
+                    help='show the progress of the cases')
+    at.set_defaults(func=cmd_tune)
 
     dm = sub.add_parser('demos', help='offline runs of what a real arm needs: approach, '
                                       'references, gain change, force low-pass',

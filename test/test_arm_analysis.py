@@ -10,12 +10,11 @@ import math
 import subprocess
 import sys
 
-from arc_force_control.analysis.arm_tuning import (arm_gains, ARM_INCUMBENTS, arm_score,
-                                                   ARM_SPACES)
 from arc_force_control.analysis.claims import arm_claims
 from arc_force_control.analysis.metrics import run_metrics
 from arc_force_control.analysis.study import Study, study_markdown
-from arc_force_control.analysis.tuning import candidates, refine
+from arc_force_control.analysis.tuning import (ARM_INCUMBENTS, ARM_SPACES, candidates, gains,
+                                               refine, score)
 from arc_force_control.core.simulate import Log
 import numpy as np
 import pytest
@@ -95,20 +94,25 @@ def test_the_claims_hold_and_fail_as_the_numbers_say():
 
 
 def test_the_tuning_resolves_its_conveniences_and_draws_in_its_ranges():
-    g = arm_gains({'compensator_omega': 30.0, 'motion_omega': 20.0, 'admittance_omega': 5.0,
-                   'd1': 10.0})
-    assert g == {'c_p': 900.0, 'd_p': 60.0, 'motion_kp': 400.0, 'motion_kd': 40.0,
-                 'admittance_kp': 25.0, 'admittance_kd': 10.0, 'd1': 10.0}
+    g = gains('arc', {**ARM_INCUMBENTS['arc'], 'compensator_omega': 30.0}, 'ur5e')
+    assert g == {'d1': 10.0, 'd2': 0.01, 'omega_z': 40.0, 'omega_rs': 100.0, 'a_p': 0.0,
+                 'b_p': 1.0, 'c_p': 900.0, 'd_p': 60.0, 'phi_z': 1500.0}
+    assert gains('hybrid', {**ARM_INCUMBENTS['hybrid'], 'motion_omega': 20.0}, 'panda') == {
+        'motion_kp': 400.0, 'motion_kd': 40.0, 'hybrid_force_kp': 1.0, 'hybrid_force_ki': 40.0,
+        'hybrid_normal_damping': 60.0}
+    assert gains('admittance', {**ARM_INCUMBENTS['admittance'], 'admittance_omega': 5.0},
+                 'ur5e')['admittance_kd'] == 10.0
     for law, space in ARM_SPACES.items():
-        cands = candidates(law, 16, 2026, space, ARM_INCUMBENTS[law], 10)
+        cands = candidates(law, 16, 2026, robot='ur5e')
         assert cands[0] == ARM_INCUMBENTS[law] and len(cands) == 17
-        for c in cands[1:] + refine(law, cands[3], 8, 2026, space, 10):
+        for c in cands[1:] + refine(law, cands[3], 8, 2026, robot='ur5e'):
             for k, r in space.items():
                 assert r.lo * (1 - 1e-3) <= c[k] <= r.hi * (1 + 1e-3), (law, k, c[k])
-        # the same seed draws the same points (the tuning is reproducible)
-        assert candidates(law, 16, 2026, space, ARM_INCUMBENTS[law], 10) == cands
-    assert arm_score({'rms_path_mm_all': 1.0, 'rms_orientation_deg_all': 0.5,
-                      'rms_e_f_all': 2.0}) == 3.5
+        # the same seed draws the same points (the tuning is reproducible), each arm its own
+        assert candidates(law, 16, 2026, robot='ur5e') == cands
+        assert candidates(law, 16, 2026, robot='panda')[1:] != cands[1:]
+    assert score({'rms_path_mm': 1.0, 'rms_orientation_deg': 0.5, 'rms_e_f': 2.0},
+                 'panda') == 3.5
 
 
 def _cli(*args):

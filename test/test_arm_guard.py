@@ -302,12 +302,12 @@ def test_no_false_trip_under_the_tuning_s_worst_sensing(robot):
     The tuned ARC under the tuning's hardest case: no guard refuses, no stop, no fault.
 
     a2 with the force two samples late, the command one sample late, 1 N of noise and a 1 N
-    bias per axis (:data:`~arc_force_control.analysis.arm_tuning.ARM_PROFILE`), 4 s.
+    bias per axis (:data:`~arc_force_control.analysis.tuning.ARM_PROFILE`), 4 s.
     """
-    from arc_force_control.analysis.arm_tuning import ARM_PROFILE, profile_sensor
+    from arc_force_control.analysis.tuning import ARM_PROFILE, profile_sensor
     from arc_force_control.core.arm_simulate import simulate_arm
     j = ARM_PROFILE.index(('a2', 2, 1))
-    log = simulate_arm(robot, 'a2', 'arc', 4.0, tuned=True, sensor=profile_sensor(j))
+    log = simulate_arm(robot, 'a2', 'arc', 4.0, tuned=True, sensor=profile_sensor(j, robot))
     c = log.meta['counters']
     assert (c['rejected_inputs'], c['stops'], c['output_faults']) == (0, 0, 0), log.meta['stop']
     assert np.all(log['f_n'] < 0.0)

@@ -117,8 +117,8 @@ def test_an_arm_bag_replays_on_its_topics(tmp_path):
 
 def test_a_sweep_on_an_arm(tmp_path):
     """A small arm sweep: its rows, what is inside the law's sets, resume, the rerun command."""
-    from arc_force_control.analysis.arm_sweep import arm_sweep_markdown
     from arc_force_control.analysis.sweep import run_sweep, spec_from_dict
+    from arc_force_control.analysis.sweep_report import arm_sweep_markdown
     spec = spec_from_dict({'name': 'arm test', 'robot': 'ur5e', 'duration': 1.0,
                            'controllers': ['arc', 'hybrid'], 'design': 'grid',
                            'axes': {'k_e': [2000.0, 8000.0]}})

@@ -75,26 +75,18 @@ def test_every_verb_on(robot, tmp_path):
     assert study.returncode in (0, 1) and 'claim' in study.stdout.lower(), study.stderr[-2000:]
 
 
-@pytest.mark.parametrize('robots, procedure', [(['scara'], 'tune'),
-                                               (['ur5e'], 'tune_arm'),
-                                               (['ur5e', 'panda'], 'tune_arm')])
-def test_tune_takes_each_robot_to_its_procedure(robots, procedure, monkeypatch, tmp_path):
+@pytest.mark.parametrize('robots', [['scara'], ['ur5e'], ['ur5e', 'panda']])
+def test_tune_takes_each_robot_to_its_procedure(robots, monkeypatch, tmp_path):
     """The budget runs for hours: here the dispatch, with the options the user gave."""
-    from arc_force_control.analysis import arm_tuning, tuning
+    from arc_force_control.analysis import tuning
     calls = []
     best = {'candidate': 0, 'passed': 1, 'cases': 1, 'worst': 0.5}
 
-    def fake_tune(mode, out, workers, progress=True):
-        calls.append(('tune', mode, str(out), workers))
-        return best, {}, [{}]
-
-    def fake_tune_arm(robot, law, out, workers=2, progress=None):
-        calls.append(('tune_arm', robot, law, str(out), workers))
+    def fake_tune(mode, out, workers, progress=True, robot='scara'):
+        calls.append((robot, mode, str(out), workers))
         return best, {}, [{}]
     monkeypatch.setattr(tuning, 'tune', fake_tune)
     monkeypatch.setattr(tuning, 'tuning_markdown', lambda results: 'report')
-    monkeypatch.setattr(arm_tuning, 'tune_arm', fake_tune_arm)
-    monkeypatch.setattr(arm_tuning, 'arm_tuning_markdown', lambda results: 'report')
     code = cli.main(['tune', '--robot', *robots, '--controller', 'hybrid',
                      '--out', str(tmp_path), '--workers', '3'])
     assert code == 0
@@ -102,10 +94,7 @@ def test_tune_takes_each_robot_to_its_procedure(robots, procedure, monkeypatch, 
     assert cli.main(['tune', '--robot', *robots, '--controller', 'hybrid',
                      '--out', str(tmp_path), '--workers', '3']) == 1
     calls = calls[:len(calls) // 2]
-    if procedure == 'tune':
-        assert calls == [('tune', 'hybrid', str(tmp_path), 3)]
-    else:
-        assert calls == [('tune_arm', r, 'hybrid', str(tmp_path), 3) for r in robots]
+    assert calls == [(r, 'hybrid', str(tmp_path), 3) for r in robots]
 
 
 def test_study_takes_the_arms_to_their_study(monkeypatch):

@@ -12,22 +12,22 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..core.params import config_dir, ConfigError, CONTROLLER_NODE, MODES, read_params_files
+from .robots import SCARA
+from ..core.params import config_dir, ConfigError, CONTROLLER_NODE, read_params_files
 
 __all__ = ['LAWS', 'PAPER_GAINS', 'law_mode', 'law_gains', 'tuned_file']
 
 #: ARC with the paper's gains, beside the tuned laws (one per mode).
 PAPER_GAINS = 'arc_paper'
-LAWS = ('arc', PAPER_GAINS, 'drc', 'ac', 'hybrid', 'admittance')
+#: The SCARA's sweep labels (:mod:`.robots`): each mode on its tuned gains, and arc_paper.
+LAWS = tuple(SCARA.sweep_laws)
 
 
 def law_mode(label: str) -> str:
     """Return the controller mode a law label runs (``arc_paper`` -> ``arc``)."""
-    if label == PAPER_GAINS:
-        return 'arc'
-    if label not in MODES:
+    if label not in SCARA.sweep_laws:
         raise ConfigError(f'law {label!r}: not one of {", ".join(LAWS)}')
-    return label
+    return SCARA.sweep_laws[label][0]
 
 
 def tuned_file(mode: str) -> Path:
@@ -43,7 +43,7 @@ def law_gains(label: str) -> dict:
     parameters; a law without one is an error that says how to make it.
     """
     mode = law_mode(label)
-    if label == PAPER_GAINS:
+    if not SCARA.sweep_laws[label][1]:   # the paper's gains: the package's defaults
         return {}
     path = tuned_file(mode)
     if not path.is_file():

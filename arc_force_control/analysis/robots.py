@@ -2,8 +2,8 @@
 What tells the robots apart in the analysis, as data: one table per kind of robot.
 
 One code path serves every robot; what differs between Section IV's SCARA and the arms (the
-UR5e and the Panda share a table) is held here: the scenarios, the laws a study compares
-(label -> controller mode, whether it runs its tuned gains), the tracking errors the
+UR5e and the Panda share a table) is held here: the scenarios, the laws a study and a sweep
+compare (label -> controller mode, whether it runs its tuned gains), the tracking errors the
 metrics score and their names (the paper's e_p and e_f; the path, orientation and force
 errors from an arm's truth), what else a run is scored by, and what of a bag it is read from.
 """
@@ -35,18 +35,20 @@ class Robot:
     """
     One kind of robot as the analysis sees it.
 
-    ``study_laws``: label -> (mode, tuned gains), in table order. ``kinds``:
+    ``study_laws``, ``sweep_laws``: label -> (mode, tuned gains), in table order. ``kinds``:
     what is taken of each error over each window; ``extras``: the metric groups scored
     besides the errors, the contact, the inputs' peaks (columns ``<inputs>1``, ...) and the
     estimates (:func:`~.metrics.run_metrics`). ``flag``: the type a yes/no metric is written
     as (the SCARA's metrics are all floats). ``topics``: what a run is scored from in its
     bag; ``in_file_order``: read them as written (keyed by stamp). ``final_share``: the final
-    window is the last FINAL_SPAN s, at most this share of the run.
+    window is the last FINAL_SPAN s, at most this share of the run. ``force_axes``: the
+    components of the force sensor's bias. ``sweep_spec``: the default spec (config/sweeps/).
     """
 
     family: str
     scenarios: tuple
     study_laws: Mapping[str, tuple]
+    sweep_laws: Mapping[str, tuple]
     errors: tuple
     windows: tuple
     kinds: tuple
@@ -57,6 +59,8 @@ class Robot:
     topics: tuple
     in_file_order: bool
     final_share: float
+    force_axes: int
+    sweep_spec: str
 
 
 #: The paper's eight estimates: theta = 1/k_e, beta, mu, vartheta = k_e beta.
@@ -66,11 +70,15 @@ SCARA_ESTIMATES = ('theta_hat', 'beta_hat1', 'beta_hat2', 'beta_hat3', 'mu_hat',
 SCARA = Robot(
     family='scara', scenarios=('s1', 's2'),
     study_laws={m: (m, False) for m in ('arc', 'drc', 'ac')},
+    # ARC, DRC, AC and the baselines on their tuned gains; arc_paper: ARC on Section IV's
+    sweep_laws={'arc': ('arc', True), 'arc_paper': ('arc', False), 'drc': ('drc', True),
+                'ac': ('ac', True), 'hybrid': ('hybrid', True),
+                'admittance': ('admittance', True)},
     errors=(Signal('e_p', 'e_p'), Signal('e_f', 'e_f')), windows=('all', 'final', 'first'),
     kinds=('rms', 'max', 'iae'), extras=frozenset({'law_samples', 'chatter', 'ranges'}),
     inputs='u_r', estimates=tuple(Estimate(n, n) for n in SCARA_ESTIMATES), flag=float,
     topics=('/arc_controller/internals', '/joint_states'), in_file_order=False,
-    final_share=math.inf)
+    final_share=math.inf, force_axes=2, sweep_spec='default.yaml')
 
 #: The arm study's laws: ARC, DRC and AC on the reference gains, beside them ARC and the two
 #: baselines on the gains the one tuning procedure chose for each.
@@ -79,7 +87,7 @@ ARM_LAWS = {'arc': ('arc', False), 'drc': ('drc', False), 'ac': ('ac', False),
             'admittance': ('admittance', True)}
 
 ARM = Robot(
-    family='arm', scenarios=('a1', 'a2'), study_laws=ARM_LAWS,
+    family='arm', scenarios=('a1', 'a2'), study_laws=ARM_LAWS, sweep_laws=ARM_LAWS,
     errors=(Signal('path_mm', 'path_error', 1e3),
             Signal('orientation_deg', 'orientation_error', 180.0 / math.pi),
             Signal('e_f', 'e_f')),
@@ -91,7 +99,7 @@ ARM = Robot(
     flag=bool,
     topics=('/arc_controller/internals', '/arm_sim/truth', '/effort_controller/commands',
             '/diagnostics'),
-    in_file_order=True, final_share=0.5)
+    in_file_order=True, final_share=0.5, force_axes=3, sweep_spec='arm.yaml')
 
 #: Every robot the package runs, by name.
 ROBOTS = {'scara': SCARA, 'ur5e': ARM, 'panda': ARM}

@@ -20,6 +20,11 @@ tuned gains, or ``arc_paper``. Each case is resolved to plain ``--set`` values, 
 gains included, so every row of the results carries the command that reruns it alone
 (:func:`case_command`).
 
+A spec with ``robot: ur5e`` (or ``panda``) runs its cases through the arm's offline loop:
+an axis is any parameter ``simulate --robot`` takes with ``--set`` or the controller's
+``force_lowpass``, the controllers are the arm study's labels (:mod:`.robots`), and each row
+is scored by the plant's truth under the SCARA's column names where they mean the same.
+
 Cases run on a local process pool (all cores by default) or on a Dask distributed cluster;
 each result row is appended to the CSV as it finishes, so an interrupted sweep resumes
 where it stopped: cases whose ``case_id`` is already in the file are not run again. A case
@@ -28,6 +33,7 @@ is a pure function of its spec, so a row is the same whichever worker ran it.
 
 from __future__ import annotations
 
+from collections import namedtuple
 from concurrent.futures import as_completed, ProcessPoolExecutor
 import csv
 from dataclasses import dataclass, field
@@ -44,11 +50,13 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 import yaml
 
-from .laws import law_gains, law_mode, LAWS
+from .laws import law_gains
+from .robots import robot as robot_table, ROBOTS
 from ..core.params import ConfigError
 
 __all__ = ['SweepSpec', 'Axis', 'load_spec', 'make_cases', 'run_case', 'run_sweep',
-           'run_cases', 'read_results', 'case_command', 'RESULT_COLUMNS']
+           'run_cases', 'read_results', 'case_command', 'RESULT_COLUMNS',
+           'ARM_RESULT_COLUMNS', 'result_columns']
 
 #: The result table's columns after the case's own values (one per axis), in order.
 RESULT_COLUMNS = (
@@ -59,6 +67,14 @@ RESULT_COLUMNS = (
     'certificate_held', 'certificate_exceeded', 'certificate_first', 'infeasible_why',
     'outside_why', 'wall', 'overrides', 'command',
 )
+#: An arm's result columns after the case's own values.
+ARM_RESULT_COLUMNS = (
+    'case_id', 'index', 'controller', 'robot', 'scenario', 'duration', 'inside', 'failed',
+    'contact_kept', 'failed_at', 'rms_path_mm_final', 'rms_orientation_deg_final',
+    'rms_path_mm', 'rms_orientation_deg', 'rms_e_f', 'rms_e_f_final', 'max_e_f',
+    'max_path_mm', 'max_tau', 'saturated', 'refused', 'output_faults', 'stops',
+    'stop_reason', 'certificate_held', 'certificate_exceeded', 'certificate_first',
+    'outside_why', 'wall', 'overrides', 'command')
 #: Section IV's K_z and K_rs, which k_z_scale and k_rs_scale multiply.
 PAPER_K_Z, PAPER_K_RS = (200.0, 400.0), (600.0, 600.0)
 SPECIAL_AXES = ('beta_scale', 'force_bias', 'motion_omega', 'admittance_omega',
@@ -80,12 +96,15 @@ class Axis:
 
     def sample(self, u: float) -> Any:
         """Map u in [0, 1) to the axis (Latin hypercube)."""
-        lo, hi = self.range
-        if self.scale == 'log':
-            x = math.exp(math.log(lo) + u * (math.log(hi) - math.log(lo)))
-        else:
-            x = lo + u * (hi - lo)
+        x = scaled(*self.range, u, self.scale)
         return int(round(x)) if self.integer else float(x)
+
+
+def scaled(lo: float, hi: float, u: float, scale: str = 'linear') -> float:
+    """Map u in [0, 1) to [lo, hi), in equal steps of x (linear) or of log x (log)."""
+    if scale == 'log':
+        return math.exp(math.log(lo) + u * (math.log(hi) - math.log(lo)))
+    return lo + u * (hi - lo)
 
 
 @dataclass(frozen=True)
@@ -94,7 +113,7 @@ class SweepSpec:
 
     name: str = 'sweep'
     scenario: str = 's1'
-    #: scara (Section IV's simulate), or ur5e / panda (:mod:`.arm_sweep`)
+    #: scara (Section IV's simulate), or ur5e / panda (the arm's offline loop)
     robot: str = 'scara'
     duration: float = 4.0
     controllers: tuple = ('arc', 'drc', 'ac', 'hybrid', 'admittance')
@@ -132,11 +151,10 @@ def spec_from_dict(raw: dict, where: str = 'sweep spec') -> SweepSpec:
     if design not in ('grid', 'lhs'):
         _reject(f'{where}: design', f'{design!r} is not grid or lhs')
     robot = str(raw.get('robot', 'scara'))
-    from .arm_sweep import ARM_SWEEP_LAWS
-    from ..core.arm_params import ARM_ROBOTS
-    if robot not in ('scara', *ARM_ROBOTS):
-        _reject(f'{where}: robot', f'{robot!r} is not scara or one of {", ".join(ARM_ROBOTS)}')
-    laws = LAWS if robot == 'scara' else tuple(ARM_SWEEP_LAWS)
+    if robot not in ROBOTS:
+        arms = [r for r in ROBOTS if r != 'scara']
+        _reject(f'{where}: robot', f'{robot!r} is not scara or one of {", ".join(arms)}')
+    laws = tuple(robot_table(robot).sweep_laws)
     controllers = tuple(raw.get('controllers', SweepSpec.controllers))
     bad = [c for c in controllers if c not in laws]
     if not controllers or bad:
@@ -172,7 +190,7 @@ def spec_from_dict(raw: dict, where: str = 'sweep spec') -> SweepSpec:
     if heatmap and (len(heatmap) != 2 or any(h not in names for h in heatmap)):
         _reject(f'{where}: heatmap', f'{list(heatmap)} must name two of the axes '
                 f'({", ".join(names)})')
-    scenario = str(raw.get('scenario', 's1' if robot == 'scara' else 'a1'))
+    scenario = str(raw.get('scenario', robot_table(robot).scenarios[0]))
     spec = SweepSpec(str(raw.get('name', 'sweep')), scenario, robot, float(duration),
                      controllers, design, int(cases), int(raw.get('seed', 0)), tuple(axes),
                      dict(raw.get('fixed') or {}), heatmap)
@@ -186,40 +204,80 @@ def spec_from_dict(raw: dict, where: str = 'sweep spec') -> SweepSpec:
 
 
 def _check_name(name: str, where: str, robot: str = 'scara') -> None:
-    from ..core.loading import split_overrides
     if name == 'controller':
         return
-    if robot != 'scara':
-        from .arm_sweep import check_arm_axis
-        if not check_arm_axis(name):
-            _reject(f'{where}: axes.{name}', 'not a parameter of the arm, the law, the plant, '
-                    "the sensors, the safety layer or the controller node's force_lowpass")
-        return
+    cases = _CASES[robot_table(robot).family]
+    if not cases.axis(name):
+        _reject(f'{where}: axes.{name}', cases.not_an_axis)
+
+
+def _scara_axis(name: str) -> bool:
+    """Return whether ``name`` is a parameter (or a convenience) a SCARA case can set."""
+    from ..core.loading import split_overrides
     if name in SPECIAL_AXES:
-        return
+        return True
     try:
         split_overrides({name: 0})
     except ConfigError:
-        _reject(f'{where}: axes.{name}', 'not a parameter of the plant, the sensors, the '
-                'controller or the safety layer')
+        return False
+    return True
+
+
+#: Parameters of the arm's controller node the offline loop models too.
+ARM_NODE_AXES = ('force_lowpass',)
+
+
+def _arm_axis(name: str) -> bool:
+    """Return whether ``name`` is a parameter an arm case can set."""
+    from ..core.arm_params import ArmConfig, ArmControllerConfig, ArmPlantConfig, ArmSensorConfig
+    from ..core.params import SafetyConfig, specs
+    return name in ARM_NODE_AXES or any(name in specs(c) for c in (
+        ArmConfig, ArmControllerConfig, ArmPlantConfig, ArmSensorConfig, SafetyConfig))
 
 
 def _validate(case: dict, where: str) -> None:
-    from ..core.loading import GUARD_SECTIONS, load_run, load_section, load_sensor
-    if case.get('robot', 'scara') != 'scara':
-        from .arm_sweep import validate_arm_case
-        try:
-            validate_arm_case(case)
-        except ConfigError as exc:
-            _reject(where, f'a case is not a valid configuration: {exc}')
-        return
     try:
-        load_run(case['scenario'], case['mode'], (), case['overrides'])
-        for section in GUARD_SECTIONS:
-            load_section(section, (), case['overrides'])
-        load_sensor((), case['overrides'])
+        _CASES[robot_table(case['robot']).family].validate(case)
     except ConfigError as exc:
         _reject(where, f'a case is not a valid configuration: {exc}')
+
+
+def _validate_scara(case: dict) -> None:
+    """Raise ConfigError with the reason if ``case`` is not a valid SCARA configuration."""
+    from ..core.loading import GUARD_SECTIONS, load_run, load_section, load_sensor
+    load_run(case['scenario'], case['mode'], (), case['overrides'])
+    for section in GUARD_SECTIONS:
+        load_section(section, (), case['overrides'])
+    load_sensor((), case['overrides'])
+
+
+def _split_arm(overrides: dict) -> tuple[dict, dict, dict, dict, float]:
+    """Split an arm case's values into (law, plant, sensor, safety, force_lowpass)."""
+    from ..core.arm_params import split_plant_overrides
+    over = dict(overrides)
+    lowpass = float(over.pop('force_lowpass', 0.0))
+    law, plant, sensor, safety = split_plant_overrides(over)
+    return law, plant, sensor, safety, lowpass
+
+
+def _validate_arm(case: dict) -> None:
+    """Raise ConfigError with the reason if ``case`` is not a valid arm configuration."""
+    from ..core.arm_params import ArmSensorConfig, load_arm_config, load_arm_plant_config
+    from ..core.params import SafetyConfig
+    law, plant, sensor, safety, lowpass = _split_arm(case['overrides'])
+    arm, _ = load_arm_config(case['robot'], overrides=law)
+    load_arm_plant_config(case['scenario'], plant, case['robot']).joint_values(len(arm.home))
+    ArmSensorConfig.from_params(sensor)
+    SafetyConfig.from_params(safety)
+    if lowpass < 0.0:
+        raise ConfigError(f'force_lowpass = {lowpass!r} must be >= 0')
+
+
+#: The conveniences that set a loop critically damped: (k_p, k_d, what else they fix). ARC's
+#: motion compensator (29) as in Section IV (A_p = 0, B_p = 1), each baseline's PD loop.
+CRITICAL = {'compensator_omega': ('c_p', 'd_p', {'a_p': 0.0, 'b_p': 1.0}),
+            'motion_omega': ('motion_kp', 'motion_kd', {}),
+            'admittance_omega': ('admittance_kp', 'admittance_kd', {})}
 
 
 def _resolve(values: dict, scenario: str) -> dict:
@@ -230,22 +288,41 @@ def _resolve(values: dict, scenario: str) -> dict:
             base = PAPER_K_Z if name == 'k_z_scale' else PAPER_K_RS
             out[name[:-6]] = [float(b) * float(v) for b in base]
             continue
-        if name == 'compensator_omega':  # (29) critically damped, as in Section IV
-            out.update(a_p=0.0, b_p=1.0, c_p=float(v) ** 2, d_p=2.0 * float(v))
-            continue
-        if name == 'beta_scale':
+        if name in CRITICAL:   # a PD loop critically damped: k_p = omega^2, k_d = 2 omega
+            kp, kd, fixed = CRITICAL[name]
+            out.update(fixed)
+            out[kp], out[kd] = float(v) ** 2, 2.0 * float(v)
+        elif name == 'beta_scale':
             from ..core.params import load_plant_config
             beta = load_plant_config(scenario)[1].beta
             out['beta'] = [float(b) * float(v) for b in beta]
-        elif name == 'motion_omega':  # the hybrid law's PD loop, critically damped
-            out['motion_kp'], out['motion_kd'] = float(v) ** 2, 2.0 * float(v)
-        elif name == 'admittance_omega':  # the admittance law's PD loop, likewise
-            out['admittance_kp'], out['admittance_kd'] = float(v) ** 2, 2.0 * float(v)
         elif name == 'force_bias' and not isinstance(v, (list, tuple)):
             out['force_bias'] = [float(v), float(v)]
         else:
             out[name] = v
     return out
+
+
+def _scara_overrides(label: str, tuned: bool, values: dict, scenario: str
+                     ) -> tuple[dict, bool]:
+    """Return a SCARA case's ``--set`` values: the law's tuned gains, then the case's."""
+    return {**law_gains(label), **_resolve(values, scenario)}, False
+
+
+def _arm_overrides(label: str, tuned: bool, values: dict, scenario: str
+                   ) -> tuple[dict, bool]:
+    """Return an arm case's ``--set`` values (lists for tuples); tuned gains load in the run."""
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in values.items()}, tuned
+
+
+def new_case(robot: str, controller: str, mode: str, scenario: str, duration: float,
+             values: dict, overrides: dict, tuned: bool = False, index: int = 0) -> dict:
+    """Return a case: what it runs (``tuned``: the law loads its tuned gains), and its id."""
+    case = {'index': index, 'controller': controller, 'mode': mode, 'robot': robot,
+            'tuned': tuned, 'scenario': scenario, 'duration': duration,
+            'values': dict(values), 'overrides': overrides}
+    case['case_id'] = case_id(case)
+    return case
 
 
 def make_cases(spec: SweepSpec) -> list[dict]:
@@ -259,25 +336,18 @@ def make_cases(spec: SweepSpec) -> list[dict]:
         n = spec.cases
         u = {a.name: (rng.permutation(n) + rng.random(n)) / n for a in spec.axes}
         points = [{a.name: a.sample(float(u[a.name][i])) for a in spec.axes} for i in range(n)]
+    table = robot_table(spec.robot)
     cases = []
     for point in points:
         controllers = ([point.pop('controller')] if 'controller' in point
                        else list(spec.controllers))
         for ctl in controllers:
-            if spec.robot == 'scara':
-                overrides = {**law_gains(ctl),
-                             **_resolve({**spec.fixed, **point}, spec.scenario)}
-                mode = law_mode(ctl)
-            else:
-                from .arm_sweep import arm_overrides, ARM_SWEEP_LAWS
-                overrides, mode = arm_overrides({**spec.fixed, **point}), ARM_SWEEP_LAWS[ctl][0]
-            case = {'index': len(cases), 'controller': ctl, 'mode': mode,
-                    'scenario': spec.scenario, 'duration': spec.duration,
-                    'values': dict(point), 'overrides': overrides}
-            if spec.robot != 'scara':
-                case['robot'] = spec.robot
-            case['case_id'] = case_id(case)
-            cases.append(case)
+            mode, tuned = table.sweep_laws[ctl]
+            overrides, tuned = _CASES[table.family].overrides(ctl, tuned,
+                                                              {**spec.fixed, **point},
+                                                              spec.scenario)
+            cases.append(new_case(spec.robot, ctl, mode, spec.scenario, spec.duration, point,
+                                  overrides, tuned, len(cases)))
     return cases
 
 
@@ -285,13 +355,12 @@ def case_id(case: dict) -> str:
     """
     Return a stable id of what a case runs and of what runs it.
 
-    The controller, scenario, duration and overrides, and :func:`code_fingerprint`: a
-    resumed sweep reruns every case once the code or the configuration files changed.
+    The controller, scenario, duration, overrides, robot and whether it loads tuned gains,
+    and :func:`code_fingerprint`: a resumed sweep reruns every case once the code or the
+    configuration files changed.
     """
     key = [case['controller'], case['scenario'], case['duration'], case['overrides'],
-           code_fingerprint()]
-    if case.get('robot', 'scara') != 'scara':   # the SCARA's ids stay what they were
-        key.append(case['robot'])
+           code_fingerprint(), case['robot'], case['tuned']]
     key = json.dumps(key, sort_keys=True)
     return hashlib.sha1(key.encode()).hexdigest()[:12]
 
@@ -320,26 +389,44 @@ def code_fingerprint() -> str:
 
 def case_command(case: dict) -> str:
     """Return the command that reruns ``case`` alone and prints its metrics."""
-    if case.get('robot', 'scara') != 'scara':
-        from .arm_sweep import arm_case_command
-        return arm_case_command(case)
     sets = ' '.join(f"--set {k}={json.dumps(v).replace(' ', '')}"
                     for k, v in sorted(case['overrides'].items()))
-    return (f'arc-force-control simulate --scenario {case["scenario"]} --controller '
-            f'{case["mode"]} --duration {case["duration"]:g} {sets}').strip()
+    robot = '' if case['robot'] == 'scara' else f' --robot {case["robot"]}'  # the default
+    return (f'arc-force-control simulate{robot} --scenario {case["scenario"]} --controller '
+            f'{case["mode"]} --duration {case["duration"]:g}'
+            f'{" --tuned-gains" if case["tuned"] else ""} {sets}').strip()
 
 
 def run_case(case: dict) -> dict:
-    """Run one case offline and return its result row (see RESULT_COLUMNS)."""
-    if case.get('robot', 'scara') != 'scara':
-        from .arm_sweep import run_arm_case
-        return run_arm_case(case)
+    """Run one case offline and return its result row (its robot's :data:`COLUMNS`)."""
+    t0 = time.perf_counter()
+    row = _CASES[robot_table(case['robot']).family].scores(case)
+    return {**case['values'], **row,
+            'case_id': case['case_id'], 'index': case['index'], 'controller': case['controller'],
+            'robot': case['robot'], 'scenario': case['scenario'], 'duration': case['duration'],
+            'wall': time.perf_counter() - t0,
+            'overrides': json.dumps(case['overrides'], sort_keys=True),
+            'command': case_command(case)}
+
+
+def _first(t: np.ndarray, when: np.ndarray) -> float:
+    """Return the time of the first sample where ``when`` holds; NaN if none does."""
+    return float(t[np.argmax(when)]) if when.any() else math.nan
+
+
+def _counted(counters: dict) -> dict:
+    """Return the safety layer's counts of a run: refused inputs, output faults, stops."""
+    return {'refused': counters['rejected_inputs'], 'output_faults': counters['output_faults'],
+            'stops': counters['stops']}
+
+
+def _scara_scores(case: dict) -> dict:
+    """Run a SCARA case and score it from the plant's truth and the safety layer's counts."""
     from ..core.loading import load_run, load_safety, load_section, load_sensor
     from ..core.params import ApproachConfig, ScaraLimitsConfig
     from ..core.simulate import simulate
     from .feasibility import assumptions, feasibility
     from .metrics import chattering_ratio, peak, rms
-    t0 = time.perf_counter()
     over = case['overrides']
     geometry, plant, ctrl = load_run(case['scenario'], case['mode'], (), over)
     safety = load_safety((), over)
@@ -361,16 +448,12 @@ def run_case(case: dict) -> dict:
     # with the safe command of an output fault (NaN: never)
     finite_cmd = np.isfinite(log['cmd1']) & np.isfinite(log['cmd2'])
     bad = off | (np.asarray(log['stop']) == 1.0) | ~finite_cmd
-    failed_at = min(float(t[np.argmax(bad)]) if bad.any() else math.inf,
-                    log.meta['first_output_fault'] if counters['output_faults'] else math.inf)
-    failed_at = failed_at if math.isfinite(failed_at) else math.nan
+    failed_at = float(np.fmin(_first(t, bad), log.meta['first_output_fault']
+                              if counters['output_faults'] else math.nan))
     tripped = np.asarray(log['certificate']) == 0.0
     infeasible = feasibility(geometry, plant, ctrl, limits, case['duration'])
     outside = assumptions(plant, ctrl)
-    row = {
-        **case['values'],
-        'case_id': case['case_id'], 'index': case['index'], 'controller': case['controller'],
-        'scenario': case['scenario'], 'duration': case['duration'],
+    return {
         'feasible': int(not infeasible), 'inside': int(not outside),
         'failed': int(lost > 0 or counters['output_faults'] > 0 or counters['stops'] > 0
                       or not finite),
@@ -383,19 +466,93 @@ def run_case(case: dict) -> dict:
         'max_tau1': peak(log['cmd1']), 'max_tau2': peak(log['cmd2']),
         'chatter': max(chattering_ratio(np.nan_to_num(log['u_r1']), T),
                        chattering_ratio(np.nan_to_num(log['u_r2']), T)),
-        'saturated': counters['saturated'], 'refused': counters['rejected_inputs'],
-        'output_faults': counters['output_faults'], 'stops': counters['stops'],
+        'saturated': counters['saturated'], **_counted(counters),
         'failed_at': failed_at,
         # Theorem 1's online check on the law's own V (arc and drc only; NaN otherwise)
         'certificate_held': (float(counters['certificate_exceeded'] == 0)
                              if np.any(np.isfinite(log['V_bound'])) else math.nan),
         'certificate_exceeded': counters['certificate_exceeded'],
-        'certificate_first': float(t[np.argmax(tripped)]) if tripped.any() else math.nan,
+        'certificate_first': _first(t, tripped),
         'infeasible_why': infeasible, 'outside_why': outside,
-        'wall': time.perf_counter() - t0,
-        'overrides': json.dumps(over, sort_keys=True), 'command': case_command(case),
     }
-    return row
+
+
+def _arm_outside(case: dict) -> str:
+    """Return which of the arm law's sets the case's plant lies outside ('' if none)."""
+    from ..core.arm_params import load_arm_config, load_arm_plant_config
+    law, plant_over, _, _, _ = _split_arm(case['overrides'])
+    arm, ctrl = load_arm_config(case['robot'], overrides=law)
+    plant = load_arm_plant_config(case['scenario'], plant_over, case['robot'])
+    why = []
+    if not ctrl.theta_min <= 1.0 / plant.k_e <= ctrl.theta_max:
+        why.append(f'k_e = {plant.k_e:g} outside [{1 / ctrl.theta_max:g}, '
+                   f'{1 / ctrl.theta_min:g}]')
+    if not ctrl.mu_min <= plant.mu <= ctrl.mu_max:
+        why.append(f'mu = {plant.mu:g} outside [{ctrl.mu_min:g}, {ctrl.mu_max:g}]')
+    if not arm.payload_mass_min <= plant.payload_mass <= arm.payload_mass_max:
+        why.append(f'payload mass {plant.payload_mass:g} kg outside '
+                   f'[{arm.payload_mass_min:g}, {arm.payload_mass_max:g}]')
+    return '; '.join(why)
+
+
+def _arm_scores(case: dict) -> dict:
+    """
+    Run an arm case and score it from the plant's truth (:func:`~.metrics.run_metrics`).
+
+    A run the numbers break (a singular matrix, an overflow) failed: its errors are NaN.
+    """
+    from ..core.arm_simulate import simulate_arm
+    from .metrics import final_span_of, run_metrics
+    law, plant, sensor, safety, lowpass = _split_arm(case['overrides'])
+    outside = _arm_outside(case)
+    try:
+        log = simulate_arm(case['robot'], case['scenario'], case['mode'], case['duration'],
+                           law, plant, tuned=case['tuned'], sensor=sensor, safety=safety,
+                           force_lowpass=lowpass)
+    except (FloatingPointError, np.linalg.LinAlgError, ZeroDivisionError) as exc:
+        return {'inside': int(not outside), 'failed': 1, 'saturated': 0,
+                'rms_path_mm': math.nan, 'rms_orientation_deg': math.nan,
+                'rms_e_f': math.nan, 'stop_reason': f'{type(exc).__name__}: {exc}'[:200],
+                'outside_why': outside}
+    c = log.columns
+    m = run_metrics(c, robot=case['robot'],
+                    final_span=final_span_of(case['robot'], case['duration']))
+    t = np.asarray(c['t'])
+    off = np.asarray(c['f_n']) >= 0.0
+    bad = off | (np.asarray(c['stop']) > 0.0) | (np.asarray(c['fault']) > 0.0)
+    tripped = np.nan_to_num(np.asarray(c['certificate_exceeded'])) > 0.0
+    return {
+        'inside': int(not outside), 'failed': int(not m['ran_through']),
+        'contact_kept': int(m['contact_kept']),
+        'failed_at': _first(t, bad),
+        'rms_path_mm_final': m['rms_path_mm_final'],
+        'rms_orientation_deg_final': m['rms_orientation_deg_final'],
+        'rms_path_mm': m['rms_path_mm_all'], 'rms_orientation_deg': m['rms_orientation_deg_all'],
+        'rms_e_f': m['rms_e_f_all'], 'rms_e_f_final': m['rms_e_f_final'],
+        'max_e_f': m['max_e_f_all'], 'max_path_mm': m['max_path_mm_all'],
+        'max_tau': max(v for k, v in m.items() if k.startswith('max_tau')),
+        'saturated': m['saturated'], **_counted(log.meta['counters']),
+        'stop_reason': log.meta.get('stop', ''),
+        'certificate_held': (float(m.get('certificate_exceeded', 0) == 0)
+                             if np.any(np.isfinite(np.asarray(c['V_bound']))) else math.nan),
+        'certificate_exceeded': m.get('certificate_exceeded', 0),
+        'certificate_first': _first(t, tripped),
+        'outside_why': outside,
+    }
+
+
+#: What a case is on each kind of robot: which names are axes (and what the others are not),
+#: how a case is validated, how its values become overrides (and whether the run loads the
+#: law's tuned gains: the SCARA's are resolved into the overrides), how it is run and scored,
+#: and the columns of its row.
+_Cases = namedtuple('_Cases', 'axis not_an_axis validate overrides scores columns')
+_CASES = {
+    'scara': _Cases(_scara_axis, 'not a parameter of the plant, the sensors, the controller or '
+                    'the safety layer', _validate_scara, _scara_overrides, _scara_scores,
+                    RESULT_COLUMNS),
+    'arm': _Cases(_arm_axis, 'not a parameter of the arm, the law, the plant, the sensors, the '
+                  "safety layer or the controller node's force_lowpass", _validate_arm,
+                  _arm_overrides, _arm_scores, ARM_RESULT_COLUMNS)}
 
 
 def read_results(path: str | Path) -> list[dict]:
@@ -419,12 +576,14 @@ def _number(v: str) -> Any:
         return v
 
 
+def result_columns(robot: str) -> tuple:
+    """Return the result columns of a case of ``robot``, after the case's own values."""
+    return _CASES[robot_table(robot).family].columns
+
+
 def _columns(spec: SweepSpec) -> list[str]:
-    if spec.robot != 'scara':
-        from .arm_sweep import ARM_RESULT_COLUMNS
-        return [a.name for a in spec.axes if a.name not in ARM_RESULT_COLUMNS] + list(
-            ARM_RESULT_COLUMNS)
-    return [a.name for a in spec.axes if a.name not in RESULT_COLUMNS] + list(RESULT_COLUMNS)
+    own = result_columns(spec.robot)
+    return [a.name for a in spec.axes if a.name not in own] + list(own)
 
 
 def run_sweep(spec: SweepSpec, out: str | Path, workers: int | None = None,

@@ -10,7 +10,9 @@ arm, or the run is not finite. Cases whose task the arm cannot do
 failure; the rates are given inside and outside the law's own assumptions, each with its
 95 % Wilson interval, and the median force errors with a 95 % bootstrap interval. For the
 laws with Theorem 1's online check, the report measures its power: the share of failed cases
-it flagged before they failed, and its trips on cases that did not fail.
+it flagged before they failed, and its trips on cases that did not fail. An arm's sweep has
+its own report (:func:`arm_sweep_markdown`): failures and final errors per law, inside and
+outside the law's sets.
 """
 
 from __future__ import annotations
@@ -25,7 +27,7 @@ import numpy as np
 
 __all__ = ['write_report', 'bin_edges', 'failure_table', 'wilson', 'split_table',
            'bootstrap_median', 'certificate_table', 'delay_table', 'gains_table',
-           'mcnemar', 'paired_table', 'conditions_table']
+           'mcnemar', 'paired_table', 'conditions_table', 'arm_sweep_markdown']
 
 BINS = 5
 #: Resamples of the bootstrap intervals (seeded: a report is reproducible).
@@ -513,3 +515,48 @@ def _error_range(grids: dict) -> tuple[float, float]:
         return 0.01, 1.0
     lo, hi = float(vals.min()), float(vals.max())
     return lo, max(hi, lo * 1.01)
+
+
+def _median(values) -> str:
+    v = [x for x in values if isinstance(x, (int, float)) and math.isfinite(x)]
+    return f'{float(np.median(v)):.3g}' if v else '-'
+
+
+def arm_sweep_markdown(rows: Sequence[dict], title: str, controllers: Sequence[str]) -> str:
+    """Return an arm sweep's report: failures and final errors per law, inside and outside."""
+    lines = [f'# {title}', '',
+             f'{len(rows)} cases on the {rows[0]["robot"].upper() if rows else "arm"}, scored '
+             "by the plant's truth. A case fails when the tool leaves the surface on any "
+             'sample, the safe command goes out, or the safety layer stops the arm. Inside: '
+             "the plant's k_e, mu and payload mass lie in the law's sets. Errors are the RMS "
+             'over the final span of the cases that ran through.', '',
+             '| law | cases | failed | failed inside | failed outside | path [mm] | '
+             'orientation [deg] | force [N] | certificate held (ARC, DRC) |',
+             '| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |']
+    for law in controllers:
+        mine = [r for r in rows if r['controller'] == law]
+        if not mine:
+            continue
+        inside = [r for r in mine if r['inside']]
+        outside = [r for r in mine if not r['inside']]
+        kept = [r for r in mine if not r['failed']]
+        held = [r['certificate_held'] for r in mine
+                if isinstance(r['certificate_held'], (int, float))
+                and math.isfinite(r['certificate_held'])]
+        lines.append(
+            f'| {law} | {len(mine)} | {sum(r["failed"] for r in mine):.0f} | '
+            f'{sum(r["failed"] for r in inside):.0f} of {len(inside)} | '
+            f'{sum(r["failed"] for r in outside):.0f} of {len(outside)} | '
+            f'{_median(r["rms_path_mm_final"] for r in kept)} | '
+            f'{_median(r["rms_orientation_deg_final"] for r in kept)} | '
+            f'{_median(r["rms_e_f_final"] for r in kept)} | '
+            f'{f"{sum(held):.0f} of {len(held)}" if held else "-"} |')
+    failed = [r for r in rows if r['failed']]
+    if failed:
+        lines += ['', 'Why the failed cases failed (the first of each law):', '']
+        for law in controllers:
+            first = next((r for r in failed if r['controller'] == law), None)
+            if first is not None:
+                why = first.get('stop_reason') or 'contact lost or a fault'
+                lines.append(f'- {law}: `{first["command"]}`: {why}')
+    return '\n'.join(lines) + '\n'

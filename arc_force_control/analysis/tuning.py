@@ -22,6 +22,12 @@ tuned gains at once.
 The profile is the nominal plant (k_e 4000 N/m, the true robot, mu 0.3) under varied sensing:
 the laws that adapt meet other plants better than the fixed-gain ones, and the sweeps, not
 the tuning, measure that.
+
+On an arm the procedure is the same, its data the arm's: ARC (whose gains DRC and AC run)
+and the two baselines search :data:`ARM_SPACES` from :data:`ARM_INCUMBENTS` (the hand choice
+of ``config/arms/law.yaml``) over the same profile on a1 and a2, scored by ``RMS path [mm]
++ RMS orientation [deg] + RMS e_f [N]``; the choice goes to
+``config/arms/tuned/<robot>_<law>.yaml``.
 """
 
 from __future__ import annotations
@@ -29,18 +35,21 @@ from __future__ import annotations
 from dataclasses import dataclass
 import math
 from pathlib import Path
-from typing import Sequence
+from typing import Callable, Sequence
 
 import numpy as np
 import yaml
 
 from .laws import tuned_file
-from .sweep import _resolve, case_id, RESULT_COLUMNS, run_cases
+from .robots import robot as robot_table
+from .sweep import _resolve, new_case, result_columns, run_cases, scaled
 from ..core.params import CONTROLLER_NODE, node_key
 
-__all__ = ['SPACES', 'PROFILE', 'BUDGET', 'GLOBAL', 'LOCAL', 'INCUMBENTS', 'Range',
-           'candidates', 'refine', 'profile_cases', 'evaluate', 'choose', 'tune',
-           'tuning_markdown', 'write_gains', 'score', 'format_gain']
+__all__ = ['SPACES', 'ARM_SPACES', 'PROFILE', 'ARM_PROFILE', 'BUDGET', 'GLOBAL', 'LOCAL',
+           'INCUMBENTS', 'ARM_INCUMBENTS', 'Range', 'candidates', 'refine', 'profile_cases',
+           'profile_sensor', 'sensing_profile', 'spaces', 'evaluate', 'choose', 'tune',
+           'tuning_markdown', 'write_gains', 'score', 'format_gain',
+           'gains', 'tuned_path']
 
 
 @dataclass(frozen=True)
@@ -54,9 +63,7 @@ class Range:
 
     def sample(self, u: float) -> float:
         """Map u in [0, 1) to the range."""
-        if self.scale == 'log':
-            return math.exp(math.log(self.lo) + u * (math.log(self.hi) - math.log(self.lo)))
-        return self.lo + u * (self.hi - self.lo)
+        return scaled(self.lo, self.hi, u, self.scale)
 
 
 _ARC = {
@@ -109,6 +116,44 @@ SPACES: dict[str, dict[str, Range]] = {
     },
 }
 
+_OMEGA = Range(5.0, 200.0, 'a critically damped loop, k_p = omega^2, k_d = 2 omega [rad/s]: '
+               'omega T from 0.01 to 0.4 at T = 2 ms; the path moves at 1 rad/s')
+#: The gains each law searches on an arm (ARC's are DRC's and AC's too).
+ARM_SPACES: dict[str, dict[str, Range]] = {
+    'arc': {
+        'd1': Range(0.5, 50.0, 'D_1 of (16) [1/s]: from a quarter of the 0.5 Hz force '
+                    'reference to far above it'),
+        'd2': Range(0.002, 0.05, 'D_2 of (21) [m/(N s)]: the force loop at k_e D_2, 1 to '
+                    '250 1/s over the set of k_e'),
+        'omega_z': Range(5.0, 200.0, "K_z = omega_z M_r0 [1/s]: the backstepping loop's "
+                         'bandwidth on the nominal inertia'),
+        'omega_rs': Range(5.0, 300.0, "K_rs = omega_rs M_r0 [1/s]: the robust term's slope "
+                          'inside its boundary layer'),
+        'compensator_omega': Range(5.0, 60.0, 'the motion compensator (29) critically '
+                                   'damped, C_p = omega^2, D_p = 2 omega [rad/s]'),
+        'phi_z': Range(300.0, 12000.0, 'phi_z of the boundary layer [N m/s]'),
+    },
+    'hybrid': {
+        'motion_omega': _OMEGA,
+        'hybrid_force_kp': Range(0.1, 20.0, 'proportional force gain [N/N]'),
+        'hybrid_force_ki': Range(1.0, 1000.0, 'integral force gain [1/s]'),
+        'hybrid_normal_damping': Range(5.0, 500.0, 'normal velocity damping [1/s]: the tool '
+                                       'bounces on 500-5000 N/m at about 10-50 rad/s'),
+    },
+    'admittance': {
+        'admittance_omega': _OMEGA,
+        'admittance_mass': Range(0.05, 10.0, 'the virtual mass m_a [kg]'),
+        'admittance_damping': Range(5.0, 1000.0, 'the virtual damping d_a [N s/m]: critical '
+                                    'damping 2 sqrt(k_e m_a) is 16 to 450 N s/m'),
+    },
+}
+
+
+def spaces(robot: str = 'scara') -> dict[str, dict[str, Range]]:
+    """Return the laws ``robot`` tunes and the gains each searches."""
+    return _procedure(robot).spaces
+
+
 #: Candidates per law besides its incumbent: a Latin hypercube over the ranges, then as many
 #: again as LOCAL around the best of it (a box of LOCAL_SPAN of each range on either side).
 GLOBAL, LOCAL = 16, 8
@@ -117,8 +162,16 @@ LOCAL_SPAN = 0.15
 SEED = 2026
 DURATION = 4.0
 NOISE, BIAS = 1.0, 1.0   # [N] of the profile's force sensor
-#: The sensing profile every candidate runs: (scenario, force delay, command delay).
-PROFILE = tuple((s, fd, cd) for s in ('s1', 's2') for cd in (0, 1) for fd in (0, 1, 2))
+
+
+def sensing_profile(robot: str = 'scara') -> tuple:
+    """Return the sensing profile every candidate runs: (scenario, force delay, command delay)."""
+    return tuple((s, fd, cd) for s in robot_table(robot).scenarios for cd in (0, 1)
+                 for fd in (0, 1, 2))
+
+
+PROFILE = sensing_profile('scara')
+ARM_PROFILE = sensing_profile('ur5e')
 
 
 #: Each law's incumbent, as values of its space. ARC, DRC, AC: Section IV's gains (D_1 = 10,
@@ -134,40 +187,52 @@ INCUMBENTS = {
 }
 
 
-def incumbent(mode: str) -> dict:
-    """Return the law's incumbent gains as values of its space (see INCUMBENTS)."""
-    both = {**INCUMBENTS['paper'], **INCUMBENTS['exact_sensor']}
-    return {k: both[k] for k in SPACES[mode]}
+#: An arm's incumbents: config/arms/law.yaml's values as points of each space.
+ARM_INCUMBENTS = {
+    'arc': {'d1': 10.0, 'd2': 0.01, 'omega_z': 40.0, 'omega_rs': 100.0,
+            'compensator_omega': 30.0, 'phi_z': 1500.0},
+    'hybrid': {'motion_omega': 20.0, 'hybrid_force_kp': 1.0, 'hybrid_force_ki': 40.0,
+               'hybrid_normal_damping': 60.0},
+    'admittance': {'admittance_omega': 50.0, 'admittance_mass': 1.0,
+                   'admittance_damping': 100.0},
+}
+
+
+def incumbent(mode: str, robot: str = 'scara') -> dict:
+    """Return the law's incumbent gains on ``robot`` as values of its space."""
+    return dict(_procedure(robot).incumbents[mode])
+
+
+#: Each robot's first random stream: a law's is this plus its place among the robot's laws.
+_STREAMS = {'scara': 0, 'ur5e': 10, 'panda': 13}
+
+
+def _stream_of(mode: str, robot: str) -> int:
+    """Return the index of the law's random stream on ``robot``: each its own."""
+    return _STREAMS[robot] + list(spaces(robot)).index(mode)
 
 
 def candidates(mode: str, budget: int = GLOBAL, seed: int = SEED,
-               space: dict | None = None, first: dict | None = None,
-               key: int | None = None) -> list[dict]:
-    """
-    Return the incumbent and ``budget`` Latin-hypercube points over the law's space.
-
-    ``space``, ``first`` and ``key`` (the random stream's index) default to the SCARA's
-    :data:`SPACES`, :func:`incumbent` and the law's place in SPACES; the arms pass theirs.
-    """
-    space = SPACES[mode] if space is None else space
-    rng = np.random.default_rng([seed, list(SPACES).index(mode) if key is None else key])
+               robot: str = 'scara') -> list[dict]:
+    """Return the incumbent and ``budget`` Latin-hypercube points over the law's space."""
+    space = spaces(robot)[mode]
+    rng = np.random.default_rng([seed, _stream_of(mode, robot)])
     u = {k: (rng.permutation(budget) + rng.random(budget)) / budget for k in space}
     drawn = [{k: float(f'{r.sample(float(u[k][i])):.4g}') for k, r in space.items()}
              for i in range(budget)]
-    return [incumbent(mode) if first is None else dict(first)] + drawn
+    return [incumbent(mode, robot)] + drawn
 
 
 def refine(mode: str, best: dict, budget: int = LOCAL, seed: int = SEED,
-           space: dict | None = None, key: int | None = None) -> list[dict]:
+           robot: str = 'scara') -> list[dict]:
     """
     Return ``budget`` Latin-hypercube points in a box around ``best``, inside the ranges.
 
     The box spans LOCAL_SPAN of each range (in its own scale) on either side of the best,
-    shifted inward where it would leave the range. ``space`` and ``key`` as in
-    :func:`candidates`.
+    shifted inward where it would leave the range.
     """
-    space = SPACES[mode] if space is None else space
-    rng = np.random.default_rng([seed, list(SPACES).index(mode) if key is None else key, 1])
+    space = spaces(robot)[mode]
+    rng = np.random.default_rng([seed, _stream_of(mode, robot), 1])
     u = {k: (rng.permutation(budget) + rng.random(budget)) / budget for k in space}
     out = [{} for _ in range(budget)]
     for k, r in space.items():
@@ -182,20 +247,25 @@ def refine(mode: str, best: dict, budget: int = LOCAL, seed: int = SEED,
     return out
 
 
-def profile_cases(mode: str, cands: Sequence[dict], duration: float = DURATION) -> list[dict]:
-    """Return every candidate's profile cases, in order (candidate-major)."""
+def profile_sensor(j: int, robot: str = 'scara') -> dict:
+    """Return the sensor parameters of the profile's case ``j`` on ``robot``."""
+    _, fd, cd = sensing_profile(robot)[j]
+    return {'force_delay_samples': fd, 'command_delay_samples': cd, 'force_noise': NOISE,
+            'force_bias': [BIAS] * robot_table(robot).force_axes, 'seed': 101 + j}
+
+
+def profile_cases(mode: str, cands: Sequence[dict], duration: float = DURATION,
+                  robot: str = 'scara') -> list[dict]:
+    """Return every candidate's profile cases on ``robot``, in order (candidate-major)."""
+    extra = _procedure(robot).overrides
     cases = []
     for i, cand in enumerate(cands):
-        for j, (scenario, fd, cd) in enumerate(PROFILE):
-            sensing = {'force_delay_samples': fd, 'command_delay_samples': cd,
-                       'force_noise': NOISE, 'force_bias': [BIAS, BIAS], 'seed': 101 + j}
-            overrides = {**gains(mode, cand), **_resolve(sensing, scenario)}
-            case = {'index': len(cases), 'controller': mode, 'mode': mode,
-                    'scenario': scenario, 'duration': duration, 'overrides': overrides,
-                    'values': {'candidate': i, **cand, 'force_delay_samples': fd,
-                               'command_delay_samples': cd}}
-            case['case_id'] = case_id(case)
-            cases.append(case)
+        for j, (scenario, fd, cd) in enumerate(sensing_profile(robot)):
+            overrides = {**gains(mode, cand, robot), **extra, **profile_sensor(j, robot)}
+            values = {'candidate': i, **cand, 'force_delay_samples': fd,
+                      'command_delay_samples': cd}
+            cases.append(new_case(robot, mode, mode, scenario, duration, values, overrides,
+                                  index=len(cases)))
     return cases
 
 
@@ -204,19 +274,25 @@ def passes(row: dict) -> bool:
     return not row['failed'] and row['saturated'] == 0
 
 
-def score(row: dict) -> float:
-    """Return the combined RMS error: rms e_p in mm plus rms e_f in N."""
-    return 1e3 * row['rms_e_p'] + row['rms_e_f']
+def score(row: dict, robot: str = 'scara') -> float:
+    """
+    Return a profile case's combined RMS error over the run.
+
+    On the SCARA rms e_p in mm plus rms e_f in N; on an arm the path [mm], the orientation
+    [deg] and the force error [N].
+    """
+    return sum(scale * row[column]
+               for column, scale in _procedure(robot).score)
 
 
-def evaluate(rows: Sequence[dict]) -> list[dict]:
+def evaluate(rows: Sequence[dict], robot: str = 'scara') -> list[dict]:
     """Summarize the rows per candidate: passed, worst and median score, in candidate order."""
     out = {}
     for r in rows:
         out.setdefault(int(r['candidate']), []).append(r)
     summary = []
     for i, rs in sorted(out.items()):
-        scores = [score(r) for r in rs]
+        scores = [score(r, robot) for r in rs]
         finite = [s for s in scores if math.isfinite(s)]
         summary.append({'candidate': i, 'cases': len(rs), 'passed': sum(map(passes, rs)),
                         'worst': max(finite) if len(finite) == len(scores) else math.inf,
@@ -231,32 +307,35 @@ def choose(summary: Sequence[dict]) -> dict:
 
 
 def tune(mode: str, out: str | Path, workers: int | None = None, progress: bool = True,
-         sizes: tuple[int, int] = (GLOBAL, LOCAL), duration: float = DURATION
-         ) -> tuple[dict, list[dict], list[dict]]:
+         sizes: tuple[int, int] = (GLOBAL, LOCAL), duration: float = DURATION,
+         robot: str = 'scara') -> tuple[dict, list[dict], list[dict]]:
     """
-    Tune ``mode`` (resumable: the cases go to ``out``/tune_<mode>.csv).
+    Tune ``mode`` on ``robot`` (resumable: its cases go to ``out``).
+
+    The cases are kept in ``out``/tune_<mode>.csv, on an arm ``out``/tune_<robot>_<mode>.csv.
 
     ``sizes``: the Latin hypercube's candidates and the local search's. Returns (the chosen
     candidate's summary, every summary, the candidates).
     """
-    columns = ['candidate', *SPACES[mode], 'force_delay_samples', 'command_delay_samples']
-    path = Path(out) / f'tune_{mode}.csv'
+    space = spaces(robot)[mode]
+    columns = ['candidate', *space, 'force_delay_samples', 'command_delay_samples']
+    path = Path(out) / _procedure(robot).cases_file.format(mode=mode, robot=robot)
 
     def run(cands):
-        rows = run_cases(profile_cases(mode, cands, duration), path,
-                         columns + list(RESULT_COLUMNS), f'tune {mode}', workers=workers,
-                         progress=progress)
-        return evaluate(rows)
-    cands = candidates(mode, sizes[0])
+        rows = run_cases(profile_cases(mode, cands, duration, robot), path,
+                         columns + list(result_columns(robot)), f'tune {robot} {mode}',
+                         workers=workers, progress=progress)
+        return evaluate(rows, robot)
+    cands = candidates(mode, sizes[0], robot=robot)
     first = choose(run(cands))
-    cands += refine(mode, cands[first['candidate']], sizes[1])
+    cands += refine(mode, cands[first['candidate']], sizes[1], robot=robot)
     summary = run(cands)
     return choose(summary), summary, cands
 
 
-def gains(mode: str, values: dict) -> dict:
+def gains(mode: str, values: dict, robot: str = 'scara') -> dict:
     """Return the ``--set`` parameters a candidate stands for (conveniences resolved)."""
-    resolved = _resolve({k: values[k] for k in SPACES[mode]}, 's1')
+    resolved = _resolve({k: values[k] for k in spaces(robot)[mode]}, 's1')
     return {k: _round(v) for k, v in resolved.items()}
 
 
@@ -267,24 +346,35 @@ def _round(v):
     return float(f'{v:.6g}')
 
 
-def write_gains(mode: str, values: dict, path: str | Path | None = None) -> Path:
-    """Write the chosen gains of ``mode`` as the controller node's parameter file."""
-    path = Path(path) if path else tuned_file(mode)
+def tuned_path(mode: str, robot: str = 'scara') -> Path:
+    """Return the parameter file of the gains tuned for ``mode`` on ``robot``."""
+    return _procedure(robot).gains_file(mode, robot)
+
+
+def _arm_gains_file(mode: str, robot: str) -> Path:
+    """Return config/arms/tuned/<robot>_<mode>.yaml."""
+    from ..core.arm_params import arm_config_dir
+    return arm_config_dir() / 'tuned' / f'{robot}_{mode}.yaml'
+
+
+def write_gains(mode: str, values: dict, path: str | Path | None = None,
+                robot: str = 'scara') -> Path:
+    """Write the chosen gains of ``mode`` on ``robot`` as the controller node's parameter file."""
+    path = Path(path) if path else tuned_path(mode, robot)
     path.parent.mkdir(parents=True, exist_ok=True)
-    params = {'mode': mode, **gains(mode, values)}
-    head = (f"# The {mode} law's gains chosen by `arc-force-control tune` (docs/tuning.md):\n"
-            '# the robust objective over the sensing profile (force delay 0-2 samples, command\n'
-            '# delay 0-1, 1 N noise and bias). A ROS parameter file of the controller node.\n')
+    procedure = _procedure(robot)
+    params = {**({'mode': mode} if procedure.names_mode else {}), **gains(mode, values, robot)}
     body = ''.join(f'    {k}: {yaml.safe_dump(v, default_flow_style=True).strip()}\n'
                    .replace('\n...', '') for k, v in params.items())
-    path.write_text(f'{head}{node_key(CONTROLLER_NODE)}:\n  ros__parameters:\n{body}')
+    path.write_text(f'{procedure.header.format(mode=mode, robot=robot)}'
+                    f'{node_key(CONTROLLER_NODE)}:\n  ros__parameters:\n{body}')
     return path
 
 
-def _condition(row: dict) -> int:
-    """Return the place of a profile case's condition in PROFILE."""
-    return PROFILE.index((row['scenario'], int(row['force_delay_samples']),
-                          int(row['command_delay_samples'])))
+def _condition(row: dict, robot: str = 'scara') -> int:
+    """Return the place of a profile case's condition in the robot's sensing profile."""
+    return sensing_profile(robot).index((row['scenario'], int(row['force_delay_samples']),
+                                         int(row['command_delay_samples'])))
 
 
 def _fmt(v: float) -> str:
@@ -293,10 +383,20 @@ def _fmt(v: float) -> str:
 
 def tuning_markdown(results: dict) -> str:
     """
-    Write the tuning report: the procedure, and per law its ranges, choice and runners-up.
+    Return the tuning report of one kind of robot.
 
-    ``results``: mode -> (chosen summary, all summaries, candidates), as :func:`tune` returns.
+    ``results``: (robot, law) -> (chosen summary, all summaries, candidates), as :func:`tune`
+    returns.
     """
+    families = {robot_table(robot).family for robot, _ in results}
+    if len(families) != 1:
+        raise ValueError('a tuning report is of the SCARA or of the arms, not both')
+    return _MARKDOWN[families.pop()](results)
+
+
+def _section_iv_tuning_markdown(results: dict) -> str:
+    """Return the SCARA's report: the procedure, per law its ranges, choice and runners-up."""
+    results = {law: result for (_, law), result in results.items()}
     profile = ', '.join(sorted({s for s, _, _ in PROFILE}))
     lines = [
         'Every law is tuned by one procedure with one budget: its incumbent gains (ARC, DRC, '
@@ -363,3 +463,76 @@ def format_gain(v) -> str:
     if isinstance(v, (list, tuple)):
         return '[' + ', '.join(_fmt(x) for x in v) + ']'
     return _fmt(v)
+
+
+def _arm_tuning_markdown(results: dict) -> str:
+    """Return the arms' report: per (robot, law) the chosen gains, the incumbent's result."""
+    lines = ['## Summary', '',
+             '| robot | law | chosen: passed, worst score | incumbent: passed, worst score |',
+             '| --- | --- | --- | --- |']
+    for (robot, law), (best, summary, cands) in sorted(results.items()):
+        inc = summary[0]
+        lines.append(f'| {robot} | {law} | {best["passed"]}/{best["cases"]}, '
+                     f'{best["worst"]:.2f} | {inc["passed"]}/{inc["cases"]}, '
+                     f'{inc["worst"]:.2f} |')
+    for (robot, law), (best, summary, cands) in sorted(results.items()):
+        chosen = cands[best['candidate']]
+        lines += ['', f'## {robot} {law}', '',
+                  f'Candidate {best["candidate"]} of {len(cands)} '
+                  f'({"the incumbent" if best["candidate"] == 0 else "searched"}).', '',
+                  '| gain | range | incumbent | chosen |', '| --- | --- | --- | --- |']
+        for k, r in ARM_SPACES[law].items():
+            lines.append(f'| {k} | {format_gain(r.lo)}-{format_gain(r.hi)} | '
+                         f'{format_gain(cands[0][k])} | {format_gain(chosen[k])} |')
+        worst = max(best['rows'], key=lambda row: score(row, robot))
+        lines += ['', f'Chosen: median score {best["median"]:.2f}, worst {best["worst"]:.2f} '
+                  f'({worst["scenario"]}, force delay {int(worst["force_delay_samples"])}, '
+                  f'command delay {int(worst["command_delay_samples"])}).']
+    return '\n'.join(lines) + '\n'
+
+
+#: Each kind of robot's tuning report.
+_MARKDOWN = {'scara': _section_iv_tuning_markdown, 'arm': _arm_tuning_markdown}
+
+
+@dataclass(frozen=True)
+class _Procedure:
+    """What the one tuning procedure takes from each kind of robot."""
+
+    spaces: dict                         # the laws it tunes and the gains each searches
+    incumbents: dict                     # each law's incumbent, as values of its space
+    score: tuple                         # (column of a profile case's row, scale)
+    overrides: dict                      # what every profile case runs with besides
+    cases_file: str                      # where the cases go, under the tuning's folder
+    gains_file: Callable[[str, str], Path]   # (law, robot) -> the file the choice goes to
+    header: str                          # of that parameter file
+    names_mode: bool                     # whether that file names the law's mode
+
+
+def _procedure(robot: str) -> _Procedure:
+    return _PROCEDURES[robot_table(robot).family]
+
+
+_PROCEDURES = {
+    'scara': _Procedure(
+        spaces=SPACES, incumbents={mode: {k: {**INCUMBENTS['paper'],
+                                              **INCUMBENTS['exact_sensor']}[k] for k in space}
+                                   for mode, space in SPACES.items()},
+        score=(('rms_e_p', 1e3), ('rms_e_f', 1.0)), overrides={},
+        cases_file='tune_{mode}.csv', gains_file=lambda mode, robot: tuned_file(mode),
+        header="# The {mode} law's gains chosen by `arc-force-control tune` (docs/tuning.md):\n"
+               '# the robust objective over the sensing profile (force delay 0-2 samples, '
+               'command\n# delay 0-1, 1 N noise and bias). A ROS parameter file of the '
+               'controller node.\n', names_mode=True),
+    # the online certificate is off: the score does not use it, and it costs a kinematics
+    # pass a sample (the torques, and so the score, are the same with it)
+    'arm': _Procedure(
+        spaces=ARM_SPACES, incumbents=ARM_INCUMBENTS,
+        score=(('rms_path_mm', 1.0), ('rms_orientation_deg', 1.0), ('rms_e_f', 1.0)),
+        overrides={'certificate_window': 0.0},
+        cases_file='tune_{robot}_{mode}.csv', gains_file=_arm_gains_file,
+        header='# {mode} on the {robot}: chosen by `make arm-tune` (analysis/tuning.py): '
+               'incumbent, Latin hypercube,\n# local search over a1 and a2 under the sensing '
+               'profile; objective: fewest failed cases,\n# then the least worst score.\n',
+        names_mode=False),
+}

@@ -2,7 +2,7 @@
 # surface, the payload and the sensing, each run by four laws (160 cases, 4 s of a1 each):
 # ARC and DRC on the reference gains, the two baselines on their tuned ones. Axis names are
 # `arc-force-control simulate --robot ur5e --set` parameters, plus the controller node's
-# force_lowpass; see arc_force_control/analysis/arm_sweep.py.
+# force_lowpass; see arc_force_control/analysis/sweep.py.
 name: arm
 robot: ur5e
 scenario: a1

@@ -1,4 +1,4 @@
-# admittance on the ur5e: chosen by `make arm-tune` (analysis/arm_tuning.py): incumbent, Latin hypercube,
+# admittance on the ur5e: chosen by `make arm-tune` (analysis/tuning.py): incumbent, Latin hypercube,
 # local search over a1 and a2 under the sensing profile; objective: fewest failed cases,
 # then the least worst score.
 /**/arc_controller:
