@@ -100,58 +100,41 @@ def _stop_line(columns, reason: str = '') -> list[str]:
             'below include the stop, not the law alone']
 
 
-def _summary(metrics: dict, scenario: str, mode: str, wall: float, samples: int,
+def _summary(m: dict, robot: str, scenario: str, mode: str, wall: float, samples: int,
              stopped: list[str] | None = None) -> str:
-    m = metrics
+    """Return a run's summary: its tracking errors, contact, inputs and final estimates."""
+    from .analysis.robots import robot as robot_table
+    table = robot_table(robot)
     full = f'0-{m["t_end"]:g} s'
     end = f'{m["final_from"]:g}-{m["t_end"]:g} s'
-    lines = [
-        f'{scenario.upper()} {mode.upper()}: {samples} samples in {wall:.2f} s wall'
-        + (f'; the law computed {m["law_samples"]:.0f} of them (the errors are theirs)'
-           if m.get('law_samples', samples) < samples else ''),
-        *(stopped or []),
-        f'  e_p = r_p - r_pd   RMS {full:>8} {m["rms_e_p_all"] * 1e3:8.3f} mm   max '
-        f'{m["max_e_p_all"] * 1e3:8.3f} mm   RMS {end:>8} {m["rms_e_p_final"] * 1e3:8.3f} mm'
-        f'   max {m["max_e_p_final"] * 1e3:8.3f} mm',
-        f'  e_f = f_n - f_nd   RMS {full:>8} {m["rms_e_f_all"]:8.3f} N    max '
-        f'{m["max_e_f_all"]:8.3f} N    RMS {end:>8} {m["rms_e_f_final"]:8.3f} N '
-        f'   max {m["max_e_f_final"]:8.3f} N',
-        f'  contact            max f_n {m["max_f_n"]:.3f} N '
-        f'({"kept" if m["contact_kept"] else "LOST"})',
-        f'  input u_r          max |u_r1| {m["max_u_r1"]:.1f} N, max |u_r2| '
-        f'{m["max_u_r2"]:.1f} N; RMS above 50 Hz / peak {m["chatter_u_r1"]:.2%}, '
-        f'{m["chatter_u_r2"]:.2%}',
-        '  final estimates    theta {:.4g} m/N, mu {:.4g}, beta [{:.4g}, {:.4g}, {:.4g}], '
-        'vartheta [{:.4g}, {:.4g}, {:.4g}]'.format(
-            m['final_theta_hat'], m['final_mu_hat'], m['final_beta_hat1'],
-            m['final_beta_hat2'], m['final_beta_hat3'], m['final_vartheta_hat1'],
-            m['final_vartheta_hat2'], m['final_vartheta_hat3']),
-    ]
-    return '\n'.join(lines)
-
-
-def _arm_summary(m: dict, robot: str, scenario: str, mode: str, wall: float,
-                 samples: int, stopped: list[str] | None = None) -> str:
-    full = f'0-{m["t_end"]:g} s'
-    end = f'{m["final_from"]:g}-{m["t_end"]:g} s'
-    taus = [m[k] for k in sorted((k for k in m if k.startswith('max_tau')),
-                                 key=lambda k: int(k[7:]))]
-    rows = [(name, key, unit) for name, key, unit in (
-        ('path error (plane)', 'path_mm', 'mm'), ('orientation error', 'orientation_deg', 'deg'),
-        ('e_f = f_n - f_nd', 'e_f', 'N'))]
-    lines = [f'{robot.upper()} {scenario.upper()} {mode.upper()}: {samples} samples in '
-             f'{wall:.2f} s wall', *(stopped or [])]
-    for name, key, unit in rows:
-        lines.append(f'  {name:<19}RMS {full:>8} {m[f"rms_{key}_all"]:8.3f} {unit:<3}  max '
-                     f'{m[f"max_{key}_all"]:8.3f} {unit:<3}  RMS {end:>8} '
-                     f'{m[f"rms_{key}_final"]:8.3f} {unit:<3}  max '
-                     f'{m[f"max_{key}_final"]:8.3f} {unit}')
-    lines += [f'  contact            max f_n {m["max_f_n"]:.3f} N '
-              f'({"kept" if m["contact_kept"] else "LOST"})',
-              '  torque             max |tau| per joint [N m] '
-              + ', '.join(f'{x:.1f}' for x in taus) + f'; saturated samples {m["saturated"]}',
-              f'  final estimates    k_e {m["final_k_e_hat"]:.0f} N/m, mu '
-              f'{m["final_mu_hat"]:.3f}, payload mass {m["final_mass_hat"]:.3f} kg']
+    name = '' if robot == 'scara' else f'{robot.upper()} '   # the default robot's unnamed
+    lines = [f'{name}{scenario.upper()} {mode.upper()}: {samples} samples in {wall:.2f} s wall'
+             + (f'; the law computed {m["law_samples"]:.0f} of them (the errors are theirs)'
+                if m.get('law_samples', samples) < samples else ''), *(stopped or [])]
+    for e in table.errors:
+        rms_all, max_all, rms_end, max_end = (m[f'{k}_{e.key}_{w}'] * e.shown for w in
+                                              ('all', 'final') for k in ('rms', 'max'))
+        lines.append(f'  {e.label:<19}RMS {full:>8} {rms_all:8.3f} {e.unit:<3}  max '
+                     f'{max_all:8.3f} {e.unit:<3}  RMS {end:>8} {rms_end:8.3f} {e.unit:<3}  '
+                     f'max {max_end:8.3f} {e.unit}')
+    lines.append(f'  contact            max f_n {m["max_f_n"]:.3f} N '
+                 f'({"kept" if m["contact_kept"] else "LOST"})')
+    if table.family == 'scara':
+        lines += [f'  input u_r          max |u_r1| {m["max_u_r1"]:.1f} N, max |u_r2| '
+                  f'{m["max_u_r2"]:.1f} N; RMS above 50 Hz / peak {m["chatter_u_r1"]:.2%}, '
+                  f'{m["chatter_u_r2"]:.2%}',
+                  '  final estimates    theta {:.4g} m/N, mu {:.4g}, beta [{:.4g}, {:.4g}, '
+                  '{:.4g}], vartheta [{:.4g}, {:.4g}, {:.4g}]'.format(
+                      m['final_theta_hat'], m['final_mu_hat'], m['final_beta_hat1'],
+                      m['final_beta_hat2'], m['final_beta_hat3'], m['final_vartheta_hat1'],
+                      m['final_vartheta_hat2'], m['final_vartheta_hat3'])]
+    else:
+        taus = [m[k] for k in sorted((k for k in m if k.startswith('max_tau')),
+                                     key=lambda k: int(k[7:]))]
+        lines += ['  torque             max |tau| per joint [N m] '
+                  + ', '.join(f'{x:.1f}' for x in taus) + f'; saturated samples {m["saturated"]}',
+                  f'  final estimates    k_e {m["final_k_e_hat"]:.0f} N/m, mu '
+                  f'{m["final_mu_hat"]:.3f}, payload mass {m["final_mass_hat"]:.3f} kg']
     return '\n'.join(lines)
 
 
@@ -175,9 +158,9 @@ def _simulate_arm(args: argparse.Namespace) -> int:
                        force_lowpass=lowpass)
     wall = time.perf_counter() - t0
     span = final_span_of(args.robot, args.duration)   # the last 2 s, or the second half
-    print(_arm_summary(run_metrics(log.columns, robot=args.robot, final_span=span), args.robot,
-                       scenario, args.controller, wall, len(log),
-                       _stop_line(log.columns, log.meta.get('stop', ''))))
+    print(_summary(run_metrics(log.columns, robot=args.robot, final_span=span), args.robot,
+                   scenario, args.controller, wall, len(log),
+                   _stop_line(log.columns, log.meta.get('stop', ''))))
     if args.trace:
         Path(args.trace).parent.mkdir(parents=True, exist_ok=True)
         names = list(log.columns)
@@ -209,8 +192,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     log = simulate(geometry, plant, ctrl, args.duration, safety, sensor, approach=approach,
                    limits=limits)
     wall = time.perf_counter() - t0
-    print(_summary(run_metrics(log.columns), args.scenario, args.controller, wall, len(log),
-                   _stop_line(log.columns, log.meta.get('stop', ''))))
+    print(_summary(run_metrics(log.columns), 'scara', args.scenario, args.controller, wall,
+                   len(log), _stop_line(log.columns, log.meta.get('stop', ''))))
     if args.trace:
         Path(args.trace).parent.mkdir(parents=True, exist_ok=True)
         log.to_csv(args.trace)
@@ -325,9 +308,8 @@ def _run_arm(args: argparse.Namespace) -> int:
         span = final_span_of(args.robot, args.duration)
         label = 'realtime' if args.realtime else 'lock-step'
         metrics = run_metrics(columns, robot=args.robot, final_span=span)
-        print(_arm_summary(metrics, args.robot, scenario,
-                           f'{args.controller} ({label}, ROS)', result.wall, result.samples,
-                           _stop_line(columns, stop_reason(bag))))
+        print(_summary(metrics, args.robot, scenario, f'{args.controller} ({label}, ROS)',
+                       result.wall, result.samples, _stop_line(columns, stop_reason(bag))))
         if every != 1:
             print(f'  the metrics are those of the samples ~/internals came with (one in '
                   f'{every}: internals_every)')
@@ -357,9 +339,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         return 1
     label = 'realtime' if args.realtime else 'lock-step'
     done = re.search(r'run complete: (\d+) samples', result.sim_log)
-    print(_summary(run_metrics(result.columns), args.scenario, f'{args.controller} ({label}, '
-                   'ROS)', result.wall, int(done.group(1)) if done else result.samples,
-                   _stop_line(result.columns)))
+    print(_summary(run_metrics(result.columns), 'scara', args.scenario,
+                   f'{args.controller} ({label}, ROS)', result.wall,
+                   int(done.group(1)) if done else result.samples, _stop_line(result.columns)))
     if result.internals_every != 1:
         print(f'  the metrics are those of the {result.samples} samples ~/internals came with '
               f'(one in {result.internals_every}: internals_every; chattering needs more); '

@@ -24,8 +24,9 @@ FINAL_SPAN = 2.0
 LABELS = {'arc': 'ARC', 'drc': 'DRC', 'ac': 'AC', 'arc_tuned': 'ARC, tuned', 'hybrid': 'hybrid',
           'admittance': 'admittance'}
 
-#: A tracking error: ``rms_<key>_<window>``, ``max_...``, of ``column`` times ``scale``.
-Signal = namedtuple('Signal', 'key column scale', defaults=(1.0,))
+#: A tracking error: ``rms_<key>_<window>``, ``max_...``, of ``column`` times ``scale``, and
+#: how a run's summary names it: its label, and its unit (the metric times ``shown``).
+Signal = namedtuple('Signal', 'key column scale label unit shown', defaults=(1.0,))
 #: A reported estimate: ``final_<key>``, the last finite value of ``column`` (or its inverse).
 Estimate = namedtuple('Estimate', 'key column inverse', defaults=(False,))
 
@@ -74,7 +75,8 @@ SCARA = Robot(
     sweep_laws={'arc': ('arc', True), 'arc_paper': ('arc', False), 'drc': ('drc', True),
                 'ac': ('ac', True), 'hybrid': ('hybrid', True),
                 'admittance': ('admittance', True)},
-    errors=(Signal('e_p', 'e_p'), Signal('e_f', 'e_f')), windows=('all', 'final', 'first'),
+    errors=(Signal('e_p', 'e_p', 1.0, 'e_p = r_p - r_pd', 'mm', 1e3),
+            Signal('e_f', 'e_f', 1.0, 'e_f = f_n - f_nd', 'N')), windows=('all', 'final', 'first'),
     kinds=('rms', 'max', 'iae'), extras=frozenset({'law_samples', 'chatter', 'ranges'}),
     inputs='u_r', estimates=tuple(Estimate(n, n) for n in SCARA_ESTIMATES), flag=float,
     topics=('/arc_controller/internals', '/joint_states'), in_file_order=False,
@@ -88,9 +90,10 @@ ARM_LAWS = {'arc': ('arc', False), 'drc': ('drc', False), 'ac': ('ac', False),
 
 ARM = Robot(
     family='arm', scenarios=('a1', 'a2'), study_laws=ARM_LAWS, sweep_laws=ARM_LAWS,
-    errors=(Signal('path_mm', 'path_error', 1e3),
-            Signal('orientation_deg', 'orientation_error', 180.0 / math.pi),
-            Signal('e_f', 'e_f')),
+    errors=(Signal('path_mm', 'path_error', 1e3, 'path error (plane)', 'mm'),
+            Signal('orientation_deg', 'orientation_error', 180.0 / math.pi, 'orientation error',
+                   'deg'),
+            Signal('e_f', 'e_f', 1.0, 'e_f = f_n - f_nd', 'N')),
     windows=('all', 'final'), kinds=('rms', 'max'), extras=frozenset({'status'}),
     inputs='tau',
     # the first adapted parameter is the payload's mass when the payload is what is unknown
