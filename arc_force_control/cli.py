@@ -621,14 +621,17 @@ def build_parser() -> argparse.ArgumentParser:
                     'Franka Panda pressing on a compliant table.')
     sub = ap.add_subparsers(dest='command', required=True, metavar='COMMAND')
 
-    common = argparse.ArgumentParser(add_help=False)
-    common.add_argument('--duration', type=float, default=10.0, metavar='S',
-                        help='simulated time in seconds (default 10)')
-    common.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
-                        help='override a parameter of config/*.yaml, e.g. --set k_z=[300,400] '
-                             '(repeatable)')
+    def common() -> argparse.ArgumentParser:
+        """Return a parent of --duration and --set, a new one per verb: each may set a default."""
+        parent = argparse.ArgumentParser(add_help=False)
+        parent.add_argument('--duration', type=float, default=10.0, metavar='S',
+                            help='simulated time in seconds (default 10)')
+        parent.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
+                            help='override a parameter of config/*.yaml, e.g. --set '
+                                 'k_z=[300,400] (repeatable)')
+        return parent
 
-    s = sub.add_parser('simulate', parents=[common],
+    s = sub.add_parser('simulate', parents=[common()],
                        help='one offline closed-loop run (no ROS), metrics printed',
                        description='Run the plant and the sampled law offline and print the '
                                    'metrics of the run.')
@@ -653,7 +656,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help='RK4 step of the plant in seconds (default from sim.yaml)')
     s.set_defaults(func=cmd_simulate)
 
-    r = sub.add_parser('run', parents=[common],
+    r = sub.add_parser('run', parents=[common()],
                        help='run sim_node and controller_node as ROS processes, metrics printed',
                        description='Start the simulated robot and the controller as two ROS 2 '
                                    'processes on loopback-only DDS (a private ROS_DOMAIN_ID '
@@ -711,7 +714,7 @@ def build_parser() -> argparse.ArgumentParser:
                          'would act on; name it here to replay it)')
     rp.set_defaults(func=cmd_replay)
 
-    rr = sub.add_parser('reproduce', parents=[common],
+    rr = sub.add_parser('reproduce', parents=[common()],
                         help='the main job: Section IV through the ROS nodes, recorded and '
                              'analyzed',
                         description='Run all six runs (ARC, DRC, AC x S1, S2) through '
@@ -734,7 +737,7 @@ def build_parser() -> argparse.ArgumentParser:
                          'are)')
     rr.set_defaults(func=cmd_reproduce, duration=None)   # by robot: 10 s, or the arm's
 
-    st = sub.add_parser('study', parents=[common],
+    st = sub.add_parser('study', parents=[common()],
                         help='the six offline runs of Section IV: tables and claims',
                         description='Run S1 and S2 with ARC, DRC and AC offline and print the '
                                     'metrics tables and each claim of the paper as markdown.')

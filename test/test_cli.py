@@ -51,3 +51,12 @@ def test_reproduce_refuses_set_values_that_would_relabel_its_runs(capsys):
     assert 'cannot change mode' in capsys.readouterr().err
     assert main(['reproduce', '--robot', 'ur5e', '--set', 'mode=drc', '--out', 'unused']) == 2
     assert 'cannot change mode' in capsys.readouterr().err
+
+
+def test_each_verb_has_its_own_default_duration():
+    """Give reproduce a duration by robot and the other verbs 10 s (one default leaked)."""
+    from arc_force_control.cli import build_parser
+    parser = build_parser()
+    assert parser.parse_args(['reproduce']).duration is None
+    for verb in ('simulate', 'run', 'study'):
+        assert parser.parse_args([verb]).duration == 10.0, verb
