@@ -100,64 +100,47 @@ def _stop_line(columns, reason: str = '') -> list[str]:
             'below include the stop, not the law alone']
 
 
-def _summary(metrics: dict, scenario: str, mode: str, wall: float, samples: int,
+def _summary(m: dict, robot: str, scenario: str, mode: str, wall: float, samples: int,
              stopped: list[str] | None = None) -> str:
-    m = metrics
+    """Return a run's summary: its tracking errors, contact, inputs and final estimates."""
+    from .analysis.robots import robot as robot_table
+    table = robot_table(robot)
     full = f'0-{m["t_end"]:g} s'
     end = f'{m["final_from"]:g}-{m["t_end"]:g} s'
-    lines = [
-        f'{scenario.upper()} {mode.upper()}: {samples} samples in {wall:.2f} s wall'
-        + (f'; the law computed {m["law_samples"]:.0f} of them (the errors are theirs)'
-           if m.get('law_samples', samples) < samples else ''),
-        *(stopped or []),
-        f'  e_p = r_p - r_pd   RMS {full:>8} {m["rms_e_p_all"] * 1e3:8.3f} mm   max '
-        f'{m["max_e_p_all"] * 1e3:8.3f} mm   RMS {end:>8} {m["rms_e_p_final"] * 1e3:8.3f} mm'
-        f'   max {m["max_e_p_final"] * 1e3:8.3f} mm',
-        f'  e_f = f_n - f_nd   RMS {full:>8} {m["rms_e_f_all"]:8.3f} N    max '
-        f'{m["max_e_f_all"]:8.3f} N    RMS {end:>8} {m["rms_e_f_final"]:8.3f} N '
-        f'   max {m["max_e_f_final"]:8.3f} N',
-        f'  contact            max f_n {m["max_f_n"]:.3f} N '
-        f'({"kept" if m["contact_kept"] else "LOST"})',
-        f'  input u_r          max |u_r1| {m["max_u_r1"]:.1f} N, max |u_r2| '
-        f'{m["max_u_r2"]:.1f} N; RMS above 50 Hz / peak {m["chatter_u_r1"]:.2%}, '
-        f'{m["chatter_u_r2"]:.2%}',
-        '  final estimates    theta {:.4g} m/N, mu {:.4g}, beta [{:.4g}, {:.4g}, {:.4g}], '
-        'vartheta [{:.4g}, {:.4g}, {:.4g}]'.format(
-            m['final_theta_hat'], m['final_mu_hat'], m['final_beta_hat1'],
-            m['final_beta_hat2'], m['final_beta_hat3'], m['final_vartheta_hat1'],
-            m['final_vartheta_hat2'], m['final_vartheta_hat3']),
-    ]
-    return '\n'.join(lines)
-
-
-def _arm_summary(m: dict, robot: str, scenario: str, mode: str, wall: float,
-                 samples: int, stopped: list[str] | None = None) -> str:
-    full = f'0-{m["t_end"]:g} s'
-    end = f'{m["final_from"]:g}-{m["t_end"]:g} s'
-    taus = [m[k] for k in sorted((k for k in m if k.startswith('max_tau')),
-                                 key=lambda k: int(k[7:]))]
-    rows = [(name, key, unit) for name, key, unit in (
-        ('path error (plane)', 'path_mm', 'mm'), ('orientation error', 'orientation_deg', 'deg'),
-        ('e_f = f_n - f_nd', 'e_f', 'N'))]
-    lines = [f'{robot.upper()} {scenario.upper()} {mode.upper()}: {samples} samples in '
-             f'{wall:.2f} s wall', *(stopped or [])]
-    for name, key, unit in rows:
-        lines.append(f'  {name:<19}RMS {full:>8} {m[f"rms_{key}_all"]:8.3f} {unit:<3}  max '
-                     f'{m[f"max_{key}_all"]:8.3f} {unit:<3}  RMS {end:>8} '
-                     f'{m[f"rms_{key}_final"]:8.3f} {unit:<3}  max '
-                     f'{m[f"max_{key}_final"]:8.3f} {unit}')
-    lines += [f'  contact            max f_n {m["max_f_n"]:.3f} N '
-              f'({"kept" if m["contact_kept"] else "LOST"})',
-              '  torque             max |tau| per joint [N m] '
-              + ', '.join(f'{x:.1f}' for x in taus) + f'; saturated samples {m["saturated"]}',
-              f'  final estimates    k_e {m["final_k_e_hat"]:.0f} N/m, mu '
-              f'{m["final_mu_hat"]:.3f}, payload mass {m["final_mass_hat"]:.3f} kg']
+    name = '' if robot == 'scara' else f'{robot.upper()} '   # the default robot's unnamed
+    lines = [f'{name}{scenario.upper()} {mode.upper()}: {samples} samples in {wall:.2f} s wall'
+             + (f'; the law computed {m["law_samples"]:.0f} of them (the errors are theirs)'
+                if m.get('law_samples', samples) < samples else ''), *(stopped or [])]
+    for e in table.errors:
+        rms_all, max_all, rms_end, max_end = (m[f'{k}_{e.key}_{w}'] * e.shown for w in
+                                              ('all', 'final') for k in ('rms', 'max'))
+        lines.append(f'  {e.label:<19}RMS {full:>8} {rms_all:8.3f} {e.unit:<3}  max '
+                     f'{max_all:8.3f} {e.unit:<3}  RMS {end:>8} {rms_end:8.3f} {e.unit:<3}  '
+                     f'max {max_end:8.3f} {e.unit}')
+    lines.append(f'  contact            max f_n {m["max_f_n"]:.3f} N '
+                 f'({"kept" if m["contact_kept"] else "LOST"})')
+    if table.family == 'scara':
+        lines += [f'  input u_r          max |u_r1| {m["max_u_r1"]:.1f} N, max |u_r2| '
+                  f'{m["max_u_r2"]:.1f} N; RMS above 50 Hz / peak {m["chatter_u_r1"]:.2%}, '
+                  f'{m["chatter_u_r2"]:.2%}',
+                  '  final estimates    theta {:.4g} m/N, mu {:.4g}, beta [{:.4g}, {:.4g}, '
+                  '{:.4g}], vartheta [{:.4g}, {:.4g}, {:.4g}]'.format(
+                      m['final_theta_hat'], m['final_mu_hat'], m['final_beta_hat1'],
+                      m['final_beta_hat2'], m['final_beta_hat3'], m['final_vartheta_hat1'],
+                      m['final_vartheta_hat2'], m['final_vartheta_hat3'])]
+    else:
+        taus = [m[k] for k in sorted((k for k in m if k.startswith('max_tau')),
+                                     key=lambda k: int(k[7:]))]
+        lines += ['  torque             max |tau| per joint [N m] '
+                  + ', '.join(f'{x:.1f}' for x in taus) + f'; saturated samples {m["saturated"]}',
+                  f'  final estimates    k_e {m["final_k_e_hat"]:.0f} N/m, mu '
+                  f'{m["final_mu_hat"]:.3f}, payload mass {m["final_mass_hat"]:.3f} kg']
     return '\n'.join(lines)
 
 
 def _simulate_arm(args: argparse.Namespace) -> int:
     """``simulate --robot ur5e|panda``: the general arm's offline run."""
-    from .analysis.arm_metrics import arm_metrics, FINAL_SPAN
+    from .analysis.metrics import final_span_of, run_metrics
     from .core.config.urdf_params import split_plant_overrides
     from .core.plant.mujoco_simulate import simulate_arm
     scenario = args.scenario or 'a1'
@@ -174,9 +157,10 @@ def _simulate_arm(args: argparse.Namespace) -> int:
                        tuned=True if args.tuned_gains else None, sensor=sensor, safety=safety,
                        force_lowpass=lowpass)
     wall = time.perf_counter() - t0
-    span = min(FINAL_SPAN, 0.5 * args.duration)   # the last 2 s, or the run's second half
-    print(_arm_summary(arm_metrics(log.columns, span), args.robot, scenario, args.controller,
-                       wall, len(log), _stop_line(log.columns, log.meta.get('stop', ''))))
+    span = final_span_of(args.robot, args.duration)   # the last 2 s, or the second half
+    print(_summary(run_metrics(log.columns, robot=args.robot, final_span=span), args.robot,
+                   scenario, args.controller, wall, len(log),
+                   _stop_line(log.columns, log.meta.get('stop', ''))))
     if args.trace:
         Path(args.trace).parent.mkdir(parents=True, exist_ok=True)
         names = list(log.columns)
@@ -208,8 +192,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     log = simulate(geometry, plant, ctrl, args.duration, safety, sensor, approach=approach,
                    limits=limits)
     wall = time.perf_counter() - t0
-    print(_summary(run_metrics(log.columns), args.scenario, args.controller, wall, len(log),
-                   _stop_line(log.columns, log.meta.get('stop', ''))))
+    print(_summary(run_metrics(log.columns), 'scara', args.scenario, args.controller, wall,
+                   len(log), _stop_line(log.columns, log.meta.get('stop', ''))))
     if args.trace:
         Path(args.trace).parent.mkdir(parents=True, exist_ok=True)
         log.to_csv(args.trace)
@@ -244,11 +228,11 @@ def _node_overrides(items) -> tuple[dict, dict]:
 
 def _arm_node_overrides(items) -> tuple[dict, dict]:
     """Route ``--set`` values to the arm controller's and the arm sim's ROS parameters."""
-    from .core.config.urdf_params import (ArmConfig, ArmControllerConfig, ArmControllerNodeConfig,
-                                          ArmDrillConfig, ArmPlantConfig, ArmSensorConfig,
-                                          ArmSimConfig)
-    from .core.law.urdf_references import ArmTaskConfig
     from .core.config.params import ApproachConfig, coerce_param, SafetyConfig, SimNodeConfig
+    from .core.config.urdf_params import (ArmConfig, ArmControllerConfig,
+                                          ArmControllerNodeConfig, ArmDrillConfig,
+                                          ArmPlantConfig, ArmSensorConfig, ArmSimConfig)
+    from .core.law.urdf_references import ArmTaskConfig
     controller = {name: cls for cls in (ArmConfig, ArmControllerConfig, SafetyConfig,
                                         ArmControllerNodeConfig, ArmTaskConfig,
                                         ApproachConfig, ArmDrillConfig) for name in specs(cls)}
@@ -294,10 +278,8 @@ def _run_arm(args: argparse.Namespace) -> int:
     """``run --robot ur5e|panda``: the arm's nodes as processes, metrics from their bag."""
     import tempfile
 
-    from .analysis.arm_bag import arm_bag_columns
-    from .analysis.arm_metrics import arm_metrics, FINAL_SPAN
-    from .analysis.arm_report import stop_reason
-    from .analysis.bag import BagError, read_bag
+    from .analysis.bag import BagError, read_bag, run_columns, stop_reason
+    from .analysis.metrics import final_span_of, run_metrics
     from .ros.arm_bringup import ArmRunSpec, run_arm
     scenario = _scenario_of(args.robot, args.scenario)
     ctrl_over, sim_over = _arm_node_overrides(args.set)
@@ -317,15 +299,15 @@ def _run_arm(args: argparse.Namespace) -> int:
             return 1
         try:
             bag = read_bag(record)
-            columns = arm_bag_columns(bag)
+            columns = run_columns(bag)
         except BagError as exc:
             print(f'arc-force-control run: {exc}', file=sys.stderr)
             return 1
-        span = min(FINAL_SPAN, 0.5 * args.duration)
+        span = final_span_of(args.robot, args.duration)
         label = 'realtime' if args.realtime else 'lock-step'
-        print(_arm_summary(arm_metrics(columns, span), args.robot, scenario,
-                           f'{args.controller} ({label}, ROS)', result.wall, result.samples,
-                           _stop_line(columns, stop_reason(bag))))
+        metrics = run_metrics(columns, robot=args.robot, final_span=span)
+        print(_summary(metrics, args.robot, scenario, f'{args.controller} ({label}, ROS)',
+                       result.wall, result.samples, _stop_line(columns, stop_reason(bag))))
         if every != 1:
             print(f'  the metrics are those of the samples ~/internals came with (one in '
                   f'{every}: internals_every)')
@@ -355,9 +337,9 @@ def cmd_run(args: argparse.Namespace) -> int:
         return 1
     label = 'realtime' if args.realtime else 'lock-step'
     done = re.search(r'run complete: (\d+) samples', result.sim_log)
-    print(_summary(run_metrics(result.columns), args.scenario, f'{args.controller} ({label}, '
-                   'ROS)', result.wall, int(done.group(1)) if done else result.samples,
-                   _stop_line(result.columns)))
+    print(_summary(run_metrics(result.columns), 'scara', args.scenario,
+                   f'{args.controller} ({label}, ROS)', result.wall,
+                   int(done.group(1)) if done else result.samples, _stop_line(result.columns)))
     if result.internals_every != 1:
         print(f'  the metrics are those of the {result.samples} samples ~/internals came with '
               f'(one in {result.internals_every}: internals_every; chattering needs more); '
@@ -375,33 +357,15 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     from .analysis.bag import BagError
     from .analysis.report import analyze_bags
     try:
-        if _arm_bags(args.bags):
-            from .analysis.arm_report import analyze_arm_bags
-            out = analyze_arm_bags(args.bags, args.out, 'Analysis of ' + ', '.join(
-                Path(b).name for b in args.bags))
-            print(out['report'].split('Figures:')[0].rstrip())
-            print(f'\nwritten: {args.out}/metrics.json, {args.out}/report.md and '
-                  f'{len(out["figures"])} figures', file=sys.stderr)
-            return 0
         out = analyze_bags(args.bags, args.out, title='Analysis of ' + ', '.join(
             Path(b).name for b in args.bags))
     except BagError as exc:
         print(f'arc-force-control analyze: {exc}', file=sys.stderr)
         return 1
-    print(out['report'].split('## Interpretation choices')[0].rstrip())
+    print(out['summary'])
     print(f'\nwritten: {args.out}/metrics.json, {args.out}/report.md and '
           f'{len(out["figures"])} figures', file=sys.stderr)
     return 0
-
-
-def _arm_bags(paths) -> bool:
-    """Return whether the bags are of arm runs (all of them; a mix is refused)."""
-    from .analysis.arm_bag import is_arm_bag
-    from .analysis.bag import BagError, read_bag
-    kinds = {is_arm_bag(read_bag(p, topics=())) for p in paths}
-    if len(kinds) > 1:
-        raise BagError('the bags mix SCARA and arm runs: analyze each kind apart')
-    return kinds == {True}
 
 
 def cmd_replay(args: argparse.Namespace) -> int:
@@ -441,8 +405,8 @@ def cmd_reproduce_arm(args: argparse.Namespace) -> int:
     except RunFailed as exc:
         print(f'arc-force-control reproduce: {exc}', file=sys.stderr)
         return 1
-    print(report['report'].split('Figures:')[0].rstrip())
-    held = sum(ok for _, ok, _ in report['claims'])
+    print(report['summary'])
+    held = sum(c.confirmed for c in report['claims'])
     print(f'\n[{time.perf_counter() - t0:5.1f} s] {held} of {len(report["claims"])} claims held; '
           f'{out}/report.md, metrics.json, {len(report["figures"])} figures, 10 bags',
           file=sys.stderr)
@@ -493,7 +457,7 @@ def _report_verdict(report: dict, out: Path, n_bags: int, t0: float) -> int:
     from .analysis.claims import EXPECTED_CLAIMS
     claims = report['claims']
     n_ok = sum(c.confirmed for c in claims)
-    print(report['report'].split('## Interpretation choices')[0].rstrip())
+    print(report['summary'])
     print(f'\n[{time.perf_counter() - t0:5.1f} s] {n_ok} of {len(claims)} claims confirmed; '
           f'{out}/report.md, metrics.json, {len(report["figures"])} figures, {n_bags} bags',
           file=sys.stderr)
@@ -523,70 +487,60 @@ def _one_family(robots: Sequence[str], verb: str) -> bool:
 
 
 def cmd_study(args: argparse.Namespace) -> int:
-    if _one_family(args.robot, 'study'):
-        if args.set:
-            raise ConfigError('study --robot ur5e|panda takes no --set: the study runs each '
-                              'law on its reference or tuned gains (config/arms/); use '
-                              'simulate --robot ... --set for one run')
-        return cmd_arm_study(args)
+    """``study`` (and ``arm-study``): each robot's offline study, its tables and claims."""
+    from .analysis.plots import write_study_figures
     from .analysis.study import run_study, study_markdown
+    if _one_family(args.robot, 'study') and args.set:
+        raise ConfigError('study --robot ur5e|panda takes no --set: the study runs each '
+                          'law on its reference or tuned gains (config/arms/); use '
+                          'simulate --robot ... --set for one run')
     t0 = time.perf_counter()
-    results, truth, bounds, logs = run_study(
-        args.duration, _parse_set(args.set),
+    studies = {robot: run_study(
+        args.duration, _parse_set(args.set) or None, robot=robot,
         progress=lambda s: print(f'[{time.perf_counter() - t0:5.1f} s] {s}', file=sys.stderr))
-    text, ok = study_markdown(results, truth, bounds, args.duration)
+        for robot in args.robot}
+    text, ok = study_markdown(studies, args.duration)
     print(text)
     if args.figures:
-        from .analysis.plots import write_study_figures
-        paths = write_study_figures({k: v.columns for k, v in logs.items()}, truth,
-                                    args.figures)
+        paths = [p for robot, s in studies.items() for p in write_study_figures(
+            {k: v.columns for k, v in s.logs.items()}, s.truth, args.figures, robot)]
         print(f'\n{len(paths)} figures written to {args.figures}', file=sys.stderr)
     _write_report(text, args.out)
     return 0 if (ok or not args.check) else 1
 
 
-def cmd_arm_study(args: argparse.Namespace) -> int:
-    from .analysis.arm_study import arm_study_markdown, run_arm_study
-    t0 = time.perf_counter()
-    results, logs = run_arm_study(
-        args.robot, duration=args.duration,
-        progress=lambda s: print(f'[{time.perf_counter() - t0:5.1f} s] {s}', file=sys.stderr))
-    text, ok = arm_study_markdown(results, args.duration)
-    print(text)
-    if args.figures:
-        from .analysis.arm_plots import write_arm_figures
-        truths = {k[0]: m['truth'] for k, m in results.items()}
-        paths = write_arm_figures(logs, truths, args.figures)
-        print(f'\n{len(paths)} figures written to {args.figures}', file=sys.stderr)
-    _write_report(text, args.out)
-    return 0 if (ok or not args.check) else 1
-
-
-def cmd_arm_tune(args: argparse.Namespace) -> int:
-    from .analysis.arm_tuning import (arm_tuning_markdown, TUNED_LAWS, tune_arm,
-                                      write_arm_gains)
+def cmd_tune(args: argparse.Namespace) -> int:
+    """``tune`` (and ``arm-tune``): every law's gains on each robot, by the one procedure."""
+    from .analysis.tuning import spaces, tune, tuning_markdown, write_gains
+    arms = _one_family(args.robot, 'tune')
+    laws = args.controller
+    for robot in args.robot:
+        wrong = sorted(set(laws or ()) - set(spaces(robot)))
+        if wrong:
+            raise ConfigError(f'tune --robot {" ".join(args.robot)}: the arms tune '
+                              f'{", ".join(spaces(robot))} (DRC and AC run ARC\'s gains), not '
+                              f'{", ".join(wrong)}')
+    out = args.out or ('runs/arm_tune' if arms else 'runs/tune')
     t0 = time.perf_counter()
     results = {}
     for robot in args.robot:
-        for law in args.law or TUNED_LAWS:
-            results[robot, law] = tune_arm(
-                robot, law, args.out, workers=args.workers,
-                progress=(lambda s: print(f'[{time.perf_counter() - t0:6.1f} s] {s}',
-                                          file=sys.stderr)) if args.verbose else None)
+        for law in [m for m in spaces(robot) if m in (laws or spaces(robot))]:
+            results[robot, law] = tune(law, out, args.workers, progress=not args.quiet,
+                                       robot=robot)
             best, _, cands = results[robot, law]
             print(f'[{time.perf_counter() - t0:6.1f} s] {robot} {law}: candidate '
                   f'{best["candidate"]}, passed {best["passed"]}/{best["cases"]}, worst '
                   f'{best["worst"]:.3f}', file=sys.stderr)
             if args.write_gains:
-                path = write_arm_gains(robot, law, cands[best['candidate']])
-                print(f'  written to {path}', file=sys.stderr)
-    text = arm_tuning_markdown(results)
-    print(text)
+                path = write_gains(law, cands[best['candidate']], robot=robot)
+                print(f'  gains written to {path}', file=sys.stderr)
+    text = tuning_markdown(results)
+    print(text.rstrip('\n'))
     if args.markdown:
         Path(args.markdown).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.markdown).write_text(text + '\n')
+        Path(args.markdown).write_text(text)
         print(f'written to {args.markdown}', file=sys.stderr)
-    # as tune on the SCARA: 1 if a chosen candidate does not pass every case
+    # 1 if a chosen candidate does not pass every case
     return 0 if all(b['passed'] == b['cases'] for b, _, _ in results.values()) else 1
 
 
@@ -606,13 +560,13 @@ def cmd_demos(args: argparse.Namespace) -> int:
 def cmd_sweep(args: argparse.Namespace) -> int:
     from .analysis.sweep import load_spec, run_sweep
     from .analysis.sweep_report import write_report
+    from .analysis.robots import robot as robot_table
     path = args.spec
     if path is None:   # the robot's default spec
-        name = 'default.yaml' if args.robot in (None, 'scara') else 'arm.yaml'
-        path = str(config_dir() / 'sweeps' / name)
+        path = str(config_dir() / 'sweeps' / robot_table(args.robot or 'scara').sweep_spec)
     spec = load_spec(path)
     if args.robot is not None and args.robot != spec.robot:
-        if (args.robot == 'scara') != (spec.robot == 'scara'):
+        if robot_table(args.robot).family != robot_table(spec.robot).family:
             raise ConfigError(f'sweep --robot {args.robot}: {path} is a sweep of the '
                               f"{spec.robot}'s parameters; give a spec of the "
                               f"{'SCARA' if args.robot == 'scara' else 'arms'} (config/sweeps/)")
@@ -633,8 +587,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         return 130
     wall = time.perf_counter() - t0
     names = [a.name for a in spec.axes]
-    if spec.robot != 'scara':   # the arm's report: failures and errors per law
-        from .analysis.arm_sweep import arm_sweep_markdown
+    if robot_table(spec.robot).family == 'arm':   # the arm's report: failures per law
+        from .analysis.sweep_report import arm_sweep_markdown
         report = Path(args.report) if args.report else out / 'report.md'
         report.parent.mkdir(parents=True, exist_ok=True)
         report.write_text(arm_sweep_markdown(rows, f'Sweep {spec.name}', spec.controllers))
@@ -657,37 +611,6 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_tune(args: argparse.Namespace) -> int:
-    if _one_family(args.robot, 'tune'):
-        from .analysis.arm_tuning import TUNED_LAWS
-        wrong = sorted(set(args.controller or ()) - set(TUNED_LAWS))
-        if wrong:
-            raise ConfigError(f'tune --robot {" ".join(args.robot)}: the arms tune '
-                              f'{", ".join(TUNED_LAWS)} (DRC and AC run ARC\'s gains), not '
-                              f'{", ".join(wrong)}')
-        args.law = args.controller
-        args.out = args.out or 'runs/arm_tune'
-        args.workers = args.workers or os.cpu_count() or 1
-        args.verbose = False   # a line per law and arm, as with arm-tune
-        return cmd_arm_tune(args)
-    args.out = args.out or 'runs/tune'
-    from .analysis.tuning import SPACES, tune, tuning_markdown, write_gains
-    results = {}
-    for mode in [m for m in SPACES if m in (args.controller or SPACES)]:
-        best, summary, cands = tune(mode, args.out, args.workers, progress=not args.quiet)
-        results[mode] = (best, summary, cands)
-        if args.write_gains:
-            path = write_gains(mode, cands[best['candidate']])
-            print(f'{mode}: gains written to {path}', file=sys.stderr)
-    text = tuning_markdown(results)
-    print(text)
-    if args.markdown:
-        Path(args.markdown).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.markdown).write_text(text)
-        print(f'written to {args.markdown}', file=sys.stderr)
-    return 0 if all(b['passed'] == b['cases'] for b, _, _ in results.values()) else 1
-
-
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog='arc-force-control',
@@ -696,14 +619,17 @@ def build_parser() -> argparse.ArgumentParser:
                     'Franka Panda pressing on a compliant table.')
     sub = ap.add_subparsers(dest='command', required=True, metavar='COMMAND')
 
-    common = argparse.ArgumentParser(add_help=False)
-    common.add_argument('--duration', type=float, default=10.0, metavar='S',
-                        help='simulated time in seconds (default 10)')
-    common.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
-                        help='override a parameter of config/*.yaml, e.g. --set k_z=[300,400] '
-                             '(repeatable)')
+    def common() -> argparse.ArgumentParser:
+        """Return a parent of --duration and --set, a new one per verb: each may set a default."""
+        parent = argparse.ArgumentParser(add_help=False)
+        parent.add_argument('--duration', type=float, default=10.0, metavar='S',
+                            help='simulated time in seconds (default 10)')
+        parent.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
+                            help='override a parameter of config/*.yaml, e.g. --set '
+                                 'k_z=[300,400] (repeatable)')
+        return parent
 
-    s = sub.add_parser('simulate', parents=[common],
+    s = sub.add_parser('simulate', parents=[common()],
                        help='one offline closed-loop run (no ROS), metrics printed',
                        description='Run the plant and the sampled law offline and print the '
                                    'metrics of the run.')
@@ -728,7 +654,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help='RK4 step of the plant in seconds (default from sim.yaml)')
     s.set_defaults(func=cmd_simulate)
 
-    r = sub.add_parser('run', parents=[common],
+    r = sub.add_parser('run', parents=[common()],
                        help='run sim_node and controller_node as ROS processes, metrics printed',
                        description='Start the simulated robot and the controller as two ROS 2 '
                                    'processes on loopback-only DDS (a private ROS_DOMAIN_ID '
@@ -786,7 +712,7 @@ def build_parser() -> argparse.ArgumentParser:
                          'would act on; name it here to replay it)')
     rp.set_defaults(func=cmd_replay)
 
-    rr = sub.add_parser('reproduce', parents=[common],
+    rr = sub.add_parser('reproduce', parents=[common()],
                         help='the main job: Section IV through the ROS nodes, recorded and '
                              'analyzed',
                         description='Run all six runs (ARC, DRC, AC x S1, S2) through '
@@ -809,7 +735,7 @@ def build_parser() -> argparse.ArgumentParser:
                          'are)')
     rr.set_defaults(func=cmd_reproduce, duration=None)   # by robot: 10 s, or the arm's
 
-    st = sub.add_parser('study', parents=[common],
+    st = sub.add_parser('study', parents=[common()],
                         help='the six offline runs of Section IV: tables and claims',
                         description='Run S1 and S2 with ARC, DRC and AC offline and print the '
                                     'metrics tables and each claim of the paper as markdown.')
@@ -839,7 +765,7 @@ def build_parser() -> argparse.ArgumentParser:
     asd.add_argument('--out', metavar='FILE.md', help='also write the markdown to FILE.md')
     asd.add_argument('--check', action='store_true',
                      help='exit 1 if a claim did not hold')
-    asd.set_defaults(func=cmd_arm_study)
+    asd.set_defaults(func=cmd_study, set=[])
 
     at = sub.add_parser('arm-tune',
                         help='tune --robot ur5e panda, by its older name: ARC and the '
@@ -850,15 +776,16 @@ def build_parser() -> argparse.ArgumentParser:
     at.add_argument('--robot', nargs='+', choices=ROBOTS[1:], default=list(ROBOTS[1:]),
                     help='the arms to tune on (default both)')
     at.add_argument('--law', nargs='+', choices=('arc', 'hybrid', 'admittance'),
-                    help='the laws to tune (default all three)')
+                    dest='controller', help='the laws to tune (default all three)')
     at.add_argument('--out', default='runs/arm_tune', metavar='DIR',
                     help="folder of the cases' results (default runs/arm_tune; resumable)")
     at.add_argument('--workers', type=int, default=2, help='processes (default 2)')
     at.add_argument('--markdown', metavar='FILE.md', help='also write the report to FILE.md')
     at.add_argument('--write-gains', action='store_true',
                     help='write each choice to config/arms/tuned/<robot>_<law>.yaml')
-    at.add_argument('--verbose', action='store_true', help='print every case')
-    at.set_defaults(func=cmd_arm_tune)
+    at.add_argument('--verbose', action='store_false', dest='quiet',
+                    help='show the progress of the cases')
+    at.set_defaults(func=cmd_tune)
 
     dm = sub.add_parser('demos', help='offline runs of what a real arm needs: approach, '
                                       'references, gain change, force low-pass',

@@ -64,7 +64,7 @@ def test_the_worst_force_tracking_claim_can_fail(study):
 def test_a_report_short_of_claims_fails_the_reproduction(study, tmp_path):
     results, truth, bounds, _ = study
     claims = check_claims(results, truth, bounds)
-    report = {'claims': claims, 'figures': [], 'report': ''}
+    report = {'claims': claims, 'figures': [], 'report': '', 'summary': ''}
     assert _report_verdict(report, Path(tmp_path), 6, 0.0) == 0
     for fewer in ([], claims[:-1]):
         assert _report_verdict({**report, 'claims': fewer}, Path(tmp_path), 6, 0.0) == 1
@@ -98,6 +98,9 @@ def test_a_bag_without_a_node_s_parameters_decides_no_claim():
                  for k, v in vars(PlantConfig()).items() if k in specs(PlantConfig)})
     ctrl, plant = configs_from_metadata(meta)
     assert ctrl == ControllerConfig() and plant == PlantConfig()
+    # a bag recorded when the SCARA's sim node was scara_sim is read as it was
+    old = {k.replace('arc_sim.', 'scara_sim.', 1): v for k, v in meta.items()}
+    assert configs_from_metadata(old) == (ControllerConfig(), PlantConfig())
     sim_lost = {k: v for k, v in meta.items() if not k.startswith('arc_sim.')}
     with pytest.raises(MissingParameters, match='no parameters of arc_sim recorded'):
         configs_from_metadata({**sim_lost, 'arc_sim.error': 'get_parameters did not answer'})
