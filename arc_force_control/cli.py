@@ -421,8 +421,15 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 
 def cmd_reproduce_arm(args: argparse.Namespace) -> int:
-    """Run reproduce --robot: the arm's study through the ROS nodes (ros/arm_bringup)."""
-    from .ros.arm_bringup import reproduce_arm
+    """
+    Run reproduce --robot: the arm's study through the ROS nodes (ros/arm_bringup).
+
+    a1 and a2 with ARC, DRC, AC and the two baselines, each a lock-step run recorded to
+    ``out/<robot>_<scenario>_<law>.mcap`` (``--set``: the nodes' parameters changed in every
+    run), then scored from the bags (:func:`~.analysis.arm_report.analyze_arm_bags`).
+    """
+    from .analysis.arm_report import analyze_arm_bags, REPRODUCTION_LAWS
+    from .ros.arm_bringup import ArmRunSpec, REPRODUCTION_LOWPASS, run_arm_many
     from .ros.bringup import RunFailed
     if 'mode' in _parse_set(args.set):   # the ten runs are a1, a2 x the five laws
         raise ConfigError('reproduce --set cannot change mode: the ten runs are a1, a2 x '
@@ -434,13 +441,28 @@ def cmd_reproduce_arm(args: argparse.Namespace) -> int:
     jobs = args.jobs or min(10, 2 * (os.cpu_count() or 1))   # two per core, ten runs
     print(f'[{time.perf_counter() - t0:5.1f} s] {args.robot}: 10 runs of {duration:g} s, '
           f'{jobs} at a time', file=sys.stderr)
+
+    def progress(s):
+        print(f'[{time.perf_counter() - t0:5.1f} s] {s}', file=sys.stderr)
+
+    runs = [(scenario, law) for scenario in ARM_SCENARIOS for law in REPRODUCTION_LAWS]
+    bags = [out / f'{args.robot}_{scenario}_{law}.mcap' for scenario, law in runs]
+    specs = [ArmRunSpec(args.robot, scenario, law, duration=duration,
+                        controller_params=dict(ctrl_over), sim_params=dict(sim_over),
+                        record=str(bag),
+                        log_dir=str(out / 'logs' / f'{args.robot}_{scenario}_{law}'))
+             for (scenario, law), bag in zip(runs, bags)]
     try:
-        report = reproduce_arm(args.robot, out, duration, jobs, progress=lambda s: print(
-            f'[{time.perf_counter() - t0:5.1f} s] {s}', file=sys.stderr),
-            controller_params=ctrl_over, sim_params=sim_over)
+        run_arm_many(specs, jobs, progress)
     except RunFailed as exc:
         print(f'arc-force-control reproduce: {exc}', file=sys.stderr)
         return 1
+    progress('analyzing the bags')
+    report = analyze_arm_bags(
+        bags, out, f'The law on the {args.robot.upper()} through the ROS nodes',
+        sensing='The controller senses the force as on a real arm: the wrist F/T wrench, '
+        f'tared in free air at the start posture, low-passed at {REPRODUCTION_LOWPASS:g} Hz. '
+        'ARC, DRC and AC run the reference gains, hybrid and admittance their tuned ones.')
     print(report['report'].split('Figures:')[0].rstrip())
     held = sum(ok for _, ok, _ in report['claims'])
     print(f'\n[{time.perf_counter() - t0:5.1f} s] {held} of {len(report["claims"])} claims held; '

@@ -34,7 +34,7 @@ from ..core.config.params import node_key, TRUTH_TOPIC
 from ..core.config.urdf_params import arm_config_dir, CONTROLLER_NODE, gain_family, SIM_NODE
 
 __all__ = ['ArmRunSpec', 'ArmRunResult', 'run_arm', 'run_arm_many', 'REPRODUCTION_LOWPASS',
-           'reproduce_arm', 'free_air_tare']
+           'free_air_tare']
 
 #: The controller's force low-pass [Hz] in a reproduction (the flange reads the tool's m a).
 REPRODUCTION_LOWPASS = 30.0
@@ -291,34 +291,3 @@ def run_arm_many(specs: Sequence[ArmRunSpec], jobs: int = 1,
                 progress(f'{s.robot} {s.scenario} {s.controller} done: '
                          f'{results[-1].samples} samples in {results[-1].wall:.1f} s')
     return results
-
-
-def reproduce_arm(robot: str, out: str | Path, duration: float = 10.0, jobs: int = 4,
-                  progress: Callable[[str], None] | None = None,
-                  controller_params: dict | None = None, sim_params: dict | None = None
-                  ) -> dict:
-    """
-    Run the arm's study through the nodes: ``arc-force-control reproduce --robot ur5e|panda``.
-
-    a1 and a2 with ARC, DRC, AC and the two baselines, each a lock-step run recorded to
-    ``out/<robot>_<scenario>_<law>.mcap`` (``controller_params``, ``sim_params``: the nodes'
-    parameters changed in every run), then scored from the bags
-    (:func:`~arc_force_control.analysis.arm_report.analyze_arm_bags`, whose dict it returns).
-    """
-    from ..analysis.arm_report import analyze_arm_bags, REPRODUCTION_LAWS
-    out = Path(out)
-    runs = [(scenario, law) for scenario in ('a1', 'a2') for law in REPRODUCTION_LAWS]
-    bags = [out / f'{robot}_{scenario}_{law}.mcap' for scenario, law in runs]
-    specs = [ArmRunSpec(robot, scenario, law, duration=duration, record=str(bag),
-                        log_dir=str(out / 'logs' / f'{robot}_{scenario}_{law}'),
-                        controller_params=dict(controller_params or {}),
-                        sim_params=dict(sim_params or {}))
-             for (scenario, law), bag in zip(runs, bags)]
-    run_arm_many(specs, jobs, progress)
-    if progress:
-        progress('analyzing the bags')
-    return analyze_arm_bags(bags, out, f'The law on the {robot.upper()} through the ROS nodes',
-                            sensing='The controller senses the force as on a real arm: the '
-                            'wrist F/T wrench, tared in free air at the start posture, '
-                            f'low-passed at {REPRODUCTION_LOWPASS:g} Hz. ARC, DRC and AC run '
-                            'the reference gains, hybrid and admittance their tuned ones.')
