@@ -298,7 +298,7 @@ def _run_arm(args: argparse.Namespace) -> int:
     from .analysis.arm_metrics import arm_metrics, FINAL_SPAN
     from .analysis.arm_report import stop_reason
     from .analysis.bag import BagError, read_bag
-    from .ros.arm_bringup import ArmRunSpec, run_arm
+    from .ros.bringup import run, RunSpec
     scenario = _scenario_of(args.robot, args.scenario)
     ctrl_over, sim_over = _arm_node_overrides(args.set)
     scratch = None
@@ -307,12 +307,11 @@ def _run_arm(args: argparse.Namespace) -> int:
         scratch = tempfile.TemporaryDirectory(prefix='arc_run_')
         record = str(Path(scratch.name) / 'run.mcap')
     every = args.internals_every or 1
-    spec = ArmRunSpec(args.robot, scenario, args.controller, args.duration,
-                      realtime=args.realtime, controller_params=ctrl_over, sim_params=sim_over,
-                      log_dir=args.log_dir, record=record, pin=args.pin, internals_every=every,
-                      params_files=tuple(args.params_file))
+    spec = RunSpec(scenario, args.controller, args.duration, args.realtime,
+                   tuple(args.params_file), ctrl_over, sim_over, log_dir=args.log_dir,
+                   record=record, pin=args.pin, internals_every=every, robot=args.robot)
     try:
-        result = _nodes_run(run_arm, spec)
+        result = _nodes_run(run, spec)
         if result is None:
             return 1
         try:
@@ -422,15 +421,14 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 def cmd_reproduce_arm(args: argparse.Namespace) -> int:
     """
-    Run reproduce --robot: the arm's study through the ROS nodes (ros/arm_bringup).
+    Run reproduce --robot: the arm's study through the ROS nodes (ros/bringup).
 
     a1 and a2 with ARC, DRC, AC and the two baselines, each a lock-step run recorded to
     ``out/<robot>_<scenario>_<law>.mcap`` (``--set``: the nodes' parameters changed in every
     run), then scored from the bags (:func:`~.analysis.arm_report.analyze_arm_bags`).
     """
     from .analysis.arm_report import analyze_arm_bags, REPRODUCTION_LAWS
-    from .ros.arm_bringup import ArmRunSpec, REPRODUCTION_LOWPASS, run_arm_many
-    from .ros.bringup import RunFailed
+    from .ros.bringup import REPRODUCTION_LOWPASS, run_many, RunFailed, RunSpec
     if 'mode' in _parse_set(args.set):   # the ten runs are a1, a2 x the five laws
         raise ConfigError('reproduce --set cannot change mode: the ten runs are a1, a2 x '
                           'ARC, DRC, AC, hybrid, admittance (use run --set for one run)')
@@ -447,13 +445,13 @@ def cmd_reproduce_arm(args: argparse.Namespace) -> int:
 
     runs = [(scenario, law) for scenario in ARM_SCENARIOS for law in REPRODUCTION_LAWS]
     bags = [out / f'{args.robot}_{scenario}_{law}.mcap' for scenario, law in runs]
-    specs = [ArmRunSpec(args.robot, scenario, law, duration=duration,
-                        controller_params=dict(ctrl_over), sim_params=dict(sim_over),
-                        record=str(bag),
-                        log_dir=str(out / 'logs' / f'{args.robot}_{scenario}_{law}'))
+    specs = [RunSpec(scenario, law, duration, controller_params=dict(ctrl_over),
+                     sim_params=dict(sim_over), record=str(bag),
+                     log_dir=str(out / 'logs' / f'{args.robot}_{scenario}_{law}'),
+                     robot=args.robot)
              for (scenario, law), bag in zip(runs, bags)]
     try:
-        run_arm_many(specs, jobs, progress)
+        run_many(specs, jobs, progress)
     except RunFailed as exc:
         print(f'arc-force-control reproduce: {exc}', file=sys.stderr)
         return 1

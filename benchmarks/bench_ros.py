@@ -52,7 +52,6 @@ import sys
 import tempfile
 import time
 
-from arc_force_control.ros.arm_bringup import ArmRunSpec, run_arm
 from arc_force_control.ros.bringup import run, RunSpec
 from arc_force_control.ros.runtime import ros_environment
 
@@ -470,8 +469,8 @@ def arm_figures(table: Table, repeat: int, log_dir: Path) -> None:
         for robot in (list(robots) if i % 2 == 0 else list(robots)[::-1]):
             scara = lock_step('s1', 'arc', log_dir / 'as')['loop']
             floor = transport_floor(joints=robots[robot], memory=memory)
-            res = run_arm(ArmRunSpec(robot, 'a1', 'arc', 10.0, log_dir=str(log_dir / robot),
-                                     internals_every=None))
+            res = run(RunSpec('a1', 'arc', 10.0, log_dir=str(log_dir / robot),
+                              internals_every=None, robot=robot))
             r = _loop_figures(res, SAMPLES - 1)
             r['floor'], r['scara'] = floor, scara
             figs[robot].append(r)

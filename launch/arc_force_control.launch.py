@@ -127,8 +127,8 @@ def node_parameter_file(name: str, parameters: list) -> str:
 
 def _free_air(robot: str, scenario: str) -> list:
     """Return the arm sim's F/T force in free air at home: the controller's ft_tare."""
-    from arc_force_control.ros.arm_bringup import ArmRunSpec, free_air_tare
-    return free_air_tare(ArmRunSpec(robot, scenario))
+    from arc_force_control.ros.bringup import free_air_tare, RunSpec
+    return free_air_tare(RunSpec(scenario, robot=robot))
 
 
 def _nodes(context):

@@ -183,11 +183,10 @@ def test_every_stop_path_transition_and_service_in_one_run(tmp_path, ros_node):
 
 def test_a_stop_at_first_contact_through_both_nodes(tmp_path):
     """An approach from 5 mm with a 15 N ceiling: the ceiling's stop, and both nodes end well."""
-    from arc_force_control.ros.arm_bringup import ArmRunSpec, run_arm
-    result = run_arm(ArmRunSpec('ur5e', 'a1', 'arc', duration=2.0,
-                                controller_params={'start_phase': 'approach',
-                                                   'max_contact_force': 15.0},
-                                sim_params={'initial_gap': 0.005}, log_dir=str(tmp_path)))
+    from arc_force_control.ros.bringup import run, RunSpec
+    result = run(RunSpec('a1', 'arc', duration=2.0, robot='ur5e',
+                         controller_params={'start_phase': 'approach', 'max_contact_force': 15.0},
+                         sim_params={'initial_gap': 0.005}, log_dir=str(tmp_path)))
     log = result.controller_log
     assert 'contact made' in log and 'exceeds the force ceiling 15 N' in log, log
     assert log.index('contact made') < log.index('exceeds the force ceiling'), log

@@ -270,14 +270,14 @@ def test_the_law_does_not_know_the_joints_as_built():
 
 @pytest.mark.parametrize('robot', ['ur5e', 'panda'])
 def test_the_sim_node_s_files_build_the_offline_plant(robot):
-    """arm_bringup's and the launch file's arm sim file lists give load_arm_plant_config's."""
+    """The bringup's and the launch file's arm sim file lists give load_arm_plant_config's."""
     import importlib.util
 
-    from arc_force_control.ros.arm_bringup import _files, ArmRunSpec
+    from arc_force_control.ros.bringup import package_files, RunSpec
     for scenario in ('a1', 'a2'):
         offline = load_arm_plant_config(scenario, robot=robot)
         names = set(specs(ArmPlantConfig))
-        run = read_params_files(_files(ArmRunSpec(robot, scenario, 'arc'))[1], SIM_NODE)
+        run = read_params_files(package_files(RunSpec(scenario, robot=robot))[1], SIM_NODE)
         assert ArmPlantConfig.from_params({k: v for k, v in run.items() if k in names}) \
             == offline
         path = Path(__file__).resolve().parents[1] / 'launch' / 'arc_force_control.launch.py'

@@ -2,7 +2,7 @@
 The arm's run through the nodes, recorded and analyzed: the bag scores as the offline loop.
 
 One lock-step run of ``sim_node`` and ``arm_controller_node`` through
-:func:`~arc_force_control.ros.arm_bringup.run_arm`, recorded to MCAP; the columns read back
+:func:`~arc_force_control.ros.bringup.run`, recorded to MCAP; the columns read back
 from the bag (truth, internals, commands) equal the offline loop's with the same force path,
 bit for bit, and ``analyze`` reports from it with the metadata the bag carries.
 """
@@ -21,12 +21,12 @@ DURATION = 0.6
 
 @pytest.mark.parametrize('robot, law', [('ur5e', 'arc'), ('panda', 'hybrid')])
 def test_the_bag_of_a_node_run_equals_the_offline_log(tmp_path, robot, law):
-    from arc_force_control.ros.arm_bringup import ArmRunSpec, run_arm
+    from arc_force_control.ros.bringup import run, RunSpec
     from arc_force_control.ros.runtime import ros_environment
     bag_path = tmp_path / f'{robot}.mcap'
     domain = int(ros_environment()['ROS_DOMAIN_ID'])
-    result = run_arm(ArmRunSpec(robot, 'a1', law, duration=DURATION, record=str(bag_path),
-                                log_dir=str(tmp_path / 'logs'), domain_id=domain))
+    result = run(RunSpec('a1', law, duration=DURATION, record=str(bag_path), robot=robot,
+                         log_dir=str(tmp_path / 'logs'), domain_id=domain))
     n = int(round(DURATION / 0.002)) + 1
     assert result.samples == n, result.controller_log
     bag = read_bag(bag_path)
@@ -49,10 +49,10 @@ def test_the_bag_of_a_node_run_equals_the_offline_log(tmp_path, robot, law):
 
 def test_a_bag_with_internals_on_every_5th_sample_scores_those_samples(tmp_path):
     """internals_every = 5: the bag's columns are the offline log's every 5th sample."""
-    from arc_force_control.ros.arm_bringup import ArmRunSpec, run_arm
+    from arc_force_control.ros.bringup import run, RunSpec
     bag_path = tmp_path / 'every5.mcap'
-    result = run_arm(ArmRunSpec('ur5e', 'a1', 'arc', duration=0.3, record=str(bag_path),
-                                log_dir=str(tmp_path / 'logs'), internals_every=5))
+    result = run(RunSpec('a1', 'arc', duration=0.3, record=str(bag_path), robot='ur5e',
+                         log_dir=str(tmp_path / 'logs'), internals_every=5))
     assert result.samples == 31, result.controller_log          # samples 0, 5, ..., 150
     cols = arm_bag_columns(read_bag(bag_path))
     off = simulate_arm('ur5e', 'a1', 'arc', 0.3, sensor={'force_source': 'flange_tared'},
@@ -62,12 +62,12 @@ def test_a_bag_with_internals_on_every_5th_sample_scores_those_samples(tmp_path)
 
 
 def test_analyze_reads_an_arm_bag(tmp_path):
-    from arc_force_control.ros.arm_bringup import ArmRunSpec, run_arm
+    from arc_force_control.ros.bringup import run, RunSpec
     bags = []
     for law in ('arc', 'drc'):
         bags.append(str(tmp_path / f'{law}.mcap'))
-        run_arm(ArmRunSpec('ur5e', 'a1', law, duration=0.3, record=bags[-1],
-                           log_dir=str(tmp_path / law)))
+        run(RunSpec('a1', law, duration=0.3, record=bags[-1], robot='ur5e',
+                    log_dir=str(tmp_path / law)))
     out = subprocess.run([sys.executable, '-m', 'arc_force_control.cli', 'analyze', *bags,
                           '--out', str(tmp_path / 'report')], capture_output=True, text=True,
                          timeout=120)
@@ -87,10 +87,10 @@ def test_an_arm_bag_replays_on_its_topics(tmp_path):
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
 
-    from arc_force_control.ros.arm_bringup import ArmRunSpec, run_arm
+    from arc_force_control.ros.bringup import run, RunSpec
     bag = tmp_path / 'panda.mcap'
-    run_arm(ArmRunSpec('panda', 'a1', 'arc', duration=0.2, record=str(bag),
-                       log_dir=str(tmp_path / 'logs')))   # its own rclpy context, shut down
+    run(RunSpec('a1', 'arc', duration=0.2, record=str(bag), robot='panda',
+                log_dir=str(tmp_path / 'logs')))   # its own rclpy context, shut down
     counts = {t: read_bag(bag, topics=[t]).count(t) for t in ('/joint_states', '/arc_sim/truth')}
     got = {t: [] for t in counts}
     rclpy.init()

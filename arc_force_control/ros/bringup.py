@@ -1,16 +1,38 @@
 """
-Start ``sim_node`` and ``controller_node`` as separate processes and watch the run.
+Start ``sim_node`` and a robot's controller node as separate processes and watch the run.
 
-What ``arc-force-control run`` calls (there is no ``launch`` on PyPI). Both processes get the
-package's YAML files with ``--ros-args --params-file``, then one more file read last: each
-node's parameters as rcl would give them from the package's files and the caller's
-(:func:`~arc_force_control.core.config.params.read_params_files`), the run's own choices over them,
-keyed by the package's key for the node, so it wins whatever the caller's files were keyed
-by. And loopback-only DDS: ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and a private
-``ROS_DOMAIN_ID`` unless one is set in the environment, so another tool can join.
+What ``arc-force-control run`` and ``reproduce`` call, for every robot (there is no
+``launch`` on PyPI). ``RunSpec.robot`` picks the robot: the SCARA of Section IV
+(``controller_node``) or an arm (``arm_controller_node``); the one ``sim_node`` serves both,
+its ``robot`` parameter from the robot's package files. What differs by robot is data, one
+:class:`RobotRun` each in :data:`ROBOT_RUNS`: the package's files each node reads, the
+controller's executable and its own values of the run, the bag's metadata, what the run
+returns. Starting and watching the processes, the monitor, the recording, the lifecycle and
+the shutdown are every robot's.
 
-A monitor node in this process collects ``/arc_controller/internals``; the sim starts only
-once the monitor is matched to the controller, so no sample is missed.
+Both processes get the package's YAML files with ``--ros-args --params-file``, then one more
+file read last: each node's parameters as rcl would give them from the package's files and
+the caller's (:func:`~arc_force_control.core.config.params.read_params_files`), the run's own
+choices over them, keyed by the package's key for the node, so it wins whatever the caller's
+files were keyed by. And loopback-only DDS: ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` and a
+private ``ROS_DOMAIN_ID`` unless one is set in the environment, so another tool can join.
+
+An arm's sim publishes the URDF on the latched ``/robot_description`` and the controller
+takes it from there in its configure, as on a ros2_control system: that sim starts first.
+The arm's controller senses the force at the flange, tared with the sensor's reading in free
+air at the start posture (what ``~/tare`` finds before contact; :meth:`~arc_force_control.core.
+plant.mujoco_simulate.ArmSimulator.free_air_force`) and low-passed at 30 Hz, so a lock-step
+run equals the offline loop with ``force_source = flange_tared``, ``force_lowpass = 30`` bit
+for bit.
+
+A monitor node in this process collects ``/arc_controller/internals``; with ``record`` it
+records every topic of the run to MCAP, the plant's truth (``/arc_sim/truth``) among them,
+with the robot, the scenario, the law and every parameter of both nodes (an arm's URDF too)
+in the metadata. No sample is missed: the monitor is matched to the controller before the
+sim runs. The SCARA's sim starts only then; a recording subscribes the sim's inputs only
+once the metadata is written, and the sim waits for two subscribers of each. An arm's run
+without a recording collects nothing: its sim, up before the controller, would not wait for
+the monitor.
 """
 
 from __future__ import annotations
@@ -30,11 +52,19 @@ from typing import Callable, Sequence
 import yaml
 
 from ..core.config.params import (config_dir, CONTROLLER_NODE, INTERNALS_EVERY, node_key,
-                                  PlantConfig, read_params_files, SensorConfig, SIM_NODE, specs)
+                                  PlantConfig, read_params_files, SensorConfig, SIM_NODE, specs,
+                                  TRUTH_TOPIC)
+from ..core.config.urdf_params import arm_config_dir, ARM_ROBOTS, ArmSimConfig, gain_family
 from ..core.plant.scara_simulate import exact_sensor, log_columns
 
-__all__ = ['RunSpec', 'RunResult', 'RunFailed', 'run', 'run_many', 'node_command',
+__all__ = ['RunSpec', 'RunResult', 'RunFailed', 'run', 'run_many', 'RobotRun', 'ROBOT_RUNS',
+           'package_files', 'free_air_tare', 'REPRODUCTION_LOWPASS', 'node_command',
            'change_state', 'placement']
+
+#: An arm controller's force low-pass [Hz] in a run (the flange reads the tool's m a).
+REPRODUCTION_LOWPASS = 30.0
+INTERNALS = '/arc_controller/internals'
+COMMANDS = '/effort_controller/commands'
 
 
 class RunFailed(RuntimeError):
@@ -43,12 +73,15 @@ class RunFailed(RuntimeError):
 
 @dataclass
 class RunSpec:
-    """What to run: the scenario, the law, the timing, extra parameters."""
+    """What to run: the robot, the scenario, the law, the timing, extra parameters."""
 
-    scenario: str = 's1'
+    #: None: the robot's first (s1 on the SCARA, a1 on an arm)
+    scenario: str | None = None
     controller: str = 'arc'
     duration: float = 10.0
     realtime: bool = False
+    #: a user's parameter files for both nodes, read after the package's (the run's own
+    #: values, timing, duration and the rest, still last)
     params_files: Sequence[str] = ()
     controller_params: dict = field(default_factory=dict)
     sim_params: dict = field(default_factory=dict)
@@ -56,7 +89,8 @@ class RunSpec:
     log_dir: str | None = None
     record: str | None = None
     #: CPUs of the sim, the controller and this process's monitor (the recorder, if any);
-    #: None: see :func:`placement`.
+    #: None: see :func:`placement`. An arm's controller has no ``cpu_affinity``: it goes
+    #: where the scheduler puts it
     cpus: tuple[int, int, int] | None = None
     #: True: pin a lock-step run's processes (see :func:`placement`); False, the default:
     #: leave them wherever the scheduler puts them
@@ -64,23 +98,171 @@ class RunSpec:
     #: the controller's internals_every: 1, every sample (what an exact analysis of the run
     #: needs); None: the node's default
     internals_every: int | None = 1
+    #: scara, or an arm (ur5e, panda): :data:`ROBOT_RUNS`
+    robot: str = 'scara'
+    #: an arm's law with its tuned gains (config/arms/tuned); None: the baselines yes, ARC's
+    #: no. The SCARA's nodes take config/controller.yaml's: a tuned file goes in params_files
+    tuned: bool | None = None
+
+    def __post_init__(self) -> None:
+        if self.scenario is None:
+            self.scenario = _robot(self).scenarios[0]
 
 
 @dataclass
 class RunResult:
-    """The collected internals as Log columns, and what the processes reported."""
+    """The collected internals, where the bag is, and what the processes reported."""
 
+    #: the SCARA's internals as Log columns; an arm's are not decoded here: its bag's
+    #: (:func:`~arc_force_control.analysis.arm_bag.arm_bag_columns`, with the plant's truth)
     columns: dict
+    #: the internals the monitor took (an arm's run without a recording takes none)
     samples: int
     wall: float
     sim_log: str
     controller_log: str
     env: dict
     interrupted: bool = False
-    #: CPU time [s] this process (the monitor or recorder) used from the sim's start on
+    #: CPU time [s] this process (the monitor or recorder) used once the nodes were matched
     monitor_cpu: float = float('nan')
     #: the controller published its internals on every this-many samples
     internals_every: int = 1
+    #: the recording (``RunSpec.record``); None: none
+    bag: str | None = None
+
+
+@dataclass(frozen=True)
+class RobotRun:
+    """What a robot's run takes from the package and gives back; the rest is every robot's."""
+
+    #: the controller node's executable
+    controller: str
+    #: the robot's scenarios, the first the default
+    scenarios: tuple[str, ...]
+    #: spec -> the package's parameter files of (the controller, the sim); RunFailed for a
+    #: scenario the robot does not have
+    files: Callable[[RunSpec], tuple[list[Path], list[Path]]]
+    #: (spec, the sim's parameters, the CPUs) -> the run's own values for this robot's
+    #: controller, beyond every robot's (mode, timing, use_sim_time, autostart,
+    #: internals_every)
+    controller_params: Callable[[RunSpec, dict, tuple | None], dict]
+    #: the sim's sample period [s] when no file sets it
+    sample_period: float
+    #: True: the controller's configure takes the URDF the sim publishes on
+    #: /robot_description, so the sim starts first
+    urdf_from_sim: bool
+    #: {topic: type} of a recording
+    topics: Callable[[], dict]
+    #: spec -> the bag's metadata beyond every run's
+    metadata: Callable[[RunSpec], dict]
+    #: (the internals' CDR bytes, spec) -> the run's columns; None: the internals are counted
+    columns: Callable[[list, RunSpec], dict] | None
+
+
+def _scara_files(spec: RunSpec) -> tuple[list[Path], list[Path]]:
+    base = config_dir()
+    scenario = base / 'scenarios' / f'{spec.scenario}.yaml'
+    if not scenario.is_file():
+        raise RunFailed(f'unknown scenario {spec.scenario!r}: no {scenario}')
+    if spec.tuned:
+        raise RunFailed("tuned: the SCARA's nodes take config/controller.yaml's gains (give "
+                        'a file of config/tuned/ in params_files)')
+    return ([base / 'robot.yaml', base / 'controller.yaml'],
+            [base / 'robot.yaml', base / 'sim.yaml', scenario])
+
+
+def _scara_controller(spec: RunSpec, sim: dict, cpus: tuple | None) -> dict:
+    sensor = SensorConfig.from_params({k: v for k, v in sim.items()
+                                       if k in specs(SensorConfig)})
+    # as simulate(): the sim's exact sensor reads exactly 0 in free air, no frozen sensor
+    exempt = {'frozen_zero_exempt': True} if exact_sensor(sensor) else {}
+    return {'cpu_affinity': cpus[1] if cpus else -1, **exempt}
+
+
+def _scara_columns(received: list, spec: RunSpec) -> dict:
+    """Return the internals as Log columns, on the law's time."""
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+
+    from .conversions import internals_to_columns
+    cols = internals_to_columns([deserialize_message(b, JointState) for b in received])
+    if 'task_time' in cols:  # the law's time, whatever the stamps' epoch
+        cols['t'] = cols['task_time']
+    if spec.realtime:  # the controller runs on until stopped: keep the run's own samples
+        keep = [i for i, t in enumerate(cols['t']) if t <= spec.duration + 1e-9]
+        cols = {k: [v[i] for i in keep] for k, v in cols.items()}
+    return log_columns(cols)
+
+
+def _arm_files(spec: RunSpec) -> tuple[list[Path], list[Path]]:
+    base = arm_config_dir()
+    robot, scenario = base / f'{spec.robot}.yaml', base / 'scenarios' / f'{spec.scenario}.yaml'
+    joints = base / 'plant' / f'{spec.robot}.yaml'   # the plant's joints as built
+    for path in (robot, joints, scenario):
+        if not path.is_file():
+            raise RunFailed(f'no {path}: robot {spec.robot!r} or scenario {spec.scenario!r} '
+                            'is not in config/arms')
+    ctrl = [base / 'law.yaml', robot]
+    tuned = spec.tuned if spec.tuned is not None else spec.controller not in ('arc', 'drc', 'ac')
+    if tuned:
+        extra = base / 'tuned' / f'{spec.robot}_{gain_family(spec.controller)}.yaml'
+        if extra.is_file():
+            ctrl.append(extra)
+    return ctrl, [robot, joints, scenario]
+
+
+def free_air_tare(spec: RunSpec) -> list[float]:
+    """Return the arm sim's F/T force in free air at home (the controller's ``ft_tare``)."""
+    from ..core.config.urdf_params import load_arm_config, load_arm_plant_config
+    from ..core.plant.mujoco_simulate import ArmSimulator
+    arm, law = load_arm_config(spec.robot)
+    plant = load_arm_plant_config(spec.scenario, robot=spec.robot)
+    sim = ArmSimulator(arm, plant, law.sample_period, -20.0)
+    return [float(v) for v in sim.free_air_force()]
+
+
+def _arm_controller(spec: RunSpec, sim: dict, cpus: tuple | None) -> dict:
+    return {'ft_tare': free_air_tare(spec), 'force_lowpass': REPRODUCTION_LOWPASS}
+
+
+def _arm_topics() -> dict:
+    from .recorder import ARM_TOPICS, RUN_TOPICS
+    return {**RUN_TOPICS, **ARM_TOPICS}
+
+
+def _scara_topics() -> dict:
+    from .recorder import RUN_TOPICS
+    return dict(RUN_TOPICS)
+
+
+def _urdf(spec: RunSpec) -> dict:
+    from ..core.config.urdf_params import load_arm_config
+    return {'urdf': load_arm_config(spec.robot)[0].load_urdf()}
+
+
+SCARA_RUN = RobotRun(controller='controller_node', scenarios=('s1', 's2'), files=_scara_files,
+                     controller_params=_scara_controller,
+                     sample_period=PlantConfig().sample_period, urdf_from_sim=False,
+                     topics=_scara_topics, metadata=lambda spec: {}, columns=_scara_columns)
+ARM_RUN = RobotRun(controller='arm_controller_node', scenarios=('a1', 'a2'), files=_arm_files,
+                   controller_params=_arm_controller,
+                   sample_period=ArmSimConfig().sample_period, urdf_from_sim=True,
+                   topics=_arm_topics, metadata=_urdf, columns=None)
+#: How each robot runs.
+ROBOT_RUNS = {'scara': SCARA_RUN, **{robot: ARM_RUN for robot in ARM_ROBOTS}}
+
+
+def _robot(spec: RunSpec) -> RobotRun:
+    try:
+        return ROBOT_RUNS[spec.robot]
+    except KeyError:
+        raise RunFailed(f'unknown robot {spec.robot!r}: one of '
+                        f'{", ".join(ROBOT_RUNS)}') from None
+
+
+def package_files(spec: RunSpec) -> tuple[list[Path], list[Path]]:
+    """Return the package's parameter files of the run's controller and sim, in order."""
+    return _robot(spec).files(spec)
 
 
 def node_command(executable: str, files: Sequence[Path | str],
@@ -91,11 +273,6 @@ def node_command(executable: str, files: Sequence[Path | str],
     for f in files:
         cmd += ['--params-file', str(f)]
     return cmd + list(extra)
-
-
-def _environment(spec: RunSpec) -> dict:
-    from .runtime import ros_environment
-    return ros_environment(domain_id=spec.domain_id)
 
 
 def placement(spec: RunSpec, index: int = 0) -> tuple[int, int, int] | None:
@@ -142,102 +319,105 @@ def run(spec: RunSpec, progress: Callable[[str], None] | None = None) -> RunResu
     """
     Run the two nodes until the sim ends; raise RunFailed with a reason if anything fails.
 
-    Returns the controller's internals of every sample as Log columns. The sim and the
-    controller run where :func:`placement` puts them; lock-step results do not depend on
-    it.
+    Returns what the monitor collected (:class:`RunResult`). The sim and the controller run
+    where :func:`placement` puts them; lock-step results do not depend on it.
     """
     cpus = placement(spec)
     with _pinned(cpus[2] if cpus else None):
         return _run(spec, cpus, progress)
 
 
+def _parameters(spec: RunSpec, robot: RobotRun, cpus: tuple | None,
+                timing: str) -> tuple[list[Path], dict, list[Path], dict]:
+    """
+    Return the controller's package files and parameters, and the sim's, for the run.
+
+    Each node's parameters from the package's files and the caller's, as rcl applies them,
+    then what this run sets over them.
+    """
+    ctrl_package, sim_package = robot.files(spec)
+    extra = [Path(f) for f in spec.params_files]
+    for path in extra:
+        if not path.is_file():
+            raise RunFailed(f'no parameter file {path}')
+    recording = bool(spec.record)
+    sim = read_params_files([*sim_package, *extra, {
+        'duration': float(spec.duration), 'timing': timing,
+        'min_subscribers': 2 if recording else 1,
+        'clock_subscribers': 1 if recording else 0,
+        'publish_truth': recording, 'truth_subscribers': 1 if recording else 0,
+        'cpu_affinity': cpus[0] if cpus else -1, **spec.sim_params}], SIM_NODE)
+    ctrl = read_params_files([*ctrl_package, *extra, {
+        'mode': spec.controller, 'timing': timing, 'use_sim_time': False, 'autostart': False,
+        **robot.controller_params(spec, sim, cpus),
+        **({} if spec.internals_every is None else
+           {'internals_every': int(spec.internals_every)}),
+        **spec.controller_params}], CONTROLLER_NODE)
+    return ctrl_package, ctrl, sim_package, sim
+
+
 def _run(spec: RunSpec, cpus: tuple[int, int, int] | None,
          progress: Callable[[str], None] | None) -> RunResult:
-    from .runtime import ROS_VARIABLES
-    env = _environment(spec)
+    from .runtime import ros_environment, ROS_VARIABLES
+    robot = _robot(spec)
+    env = ros_environment(domain_id=spec.domain_id)
     os.environ.update({k: env[k] for k in ROS_VARIABLES if k in env})
-    base = config_dir()
-    scenario_file = base / 'scenarios' / f'{spec.scenario}.yaml'
-    if not scenario_file.is_file():
-        raise RunFailed(f'unknown scenario {spec.scenario!r}: no {scenario_file}')
     timing = 'realtime' if spec.realtime else 'lock_step'
+    ctrl_package, ctrl_params, sim_package, sim_params = _parameters(spec, robot, cpus, timing)
     log_dir = Path(spec.log_dir or tempfile.mkdtemp(prefix='arc_run_'))
     log_dir.mkdir(parents=True, exist_ok=True)
+    # one section per node under the package files' key (their values updated in place), so
+    # no key of the caller's files can outrank the run
     overrides = log_dir / 'run_overrides.yaml'
-    ctrl_package = [base / 'robot.yaml', base / 'controller.yaml']
-    sim_package = [base / 'robot.yaml', base / 'sim.yaml', scenario_file]
-    # each node's parameters from the package's files and the caller's, as rcl applies them,
-    # then what this run sets over them: one section per node, under the package files' key
-    # (their values updated in place), so no key of the caller's files can outrank the run
-    extra = [str(f) for f in spec.params_files]
-    sim_given = read_params_files([*sim_package, *extra, spec.sim_params], SIM_NODE)
-    sensor = SensorConfig.from_params({k: v for k, v in sim_given.items()
-                                       if k in specs(SensorConfig)})
-    # as simulate(): the sim's exact sensor reads exactly 0 in free air, no frozen sensor
-    exempt = {'frozen_zero_exempt': True} if exact_sensor(sensor) else {}
     overrides.write_text(yaml.safe_dump({
-        node_key(CONTROLLER_NODE): {'ros__parameters': read_params_files([
-            *ctrl_package, *extra, {
-                'mode': spec.controller, 'timing': timing, 'use_sim_time': False,
-                'autostart': False, 'cpu_affinity': cpus[1] if cpus else -1, **exempt,
-                **({} if spec.internals_every is None else
-                   {'internals_every': int(spec.internals_every)}),
-                **spec.controller_params}], CONTROLLER_NODE)},
-        node_key(SIM_NODE): {'ros__parameters': read_params_files([
-            *sim_package, *extra, {
-                'duration': float(spec.duration), 'timing': timing,
-                'min_subscribers': 2 if spec.record else 1,
-                'clock_subscribers': 1 if spec.record else 0,
-                'publish_truth': bool(spec.record),
-                'truth_subscribers': 1 if spec.record else 0,
-                'cpu_affinity': cpus[0] if cpus else -1, **spec.sim_params}], SIM_NODE)},
-    }))
-    ctrl_files = [*ctrl_package, overrides]
-    ctrl_cmd = node_command('controller_node', ctrl_files)
-    sim_files = [*sim_package, overrides]
-    sim_cmd = node_command('sim_node', sim_files)
-    period = float(read_params_files(sim_files, SIM_NODE).get(
-        'sample_period', PlantConfig().sample_period))
-    every = int(read_params_files(ctrl_files, CONTROLLER_NODE).get('internals_every',
-                                                                   INTERNALS_EVERY))
+        node_key(CONTROLLER_NODE): {'ros__parameters': ctrl_params},
+        node_key(SIM_NODE): {'ros__parameters': sim_params}}))
+    ctrl_cmd = node_command(robot.controller, [*ctrl_package, overrides])
+    sim_cmd = node_command('sim_node', [*sim_package, overrides])
+    period = float(sim_params.get('sample_period', robot.sample_period))
+    every = int(ctrl_params.get('internals_every', INTERNALS_EVERY))
     if every < 1:
         raise RunFailed(f'internals_every must be at least 1, got {every}')
-    # (the override file is the last: spec.internals_every, or controller_params, wins)
 
     import rclpy
     from rclpy.node import Node
     from sensor_msgs.msg import JointState
 
-    from .runtime import QOS
-    from .conversions import internals_to_columns
-    from .recorder import METADATA_NAME
-    from .runtime import make_executor
+    from .recorder import METADATA_NAME, PARAMETER_EVENTS
+    from .runtime import make_executor, QOS
 
     rclpy.init(args=[])
     monitor = Node('arc_run_monitor')
     received: list = []
     writer = recorder = None
-    if spec.record:
-        from .recorder import BagWriter, PARAMETER_EVENTS, Recorder, RUN_TOPICS
+    recording = bool(spec.record)
+    # the monitor takes the internals of every sample if the sim waits for it: a recording's
+    # subscriptions hold the sim, and the SCARA's sim starts once the monitor is matched
+    collecting = recording or not robot.urdf_from_sim
+    # the sim's inputs once the metadata is written (the sim runs from then on), parameter
+    # events from the run's start on: the nodes' declarations at start-up are not events of
+    # the run (their values go into the bag's metadata), and whether any of them reached a
+    # subscription already there would depend on discovery's timing
+    deferred = ('/joint_states', '/ft_sensor/wrench', PARAMETER_EVENTS)
+    watched = []
+    if recording:
+        from .recorder import BagWriter, Recorder
         Path(spec.record).parent.mkdir(parents=True, exist_ok=True)
         writer = BagWriter(str(spec.record))
-        # parameter events from the run's start on: the nodes' declarations at start-up
-        # are not events of the run (their values go into the bag's metadata), and whether
-        # any of them reached a subscription already there would depend on discovery's timing
-        recorder = Recorder(monitor, writer, {t: v for t, v in RUN_TOPICS.items()
-                                              if t != PARAMETER_EVENTS},
+        topics = robot.topics()
+        recorder = Recorder(monitor, writer,
+                            {t: v for t, v in topics.items() if t not in deferred},
                             on_message=lambda topic, data, _: (
-                                received.append(data) if topic == '/arc_controller/internals'
-                                else None))
-        sub = recorder.subscriptions['/arc_controller/internals']
-    else:
+                                received.append(data) if topic == INTERNALS else None))
+        watched = [recorder.subscriptions[t] for t in (INTERNALS, COMMANDS)]
+    elif collecting:
         # raw: keep the bytes as they came over DDS and decode after the run, so the
         # monitor costs the lock-step loop as little as possible.
-        sub = monitor.create_subscription(JointState, '/arc_controller/internals',
-                                          received.append, QOS, raw=True)
+        watched = [monitor.create_subscription(JointState, INTERNALS, received.append, QOS,
+                                               raw=True)]
     executor = make_executor(monitor)
     ctrl_log, sim_log = log_dir / 'controller.log', log_dir / 'sim.log'
-    procs: list[subprocess.Popen] = []
+    procs: list[tuple[str, subprocess.Popen, Path]] = []
     t0 = time.monotonic()
     # SIGINT / SIGTERM end the run gracefully: stop the sim, take what is still on its way,
     # then stop the controller and finish the bag.
@@ -257,52 +437,58 @@ def _run(spec: RunSpec, cpus: tuple[int, int, int] | None,
             if taken() != seen:
                 last, seen = time.monotonic(), taken()
 
+    def start(name: str, cmd: list[str], log: Path) -> subprocess.Popen:
+        procs.append((name, _start(cmd, env, log), log))
+        return procs[-1][1]
+
     try:
-        ctrl = _start(ctrl_cmd, env, ctrl_log)
-        procs.append(ctrl)
+        ctrl = start(robot.controller, ctrl_cmd, ctrl_log)
+        sim = start('sim_node', sim_cmd, sim_log) if robot.urdf_from_sim else None
         # a managed node: configure and activate it through its lifecycle services, as a
         # lifecycle manager would on a real arm
         for transition in ('configure', 'activate'):
             change_state(monitor, executor, CONTROLLER_NODE, transition,
-                         alive=lambda: ctrl.poll() is None,
-                         why=lambda: _tail(ctrl_log))
+                         alive=lambda: ctrl.poll() is None, why=lambda: _tail(ctrl_log))
+        if recording and sim is not None:   # the sim's truth, which it sends once it runs
+            watched.append(recorder.subscriptions[TRUTH_TOPIC])
         deadline = time.monotonic() + 30.0
-        watched = [sub] if recorder is None else [
-            recorder.subscriptions[t] for t in ('/arc_controller/internals',
-                                                '/effort_controller/commands')]
         while any(s.get_publisher_count() == 0 for s in watched) and not interrupted:
-            if ctrl.poll() is not None:
-                raise RunFailed(f'controller_node exited with status {ctrl.returncode} before '
-                                f'the run: {_tail(ctrl_log)}')
+            for name, p, log in procs:
+                if p.poll() is not None:
+                    raise RunFailed(f'{name} exited with status {p.returncode} before the '
+                                    f'run: {_tail(log)}')
             if time.monotonic() > deadline:
-                raise RunFailed('controller_node did not come up within 30 s')
+                raise RunFailed(f'{" and ".join(n for n, _, _ in procs)} did not come up '
+                                'within 30 s')
             executor.spin_once(timeout_sec=0.05)
         if progress:
-            progress(f'controller up (ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}); starting the sim')
-        sim = _start(sim_cmd, env, sim_log)
+            progress(f'{robot.controller} up (ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}); the run '
+                     'starts')
+        if sim is None:
+            sim = start('sim_node', sim_cmd, sim_log)
         cpu0 = time.process_time()
-        procs.append(sim)
         if recorder is not None:
-            meta = {'scenario': spec.scenario, 'controller': spec.controller,
-                    'duration': repr(float(spec.duration)), 'timing': timing,
-                    'ros_domain_id': env['ROS_DOMAIN_ID']}
+            meta = {'robot': spec.robot, 'scenario': spec.scenario,
+                    'controller': spec.controller, 'duration': repr(float(spec.duration)),
+                    'timing': timing, 'ros_domain_id': env['ROS_DOMAIN_ID'],
+                    **robot.metadata(spec)}
             meta.update(recorder.record_parameters(executor, [CONTROLLER_NODE, SIM_NODE]))
             writer.metadata(METADATA_NAME, meta)
-            recorder.add({PARAMETER_EVENTS: RUN_TOPICS[PARAMETER_EVENTS]})
+            recorder.add({t: topics[t] for t in deferred})   # now the sim may start
         # ~/internals on every `every`-th sample, the first included
         n_expected = -(-(int(round(spec.duration / period)) + 1) // every)
         last_report = time.monotonic()
         spin_once, clock = executor.spin_once, time.monotonic
         while sim.poll() is None and not interrupted:
             if ctrl.poll() is not None:
-                raise RunFailed(f'controller_node died (status {ctrl.returncode}) during the '
-                                f'run: {_tail(ctrl_log)}')
+                raise RunFailed(f'{robot.controller} died (status {ctrl.returncode}) during '
+                                f'the run: {_tail(ctrl_log)}')
             # the processes are looked at ten times a second, not once per message: the
             # monitor may share its CPU with the nodes, and every call it makes is theirs
             check = clock() + 0.1
             while clock() < check:
                 spin_once(timeout_sec=0.05)
-            if progress and clock() - last_report > 1.0:
+            if progress and collecting and clock() - last_report > 1.0:
                 last_report = clock()
                 done = len(received) * every   # the samples, to within internals_every
                 progress(f'{done} samples, t = {done * period:.2f} s')
@@ -312,12 +498,13 @@ def _run(spec: RunSpec, cpus: tuple[int, int, int] | None,
         elif sim.returncode != 0:
             raise RunFailed(f'sim_node failed (status {sim.returncode}): {_tail(sim_log)}')
         end = time.monotonic() + 2.0
-        while len(received) < n_expected and time.monotonic() < end and not interrupted:
+        while (collecting and len(received) < n_expected and time.monotonic() < end
+               and not interrupted):
             executor.spin_once(timeout_sec=0.05)
         wall = time.monotonic() - t0
         monitor_cpu = time.process_time() - cpu0
     finally:
-        for p in procs:  # a node stopped here may still send (the controller's zero)
+        for _, p, _ in procs:  # a node stopped here may still send (the controller's zero)
             if p.poll() is None:
                 _stop(p)
                 drain(quiet=0.2, longest=1.0)
@@ -328,27 +515,28 @@ def _run(spec: RunSpec, cpus: tuple[int, int, int] | None,
         monitor.destroy_node()
         rclpy.try_shutdown()
     if ctrl.returncode not in (0, -signal.SIGINT):
-        raise RunFailed(f'controller_node ended with status {ctrl.returncode}: '
+        raise RunFailed(f'{robot.controller} ended with status {ctrl.returncode}: '
                         f'{_tail(ctrl_log)}')
-    if not received:
+    if collecting and not received:
         raise RunFailed('no controller internals were received')
-    from rclpy.serialization import deserialize_message
-    cols = internals_to_columns([deserialize_message(b, JointState) for b in received])
-    if 'task_time' in cols:  # the law's time, whatever the stamps' epoch
-        cols['t'] = cols['task_time']
-    if spec.realtime:  # the controller runs on until stopped: keep the run's own samples
-        keep = [i for i, t in enumerate(cols['t']) if t <= spec.duration + 1e-9]
-        cols = {k: [v[i] for i in keep] for k, v in cols.items()}
-    out = log_columns(cols)
-    return RunResult(out, len(cols['t']), wall, sim_log.read_text(), ctrl_log.read_text(),
-                     env, bool(interrupted), monitor_cpu, every)
+    columns = robot.columns(received, spec) if robot.columns is not None else {}
+    return RunResult(columns, len(columns['t']) if columns else len(received), wall,
+                     sim_log.read_text(), ctrl_log.read_text(), env, bool(interrupted),
+                     monitor_cpu, every, spec.record or None)
+
+
+def _label(spec: RunSpec) -> str:
+    """Return a run's name in progress lines: S1 ARC, UR5E A1 ARC."""
+    names = (spec.scenario, spec.controller) if spec.robot == 'scara' else (
+        spec.robot, spec.scenario, spec.controller)
+    return ' '.join(n.upper() for n in names)
 
 
 def _run_in_worker(spec: RunSpec) -> RunResult:
     """Run one spec in a pool worker; progress lines go to stderr with the run's name."""
     from .runtime import on_worker_domain
     spec = on_worker_domain(spec)
-    name = f'{spec.scenario.upper()} {spec.controller.upper()}'
+    name = _label(spec)
     t0 = time.monotonic()
     return run(spec, progress=lambda s: print(f'  [{time.monotonic() - t0:5.1f} s] {name}: {s}',
                                               file=sys.stderr, flush=True))
@@ -382,8 +570,8 @@ def run_many(specs: Sequence[RunSpec], jobs: int = 1,
         for spec, future in zip(specs, futures):
             results.append(future.result())
             if progress:
-                progress(f'{spec.scenario.upper()} {spec.controller.upper()} done: '
-                         f'{results[-1].samples} samples in {results[-1].wall:.1f} s')
+                progress(f'{_label(spec)} done: {results[-1].samples} samples in '
+                         f'{results[-1].wall:.1f} s')
     return results
 
 
