@@ -280,7 +280,7 @@ def _run_arm(args: argparse.Namespace) -> int:
 
     from .analysis.bag import BagError, read_bag, run_columns, stop_reason
     from .analysis.metrics import final_span_of, run_metrics
-    from .ros.arm_bringup import ArmRunSpec, run_arm
+    from .ros.bringup import run, RunSpec
     scenario = _scenario_of(args.robot, args.scenario)
     ctrl_over, sim_over = _arm_node_overrides(args.set)
     scratch = None
@@ -289,12 +289,11 @@ def _run_arm(args: argparse.Namespace) -> int:
         scratch = tempfile.TemporaryDirectory(prefix='arc_run_')
         record = str(Path(scratch.name) / 'run.mcap')
     every = args.internals_every or 1
-    spec = ArmRunSpec(args.robot, scenario, args.controller, args.duration,
-                      realtime=args.realtime, controller_params=ctrl_over, sim_params=sim_over,
-                      log_dir=args.log_dir, record=record, pin=args.pin, internals_every=every,
-                      params_files=tuple(args.params_file))
+    spec = RunSpec(scenario, args.controller, args.duration, args.realtime,
+                   tuple(args.params_file), ctrl_over, sim_over, log_dir=args.log_dir,
+                   record=record, pin=args.pin, internals_every=every, robot=args.robot)
     try:
-        result = _nodes_run(run_arm, spec)
+        result = _nodes_run(run, spec)
         if result is None:
             return 1
         try:
@@ -385,9 +384,15 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 
 def cmd_reproduce_arm(args: argparse.Namespace) -> int:
-    """Run reproduce --robot: the arm's study through the ROS nodes (ros/arm_bringup)."""
-    from .ros.arm_bringup import reproduce_arm
-    from .ros.bringup import RunFailed
+    """
+    Run reproduce --robot: the arm's study through the ROS nodes (ros/bringup).
+
+    a1 and a2 with ARC, DRC, AC and the two baselines, each a lock-step run recorded to
+    ``out/<robot>_<scenario>_<law>.mcap`` (``--set``: the nodes' parameters changed in every
+    run), then scored from the bags (:func:`~.analysis.report.analyze_bags`).
+    """
+    from .analysis.report import analyze_bags, REPRODUCTION_LAWS
+    from .ros.bringup import REPRODUCTION_LOWPASS, run_many, RunFailed, RunSpec
     if 'mode' in _parse_set(args.set):   # the ten runs are a1, a2 x the five laws
         raise ConfigError('reproduce --set cannot change mode: the ten runs are a1, a2 x '
                           'ARC, DRC, AC, hybrid, admittance (use run --set for one run)')
@@ -398,13 +403,28 @@ def cmd_reproduce_arm(args: argparse.Namespace) -> int:
     jobs = args.jobs or min(10, 2 * (os.cpu_count() or 1))   # two per core, ten runs
     print(f'[{time.perf_counter() - t0:5.1f} s] {args.robot}: 10 runs of {duration:g} s, '
           f'{jobs} at a time', file=sys.stderr)
+
+    def progress(s):
+        print(f'[{time.perf_counter() - t0:5.1f} s] {s}', file=sys.stderr)
+
+    runs = [(scenario, law) for scenario in ARM_SCENARIOS for law in REPRODUCTION_LAWS]
+    bags = [out / f'{args.robot}_{scenario}_{law}.mcap' for scenario, law in runs]
+    specs = [RunSpec(scenario, law, duration, controller_params=dict(ctrl_over),
+                     sim_params=dict(sim_over), record=str(bag),
+                     log_dir=str(out / 'logs' / f'{args.robot}_{scenario}_{law}'),
+                     robot=args.robot)
+             for (scenario, law), bag in zip(runs, bags)]
     try:
-        report = reproduce_arm(args.robot, out, duration, jobs, progress=lambda s: print(
-            f'[{time.perf_counter() - t0:5.1f} s] {s}', file=sys.stderr),
-            controller_params=ctrl_over, sim_params=sim_over)
+        run_many(specs, jobs, progress)
     except RunFailed as exc:
         print(f'arc-force-control reproduce: {exc}', file=sys.stderr)
         return 1
+    progress('analyzing the bags')
+    report = analyze_bags(
+        bags, out, f'The law on the {args.robot.upper()} through the ROS nodes',
+        sensing='The controller senses the force as on a real arm: the wrist F/T wrench, '
+        f'tared in free air at the start posture, low-passed at {REPRODUCTION_LOWPASS:g} Hz. '
+        'ARC, DRC and AC run the reference gains, hybrid and admittance their tuned ones.')
     print(report['summary'])
     held = sum(c.confirmed for c in report['claims'])
     print(f'\n[{time.perf_counter() - t0:5.1f} s] {held} of {len(report["claims"])} claims held; '
