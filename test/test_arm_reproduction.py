@@ -140,3 +140,26 @@ def test_a_sweep_on_an_arm(tmp_path):
     out = subprocess.run([sys.executable, '-m', 'arc_force_control.cli', *cmd[1:]],
                          capture_output=True, text=True, timeout=120)
     assert f'max {rows[2]["max_path_mm"]:8.3f} mm' in out.stdout, out.stdout + out.stderr
+
+
+def test_a_user_s_file_and_set_reach_the_arm_run_s_sensing(tmp_path):
+    """
+    The run's tare and low-pass are defaults a user's file may change; --set reaches the tare.
+
+    A 3 kg payload of the user's is in the free-air reading the controller is given.
+    """
+    import yaml
+    from arc_force_control.ros import bringup
+    user = tmp_path / 'user.yaml'
+    user.write_text(yaml.safe_dump({'/**': {'ros__parameters': {'force_lowpass': 20.0}}}))
+    spec = bringup.RunSpec('a1', 'arc', 1.0, robot='ur5e', params_files=(str(user),))
+    robot = bringup.ROBOT_RUNS['ur5e']
+    ctrl = bringup._parameters(spec, robot, None, 'lock_step')[1]
+    assert ctrl['force_lowpass'] == 20.0   # the user's file wins over the run's default
+    assert bringup._parameters(bringup.RunSpec('a1', 'arc', 1.0, robot='ur5e'), robot, None,
+                               'lock_step')[1]['force_lowpass'] == bringup.REPRODUCTION_LOWPASS
+    heavy = bringup.RunSpec('a1', 'arc', 1.0, robot='ur5e', sim_params={'payload_mass': 3.0})
+    tare = bringup._parameters(heavy, robot, None, 'lock_step')[1]['ft_tare']
+    package = bringup.free_air_tare(heavy)
+    # the payload's weight, 1 kg more than the package's 2 kg, along gravity in the sensor
+    assert np.linalg.norm(np.subtract(tare, package)) == pytest.approx(9.81, rel=0.02)

@@ -157,15 +157,16 @@ def analyze_bags(paths, out_dir, title: str = 'Runs', sensing: str = '') -> dict
         table = robot_table(robot)
         bag = read_bag(path, topics=table.topics, in_file_order=table.in_file_order)
         meta = run_meta(bag)
+        own = _TRUTH[kind](bag)   # this bag's plant: its record in metrics.json says it
         if truths.get(robot, (None,))[0] is None:
-            truths[robot] = _TRUTH[kind](bag)
+            truths[robot] = own
         truth, bounds = truths[robot]
         columns = run_columns(bag)
         metrics = run_metrics(columns, bounds=bounds, robot=robot,
                               final_span=final_span_of(robot, meta['duration']))
         runs.append((path, bag, (meta['scenario'], meta['controller']), metrics,
                      Log(columns, {'robot': robot, 'stop': stop_reason(bag), 'bag': str(path),
-                                   'duration': meta['duration'], 'truth': truth})))
+                                   'duration': meta['duration'], 'truth': own[0]})))
     studies = {}
     for _, _, key, metrics, log in runs:
         robot = log.meta['robot']

@@ -157,6 +157,9 @@ class RobotRun:
     metadata: Callable[[RunSpec], dict]
     #: (the internals' CDR bytes, spec) -> the run's columns; None: the internals are counted
     columns: Callable[[list, RunSpec], dict] | None
+    #: the names of controller_params a user's parameter file may set otherwise (what the
+    #: run's sensing takes by default), the others are the run's own
+    controller_defaults: tuple[str, ...] = ()
 
 
 def _scara_files(spec: RunSpec) -> tuple[list[Path], list[Path]]:
@@ -211,18 +214,29 @@ def _arm_files(spec: RunSpec) -> tuple[list[Path], list[Path]]:
     return ctrl, [robot, joints, scenario]
 
 
-def free_air_tare(spec: RunSpec) -> list[float]:
-    """Return the arm sim's F/T force in free air at home (the controller's ``ft_tare``)."""
-    from ..core.config.urdf_params import load_arm_config, load_arm_plant_config
+def free_air_tare(spec: RunSpec, sim: dict | None = None) -> list[float]:
+    """
+    Return the arm sim's F/T force in free air at home (the controller's ``ft_tare``).
+
+    ``sim``: the sim's parameters of the run (its files, the user's, ``--set``): the arm and
+    the plant they describe (a payload of the user's, a start posture), else the package's.
+    """
+    from ..core.config.urdf_params import (ArmConfig, ArmPlantConfig, load_arm_config,
+                                           load_arm_plant_config)
     from ..core.plant.mujoco_simulate import ArmSimulator
     arm, law = load_arm_config(spec.robot)
     plant = load_arm_plant_config(spec.scenario, robot=spec.robot)
-    sim = ArmSimulator(arm, plant, law.sample_period, -20.0)
-    return [float(v) for v in sim.free_air_force()]
+    if sim:
+        def given(cls):
+            return {k: tuple(v) if isinstance(v, list) else v for k, v in sim.items()
+                    if k in specs(cls)}
+        arm, plant = arm.replace(**given(ArmConfig)), plant.replace(**given(ArmPlantConfig))
+    return [float(v) for v in ArmSimulator(arm, plant, law.sample_period,
+                                           -20.0).free_air_force()]
 
 
 def _arm_controller(spec: RunSpec, sim: dict, cpus: tuple | None) -> dict:
-    return {'ft_tare': free_air_tare(spec), 'force_lowpass': REPRODUCTION_LOWPASS}
+    return {'ft_tare': free_air_tare(spec, sim), 'force_lowpass': REPRODUCTION_LOWPASS}
 
 
 def _arm_topics() -> dict:
@@ -247,7 +261,8 @@ SCARA_RUN = RobotRun(controller='controller_node', scenarios=('s1', 's2'), files
 ARM_RUN = RobotRun(controller='arm_controller_node', scenarios=('a1', 'a2'), files=_arm_files,
                    controller_params=_arm_controller,
                    sample_period=ArmSimConfig().sample_period, urdf_from_sim=True,
-                   topics=_arm_topics, metadata=_urdf, columns=None)
+                   topics=_arm_topics, metadata=_urdf, columns=None,
+                   controller_defaults=('ft_tare', 'force_lowpass'))
 #: How each robot runs.
 ROBOT_RUNS = {'scara': SCARA_RUN, **{robot: ARM_RUN for robot in ARM_ROBOTS}}
 
@@ -347,9 +362,11 @@ def _parameters(spec: RunSpec, robot: RobotRun, cpus: tuple | None,
         'clock_subscribers': 1 if recording else 0,
         'publish_truth': recording, 'truth_subscribers': 1 if recording else 0,
         'cpu_affinity': cpus[0] if cpus else -1, **spec.sim_params}], SIM_NODE)
-    ctrl = read_params_files([*ctrl_package, *extra, {
+    own = robot.controller_params(spec, sim, cpus)
+    defaults = {k: own.pop(k) for k in robot.controller_defaults if k in own}
+    ctrl = read_params_files([*ctrl_package, defaults, *extra, {
         'mode': spec.controller, 'timing': timing, 'use_sim_time': False, 'autostart': False,
-        **robot.controller_params(spec, sim, cpus),
+        **own,
         **({} if spec.internals_every is None else
            {'internals_every': int(spec.internals_every)}),
         **spec.controller_params}], CONTROLLER_NODE)
