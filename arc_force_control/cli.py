@@ -312,6 +312,9 @@ def _run_arm(args: argparse.Namespace) -> int:
                   f'{every}: internals_every)')
         if args.record:
             print(f'  recorded           {args.record}')
+        if result.interrupted:
+            print(f'  interrupted after {len(columns.get("t", ()))} samples; the metrics are '
+                  'of those (the bag is complete up to there)')
     finally:
         if scratch is not None:
             scratch.cleanup()
@@ -412,7 +415,7 @@ def cmd_reproduce_arm(args: argparse.Namespace) -> int:
     specs = [RunSpec(scenario, law, duration, controller_params=dict(ctrl_over),
                      sim_params=dict(sim_over), record=str(bag),
                      log_dir=str(out / 'logs' / f'{args.robot}_{scenario}_{law}'),
-                     robot=args.robot)
+                     robot=args.robot, pin=args.pin)
              for (scenario, law), bag in zip(runs, bags)]
     try:
         run_many(specs, jobs, progress)
@@ -750,9 +753,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help='runs at a time, each on its own ROS_DOMAIN_ID (default: two per '
                          'core; 1: one after the other)')
     rr.add_argument('--pin', action=argparse.BooleanOptionalAction, default=False,
-                    help='put each SCARA run on one CPU, the runs spread over the CPUs; '
-                         "default: wherever the scheduler puts them (the arms' runs always "
-                         'are)')
+                    help='put each run on one CPU, the runs spread over the CPUs; default: '
+                         'wherever the scheduler puts them')
     rr.set_defaults(func=cmd_reproduce, duration=None)   # by robot: 10 s, or the arm's
 
     st = sub.add_parser('study', parents=[common()],
