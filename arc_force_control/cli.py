@@ -581,7 +581,7 @@ def cmd_demos(args: argparse.Namespace) -> int:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    from .analysis.sweep import load_spec, run_sweep
+    from .analysis.sweep import load_spec, run_sweep, with_fixed
     from .analysis.sweep_report import write_report
     from .analysis.robots import robot as robot_table
     path = args.spec
@@ -595,6 +595,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                               f"{'SCARA' if args.robot == 'scara' else 'arms'} (config/sweeps/)")
         import dataclasses
         spec = dataclasses.replace(spec, robot=args.robot)
+    if args.set:   # fixed in every case, as the spec's own fixed values are
+        spec = with_fixed(spec, _parse_set(args.set))
     args.spec = path
     out = Path(args.out)
     results = out / 'results.csv'
@@ -839,6 +841,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument('spec', nargs='?', metavar='SPEC.yaml',
                     help="sweep spec (default config/sweeps/default.yaml, or an arm's "
                          'config/sweeps/arm.yaml with --robot ur5e|panda)')
+    sw.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
+                    help="fix a parameter in every case, over the spec's own fixed values "
+                         '(not one of its axes), e.g. --set force_noise=1.0 (repeatable)')
     sw.add_argument('--robot', choices=ROBOTS,
                     help="run the spec on this robot (default: the spec's own); an arm's "
                          "spec runs on either arm, the SCARA's on the SCARA")

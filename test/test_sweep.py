@@ -29,6 +29,22 @@ def _same(a: dict, b: dict) -> None:
             assert a[k] == b[k], (k, a[k], b[k])
 
 
+def test_set_fixes_a_value_in_every_case_and_refuses_an_axis_or_an_unknown_name(tmp_path):
+    """``sweep --set``: a value fixed in every case, checked as the spec's own fixed ones."""
+    from arc_force_control.analysis.sweep import with_fixed
+    import yaml
+    path = tmp_path / 'small.yaml'
+    path.write_text(yaml.safe_dump(SMALL))
+    spec = with_fixed(load_spec(path), {'w_e': 3.0})
+    cases = list(make_cases(spec))
+    assert len(cases) == 8 and all(c['overrides']['w_e'] == 3.0 for c in cases)
+    assert all('w_e=3.0' in case_command(c) for c in cases)
+    with pytest.raises(ConfigError, match='k_e: is an axis of the sweep'):
+        with_fixed(spec, {'k_e': 1.0})
+    with pytest.raises(ConfigError, match='bogus: not a parameter'):
+        with_fixed(spec, {'bogus': 1.0})
+
+
 def test_a_grid_has_every_combination_for_every_controller():
     cases = make_cases(spec_from_dict(SMALL))
     assert len(cases) == 2 * 2 * 2 and len({c['case_id'] for c in cases}) == 8

@@ -54,7 +54,7 @@ from .laws import law_gains
 from .robots import robot as robot_table, ROBOTS
 from ..core.config.params import ConfigError
 
-__all__ = ['SweepSpec', 'Axis', 'load_spec', 'make_cases', 'run_case', 'run_sweep',
+__all__ = ['SweepSpec', 'Axis', 'load_spec', 'make_cases', 'run_case', 'run_sweep', 'with_fixed',
            'run_cases', 'read_results', 'case_command', 'RESULT_COLUMNS',
            'ARM_RESULT_COLUMNS', 'result_columns']
 
@@ -201,6 +201,26 @@ def spec_from_dict(raw: dict, where: str = 'sweep spec') -> SweepSpec:
     if first is not None:
         _validate(first, where)
     return spec
+
+
+def with_fixed(spec: SweepSpec, values: dict, where: str = '--set') -> SweepSpec:
+    """
+    Return ``spec`` with ``values`` fixed in every case (over its own ``fixed``).
+
+    Checked as the spec's own ``fixed`` is (ConfigError naming the value), the first case
+    resolved; an axis of the spec cannot be fixed (it would be swept and fixed at once).
+    """
+    import dataclasses
+    swept = sorted(set(values) & {a.name for a in spec.axes})
+    if swept:
+        _reject(f'{where} {", ".join(swept)}', 'is an axis of the sweep: it is swept, not fixed')
+    for name in values:
+        _check_name(name, where, spec.robot)
+    out = dataclasses.replace(spec, fixed={**spec.fixed, **values})
+    first = next(iter(make_cases(out)), None)
+    if first is not None:
+        _validate(first, where)
+    return out
 
 
 def _check_name(name: str, where: str, robot: str = 'scara') -> None:
