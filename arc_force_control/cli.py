@@ -549,7 +549,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
     for robot in args.robot:
         for law in [m for m in spaces(robot) if m in (laws or spaces(robot))]:
             results[robot, law] = tune(law, out, args.workers, progress=not args.quiet,
-                                       robot=robot)
+                                       robot=robot, fixed=_parse_set(args.set))
             best, _, cands = results[robot, law]
             print(f'[{time.perf_counter() - t0:6.1f} s] {robot} {law}: candidate '
                   f'{best["candidate"]}, passed {best["passed"]}/{best["cases"]}, worst '
@@ -873,6 +873,9 @@ def build_parser() -> argparse.ArgumentParser:
                                     'has the least worst RMS e_p [mm] + RMS e_f [N], is '
                                     'chosen. Prints (and writes) the report; exits 1 if a '
                                     'chosen candidate does not pass every case.')
+    tu.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
+                    help='a parameter every case runs with, e.g. --set k_e=6000 (not a tuned '
+                         'gain or the sensing profile; repeatable)')
     tu.add_argument('--robot', nargs='+', choices=ROBOTS, default=['scara'],
                     help='scara (default): every law on S1 and S2; ur5e and/or panda: ARC, '
                          'hybrid and admittance on a1 and a2 (what arm-tune runs; DRC and AC '

@@ -82,19 +82,19 @@ def test_tune_takes_each_robot_to_its_procedure(robots, monkeypatch, tmp_path):
     calls = []
     best = {'candidate': 0, 'passed': 1, 'cases': 1, 'worst': 0.5}
 
-    def fake_tune(mode, out, workers, progress=True, robot='scara'):
-        calls.append((robot, mode, str(out), workers))
+    def fake_tune(mode, out, workers, progress=True, robot='scara', fixed=None):
+        calls.append((robot, mode, str(out), workers, fixed))
         return best, {}, [{}]
     monkeypatch.setattr(tuning, 'tune', fake_tune)
     monkeypatch.setattr(tuning, 'tuning_markdown', lambda results: 'report')
     code = cli.main(['tune', '--robot', *robots, '--controller', 'hybrid',
-                     '--out', str(tmp_path), '--workers', '3'])
+                     '--out', str(tmp_path), '--workers', '3', '--set', 'k_e=6000'])
     assert code == 0
     best['passed'] = 0   # a chosen candidate that fails a case: exit 1, on every robot
     assert cli.main(['tune', '--robot', *robots, '--controller', 'hybrid',
                      '--out', str(tmp_path), '--workers', '3']) == 1
     calls = calls[:len(calls) // 2]
-    assert calls == [(r, 'hybrid', str(tmp_path), 3) for r in robots]
+    assert calls == [(r, 'hybrid', str(tmp_path), 3, {'k_e': 6000}) for r in robots]
 
 
 def test_study_takes_the_arms_to_their_study(monkeypatch):

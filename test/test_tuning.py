@@ -146,3 +146,15 @@ def test_the_tuning_report_names_the_gains_the_files_hold():
             assert shown == pytest.approx(values, rel=1e-3), (mode, name)
             if mode in ('hybrid', 'admittance'):   # the nodes' defaults: both baselines'
                 assert getattr(ctrl, name) == pytest.approx(value, rel=1e-12), name
+
+
+def test_set_runs_every_profile_case_with_a_value_the_procedure_does_not_own(tmp_path):
+    """``tune --set``: in every case's overrides; a tuned gain or the profile's is refused."""
+    from arc_force_control.analysis.tuning import profile_cases, tune
+    cases = profile_cases('arc', candidates('arc', 2), fixed={'k_e': 6000.0})
+    assert cases and all(c['overrides']['k_e'] == 6000.0 for c in cases)
+    for owned in ({'k_z': [300.0, 400.0]}, {'force_delay_samples': 2}):
+        with pytest.raises(ConfigError, match='the tuning procedure sets it'):
+            tune('arc', tmp_path, sizes=(1, 0), fixed=owned, progress=False)
+    with pytest.raises(ConfigError, match='tune --set bogus: not a parameter'):
+        tune('arc', tmp_path, sizes=(1, 0), fixed={'bogus': 1.0}, progress=False)

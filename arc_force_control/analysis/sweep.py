@@ -55,6 +55,7 @@ from .robots import robot as robot_table, ROBOTS
 from ..core.config.params import ConfigError
 
 __all__ = ['SweepSpec', 'Axis', 'load_spec', 'make_cases', 'run_case', 'run_sweep', 'with_fixed',
+           'check_parameters',
            'run_cases', 'read_results', 'case_command', 'RESULT_COLUMNS',
            'ARM_RESULT_COLUMNS', 'result_columns']
 
@@ -214,13 +215,20 @@ def with_fixed(spec: SweepSpec, values: dict, where: str = '--set') -> SweepSpec
     swept = sorted(set(values) & {a.name for a in spec.axes})
     if swept:
         _reject(f'{where} {", ".join(swept)}', 'is an axis of the sweep: it is swept, not fixed')
-    for name in values:
-        _check_name(name, where, spec.robot)
+    check_parameters(values, where, spec.robot)
     out = dataclasses.replace(spec, fixed={**spec.fixed, **values})
     first = next(iter(make_cases(out)), None)
     if first is not None:
         _validate(first, where)
     return out
+
+
+def check_parameters(names, where: str, robot: str = 'scara') -> None:
+    """Refuse (ConfigError) a name that is no parameter a case on ``robot`` can set."""
+    cases = _CASES[robot_table(robot).family]
+    for name in names:
+        if name != 'controller' and not cases.axis(name):
+            raise ConfigError(f'{where} {name}: {cases.not_an_axis}')
 
 
 def _check_name(name: str, where: str, robot: str = 'scara') -> None:

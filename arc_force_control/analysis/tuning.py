@@ -42,8 +42,9 @@ import yaml
 
 from .laws import tuned_file
 from .robots import robot as robot_table
-from .sweep import _resolve, new_case, result_columns, run_cases, scaled
-from ..core.config.params import CONTROLLER_NODE, node_key
+from .sweep import (_resolve, check_parameters, new_case, result_columns, run_cases,
+                    scaled)
+from ..core.config.params import ConfigError, CONTROLLER_NODE, node_key
 
 __all__ = ['SPACES', 'ARM_SPACES', 'PROFILE', 'ARM_PROFILE', 'BUDGET', 'GLOBAL', 'LOCAL',
            'INCUMBENTS', 'ARM_INCUMBENTS', 'Range', 'candidates', 'refine', 'profile_cases',
@@ -255,9 +256,14 @@ def profile_sensor(j: int, robot: str = 'scara') -> dict:
 
 
 def profile_cases(mode: str, cands: Sequence[dict], duration: float = DURATION,
-                  robot: str = 'scara') -> list[dict]:
-    """Return every candidate's profile cases on ``robot``, in order (candidate-major)."""
-    extra = _procedure(robot).overrides
+                  robot: str = 'scara', fixed: dict | None = None) -> list[dict]:
+    """
+    Return every candidate's profile cases on ``robot``, in order (candidate-major).
+
+    ``fixed``: parameters every case runs with (``tune --set``), beneath the candidate's
+    gains and the profile's sensing.
+    """
+    extra = {**(fixed or {}), **_procedure(robot).overrides}
     cases = []
     for i, cand in enumerate(cands):
         for j, (scenario, fd, cd) in enumerate(sensing_profile(robot)):
@@ -308,21 +314,32 @@ def choose(summary: Sequence[dict]) -> dict:
 
 def tune(mode: str, out: str | Path, workers: int | None = None, progress: bool = True,
          sizes: tuple[int, int] = (GLOBAL, LOCAL), duration: float = DURATION,
-         robot: str = 'scara') -> tuple[dict, list[dict], list[dict]]:
+         robot: str = 'scara', fixed: dict | None = None
+         ) -> tuple[dict, list[dict], list[dict]]:
     """
     Tune ``mode`` on ``robot`` (resumable: its cases go to ``out``).
 
     The cases are kept in ``out``/tune_<mode>.csv, on an arm ``out``/tune_<robot>_<mode>.csv.
 
-    ``sizes``: the Latin hypercube's candidates and the local search's. Returns (the chosen
-    candidate's summary, every summary, the candidates).
+    ``sizes``: the Latin hypercube's candidates and the local search's. ``fixed``: parameters
+    every case runs with (``tune --set``; ConfigError for one the procedure sets itself: a
+    tuned gain, the sensing profile's, or not a parameter). Returns (the chosen candidate's
+    summary, every summary, the candidates).
     """
     space = spaces(robot)[mode]
+    fixed = dict(fixed or {})
+    tuned = {*space, *gains(mode, {k: r.lo for k, r in space.items()}, robot)}
+    profile = {k for j in range(len(sensing_profile(robot))) for k in profile_sensor(j, robot)}
+    owned = sorted(set(fixed) & (tuned | profile | set(_procedure(robot).overrides)))
+    if owned:
+        raise ConfigError(f'tune --set {", ".join(owned)}: the tuning procedure sets it (a '
+                          'tuned gain, or the sensing profile every law is tuned on)')
+    check_parameters(fixed, 'tune --set', robot)
     columns = ['candidate', *space, 'force_delay_samples', 'command_delay_samples']
     path = Path(out) / _procedure(robot).cases_file.format(mode=mode, robot=robot)
 
     def run(cands):
-        rows = run_cases(profile_cases(mode, cands, duration, robot), path,
+        rows = run_cases(profile_cases(mode, cands, duration, robot, fixed), path,
                          columns + list(result_columns(robot)), f'tune {robot} {mode}',
                          workers=workers, progress=progress)
         return evaluate(rows, robot)
