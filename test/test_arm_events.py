@@ -153,7 +153,10 @@ def test_every_stop_path_transition_and_service_in_one_run(tmp_path, ros_node):
     # 3. deactivated while the arm keeps sending samples: the stop answers them, then zero
     answered = len(arm.answered)
     assert transition('deactivate')
-    assert len(arm.answered) > answered + 50, (len(arm.answered), answered)   # 0.3 s at 2 ms
+    # the stop answers the samples of its 0.3 s hold: about 55 on a quiet machine (a 5 ms
+    # gap and the round trip each), 48 seen under load; a node that sent zero at once would
+    # answer none
+    assert len(arm.answered) > answered + 25, (len(arm.answered), answered)
     assert arm.commands[-1] == (None, (0.0,) * 6), arm.commands[-3:]
     ctl.wait_for('deactivated: the stop for 0.3 s (')
     # 4. inactive: the tare may be taken; no wrench comes before the activation, which
