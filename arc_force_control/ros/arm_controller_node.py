@@ -673,10 +673,7 @@ class ArmControllerNode(EffortLifecycleNode):
 
         ``stamp`` None: unstamped, it answers no sample (the end command).
         """
-        tau = np.asarray(tau, dtype=float)
-        if not np.all(np.isfinite(tau)):   # the guard never gives one: the last line of defence
-            self.get_logger().error(f'a non-finite torque {tau.tolist()} replaced by zero')
-            tau = np.zeros_like(tau)
+        tau = np.asarray(self._finite_torque(tau), dtype=float)
         if self.node_config.drive_gravity == 'arm' and np.any(tau != 0.0):
             # the drive adds g_0 itself (a zero command stays zero: the drive's own hold),
             # at the last accepted joints, else the newest ones read

@@ -42,7 +42,6 @@ The node only converts messages, holds parameters and calls
 
 from __future__ import annotations
 
-import math
 import sys
 import time
 
@@ -232,7 +231,7 @@ class ControllerNode(EffortLifecycleNode):
         return cv.joint_state_to_arrays(msg, self.joints)
 
     def _send(self, stamp, tau, answer: bool = True) -> None:
-        tau = tuple(float(v) for v in tau)
+        tau = tuple(float(v) for v in self._finite_torque(tau))
         if stamp is None:   # the end command: it answers no sample
             self.last_cmd = cv.make_effort_command(tau)
             self.pub_cmd.publish(self.last_cmd)
@@ -589,9 +588,9 @@ class ControllerNode(EffortLifecycleNode):
 
     def _publish(self, stamp_ns: int, t_ns: int, cmd: Command) -> None:
         """Send a sample's command (stamped), its internals, and what changed on the status."""
-        if not all(math.isfinite(v) for v in cmd.tau):   # the layer never gives one: the
-            self.get_logger().error(f'a non-finite torque {list(cmd.tau)} replaced by zero')
-            cmd = cmd._replace(tau=(0.0,) * len(cmd.tau))   # last line of defence
+        tau = self._finite_torque(cmd.tau)
+        if tau is not cmd.tau:   # (rare: no copy of the command on every sample)
+            cmd = cmd._replace(tau=tau)
         msg = self.command.fill(cmd.tau, stamp_ns)
         self.pub_cmd.publish(msg)
         self.last_stamp, self.last_cmd = stamp_ns, msg

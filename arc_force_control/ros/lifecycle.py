@@ -16,6 +16,7 @@ period while no sample comes.
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 
@@ -198,6 +199,18 @@ class EffortLifecycleNode(LifecycleNode):
     def _send(self, stamp, tau, answer: bool = True) -> None:
         """Publish a torque stamped ``stamp`` (None: unstamped) (the subclass's)."""
         raise NotImplementedError
+
+    def _finite_torque(self, tau):
+        """
+        Return ``tau``, or zero torque if any value is not finite, said on the log.
+
+        The safety layer never gives one: this is the last line of defence before a drive.
+        """
+        if all(math.isfinite(v) for v in tau):
+            return tau
+        self.get_logger().error(f'a non-finite torque {[float(v) for v in tau]} replaced by '
+                                'zero')
+        return (0.0,) * len(tau)
 
     def end_activation(self, why: str) -> None:
         """
