@@ -48,6 +48,7 @@ import time
 
 from geometry_msgs.msg import WrenchStamped
 import rclpy
+from rclpy.duration import Duration
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -382,6 +383,20 @@ class SimNode(Node):
                     'applying zero torque until a new one comes')
         return (0.0,) * self.n_joints
 
+    def flush(self, timeout: float = 2.0) -> None:
+        """
+        Wait (at most ``timeout`` [s]) until every reliable reader has the samples sent.
+
+        The run's last samples are still on their way when it ends; a process that exits
+        drops what it has not delivered, and a recorder that lags (a loaded machine) would
+        then miss the run's tail.
+        """
+        end = time.monotonic() + timeout
+        for pub in (self.pub_truth, self.pub_js, self.pub_wrench, self.pub_clock):
+            left = end - time.monotonic()
+            if pub is not None and left > 0.0:
+                pub.wait_for_all_acked(Duration(seconds=left))
+
     def timing_report(self) -> str:
         """Real time: the loop's period error, its skipped slots and the late replies."""
         loop = self.meter.report() if self.meter is not None else 'not started'
@@ -406,6 +421,7 @@ def main(args=None, default_robot: str = 'scara') -> int:
         else:
             node.run_realtime(executor)
         if node.done:
+            node.flush()
             node.get_logger().info(
                 f'run complete: {node.sim.k + 1} samples, t = {node.sim.t:.3f} s, '
                 f'{time.monotonic() - node.loop_start:.3f} s wall, of which '
